@@ -1,0 +1,136 @@
+"""Staggered-grid velocity-stress updates (Virieux 1986; fourth order in space after Levander 1988).
+
+All arrays are padded by G ghost layers on every side; a field's data index i sits at array index
+i + G. Layout (2D arrays are (z, x), 3D arrays (z, y, x)); normal stresses at integer nodes,
+velocity v_a half a cell along a, shear s_ab half a cell along a and b:
+
+    D+_a f[i] = (c1 (f[i+1] - f[i]) + c2 (f[i+2] - f[i-1])) / h     (value at i + 1/2)
+    D-_a f[i] = (c1 (f[i] - f[i-1]) + c2 (f[i+1] - f[i-2])) / h     (value at i - 1/2)
+
+with (c1, c2) = (1, 0) at order 2 and (9/8, -1/24) at order 4. Velocity updates use one (c1, c2)
+everywhere (stress ghosts are imaged); stress updates take per-index coefficient arrays so that
+nodes next to a non-mirror boundary fall back to the order-2 stencil.
+"""
+from __future__ import annotations
+
+import numba as nb
+from numba import prange
+
+
+@nb.njit(parallel=True, cache=True, fastmath=False)
+def velocity_2d(vx, vz, ux, uz, sxx, szz, sxz, bdt, dt, inv_h, c1, c2, G, Nz, Nx):
+    """v += dt/rho div(sigma); u += dt v  (Virieux 1986, eqs. 5-6).
+
+    vx[k, i+1/2] += dt/rho (D+_x sxx + D-_z sxz),  vz[k+1/2, i] += dt/rho (D-_x sxz + D+_z szz)
+    """
+    for kk in prange(Nz):
+        k = kk + G
+        for ii in range(Nx - 1):
+            i = ii + G
+            dsxx = c1 * (sxx[k, i + 1] - sxx[k, i]) + c2 * (sxx[k, i + 2] - sxx[k, i - 1])
+            dsxz = c1 * (sxz[k, i] - sxz[k - 1, i]) + c2 * (sxz[k + 1, i] - sxz[k - 2, i])
+            vx[k, i] += bdt * inv_h * (dsxx + dsxz)
+            ux[k, i] += dt * vx[k, i]
+        if kk < Nz - 1:
+            for ii in range(Nx):
+                i = ii + G
+                dsxz = c1 * (sxz[k, i] - sxz[k, i - 1]) + c2 * (sxz[k, i + 1] - sxz[k, i - 2])
+                dszz = c1 * (szz[k + 1, i] - szz[k, i]) + c2 * (szz[k + 2, i] - szz[k - 1, i])
+                vz[k, i] += bdt * inv_h * (dsxz + dszz)
+                uz[k, i] += dt * vz[k, i]
+
+
+@nb.njit(parallel=True, cache=True, fastmath=False)
+def stress_2d(vx, vz, sxx, szz, sxz, dt_lam, dt_mu, inv_h, ax1, ax2, az1, az2, bx1, bx2, bz1, bz2,
+              G, Nz, Nx):
+    """sigma += dt C : grad v  (Virieux 1986, eqs. 7-9), per-index stencil coefficients.
+
+    sxx += dt ((lam+2mu) exx + lam ezz), szz += dt (lam exx + (lam+2mu) ezz), exx = D-_x vx, ezz = D-_z vz
+    sxz += dt mu (D+_z vx + D+_x vz)
+    """
+    dt_l2m = dt_lam + 2.0 * dt_mu
+    for kk in prange(Nz):
+        k = kk + G
+        a1z, a2z = az1[kk], az2[kk]
+        for ii in range(Nx):
+            i = ii + G
+            exx = inv_h * (ax1[ii] * (vx[k, i] - vx[k, i - 1]) + ax2[ii] * (vx[k, i + 1] - vx[k, i - 2]))
+            ezz = inv_h * (a1z * (vz[k, i] - vz[k - 1, i]) + a2z * (vz[k + 1, i] - vz[k - 2, i]))
+            sxx[k, i] += dt_l2m * exx + dt_lam * ezz
+            szz[k, i] += dt_lam * exx + dt_l2m * ezz
+        if kk < Nz - 1:
+            b1z, b2z = bz1[kk], bz2[kk]
+            for ii in range(Nx - 1):
+                i = ii + G
+                dvx = b1z * (vx[k + 1, i] - vx[k, i]) + b2z * (vx[k + 2, i] - vx[k - 1, i])
+                dvz = bx1[ii] * (vz[k, i + 1] - vz[k, i]) + bx2[ii] * (vz[k, i + 2] - vz[k, i - 1])
+                sxz[k, i] += dt_mu * inv_h * (dvx + dvz)
+
+
+@nb.njit(parallel=True, cache=True, fastmath=False)
+def velocity_3d(vx, vy, vz, ux, uy, uz, sxx, syy, szz, sxy, sxz, syz, bdt, dt, inv_h, c1, c2,
+                G, Nz, Ny, Nx):
+    """3D v += dt/rho div(sigma); u += dt v (Graves 1996 layout).
+
+    vx[k, j, i+1/2]: D+_x sxx + D-_y sxy + D-_z sxz;  vy[k, j+1/2, i]: D-_x sxy + D+_y syy + D-_z syz;
+    vz[k+1/2, j, i]: D-_x sxz + D-_y syz + D+_z szz
+    """
+    for kk in prange(Nz):
+        k = kk + G
+        for jj in range(Ny):
+            j = jj + G
+            for ii in range(Nx - 1):
+                i = ii + G
+                d = (c1 * (sxx[k, j, i + 1] - sxx[k, j, i]) + c2 * (sxx[k, j, i + 2] - sxx[k, j, i - 1])
+                     + c1 * (sxy[k, j, i] - sxy[k, j - 1, i]) + c2 * (sxy[k, j + 1, i] - sxy[k, j - 2, i])
+                     + c1 * (sxz[k, j, i] - sxz[k - 1, j, i]) + c2 * (sxz[k + 1, j, i] - sxz[k - 2, j, i]))
+                vx[k, j, i] += bdt * inv_h * d
+                ux[k, j, i] += dt * vx[k, j, i]
+            if jj < Ny - 1:
+                for ii in range(Nx):
+                    i = ii + G
+                    d = (c1 * (sxy[k, j, i] - sxy[k, j, i - 1]) + c2 * (sxy[k, j, i + 1] - sxy[k, j, i - 2])
+                         + c1 * (syy[k, j + 1, i] - syy[k, j, i]) + c2 * (syy[k, j + 2, i] - syy[k, j - 1, i])
+                         + c1 * (syz[k, j, i] - syz[k - 1, j, i]) + c2 * (syz[k + 1, j, i] - syz[k - 2, j, i]))
+                    vy[k, j, i] += bdt * inv_h * d
+                    uy[k, j, i] += dt * vy[k, j, i]
+            if kk < Nz - 1:
+                for ii in range(Nx):
+                    i = ii + G
+                    d = (c1 * (sxz[k, j, i] - sxz[k, j, i - 1]) + c2 * (sxz[k, j, i + 1] - sxz[k, j, i - 2])
+                         + c1 * (syz[k, j, i] - syz[k, j - 1, i]) + c2 * (syz[k, j + 1, i] - syz[k, j - 2, i])
+                         + c1 * (szz[k + 1, j, i] - szz[k, j, i]) + c2 * (szz[k + 2, j, i] - szz[k - 1, j, i]))
+                    vz[k, j, i] += bdt * inv_h * d
+                    uz[k, j, i] += dt * vz[k, j, i]
+
+
+@nb.njit(parallel=True, cache=True, fastmath=False)
+def stress_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h,
+              ax1, ax2, ay1, ay2, az1, az2, bx1, bx2, by1, by2, bz1, bz2, G, Nz, Ny, Nx):
+    """3D sigma += dt C : grad v; a* coefficients at integer nodes, b* at half nodes, per axis."""
+    dt_l2m = dt_lam + 2.0 * dt_mu
+    for kk in prange(Nz):
+        k = kk + G
+        for jj in range(Ny):
+            j = jj + G
+            for ii in range(Nx):
+                i = ii + G
+                exx = ax1[ii] * (vx[k, j, i] - vx[k, j, i - 1]) + ax2[ii] * (vx[k, j, i + 1] - vx[k, j, i - 2])
+                eyy = ay1[jj] * (vy[k, j, i] - vy[k, j - 1, i]) + ay2[jj] * (vy[k, j + 1, i] - vy[k, j - 2, i])
+                ezz = az1[kk] * (vz[k, j, i] - vz[k - 1, j, i]) + az2[kk] * (vz[k + 1, j, i] - vz[k - 2, j, i])
+                tr = dt_lam * inv_h * (exx + eyy + ezz)
+                sxx[k, j, i] += tr + 2.0 * dt_mu * inv_h * exx
+                syy[k, j, i] += tr + 2.0 * dt_mu * inv_h * eyy
+                szz[k, j, i] += tr + 2.0 * dt_mu * inv_h * ezz
+                if ii < Nx - 1 and jj < Ny - 1:
+                    d = (by1[jj] * (vx[k, j + 1, i] - vx[k, j, i]) + by2[jj] * (vx[k, j + 2, i] - vx[k, j - 1, i])
+                         + bx1[ii] * (vy[k, j, i + 1] - vy[k, j, i]) + bx2[ii] * (vy[k, j, i + 2] - vy[k, j, i - 1]))
+                    sxy[k, j, i] += dt_mu * inv_h * d
+                if ii < Nx - 1 and kk < Nz - 1:
+                    d = (bz1[kk] * (vx[k + 1, j, i] - vx[k, j, i]) + bz2[kk] * (vx[k + 2, j, i] - vx[k - 1, j, i])
+                         + bx1[ii] * (vz[k, j, i + 1] - vz[k, j, i]) + bx2[ii] * (vz[k, j, i + 2] - vz[k, j, i - 1]))
+                    sxz[k, j, i] += dt_mu * inv_h * d
+                if jj < Ny - 1 and kk < Nz - 1:
+                    d = (bz1[kk] * (vy[k + 1, j, i] - vy[k, j, i]) + bz2[kk] * (vy[k + 2, j, i] - vy[k - 1, j, i])
+                         + by1[jj] * (vz[k, j + 1, i] - vz[k, j, i]) + by2[jj] * (vz[k, j + 2, i] - vz[k, j - 1, i]))
+                    syz[k, j, i] += dt_mu * inv_h * d

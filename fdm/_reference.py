@@ -1,0 +1,74 @@
+"""Plain numpy twins of `fdm._kernels`, written for obviousness (same signatures, in place)."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def _view(f, G, region, shift):
+    """f over `region` [(start, count) per axis, data indices] moved by `shift` cells per axis."""
+    return f[tuple(slice(G + s + d, G + s + n + d) for (s, n), d in zip(region, shift))]
+
+
+def _diff(f, G, region, axis, plus, c1, c2):
+    """D+ (plus) or D- of f along `axis` over `region`; c1, c2 scalars or arrays along `axis`."""
+    def at(d):
+        shift = [0] * f.ndim
+        shift[axis] = d
+        return _view(f, G, region, shift)
+    shape = [1] * f.ndim
+    shape[axis] = -1
+    c1 = np.reshape(c1, shape) if np.ndim(c1) else c1
+    c2 = np.reshape(c2, shape) if np.ndim(c2) else c2
+    if plus:
+        return c1 * (at(1) - at(0)) + c2 * (at(2) - at(-1))
+    return c1 * (at(0) - at(-1)) + c2 * (at(1) - at(-2))
+
+
+def velocity_2d(vx, vz, ux, uz, sxx, szz, sxz, bdt, dt, inv_h, c1, c2, G, Nz, Nx):
+    rx = ((0, Nz), (0, Nx - 1))
+    rz = ((0, Nz - 1), (0, Nx))
+    _view(vx, G, rx, (0, 0))[...] += bdt * inv_h * (_diff(sxx, G, rx, 1, True, c1, c2) + _diff(sxz, G, rx, 0, False, c1, c2))
+    _view(ux, G, rx, (0, 0))[...] += dt * _view(vx, G, rx, (0, 0))
+    _view(vz, G, rz, (0, 0))[...] += bdt * inv_h * (_diff(sxz, G, rz, 1, False, c1, c2) + _diff(szz, G, rz, 0, True, c1, c2))
+    _view(uz, G, rz, (0, 0))[...] += dt * _view(vz, G, rz, (0, 0))
+
+
+def stress_2d(vx, vz, sxx, szz, sxz, dt_lam, dt_mu, inv_h, ax1, ax2, az1, az2, bx1, bx2, bz1, bz2, G, Nz, Nx):
+    rn = ((0, Nz), (0, Nx))
+    rs = ((0, Nz - 1), (0, Nx - 1))
+    exx = inv_h * _diff(vx, G, rn, 1, False, ax1, ax2)
+    ezz = inv_h * _diff(vz, G, rn, 0, False, az1, az2)
+    _view(sxx, G, rn, (0, 0))[...] += (dt_lam + 2 * dt_mu) * exx + dt_lam * ezz
+    _view(szz, G, rn, (0, 0))[...] += dt_lam * exx + (dt_lam + 2 * dt_mu) * ezz
+    _view(sxz, G, rs, (0, 0))[...] += dt_mu * inv_h * (_diff(vx, G, rs, 0, True, bz1, bz2) + _diff(vz, G, rs, 1, True, bx1, bx2))
+
+
+def velocity_3d(vx, vy, vz, ux, uy, uz, sxx, syy, szz, sxy, sxz, syz, bdt, dt, inv_h, c1, c2, G, Nz, Ny, Nx):
+    Z, Y, X = 0, 1, 2
+    r = {"x": ((0, Nz), (0, Ny), (0, Nx - 1)), "y": ((0, Nz), (0, Ny - 1), (0, Nx)), "z": ((0, Nz - 1), (0, Ny), (0, Nx))}
+    d = {
+        "x": _diff(sxx, G, r["x"], X, True, c1, c2) + _diff(sxy, G, r["x"], Y, False, c1, c2) + _diff(sxz, G, r["x"], Z, False, c1, c2),
+        "y": _diff(sxy, G, r["y"], X, False, c1, c2) + _diff(syy, G, r["y"], Y, True, c1, c2) + _diff(syz, G, r["y"], Z, False, c1, c2),
+        "z": _diff(sxz, G, r["z"], X, False, c1, c2) + _diff(syz, G, r["z"], Y, False, c1, c2) + _diff(szz, G, r["z"], Z, True, c1, c2),
+    }
+    for c, v, u in (("x", vx, ux), ("y", vy, uy), ("z", vz, uz)):
+        _view(v, G, r[c], (0, 0, 0))[...] += bdt * inv_h * d[c]
+        _view(u, G, r[c], (0, 0, 0))[...] += dt * _view(v, G, r[c], (0, 0, 0))
+
+
+def stress_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h,
+              ax1, ax2, ay1, ay2, az1, az2, bx1, bx2, by1, by2, bz1, bz2, G, Nz, Ny, Nx):
+    Z, Y, X = 0, 1, 2
+    rn = ((0, Nz), (0, Ny), (0, Nx))
+    exx = inv_h * _diff(vx, G, rn, X, False, ax1, ax2)
+    eyy = inv_h * _diff(vy, G, rn, Y, False, ay1, ay2)
+    ezz = inv_h * _diff(vz, G, rn, Z, False, az1, az2)
+    tr = dt_lam * (exx + eyy + ezz)
+    for s, e in ((sxx, exx), (syy, eyy), (szz, ezz)):
+        _view(s, G, rn, (0, 0, 0))[...] += tr + 2 * dt_mu * e
+    rxy = ((0, Nz), (0, Ny - 1), (0, Nx - 1))
+    rxz = ((0, Nz - 1), (0, Ny), (0, Nx - 1))
+    ryz = ((0, Nz - 1), (0, Ny - 1), (0, Nx))
+    _view(sxy, G, rxy, (0, 0, 0))[...] += dt_mu * inv_h * (_diff(vx, G, rxy, Y, True, by1, by2) + _diff(vy, G, rxy, X, True, bx1, bx2))
+    _view(sxz, G, rxz, (0, 0, 0))[...] += dt_mu * inv_h * (_diff(vx, G, rxz, Z, True, bz1, bz2) + _diff(vz, G, rxz, X, True, bx1, bx2))
+    _view(syz, G, ryz, (0, 0, 0))[...] += dt_mu * inv_h * (_diff(vy, G, ryz, Z, True, bz1, bz2) + _diff(vz, G, ryz, Y, True, by1, by2))

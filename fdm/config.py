@@ -1,0 +1,63 @@
+"""Discretisation of the FDM solver and its stable time step."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from scene import Scene, SceneError
+
+# Staggered first-derivative weights: order 2 (Virieux 1986), order 4 (Levander 1988, eq. 3)
+STENCILS = {2: (1.0, 0.0), 4: (9.0 / 8.0, -1.0 / 24.0)}
+
+
+@dataclass(frozen=True)
+class FDMConfig:
+    """FDM discretisation.
+
+    spacing : grid spacing h [m]
+    order : spatial order, 2 or 4
+    courant : cp dt / h, used when dt is not given
+    dt : time step [s] (overrides courant)
+    dtype : "float64" or "float32"
+    check_stability : refuse a dt above `stable_dt`
+    """
+
+    spacing: float = 0.01
+    order: int = 2
+    courant: float = 0.5
+    dt: float | None = None
+    dtype: str = "float64"
+    check_stability: bool = True
+
+    def __post_init__(self):
+        if not self.spacing > 0:
+            raise SceneError("config.spacing", f"must be > 0, got {self.spacing}", "give the grid spacing in m")
+        if self.order not in STENCILS:
+            raise SceneError("config.order", f"must be 2 or 4, got {self.order}", "set order = 2 or 4")
+        if self.dtype not in ("float64", "float32"):
+            raise SceneError("config.dtype", f"got {self.dtype!r}", "use \"float64\" or \"float32\"")
+        if self.dt is not None and not self.dt > 0:
+            raise SceneError("config.dt", f"must be > 0, got {self.dt}", "give a positive time step")
+        if not self.courant > 0:
+            raise SceneError("config.courant", f"must be > 0, got {self.courant}", "give a positive Courant number")
+
+
+def stable_dt(scene: Scene, config: FDMConfig) -> float:
+    """Largest stable dt of the staggered leapfrog scheme in a uniform medium [s].
+
+    dt_max = h / (cp sqrt(d) sum_k |c_k|)  (von Neumann analysis; Virieux 1986 eq. 13 for order 2,
+    Levander 1988 eq. 7 for order 4: sum |c_k| = 7/6), d the dimension.
+    """
+    c1, c2 = STENCILS[config.order]
+    cp = scene.material.cp(scene.dim)
+    return config.spacing / (cp * math.sqrt(scene.dim) * (abs(c1) + abs(c2)))
+
+
+def time_step(scene: Scene, config: FDMConfig) -> float:
+    """The run's dt: config.dt or courant h / cp, checked against `stable_dt`."""
+    dt = config.dt if config.dt is not None else config.courant * config.spacing / scene.material.cp(scene.dim)
+    limit = stable_dt(scene, config)
+    if config.check_stability and dt > limit:
+        raise SceneError("config.dt", f"dt = {dt:.6g} s exceeds the stable limit {limit:.6g} s of the order-{config.order} "
+                         f"FDM", f"use courant <= {limit * scene.material.cp(scene.dim) / config.spacing:.4f} or a smaller dt")
+    return dt

@@ -1,0 +1,321 @@
+"""The FDM time loop: scene -> staggered grid -> kernels -> shared-schema Dataset."""
+from __future__ import annotations
+
+import math
+import time as _time
+
+import numpy as np
+
+from mpsfdm.schema import build_dataset
+from mpsfdm.timeloop import Schedule, check_finite, progress
+from scene import Scene, SceneError, to_json
+
+from . import _kernels, _reference
+from .config import STENCILS, FDMConfig, time_step
+from .grid import DISPLACEMENT, G, EdgeState, Grid, VELOCITY
+
+
+def grid_size(scene: Scene, h: float) -> dict[str, int]:
+    """Nodes per axis; every length must be a whole number of spacings."""
+    n = {}
+    for a, L in (("x", scene.geometry.Lx), ("z", scene.geometry.Lz), ("y", scene.geometry.Ly)):
+        if L is None:
+            continue
+        cells = L / h
+        if abs(cells - round(cells)) > 1e-6 * max(1.0, cells) or round(cells) < 2:
+            raise SceneError(f"geometry.L{a}", f"{L} m is not a whole number (>= 2) of spacings {h} m",
+                             "choose config.spacing that divides every length")
+        n[a] = int(round(cells)) + 1
+    return n
+
+
+def _edge_states(scene: Scene, grid: Grid, t_v: float, t_u: float) -> list[EdgeState]:
+    """Boundary modes and prescribed values at t^{n+1/2} (velocity) and t^{n+1} (displacement)."""
+    cp = scene.material.cp(scene.dim)
+    states = []
+    for name, b in scene.edges():
+        axis, side = {"left": ("x", 0), "right": ("x", 1), "bottom": ("z", 0), "top": ("z", 1),
+                      "front": ("y", 0), "back": ("y", 1)}[name]
+        tang = tuple(a for a in grid.axes if a != axis)
+        kind = b.kind
+        if kind == "driven" and b.after == "free" and t_v > b.wavelet.end_time(cp):
+            kind = "free"
+        if kind == "free":
+            states.append(EdgeState(axis, side, "traction", "traction", tang))
+        elif kind == "fixed":
+            states.append(EdgeState(axis, side, "velocity", "velocity", tang))
+        elif kind == "symmetry":
+            states.append(EdgeState(axis, side, "mirror", "mirror", tang))
+        elif kind == "driven":
+            u, _ = b.wavelet.evaluate(t_u, cp)
+            _, v = b.wavelet.evaluate(t_v, cp)
+            other = "traction" if b.others == "free" else "velocity"
+            if b.direction == "normal":
+                states.append(EdgeState(axis, side, "velocity", other, tang, vn=float(v), un=float(u)))
+            else:
+                drive_axis = "z" if axis != "z" else "x"
+                states.append(EdgeState(axis, side, other, "velocity", tang, vt=float(v), ut=float(u),
+                                        drive_axis=drive_axis))
+        else:
+            raise SceneError(f"boundaries.{name}.kind", "absorbing (CPML) edges are not implemented in fdm yet",
+                             "use free, fixed, driven or symmetry")
+    return states
+
+
+class FDMRun:
+    """State of one FDM run: grid, fields, coefficients; `step` advances one dt."""
+
+    def __init__(self, scene: Scene, config: FDMConfig, backend: str = "numba"):
+        self.scene, self.config = scene, config
+        self.dim = scene.dim
+        self.h = config.spacing
+        self.dt = time_step(scene, config)
+        mat = scene.material
+        self.lam, self.mu, self.rho = mat.lam(self.dim), mat.mu, mat.rho
+        mirror = {}
+        for name, b in scene.edges():
+            axis, side = {"left": ("x", 0), "right": ("x", 1), "bottom": ("z", 0), "top": ("z", 1),
+                          "front": ("y", 0), "back": ("y", 1)}[name]
+            mirror[(axis, side)] = b.kind == "symmetry"
+        self.grid = Grid(self.dim, grid_size(scene, self.h), self.h, config.order, mirror)
+        dtype = np.dtype(config.dtype)
+        self.F = {name: np.zeros(self.grid.shape, dtype=dtype) for name in self.grid.stagger}
+        self.kern = _kernels if backend == "numba" else _reference
+        self.c1, self.c2 = STENCILS[config.order]
+        self.n = 0
+        self._init_plane_waves()
+
+    # ---- set-up --------------------------------------------------------------------------------
+    def coords(self, name: str | None = None) -> dict[str, np.ndarray]:
+        """Node coordinates per axis; with `name`, that field's own (possibly staggered) points."""
+        out = {}
+        for a in self.grid.axes:
+            shift = 0.5 if name is not None and a in self.grid.stagger[name] else 0.0
+            out[a] = (np.arange(-G, self.grid.n[a] + G) + shift) * self.h
+        return out
+
+    def _mesh(self, name):
+        c = self.coords(name)
+        return dict(zip(self.grid.axes, np.meshgrid(*(c[a] for a in self.grid.axes), indexing="ij")))
+
+    def _init_plane_waves(self):
+        """Exact leapfrog start: u^0, sigma^0 at t = 0 and v^{-1/2} at t = -dt/2."""
+        mat = self.scene.material
+        for pw in self.scene.plane_waves:
+            c = mat.cp(self.dim) if pw.component == "x" else mat.cs()
+            f = lambda x, t: pw.amplitude * np.exp(-((x - pw.x0 - c * t) / pw.width) ** 2)
+            df = lambda x, t: -2 * (x - pw.x0 - c * t) / pw.width ** 2 * f(x, t)
+            comp = pw.component
+            self.F[DISPLACEMENT[comp]] += f(self._mesh(DISPLACEMENT[comp])["x"], 0.0)
+            self.F[VELOCITY[comp]] -= c * df(self._mesh(VELOCITY[comp])["x"], -0.5 * self.dt)
+            if comp == "x":
+                self.F["sxx"] += (self.lam + 2 * self.mu) * df(self._mesh("sxx")["x"], 0.0)
+                for a in self.grid.axes:
+                    if a != "x":
+                        self.F["s" + a + a] += self.lam * df(self._mesh("s" + a + a)["x"], 0.0)
+            else:
+                s = "s" + "".join(sorted(("x", comp), key="xyz".index))
+                self.F[s] += self.mu * df(self._mesh(s)["x"], 0.0)
+
+    def _force_terms(self):
+        """(field, flat index, scale, wavelet) for each point-force component."""
+        terms = []
+        for f in self.scene.forces:
+            comps = {"x": f.fx, "z": f.fz, "y": f.fy}
+            for a in self.grid.axes:
+                if comps[a] == 0.0:
+                    continue
+                name = VELOCITY[a]
+                pos = {"x": f.x, "z": f.z, "y": f.y}
+                idx = []
+                for b in self.grid.axes:
+                    shift = 0.5 if b in self.grid.stagger[name] else 0.0
+                    i = int(round(pos[b] / self.h - shift))
+                    i = min(max(i, 0), self.grid.n[b] - 1 - (1 if shift else 0))
+                    idx.append(i + G)
+                scale = comps[a] / (self.rho * self.h ** self.dim)
+                terms.append((name, tuple(idx), scale, f.wavelet))
+        return terms
+
+    # ---- time stepping ------------------------------------------------------------------------
+    def step(self):
+        """One leapfrog step n -> n+1: velocities to n+1/2, displacements and stresses to n+1."""
+        F, g, dt, k = self.F, self.grid, self.dt, self.kern
+        inv_h = 1.0 / self.h
+        t_v, t_u = (self.n + 0.5) * dt, (self.n + 1) * dt
+        if self.dim == 2:
+            k.velocity_2d(F["vx"], F["vz"], F["ux"], F["uz"], F["sxx"], F["szz"], F["sxz"], dt / self.rho, dt,
+                          inv_h, self.c1, self.c2, G, g.n["z"], g.n["x"])
+        else:
+            k.velocity_3d(F["vx"], F["vy"], F["vz"], F["ux"], F["uy"], F["uz"], F["sxx"], F["syy"], F["szz"],
+                          F["sxy"], F["sxz"], F["syz"], dt / self.rho, dt, inv_h, self.c1, self.c2,
+                          G, g.n["z"], g.n["y"], g.n["x"])
+        for name, idx, scale, wav in self._forces:
+            val, _ = wav.evaluate(self.n * dt, self.scene.material.cp(self.dim))
+            F[name][idx] += dt * scale * float(val)
+            F[DISPLACEMENT[name[1]]][idx] += dt * dt * scale * float(val)
+        edges = _edge_states(self.scene, g, t_v, t_u)
+        g.velocity_bc(F, edges, self.lam, self.mu, dt)
+        dl, dm = dt * self.lam, dt * self.mu
+        C = g.coeffs
+        if self.dim == 2:
+            k.stress_2d(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], dl, dm, inv_h,
+                        *C["x"]["int"], *C["z"]["int"], *C["x"]["half"], *C["z"]["half"], G, g.n["z"], g.n["x"])
+        else:
+            k.stress_3d(F["vx"], F["vy"], F["vz"], F["sxx"], F["syy"], F["szz"], F["sxy"], F["sxz"], F["syz"],
+                        dl, dm, inv_h, *C["x"]["int"], *C["y"]["int"], *C["z"]["int"],
+                        *C["x"]["half"], *C["y"]["half"], *C["z"]["half"], G, g.n["z"], g.n["y"], g.n["x"])
+        g.stress_bc(F, edges)
+        self.n += 1
+
+    def warm_up(self):
+        """Compile (or load) the kernels on the real arrays with dt = 0, which changes nothing."""
+        saved = self.dt, self.n
+        self.dt = 0.0
+        rho = self.rho
+        self.step()
+        self.dt, self.n, self.rho = saved[0], saved[1], rho
+        # a zero-dt step still applied the boundary images at t = dt/2: harmless, they are re-applied
+
+    # ---- diagnostics --------------------------------------------------------------------------
+    def energy(self, v_old: dict) -> tuple[float, float]:
+        """(kinetic, strain) energy at t^n: 1/2 rho v^{n-1/2} . v^{n+1/2} (the leapfrog invariant)
+        and W(sigma^n) with trapezoidal weights [J per unit thickness in 2D]."""
+        g, F = self.grid, self.F
+        ke = 0.0
+        for a in g.axes:
+            name = VELOCITY[a]
+            ke += 0.5 * self.rho * float(np.sum(g.quadrature_weights(name) * g.valid(v_old[name], name) * g.valid(F[name], name)))
+        return ke, self.strain_energy()
+
+    def strain_energy(self) -> float:
+        g, F, lam, mu = self.grid, self.F, self.lam, self.mu
+        if self.dim == 2:
+            sxx, szz = g.valid(F["sxx"], "sxx"), g.valid(F["szz"], "szz")
+            wn = g.quadrature_weights("sxx")
+            w = np.sum(wn * ((sxx + szz) ** 2 / (8 * (lam + mu)) + (sxx - szz) ** 2 / (8 * mu)))
+            return float(w + np.sum(g.quadrature_weights("sxz") * g.valid(F["sxz"], "sxz") ** 2) / (2 * mu))
+        E = mu * (3 * lam + 2 * mu) / (lam + mu)
+        nu = lam / (2 * (lam + mu))
+        s = {n: g.valid(F[n], n) for n in ("sxx", "syy", "szz")}
+        wn = g.quadrature_weights("sxx")
+        w = np.sum(wn * ((s["sxx"] ** 2 + s["syy"] ** 2 + s["szz"] ** 2)
+                         - 2 * nu * (s["sxx"] * s["syy"] + s["syy"] * s["szz"] + s["sxx"] * s["szz"])) / (2 * E))
+        for n in ("sxy", "sxz", "syz"):
+            w += np.sum(g.quadrature_weights(n) * g.valid(F[n], n) ** 2) / (2 * mu)
+        return float(w)
+
+    def node_field(self, name: str) -> np.ndarray:
+        return self.grid.node_values(self.F[name], name)
+
+    def receiver_operator(self, points):
+        """(flat indices, weights) so that sum(w * field.ravel()[idx], axis=1) interpolates node
+        values (multilinear in the reference coordinates) at the receivers, per displacement."""
+        g = self.grid
+        ops = {}
+        for a in g.axes:
+            name = DISPLACEMENT[a]
+            rows_i, rows_w = [], []
+            for p in points:
+                pos = dict(zip(("x", "z", "y"), p))
+                corners = [([], 1.0)]
+                for b in g.axes:
+                    s = pos[b] / self.h
+                    i0 = min(int(math.floor(s)), g.n[b] - 2)
+                    fr = s - i0
+                    corners = [(c + [(i0, 1 - fr)], w) for c, w in corners] + [(c + [(i0 + 1, fr)], w) for c, w in corners]
+                idx, wts = [], []
+                for c, _ in corners:
+                    wnode = np.prod([wc for _, wc in c])
+                    node = [i + G for i, _ in c]
+                    members = [node]
+                    if a in g.stagger[name]:
+                        ax = g.axis_index[a]
+                        other = list(node)
+                        other[ax] -= 1
+                        members = [node, other]
+                    for m in members:
+                        idx.append(np.ravel_multi_index(m, g.shape))
+                        wts.append(wnode / len(members))
+                rows_i.append(idx)
+                rows_w.append(wts)
+            ops[name] = (np.array(rows_i), np.array(rows_w))
+        return ops
+
+
+def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba", show_progress: bool = False):
+    """Run the FDM on `scene` and return the shared-schema xarray.Dataset."""
+    config = config or FDMConfig()
+    run = FDMRun(scene, config, backend)
+    run._forces = run._force_terms()
+    sched = Schedule.from_scene(scene, run.dt)
+    fields = [f for f in scene.output.fields if f in run.F]
+    points = scene.receivers.coordinates()
+    lines = _receiver_line_names(scene)
+    rec_op = run.receiver_operator(points) if points else None
+    snaps = {f: [] for f in fields}
+    snap_times, traces, trace_times, energy = [], {n: [] for n in (rec_op or {})}, [], {"time": [], "kinetic_energy": [], "strain_energy": []}
+    esteps = set(sched.energy_steps().tolist())
+    limit = 1e6 * scene.scale_displacement()
+
+    def sample(n):
+        if n in sched.snapshot_steps:
+            snap_times.append(n * run.dt)
+            for f in fields:
+                snaps[f].append(run.node_field(f))
+        if rec_op and n % sched.receiver_every == 0:
+            trace_times.append(n * run.dt)
+            for name, (idx, w) in rec_op.items():
+                traces[name].append(np.sum(w * run.F[name].ravel()[idx], axis=1))
+
+    run.warm_up()
+    run.n = 0
+    bar = progress(sched.n_steps, show_progress, "fdm")
+    t0 = _time.perf_counter()
+    sample(0)
+    guard = [run.F[DISPLACEMENT[a]] for a in run.grid.axes]
+    for n in range(sched.n_steps):
+        v_old = {VELOCITY[a]: run.F[VELOCITY[a]].copy() for a in run.grid.axes} if n in esteps else None
+        run.step()
+        if v_old is not None:
+            ke, se = run.energy(v_old)
+            energy["time"].append(n * run.dt)
+            energy["kinetic_energy"].append(ke)
+            energy["strain_energy"].append(se)
+        sample(run.n)
+        if run.n % 50 == 0 or run.n == sched.n_steps:
+            check_finite("fdm", guard, run.n, run.dt, limit)
+        if bar is not None:
+            bar.update(1)
+    wall = _time.perf_counter() - t0
+    if bar is not None:
+        bar.close()
+    grid_coords = {a: np.arange(run.grid.n[a]) * run.h for a in run.grid.axes}
+    receivers = None
+    if rec_op:
+        rc = np.array(points)
+        coords = {"receiver_x": rc[:, 0], "receiver_z": rc[:, 1]}
+        if scene.dim == 3:
+            coords["receiver_y"] = rc[:, 2]
+        receivers = {"coords": coords, "line": lines, "time": trace_times,
+                     "traces": {k: np.array(v).T for k, v in traces.items()}}
+    import json
+    from dataclasses import asdict
+    return build_dataset(
+        "fdm", to_json(scene), json.dumps(asdict(config), sort_keys=True), grid_coords, np.array(snap_times),
+        {f: np.array(v) for f, v in snaps.items()}, receivers, energy if energy["time"] else None,
+        {"n_steps": sched.n_steps, "dt": run.dt, "wall_time_s": wall, "spacing": run.h, "order": config.order,
+         "stable_dt": _stable(scene, config), "backend": backend, "dtype": config.dtype,
+         "grid_points": int(np.prod([run.grid.n[a] for a in run.grid.axes]))})
+
+
+def _stable(scene, config):
+    from .config import stable_dt
+    return stable_dt(scene, config)
+
+
+def _receiver_line_names(scene: Scene) -> list[str]:
+    names = ["" for _ in scene.receivers.points]
+    for ln in scene.receivers.lines:
+        names += [ln.name] * ln.n
+    return names

@@ -1,0 +1,35 @@
+"""The problem definition shared by both solvers: material, geometry, boundaries, sources, outputs."""
+from .errors import SceneError
+from .loading import apply_overrides, build, parse_value, read_toml, to_dict, to_json
+from .material import Material
+from .presets import PRESETS, get_preset, paper_times
+from .scene import (BOUNDARY_KINDS, EDGES, Boundaries, Boundary, Geometry, Line, Output, PlaneWave,
+                    PointForce, Receivers, Scene, Wavelet)
+from .wavelets import WAVELETS
+
+
+def scene_from_dict(data: dict) -> Scene:
+    return build(Scene, data)
+
+
+def scene_from_json(text: str) -> Scene:
+    import json
+    return build(Scene, json.loads(text))
+
+
+def load_scene(source: str, overrides: dict | None = None) -> Scene:
+    """A preset name or a TOML path, with dotted overrides ("material.nu": 0.25) applied."""
+    from pathlib import Path
+    if source in PRESETS:
+        data = to_dict(PRESETS[source].build())
+    elif source.endswith(".toml") or Path(source).exists():
+        data = read_toml(source)
+    else:
+        get_preset(source)  # raises the one-line error naming the presets
+    return scene_from_dict(apply_overrides(data, overrides or {}))
+
+
+__all__ = ["SceneError", "Material", "Geometry", "Boundary", "Boundaries", "Wavelet", "PointForce",
+           "PlaneWave", "Line", "Receivers", "Output", "Scene", "PRESETS", "get_preset", "load_scene",
+           "scene_from_dict", "scene_from_json", "to_dict", "to_json", "build", "parse_value",
+           "paper_times", "EDGES", "BOUNDARY_KINDS", "WAVELETS", "apply_overrides", "read_toml"]

@@ -1,0 +1,152 @@
+"""Registry of named scenes, each with the discretisation its source used."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+from .errors import SceneError
+from .material import Material
+from .scene import (Boundaries, Boundary, Geometry, Line, Output, PlaneWave, PointForce, Receivers,
+                    Scene, Wavelet)
+
+
+@dataclass(frozen=True)
+class Preset:
+    name: str
+    build: Callable[[], Scene]
+    config: dict          # suggested discretisation for either solver (spacing, courant)
+    summary: str
+
+
+PRESETS: dict[str, Preset] = {}
+
+
+def preset(name: str, summary: str, **config):
+    def deco(fn):
+        PRESETS[name] = Preset(name, fn, config, summary)
+        return fn
+    return deco
+
+
+def get_preset(name: str) -> Preset:
+    if name not in PRESETS:
+        raise SceneError("SCENE", f"no preset or file named {name!r}", f"use one of {sorted(PRESETS)} or a .toml path")
+    return PRESETS[name]
+
+
+PAPER_MATERIAL = Material(rho=1000.0, E=1000.0, nu=0.3, plane="strain")
+PAPER_STEPS = (10, 30, 50, 70, 90, 110, 130, 150, 170, 270)
+
+
+def paper_times(spacing: float = 0.01, courant: float = 0.5):
+    """The paper's snapshot times: steps 10, 30, ..., 170 and 270 of dt = 0.5 l0/cp (l0 = 0.01 m)."""
+    dt = courant * spacing / PAPER_MATERIAL.cp(2)
+    return tuple(round(k * dt, 10) for k in PAPER_STEPS)
+
+
+def plate_receivers(Lx: float, Lz: float, h: float) -> Receivers:
+    """Lines along the free surface, one row in, the mid-line, and across the plate at x = 0.5 Lx."""
+    n_along = int(round(Lx / h)) + 1
+    n_across = int(round(Lz / h)) + 1
+    return Receivers(lines=(
+        Line((0.0, Lz), (Lx, Lz), n_along, "top"),
+        Line((0.0, Lz - h), (Lx, Lz - h), n_along, "top_1"),
+        Line((0.0, 0.5 * Lz), (Lx, 0.5 * Lz), n_along, "middle"),
+        Line((0.5 * Lx, 0.0), (0.5 * Lx, Lz), n_across, "across"),
+    ))
+
+
+@preset("uenishi2009", "the paper's 0.19 m x 1 m plate driven by one 0.64 m sine from the left edge",
+        spacing=0.01, courant=0.5)
+def uenishi2009() -> Scene:
+    """Uenishi (2009) sec. 3. Choices the paper leaves open (each a scene option):
+
+    - the driven edge prescribes ux = A sin(2 pi t/T), T = 0.64 m / cp, for one period, and then
+      holds ux = 0 (boundaries.left.after = "hold"; "free" releases it);
+    - its tangential motion is free (boundaries.left.others = "free"; "fixed" clamps uz);
+    - the edge lies on the first column of points x = 0 (20 x 101 points; the 20 x 100 MPS
+      particles of the paper are the 100 columns the drive does not prescribe).
+    """
+    return Scene(
+        name="uenishi2009",
+        material=PAPER_MATERIAL,
+        geometry=Geometry(Lx=1.0, Lz=0.19),
+        duration=paper_times()[-1],
+        boundaries=Boundaries(
+            left=Boundary("driven", Wavelet("sine", amplitude=1e-4, wavelength=0.64)),
+            right=Boundary("free"), bottom=Boundary("free"), top=Boundary("free")),
+        receivers=plate_receivers(1.0, 0.19, 0.01),
+        output=Output(snapshot_times=paper_times(), energy=True),
+    )
+
+
+@preset("uenishi2009_smooth", "the paper's plate with a smooth (sin^4-windowed) drive, for order tests",
+        spacing=0.01, courant=0.5)
+def uenishi2009_smooth() -> Scene:
+    s = uenishi2009()
+    from dataclasses import replace
+    left = Boundary("driven", Wavelet("sine_hann4", amplitude=1e-4, wavelength=0.64))
+    return replace(s, name="uenishi2009_smooth", boundaries=replace(s.boundaries, left=left))
+
+
+@preset("plane_wave", "a Gaussian P pulse between mirror walls: exact solution u = f(x - cp t)",
+        spacing=0.01, courant=0.5)
+def plane_wave() -> Scene:
+    """A 1D problem in a 2D strip: symmetry planes top and bottom keep the wave plane, so
+    ux(x, t) = A exp(-((x - x0 - cp t)/w)^2) holds exactly until the pulse reaches x = Lx."""
+    mat = PAPER_MATERIAL
+    Lx = 2.0
+    return Scene(
+        name="plane_wave", material=mat, geometry=Geometry(Lx=Lx, Lz=0.1),
+        duration=0.8 / mat.cp(2),
+        boundaries=Boundaries(left=Boundary("fixed"), right=Boundary("fixed"),
+                              bottom=Boundary("symmetry"), top=Boundary("symmetry")),
+        plane_waves=(PlaneWave(x0=0.5, width=0.1, amplitude=1e-4, component="x"),),
+        output=Output(snapshot_times=(0.8 / mat.cp(2),)),
+    )
+
+
+@preset("closed_plate", "the paper's plate with all edges free after the drive: energy must stay",
+        spacing=0.01, courant=0.5)
+def closed_plate() -> Scene:
+    from dataclasses import replace
+    s = uenishi2009_smooth()
+    left = replace(s.boundaries.left, after="free")
+    return replace(s, name="closed_plate", duration=20.0, boundaries=replace(s.boundaries, left=left),
+                   receivers=Receivers(), output=Output(energy=True, energy_interval=0.05))
+
+
+@preset("uenishi2009_3d", "the paper's plate as a 3D slab 0.19 m x 0.19 m x 1 m, driven on x = 0",
+        spacing=0.01, courant=0.5)
+def uenishi2009_3d() -> Scene:
+    s = uenishi2009()
+    from dataclasses import replace
+    b = s.boundaries
+    return replace(s, name="uenishi2009_3d", geometry=Geometry(Lx=1.0, Lz=0.19, Ly=0.19),
+                   boundaries=replace(b, front=Boundary("free"), back=Boundary("free")),
+                   receivers=Receivers(lines=(Line((0.0, 0.19, 0.095), (1.0, 0.19, 0.095), 101, "top"),)),
+                   output=Output(snapshot_times=s.output.snapshot_times[:3]))
+
+
+@preset("plane_wave_3d", "the plane P pulse in a 3D bar between mirror walls", spacing=0.01, courant=0.5)
+def plane_wave_3d() -> Scene:
+    from dataclasses import replace
+    s = plane_wave()
+    b = s.boundaries
+    return replace(s, name="plane_wave_3d", geometry=Geometry(Lx=2.0, Lz=0.1, Ly=0.1),
+                   boundaries=replace(b, front=Boundary("symmetry"), back=Boundary("symmetry")))
+
+
+@preset("lamb", "vertical line force on the free surface of a half-space (Lamb 1904), absorbing elsewhere",
+        spacing=0.01, courant=0.5)
+def lamb() -> Scene:
+    mat = PAPER_MATERIAL
+    Lx, Lz = 2.0, 1.0
+    f0_period = 0.2
+    return Scene(
+        name="lamb", material=mat, geometry=Geometry(Lx=Lx, Lz=Lz), duration=1.2,
+        boundaries=Boundaries(left=Boundary("absorbing"), right=Boundary("absorbing"),
+                              bottom=Boundary("absorbing"), top=Boundary("free")),
+        forces=(PointForce(x=1.0, z=Lz, wavelet=Wavelet("ricker", amplitude=1.0, period=f0_period), fz=-1.0),),
+        receivers=Receivers(points=((1.3, Lz), (1.5, Lz), (1.7, Lz))),
+    )
