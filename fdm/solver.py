@@ -178,15 +178,15 @@ class FDMRun:
         # a zero-dt step still applied the boundary images at t = dt/2: harmless, they are re-applied
 
     # ---- diagnostics --------------------------------------------------------------------------
-    def energy(self, v_old: dict) -> tuple[float, float]:
-        """(kinetic, strain) energy at t^n: 1/2 rho v^{n-1/2} . v^{n+1/2} (the leapfrog invariant)
-        and W(sigma^n) with trapezoidal weights [J per unit thickness in 2D]."""
+    def kinetic_energy(self, v_old: dict) -> float:
+        """1/2 rho v^{n-1/2} . v^{n+1/2} with trapezoidal weights: with W(sigma^n) the energy that
+        the leapfrog scheme conserves [J, per unit thickness in 2D]."""
         g, F = self.grid, self.F
         ke = 0.0
         for a in g.axes:
             name = VELOCITY[a]
             ke += 0.5 * self.rho * float(np.sum(g.quadrature_weights(name) * g.valid(v_old[name], name) * g.valid(F[name], name)))
-        return ke, self.strain_energy()
+        return ke
 
     def strain_energy(self) -> float:
         g, F, lam, mu = self.grid, self.F, self.lam, self.mu
@@ -275,10 +275,14 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
     sample(0)
     guard = [run.F[DISPLACEMENT[a]] for a in run.grid.axes]
     for n in range(sched.n_steps):
-        v_old = {VELOCITY[a]: run.F[VELOCITY[a]].copy() for a in run.grid.axes} if n in esteps else None
+        if n in esteps:  # strain energy of sigma^n, kinetic of v^{n-1/2} . v^{n+1/2}
+            se = run.strain_energy()
+            v_old = {VELOCITY[a]: run.F[VELOCITY[a]].copy() for a in run.grid.axes}
+        else:
+            v_old = None
         run.step()
         if v_old is not None:
-            ke, se = run.energy(v_old)
+            ke = run.kinetic_energy(v_old)
             energy["time"].append(n * run.dt)
             energy["kinetic_energy"].append(ke)
             energy["strain_energy"].append(se)
@@ -303,7 +307,7 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
     from dataclasses import asdict
     return build_dataset(
         "fdm", to_json(scene), json.dumps(asdict(config), sort_keys=True), grid_coords, np.array(snap_times),
-        {f: np.array(v) for f, v in snaps.items()}, receivers, energy if energy["time"] else None,
+        {f: np.array(v) for f, v in snaps.items() if v}, receivers, energy if energy["time"] else None,
         {"n_steps": sched.n_steps, "dt": run.dt, "wall_time_s": wall, "spacing": run.h, "order": config.order,
          "stable_dt": _stable(scene, config), "backend": backend, "dtype": config.dtype,
          "grid_points": int(np.prod([run.grid.n[a] for a in run.grid.axes]))})

@@ -1,0 +1,150 @@
+"""FDM verification against exact solutions, conservation laws and the von Neumann limit."""
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from fdm import FDMConfig, FDMRun, solve, stable_dt
+from fdm import _kernels, _reference
+from scene import Boundaries, Boundary, Output, PlaneWave, Receivers, load_scene
+
+
+def _plane_wave_error(scene, h, order, courant):
+    ds = solve(scene, FDMConfig(spacing=h, order=order, courant=courant))
+    pw = scene.plane_waves[0]
+    c = scene.material.cp(scene.dim) if pw.component == "x" else scene.material.cs()
+    t = float(ds.time[-1])
+    exact = pw.amplitude * np.exp(-((ds.x.values - pw.x0 - c * t) / pw.width) ** 2)
+    var = "ux" if pw.component == "x" else "uz"
+    field = ds[var].isel(time=-1).values
+    return float(np.abs(field - exact).max() / pw.amplitude), ds
+
+
+@pytest.mark.parametrize("order,expected", [(2, 2.0), (4, 4.0)])
+def test_plane_wave_converges_at_design_order(order, expected):
+    """Exact 1D solution u = f(x - cp t) between mirror walls: the max-norm error falls with the
+    design order. For order 4 the Courant number shrinks with h so the O(dt^2) time error falls as
+    h^4 too. Slope tolerance 0.15 (the fitted slopes are 1.98 and 4.01 on these grids; a first-order
+    defect anywhere would give <= 1.5), plus a ceiling on the finest error."""
+    scene = load_scene("plane_wave")
+    hs = [0.02, 0.01, 0.005] if order == 2 else [0.02, 0.01, 0.005]
+    errs = [_plane_wave_error(scene, h, order, 0.5 if order == 2 else 0.4 * h / 0.02)[0] for h in hs]
+    slope = np.polyfit(np.log(hs), np.log(errs), 1)[0]
+    assert abs(slope - expected) < 0.15, (slope, errs)
+    assert errs[-1] < (3e-3 if order == 2 else 5e-5)
+
+
+@pytest.mark.parametrize("component,plane", [("x", "strain"), ("x", "stress")])
+def test_wave_speeds_match_theory(component, plane):
+    """P speed sqrt((lam+2mu)/rho) in plane strain and sqrt(E/(rho (1-nu^2))) in plane stress: the
+    best-fit shift of the numerical pulse (order 4, 50 points per pulse
+    width) gives the speed within 0.05 % (the dispersion error at this resolution is ~1e-5)."""
+    from scipy.optimize import minimize_scalar
+    s = load_scene("plane_wave")
+    s = replace(s, material=replace(s.material, plane=plane),
+                plane_waves=(PlaneWave(x0=0.5, width=0.1, component=component),))
+    _, ds = _plane_wave_error(s, 0.005, 4, 0.25)
+    pw = s.plane_waves[0]
+    t = float(ds.time[-1])
+    field = ds["ux" if component == "x" else "uz"].isel(time=-1, z=0).values
+    x = ds.x.values
+
+    def misfit(c):
+        return np.sum((field - pw.amplitude * np.exp(-((x - pw.x0 - c * t) / pw.width) ** 2)) ** 2)
+
+    m = s.material
+    theory = {"x": m.cp(2), "z": m.cs()}[component]
+    if component == "x" and plane == "stress":
+        assert theory == pytest.approx(np.sqrt(m.E / (m.rho * (1 - m.nu ** 2))), rel=1e-12)
+    fit = minimize_scalar(misfit, bounds=(0.5 * theory, 1.5 * theory), method="bounded",
+                          options={"xatol": 1e-9}).x
+    assert fit == pytest.approx(theory, rel=5e-4)
+
+
+def test_energy_is_conserved_in_a_closed_free_plate():
+    """After the smooth drive stops and the edge is released, the plate is closed and all-free:
+    the leapfrog invariant 1/2 rho v^{n-1/2}.v^{n+1/2} + W(sigma^n) of the order-2 scheme stays
+    constant to round-off (measured 1e-15 relative) through free edges and corners; order 4, whose
+    boundary band breaks summation by parts, stays within 1 % (measured 0.4 %)."""
+    base = load_scene("closed_plate")
+    scene = replace(base, duration=8.0)
+    T = base.boundaries.left.wavelet.resolved_period(base.material.cp(2))
+    for order, tol in ((2, 1e-11), (4, 1e-2)):
+        ds = solve(scene, FDMConfig(spacing=0.01, order=order))
+        E = (ds.kinetic_energy + ds.strain_energy).where(ds.energy_time > T + 0.02, drop=True).values
+        assert E.size > 50 and E[0] > 0
+        assert (E.max() - E.min()) / E.mean() < tol, order
+
+
+def _growth(scene, order, factor, steps=600):
+    cfg = FDMConfig(spacing=0.01, order=order, check_stability=False)
+    cfg = replace(cfg, dt=factor * stable_dt(scene, cfg))
+    run = FDMRun(scene, cfg)
+    run._forces = []
+    rng = np.random.default_rng(1)
+    for name in ("vx", "vz"):
+        run.F[name][:] = rng.standard_normal(run.F[name].shape)
+    for _ in range(50):
+        run.step()
+    a = max(np.abs(run.F[k]).max() for k in ("vx", "vz"))
+    for _ in range(steps):
+        run.step()
+    return max(np.abs(run.F[k]).max() for k in ("vx", "vz")) / a
+
+
+@pytest.mark.parametrize("order", [2, 4])
+def test_stability_limit(order):
+    """Random velocities in the free-edged paper plate: at 0.99 of the documented dt (h/(cp sqrt(2)
+    sum|c|)) the amplitude stays bounded (ratio < 2), at 1.01 the checkerboard mode grows (> 1e6
+    in 600 steps; a 1 % overshoot gives growth ~e^{0.3} per step)."""
+    s = load_scene("uenishi2009")
+    s = replace(s, boundaries=replace(s.boundaries, left=Boundary("free")), receivers=Receivers(), output=Output())
+    assert _growth(s, order, 0.99) < 2.0
+    assert _growth(s, order, 1.01) > 1e6
+
+
+def test_unstable_dt_is_refused():
+    """The solver refuses a dt above the limit unless told otherwise."""
+    from scene import SceneError
+    with pytest.raises(SceneError, match="config.dt"):
+        solve(load_scene("uenishi2009"), FDMConfig(courant=0.75))
+
+
+@pytest.mark.parametrize("dim,order", [(2, 2), (2, 4), (3, 2), (3, 4)])
+def test_numba_kernels_match_numpy_twin(dim, order):
+    """One step of the numba kernels equals the numpy twin to round-off on random fields
+    (relative 1e-12), boundaries and bands included."""
+    s = load_scene("uenishi2009" if dim == 2 else "uenishi2009_3d")
+    if dim == 3:
+        s = replace(s, geometry=replace(s.geometry, Lx=0.12, Ly=0.06, Lz=0.08), receivers=Receivers(), output=Output())
+    runs = [FDMRun(s, FDMConfig(spacing=0.01 if dim == 2 else 0.02, order=order, courant=0.3), backend=b) for b in ("numba", "numpy")]
+    rng = np.random.default_rng(2)
+    for name in runs[0].F:
+        a = rng.standard_normal(runs[0].F[name].shape)
+        for r in runs:
+            r.F[name][:] = a
+            r._forces = []
+    for _ in range(3):
+        for r in runs:
+            r.step()
+    for name in runs[0].F:
+        np.testing.assert_allclose(runs[0].F[name], runs[1].F[name], rtol=1e-12, atol=1e-12)
+
+
+def test_3d_plane_wave_matches_exact_solution():
+    """The 3D solver carries the exact plane P pulse between four mirror faces: order-2 max error
+    at h = 0.02 m within 1.5x the 2D error (the solution is 1D, so both must agree)."""
+    s3 = load_scene("plane_wave_3d")
+    s3 = replace(s3, geometry=replace(s3.geometry, Ly=0.04, Lz=0.04))
+    e3, ds = _plane_wave_error(s3, 0.02, 2, 0.5)
+    e2, _ = _plane_wave_error(replace(load_scene("plane_wave"), geometry=replace(load_scene("plane_wave").geometry, Lz=0.04)), 0.02, 2, 0.5 * np.sqrt(1.0))
+    assert ds.ux.dims == ("time", "z", "y", "x")
+    assert e3 < 1.5 * e2 + 1e-12 and e3 < 0.06
+
+
+def test_driven_edge_reproduces_the_prescribed_displacement():
+    """The driven edge's node displacement equals the wavelet value exactly (odd images about it)."""
+    s = load_scene("uenishi2009")
+    ds = solve(s, FDMConfig())
+    g, _ = s.boundaries.left.wavelet.evaluate(ds.time.values, s.material.cp(2))
+    np.testing.assert_allclose(ds.ux.isel(x=0).values, np.repeat(g[:, None], ds.sizes["z"], 1), atol=1e-15)
