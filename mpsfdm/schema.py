@@ -20,7 +20,7 @@ VARIABLES = {
     "vx": ("m s-1", "velocity along x"),
     "vy": ("m s-1", "velocity along y"),
     "vz": ("m s-1", "velocity along z"),
-    "rotation": ("rad", "particle rotation angle about y (MPS)"),
+    "rotation": ("rad", "particle rotation angle in the x-z plane, positive from x towards z (MPS)"),
     "trace_ux": ("m", "receiver displacement along x"),
     "trace_uy": ("m", "receiver displacement along y"),
     "trace_uz": ("m", "receiver displacement along z"),

@@ -1,0 +1,91 @@
+"""All-pairs numpy twins of `mps._kernels` (no neighbour list: every pair closer than re counts).
+
+Same signatures as the kernels, except that the bond arrays are replaced by the reference
+positions x0 and the radius re, from which each twin forms its own dense pair matrices.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def _pairs(x0, re):
+    r0 = x0[None, :, :] - x0[:, None, :]          # r0[i, j] = x0_j - x0_i
+    d = np.linalg.norm(r0, axis=-1)
+    inside = (d > 0) & (d < re * (1 - 1e-12))
+    w = np.where(inside, re / np.where(inside, d, 1.0) - 1.0, 0.0)
+    return r0, np.where(inside, d, 1.0), w
+
+
+def _rot2(th):
+    c, s = np.cos(th), np.sin(th)
+    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+
+
+def relative_2d(pos, theta, x0, re):
+    r0, d, w = _pairs(x0, re)
+    r = pos[None, :, :] - pos[:, None, :]
+    R = _rot2(0.5 * (theta[:, None] + theta[None, :]))
+    u = r - np.einsum("ijab,ijb->ija", R, r0)
+    return u, r, d, w
+
+
+def pressure_2d(pos, theta, x0, re, coef_p):
+    u, r, d, w = relative_2d(pos, theta, x0, re)
+    rl = np.linalg.norm(r, axis=-1) + np.eye(len(pos))
+    eps = np.sum(u * r, -1) / (rl * d)
+    return coef_p * np.sum(eps * w, axis=1)
+
+
+def force_2d(pos, theta, p, x0, re, coef_a, coef_r, two_mu, literal_pj):
+    u, r, d, w = relative_2d(pos, theta, x0, re)
+    rl = np.linalg.norm(r, axis=-1) + np.eye(len(pos))
+    pij = np.broadcast_to(p[None, :], w.shape) if literal_pj else 0.5 * (p[:, None] + p[None, :])
+    wr2 = w / d ** 2
+    acc = coef_a[:, None] * (np.sum(two_mu * u * wr2[..., None], 1) - np.sum((pij * w / (d * rl))[..., None] * r, 1))
+    cross = u[..., 0] * r[..., 1] - u[..., 1] * r[..., 0]
+    alpha = -coef_r * np.sum(cross * wr2, 1)
+    return acc, alpha
+
+
+def rotation_matrices(quat):
+    qx, qy, qz, s = quat.T
+    return np.stack([1 - 2 * qy ** 2 - 2 * qz ** 2, 2 * qx * qy - 2 * s * qz, 2 * qx * qz + 2 * s * qy,
+                     2 * qx * qy + 2 * s * qz, 1 - 2 * qx ** 2 - 2 * qz ** 2, 2 * qy * qz - 2 * s * qx,
+                     2 * qx * qz - 2 * s * qy, 2 * qy * qz + 2 * s * qx, 1 - 2 * qx ** 2 - 2 * qy ** 2], 1)
+
+
+def relative_3d(pos, quat, x0, re):
+    r0, d, w = _pairs(x0, re)
+    R = rotation_matrices(quat).reshape(-1, 3, 3)
+    r = pos[None, :, :] - pos[:, None, :]
+    Ri = np.einsum("iab,ijb->ija", R, r0)
+    Rj = np.einsum("jab,ijb->ija", R, r0)
+    return r - 0.5 * (Ri + Rj), r, d, w
+
+
+def pressure_3d(pos, quat, x0, re, coef_p):
+    u, r, d, w = relative_3d(pos, quat, x0, re)
+    rl = np.linalg.norm(r, axis=-1) + np.eye(len(pos))
+    return coef_p * np.sum(np.sum(u * r, -1) / (rl * d) * w, 1)
+
+
+def force_3d(pos, quat, p, x0, re, coef_a, coef_r, two_mu, literal_pj):
+    u, r, d, w = relative_3d(pos, quat, x0, re)
+    rl = np.linalg.norm(r, axis=-1) + np.eye(len(pos))
+    pij = np.broadcast_to(p[None, :], w.shape) if literal_pj else 0.5 * (p[:, None] + p[None, :])
+    wr2 = w / d ** 2
+    acc = coef_a[:, None] * (np.sum(two_mu * u * wr2[..., None], 1) - np.sum((pij * w / (d * rl))[..., None] * r, 1))
+    alpha = -coef_r[:, None] * np.sum(np.cross(u, r) * wr2[..., None], 1)
+    return acc, alpha
+
+
+def quaternion_step(quat, omega, dt):
+    """q <- q' q (eq. 21), q' the rotation by |omega| dt about omega (eq. 20), renormalised."""
+    wn = np.linalg.norm(omega, axis=1)
+    half = 0.5 * wn * dt
+    sh = np.where(wn > 0, np.sin(half) / np.where(wn > 0, wn, 1.0), 0.0)
+    p = np.concatenate([omega * sh[:, None], np.cos(half)[:, None]], 1)
+    pv, ps = p[:, :3], p[:, 3:]
+    qv, qs = quat[:, :3], quat[:, 3:]
+    out = np.concatenate([ps * qv + qs * pv + np.cross(pv, qv), ps * qs - np.sum(pv * qv, 1, keepdims=True)], 1)
+    return out / np.linalg.norm(out, axis=1, keepdims=True)

@@ -1,0 +1,49 @@
+"""Discretisation and model switches of the MPS solver."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from scene import SceneError
+
+PRESSURE_FORMS = ("pij", "pj")   # eq. 13 with p_ij = (p_i + p_j)/2 (default) or the printed p_j
+N0_FORMS = ("global", "local")   # n0 of an interior particle (eq. 11) or each particle's own n0_i
+
+
+@dataclass(frozen=True)
+class MPSConfig:
+    """MPS discretisation.
+
+    spacing : particle spacing l0 [m]
+    re : influence radius in units of l0 (the paper: 2.1)
+    courant : cp dt / l0, used when dt is not given (the paper: 0.5)
+    dt : time step [s] (overrides courant)
+    pressure : "pij" (Navier limit, the default) or "pj" (eq. 13 as printed)
+    n0 : "global" or "local" (each particle's own n0_i in eqs. 10 and 13)
+    dtype : "float64" or "float32"
+    check_stability : refuse a dt above `stable_dt`
+    """
+
+    spacing: float = 0.01
+    re: float = 2.1
+    courant: float = 0.5
+    dt: float | None = None
+    pressure: str = "pij"
+    n0: str = "global"
+    dtype: str = "float64"
+    check_stability: bool = True
+
+    def __post_init__(self):
+        if not self.spacing > 0:
+            raise SceneError("config.spacing", f"must be > 0, got {self.spacing}", "give the particle spacing in m")
+        if not 1.0 < self.re < 6.0:
+            raise SceneError("config.re", f"must lie in (1, 6) spacings, got {self.re}", "the paper uses re = 2.1")
+        if self.pressure not in PRESSURE_FORMS:
+            raise SceneError("config.pressure", f"got {self.pressure!r}", f"use one of {PRESSURE_FORMS}")
+        if self.n0 not in N0_FORMS:
+            raise SceneError("config.n0", f"got {self.n0!r}", f"use one of {N0_FORMS}")
+        if self.dtype not in ("float64", "float32"):
+            raise SceneError("config.dtype", f"got {self.dtype!r}", "use \"float64\" or \"float32\"")
+        if self.dt is not None and not self.dt > 0:
+            raise SceneError("config.dt", f"must be > 0, got {self.dt}", "give a positive time step")
+        if not self.courant > 0:
+            raise SceneError("config.courant", f"must be > 0, got {self.courant}", "give a positive Courant number")

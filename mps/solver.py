@@ -1,0 +1,298 @@
+"""The MPS time loop: scene -> particles and bonds -> kernels -> shared-schema Dataset."""
+from __future__ import annotations
+
+import json
+import math
+import time as _time
+from dataclasses import asdict
+from functools import lru_cache
+
+import numpy as np
+
+from mpsfdm.lattice import lattice_interpolator, node_counts, receiver_line_names
+from mpsfdm.schema import build_dataset
+from mpsfdm.timeloop import Schedule, check_finite, progress
+from scene import EDGES, Scene, SceneError, to_json
+
+from . import _kernels
+from .bonds import build_bonds, interior_n0, lattice
+from .config import MPSConfig
+from .dispersion import max_frequency
+
+AXES = {2: ("z", "x"), 3: ("z", "y", "x")}
+
+
+@lru_cache(maxsize=64)
+def _omega_max(dim, re, l0, rho, lam, mu, literal_pj):
+    return max_frequency(dim, re, l0, rho, lam, mu, literal_pj)
+
+
+def stable_dt(scene: Scene, config: MPSConfig) -> float:
+    """Largest stable dt of symplectic Euler for the MPS lattice: 2 / omega_max, omega_max the
+    highest frequency of the linearised equations over the Brillouin zone (`mps.dispersion`).
+    With re = 2.1 it is the rotational (optical) mode at k = 0, omega^2 = 24 mu/(rho l0^2) in 2D
+    and 3D, so dt_max = 0.408 l0/cs (0.764 l0/cp at nu = 0.3), tighter than any P-wave bound."""
+    m = scene.material
+    return 2.0 / _omega_max(scene.dim, config.re, config.spacing, m.rho, m.lam(scene.dim), m.mu,
+                            config.pressure == "pj")
+
+
+def time_step(scene: Scene, config: MPSConfig) -> float:
+    cp = scene.material.cp(scene.dim)
+    dt = config.dt if config.dt is not None else config.courant * config.spacing / cp
+    limit = stable_dt(scene, config)
+    if config.check_stability and dt > limit:
+        raise SceneError("config.dt", f"dt = {dt:.6g} s exceeds the MPS stable limit {limit:.6g} s (rotational mode)",
+                         f"use courant <= {limit * cp / config.spacing:.4f} or a smaller dt")
+    return dt
+
+
+class MPSRun:
+    """Particles, bonds, state and per-particle coefficients of one MPS run."""
+
+    def __init__(self, scene: Scene, config: MPSConfig):
+        self.scene, self.config, self.dim = scene, config, scene.dim
+        for name, b in scene.edges():
+            if b.kind in ("absorbing", "symmetry"):
+                raise SceneError(f"boundaries.{name}.kind", f"{b.kind} edges are not available in the MPS solver",
+                                 "use free, fixed or driven edges for MPS runs")
+        self.l0 = config.spacing
+        self.axes = AXES[self.dim]
+        self.n = node_counts(scene, self.l0)
+        self.dt = time_step(scene, config)
+        dtype = np.dtype(config.dtype)
+        self.x0 = lattice(self.n, self.l0, self.axes)
+        self.bonds = build_bonds(self.x0, config.re * self.l0)
+        b = self.bonds
+        self.r0, self.dist, self.w = b.r0.astype(dtype), b.dist.astype(dtype), b.w.astype(dtype)
+        mat = scene.material
+        self.lam, self.mu, self.rho = mat.lam(self.dim), mat.mu, mat.rho
+        self.mass = self.rho * self.l0 ** self.dim
+        self.inertia = self.mass * self.l0 ** 2 / 6.0
+        n0_global = interior_n0(self.dim, config.re)
+        n0_own = np.add.reduceat(b.w, b.indptr[:-1]) if b.n_bonds else np.zeros(len(self.x0))
+        self.n0 = np.full(len(self.x0), n0_global) if config.n0 == "global" else n0_own
+        self.coef_p = (-self.lam * self.dim / self.n0).astype(dtype)
+        self.coef_a = (2 * self.dim / (self.rho * self.n0)).astype(dtype)
+        self.coef_r = (self.coef_a * self.mu * self.mass / self.inertia).astype(dtype)
+        N = len(self.x0)
+        self.pos = self.x0.astype(dtype).copy()
+        self.vel = np.zeros((N, self.dim), dtype)
+        self.acc = np.zeros((N, self.dim), dtype)
+        self.p = np.zeros(N, dtype)
+        if self.dim == 2:
+            self.theta = np.zeros(N, dtype)
+            self.omega = np.zeros(N, dtype)
+            self.alpha = np.zeros(N, dtype)
+        else:
+            self.quat = np.zeros((N, 4), dtype)
+            self.quat[:, 3] = 1.0
+            self.omega = np.zeros((N, 3), dtype)
+            self.alpha = np.zeros((N, 3), dtype)
+            self.R = np.zeros((N, 9), dtype)
+        self.constraints = self._constraints()
+        self.forces = self._forces()
+        self.step_index = 0
+        self._init_plane_waves()
+
+    # ---- set-up ------------------------------------------------------------------------------
+    def column(self, axis: str) -> int:
+        return ("x", "z").index(axis) if self.dim == 2 else ("x", "y", "z").index(axis)
+
+    def _constraints(self):
+        """[(particles, component column, edge Boundary or None for fixed zero)] in the order
+        driven then fixed, so that a fixed edge wins at a shared corner."""
+        out = []
+        L = {"x": self.scene.geometry.Lx, "z": self.scene.geometry.Lz, "y": self.scene.geometry.Ly}
+        for kind in ("driven", "fixed"):
+            for name, b in self.scene.edges():
+                if b.kind != kind:
+                    continue
+                axis, side = EDGES[name]
+                on = np.isclose(self.x0[:, self.column(axis)], side * L[axis], atol=1e-9 * self.l0)
+                idx = np.flatnonzero(on)
+                comps = [c for c in self.axes]
+                if kind == "fixed":
+                    out += [(idx, self.column(c), None) for c in comps]
+                    continue
+                drive_axis = axis if b.direction == "normal" else ("z" if axis != "z" else "x")
+                out.append((idx, self.column(drive_axis), b))
+                if b.others == "fixed":
+                    out += [(idx, self.column(c), None) for c in comps if c != drive_axis]
+        return out
+
+    def _forces(self):
+        out = []
+        for f in self.scene.forces:
+            pos = np.array([f.x, f.z] if self.dim == 2 else [f.x, f.y, f.z])
+            i = int(np.argmin(np.linalg.norm(self.x0 - pos, axis=1)))
+            direction = np.array([f.fx, f.fz] if self.dim == 2 else [f.fx, f.fy, f.fz])
+            out.append((i, direction / self.mass, f.wavelet))
+        return out
+
+    def _init_plane_waves(self):
+        mat = self.scene.material
+        x = self.x0[:, 0]
+        for pw in self.scene.plane_waves:
+            c = mat.cp(self.dim) if pw.component == "x" else mat.cs()
+            f = pw.amplitude * np.exp(-((x - pw.x0) / pw.width) ** 2)
+            df = -2 * (x - pw.x0) / pw.width ** 2 * f
+            col = self.column(pw.component)
+            self.pos[:, col] += f
+            self.vel[:, col] -= c * df
+            if self.dim == 2 and pw.component == "z":
+                self.theta += 0.5 * df  # the local rotation (d uz/dx)/2
+
+    # ---- time stepping -----------------------------------------------------------------------
+    def accelerations(self):
+        b, k = self.bonds, _kernels
+        literal = self.config.pressure == "pj"
+        if self.dim == 2:
+            k.pressure_2d(self.pos, self.theta, b.indptr, b.indices, self.r0, self.dist, self.w, self.coef_p, self.p)
+            k.force_2d(self.pos, self.theta, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
+                       self.coef_a, self.coef_r, 2 * self.mu, literal, self.acc, self.alpha)
+        else:
+            k.rotation_matrices(self.quat, self.R)
+            k.pressure_3d(self.pos, self.R, b.indptr, b.indices, self.r0, self.dist, self.w, self.coef_p, self.p)
+            k.force_3d(self.pos, self.R, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
+                       self.coef_a, self.coef_r, 2 * self.mu, literal, self.acc, self.alpha)
+
+    def step(self):
+        """Symplectic Euler step k -> k+1 (eq. 14) with prescribed particles set at t^{k+1}."""
+        dt = self.dt
+        self.accelerations()
+        t = self.step_index * dt
+        cp = self.scene.material.cp(self.dim)
+        for i, direction, wav in self.forces:
+            val, _ = wav.evaluate(t, cp)
+            self.acc[i] += float(val) * direction
+        if self.dim == 2:
+            _kernels.advance_2d(self.pos, self.vel, self.theta, self.omega, self.acc, self.alpha, dt)
+        else:
+            _kernels.advance_3d(self.pos, self.vel, self.quat, self.omega, self.acc, self.alpha, dt)
+        self.step_index += 1
+        self.apply_constraints(self.step_index * dt)
+
+    def apply_constraints(self, t: float):
+        cp = self.scene.material.cp(self.dim)
+        for idx, col, b in self.constraints:
+            if b is None:
+                g, v = 0.0, 0.0
+            else:
+                if b.after == "free" and t > b.wavelet.end_time(cp):
+                    continue
+                g, v = (float(a) for a in b.wavelet.evaluate(t, cp))
+            self.pos[idx, col] = self.x0[idx, col] + g
+            self.vel[idx, col] = v
+
+    # ---- diagnostics ---------------------------------------------------------------------------
+    def displacement(self) -> np.ndarray:
+        return self.pos - self.x0
+
+    def rotation(self) -> np.ndarray:
+        if self.dim == 2:
+            return self.theta.astype(float)
+        qv = np.linalg.norm(self.quat[:, :3], axis=1)
+        return 2 * np.arctan2(qv, np.abs(self.quat[:, 3]))
+
+    def energy(self) -> tuple[float, float]:
+        """(kinetic, strain): sum m v^2/2 + I omega^2/2, and sum_pairs k_ij |u_ij|^2/2 +
+        sum_i V p_i^2/(2 lam), k_ij = m 2 mu coef_a w/|r0|^2, the potential whose gradient gives
+        the p_ij forces of the linearised model [J, per unit thickness in 2D]."""
+        from . import _reference as ref
+        ke = 0.5 * self.mass * float(np.sum(self.vel.astype(float) ** 2))
+        ke += 0.5 * self.inertia * float(np.sum(self.omega.astype(float) ** 2))
+        b = self.bonds
+        i = np.repeat(np.arange(len(self.x0)), np.diff(b.indptr))
+        j = b.indices
+        r = self.pos[j] - self.pos[i]
+        if self.dim == 2:
+            th = 0.5 * (self.theta[i] + self.theta[j])
+            R = ref._rot2(th)
+            u = r - np.einsum("bij,bj->bi", R, b.r0)
+        else:
+            Rm = ref.rotation_matrices(self.quat).reshape(-1, 3, 3)
+            u = r - 0.5 * (np.einsum("bij,bj->bi", Rm[i], b.r0) + np.einsum("bij,bj->bi", Rm[j], b.r0))
+        kij = self.mass * 2 * self.mu * self.coef_a[i] * b.w / b.dist ** 2
+        se = 0.25 * float(np.sum(kij * np.sum(u.astype(float) ** 2, 1)))
+        se += float(np.sum(self.mass / self.rho * self.p.astype(float) ** 2)) / (2 * self.lam)
+        return ke, se
+
+
+def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = False):
+    """Run the MPS model on `scene` and return the shared-schema xarray.Dataset."""
+    config = config or MPSConfig()
+    run = MPSRun(scene, config)
+    sched = Schedule.from_scene(scene, run.dt)
+    shape = tuple(run.n[a] for a in run.axes)
+    comp_names = {"ux": "x", "uz": "z", "uy": "y"}
+    fields = [f for f in scene.output.fields if f in comp_names and comp_names[f] in run.axes or f == "rotation"]
+    points = scene.receivers.coordinates()
+    interp = lattice_interpolator(points, run.l0, run.n, run.axes) if points else None
+    snaps = {f: [] for f in fields}
+    snap_times, trace_times = [], []
+    traces = {f: [] for f in ("ux", "uz", "uy", "rotation") if f in comp_names and comp_names[f] in run.axes or f == "rotation"}
+    energy = {"time": [], "kinetic_energy": [], "strain_energy": []}
+    esteps = set(sched.energy_steps().tolist())
+    limit = 1e6 * scene.scale_displacement()
+
+    def field(name):
+        return run.rotation() if name == "rotation" else run.displacement()[:, run.column(comp_names[name])].astype(float)
+
+    def sample(n):
+        if n in sched.snapshot_steps:
+            snap_times.append(n * run.dt)
+            for f in fields:
+                snaps[f].append(field(f).reshape(shape))
+        if interp is not None and n % sched.receiver_every == 0:
+            trace_times.append(n * run.dt)
+            idx, w = interp
+            for f in traces:
+                traces[f].append(np.sum(w * field(f)[idx], axis=1))
+        if n in esteps:
+            run.accelerations()  # pressures of the current state for the strain energy
+            ke, se = run.energy()
+            energy["time"].append(n * run.dt)
+            energy["kinetic_energy"].append(ke)
+            energy["strain_energy"].append(se)
+
+    run.accelerations()  # compile or load the kernels outside the timed loop
+    _warm_advance(run)
+    run.apply_constraints(0.0)
+    bar = progress(sched.n_steps, show_progress, "mps")
+    t0 = _time.perf_counter()
+    sample(0)
+    for n in range(sched.n_steps):
+        run.step()
+        sample(run.step_index)
+        if run.step_index % 50 == 0 or run.step_index == sched.n_steps:
+            check_finite("mps", [run.displacement()], run.step_index, run.dt, limit)
+        if bar is not None:
+            bar.update(1)
+    wall = _time.perf_counter() - t0
+    if bar is not None:
+        bar.close()
+    grid_coords = {a: np.arange(run.n[a]) * run.l0 for a in run.axes}
+    receivers = None
+    if interp is not None:
+        rc = np.array(points)
+        coords = {"receiver_x": rc[:, 0], "receiver_z": rc[:, 1]}
+        if scene.dim == 3:
+            coords["receiver_y"] = rc[:, 2]
+        receivers = {"coords": coords, "line": receiver_line_names(scene), "time": trace_times,
+                     "traces": {k: np.array(v).T for k, v in traces.items()}}
+    return build_dataset(
+        "mps", to_json(scene), json.dumps(asdict(config), sort_keys=True), grid_coords, np.array(snap_times),
+        {f: np.array(v) for f, v in snaps.items() if v}, receivers, energy if energy["time"] else None,
+        {"n_steps": sched.n_steps, "dt": run.dt, "wall_time_s": wall, "spacing": run.l0,
+         "stable_dt": stable_dt(scene, config), "n_particles": len(run.x0), "n_bonds": run.bonds.n_bonds,
+         "n0": float(interior_n0(scene.dim, config.re)), "dtype": config.dtype,
+         "bond_bytes_per_particle": run.bonds.nbytes() / len(run.x0)})
+
+
+def _warm_advance(run: MPSRun):
+    """Compile the update kernel with dt = 0 (no change to the state)."""
+    if run.dim == 2:
+        _kernels.advance_2d(run.pos, run.vel, run.theta, run.omega, run.acc * 0, run.alpha * 0, 0.0)
+    else:
+        _kernels.advance_3d(run.pos, run.vel, run.quat, run.omega, run.acc * 0, run.alpha * 0, 0.0)

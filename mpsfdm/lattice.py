@@ -1,0 +1,47 @@
+"""Lattice helpers both solvers share: node counts and multilinear receiver interpolation."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from scene import Scene, SceneError
+
+
+def node_counts(scene: Scene, h: float) -> dict[str, int]:
+    """Nodes per axis; every length must be a whole number (>= 2) of spacings."""
+    n = {}
+    for a, L in (("x", scene.geometry.Lx), ("z", scene.geometry.Lz), ("y", scene.geometry.Ly)):
+        if L is None:
+            continue
+        cells = L / h
+        if abs(cells - round(cells)) > 1e-6 * max(1.0, cells) or round(cells) < 2:
+            raise SceneError(f"geometry.L{a}", f"{L} m is not a whole number (>= 2) of spacings {h} m",
+                             "choose config.spacing that divides every length")
+        n[a] = int(round(cells)) + 1
+    return n
+
+
+def lattice_interpolator(points, h: float, n: dict[str, int], axes: tuple[str, ...]):
+    """(indices, weights), each (n_points, 2^d): value = sum(w * f.ravel()[idx], 1) interpolates
+    a node field (array order `axes`, last fastest) multilinearly at reference points (x, z[, y])."""
+    rows_i, rows_w = [], []
+    shape = tuple(n[a] for a in axes)
+    for p in points:
+        pos = dict(zip(("x", "z", "y"), p))
+        corners = [((), 1.0)]
+        for a in axes:
+            s = pos[a] / h
+            i0 = min(int(math.floor(s)), n[a] - 2)
+            fr = s - i0
+            corners = [(c + (i0,), w * (1 - fr)) for c, w in corners] + [(c + (i0 + 1,), w * fr) for c, w in corners]
+        rows_i.append([np.ravel_multi_index(c, shape) for c, _ in corners])
+        rows_w.append([w for _, w in corners])
+    return np.array(rows_i), np.array(rows_w)
+
+
+def receiver_line_names(scene: Scene) -> list[str]:
+    names = ["" for _ in scene.receivers.points]
+    for ln in scene.receivers.lines:
+        names += [ln.name] * ln.n
+    return names
