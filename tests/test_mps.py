@@ -1,0 +1,227 @@
+"""MPS verification: invariances, conservation, dispersion, stability, 3D rotations, numpy twins."""
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from mps import MPSConfig, MPSRun, solve, stable_dt
+from mps import _kernels, _reference
+from mps.dispersion import dynamical_matrix, phase_speeds
+from scene import Boundaries, Boundary, Geometry, Output, Receivers, Scene, load_scene
+
+MAT = load_scene("uenishi2009").material
+
+
+def free_block(dim=2, Lx=0.1, Lz=0.06, Ly=0.05, duration=1.0, **kw):
+    b = Boundaries(front=Boundary() if dim == 3 else None, back=Boundary() if dim == 3 else None)
+    return Scene(name="block", material=MAT, geometry=Geometry(Lx=Lx, Lz=Lz, Ly=Ly if dim == 3 else None),
+                 duration=duration, boundaries=b, **kw)
+
+
+def _rotate(run, angle, axis=(0, 1, 0)):
+    c = run.x0.mean(0)
+    if run.dim == 2:
+        R = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+        run.pos[:] = c + (run.x0 - c) @ R.T
+        run.theta[:] = angle
+    else:
+        rot = Rotation.from_rotvec(angle * np.asarray(axis, float))
+        run.pos[:] = c + rot.apply(run.x0 - c)
+        run.quat[:] = rot.as_quat()  # scipy order (x, y, z, w) = the paper's (qx, qy, qz, s)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("angle", [0.0, 1e-3, 0.7, 2.5])
+def test_rigid_motion_gives_no_force(dim, angle):
+    """A rigid translation plus a rotation by `angle` (small and large) gives zero pressure, force
+    and torque on every particle, edges and corners included (round-off: 1e-9 of the force a
+    strain of 1e-3 would give)."""
+    run = MPSRun(free_block(dim), MPSConfig(spacing=0.01))
+    _rotate(run, angle, axis=(0.3, 0.5, 0.81) / np.linalg.norm((0.3, 0.5, 0.81)))
+    run.pos += 0.37
+    run.accelerations()
+    scale = 1e-3 * MAT.mu / (MAT.rho * 0.01)
+    assert np.abs(run.acc).max() < 1e-9 * scale
+    assert np.abs(run.alpha).max() < 1e-9 * scale / 0.01
+    assert np.abs(run.p).max() < 1e-9 * MAT.mu
+
+
+def _momenta(run):
+    m, I = run.mass, run.inertia
+    P = m * run.vel.sum(0)
+    if run.dim == 2:
+        L = m * np.sum(run.pos[:, 0] * run.vel[:, 1] - run.pos[:, 1] * run.vel[:, 0]) + I * run.omega.sum()
+    else:
+        L = m * np.cross(run.pos, run.vel).sum(0) + I * run.omega.sum(0)
+    return P, L
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_momentum_is_conserved_in_a_free_body(dim):
+    """Random initial velocities in a free block: total linear momentum stays at its value and
+    angular momentum (orbital + spin) drifts only at the O(dt) rate of symplectic Euler's
+    staggering; both to 1e-10 of the momentum scale for linear, 1e-6 for angular, over 200 steps.
+    With the printed p_j the linear momentum is not conserved (Newton's third law fails)."""
+    run = MPSRun(free_block(dim), MPSConfig(spacing=0.01))
+    rng = np.random.default_rng(0)
+    run.vel[:] = 1e-5 * rng.standard_normal(run.vel.shape)
+    P0, L0 = _momenta(run)
+    for _ in range(200):
+        run.step()
+    P1, L1 = _momenta(run)
+    scale = run.mass * 1e-5 * np.sqrt(len(run.x0))
+    assert np.abs(P1 - P0).max() < 1e-10 * scale
+    assert np.abs(np.asarray(L1) - np.asarray(L0)).max() < 1e-6 * scale * 0.1
+    lit = MPSRun(free_block(dim), MPSConfig(spacing=0.01, pressure="pj"))
+    lit.vel[:] = run.vel * 0 + 1e-5 * np.random.default_rng(0).standard_normal(lit.vel.shape)
+    Pa, _ = _momenta(lit)
+    for _ in range(200):
+        lit.step()
+    Pb, _ = _momenta(lit)
+    assert np.abs(Pb - Pa).max() > 1e-3 * scale
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_phase_speeds_approach_continuum_at_second_order(dim):
+    """P and S phase speeds from the linearised lattice equations at 8, 16, 32, 64 particles per
+    wavelength along x: errors fall as (kh)^2 (fitted slope 2 +- 0.1) and at 64 ppw are below
+    0.11 % (P) and 0.02 % (S), matching cp and cs of the continuum (Navier limit of p_ij)."""
+    ppw = np.array([8, 16, 32, 64])
+    l0 = 0.01
+    lam = MAT.lam(dim)
+    errs = []
+    direction = (1, 0) if dim == 2 else (1, 0, 0)
+    for n in ppw:
+        cP, cS = phase_speeds(2 * np.pi / (n * l0), direction, dim, 2.1, l0, MAT.rho, lam, MAT.mu)
+        errs.append((abs(cP / MAT.cp(dim) - 1), abs(cS / MAT.cs() - 1)))
+    errs = np.array(errs)
+    for col, ceiling in ((0, 1.1e-3), (1, 2e-4)):
+        slope = -np.polyfit(np.log(ppw), np.log(errs[:, col]), 1)[0]
+        assert abs(slope - 2) < 0.1
+        assert errs[-1, col] < ceiling
+
+
+def test_printed_pj_doubles_lambda():
+    """The printed p_j gives cp^2 = (2 lam + 2 mu)/rho in the long-wave limit (derivation in
+    mps.dispersion): at 256 ppw within 0.01 %."""
+    cP, _ = phase_speeds(2 * np.pi / 2.56, (1, 0), 2, 2.1, 0.01, MAT.rho, MAT.lam(2), MAT.mu, literal_pj=True)
+    assert cP == pytest.approx(np.sqrt((2 * MAT.lam(2) + 2 * MAT.mu) / MAT.rho), rel=1e-4)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_kernels_match_the_linearised_analysis(dim):
+    """The numba kernels' acceleration for a small plane wave on a large block equals the
+    dispersion matrix M(k) of mps.dispersion at an interior particle (relative 1e-6: the
+    nonlinear terms are O(amplitude) = 1e-7)."""
+    L = 0.2 if dim == 2 else 0.1
+    run = MPSRun(free_block(dim, Lx=L, Lz=L, Ly=L), MPSConfig(spacing=0.01))
+    k = np.array([2 * np.pi / 0.13, 2 * np.pi / 0.29] + ([2 * np.pi / 0.17] if dim == 3 else []))
+    rng = np.random.default_rng(3)
+    nrot = 1 if dim == 2 else 3
+    q = rng.standard_normal(dim + nrot) * 1e-7
+    M = dynamical_matrix(k if dim == 2 else k, dim, 2.1, 0.01, MAT.rho, MAT.lam(dim), MAT.mu)
+    phase = np.exp(1j * run.x0 @ k)
+    run.pos[:] = run.x0 + np.real(phase[:, None] * q[:dim])
+    if dim == 2:
+        run.theta[:] = np.real(phase * q[2])
+    else:
+        run.quat[:] = Rotation.from_rotvec(np.real(phase[:, None] * q[3:])).as_quat()
+    run.accelerations()
+    c = int(np.argmin(np.linalg.norm(run.x0 - run.x0.mean(0), axis=1)))
+    expect = np.real(phase[c] * (M @ q))
+    got = np.concatenate([run.acc[c], np.atleast_1d(run.alpha[c])])
+    np.testing.assert_allclose(got, expect, rtol=1e-5, atol=1e-6 * np.abs(expect).max())
+
+
+def test_stability_limit():
+    """Random velocities in the free paper plate: bounded at 0.99 of stable_dt (the rotational
+    mode's 2/omega_max), growing > 1e6 in 400 steps at 1.02."""
+    s = load_scene("uenishi2009")
+    s = replace(s, boundaries=replace(s.boundaries, left=Boundary("free")), receivers=Receivers(), output=Output())
+    out = {}
+    for f in (0.99, 1.02):
+        cfg = MPSConfig(spacing=0.01, check_stability=False)
+        run = MPSRun(s, replace(cfg, dt=f * stable_dt(s, cfg)))
+        rng = np.random.default_rng(4)
+        run.vel[:] = rng.standard_normal(run.vel.shape) * 1e-6
+        run.omega[:] = rng.standard_normal(run.omega.shape) * 1e-4
+        for _ in range(20):
+            run.step()
+        a = np.abs(run.displacement()).max()
+        for _ in range(400):
+            run.step()
+        out[f] = np.abs(run.displacement()).max() / a
+    assert out[0.99] < 5 and out[1.02] > 1e6
+    assert stable_dt(s, MPSConfig()) * MAT.cs() / 0.01 == pytest.approx(2 / np.sqrt(24), rel=1e-6)
+
+
+def test_energy_stays_bounded_in_a_closed_free_plate():
+    """Closed all-free plate after the smooth drive is released, 1e4 steps: the energy of the
+    p_ij model (bond potential + V p^2/(2 lam) + kinetic) oscillates by < 6 % (symplectic Euler
+    evaluates kinetic and potential energy half a step apart, an O(dt) offset: measured 4.4 % at
+    Courant 0.5), and the means of the first and last quarter differ by < 0.5 % (no secular drift)."""
+    s = load_scene("closed_plate")
+    cfg = MPSConfig(spacing=0.01)
+    dt = 0.5 * 0.01 / MAT.cp(2)
+    s = replace(s, duration=10000 * dt, output=Output(energy=True, energy_interval=100 * dt))
+    ds = solve(s, cfg)
+    T = s.boundaries.left.wavelet.resolved_period(MAT.cp(2))
+    E = (ds.kinetic_energy + ds.strain_energy).where(ds.energy_time > T + 0.05, drop=True).values
+    assert ds.attrs["n_steps"] >= 10000
+    assert (E.max() - E.min()) / E.mean() < 6e-2
+    q = len(E) // 4
+    assert abs(E[-q:].mean() - E[:q].mean()) / E.mean() < 5e-3
+
+
+def test_rotation_matrix_and_quaternion_product_match_scipy():
+    """Eq. 7 equals scipy's rotation matrix, and eq. 21 composes rotations as scipy's q' * q."""
+    rng = np.random.default_rng(5)
+    q = Rotation.random(50, random_state=1).as_quat()
+    R = np.zeros((50, 9))
+    _kernels.rotation_matrices(q, R)
+    np.testing.assert_allclose(R.reshape(-1, 3, 3), Rotation.from_quat(q).as_matrix(), atol=1e-14)
+    omega = rng.standard_normal((50, 3))
+    dt = 0.3
+    pos = np.zeros((50, 3)); vel = np.zeros((50, 3)); quat = q.copy()
+    _kernels.advance_3d(pos, vel, quat, omega, np.zeros((50, 3)), np.zeros((50, 3)), dt)
+    expect = (Rotation.from_rotvec(omega * dt) * Rotation.from_quat(q)).as_matrix()
+    np.testing.assert_allclose(Rotation.from_quat(quat).as_matrix(), expect, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(quat, axis=1), 1.0, atol=1e-14)
+    np.testing.assert_allclose(_reference.quaternion_step(q, omega, dt) @ np.diag([1, 1, 1, 1]),
+                               quat * np.sign(quat[:, 3:] * _reference.quaternion_step(q, omega, dt)[:, 3:]), atol=1e-12)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_kernels_match_all_pairs_numpy_twin(dim):
+    """Pressure, acceleration and angular acceleration of the CSR numba kernels equal the dense
+    all-pairs numpy twin to round-off on a randomly deformed and rotated block."""
+    run = MPSRun(free_block(dim, Lx=0.06, Lz=0.05, Ly=0.04), MPSConfig(spacing=0.01))
+    rng = np.random.default_rng(6)
+    run.pos += 1e-3 * rng.standard_normal(run.pos.shape)
+    if dim == 2:
+        run.theta[:] = 0.1 * rng.standard_normal(len(run.theta))
+        state = run.theta
+    else:
+        run.quat[:] = Rotation.from_rotvec(0.1 * rng.standard_normal((len(run.x0), 3))).as_quat()
+        state = run.quat
+    run.accelerations()
+    re = 2.1 * 0.01
+    f = getattr(_reference, f"pressure_{dim}d")
+    p = f(run.pos, state, run.x0, re, run.coef_p)
+    acc, alpha = getattr(_reference, f"force_{dim}d")(run.pos, state, p, run.x0, re, run.coef_a, run.coef_r, 2 * MAT.mu, False)
+    np.testing.assert_allclose(run.p, p, rtol=1e-10, atol=1e-12 * np.abs(p).max())
+    np.testing.assert_allclose(run.acc, acc, rtol=1e-10, atol=1e-12 * np.abs(acc).max())
+    np.testing.assert_allclose(run.alpha, alpha, rtol=1e-10, atol=1e-12 * np.abs(alpha).max())
+
+
+def test_paper_run_writes_the_shared_schema():
+    """The paper's MPS run: 20 x 101 particles (100 free columns + the driven one), 270 steps,
+    the same variables and coordinates as the FDM file; the driven column follows the drive."""
+    s = load_scene("uenishi2009")
+    ds = solve(s, MPSConfig())
+    assert ds.attrs["n_steps"] == 270 and ds.sizes["z"] == 20 and ds.sizes["x"] == 101
+    for v in ("ux", "uz", "trace_rotation", "trace_ux", "kinetic_energy"):
+        assert v in ds and "units" in ds[v].attrs
+    g, _ = s.boundaries.left.wavelet.evaluate(ds.time.values, MAT.cp(2))
+    np.testing.assert_allclose(ds.ux.isel(x=0).values, np.repeat(g[:, None], 20, 1), atol=1e-15)
