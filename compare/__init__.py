@@ -1,0 +1,15 @@
+"""Pure functions of mpsfdm Datasets: error norms, head-wave picks, strain deficits, speeds, energy."""
+from .norms import common_points, error_norms, same_scene, window_error
+from .picks import envelope_pick, head_wave_time, rotation_traces
+from .speeds import phase_velocity, s0_phase_velocity
+from .strain import boundary_deficit, strains
+
+
+def energy_drift(ds, after: float = 0.0) -> float:
+    """(E_last - E_first)/E_first of kinetic + strain energy for energy_time > `after`."""
+    E = (ds.kinetic_energy + ds.strain_energy).where(ds.energy_time > after, drop=True).values
+    return float((E[-1] - E[0]) / E[0])
+
+
+__all__ = ["common_points", "error_norms", "same_scene", "window_error", "envelope_pick", "head_wave_time",
+           "rotation_traces", "phase_velocity", "s0_phase_velocity", "boundary_deficit", "strains", "energy_drift"]

@@ -1,0 +1,73 @@
+"""`mpsfdm compare A.nc B.nc`: the comparison of two runs of one scene as a dict or text."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from mpsfdm.schema import open_run
+
+from .norms import error_norms, same_scene, window_error
+from .picks import envelope_pick, head_wave_time, rotation_traces
+from .strain import boundary_deficit
+
+
+def head_wave_summary(ds, line="top_1", x_min=0.3, x_max=0.9):
+    """Envelope picks of the rotation on a receiver line against the head-wave time (d = distance
+    of the line from the nearest free face) and the rotation amplitude relative to ux's."""
+    sc = json.loads(ds.attrs["scene"])
+    m = sc["material"]
+    from scene import Material
+    mat = Material(**m)
+    rot = rotation_traces(ds, line)
+    Lz = sc["geometry"]["Lz"]
+    sel = (rot.receiver_x >= x_min) & (rot.receiver_x <= x_max)
+    rot = rot.where(sel, drop=True)
+    t = rot.trace_time.values
+    picks = np.array([envelope_pick(tr, t) for tr in rot.values])
+    d = min(float(rot.receiver_z[0]), Lz - float(rot.receiver_z[0]))
+    theory = head_wave_time(rot.receiver_x.values, d, mat.cp(2), mat.cs())
+    direct = rot.receiver_x.values / mat.cp(2)
+    amp = float(np.abs(rot).max() / np.abs(ds.trace_ux.where(ds.receiver_line == line, drop=True)).max() * float(ds.spacing))
+    return {"x": rot.receiver_x.values.tolist(), "pick": picks.tolist(), "theory": theory.tolist(),
+            "direct_p": direct.tolist(), "mean_abs_error_s": float(np.nanmean(np.abs(picks - theory))),
+            "rotation_x_l0_over_ux": amp}
+
+
+def compare_files(path_a: str, path_b: str) -> dict:
+    a, b = open_run(path_a), open_run(path_b)
+    same_scene(a, b)
+    norms = error_norms(a, b)
+    out = {"a": {"file": str(path_a), "solver": a.attrs["solver"]},
+           "b": {"file": str(path_b), "solver": b.attrs["solver"]},
+           "time": [float(t) for t in norms.time.values],
+           "window_l2": window_error(a, b)}
+    for v in norms.data_vars:
+        out[v] = [float(x) for x in norms[v].values]
+    if float(a.attrs["spacing"]) == float(b.attrs["spacing"]) and "ux" in a and "uz" in a:
+        dfc = boundary_deficit(a, b)
+        out["strain_deficit_top_rows"] = [float(x) for x in dfc.deficit.sel(face="top").values]
+        out["strain_deficit_bottom_rows"] = [float(x) for x in dfc.deficit.sel(face="bottom").values]
+        out["strain_deficit_interior"] = float(dfc.interior_deficit)
+    if "trace_ux" in a and "trace_ux" in b and "top_1" in set(a.receiver_line.values.tolist()):
+        out["head_wave_a"] = head_wave_summary(a)
+        out["head_wave_b"] = head_wave_summary(b)
+    return out
+
+
+def format_text(result: dict) -> str:
+    lines = [f"{result['a']['solver']} ({result['a']['file']}) against {result['b']['solver']} ({result['b']['file']})",
+             f"relative L2 error of u over all snapshots: {result['window_l2']:.4f}",
+             "time [s]   L2(ux)   L2(uz)   max|u|"]
+    for k, t in enumerate(result["time"]):
+        lines.append(f"{t:8.4f}  {result['l2_ux'][k]:7.4f}  {result['l2_uz'][k]:7.4f}  {result['max_magnitude'][k]:7.4f}")
+    if "strain_deficit_top_rows" in result:
+        lines.append("strain deficit 1 - |eps_a|/|eps_b|, top rows 0..3: "
+                     + ", ".join(f"{x:+.3f}" for x in result["strain_deficit_top_rows"])
+                     + f"; interior {result['strain_deficit_interior']:+.3f}")
+    for key in ("head_wave_a", "head_wave_b"):
+        if key in result:
+            hw = result[key]
+            lines.append(f"head-wave picks ({key[-1]}): mean |pick - theory| = {hw['mean_abs_error_s']:.4f} s, "
+                         f"rotation*l0/ux amplitude {hw['rotation_x_l0_over_ux']:.3f}")
+    return "\n".join(lines)

@@ -1,0 +1,57 @@
+"""Strains from node displacements with one operator for both methods, and boundary deficits."""
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+
+def strains(ds: xr.Dataset) -> xr.Dataset:
+    """exx, ezz, exz = (du_x/dz + du_z/dx)/2 from ux, uz on the nodes: second-order central
+    differences inside and second-order one-sided differences on the edges (numpy.gradient,
+    edge_order=2), the same operator whichever solver made the file."""
+    h = float(ds.x[1] - ds.x[0])
+    ux, uz = ds.ux.values, ds.uz.values
+    iz, ix = ds.ux.dims.index("z"), ds.ux.dims.index("x")
+    exx = np.gradient(ux, h, axis=ix, edge_order=2)
+    ezz = np.gradient(uz, h, axis=iz, edge_order=2)
+    exz = 0.5 * (np.gradient(ux, h, axis=iz, edge_order=2) + np.gradient(uz, h, axis=ix, edge_order=2))
+    out = xr.Dataset({n: (ds.ux.dims, v) for n, v in (("exx", exx), ("ezz", ezz), ("exz", exz))}, coords=ds.ux.coords)
+    for n in out.data_vars:
+        out[n].attrs.update(units="1", method="numpy.gradient, edge_order=2, on node displacements")
+    return out
+
+
+def boundary_deficit(run: xr.Dataset, reference: xr.Dataset, rows: int = 3) -> xr.Dataset:
+    """Deficit 1 - ||eps_run|| / ||eps_ref|| of the strain norm |eps| = sqrt(exx^2 + ezz^2 + 2 exz^2)
+    (L2 over x and the shared snapshots) on the top and bottom surface rows (row 0) and `rows` rows
+    in, plus the plate interior (rows >= rows+1 from either face) for contrast. Positive values:
+    the run underestimates the strain. Both runs must share nodes (same spacing)."""
+    def norm_field(ds):
+        s = strains(ds)
+        return np.sqrt(s.exx ** 2 + s.ezz ** 2 + 2 * s.exz ** 2)
+
+    times = [t for t in run.time.values if np.min(np.abs(reference.time.values - t)) < 0.5 * float(run.attrs["dt"])]
+    a = norm_field(run).sel(time=times)
+    b = norm_field(reference).sel(time=times, method="nearest").assign_coords(time=a.time)
+    b = b.interp(x=a.x, z=a.z)
+    nz = a.sizes["z"]
+    data = {}
+    for k in range(rows + 1):
+        for face, zi in (("bottom", k), ("top", nz - 1 - k)):
+            ra = float(np.sqrt((a.isel(z=zi) ** 2).sum()))
+            rb = float(np.sqrt((b.isel(z=zi) ** 2).sum()))
+            data[(face, k)] = 1 - ra / rb
+    inner = slice(rows + 1, nz - rows - 1)
+    interior = 1 - float(np.sqrt((a.isel(z=inner) ** 2).sum() / (b.isel(z=inner) ** 2).sum()))
+    corners = {}
+    for name, (zi, xi) in {"top_right": (nz - 1, -1), "bottom_right": (0, -1)}.items():
+        ra = float(np.sqrt((a.isel(z=zi, x=xi) ** 2).sum()))
+        rb = float(np.sqrt((b.isel(z=zi, x=xi) ** 2).sum()))
+        corners[name] = 1 - ra / rb
+    ds = xr.Dataset(
+        {"deficit": (("face", "row"), np.array([[data[(f, k)] for k in range(rows + 1)] for f in ("bottom", "top")])),
+         "interior_deficit": ((), interior),
+         "corner_deficit": (("corner",), np.array(list(corners.values())))},
+        coords={"face": ["bottom", "top"], "row": np.arange(rows + 1), "corner": list(corners)})
+    ds.attrs["method"] = boundary_deficit.__doc__.split("\n")[0]
+    return ds
