@@ -76,7 +76,7 @@ def uenishi2009() -> Scene:
             left=Boundary("driven", Wavelet("sine", amplitude=1e-4, wavelength=0.64)),
             right=Boundary("free"), bottom=Boundary("free"), top=Boundary("free")),
         receivers=plate_receivers(1.0, 0.19, 0.01),
-        output=Output(snapshot_times=paper_times(), energy=True),
+        output=Output(snapshot_times=paper_times(), energy=True, energy_interval=0.02),
     )
 
 

@@ -1,0 +1,33 @@
+"""python -m studies STUDY --mode quick|full --out build/studies: compute, save, and plot one study."""
+import argparse
+import importlib
+import sys
+from pathlib import Path
+
+from .common import MODES, save_result
+
+STUDIES = ("paper", "convergence", "speed_error", "stability", "mps_variants")
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m studies")
+    p.add_argument("study", choices=STUDIES)
+    p.add_argument("--mode", choices=MODES, default="full")
+    p.add_argument("--out", default="build/studies")
+    args = p.parse_args(argv)
+    out = Path(args.out)
+    mod = importlib.import_module(f"studies.{args.study}")
+    print(f"study {args.study} ({args.mode}) ...", flush=True)
+    ds = mod.compute(out, args.mode)
+    save_result(ds, out, args.study)
+    import matplotlib
+    matplotlib.use("Agg")
+    for name in [n for n in dir(mod) if n.startswith("plot")]:
+        fig = getattr(mod, name)(ds)
+        fig.savefig(out / args.study / f"{name}.png", dpi=90)
+    print(f"study {args.study}: done -> {out / args.study}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,46 @@
+"""What every study shares: cached solver runs named by their parameters, and figure helpers."""
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from pathlib import Path
+
+import xarray as xr
+
+from mpsfdm.schema import write_atomic
+from scene import PRESETS, load_scene
+
+MODES = ("quick", "full")
+
+
+def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_overrides: dict | None = None) -> Path:
+    """Run (or reuse) one solver run; the file name hashes every parameter, so a rerun skips
+    finished runs and a killed sweep loses nothing that completed."""
+    key = json.dumps([solver, scene_name, config, scene_overrides or {}], sort_keys=True)
+    tag = hashlib.sha1(key.encode()).hexdigest()[:12]
+    path = Path(outdir) / "runs" / f"{solver}_{scene_name}_{tag}.nc"
+    if path.exists():
+        return path
+    scene = load_scene(scene_name, scene_overrides or {})
+    if solver == "fdm":
+        import fdm
+        cfg = fdm.FDMConfig(**{**PRESETS[scene_name].config, **config})
+        ds = fdm.solve(scene, cfg)
+    else:
+        import mps
+        base = {k: v for k, v in PRESETS[scene_name].config.items()}
+        cfg = mps.MPSConfig(**{**base, **config})
+        ds = mps.solve(scene, cfg)
+    ds.attrs["study_key"] = key
+    write_atomic(ds, path)
+    return path
+
+
+def open_result(path: Path) -> xr.Dataset:
+    return xr.load_dataset(path)
+
+
+def save_result(ds: xr.Dataset, outdir: Path, study: str) -> Path:
+    ds.attrs["created_unix"] = time.time()
+    return write_atomic(ds, Path(outdir) / study / "result.nc")

@@ -1,0 +1,46 @@
+"""Wall time of the time loop against error for every convergence run (one run at a time)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+TARGETS = (0.10, 0.03, 0.01)
+
+
+def compute(outdir: Path, mode: str = "full") -> xr.Dataset:
+    conv = xr.load_dataset(Path(outdir) / "convergence" / "result.nc")
+    need = np.full((conv.sizes["scene"], conv.sizes["scheme"], len(TARGETS)), np.nan)
+    for s in range(conv.sizes["scene"]):
+        for m in range(conv.sizes["scheme"]):
+            e = conv.error[s, m].values
+            t = conv.wall_time_s[s, m].values
+            for k, target in enumerate(TARGETS):
+                ok = np.flatnonzero(e <= target)
+                if ok.size:
+                    need[s, m, k] = t[ok].min()
+                elif e.size >= 2 and e[-1] < e[-2]:
+                    # extrapolate along the last segment in log-log (marked as such in attrs)
+                    slope = np.log(t[-1] / t[-2]) / np.log(e[-1] / e[-2])
+                    need[s, m, k] = -t[-1] * (target / e[-1]) ** slope
+    ds = conv[["error", "wall_time_s"]].copy()
+    ds["time_to_target_s"] = (("scene", "scheme", "target"), need)
+    ds = ds.assign_coords(target=list(TARGETS))
+    ds.time_to_target_s.attrs["method"] = ("smallest measured time loop reaching the error; negative values are "
+                                            "log-log extrapolations beyond the finest run (not measured)")
+    ds.attrs["mode"] = mode
+    return ds
+
+
+def plot(ds: xr.Dataset):
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for sc, mk in zip(ds.scene.values, ("o", "s")):
+        for m in ds.scheme.values:
+            ax.loglog(ds.wall_time_s.sel({"scene": sc, "scheme": m}), ds.error.sel({"scene": sc, "scheme": m}), mk + "-", label=f"{m}, {sc}")
+    ax.set_xlabel("time loop wall time [s]")
+    ax.set_ylabel("relative L2 error of u")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
