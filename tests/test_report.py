@@ -1,0 +1,19 @@
+"""The quick report: every study runs on coarse settings and the page has each section and figure."""
+import re
+
+from report.__main__ import main as report_main
+from studies.__main__ import STUDIES, main as study_main
+
+
+def test_quick_report_has_every_section(tmp_path):
+    """Runs all five studies in quick mode, builds the HTML, and checks that each section and at
+    least one embedded figure per study is there, plus the MPS convergence finding."""
+    for s in STUDIES:
+        assert study_main([s, "--mode", "quick", "--out", str(tmp_path)]) == 0
+    out = tmp_path / "index.html"
+    assert report_main(["--studies", str(tmp_path), "--out", str(out)]) == 0
+    html = out.read_text()
+    for sid in ("paper", "convergence", "speed", "stability", "variants", "provenance"):
+        assert f'id="{sid}"' in html
+    assert len(re.findall(r"<img src=\"data:image/png;base64,", html)) >= 6
+    assert "MPS converges at order" in html
