@@ -6,6 +6,7 @@ import time as _time
 
 import numpy as np
 
+from mpsfdm.lattice import node_counts, receiver_line_names
 from mpsfdm.schema import build_dataset
 from mpsfdm.timeloop import Schedule, check_finite, progress
 from scene import Scene, SceneError, to_json
@@ -16,17 +17,8 @@ from .grid import DISPLACEMENT, G, EdgeState, Grid, VELOCITY
 
 
 def grid_size(scene: Scene, h: float) -> dict[str, int]:
-    """Nodes per axis; every length must be a whole number of spacings."""
-    n = {}
-    for a, L in (("x", scene.geometry.Lx), ("z", scene.geometry.Lz), ("y", scene.geometry.Ly)):
-        if L is None:
-            continue
-        cells = L / h
-        if abs(cells - round(cells)) > 1e-6 * max(1.0, cells) or round(cells) < 2:
-            raise SceneError(f"geometry.L{a}", f"{L} m is not a whole number (>= 2) of spacings {h} m",
-                             "choose config.spacing that divides every length")
-        n[a] = int(round(cells)) + 1
-    return n
+    """Nodes per axis (shared with the MPS lattice, so both solvers use the same points)."""
+    return node_counts(scene, h)
 
 
 def _edge_states(scene: Scene, grid: Grid, t_v: float, t_u: float) -> list[EdgeState]:
@@ -251,7 +243,7 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
     sched = Schedule.from_scene(scene, run.dt)
     fields = [f for f in scene.output.fields if f in run.F]
     points = scene.receivers.coordinates()
-    lines = _receiver_line_names(scene)
+    lines = receiver_line_names(scene)
     rec_op = run.receiver_operator(points) if points else None
     snaps = {f: [] for f in fields}
     snap_times, traces, trace_times, energy = [], {n: [] for n in (rec_op or {})}, [], {"time": [], "kinetic_energy": [], "strain_energy": []}
@@ -316,10 +308,3 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
 def _stable(scene, config):
     from .config import stable_dt
     return stable_dt(scene, config)
-
-
-def _receiver_line_names(scene: Scene) -> list[str]:
-    names = ["" for _ in scene.receivers.points]
-    for ln in scene.receivers.lines:
-        names += [ln.name] * ln.n
-    return names
