@@ -9,10 +9,10 @@ import numpy as np
 from mpsfdm.lattice import node_counts, receiver_line_names
 from mpsfdm.schema import build_dataset
 from mpsfdm.timeloop import Schedule, check_finite, progress
-from scene import Scene, SceneError, to_json
+from scene import EDGES, Scene, SceneError, to_json
 
 from . import _kernels, _reference
-from .config import STENCILS, FDMConfig, time_step
+from .config import STENCILS, FDMConfig, stable_dt, time_step
 from .grid import DISPLACEMENT, G, EdgeState, Grid, VELOCITY
 
 
@@ -26,8 +26,7 @@ def _edge_states(scene: Scene, grid: Grid, t_v: float, t_u: float) -> list[EdgeS
     cp = scene.material.cp(scene.dim)
     states = []
     for name, b in scene.edges():
-        axis, side = {"left": ("x", 0), "right": ("x", 1), "bottom": ("z", 0), "top": ("z", 1),
-                      "front": ("y", 0), "back": ("y", 1)}[name]
+        axis, side = EDGES[name]
         tang = tuple(a for a in grid.axes if a != axis)
         kind = b.kind
         if kind == "driven" and b.after == "free" and t_v > b.wavelet.end_time(cp):
@@ -66,8 +65,7 @@ class FDMRun:
         self.lam, self.mu, self.rho = mat.lam(self.dim), mat.mu, mat.rho
         mirror = {}
         for name, b in scene.edges():
-            axis, side = {"left": ("x", 0), "right": ("x", 1), "bottom": ("z", 0), "top": ("z", 1),
-                          "front": ("y", 0), "back": ("y", 1)}[name]
+            axis, side = EDGES[name]
             mirror[(axis, side)] = b.kind == "symmetry"
         self.grid = Grid(self.dim, grid_size(scene, self.h), self.h, config.order, mirror)
         dtype = np.dtype(config.dtype)
@@ -164,10 +162,8 @@ class FDMRun:
         """Compile (or load) the kernels on the real arrays with dt = 0, which changes nothing."""
         saved = self.dt, self.n
         self.dt = 0.0
-        rho = self.rho
-        self.step()
-        self.dt, self.n, self.rho = saved[0], saved[1], rho
-        # a zero-dt step still applied the boundary images at t = dt/2: harmless, they are re-applied
+        self.step()  # the boundary images it applies are re-applied by the first real step
+        self.dt, self.n = saved
 
     # ---- diagnostics --------------------------------------------------------------------------
     def kinetic_energy(self, v_old: dict) -> float:
@@ -301,10 +297,5 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
         "fdm", to_json(scene), json.dumps(asdict(config), sort_keys=True), grid_coords, np.array(snap_times),
         {f: np.array(v) for f, v in snaps.items() if v}, receivers, energy if energy["time"] else None,
         {"n_steps": sched.n_steps, "dt": run.dt, "wall_time_s": wall, "spacing": run.h, "order": config.order,
-         "stable_dt": _stable(scene, config), "backend": backend, "dtype": config.dtype,
+         "stable_dt": stable_dt(scene, config), "backend": backend, "dtype": config.dtype,
          "grid_points": int(np.prod([run.grid.n[a] for a in run.grid.axes]))})
-
-
-def _stable(scene, config):
-    from .config import stable_dt
-    return stable_dt(scene, config)
