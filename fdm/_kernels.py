@@ -134,3 +134,41 @@ def stress_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h,
                     d = (bz1[kk] * (vy[k + 1, j, i] - vy[k, j, i]) + bz2[kk] * (vy[k + 2, j, i] - vy[k - 1, j, i])
                          + by1[jj] * (vz[k, j + 1, i] - vz[k, j, i]) + by2[jj] * (vz[k, j + 2, i] - vz[k, j - 1, i]))
                     syz[k, j, i] += dt_mu * inv_h * d
+
+
+@nb.njit(parallel=True, cache=True, fastmath=False)
+def pml_memory(src, psi, b, a, c1, c2, inv_h, forward, axis, lo0, lo1, lo2):
+    """CPML memory update (Komatitsch & Martin 2007, eqs. 24-25 with kappa = 1) on one strip:
+
+        psi = b psi + a D_axis src,   b = exp(-(d + alpha) dt),  a = d (b - 1) / (d + alpha)
+
+    src is a 3D view (2D fields as (Nz, 1, Nx)); psi covers array indices lo + [0, psi.shape) per
+    axis; b, a, c1, c2 run along `axis` over the strip. D is D+ (forward) or D- as in the updates.
+    """
+    n0, n1, n2 = psi.shape
+    d0 = 1 if axis == 0 else 0
+    d1 = 1 if axis == 1 else 0
+    d2 = 1 if axis == 2 else 0
+    f = 1 if forward else 0
+    for m0 in prange(n0):
+        k = lo0 + m0
+        for m1 in range(n1):
+            j = lo1 + m1
+            for m2 in range(n2):
+                i = lo2 + m2
+                m = m0 * d0 + m1 * d1 + m2 * d2
+                s = f - 1
+                d = (c1[m] * (src[k + (s + 1) * d0, j + (s + 1) * d1, i + (s + 1) * d2] - src[k + s * d0, j + s * d1, i + s * d2])
+                     + c2[m] * (src[k + (s + 2) * d0, j + (s + 2) * d1, i + (s + 2) * d2]
+                                - src[k + (s - 1) * d0, j + (s - 1) * d1, i + (s - 1) * d2]))
+                psi[m0, m1, m2] = b[m] * psi[m0, m1, m2] + a[m] * inv_h * d
+
+
+@nb.njit(parallel=True, cache=True, fastmath=False)
+def pml_add(target, psi, scale, lo0, lo1, lo2):
+    """target += scale psi on the strip psi covers (the CPML correction of one derivative)."""
+    n0, n1, n2 = psi.shape
+    for m0 in prange(n0):
+        for m1 in range(n1):
+            for m2 in range(n2):
+                target[lo0 + m0, lo1 + m1, lo2 + m2] += scale * psi[m0, m1, m2]

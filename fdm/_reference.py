@@ -72,3 +72,21 @@ def stress_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h,
     _view(sxy, G, rxy, (0, 0, 0))[...] += dt_mu * inv_h * (_diff(vx, G, rxy, Y, True, by1, by2) + _diff(vy, G, rxy, X, True, bx1, bx2))
     _view(sxz, G, rxz, (0, 0, 0))[...] += dt_mu * inv_h * (_diff(vx, G, rxz, Z, True, bz1, bz2) + _diff(vz, G, rxz, X, True, bx1, bx2))
     _view(syz, G, ryz, (0, 0, 0))[...] += dt_mu * inv_h * (_diff(vy, G, ryz, Z, True, bz1, bz2) + _diff(vz, G, ryz, Y, True, by1, by2))
+
+
+def pml_memory(src, psi, b, a, c1, c2, inv_h, forward, axis, lo0, lo1, lo2):
+    lo = (lo0, lo1, lo2)
+
+    def at(d):
+        return src[tuple(slice(lo[q] + (d if q == axis else 0), lo[q] + psi.shape[q] + (d if q == axis else 0))
+                         for q in range(3))]
+    shape = [1, 1, 1]
+    shape[axis] = -1
+    c1, c2, b, a = (np.reshape(v, shape) for v in (c1, c2, b, a))
+    s = 0 if forward else -1
+    d = c1 * (at(s + 1) - at(s)) + c2 * (at(s + 2) - at(s - 1))
+    psi[...] = b * psi + a * inv_h * d
+
+
+def pml_add(target, psi, scale, lo0, lo1, lo2):
+    target[lo0:lo0 + psi.shape[0], lo1:lo1 + psi.shape[1], lo2:lo2 + psi.shape[2]] += scale * psi

@@ -20,6 +20,8 @@ class FDMConfig:
     dt : time step [s] (overrides courant)
     dtype : "float64" or "float32"
     check_stability : refuse a dt above `stable_dt`
+    pml_width : cells of CPML beyond each absorbing edge
+    pml_reflection : the CPML's target normal-incidence reflection coefficient R
     """
 
     spacing: float = 0.01
@@ -28,6 +30,8 @@ class FDMConfig:
     dt: float | None = None
     dtype: str = "float64"
     check_stability: bool = True
+    pml_width: int = 20
+    pml_reflection: float = 1e-4
 
     def __post_init__(self):
         if not self.spacing > 0:
@@ -38,6 +42,10 @@ class FDMConfig:
             raise SceneError("config.dtype", f"got {self.dtype!r}", "use \"float64\" or \"float32\"")
         if self.dt is not None and not self.dt > 0:
             raise SceneError("config.dt", f"must be > 0, got {self.dt}", "give a positive time step")
+        if self.pml_width < 4:
+            raise SceneError("config.pml_width", f"must be >= 4 cells, got {self.pml_width}", "use 10 to 30 cells")
+        if not 0 < self.pml_reflection < 1:
+            raise SceneError("config.pml_reflection", f"must be in (0, 1), got {self.pml_reflection}", "use 1e-3 to 1e-6")
         if not self.courant > 0:
             raise SceneError("config.courant", f"must be > 0, got {self.courant}", "give a positive Courant number")
 

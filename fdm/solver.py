@@ -14,6 +14,7 @@ from scene import EDGES, Scene, SceneError, to_json
 from . import _kernels, _reference
 from .config import STENCILS, FDMConfig, stable_dt, time_step
 from .grid import DISPLACEMENT, G, EdgeState, Grid, VELOCITY
+from .pml import CPML
 
 
 def grid_size(scene: Scene, h: float) -> dict[str, int]:
@@ -47,10 +48,18 @@ def _edge_states(scene: Scene, grid: Grid, t_v: float, t_u: float) -> list[EdgeS
                 drive_axis = "z" if axis != "z" else "x"
                 states.append(EdgeState(axis, side, other, "velocity", tang, vt=float(v), ut=float(u),
                                         drive_axis=drive_axis))
-        else:
-            raise SceneError(f"boundaries.{name}.kind", "absorbing (CPML) edges are not implemented in fdm yet",
-                             "use free, fixed, driven or symmetry")
+        else:  # absorbing: the body continues into the CPML, closed by a rigid outer plane
+            states.append(EdgeState(axis, side, "velocity", "velocity", tang))
     return states
+
+
+def source_frequency(scene: Scene) -> float:
+    """Dominant frequency of the scene's sources [Hz] (the CPML's alpha_max = pi f0)."""
+    cp = scene.material.cp(scene.dim)
+    wavelets = [f.wavelet for f in scene.forces] + [b.wavelet for _, b in scene.edges() if b.kind == "driven"]
+    if wavelets:
+        return 1.0 / wavelets[0].resolved_period(cp)
+    return cp / (10.0 * min(pw.width for pw in scene.plane_waves)) if scene.plane_waves else 1.0
 
 
 class FDMRun:
@@ -63,15 +72,27 @@ class FDMRun:
         self.dt = time_step(scene, config)
         mat = scene.material
         self.lam, self.mu, self.rho = mat.lam(self.dim), mat.mu, mat.rho
-        mirror = {}
+        mirror, absorbing = {}, []
         for name, b in scene.edges():
             axis, side = EDGES[name]
             mirror[(axis, side)] = b.kind == "symmetry"
-        self.grid = Grid(self.dim, grid_size(scene, self.h), self.h, config.order, mirror)
+            if b.kind == "absorbing":
+                absorbing.append((axis, side))
+        self.body_n = grid_size(scene, self.h)
+        # the grid is the body plus config.pml_width cells beyond every absorbing edge;
+        # origin[a] is the array node (before ghosts) of the body's first node
+        self.origin = {a: config.pml_width * ((a, 0) in absorbing) for a in self.body_n}
+        n = {a: self.body_n[a] + config.pml_width * (((a, 0) in absorbing) + ((a, 1) in absorbing))
+             for a in self.body_n}
+        self.grid = Grid(self.dim, n, self.h, config.order, mirror)
         dtype = np.dtype(config.dtype)
         self.F = {name: np.zeros(self.grid.shape, dtype=dtype) for name in self.grid.stagger}
         self.kern = _kernels if backend == "numba" else _reference
         self.c1, self.c2 = STENCILS[config.order]
+        self.pml = None
+        if absorbing:
+            self.pml = CPML(self.grid, self.origin, self.body_n, absorbing, config.pml_width, mat.cp(self.dim),
+                            source_frequency(scene), self.dt, config.pml_reflection, dtype, (self.c1, self.c2))
         self.n = 0
         self._init_plane_waves()
 
@@ -81,7 +102,7 @@ class FDMRun:
         out = {}
         for a in self.grid.axes:
             shift = 0.5 if name is not None and a in self.grid.stagger[name] else 0.0
-            out[a] = (np.arange(-G, self.grid.n[a] + G) + shift) * self.h
+            out[a] = (np.arange(-G, self.grid.n[a] + G) - self.origin[a] + shift) * self.h
         return out
 
     def _mesh(self, name):
@@ -120,7 +141,7 @@ class FDMRun:
                 idx = []
                 for b in self.grid.axes:
                     shift = 0.5 if b in self.grid.stagger[name] else 0.0
-                    i = int(round(pos[b] / self.h - shift))
+                    i = int(round(pos[b] / self.h - shift)) + self.origin[b]
                     i = min(max(i, 0), self.grid.n[b] - 1 - (1 if shift else 0))
                     idx.append(i + G)
                 scale = comps[a] / (self.rho * self.h ** self.dim)
@@ -144,9 +165,13 @@ class FDMRun:
             val, _ = wav.evaluate(self.n * dt, self.scene.material.cp(self.dim))
             F[name][idx] += dt * scale * float(val)
             F[DISPLACEMENT[name[1]]][idx] += dt * dt * scale * float(val)
+        dl, dm = dt * self.lam, dt * self.mu
+        if self.pml is not None:
+            scales = {"bdt": dt / self.rho, "bdt_dt": dt * dt / self.rho, "dt_lam": dl, "dt_mu": dm,
+                      "dt_l2m": dl + 2 * dm}
+            self.pml.apply("velocity", F, scales, inv_h, k)
         edges = _edge_states(self.scene, g, t_v, t_u)
         g.velocity_bc(F, edges, self.lam, self.mu, dt)
-        dl, dm = dt * self.lam, dt * self.mu
         C = g.coeffs
         if self.dim == 2:
             k.stress_2d(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], dl, dm, inv_h,
@@ -155,6 +180,8 @@ class FDMRun:
             k.stress_3d(F["vx"], F["vy"], F["vz"], F["sxx"], F["syy"], F["szz"], F["sxy"], F["sxz"], F["syz"],
                         dl, dm, inv_h, *C["x"]["int"], *C["y"]["int"], *C["z"]["int"],
                         *C["x"]["half"], *C["y"]["half"], *C["z"]["half"], G, g.n["z"], g.n["y"], g.n["x"])
+        if self.pml is not None:
+            self.pml.apply("stress", F, scales, inv_h, k)
         g.stress_bc(F, edges)
         self.n += 1
 
@@ -194,7 +221,9 @@ class FDMRun:
         return float(w)
 
     def node_field(self, name: str) -> np.ndarray:
-        return self.grid.node_values(self.F[name], name)
+        """A field on the body's nodes (the CPML cells cropped off)."""
+        full = self.grid.node_values(self.F[name], name)
+        return full[tuple(slice(self.origin[a], self.origin[a] + self.body_n[a]) for a in self.grid.axes)]
 
     def receiver_operator(self, points):
         """(flat indices, weights) so that sum(w * field.ravel()[idx], axis=1) interpolates node
@@ -208,7 +237,7 @@ class FDMRun:
                 pos = dict(zip(("x", "z", "y"), p))
                 corners = [([], 1.0)]
                 for b in g.axes:
-                    s = pos[b] / self.h
+                    s = pos[b] / self.h + self.origin[b]
                     i0 = min(int(math.floor(s)), g.n[b] - 2)
                     fr = s - i0
                     corners = [(c + [(i0, 1 - fr)], w) for c, w in corners] + [(c + [(i0 + 1, fr)], w) for c, w in corners]
@@ -282,7 +311,7 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
     wall = _time.perf_counter() - t0
     if bar is not None:
         bar.close()
-    grid_coords = {a: np.arange(run.grid.n[a]) * run.h for a in run.grid.axes}
+    grid_coords = {a: np.arange(run.body_n[a]) * run.h for a in run.grid.axes}
     receivers = None
     if rec_op:
         rc = np.array(points)
@@ -298,4 +327,5 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
         {f: np.array(v) for f, v in snaps.items() if v}, receivers, energy if energy["time"] else None,
         {"n_steps": sched.n_steps, "dt": run.dt, "wall_time_s": wall, "spacing": run.h, "order": config.order,
          "stable_dt": stable_dt(scene, config), "backend": backend, "dtype": config.dtype,
-         "grid_points": int(np.prod([run.grid.n[a] for a in run.grid.axes]))})
+         "grid_points": int(np.prod([run.grid.n[a] for a in run.grid.axes])),
+         "pml_bytes": run.pml.nbytes() if run.pml is not None else 0})

@@ -141,12 +141,14 @@ def plane_wave_3d() -> Scene:
         spacing=0.01, courant=0.5)
 def lamb() -> Scene:
     mat = PAPER_MATERIAL
-    Lx, Lz = 2.0, 1.0
-    f0_period = 0.2
+    Lx, Lz, xs = 1.6, 0.6, 0.5
+    # a 2 Hz Ricker: ~11 grid points per Rayleigh wavelength at 2.5 f0 with the default spacing;
+    # P and S waves reach the absorbing edges and would be back at the receivers within the
+    # duration, so the CPML is part of what the analytical comparison checks
     return Scene(
-        name="lamb", material=mat, geometry=Geometry(Lx=Lx, Lz=Lz), duration=1.2,
+        name="lamb", material=mat, geometry=Geometry(Lx=Lx, Lz=Lz), duration=2.6,
         boundaries=Boundaries(left=Boundary("absorbing"), right=Boundary("absorbing"),
                               bottom=Boundary("absorbing"), top=Boundary("free")),
-        forces=(PointForce(x=1.0, z=Lz, wavelet=Wavelet("ricker", amplitude=1.0, period=f0_period), fz=-1.0),),
-        receivers=Receivers(points=((1.3, Lz), (1.5, Lz), (1.7, Lz))),
+        forces=(PointForce(x=xs, z=Lz, wavelet=Wavelet("ricker", amplitude=1.0, period=0.5), fz=-1.0),),
+        receivers=Receivers(points=((xs + 0.2, Lz), (xs + 0.4, Lz), (xs + 0.6, Lz), (xs + 0.4, Lz - 0.2))),
     )

@@ -110,14 +110,24 @@ def test_unstable_dt_is_refused():
         solve(load_scene("uenishi2009"), FDMConfig(courant=0.75))
 
 
-@pytest.mark.parametrize("dim,order", [(2, 2), (2, 4), (3, 2), (3, 4)])
-def test_numba_kernels_match_numpy_twin(dim, order):
+ABSORBING = Boundaries(left=Boundary("absorbing"), right=Boundary("absorbing"), bottom=Boundary("absorbing"),
+                       top=Boundary("free"), front=Boundary("absorbing"), back=Boundary("fixed"))
+
+
+@pytest.mark.parametrize("dim,order,absorbing", [(2, 2, False), (2, 4, False), (3, 2, False), (3, 4, False),
+                                                 (2, 4, True), (3, 2, True)])
+def test_numba_kernels_match_numpy_twin(dim, order, absorbing):
     """One step of the numba kernels equals the numpy twin to round-off on random fields
-    (relative 1e-12), boundaries and bands included."""
+    (relative 1e-12), boundaries, bands and CPML strips (memory variables included)."""
     s = load_scene("uenishi2009" if dim == 2 else "uenishi2009_3d")
     if dim == 3:
         s = replace(s, geometry=replace(s.geometry, Lx=0.12, Ly=0.06, Lz=0.08), receivers=Receivers(), output=Output())
-    runs = [FDMRun(s, FDMConfig(spacing=0.01 if dim == 2 else 0.02, order=order, courant=0.3), backend=b) for b in ("numba", "numpy")]
+    if absorbing:
+        b = ABSORBING if dim == 3 else replace(ABSORBING, front=None, back=None)
+        s = replace(s, boundaries=b)
+    cfg = FDMConfig(spacing=0.01 if dim == 2 else 0.02, order=order, courant=0.3, pml_width=5)
+    runs = [FDMRun(s, cfg, backend=b) for b in ("numba", "numpy")]
+    assert (runs[0].pml is not None) == absorbing
     rng = np.random.default_rng(2)
     for name in runs[0].F:
         a = rng.standard_normal(runs[0].F[name].shape)
@@ -129,6 +139,11 @@ def test_numba_kernels_match_numpy_twin(dim, order):
             r.step()
     for name in runs[0].F:
         np.testing.assert_allclose(runs[0].F[name], runs[1].F[name], rtol=1e-12, atol=1e-12)
+    if absorbing:
+        for phase in ("velocity", "stress"):
+            for t0, t1 in zip(runs[0].pml.terms[phase], runs[1].pml.terms[phase]):
+                assert np.abs(t0.psi).max() > 0
+                np.testing.assert_allclose(t0.psi, t1.psi, rtol=1e-12, atol=1e-12)
 
 
 def test_3d_plane_wave_matches_exact_solution():
@@ -148,3 +163,55 @@ def test_driven_edge_reproduces_the_prescribed_displacement():
     ds = solve(s, FDMConfig())
     g, _ = s.boundaries.left.wavelet.evaluate(ds.time.values, s.material.cp(2))
     np.testing.assert_allclose(ds.ux.isel(x=0).values, np.repeat(g[:, None], ds.sizes["z"], 1), atol=1e-15)
+
+
+def _lamb_misfits(h, order):
+    """Relative L2 misfit per receiver and component between the FDM and the exact solution."""
+    from compare.exact import lamb_line_load
+    s = load_scene("lamb")
+    m, force = s.material, s.forces[0]
+    ds = solve(s, FDMConfig(spacing=h, order=order, courant=0.5))
+    t = ds.trace_time.values
+    ux, ud = lamb_line_load(m.rho, m.lam(2), m.mu, lambda tt: -force.fz * force.wavelet.evaluate(tt, m.cp(2))[0],
+                            ds.receiver_x.values - force.x, s.geometry.Lz - ds.receiver_z.values, t)
+    def rel(a, b):
+        return np.linalg.norm(a - b, axis=1) / np.linalg.norm(b, axis=1)
+    # the scene's z points up, out of the half-space: u_z = -u_depth
+    return np.concatenate([rel(ds.trace_ux.values, ux), rel(-ds.trace_uz.values, ud)])
+
+
+def test_lamb_problem_matches_the_exact_half_space_solution():
+    """Lamb's problem: a 2 Hz Ricker line force on the free surface, CPML on the other three edges,
+    against the discrete-wavenumber half-space solution (compare.exact, converged to < 1e-3 in its
+    own cut-offs). P, S, Rayleigh waves and CPML reflections are all inside the 2.6 s window.
+    Measured at h = 0.01 m (11 points per Rayleigh wavelength at 2.5 f0): 2.4-4.3 % (order 2 and 4);
+    tolerance 5 %. At h = 0.005 m: 0.8-1.7 %, tolerance 2 %; halving h must cut the worst misfit
+    by 1.8x at least (the force acts on the v_z node h/2 below the surface and the free-surface
+    images are first-order accurate for surface waves, so the rate is about 1, not 4)."""
+    order2, order4 = _lamb_misfits(0.01, 2), _lamb_misfits(0.01, 4)
+    assert max(order2.max(), order4.max()) < 0.05, (order2, order4)
+    fine = _lamb_misfits(0.005, 4)
+    assert fine.max() < 0.02, fine
+    assert order4.max() / fine.max() > 1.8
+
+
+def test_cpml_reflections_are_small():
+    """CPML (20 cells, R = 1e-4) against the same run in a domain large enough that nothing comes
+    back in the window: the trace difference (the reflected energy) stays below 0.3 % of the peak
+    (measured 0.07 %); the same box with rigid edges differs by 35 % or more, so the check bites."""
+    s = load_scene("lamb")
+    shift_x, Lx_big, Lz_big = 2.0, 5.6, 3.0
+    lift = Lz_big - s.geometry.Lz
+    big = replace(s, geometry=replace(s.geometry, Lx=Lx_big, Lz=Lz_big),
+                  forces=(replace(s.forces[0], x=s.forces[0].x + shift_x, z=Lz_big),),
+                  receivers=Receivers(points=tuple((x + shift_x, z + lift) for x, z in s.receivers.points)),
+                  boundaries=Boundaries(left=Boundary("fixed"), right=Boundary("fixed"), bottom=Boundary("fixed"),
+                                        top=Boundary("free")))
+    rigid = replace(s, boundaries=big.boundaries)
+    cfg = FDMConfig(spacing=0.02, order=4, courant=0.5)
+    ref, pml, box = solve(big, cfg), solve(s, cfg), solve(rigid, cfg)
+    for var in ("trace_ux", "trace_uz"):
+        peak = np.abs(ref[var].values).max()
+        assert np.abs(pml[var].values - ref[var].values).max() < 3e-3 * peak
+        assert np.abs(box[var].values - ref[var].values).max() > 0.3 * peak
+    assert pml.attrs["pml_bytes"] > 0 and ref.attrs["pml_bytes"] == 0

@@ -1,0 +1,75 @@
+"""Exact solutions used as references: Lamb's problem for a line load on a half-space.
+
+`lamb_line_load` computes the plane-strain displacement at points of an elastic half-space due to
+a line force F(t) (per unit length, normal to the surface, pointing into the body) by the
+discrete-wavenumber method (Bouchon & Aki 1977; Bouchon 2003): the surface is periodised with
+period L in x and time with the damped-frequency trick (omega -> omega + i eps, the result times
+exp(eps t)), and in each (k, omega) the half-space response is solved exactly:
+
+    u = A (i k, -nu_p) exp(i k x - nu_p d) + B (nu_s, i k) exp(i k x - nu_s d),
+    nu_c = sqrt(k^2 - omega^2 / c^2), Re nu_c > 0,     (components: along x, into the body; d depth)
+
+    sigma_dd = (2 mu k^2 - rho omega^2) A - 2 i mu k nu_s B = -F(omega)
+    sigma_xd = -2 i mu k nu_p A - mu (2 k^2 - rho omega^2 / mu) B = 0
+
+(the surface tractions of the P and S parts derived from Hooke's law; the traction on the
+surface, outward normal -d, equals the applied load). Nothing here is shared with the solvers.
+The result is exact up to three controlled errors: the wavenumber cut-off (a cosine taper to
+k_max, by default twice the largest wavenumber omega / cs the source excites: a spatial
+smoothing over less than a shear wavelength / 2), the periodic images (absent while
+t < (L - |x|) / cp) and the time wrap-around (damped by exp(-eps T)).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def lamb_line_load(rho: float, lam: float, mu: float, force, x, depth, times, k_max: float | None = None,
+                   period_x: float | None = None):
+    """Displacements (u_x, u_d) [m] at offsets `x` [m] and depths `depth` [m] (arrays of one shape)
+    at `times` [s], due to the line force `force(t)` [N/m] at x = 0 on the surface, along +d (into
+    the body). Returns two arrays of shape (len(x), len(times))."""
+    x = np.atleast_1d(np.asarray(x, float))
+    depth = np.broadcast_to(np.asarray(depth, float), x.shape)
+    times = np.asarray(times, float)
+    cp, cs = np.sqrt((lam + 2 * mu) / rho), np.sqrt(mu / rho)
+    t_end = times.max()
+    T = 4.0 * t_end
+    dt = min(np.min(np.diff(times)) if times.size > 1 else t_end / 200, t_end / 200)
+    nt = int(2 ** np.ceil(np.log2(T / dt)))
+    dt = T / nt
+    t = np.arange(nt) * dt
+    eps = np.log(1e4) / T
+    f_hat = np.fft.ifft(force(t) * np.exp(-eps * t)) * nt * dt    # int F e^{i (w + i eps) t} dt
+    omega = 2 * np.pi * np.fft.fftfreq(nt, dt) + 1j * eps
+    # frequencies where the source has no energy (|F| < 1e-9 of its peak) contribute nothing
+    active = np.nonzero(np.abs(f_hat) > 1e-9 * np.abs(f_hat).max())[0]
+    L = period_x or 2.0 * (cp * t_end + np.max(np.abs(x))) + 4 * cp * dt
+    if k_max is None:
+        k_max = 2.0 * np.max(np.abs(omega.real[active])) / cs
+    nk = int(np.ceil(k_max * L / (2 * np.pi)))
+    k = 2 * np.pi / L * np.arange(-nk, nk + 1)
+    taper = np.where(np.abs(k) < 0.75 * k_max, 1.0, 0.5 * (1 + np.cos(np.pi * (np.abs(k) / k_max - 0.75) / 0.25)))
+    ux = np.zeros((x.size, nt), complex)
+    ud = np.zeros((x.size, nt), complex)
+    for m in active:  # one frequency at a time keeps memory at O(nk)
+        w = omega[m]
+        nu_p = np.sqrt(k ** 2 - w ** 2 / cp ** 2 + 0j)
+        nu_s = np.sqrt(k ** 2 - w ** 2 / cs ** 2 + 0j)
+        a11 = 2 * mu * k ** 2 - rho * w ** 2
+        a12 = -2j * mu * k * nu_s
+        a21 = -2j * mu * k * nu_p
+        a22 = -mu * (2 * k ** 2 - rho * w ** 2 / mu)
+        det = a11 * a22 - a12 * a21
+        A = -f_hat[m] * a22 / det
+        B = f_hat[m] * a21 / det
+        phase = np.exp(1j * np.outer(x, k)) * taper / L
+        ep = np.exp(-np.outer(depth, nu_p))
+        es = np.exp(-np.outer(depth, nu_s))
+        ux[:, m] = np.sum(phase * (1j * k * A * ep + nu_s * B * es), axis=1)
+        ud[:, m] = np.sum(phase * (-nu_p * A * ep + 1j * k * B * es), axis=1)
+    damp = np.exp(eps * t)
+    ux_t = (np.fft.fft(ux, axis=1) / (nt * dt)).real * damp
+    ud_t = (np.fft.fft(ud, axis=1) / (nt * dt)).real * damp
+    return (np.array([np.interp(times, t, u) for u in ux_t]),
+            np.array([np.interp(times, t, u) for u in ud_t]))
