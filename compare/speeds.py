@@ -5,34 +5,77 @@ import numpy as np
 from scipy.optimize import brentq
 
 
-def s0_phase_velocity(freq: float, thickness: float, cp: float, cs: float) -> float:
-    """Phase velocity [m/s] of the symmetric Lamb mode S0 at `freq` [Hz] in a traction-free plate
-    of `thickness` [m] (plane strain): the root of the Rayleigh-Lamb relation (Achenbach 1973,
-    eq. 6.124) tan(q b)/tan(p b) = -4 k^2 p q/(q^2 - k^2)^2, b the half thickness,
-    p^2 = w^2/cp^2 - k^2, q^2 = w^2/cs^2 - k^2. For c < cp, p = i pb and the relation becomes
-        F(c) = (q^2 - k^2)^2 sin(q b) cosh(pb b) - 4 k^2 pb q cos(q b) sinh(pb b) = 0
-    (q = i qb below cs, with sin -> i sinh, cos -> cosh). The root is followed down from the
-    low-frequency plate speed 2 cs sqrt(1 - cs^2/cp^2) with scipy's brentq."""
+def _sinc_b(q2, b):
+    """sin(q b)/q for q^2 >= 0 and sinh(|q| b)/|q| for q^2 < 0 (continuous through q = 0)."""
+    q = np.sqrt(abs(q2))
+    if q * b < 1e-8:
+        return b
+    return np.sin(q * b) / q if q2 >= 0 else np.sinh(q * b) / q
+
+
+def _cos_b(q2, b):
+    q = np.sqrt(abs(q2))
+    return np.cos(q * b) if q2 >= 0 else np.cosh(q * b)
+
+
+def rayleigh_lamb_symmetric(c: float, freq: float, thickness: float, cp: float, cs: float) -> float:
+    """The symmetric Rayleigh-Lamb function at phase velocity c < cp (Achenbach 1973, eq. 6.124,
+    tan(q b)/tan(p b) = -4 k^2 p q/(q^2 - k^2)^2, b = thickness/2), multiplied out and divided by
+    q cosh(|p| b) k^4 so that it is real, finite and has no trivial root at c = cs:
+
+        G(c) = ((q^2 - k^2)/k^2)^2 sin(q b)/q - 4 |p|/k^2 tanh(|p| b) cos(q b)
+
+    with k = w/c, |p|^2 = k^2 - w^2/cp^2, q^2 = w^2/cs^2 - k^2 (sin, cos -> sinh, cosh for q^2 < 0).
+    """
     w, b = 2 * np.pi * freq, thickness / 2
+    k = w / c
+    pb = np.sqrt(k ** 2 - (w / cp) ** 2)
+    q2 = (w / cs) ** 2 - k ** 2
+    return ((q2 - k ** 2) / k ** 2) ** 2 * _sinc_b(q2, b) - 4 * pb / k ** 2 * np.tanh(pb * b) * _cos_b(q2, b)
 
-    def F(c):
-        k = w / c
-        pb = np.sqrt(k ** 2 - (w / cp) ** 2)
-        q2 = (w / cs) ** 2 - k ** 2
-        if q2 >= 0:
-            q = np.sqrt(q2)
-            return (q2 - k ** 2) ** 2 * np.sin(q * b) * np.cosh(pb * b) - 4 * k ** 2 * pb * q * np.cos(q * b) * np.sinh(pb * b)
-        qb = np.sqrt(-q2)
-        return (qb ** 2 + k ** 2) ** 2 * np.sinh(qb * b) * np.cosh(pb * b) - 4 * k ** 2 * pb * qb * np.cosh(qb * b) * np.sinh(pb * b)
 
+def s0_dispersion(freqs, thickness: float, cp: float, cs: float) -> np.ndarray:
+    """S0 phase velocity [m/s] at ascending `freqs` [Hz], followed continuously from the
+    low-frequency plate speed c_plate = 2 cs sqrt(1 - cs^2/cp^2): at each frequency the root of
+    `rayleigh_lamb_symmetric` is bracketed just below the previous one and refined by brentq, so the
+    branch is never confused with S1, S2, ... whose phase velocities lie above S0's."""
+    freqs = np.atleast_1d(np.asarray(freqs, float))
+    if np.any(np.diff(freqs) < 0) or freqs[0] <= 0:
+        raise ValueError("freqs must be positive and ascending")
     c_plate = 2 * cs * np.sqrt(1 - cs ** 2 / cp ** 2)
-    grid = np.linspace(c_plate * (1 - 1e-9), 0.5 * cs, 2000)
-    vals = np.array([F(c) for c in grid])
-    change = np.flatnonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))
-    if change.size == 0:
-        raise ValueError(f"no S0 root below the plate speed at f = {freq} Hz")
-    k = change[0]
-    return float(brentq(F, grid[k + 1], grid[k], xtol=1e-14))
+    # a frequency ramp fine enough that S0 moves by < 0.2 % between steps
+    f_low = min(freqs[0], 1e-3 * cs / thickness)
+    ramp = np.unique(np.concatenate([np.geomspace(f_low, freqs[-1], 400), freqs]))
+    c_prev, out = c_plate * (1 - 1e-9), {}
+    for f in ramp:
+        g = lambda c: rayleigh_lamb_symmetric(c, f, thickness, cp, cs)
+        hi = min(c_prev * (1 + 1e-6), c_plate * (1 - 1e-12))
+        lo = hi
+        for _ in range(2000):
+            lo = hi * (1 - 2e-3)
+            if np.sign(g(lo)) != np.sign(g(hi)):
+                break
+            hi = lo
+        else:
+            raise ValueError(f"lost the S0 branch at f = {f} Hz")
+        c_prev = brentq(g, lo, hi, xtol=1e-14, rtol=1e-13)
+        out[f] = c_prev
+    return np.array([out[f] for f in freqs])
+
+
+def s0_phase_velocity(freq: float, thickness: float, cp: float, cs: float) -> float:
+    """S0 phase velocity [m/s] at one frequency (see `s0_dispersion`)."""
+    return float(s0_dispersion([freq], thickness, cp, cs)[0])
+
+
+def s0_group_velocity(freqs, thickness: float, cp: float, cs: float) -> np.ndarray:
+    """S0 group velocity d omega / d k [m/s], by central differences of k(omega) = omega / c(omega)."""
+    freqs = np.atleast_1d(np.asarray(freqs, float))
+    df = 1e-4 * freqs
+    c_lo = s0_dispersion(freqs - df, thickness, cp, cs)
+    c_hi = s0_dispersion(freqs + df, thickness, cp, cs)
+    k_lo, k_hi = 2 * np.pi * (freqs - df) / c_lo, 2 * np.pi * (freqs + df) / c_hi
+    return 2 * np.pi * 2 * df / (k_hi - k_lo)
 
 
 def phase_velocity(trace_a, trace_b, dx: float, dt: float, freqs):
@@ -43,3 +86,20 @@ def phase_velocity(trace_a, trace_b, dx: float, dt: float, freqs):
     f = np.fft.rfftfreq(n, dt)
     lag = np.unwrap(np.angle(fa) - np.angle(fb))
     return 2 * np.pi * np.asarray(freqs) * dx / np.interp(freqs, f, lag)
+
+
+def line_phase_velocity(traces, x, dt: float, freqs):
+    """Phase velocity [m/s] at `freqs` [Hz] along a receiver line: the phase of each trace's Fourier
+    component at f, unwrapped along the line (receivers closer than half a wavelength, so each step
+    is unambiguous) and fitted by least squares, phi(x) = phi0 - k x; c = 2 pi f / k. This avoids
+    the 2 pi ambiguity of a two-trace phase lag. traces: (n_receivers, n_times); x ascending [m]."""
+    traces = np.asarray(traces, float)
+    x = np.asarray(x, float)
+    t = np.arange(traces.shape[1]) * dt
+    out = []
+    for f in np.atleast_1d(freqs):
+        spec = traces @ np.exp(2j * np.pi * f * t)   # e^{+i w t}: a wave e^{i(kx - wt)} gives phase k x
+        phi = np.unwrap(np.angle(spec))
+        k = np.polyfit(x, phi, 1)[0]
+        out.append(2 * np.pi * f / k)
+    return np.array(out)

@@ -89,6 +89,25 @@ def uenishi2009_smooth() -> Scene:
     return replace(s, name="uenishi2009_smooth", boundaries=replace(s.boundaries, left=left))
 
 
+@preset("plate_s0", "a long paper plate driven by a 3-cycle smooth burst: the guided S0 wave for speed checks",
+        spacing=0.01, courant=0.5)
+def plate_s0() -> Scene:
+    """The paper's plate section (0.19 m, same material) lengthened to 6 m and driven by three
+    sin^4-windowed cycles of the paper's period (f0 = cp / 0.64 m = 1.81 Hz), so that a narrow band
+    of the S0 mode crosses the receiver lines at x = 1 ... 2 m long before the right-end reflection
+    returns (t > 9 s) and the whole burst has passed by the end (6.5 s)."""
+    mat = PAPER_MATERIAL
+    Lz = 0.19
+    drive = Wavelet("sine_hann4", amplitude=1e-4, wavelength=0.64, cycles=3)
+    return Scene(
+        name="plate_s0", material=mat, geometry=Geometry(Lx=6.0, Lz=Lz), duration=6.5,
+        boundaries=Boundaries(left=Boundary("driven", drive), right=Boundary("free"),
+                              bottom=Boundary("free"), top=Boundary("free")),
+        receivers=Receivers(lines=(Line((1.0, 0.5 * Lz), (2.0, 0.5 * Lz), 11, "middle"),
+                                   Line((1.0, Lz), (2.0, Lz), 11, "top"))),
+    )
+
+
 @preset("plane_wave", "a Gaussian P pulse between mirror walls: exact solution u = f(x - cp t)",
         spacing=0.01, courant=0.5)
 def plane_wave() -> Scene:

@@ -225,3 +225,30 @@ def test_paper_run_writes_the_shared_schema():
         assert v in ds and "units" in ds[v].attrs
     g, _ = s.boundaries.left.wavelet.evaluate(ds.time.values, MAT.cp(2))
     np.testing.assert_allclose(ds.ux.isel(x=0).values, np.repeat(g[:, None], 20, 1), atol=1e-15)
+
+
+def _s0_speed_errors(ds, freqs):
+    from compare.speeds import line_phase_velocity, s0_dispersion
+    m = MAT
+    mid = (ds.receiver_line == "middle").values
+    dt = float(ds.trace_time[1] - ds.trace_time[0])
+    c = line_phase_velocity(ds.trace_ux.values[mid], ds.receiver_x.values[mid], dt, freqs)
+    return c / s0_dispersion(freqs, 0.19, m.cp(2), m.cs()) - 1
+
+
+def test_guided_wave_travels_at_the_rayleigh_lamb_s0_speed():
+    """The 0.19 m plate carries the S0 Lamb mode; its phase velocity at 1.6, 1.8, 2.0 Hz (the band of
+    the 3-cycle burst, c = 0.96-1.01 m/s, dispersive: c_plate = 1.048, cR = 0.575) is measured along
+    the mid-line at x = 1-2 m and compared with the Rayleigh-Lamb root (compare.speeds, scipy brentq).
+    The measurement itself is checked on the order-4 FDM (converged: h = 0.01 and 0.005 agree to
+    3e-4): within 0.5 % (measured 0.25 %). The paper's MPS scheme is slower, by 0.8-2.1 % at
+    h = 0.01 (its free surfaces are too soft; see the mps-variants study): tolerance 3 %, and it must
+    be slower than S0 at 1.8 and 2.0 Hz by > 1 %, a finding this test pins down."""
+    from fdm import FDMConfig, solve as fdm_solve
+    s = load_scene("plate_s0")
+    freqs = np.array([1.6, 1.8, 2.0])
+    fdm_err = _s0_speed_errors(fdm_solve(s, FDMConfig(spacing=0.01, order=4)), freqs)
+    assert np.abs(fdm_err).max() < 5e-3, fdm_err
+    mps_err = _s0_speed_errors(solve(s, MPSConfig(spacing=0.01)), freqs)
+    assert np.abs(mps_err).max() < 3e-2, mps_err
+    assert mps_err[1:].max() < -1e-2, mps_err
