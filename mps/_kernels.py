@@ -17,6 +17,16 @@ import numba as nb
 from numba import prange
 
 
+@nb.njit(inline="always")
+def _relative_2d(pos, theta, i, j, r0, b):
+    """u_ij = r_ij - R((theta_i + theta_j)/2) r0_ij (eqs. 2-3) and r_ij."""
+    rx = pos[j, 0] - pos[i, 0]
+    rz = pos[j, 1] - pos[i, 1]
+    th = 0.5 * (theta[i] + theta[j])
+    c, s = math.cos(th), math.sin(th)
+    return rx - (c * r0[b, 0] - s * r0[b, 1]), rz - (s * r0[b, 0] + c * r0[b, 1]), rx, rz
+
+
 @nb.njit(parallel=True, cache=True)
 def pressure_2d(pos, theta, indptr, indices, r0, dist, w, coef_p, p):
     """p_i = -lam d/n0 sum_j eps^n_ij w_ij (eq. 10), eps^n_ij = u_ij . r_ij/|r_ij| / |r0_ij| (eq. 9),
@@ -25,12 +35,7 @@ def pressure_2d(pos, theta, indptr, indices, r0, dist, w, coef_p, p):
         acc = 0.0
         for b in range(indptr[i], indptr[i + 1]):
             j = indices[b]
-            rx = pos[j, 0] - pos[i, 0]
-            rz = pos[j, 1] - pos[i, 1]
-            th = 0.5 * (theta[i] + theta[j])
-            c, s = math.cos(th), math.sin(th)
-            ux = rx - (c * r0[b, 0] - s * r0[b, 1])
-            uz = rz - (s * r0[b, 0] + c * r0[b, 1])
+            ux, uz, rx, rz = _relative_2d(pos, theta, i, j, r0, b)
             rl = math.sqrt(rx * rx + rz * rz)
             acc += (ux * rx + uz * rz) / (rl * dist[b]) * w[b]
         p[i] = coef_p[i] * acc
@@ -50,12 +55,7 @@ def force_2d(pos, theta, p, indptr, indices, r0, dist, w, coef_a, coef_r, two_mu
         tq = 0.0
         for b in range(indptr[i], indptr[i + 1]):
             j = indices[b]
-            rx = pos[j, 0] - pos[i, 0]
-            rz = pos[j, 1] - pos[i, 1]
-            th = 0.5 * (theta[i] + theta[j])
-            c, s = math.cos(th), math.sin(th)
-            ux = rx - (c * r0[b, 0] - s * r0[b, 1])
-            uz = rz - (s * r0[b, 0] + c * r0[b, 1])
+            ux, uz, rx, rz = _relative_2d(pos, theta, i, j, r0, b)
             rl = math.sqrt(rx * rx + rz * rz)
             wr2 = w[b] / (dist[b] * dist[b])
             pij = p[j] if literal_pj else 0.5 * (p[i] + p[j])
@@ -168,3 +168,30 @@ def advance_3d(pos, vel, quat, omega, acc, alpha, dt):
         ns = ps * s - px * qx - py * qy - pz * qz
         norm = math.sqrt(nx * nx + ny * ny + nz * nz + ns * ns)
         quat[i, 0], quat[i, 1], quat[i, 2], quat[i, 3] = nx / norm, ny / norm, nz / norm, ns / norm
+
+
+@nb.njit(parallel=True, cache=True)
+def bond_energy_2d(pos, theta, indptr, indices, r0, dist, w, coef_a):
+    """sum_i sum_j coef_a[i] w_ij |u_ij|^2 / |r0_ij|^2 (the bond part of the strain energy, times
+    m 2 mu / 4 in `MPSRun.energy`); a parallel reduction, no writes."""
+    total = 0.0
+    for i in prange(pos.shape[0]):
+        acc = 0.0
+        for b in range(indptr[i], indptr[i + 1]):
+            ux, uz, _, _ = _relative_2d(pos, theta, i, indices[b], r0, b)
+            acc += w[b] * (ux * ux + uz * uz) / (dist[b] * dist[b])
+        total += coef_a[i] * acc
+    return total
+
+
+@nb.njit(parallel=True, cache=True)
+def bond_energy_3d(pos, R, indptr, indices, r0, dist, w, coef_a):
+    """3D twin of `bond_energy_2d` with u_ij of eq. 8."""
+    total = 0.0
+    for i in prange(pos.shape[0]):
+        acc = 0.0
+        for b in range(indptr[i], indptr[i + 1]):
+            u0, u1, u2, _, _, _ = _relative_3d(pos, R, i, indices[b], r0, b)
+            acc += w[b] * (u0 * u0 + u1 * u1 + u2 * u2) / (dist[b] * dist[b])
+        total += coef_a[i] * acc
+    return total

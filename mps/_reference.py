@@ -89,3 +89,13 @@ def quaternion_step(quat, omega, dt):
     qv, qs = quat[:, :3], quat[:, 3:]
     out = np.concatenate([ps * qv + qs * pv + np.cross(pv, qv), ps * qs - np.sum(pv * qv, 1, keepdims=True)], 1)
     return out / np.linalg.norm(out, axis=1, keepdims=True)
+
+
+def bond_energy_2d(pos, theta, x0, re, coef_a):
+    u, _, d, w = relative_2d(pos, theta, x0, re)
+    return float(np.sum(coef_a[:, None] * w * np.sum(u ** 2, -1) / d ** 2))
+
+
+def bond_energy_3d(pos, quat, x0, re, coef_a):
+    u, _, d, w = relative_3d(pos, quat, x0, re)
+    return float(np.sum(coef_a[:, None] * w * np.sum(u ** 2, -1) / d ** 2))

@@ -144,16 +144,23 @@ class MPSRun:
                 self.theta += 0.5 * df  # the local rotation (d uz/dx)/2
 
     # ---- time stepping -----------------------------------------------------------------------
-    def accelerations(self):
+    def pressures(self):
+        """p_i of eq. 10 for the current state (3D: refreshes the rotation matrices first)."""
         b, k = self.bonds, _kernels
-        literal = self.config.pressure == "pj"
         if self.dim == 2:
             k.pressure_2d(self.pos, self.theta, b.indptr, b.indices, self.r0, self.dist, self.w, self.coef_p, self.p)
-            k.force_2d(self.pos, self.theta, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
-                       self.coef_a, self.coef_r, 2 * self.mu, literal, self.acc, self.alpha)
         else:
             k.rotation_matrices(self.quat, self.R)
             k.pressure_3d(self.pos, self.R, b.indptr, b.indices, self.r0, self.dist, self.w, self.coef_p, self.p)
+
+    def accelerations(self):
+        b, k = self.bonds, _kernels
+        literal = self.config.pressure == "pj"
+        self.pressures()
+        if self.dim == 2:
+            k.force_2d(self.pos, self.theta, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
+                       self.coef_a, self.coef_r, 2 * self.mu, literal, self.acc, self.alpha)
+        else:
             k.force_3d(self.pos, self.R, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
                        self.coef_a, self.coef_r, 2 * self.mu, literal, self.acc, self.alpha)
 
@@ -199,22 +206,15 @@ class MPSRun:
         """(kinetic, strain): sum m v^2/2 + I omega^2/2, and sum_pairs k_ij |u_ij|^2/2 +
         sum_i V p_i^2/(2 lam), k_ij = m 2 mu coef_a w/|r0|^2, the potential whose gradient gives
         the p_ij forces of the linearised model [J, per unit thickness in 2D]."""
-        from . import _reference as ref
         ke = 0.5 * self.mass * float(np.sum(self.vel.astype(float) ** 2))
         ke += 0.5 * self.inertia * float(np.sum(self.omega.astype(float) ** 2))
         b = self.bonds
-        i = np.repeat(np.arange(len(self.x0)), np.diff(b.indptr))
-        j = b.indices
-        r = self.pos[j] - self.pos[i]
         if self.dim == 2:
-            th = 0.5 * (self.theta[i] + self.theta[j])
-            R = ref._rot2(th)
-            u = r - np.einsum("bij,bj->bi", R, b.r0)
+            bond = _kernels.bond_energy_2d(self.pos, self.theta, b.indptr, b.indices, self.r0, self.dist, self.w, self.coef_a)
         else:
-            Rm = ref.rotation_matrices(self.quat).reshape(-1, 3, 3)
-            u = r - 0.5 * (np.einsum("bij,bj->bi", Rm[i], b.r0) + np.einsum("bij,bj->bi", Rm[j], b.r0))
-        kij = self.mass * 2 * self.mu * self.coef_a[i] * b.w / b.dist ** 2
-        se = 0.25 * float(np.sum(kij * np.sum(u.astype(float) ** 2, 1)))
+            _kernels.rotation_matrices(self.quat, self.R)
+            bond = _kernels.bond_energy_3d(self.pos, self.R, b.indptr, b.indices, self.r0, self.dist, self.w, self.coef_a)
+        se = 0.25 * self.mass * 2 * self.mu * float(bond)
         se += float(np.sum(self.mass / self.rho * self.p.astype(float) ** 2)) / (2 * self.lam)
         return ke, se
 
@@ -250,7 +250,7 @@ def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = F
             for f in traces:
                 traces[f].append(np.sum(w * field(f)[idx], axis=1))
         if n in esteps:
-            run.accelerations()  # pressures of the current state for the strain energy
+            run.pressures()  # of the current state, for the strain energy
             ke, se = run.energy()
             energy["time"].append(n * run.dt)
             energy["kinetic_energy"].append(ke)

@@ -194,8 +194,8 @@ def test_rotation_matrix_and_quaternion_product_match_scipy():
 
 @pytest.mark.parametrize("dim", [2, 3])
 def test_kernels_match_all_pairs_numpy_twin(dim):
-    """Pressure, acceleration and angular acceleration of the CSR numba kernels equal the dense
-    all-pairs numpy twin to round-off on a randomly deformed and rotated block."""
+    """Pressure, acceleration, angular acceleration and bond energy of the CSR numba kernels equal
+    the dense all-pairs numpy twin to round-off on a randomly deformed and rotated block."""
     run = MPSRun(free_block(dim, Lx=0.06, Lz=0.05, Ly=0.04), MPSConfig(spacing=0.01))
     rng = np.random.default_rng(6)
     run.pos += 1e-3 * rng.standard_normal(run.pos.shape)
@@ -213,6 +213,13 @@ def test_kernels_match_all_pairs_numpy_twin(dim):
     np.testing.assert_allclose(run.p, p, rtol=1e-10, atol=1e-12 * np.abs(p).max())
     np.testing.assert_allclose(run.acc, acc, rtol=1e-10, atol=1e-12 * np.abs(acc).max())
     np.testing.assert_allclose(run.alpha, alpha, rtol=1e-10, atol=1e-12 * np.abs(alpha).max())
+    b = run.bonds
+    if dim == 2:
+        bond = _kernels.bond_energy_2d(run.pos, run.theta, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_a)
+    else:
+        bond = _kernels.bond_energy_3d(run.pos, run.R, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_a)
+    twin = getattr(_reference, f"bond_energy_{dim}d")(run.pos, state, run.x0, re, run.coef_a)
+    assert bond == pytest.approx(twin, rel=1e-10)
 
 
 def test_paper_run_writes_the_shared_schema():
