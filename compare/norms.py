@@ -36,7 +36,8 @@ def common_points(a: xr.Dataset, b: xr.Dataset, var: str) -> tuple[xr.DataArray,
         raise SchemaError("the two runs share no snapshot time; give both the same output.snapshot_times")
     fc = coarse[var].sel(time=times, method="nearest")
     ff = fine[var].sel(time=times, method="nearest").assign_coords(time=fc.time)
-    ff = ff.interp({d: coarse[d] for d in spatial})
+    if not all(fine.sizes[d] == coarse.sizes[d] and np.allclose(fine[d], coarse[d], rtol=0, atol=1e-12) for d in spatial):
+        ff = ff.interp({d: coarse[d] for d in spatial})
     return (fc, ff) if coarse is a else (ff, fc)
 
 
@@ -60,6 +61,8 @@ def error_norms(run: xr.Dataset, reference: xr.Dataset) -> xr.Dataset:
                           / sum((pairs[c][1] ** 2).sum(spatial) for c in comps))
     out["max_magnitude"] = np.abs(mag - mag_r).max(spatial) / mag_r.max(spatial)
     ds = xr.Dataset(out)
+    for v in ds.data_vars:
+        ds[v].attrs = {"units": "1", "long_name": f"relative {v.split('_')[0]} error of {v.split('_', 1)[1]}"}
     ds.attrs.update(method="relative L2 and max norms on the coarser run's nodes; finer run linearly interpolated",
                     run=run.attrs["solver"], reference=reference.attrs["solver"])
     return ds
@@ -74,3 +77,62 @@ def window_error(run: xr.Dataset, reference: xr.Dataset) -> float:
         num += float(((u - r) ** 2).sum())
         den += float((r ** 2).sum())
     return float(np.sqrt(num / den))
+
+
+def _material(ds: xr.Dataset):
+    m = json.loads(ds.attrs["scene"])["material"]
+    from scene import Material  # the scene's material definition, not a solver
+    return Material(**m)
+
+
+def energy_norm_error(run: xr.Dataset, reference: xr.Dataset) -> xr.DataArray:
+    """Relative error in the strain-energy norm per snapshot (2D runs):
+
+        ||e||_E / ||u_ref||_E,   ||v||_E^2 = sum_nodes (lam/2 (tr eps)^2 + mu eps:eps) h^2,  e = u - u_ref
+
+    with eps(v) from numpy.gradient (edge_order=2) on the coarser run's nodes, applied to both
+    displacement fields after `common_points`. Weighs gradients, so it sees boundary-strain errors
+    that the L2 norm of u hides."""
+    same_scene(run, reference)
+    (ux, ux_r), (uz, uz_r) = common_points(run, reference, "ux"), common_points(run, reference, "uz")
+    mat = _material(run)
+    lam, mu = mat.lam(2), mat.mu
+    h = float(ux.x[1] - ux.x[0])
+    iz, ix = ux.dims.index("z"), ux.dims.index("x")
+
+    def energy(a, b):
+        exx = np.gradient(a, h, axis=ix, edge_order=2)
+        ezz = np.gradient(b, h, axis=iz, edge_order=2)
+        exz = 0.5 * (np.gradient(a, h, axis=iz, edge_order=2) + np.gradient(b, h, axis=ix, edge_order=2))
+        dens = 0.5 * lam * (exx + ezz) ** 2 + mu * (exx ** 2 + ezz ** 2 + 2 * exz ** 2)
+        return dens.sum(axis=(iz, ix)) * h * h
+
+    err = energy(ux.values - ux_r.values, uz.values - uz_r.values)
+    ref = energy(ux_r.values, uz_r.values)
+    out = xr.DataArray(np.sqrt(err / ref), dims=("time",), coords={"time": ux.time.values}, name="energy_norm_error")
+    out.attrs.update(units="1", method=energy_norm_error.__doc__.split("\n\n")[1].strip())
+    return out
+
+
+def trace_error(run: xr.Dataset, reference: xr.Dataset, var: str = "trace_ux",
+                t_min: float = -np.inf, t_max: float = np.inf) -> xr.DataArray:
+    """Relative L2 misfit per receiver over the time window [t_min, t_max]:
+    ||d - d_ref||_2 / ||d_ref||_2, the reference trace linearly interpolated in time onto the run's
+    trace times. Receivers are matched by their reference coordinates."""
+    same_scene(run, reference)
+    for ds in (run, reference):
+        if var not in ds:
+            raise SchemaError(f"variable {var!r} is missing from a {ds.attrs.get('solver', '?')} run; "
+                              "give the scene receivers")
+    if not (np.allclose(run.receiver_x, reference.receiver_x) and np.allclose(run.receiver_z, reference.receiver_z)):
+        raise SchemaError("the two runs have different receivers; give both the same scene receivers")
+    t = run.trace_time.values
+    keep = (t >= t_min) & (t <= t_max)
+    a = run[var].values[:, keep]
+    b = np.array([np.interp(t[keep], reference.trace_time.values, tr) for tr in reference[var].values])
+    den = np.linalg.norm(b, axis=1)
+    out = xr.DataArray(np.linalg.norm(a - b, axis=1) / np.where(den > 0, den, np.nan), dims=("receiver",),
+                       coords={"receiver_x": ("receiver", run.receiver_x.values),
+                               "receiver_z": ("receiver", run.receiver_z.values)}, name=f"{var}_error")
+    out.attrs.update(units="1", method=trace_error.__doc__.split("\n")[0] + f" window [{t_min}, {t_max}] s")
+    return out

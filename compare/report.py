@@ -7,7 +7,7 @@ import numpy as np
 
 from mpsfdm.schema import open_run
 
-from .norms import error_norms, same_scene, window_error
+from .norms import energy_norm_error, error_norms, same_scene, trace_error, window_error
 from .picks import envelope_pick, head_wave_time, rotation_traces
 from .strain import boundary_deficit
 
@@ -44,6 +44,10 @@ def compare_files(path_a: str, path_b: str) -> dict:
            "window_l2": window_error(a, b)}
     for v in norms.data_vars:
         out[v] = [float(x) for x in norms[v].values]
+    if a.sizes.get("y") is None and "ux" in a and "uz" in a:
+        out["energy_norm"] = [float(x) for x in energy_norm_error(a, b).values]
+    if "trace_ux" in a and "trace_ux" in b and a.sizes["receiver"] == b.sizes["receiver"]:
+        out["trace_l2_ux_median"] = float(np.nanmedian(trace_error(a, b, "trace_ux").values))
     if float(a.attrs["spacing"]) == float(b.attrs["spacing"]) and "ux" in a and "uz" in a:
         dfc = boundary_deficit(a, b)
         out["strain_deficit_top_rows"] = [float(x) for x in dfc.deficit.sel(face="top").values]
@@ -58,9 +62,13 @@ def compare_files(path_a: str, path_b: str) -> dict:
 def format_text(result: dict) -> str:
     lines = [f"{result['a']['solver']} ({result['a']['file']}) against {result['b']['solver']} ({result['b']['file']})",
              f"relative L2 error of u over all snapshots: {result['window_l2']:.4f}",
-             "time [s]   L2(ux)   L2(uz)   max|u|"]
+             "time [s]   L2(ux)   L2(uz)   max|u|   energy"]
     for k, t in enumerate(result["time"]):
-        lines.append(f"{t:8.4f}  {result['l2_ux'][k]:7.4f}  {result['l2_uz'][k]:7.4f}  {result['max_magnitude'][k]:7.4f}")
+        en = result["energy_norm"][k] if "energy_norm" in result else float("nan")
+        lines.append(f"{t:8.4f}  {result['l2_ux'][k]:7.4f}  {result['l2_uz'][k]:7.4f}  {result['max_magnitude'][k]:7.4f}"
+                     f"  {en:7.4f}")
+    if "trace_l2_ux_median" in result:
+        lines.append(f"receiver traces: median relative L2 misfit of ux {result['trace_l2_ux_median']:.4f}")
     if "strain_deficit_top_rows" in result:
         lines.append("strain deficit 1 - |eps_a|/|eps_b|, top rows 0..3: "
                      + ", ".join(f"{x:+.3f}" for x in result["strain_deficit_top_rows"])

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+import xarray as xr
 from scipy.optimize import brentq
 
 
@@ -103,3 +104,44 @@ def line_phase_velocity(traces, x, dt: float, freqs):
         k = np.polyfit(x, phi, 1)[0]
         out.append(2 * np.pi * f / k)
     return np.array(out)
+
+
+def line_group_velocity(traces, x, dt: float, freq: float, rel_step: float = 0.05):
+    """Group velocity d omega / d k [m/s] at `freq` along a receiver line: the wavenumbers
+    k = 2 pi f / c of `line_phase_velocity` at f (1 -+ rel_step), centrally differenced. (An
+    envelope-peak time fit was tried and rejected: on a 1 m line the band-pass it needs either
+    averages cg over a band where S0 is strongly dispersive or rings longer than the record.)"""
+    f_lo, f_hi = freq * (1 - rel_step), freq * (1 + rel_step)
+    c_lo, c_hi = line_phase_velocity(traces, x, dt, [f_lo, f_hi])
+    return 2 * np.pi * (f_hi - f_lo) / (2 * np.pi * f_hi / c_hi - 2 * np.pi * f_lo / c_lo)
+
+
+def guided_wave_speeds(ds, line: str, freqs, thickness: float) -> xr.Dataset:
+    """Phase (`line_phase_velocity`) and group (`line_group_velocity`) velocity of ux along a
+    receiver line of a run, beside the Rayleigh-Lamb S0 values for a plate of `thickness` made of
+    the run's material (plane strain)."""
+    import json
+
+    from scene import Material
+    mat = Material(**json.loads(ds.attrs["scene"])["material"])
+    sel = (ds.receiver_line == line).values
+    if not sel.any():
+        from mpsfdm.schema import SchemaError
+        raise SchemaError(f"no receiver line named {line!r} in the run; give one of the scene's receiver lines")
+    tr, x = ds.trace_ux.values[sel], ds.receiver_x.values[sel]
+    dt = float(ds.trace_time[1] - ds.trace_time[0])
+    freqs = np.asarray(freqs, float)
+    cp, cs = mat.cp(2), mat.cs()
+    out = xr.Dataset({
+        "phase_velocity": ("frequency", line_phase_velocity(tr, x, dt, freqs)),
+        "group_velocity": ("frequency", np.array([line_group_velocity(tr, x, dt, f) for f in freqs])),
+        "s0_phase_velocity": ("frequency", s0_dispersion(freqs, thickness, cp, cs)),
+        "s0_group_velocity": ("frequency", s0_group_velocity(freqs, thickness, cp, cs)),
+    }, coords={"frequency": freqs})
+    for v in out.data_vars:
+        out[v].attrs["units"] = "m s-1"
+    out.frequency.attrs["units"] = "Hz"
+    out.attrs.update(line=line, solver=ds.attrs["solver"],
+                     method="phase: Fourier phase unwrapped along the line, LSQ slope; group: central "
+                            "difference of the measured k(omega); S0: Rayleigh-Lamb root (brentq)")
+    return out

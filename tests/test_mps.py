@@ -259,3 +259,30 @@ def test_guided_wave_travels_at_the_rayleigh_lamb_s0_speed():
     mps_err = _s0_speed_errors(solve(s, MPSConfig(spacing=0.01)), freqs)
     assert np.abs(mps_err).max() < 3e-2, mps_err
     assert mps_err[1:].max() < -1e-2, mps_err
+
+
+def test_uniform_strain_patch_check_of_the_paper_scheme():
+    """Static patch check (mps.patch): under u = eps x the paper's scheme sees the exact volumetric
+    strain and zero force in the interior (1e-10); on a free edge and at a corner, for isotropic
+    eps = e I, it sees e (d / n0) sum_j w over the neighbours that exist, i.e. the fraction
+    n_i / n0 of the strain, which an independent count over the lattice offsets gives
+    (half-disk: 0.676, quarter-disk: 0.426 at re = 2.1): the free-surface strain deficit of the
+    paper, in its static form. With per-particle n0_i that ratio becomes 1 for isotropic strain."""
+    from mps.patch import uniform_strain_response
+    s = load_scene("uenishi2009")
+    eps = 1e-4 * np.eye(2)
+    ds = uniform_strain_response(s, MPSConfig(), eps)
+    interior = ~ds.on_boundary.values
+    interior[1, :] = interior[-2, :] = False  # rows one in miss the neighbours at 2 l0
+    interior[:, 1] = interior[:, -2] = False
+    np.testing.assert_allclose(ds.volumetric_ratio.values[interior], 1.0, atol=1e-10)
+    assert ds.acceleration_norm.values[interior].max() < 1e-8
+    r = np.arange(-2, 3)
+    a, b = np.meshgrid(r, r, indexing="ij")
+    d = np.hypot(a, b)
+    w = np.where((d > 0) & (d < 2.1), 2.1 / np.where(d > 0, d, 1) - 1, 0)
+    half, quarter = w[b <= 0].sum() / w.sum(), w[(a <= 0) & (b <= 0)].sum() / w.sum()
+    assert float(ds.volumetric_ratio.isel(z=-1, x=50)) == pytest.approx(half, rel=1e-10)
+    assert float(ds.volumetric_ratio.isel(z=-1, x=-1)) == pytest.approx(quarter, rel=1e-10)
+    local = uniform_strain_response(s, MPSConfig(n0="local"), eps)
+    np.testing.assert_allclose(local.volumetric_ratio.values, 1.0, atol=1e-10)

@@ -1,0 +1,66 @@
+"""Static patch check of a particle scheme: impose a uniform strain, read what each particle sees.
+
+The lattice of a scene is deformed by u = eps x (eps symmetric, so no rotation: theta = 0,
+q = identity) and one force evaluation is made. For each particle it reports
+
+* the volumetric strain the scheme sees, -p_i / lam (eq. 10 defines p = -lam eps_vol), against
+  the imposed tr(eps);
+* the acceleration, in units of lam |eps| / (rho l0): zero in the interior of a consistent scheme;
+  on a free edge a uniform stress is not in equilibrium, and the exact nodal force is the traction
+  sigma . n over the particle's share of the edge, |a| = |sigma . n| / (rho l0), which is also given.
+
+Nothing here advances time; it is a diagnostic of the discrete operators only.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, replace
+
+import numpy as np
+import xarray as xr
+
+from scene import Boundaries, Boundary, Scene
+
+from .config import MPSConfig
+from .solver import MPSRun
+
+
+def uniform_strain_response(scene: Scene, config: MPSConfig, strain) -> xr.Dataset:
+    """Response of every particle of `scene`'s lattice (all edges made free, no sources) to the
+    uniform strain `strain` (d x d, symmetric, columns ordered as the particle coordinates:
+    (x, z) in 2D, (x, y, z) in 3D)."""
+    eps = np.asarray(strain, float)
+    if not np.allclose(eps, eps.T):
+        raise ValueError("strain must be symmetric (a rotation is not a strain)")
+    free = Boundaries(**{name: Boundary("free") for name, _ in scene.edges()})
+    body = replace(scene, boundaries=free, forces=(), plane_waves=())
+    run = MPSRun(body, config)
+    run.pos[:] = run.x0 + run.x0 @ eps.T
+    run.accelerations()
+    mat = body.material
+    lam, mu = mat.lam(body.dim), mat.mu
+    tr = float(np.trace(eps))
+    shape = tuple(run.n[a] for a in run.axes)
+    scale = lam * np.abs(eps).max() / (mat.rho * run.l0)
+    sigma = lam * tr * np.eye(body.dim) + 2 * mu * eps
+    # outward normals of the faces each particle lies on (corners: the sum of both)
+    lo, hi = run.x0.min(0), run.x0.max(0)
+    normal = (np.isclose(run.x0, hi, atol=1e-9 * run.l0).astype(float)
+              - np.isclose(run.x0, lo, atol=1e-9 * run.l0).astype(float))
+    traction = normal @ sigma.T / (mat.rho * run.l0)
+    names = ["x", "z"] if body.dim == 2 else ["x", "y", "z"]
+    dims = tuple(run.axes)
+    data = {"volumetric_strain": (dims, (-run.p / lam).reshape(shape)),
+            "volumetric_ratio": (dims, (-run.p / lam / tr).reshape(shape) if tr != 0 else np.full(shape, np.nan)),
+            "acceleration_norm": (dims, (np.linalg.norm(run.acc, axis=1) / scale).reshape(shape)),
+            "traction_acceleration_norm": (dims, (np.linalg.norm(traction, axis=1) / scale).reshape(shape)),
+            "on_boundary": (dims, (np.abs(normal).sum(1) > 0).reshape(shape)),
+            "on_corner": (dims, (np.abs(normal).sum(1) > 1).reshape(shape))}
+    for k, c in enumerate(names):
+        data[f"acceleration_{c}"] = (dims, (run.acc[:, k] / scale).reshape(shape))
+    coords = {a: np.arange(run.n[a]) * run.l0 for a in run.axes}
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs.update(config=json.dumps(asdict(config), sort_keys=True), strain=json.dumps(eps.tolist()),
+                    imposed_volumetric_strain=tr, acceleration_unit="lam |eps|_max / (rho l0)",
+                    method=__doc__.split("\n\n")[0])
+    return ds

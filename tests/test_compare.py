@@ -1,0 +1,258 @@
+"""compare/ on synthetic data with known answers, on real runs, and the `mpsfdm compare` CLI."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from compare import energy_drift, envelope_pick, error_norms, head_wave_time
+from compare.norms import energy_norm_error, trace_error
+from compare.speeds import (line_group_velocity, line_phase_velocity, rayleigh_lamb_symmetric, s0_dispersion,
+                            s0_group_velocity)
+from compare.strain import boundary_deficit
+from mpsfdm.schema import SchemaError, build_dataset, write_atomic
+from scene import load_scene, to_json
+
+SCENE = load_scene("uenishi2009")
+MAT = SCENE.material
+H = 0.01
+
+
+def synthetic_run(ux, uz, solver="fdm", scene=SCENE, times=(0.1, 0.2), traces=None, trace_time=None):
+    """A shared-schema Dataset on the paper plate's nodes (20 x 101) holding given fields."""
+    z, x = np.arange(20) * H, np.arange(101) * H
+    Z, X = np.meshgrid(z, x, indexing="ij")
+    snaps = {"ux": np.array([ux(X, Z, t) for t in times]), "uz": np.array([uz(X, Z, t) for t in times])}
+    receivers = None
+    if traces is not None:
+        receivers = {"coords": {"receiver_x": np.linspace(0.1, 0.9, len(traces)), "receiver_z": np.full(len(traces), 0.18)},
+                     "line": ["top_1"] * len(traces), "time": trace_time, "traces": {"ux": traces, "uz": traces}}
+    return build_dataset(solver, to_json(scene), "{}", {"z": z, "x": x}, np.array(times), snaps, receivers, None,
+                         {"dt": 0.004, "n_steps": 100, "wall_time_s": 0.0, "spacing": H})
+
+
+def wave(X, Z, t):
+    return 1e-4 * np.sin(2 * np.pi * (X - t)) * np.cos(np.pi * Z / 0.19)
+
+
+# ---- norms --------------------------------------------------------------------------------------
+def test_norms_are_zero_against_itself_and_scale_exactly():
+    """A run against itself gives 0 in every norm; a run equal to (1 + d) times the reference gives
+    exactly d in the relative L2, max and energy norms (all are homogeneous of degree 1)."""
+    ref = synthetic_run(wave, lambda X, Z, t: 0.5 * wave(Z, X, t))
+    for v in error_norms(ref, ref).data_vars:
+        assert float(np.abs(error_norms(ref, ref)[v]).max()) == 0.0
+    assert float(energy_norm_error(ref, ref).max()) == 0.0
+    d = 0.037
+    run = synthetic_run(lambda *a: (1 + d) * wave(*a), lambda X, Z, t: (1 + d) * 0.5 * wave(Z, X, t), solver="mps")
+    e = error_norms(run, ref)
+    for v in ("l2_ux", "l2_uz", "l2_u", "max_ux", "max_magnitude"):
+        np.testing.assert_allclose(e[v].values, d, rtol=1e-10)
+    np.testing.assert_allclose(energy_norm_error(run, ref).values, d, rtol=1e-10)
+
+
+def test_energy_norm_sees_a_gradient_error_that_l2_underweights():
+    """A short-wavelength perturbation (k = 20 pi / m, 1 % of the field's amplitude) is a ~1 % L2
+    error but a several times larger energy-norm error. The expected energy-norm error comes from the
+    analytic strains integrated on a fine grid (W = (lam/2 + mu) exx^2 + mu/2 (dux/dz)^2 for
+    uz = 0); it matches within 10 % (the central differences see the perturbation with 10 points
+    per wavelength, which lowers its strain by sin(kh)/kh = 0.94)."""
+    A, Lz, kp = 1e-4, 0.19, 20 * np.pi
+    ref = synthetic_run(wave, lambda X, Z, t: 0 * X)
+    run = synthetic_run(lambda X, Z, t: wave(X, Z, t) + 0.01 * A * np.sin(kp * X) * np.cos(np.pi * Z / Lz),
+                        lambda X, Z, t: 0 * X)
+    l2 = float(error_norms(run, ref).l2_ux.mean())
+    en = energy_norm_error(run, ref).values
+    x, z = np.linspace(0, 1, 4001), np.linspace(0, Lz, 801)
+    X, Z = np.meshgrid(x, z, indexing="ij")
+    lam, mu = MAT.lam(2), MAT.mu
+
+    def energy(dudx, dudz):
+        return np.trapezoid(np.trapezoid((lam / 2 + mu) * dudx ** 2 + mu / 2 * dudz ** 2, z, axis=1), x)
+
+    e_pert = energy(0.01 * A * kp * np.cos(kp * X) * np.cos(np.pi * Z / Lz),
+                    -0.01 * A * np.pi / Lz * np.sin(kp * X) * np.sin(np.pi * Z / Lz))
+    for t, e in zip((0.1, 0.2), en):
+        e_ref = energy(A * 2 * np.pi * np.cos(2 * np.pi * (X - t)) * np.cos(np.pi * Z / Lz),
+                       -A * np.pi / Lz * np.sin(2 * np.pi * (X - t)) * np.sin(np.pi * Z / Lz))
+        assert e == pytest.approx(np.sqrt(e_pert / e_ref), rel=0.1)
+    assert 0.005 < l2 < 0.015 and en.min() > 3 * l2
+
+
+def test_different_scenes_and_missing_variables_are_refused():
+    """Runs of different scenes (nu differs) and runs without a compared variable are refused
+    with a SchemaError naming the problem."""
+    other = load_scene("uenishi2009", {"material.nu": 0.25})
+    a = synthetic_run(wave, wave)
+    b = synthetic_run(wave, wave, scene=other)
+    with pytest.raises(SchemaError, match="different scenes"):
+        error_norms(a, b)
+    with pytest.raises(SchemaError, match="trace_ux"):
+        trace_error(a, a)
+
+
+def test_trace_error_on_shifted_traces():
+    """Receiver-trace misfit: a sine against the cosine (a quarter-period shift) over whole periods
+    has relative L2 misfit ||sin - cos|| / ||cos|| = sqrt(1 / (1/2)) = sqrt(2)."""
+    t = np.linspace(0, 4, 4001)
+    base = np.sin(2 * np.pi * t)[None, :].repeat(3, 0)
+    shifted = np.cos(2 * np.pi * t)[None, :].repeat(3, 0)
+    a = synthetic_run(wave, wave, traces=base, trace_time=t)
+    b = synthetic_run(wave, wave, traces=shifted, trace_time=t)
+    np.testing.assert_allclose(trace_error(a, b).values, np.sqrt(2), rtol=1e-3)
+    assert float(trace_error(a, a).max()) == 0.0
+
+
+# ---- picks --------------------------------------------------------------------------------------
+def test_envelope_pick_recovers_known_onsets_and_shifts():
+    """A Gaussian-windowed 8 Hz burst exp(-((t - tc)/s)^2) sin(2 pi f t): its envelope first reaches
+    10 % of the peak at tc - s sqrt(ln 10); the pick equals that within 1 % of s, and moving the
+    burst by 0.1234 s moves the pick by the same amount within 0.2 % of s."""
+    t = np.linspace(0, 2, 4001)
+    s, f = 0.08, 8.0
+
+    def burst(tc):
+        return np.exp(-((t - tc) / s) ** 2) * np.sin(2 * np.pi * f * t)
+
+    p0 = envelope_pick(burst(0.7), t)
+    assert p0 == pytest.approx(0.7 - s * np.sqrt(np.log(10)), abs=0.01 * s)
+    p1 = envelope_pick(burst(0.7 + 0.1234), t)
+    assert p1 - p0 == pytest.approx(0.1234, abs=2e-3 * s)
+    assert np.isnan(envelope_pick(np.zeros_like(t), t))
+
+
+def test_head_wave_time_equals_the_ray_path_time():
+    """t = x/cp + d cos(theta_c)/cs equals the ray time along the surface at cp to x - d tan(theta_c)
+    and then down to depth d along the critical ray at cs (Snell: sin theta_c = cs/cp)."""
+    cp, cs = MAT.cp(2), MAT.cs()
+    th = np.arcsin(cs / cp)
+    x, d = np.array([0.4, 0.7, 0.9]), 0.05
+    ray = (x - d * np.tan(th)) / cp + d / (np.cos(th) * cs)
+    np.testing.assert_allclose(head_wave_time(x, d, cp, cs), ray, rtol=1e-12)
+
+
+# ---- strains --------------------------------------------------------------------------------------
+def test_boundary_deficit_of_an_analytic_field():
+    """Reference ux = a x (uniform exx = a); run ux = a x (1 - c (z - zm)^2 / zm^2), exact for the
+    second-order difference operator, so the deficit at each row is known in closed form:
+    1 - sqrt(sum_x (exx^2 + 2 exz^2)) / sqrt(sum_x a^2) with exx = a (1 - c s^2), exz = -a c x s/zm.
+    Matches to 1e-10 on every face row, in the interior (rows 4-15 together) and at the corners."""
+    a, c, zm = 1e-3, 0.2, 0.095
+    ref = synthetic_run(lambda X, Z, t: a * X, lambda X, Z, t: 0 * X)
+    run = synthetic_run(lambda X, Z, t: a * X * (1 - c * (Z - zm) ** 2 / zm ** 2), lambda X, Z, t: 0 * X)
+    dfc = boundary_deficit(run, ref, rows=3)
+    x = np.arange(101) * H
+    for face in ("bottom", "top"):
+        for k in range(4):
+            z = k * H if face == "bottom" else 0.19 - k * H
+            sn = (z - zm) / zm
+            exx, exz = a * (1 - c * sn ** 2), -a * c * x * sn / zm
+            expected = 1 - np.sqrt(np.sum(exx ** 2 + 2 * exz ** 2)) / np.sqrt(101 * a ** 2)
+            assert float(dfc.deficit.sel(face=face, row=k)) == pytest.approx(expected, abs=1e-10)
+    z = np.arange(4, 16) * H
+    sn = ((z - zm) / zm)[:, None]
+    exx, exz = a * (1 - c * sn ** 2), -a * c * x[None, :] * sn / zm
+    expected = 1 - np.sqrt(np.sum(exx ** 2 + 2 * exz ** 2) / (12 * 101 * a ** 2))
+    assert float(dfc.interior_deficit) == pytest.approx(expected, abs=1e-10)
+    sn = (0.19 - zm) / zm  # top and bottom corners at x = 1 m (|s| = 1 on both faces)
+    corner = 1 - np.sqrt((a * (1 - c)) ** 2 + 2 * (a * c * 1.0 / zm) ** 2) / a
+    np.testing.assert_allclose(dfc.corner_deficit.values, corner, atol=1e-10)
+
+
+# ---- speeds -------------------------------------------------------------------------------------
+def test_s0_dispersion_limits_and_root():
+    """S0 starts at the plate speed 2 cs sqrt(1 - cs^2/cp^2) = sqrt(E/(rho (1 - nu^2))) (plane strain)
+    and tends to the Rayleigh speed at short wavelength; every returned c is a root of the
+    Rayleigh-Lamb function in the original tan form."""
+    cp, cs = MAT.cp(2), MAT.cs()
+    f = np.array([1e-3, 0.5, 1.8, 4.0, 40.0])
+    c = s0_dispersion(f, 0.19, cp, cs)
+    assert c[0] == pytest.approx(np.sqrt(MAT.E / (MAT.rho * (1 - MAT.nu ** 2))), rel=1e-6)
+    assert c[-1] == pytest.approx(MAT.cR(), rel=1e-4)
+    assert np.all(np.diff(c) < 0)
+    for fi, ci in zip(f[1:4], c[1:4]):
+        w, b = 2 * np.pi * fi, 0.095
+        k = w / ci
+        p = np.sqrt(complex((w / cp) ** 2 - k ** 2))
+        q = np.sqrt(complex((w / cs) ** 2 - k ** 2))
+        lhs = np.tan(q * b) / np.tan(p * b)
+        rhs = -4 * k ** 2 * p * q / (q ** 2 - k ** 2) ** 2
+        assert abs(lhs - rhs) < 1e-8 * abs(rhs)
+        assert abs(rayleigh_lamb_symmetric(ci, fi, 0.19, cp, cs)) < 1e-9
+
+
+def test_known_dispersion_is_recovered_from_synthetic_traces():
+    """Traces synthesised from a known dispersion curve (the S0 curve, a Gaussian band around
+    1.8 Hz, the continuum of frequencies sampled every 0.01 Hz) along a 1 m line: the phase velocity
+    comes back within 0.1 % and the group velocity within 1 % of d omega / d k (its central
+    difference over f (1 -+ 5 %) has a truncation error of 0.7 % at 2 Hz, where S0 bends most)."""
+    cp, cs = MAT.cp(2), MAT.cs()
+    t = np.arange(0, 12, 0.005)
+    x = np.linspace(1.0, 2.0, 11)
+    fs = np.linspace(0.8, 3.0, 221)
+    cs0 = s0_dispersion(fs, 0.19, cp, cs)
+    amp = np.exp(-((fs - 1.8) / 0.35) ** 2)
+    k = 2 * np.pi * fs / cs0
+    tr = np.sum(amp[None, None, :] * np.cos(2 * np.pi * fs[None, None, :] * (t[None, :, None] - 3.0)
+                                            - k[None, None, :] * x[:, None, None]), axis=2)
+    freqs = np.array([1.6, 1.8, 2.0])
+    c = line_phase_velocity(tr, x, 0.005, freqs)
+    np.testing.assert_allclose(c, s0_dispersion(freqs, 0.19, cp, cs), rtol=1e-3)
+    cg = np.array([line_group_velocity(tr, x, 0.005, f) for f in freqs])
+    np.testing.assert_allclose(cg, s0_group_velocity(freqs, 0.19, cp, cs), rtol=1e-2)
+
+
+def test_energy_drift_of_a_known_history():
+    """energy_drift = (E_last - E_first)/E_first over the times after `after`."""
+    ds = xr.Dataset({"kinetic_energy": ("energy_time", [1.0, 2.0, 1.0, 1.5]),
+                     "strain_energy": ("energy_time", [1.0, 0.0, 1.0, 0.7])},
+                    coords={"energy_time": [0.0, 1.0, 2.0, 3.0]})
+    assert energy_drift(ds, after=0.5) == pytest.approx((2.2 - 2.0) / 2.0)
+
+
+# ---- on real runs and the CLI -------------------------------------------------------------------
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "mpsfdm", *args], capture_output=True, text=True)
+
+
+@pytest.fixture(scope="module")
+def paper_files(tmp_path_factory):
+    from fdm import FDMConfig, solve as fdm_solve
+    from mps import MPSConfig, solve as mps_solve
+    d = tmp_path_factory.mktemp("runs")
+    files = {"fdm": d / "fdm.nc", "mps": d / "mps.nc"}
+    write_atomic(fdm_solve(SCENE, FDMConfig()), files["fdm"])
+    write_atomic(mps_solve(SCENE, MPSConfig()), files["mps"])
+    return files
+
+
+def test_compare_cli_on_real_runs(paper_files):
+    """`mpsfdm compare --json` on the paper's MPS and FDM runs: every norm is finite and between
+    0 and 1.5, a file against itself gives zeros, and the head-wave and deficit entries exist."""
+    r = _cli("compare", str(paper_files["mps"]), str(paper_files["fdm"]), "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert 0 < out["window_l2"] < 1.5 and 0 < out["energy_norm"][-1] < 1.5
+    assert "head_wave_a" in out and "strain_deficit_top_rows" in out
+    same = json.loads(_cli("compare", str(paper_files["fdm"]), str(paper_files["fdm"]), "--json").stdout)
+    assert same["window_l2"] == 0.0 and max(same["l2_ux"]) == 0.0
+
+
+def test_compare_cli_bad_input(paper_files, tmp_path):
+    """A missing file, a netCDF file that is not an mpsfdm dataset, and runs of different scenes:
+    one line on stderr naming the problem, exit code 2, no traceback."""
+    foreign = tmp_path / "foreign.nc"
+    xr.Dataset({"a": ("t", [1.0])}).to_netcdf(foreign)
+    other = tmp_path / "other.nc"
+    from fdm import FDMConfig, solve as fdm_solve
+    write_atomic(fdm_solve(load_scene("uenishi2009", {"material.nu": 0.25}), FDMConfig()), other)
+    cases = {(str(tmp_path / "missing.nc"), str(paper_files["fdm"])): "file not found",
+             (str(foreign), str(paper_files["fdm"])): "not an mpsfdm dataset",
+             (str(other), str(paper_files["fdm"])): "different scenes"}
+    for (a, b), message in cases.items():
+        r = _cli("compare", a, b)
+        assert r.returncode == 2
+        assert message in r.stderr and len(r.stderr.strip().splitlines()) == 1
+        assert "Traceback" not in r.stderr
