@@ -263,7 +263,7 @@ def test_guided_wave_travels_at_the_rayleigh_lamb_s0_speed():
 
 def test_uniform_strain_patch_check_of_the_paper_scheme():
     """Static patch check (mps.patch): under u = eps x the paper's scheme sees the exact volumetric
-    strain and zero force in the interior (1e-10); on a free edge and at a corner, for isotropic
+    strain in the interior (1e-10) and zero force from 2 re in; on a free edge and at a corner, for isotropic
     eps = e I, it sees e (d / n0) sum_j w over the neighbours that exist, i.e. the fraction
     n_i / n0 of the strain, which an independent count over the lattice offsets gives
     (half-disk: 0.676, quarter-disk: 0.426 at re = 2.1): the free-surface strain deficit of the
@@ -276,7 +276,9 @@ def test_uniform_strain_patch_check_of_the_paper_scheme():
     interior[1, :] = interior[-2, :] = False  # rows one in miss the neighbours at 2 l0
     interior[:, 1] = interior[:, -2] = False
     np.testing.assert_allclose(ds.volumetric_ratio.values[interior], 1.0, atol=1e-10)
-    assert ds.acceleration_norm.values[interior].max() < 1e-8
+    # the force uses neighbours' pressures, so it is exact from 2 re (5 rows) in
+    assert ds.acceleration_norm.values[5:-5, 5:-5].max() < 1e-8
+    assert ds.acceleration_norm.values[1:-1, 1:-1].max() > 1e-3  # ...and not nearer the edges
     r = np.arange(-2, 3)
     a, b = np.meshgrid(r, r, indexing="ij")
     d = np.hypot(a, b)
