@@ -35,10 +35,19 @@ def envelope_pick(trace, t, fraction: float = 0.1):
 
 
 def rotation_traces(ds: xr.Dataset, line: str) -> xr.DataArray:
-    """The S-type motion on a receiver line: the local rotation (duz/dx - dux/dz)/2, from the
-    displacement traces by finite differences along the line (for a line across the plate, dux/dz
-    along it and duz/dx is not available, so the line's along-line rotation part is used)."""
+    """The S-type motion on a receiver line: the local rotation (duz/dx - dux/dz)/2. When the run
+    recorded `trace_curl` (output field "curl": both solvers, one node operator) it is that;
+    otherwise a fallback from the displacement traces by differences along the line only (half
+    the curl: duz/dx/2 along a line, -dux/dz/2 across one), which the P wave also feeds near a
+    free face, so picks from it come early."""
     sel = ds.receiver_line == line
+    if "trace_curl" in ds:
+        c = ds.trace_curl.where(sel, drop=True)
+        return xr.DataArray(c.values, dims=("receiver", "trace_time"),
+                            coords={"receiver_x": ("receiver", ds.receiver_x.where(sel, drop=True).values),
+                                    "receiver_z": ("receiver", ds.receiver_z.where(sel, drop=True).values),
+                                    "trace_time": ds.trace_time.values},
+                            attrs={"units": "rad", "method": "trace_curl: (duz/dx - dux/dz)/2 from node displacements"})
     ux = ds.trace_ux.where(sel, drop=True)
     uz = ds.trace_uz.where(sel, drop=True)
     xs = ds.receiver_x.where(sel, drop=True).values
@@ -51,3 +60,60 @@ def rotation_traces(ds: xr.Dataset, line: str) -> xr.DataArray:
                         coords={"receiver_x": ("receiver", xs), "receiver_z": ("receiver", zs),
                                 "trace_time": ds.trace_time.values},
                         attrs={"units": "rad", "method": "finite differences of displacement traces along the line"})
+
+
+def _scene_material(ds):
+    import json
+
+    from scene import Material
+    sc = json.loads(ds.attrs["scene"])
+    return Material(**sc["material"]), sc["geometry"]
+
+
+def head_wave_picks(ds: xr.Dataset, line: str = "top_1", lo: float = 0.3, hi: float = 0.9,
+                    fraction: float = 0.1) -> xr.Dataset:
+    """Head-wave picks on a receiver line of a 2D plate run, against t = x/cp + d cos(theta_c)/cs.
+
+    Along a line (x varies, d its distance from the nearer free face) the receivers with
+    lo <= x <= hi are used; across a line (z varies) those with lo <= d/Lz... use the whole line
+    except the face rows. For each receiver: `pick` from `envelope_pick` (threshold `fraction` of
+    the trace's envelope maximum) on the rotation from displacement differences
+    (`rotation_traces`), `pick_particle` on the MPS particle rotation when the run has it,
+    `theory`, `error` = pick - theory. `amplitude_ratio` is the head wave's size against the
+    direct P wave's, both dimensionless: max |rotation| over the line divided by max |du_x/dx|
+    (the P wave's strain) on the same line and traces."""
+    mat, geo = _scene_material(ds)
+    cp, cs = mat.cp(2), mat.cs()
+    sel = (ds.receiver_line == line).values
+    if not sel.any():
+        from mpsfdm.schema import SchemaError
+        raise SchemaError(f"no receiver line named {line!r} in the run; give one of the scene's receiver lines")
+    rot = rotation_traces(ds, line)
+    xs, zs = rot.receiver_x.values, rot.receiver_z.values
+    Lz = geo["Lz"]
+    d = np.minimum(zs, Lz - zs)
+    along = np.ptp(xs) > np.ptp(zs)
+    keep = (xs >= lo) & (xs <= hi) if along else (d > 1e-9)
+    t = rot.trace_time.values
+    picks = np.array([envelope_pick(tr, t, fraction) for tr in rot.values[keep]])
+    theory = head_wave_time(xs[keep], d[keep], cp, cs)
+    data = {"pick": ("receiver", picks), "theory": ("receiver", theory), "error": ("receiver", picks - theory),
+            "direct_p_time": ("receiver", xs[keep] / cp)}
+    if "trace_rotation" in ds:
+        own = ds.trace_rotation.values[sel][keep]
+        data["pick_particle"] = ("receiver", np.array([envelope_pick(tr, t, fraction) for tr in own]))
+    ux = ds.trace_ux.values[sel]
+    if along:
+        exx = np.gradient(ux, xs, axis=0)
+        ratio = float(np.abs(rot.values[keep]).max() / np.abs(exx[keep]).max())
+    else:
+        ratio = np.nan  # du_x/dx is not available from a line across the plate
+    out = xr.Dataset(data, coords={"receiver_x": ("receiver", xs[keep]), "receiver_z": ("receiver", zs[keep]),
+                                   "distance_to_face": ("receiver", d[keep])})
+    for v in ("pick", "theory", "error", "direct_p_time") + (("pick_particle",) if "pick_particle" in data else ()):
+        out[v].attrs["units"] = "s"
+    out["amplitude_ratio"] = ((), ratio, {"units": "1", "long_name": "max |rotation| / max |du_x/dx| on the line"})
+    out["mean_abs_error"] = ((), float(np.nanmean(np.abs(picks - theory))), {"units": "s"})
+    out.attrs.update(line=line, solver=ds.attrs["solver"], picker=f"Hilbert-envelope threshold at {fraction:g} of the maximum",
+                     theory="t = x/cp + d cos(asin(cs/cp))/cs (von Schmidt head wave, source at x = 0)")
+    return out

@@ -8,30 +8,19 @@ import numpy as np
 from mpsfdm.schema import open_run
 
 from .norms import energy_norm_error, error_norms, same_scene, trace_error, window_error
-from .picks import envelope_pick, head_wave_time, rotation_traces
+from .picks import head_wave_picks
 from .strain import boundary_deficit
 
 
-def head_wave_summary(ds, line="top_1", x_min=0.3, x_max=0.9):
-    """Envelope picks of the rotation on a receiver line against the head-wave time (d = distance
-    of the line from the nearest free face) and the rotation amplitude relative to ux's."""
-    sc = json.loads(ds.attrs["scene"])
-    m = sc["material"]
-    from scene import Material
-    mat = Material(**m)
-    rot = rotation_traces(ds, line)
-    Lz = sc["geometry"]["Lz"]
-    sel = (rot.receiver_x >= x_min) & (rot.receiver_x <= x_max)
-    rot = rot.where(sel, drop=True)
-    t = rot.trace_time.values
-    picks = np.array([envelope_pick(tr, t) for tr in rot.values])
-    d = min(float(rot.receiver_z[0]), Lz - float(rot.receiver_z[0]))
-    theory = head_wave_time(rot.receiver_x.values, d, mat.cp(2), mat.cs())
-    direct = rot.receiver_x.values / mat.cp(2)
-    amp = float(np.abs(rot).max() / np.abs(ds.trace_ux.where(ds.receiver_line == line, drop=True)).max() * float(ds.spacing))
-    return {"x": rot.receiver_x.values.tolist(), "pick": picks.tolist(), "theory": theory.tolist(),
-            "direct_p": direct.tolist(), "mean_abs_error_s": float(np.nanmean(np.abs(picks - theory))),
-            "rotation_x_l0_over_ux": amp}
+def head_wave_summary(ds, line="top_1", x_min=0.3, x_max=0.9) -> dict:
+    """`picks.head_wave_picks` as plain numbers for JSON and text output."""
+    hw = head_wave_picks(ds, line, x_min, x_max)
+    out = {"x": hw.receiver_x.values.tolist(), "pick": hw.pick.values.tolist(), "theory": hw.theory.values.tolist(),
+           "mean_abs_error_s": float(hw.mean_abs_error), "amplitude_ratio": float(hw.amplitude_ratio)}
+    if "pick_particle" in hw:
+        out["pick_particle"] = hw.pick_particle.values.tolist()
+        out["mean_abs_error_particle_s"] = float(np.nanmean(np.abs(hw.pick_particle.values - hw.theory.values)))
+    return out
 
 
 def compare_files(path_a: str, path_b: str) -> dict:
@@ -77,5 +66,5 @@ def format_text(result: dict) -> str:
         if key in result:
             hw = result[key]
             lines.append(f"head-wave picks ({key[-1]}): mean |pick - theory| = {hw['mean_abs_error_s']:.4f} s, "
-                         f"rotation*l0/ux amplitude {hw['rotation_x_l0_over_ux']:.3f}")
+                         f"head-wave/direct-P amplitude {hw['amplitude_ratio']:.3f}")
     return "\n".join(lines)

@@ -6,7 +6,7 @@ import time as _time
 
 import numpy as np
 
-from mpsfdm.lattice import node_counts, receiver_line_names
+from mpsfdm.lattice import lattice_interpolator, node_counts, node_curl, receiver_line_names
 from mpsfdm.schema import build_dataset
 from mpsfdm.timeloop import Schedule, check_finite, progress
 from scene import EDGES, Scene, SceneError, to_json
@@ -270,6 +270,8 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
     points = scene.receivers.coordinates()
     lines = receiver_line_names(scene)
     rec_op = run.receiver_operator(points) if points else None
+    curl_op = (lattice_interpolator(points, run.h, run.body_n, run.grid.axes)
+               if points and "curl" in scene.output.fields else None)
     snaps = {f: [] for f in fields}
     snap_times, traces, trace_times, energy = [], {n: [] for n in (rec_op or {})}, [], {"time": [], "kinetic_energy": [], "strain_energy": []}
     esteps = set(sched.energy_steps().tolist())
@@ -284,6 +286,10 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
             trace_times.append(n * run.dt)
             for name, (idx, w) in rec_op.items():
                 traces[name].append(np.sum(w * run.F[name].ravel()[idx], axis=1))
+            if curl_op is not None:
+                idx, w = curl_op
+                curl = node_curl(run.node_field("ux"), run.node_field("uz"), run.h)
+                traces.setdefault("curl", []).append(np.sum(w * curl.ravel()[idx], axis=1))
 
     run.warm_up()
     run.n = 0

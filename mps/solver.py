@@ -9,7 +9,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from mpsfdm.lattice import lattice_interpolator, node_counts, receiver_line_names
+from mpsfdm.lattice import lattice_interpolator, node_counts, node_curl, receiver_line_names
 from mpsfdm.schema import build_dataset
 from mpsfdm.timeloop import Schedule, check_finite, progress
 from scene import EDGES, Scene, SceneError, to_json
@@ -232,11 +232,15 @@ def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = F
     snaps = {f: [] for f in fields}
     snap_times, trace_times = [], []
     traces = {f: [] for f in ("ux", "uz", "uy", "rotation") if f in comp_names and comp_names[f] in run.axes or f == "rotation"}
+    if "curl" in scene.output.fields:
+        traces["curl"] = []
     energy = {"time": [], "kinetic_energy": [], "strain_energy": []}
     esteps = set(sched.energy_steps().tolist())
     limit = 1e6 * scene.scale_displacement()
 
     def field(name):
+        if name == "curl":
+            return node_curl(field("ux").reshape(shape), field("uz").reshape(shape), run.l0).ravel()
         return run.rotation() if name == "rotation" else run.displacement()[:, run.column(comp_names[name])].astype(float)
 
     def sample(n):

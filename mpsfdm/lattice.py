@@ -45,3 +45,10 @@ def receiver_line_names(scene: Scene) -> list[str]:
     for ln in scene.receivers.lines:
         names += [ln.name] * ln.n
     return names
+
+
+def node_curl(ux: np.ndarray, uz: np.ndarray, h: float) -> np.ndarray:
+    """(du_z/dx - du_x/dz)/2 on (z, x) node arrays: the local rotation, positive from x towards z,
+    with numpy.gradient (second-order central inside, one-sided second-order on the edges). Both
+    solvers use this one operator, so their curl traces differ only by their displacements."""
+    return 0.5 * (np.gradient(uz, h, axis=1, edge_order=2) - np.gradient(ux, h, axis=0, edge_order=2))

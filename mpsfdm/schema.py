@@ -25,6 +25,7 @@ VARIABLES = {
     "trace_uy": ("m", "receiver displacement along y"),
     "trace_uz": ("m", "receiver displacement along z"),
     "trace_rotation": ("rad", "receiver particle rotation about y (MPS)"),
+    "trace_curl": ("rad", "receiver local rotation (du_z/dx - du_x/dz)/2 from node displacements"),
     "kinetic_energy": ("J m-1", "kinetic energy (per unit thickness in 2D)"),
     "strain_energy": ("J m-1", "strain energy (per unit thickness in 2D)"),
 }

@@ -37,7 +37,7 @@ def build(studies: Path):
         findings.append(f"Top-surface strain deficit of MPS against FDM: {float(ds.strain_deficit.sel(face='top', row=0)):+.3f} "
                         f"(interior {float(ds.interior_deficit):+.3f}); negative means MPS strains exceed the FDM's.")
         findings.append(f"Head-wave (rotation) picks one row below the top: mean |pick - theory| MPS {hw['mps']['mean_abs_error_s']:.4f} s, "
-                        f"FDM {hw['fdm']['mean_abs_error_s']:.4f} s; rotation amplitude (x l0/ux) MPS {hw['mps']['rotation_x_l0_over_ux']:.3f}, FDM {hw['fdm']['rotation_x_l0_over_ux']:.3f}.")
+                        f"FDM {hw['fdm']['mean_abs_error_s']:.4f} s; max|rotation|/max|du_x/dx| MPS {hw['mps']['amplitude_ratio']:.3f}, FDM {hw['fdm']['amplitude_ratio']:.3f}.")
         table = [["time [s]", "L2 ux", "L2 uz", "max |u|"]] + [[_fmt(float(t)), _fmt(float(a)), _fmt(float(b)), _fmt(float(c))]
                                                              for t, a, b, c in zip(ds.time.values, ds.l2_ux.values, ds.l2_uz.values, ds.max_magnitude.values)]
         sections.append(dict(id="paper", title="Paper figures 4 and 5, difference maps and picks", table=table, images=_images(studies / "paper")))

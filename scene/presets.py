@@ -45,12 +45,15 @@ def paper_times(spacing: float = 0.01, courant: float = 0.5):
 
 
 def plate_receivers(Lx: float, Lz: float, h: float) -> Receivers:
-    """Lines along the free surface, one row in, the mid-line, and across the plate at x = 0.5 Lx."""
+    """Lines along the free surface, one, three and five rows in (where the head wave trails the P
+    front by d cos(theta_c)/cs), the mid-line, and across the plate at x = 0.5 Lx."""
     n_along = int(round(Lx / h)) + 1
     n_across = int(round(Lz / h)) + 1
     return Receivers(lines=(
         Line((0.0, Lz), (Lx, Lz), n_along, "top"),
         Line((0.0, Lz - h), (Lx, Lz - h), n_along, "top_1"),
+        Line((0.0, Lz - 3 * h), (Lx, Lz - 3 * h), n_along, "top_3"),
+        Line((0.0, Lz - 5 * h), (Lx, Lz - 5 * h), n_along, "top_5"),
         Line((0.0, 0.5 * Lz), (Lx, 0.5 * Lz), n_along, "middle"),
         Line((0.5 * Lx, 0.0), (0.5 * Lx, Lz), n_across, "across"),
     ))
@@ -76,7 +79,7 @@ def uenishi2009() -> Scene:
             left=Boundary("driven", Wavelet("sine", amplitude=1e-4, wavelength=0.64)),
             right=Boundary("free"), bottom=Boundary("free"), top=Boundary("free")),
         receivers=plate_receivers(1.0, 0.19, 0.01),
-        output=Output(snapshot_times=paper_times(), energy=True, energy_interval=0.02),
+        output=Output(snapshot_times=paper_times(), fields=("ux", "uz", "curl"), energy=True, energy_interval=0.02),
     )
 
 

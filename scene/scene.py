@@ -192,7 +192,10 @@ class Receivers:
 
 @dataclass(frozen=True)
 class Output:
-    """What to keep: snapshots of `fields` at steps or times, energy every `energy_interval` s."""
+    """What to keep: snapshots of `fields` at steps or times, energy every `energy_interval` s.
+
+    "curl" (2D) adds receiver traces of the local rotation (du_z/dx - du_x/dz)/2 computed by both
+    solvers with one operator from their node displacements (`mpsfdm.lattice.node_curl`)."""
 
     snapshot_times: tuple[float, ...] = ()
     snapshot_steps: tuple[int, ...] = ()
@@ -230,10 +233,12 @@ class Scene:
         for k, f in enumerate(self.forces):
             if not self.geometry.contains(f.x, f.z, f.y):
                 raise SceneError(f"forces[{k}]", f"point ({f.x}, {f.z}) is outside the body", "move it inside")
-        allowed = {"ux", "uz", "uy", "vx", "vz", "vy", "rotation"}
+        allowed = {"ux", "uz", "uy", "vx", "vz", "vy", "rotation", "curl"}
         for f in self.output.fields:
             if f not in allowed:
                 raise SceneError("output.fields", f"unknown field {f!r}", f"use some of {sorted(allowed)}")
+        if "curl" in self.output.fields and dim == 3:
+            raise SceneError("output.fields", "curl traces are 2D only", "drop \"curl\" from a 3D scene's fields")
         for t in self.output.snapshot_times:
             if not 0 <= t <= self.duration * (1 + 1e-9):
                 raise SceneError("output.snapshot_times", f"{t} s is outside [0, duration]", "drop it or extend duration")

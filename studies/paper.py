@@ -27,7 +27,7 @@ def compute(outdir: Path, mode: str = "full") -> xr.Dataset:
     ds["head_wave_theory"] = ("hw_x", np.array(hw["mps"]["theory"]))
     ds = ds.assign_coords(hw_x=np.array(hw["mps"]["x"]))
     ds.attrs.update(fdm_file=str(f), mps_file=str(m), mode=mode,
-                    head_wave=json.dumps({k: {kk: v[kk] for kk in ("mean_abs_error_s", "rotation_x_l0_over_ux")} for k, v in hw.items()}),
+                    head_wave=json.dumps({k: {kk: v[kk] for kk in ("mean_abs_error_s", "amplitude_ratio")} for k, v in hw.items()}),
                     mps_wall_time_s=float(a.attrs["wall_time_s"]), fdm_wall_time_s=float(b.attrs["wall_time_s"]))
     return ds
 
