@@ -172,13 +172,14 @@ def advance_3d(pos, vel, quat, omega, acc, alpha, dt):
 
 @nb.njit(parallel=True, cache=True)
 def bond_energy_2d(pos, theta, indptr, indices, r0, dist, w, coef_a):
-    """sum_i sum_j coef_a[i] w_ij |u_ij|^2 / |r0_ij|^2 (the bond part of the strain energy, times
+    """sum_i coef_a[i] sum_j w_ij |u_ij|^2 / |r0_ij|^2 (the bond part of the strain energy, times
     m 2 mu / 4 in `MPSRun.energy`); a parallel reduction, no writes."""
     total = 0.0
     for i in prange(pos.shape[0]):
         acc = 0.0
         for b in range(indptr[i], indptr[i + 1]):
-            ux, uz, _, _ = _relative_2d(pos, theta, i, indices[b], r0, b)
+            j = indices[b]
+            ux, uz, _, _ = _relative_2d(pos, theta, i, j, r0, b)
             acc += w[b] * (ux * ux + uz * uz) / (dist[b] * dist[b])
         total += coef_a[i] * acc
     return total

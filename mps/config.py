@@ -21,6 +21,9 @@ class MPSConfig:
     n0 : "global" or "local" (each particle's own n0_i in eqs. 10 and 13)
     dtype : "float64" or "float32"
     check_stability : refuse a dt above `stable_dt`
+    scheme : "paper" (eqs. 1-21), "corrected" (renormalised pressure and pressure gradient) or
+        "tlsph" (Ganzenmüller 2015); see `mps._schemes`. The remedies are 2D.
+    hourglass : the hourglass-control coefficient alpha of "tlsph"
     """
 
     spacing: float = 0.01
@@ -31,6 +34,8 @@ class MPSConfig:
     n0: str = "global"
     dtype: str = "float64"
     check_stability: bool = True
+    scheme: str = "paper"
+    hourglass: float = 1.0
 
     def __post_init__(self):
         if not self.spacing > 0:
@@ -41,6 +46,11 @@ class MPSConfig:
             raise SceneError("config.pressure", f"got {self.pressure!r}", f"use one of {PRESSURE_FORMS}")
         if self.n0 not in N0_FORMS:
             raise SceneError("config.n0", f"got {self.n0!r}", f"use one of {N0_FORMS}")
+        from .schemes import SCHEMES
+        if self.scheme not in SCHEMES:
+            raise SceneError("config.scheme", f"got {self.scheme!r}", f"use one of {SCHEMES}")
+        if not self.hourglass >= 0:
+            raise SceneError("config.hourglass", f"must be >= 0, got {self.hourglass}", "use e.g. 1.0")
         if self.dtype not in ("float64", "float32"):
             raise SceneError("config.dtype", f"got {self.dtype!r}", "use \"float64\" or \"float32\"")
         if self.dt is not None and not self.dt > 0:

@@ -6,8 +6,10 @@ q = identity) and one force evaluation is made. For each particle it reports
 * the volumetric strain the scheme sees, -p_i / lam (eq. 10 defines p = -lam eps_vol), against
   the imposed tr(eps);
 * the acceleration, in units of lam |eps| / (rho l0): zero in the interior of a consistent scheme;
-  on a free edge a uniform stress is not in equilibrium, and the exact nodal force is the traction
-  sigma . n over the particle's share of the edge, |a| = |sigma . n| / (rho l0), which is also given.
+  on a free edge a uniform stress is not in equilibrium, and the consistent nodal force (that of
+  linear finite elements with the same nodes) is the traction sigma . n over the particle's share
+  of the boundary: l0 on an edge, l0/2 on each face at a corner; |a| = |sigma . n_share| / (rho l0^2)
+  is given beside it as `traction_acceleration_norm`.
 
 Nothing here advances time; it is a diagnostic of the discrete operators only.
 """
@@ -47,7 +49,8 @@ def uniform_strain_response(scene: Scene, config: MPSConfig, strain) -> xr.Datas
     lo, hi = run.x0.min(0), run.x0.max(0)
     normal = (np.isclose(run.x0, hi, atol=1e-9 * run.l0).astype(float)
               - np.isclose(run.x0, lo, atol=1e-9 * run.l0).astype(float))
-    traction = normal @ sigma.T / (mat.rho * run.l0)
+    faces = np.maximum(np.abs(normal).sum(1, keepdims=True), 1.0)
+    traction = (normal / faces) @ sigma.T / (mat.rho * run.l0)
     names = ["x", "z"] if body.dim == 2 else ["x", "y", "z"]
     dims = tuple(run.axes)
     data = {"volumetric_strain": (dims, (-run.p / lam).reshape(shape)),

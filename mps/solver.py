@@ -14,10 +14,11 @@ from mpsfdm.schema import build_dataset
 from mpsfdm.timeloop import Schedule, check_finite, progress
 from scene import EDGES, Scene, SceneError, to_json
 
-from . import _kernels
+from . import _kernels, _schemes
 from .bonds import build_bonds, interior_n0, lattice
 from .config import MPSConfig
 from .dispersion import max_frequency
+from .schemes import correction_matrices, tlsph_setup
 
 AXES = {2: ("z", "x"), 3: ("z", "y", "x")}
 
@@ -28,21 +29,56 @@ def _omega_max(dim, re, l0, rho, lam, mu, literal_pj):
 
 
 def stable_dt(scene: Scene, config: MPSConfig) -> float:
-    """Largest stable dt of symplectic Euler for the MPS lattice: 2 / omega_max, omega_max the
-    highest frequency of the linearised equations over the Brillouin zone (`mps.dispersion`).
-    With re = 2.1 it is the rotational (optical) mode at k = 0, omega^2 = 24 mu/(rho l0^2) in 2D
-    and 3D, so dt_max = 0.408 l0/cs (0.764 l0/cp at nu = 0.3), tighter than any P-wave bound."""
+    """Largest stable dt of symplectic Euler for the particle lattice: 2 / omega_max.
+
+    Paper scheme: omega_max is the highest frequency of the linearised equations over the
+    Brillouin zone (`mps.dispersion`); with re = 2.1 it is the rotational (optical) mode at k = 0,
+    omega^2 = 24 mu/(rho l0^2) in 2D and 3D, so dt_max = 0.408 l0/cs (0.764 l0/cp at nu = 0.3),
+    tighter than any P-wave bound. Remedy schemes: omega_max of the linearised force operator of a
+    free 16 x 16 block (edges and corners included) by power iteration (`_omega_max_numeric`)."""
     m = scene.material
-    return 2.0 / _omega_max(scene.dim, config.re, config.spacing, m.rho, m.lam(scene.dim), m.mu,
-                            config.pressure == "pj")
+    if config.scheme == "paper":
+        return 2.0 / _omega_max(scene.dim, config.re, config.spacing, m.rho, m.lam(scene.dim), m.mu,
+                                config.pressure == "pj")
+    return 2.0 / _omega_max_numeric(m, config.spacing, config.re, config.scheme, config.n0, config.hourglass)
+
+
+@lru_cache(maxsize=64)
+def _omega_max_numeric(material, l0, re, scheme, n0, hourglass, n_side=16, iterations=400):
+    """Largest |eigenvalue|^(1/2) of the linearised map y -> -(acc, alpha)(x0 + y) (translations
+    and rotations; the mass and inertia are inside the accelerations), by power iteration on a
+    free n_side x n_side block at amplitude 1e-7 l0."""
+    from dataclasses import replace as _replace
+
+    from scene import Boundaries, Geometry
+    block = Scene(name="omega_max_block", material=material, duration=1.0, boundaries=Boundaries(),
+                  geometry=Geometry(Lx=(n_side - 1) * l0, Lz=(n_side - 1) * l0))
+    cfg = MPSConfig(spacing=l0, re=re, scheme=scheme, n0=n0, hourglass=hourglass, check_stability=False, dt=1.0)
+    run = MPSRun(block, cfg)
+    rng = np.random.default_rng(0)
+    y = rng.standard_normal((len(run.x0), 3))
+    amp = 1e-7 * l0
+    lam_est = 0.0
+    for _ in range(iterations):
+        y /= np.linalg.norm(y)
+        run.pos[:] = run.x0 + amp * y[:, :2]
+        run.theta[:] = amp / l0 * y[:, 2]
+        run.accelerations()
+        Ay = -np.concatenate([run.acc, (run.alpha * l0)[:, None]], 1) / amp
+        lam_est = float(np.dot(Ay.ravel(), y.ravel()))
+        y = Ay
+    return math.sqrt(abs(lam_est))
 
 
 def time_step(scene: Scene, config: MPSConfig) -> float:
     cp = scene.material.cp(scene.dim)
     dt = config.dt if config.dt is not None else config.courant * config.spacing / cp
+    if not config.check_stability:
+        return dt
     limit = stable_dt(scene, config)
-    if config.check_stability and dt > limit:
-        raise SceneError("config.dt", f"dt = {dt:.6g} s exceeds the MPS stable limit {limit:.6g} s (rotational mode)",
+    if dt > limit:
+        raise SceneError("config.dt", f"dt = {dt:.6g} s exceeds the stable limit {limit:.6g} s of the "
+                         f"{config.scheme} particle scheme",
                          f"use courant <= {limit * cp / config.spacing:.4f} or a smaller dt")
     return dt
 
@@ -52,6 +88,9 @@ class MPSRun:
 
     def __init__(self, scene: Scene, config: MPSConfig):
         self.scene, self.config, self.dim = scene, config, scene.dim
+        if config.scheme != "paper" and scene.dim != 2:
+            raise SceneError("config.scheme", f"the {config.scheme!r} scheme is 2D only",
+                             "use scheme = \"paper\" for 3D scenes")
         for name, b in scene.edges():
             if b.kind in ("absorbing", "symmetry"):
                 raise SceneError(f"boundaries.{name}.kind", f"{b.kind} edges are not available in the MPS solver",
@@ -90,6 +129,15 @@ class MPSRun:
             self.omega = np.zeros((N, 3), dtype)
             self.alpha = np.zeros((N, 3), dtype)
             self.R = np.zeros((N, 9), dtype)
+        N = len(self.x0)
+        if config.scheme == "corrected":
+            self.L = correction_matrices(b, N).astype(dtype)
+        elif config.scheme == "tlsph":
+            kern, g, MinvT, gt = tlsph_setup(b, N, self.l0, config.re)
+            self.kern_w, self.g, self.MinvT, self.gt = (a.astype(dtype) for a in (kern, g, MinvT, gt))
+            self.F = np.zeros((N, 4), dtype)
+            self.P = np.zeros((N, 4), dtype)
+            self.hg = config.hourglass * mat.E * self.l0 ** 2 / (2.0 * self.rho)
         self.constraints = self._constraints()
         self.forces = self._forces()
         self.step_index = 0
@@ -145,9 +193,17 @@ class MPSRun:
 
     # ---- time stepping -----------------------------------------------------------------------
     def pressures(self):
-        """p_i of eq. 10 for the current state (3D: refreshes the rotation matrices first)."""
+        """p_i of eq. 10 for the current state (3D: refreshes the rotation matrices first);
+        "corrected": the renormalised p_i; "tlsph": F_i, P_i and p_i = -lam tr(E_i), eq. 10's measure."""
         b, k = self.bonds, _kernels
-        if self.dim == 2:
+        scheme = self.config.scheme
+        if scheme == "corrected":
+            _schemes.corrected_pressure_2d(self.pos, self.theta, b.indptr, b.indices, self.r0, self.dist, self.w,
+                                           self.L, self.lam, self.p)
+        elif scheme == "tlsph":
+            _schemes.tlsph_stress_2d(self.pos, b.indptr, b.indices, self.gt, self.lam, self.mu, self.F, self.P)
+            self.p[:] = -0.5 * self.lam * (np.sum(self.F ** 2, axis=1) - 2.0)
+        elif self.dim == 2:
             k.pressure_2d(self.pos, self.theta, b.indptr, b.indices, self.r0, self.dist, self.w, self.coef_p, self.p)
         else:
             k.rotation_matrices(self.quat, self.R)
@@ -157,7 +213,14 @@ class MPSRun:
         b, k = self.bonds, _kernels
         literal = self.config.pressure == "pj"
         self.pressures()
-        if self.dim == 2:
+        scheme = self.config.scheme
+        if scheme == "corrected":
+            _schemes.corrected_force_2d(self.pos, self.theta, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
+                                        self.L, self.coef_a, self.coef_r, 2 * self.mu, 1.0 / self.rho, self.acc, self.alpha)
+        elif scheme == "tlsph":
+            _schemes.tlsph_force_2d(self.pos, self.F, self.P, b.indptr, b.indices, self.r0, self.dist, self.g,
+                                    self.kern_w, self.MinvT, 1.0 / self.rho, self.hg, self.acc)
+        elif self.dim == 2:
             k.force_2d(self.pos, self.theta, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
                        self.coef_a, self.coef_r, 2 * self.mu, literal, self.acc, self.alpha)
         else:
@@ -197,6 +260,8 @@ class MPSRun:
         return self.pos - self.x0
 
     def rotation(self) -> np.ndarray:
+        if self.config.scheme == "tlsph":  # the rotation of F's polar decomposition
+            return np.arctan2(self.F[:, 2] - self.F[:, 1], self.F[:, 0] + self.F[:, 3]).astype(float)
         if self.dim == 2:
             return self.theta.astype(float)
         qv = np.linalg.norm(self.quat[:, :3], axis=1)
@@ -209,8 +274,11 @@ class MPSRun:
         ke = 0.5 * self.mass * float(np.sum(self.vel.astype(float) ** 2))
         ke += 0.5 * self.inertia * float(np.sum(self.omega.astype(float) ** 2))
         b = self.bonds
+        if self.config.scheme == "tlsph":  # the hourglass force's own (small) energy is not counted
+            return ke, float(_schemes.tlsph_energy_2d(self.F, self.lam, self.mu)) * self.l0 ** 2
         if self.dim == 2:
-            bond = _kernels.bond_energy_2d(self.pos, self.theta, b.indptr, b.indices, self.r0, self.dist, self.w, self.coef_a)
+            bond = _kernels.bond_energy_2d(self.pos, self.theta, b.indptr, b.indices, self.r0, self.dist, self.w,
+                                           self.coef_a)
         else:
             _kernels.rotation_matrices(self.quat, self.R)
             bond = _kernels.bond_energy_3d(self.pos, self.R, b.indptr, b.indices, self.r0, self.dist, self.w, self.coef_a)

@@ -1,0 +1,147 @@
+"""numba kernels of the remedy schemes (2D), beside the paper's scheme in `mps._kernels`.
+
+"corrected" (renormalised MPS): the paper's bonds, rotations and shear springs, with the scalar
+d/n0 of the pressure (eq. 10) and of the pressure gradient (eq. 13) replaced by a per-particle
+correction matrix from the reference configuration (Randles & Libersky 1996; Bonet & Lok 1999;
+Khayyer & Gotoh 2011 for MPS):
+
+    L_i = (sum_j w_ij r0_ij r0_ij^T / |r0_ij|^2)^-1          (= d/n0 I for an interior particle)
+    p_i = -lam sum_j w_ij u_ij . (R_ij L_i r0_ij) / |r0_ij|^2  (exact -lam tr(eps) for linear u)
+    a_i = coef_a 2 mu sum_j w u_ij/|r0|^2 - (1/rho) sum_j w (p_i L_i + p_j L_j)(R_ij r0_ij)/|r0|^2
+
+R_ij = R((theta_i + theta_j)/2). The pressure force is minus the gradient of sum_i V p_i^2/(2 lam)
+with this p (the paper's p_ij form is the same expression with L = d/n0 I), so it conserves
+momentum and leaves free surfaces traction-free in the variational sense. (Weighting boundary
+particles by their trapezoidal volume share, 1/2 per face, was tried as well: it made the
+free-surface strain excess worse, -0.34 against -0.16, and was dropped.)
+
+"tlsph" (Ganzenmüller 2015, CMAME 286, 87-106): total-Lagrangian SPH with the Wendland C2 kernel,
+kernel-gradient correction, St Venant-Kirchhoff stress and the hourglass-control force:
+
+    g_ij = V W'(|r0_ij|) r0_ij/|r0_ij|,  M_i = sum_j r0_ij (x) g_ij,  F_i = sum_j r_ij (x) (M_i^-T g_ij)
+    P_i = F_i S_i,  S = lam tr(E) I + 2 mu E,  E = (F^T F - I)/2
+    a_i = (1/rho) sum_j (P_i M_i^-T + P_j M_j^-T) g_ij
+          - alpha E_Y V W_ij / (2 rho |r0|^2) [((F_i + F_j) r0_ij - 2 r_ij) . r^_ij] r^_ij
+
+Matrices are stored row-major per particle: A[i] = (a00, a01, a10, a11), columns ordered (x, z).
+"""
+from __future__ import annotations
+
+import math
+
+import numba as nb
+from numba import prange
+
+from ._kernels import _relative_2d
+
+
+@nb.njit(parallel=True, cache=True)
+def corrected_pressure_2d(pos, theta, indptr, indices, r0, dist, w, L, lam, p):
+    for i in prange(pos.shape[0]):
+        acc = 0.0
+        for b in range(indptr[i], indptr[i + 1]):
+            j = indices[b]
+            ux, uz, _, _ = _relative_2d(pos, theta, i, j, r0, b)
+            lx = L[i, 0] * r0[b, 0] + L[i, 1] * r0[b, 1]
+            lz = L[i, 2] * r0[b, 0] + L[i, 3] * r0[b, 1]
+            th = 0.5 * (theta[i] + theta[j])
+            c, s = math.cos(th), math.sin(th)
+            acc += w[b] * (ux * (c * lx - s * lz) + uz * (s * lx + c * lz)) / (dist[b] * dist[b])
+        p[i] = -lam * acc
+
+
+@nb.njit(parallel=True, cache=True)
+def corrected_force_2d(pos, theta, p, indptr, indices, r0, dist, w, L, coef_a, coef_r, two_mu, inv_rho, acc, alpha):
+    for i in prange(pos.shape[0]):
+        ax = 0.0
+        az = 0.0
+        tq = 0.0
+        for b in range(indptr[i], indptr[i + 1]):
+            j = indices[b]
+            ux, uz, rx, rz = _relative_2d(pos, theta, i, j, r0, b)
+            wr2 = w[b] / (dist[b] * dist[b])
+            # (p_i L_i + p_j L_j) r0_ij, then rotated by the bond's mean rotation
+            mx = (p[i] * L[i, 0] + p[j] * L[j, 0]) * r0[b, 0] + (p[i] * L[i, 1] + p[j] * L[j, 1]) * r0[b, 1]
+            mz = (p[i] * L[i, 2] + p[j] * L[j, 2]) * r0[b, 0] + (p[i] * L[i, 3] + p[j] * L[j, 3]) * r0[b, 1]
+            th = 0.5 * (theta[i] + theta[j])
+            c, s = math.cos(th), math.sin(th)
+            ax += coef_a[i] * two_mu * ux * wr2 - inv_rho * wr2 * (c * mx - s * mz)
+            az += coef_a[i] * two_mu * uz * wr2 - inv_rho * wr2 * (s * mx + c * mz)
+            tq += (ux * rz - uz * rx) * wr2
+        acc[i, 0] = ax
+        acc[i, 1] = az
+        alpha[i] = -coef_r[i] * tq
+
+
+@nb.njit(parallel=True, cache=True)
+def tlsph_stress_2d(pos, indptr, indices, gt, lam, mu, F, P):
+    """F_i = sum_j r_ij (x) gt_ij (gt = M_i^-T g_ij, precomputed) and the PK1 stress P_i = F_i S_i."""
+    for i in prange(pos.shape[0]):
+        f00 = f01 = f10 = f11 = 0.0
+        for b in range(indptr[i], indptr[i + 1]):
+            j = indices[b]
+            rx = pos[j, 0] - pos[i, 0]
+            rz = pos[j, 1] - pos[i, 1]
+            f00 += rx * gt[b, 0]
+            f01 += rx * gt[b, 1]
+            f10 += rz * gt[b, 0]
+            f11 += rz * gt[b, 1]
+        F[i, 0], F[i, 1], F[i, 2], F[i, 3] = f00, f01, f10, f11
+        e00 = 0.5 * (f00 * f00 + f10 * f10 - 1.0)
+        e01 = 0.5 * (f00 * f01 + f10 * f11)
+        e11 = 0.5 * (f01 * f01 + f11 * f11 - 1.0)
+        tr = e00 + e11
+        s00 = lam * tr + 2.0 * mu * e00
+        s01 = 2.0 * mu * e01
+        s11 = lam * tr + 2.0 * mu * e11
+        P[i, 0] = f00 * s00 + f01 * s01
+        P[i, 1] = f00 * s01 + f01 * s11
+        P[i, 2] = f10 * s00 + f11 * s01
+        P[i, 3] = f10 * s01 + f11 * s11
+
+
+@nb.njit(parallel=True, cache=True)
+def tlsph_force_2d(pos, F, P, indptr, indices, r0, dist, g, kern, MinvT, inv_rho, hg, acc):
+    """a_i = (1/rho) sum_j (P_i M_i^-T + P_j M_j^-T) g_ij + hourglass force; hg = alpha E V / (2 rho),
+    kern = W(|r0_ij|) per bond."""
+    for i in prange(pos.shape[0]):
+        ax = 0.0
+        az = 0.0
+        # A_i = P_i M_i^-T
+        a00 = P[i, 0] * MinvT[i, 0] + P[i, 1] * MinvT[i, 2]
+        a01 = P[i, 0] * MinvT[i, 1] + P[i, 1] * MinvT[i, 3]
+        a10 = P[i, 2] * MinvT[i, 0] + P[i, 3] * MinvT[i, 2]
+        a11 = P[i, 2] * MinvT[i, 1] + P[i, 3] * MinvT[i, 3]
+        for b in range(indptr[i], indptr[i + 1]):
+            j = indices[b]
+            b00 = P[j, 0] * MinvT[j, 0] + P[j, 1] * MinvT[j, 2]
+            b01 = P[j, 0] * MinvT[j, 1] + P[j, 1] * MinvT[j, 3]
+            b10 = P[j, 2] * MinvT[j, 0] + P[j, 3] * MinvT[j, 2]
+            b11 = P[j, 2] * MinvT[j, 1] + P[j, 3] * MinvT[j, 3]
+            ax += inv_rho * ((a00 + b00) * g[b, 0] + (a01 + b01) * g[b, 1])
+            az += inv_rho * ((a10 + b10) * g[b, 0] + (a11 + b11) * g[b, 1])
+            rx = pos[j, 0] - pos[i, 0]
+            rz = pos[j, 1] - pos[i, 1]
+            rl = math.sqrt(rx * rx + rz * rz)
+            ex = (F[i, 0] + F[j, 0]) * r0[b, 0] + (F[i, 1] + F[j, 1]) * r0[b, 1] - 2.0 * rx
+            ez = (F[i, 2] + F[j, 2]) * r0[b, 0] + (F[i, 3] + F[j, 3]) * r0[b, 1] - 2.0 * rz
+            delta = (ex * rx + ez * rz) / rl
+            coef = hg * kern[b] / (dist[b] * dist[b]) * delta / rl
+            ax -= coef * rx
+            az -= coef * rz
+        acc[i, 0] = ax
+        acc[i, 1] = az
+
+
+@nb.njit(parallel=True, cache=True)
+def tlsph_energy_2d(F, lam, mu):
+    """sum_i Psi(F_i), Psi = lam/2 tr(E)^2 + mu E:E (St Venant-Kirchhoff), per unit volume."""
+    total = 0.0
+    for i in prange(F.shape[0]):
+        f00, f01, f10, f11 = F[i, 0], F[i, 1], F[i, 2], F[i, 3]
+        e00 = 0.5 * (f00 * f00 + f10 * f10 - 1.0)
+        e01 = 0.5 * (f00 * f01 + f10 * f11)
+        e11 = 0.5 * (f01 * f01 + f11 * f11 - 1.0)
+        tr = e00 + e11
+        total += 0.5 * lam * tr * tr + mu * (e00 * e00 + 2.0 * e01 * e01 + e11 * e11)
+    return total
