@@ -18,26 +18,40 @@ from numba import prange
 
 
 @nb.njit(parallel=True, cache=True, fastmath=False)
-def velocity_2d(vx, vz, ux, uz, sxx, szz, sxz, bdt, dt, inv_h, c1, c2, G, Nz, Nx):
-    """v += dt/rho div(sigma); u += dt v  (Virieux 1986, eqs. 5-6).
+def velocity_2d(vx, vz, sxx, szz, sxz, bdt, inv_h, c1, c2, G, Nz, Nx):
+    """v += dt/rho div(sigma)  (Virieux 1986, eq. 5-6).
 
     vx[k, i+1/2] += dt/rho (D+_x sxx + D-_z sxz),  vz[k+1/2, i] += dt/rho (D-_x sxz + D+_z szz)
+    Rows are taken as 1D views once per k so that the inner loops are unit-stride streams.
     """
+    s = bdt * inv_h
     for kk in prange(Nz):
         k = kk + G
+        vxk, sxxk = vx[k], sxx[k]
+        sxz_k, sxz_m, sxz_p, sxz_mm = sxz[k], sxz[k - 1], sxz[k + 1], sxz[k - 2]
         for ii in range(Nx - 1):
             i = ii + G
-            dsxx = c1 * (sxx[k, i + 1] - sxx[k, i]) + c2 * (sxx[k, i + 2] - sxx[k, i - 1])
-            dsxz = c1 * (sxz[k, i] - sxz[k - 1, i]) + c2 * (sxz[k + 1, i] - sxz[k - 2, i])
-            vx[k, i] += bdt * inv_h * (dsxx + dsxz)
-            ux[k, i] += dt * vx[k, i]
+            dsxx = c1 * (sxxk[i + 1] - sxxk[i]) + c2 * (sxxk[i + 2] - sxxk[i - 1])
+            dsxz = c1 * (sxz_k[i] - sxz_m[i]) + c2 * (sxz_p[i] - sxz_mm[i])
+            vxk[i] += s * (dsxx + dsxz)
         if kk < Nz - 1:
+            vzk = vz[k]
+            szz_k, szz_p, szz_pp, szz_m = szz[k], szz[k + 1], szz[k + 2], szz[k - 1]
             for ii in range(Nx):
                 i = ii + G
-                dsxz = c1 * (sxz[k, i] - sxz[k, i - 1]) + c2 * (sxz[k, i + 1] - sxz[k, i - 2])
-                dszz = c1 * (szz[k + 1, i] - szz[k, i]) + c2 * (szz[k + 2, i] - szz[k - 1, i])
-                vz[k, i] += bdt * inv_h * (dsxz + dszz)
-                uz[k, i] += dt * vz[k, i]
+                dsxz = c1 * (sxz_k[i] - sxz_k[i - 1]) + c2 * (sxz_k[i + 1] - sxz_k[i - 2])
+                dszz = c1 * (szz_p[i] - szz_k[i]) + c2 * (szz_pp[i] - szz_m[i])
+                vzk[i] += s * (dsxz + dszz)
+
+
+@nb.njit(parallel=True, cache=True, fastmath=False)
+def integrate(u, v, dt, lo0, n0, lo1, n1, lo2, n2):
+    """u += dt v on the block lo + [0, n) of 3D views (2D fields as (Nz, 1, Nx)): the displacement,
+    kept only when a scene asks for it (snapshots or receivers)."""
+    for a in prange(n0):
+        for b in range(n1):
+            for c in range(n2):
+                u[lo0 + a, lo1 + b, lo2 + c] += dt * v[lo0 + a, lo1 + b, lo2 + c]
 
 
 @nb.njit(parallel=True, cache=True, fastmath=False)
@@ -49,28 +63,33 @@ def stress_2d(vx, vz, sxx, szz, sxz, dt_lam, dt_mu, inv_h, ax1, ax2, az1, az2, b
     sxz += dt mu (D+_z vx + D+_x vz)
     """
     dt_l2m = dt_lam + 2.0 * dt_mu
+    s = dt_mu * inv_h
     for kk in prange(Nz):
         k = kk + G
-        a1z, a2z = az1[kk], az2[kk]
+        a1z, a2z = az1[kk] * inv_h, az2[kk] * inv_h
+        vxk, vzk, vz_m, vz_p, vz_mm = vx[k], vz[k], vz[k - 1], vz[k + 1], vz[k - 2]
+        sxxk, szzk = sxx[k], szz[k]
         for ii in range(Nx):
             i = ii + G
-            exx = inv_h * (ax1[ii] * (vx[k, i] - vx[k, i - 1]) + ax2[ii] * (vx[k, i + 1] - vx[k, i - 2]))
-            ezz = inv_h * (a1z * (vz[k, i] - vz[k - 1, i]) + a2z * (vz[k + 1, i] - vz[k - 2, i]))
-            sxx[k, i] += dt_l2m * exx + dt_lam * ezz
-            szz[k, i] += dt_lam * exx + dt_l2m * ezz
+            exx = inv_h * (ax1[ii] * (vxk[i] - vxk[i - 1]) + ax2[ii] * (vxk[i + 1] - vxk[i - 2]))
+            ezz = a1z * (vzk[i] - vz_m[i]) + a2z * (vz_p[i] - vz_mm[i])
+            sxxk[i] += dt_l2m * exx + dt_lam * ezz
+            szzk[i] += dt_lam * exx + dt_l2m * ezz
         if kk < Nz - 1:
             b1z, b2z = bz1[kk], bz2[kk]
+            vx_p, vx_pp, vx_m = vx[k + 1], vx[k + 2], vx[k - 1]
+            sxzk = sxz[k]
             for ii in range(Nx - 1):
                 i = ii + G
-                dvx = b1z * (vx[k + 1, i] - vx[k, i]) + b2z * (vx[k + 2, i] - vx[k - 1, i])
-                dvz = bx1[ii] * (vz[k, i + 1] - vz[k, i]) + bx2[ii] * (vz[k, i + 2] - vz[k, i - 1])
-                sxz[k, i] += dt_mu * inv_h * (dvx + dvz)
+                dvx = b1z * (vx_p[i] - vxk[i]) + b2z * (vx_pp[i] - vx_m[i])
+                dvz = bx1[ii] * (vzk[i + 1] - vzk[i]) + bx2[ii] * (vzk[i + 2] - vzk[i - 1])
+                sxzk[i] += s * (dvx + dvz)
 
 
 @nb.njit(parallel=True, cache=True, fastmath=False)
-def velocity_3d(vx, vy, vz, ux, uy, uz, sxx, syy, szz, sxy, sxz, syz, bdt, dt, inv_h, c1, c2,
+def velocity_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, bdt, inv_h, c1, c2,
                 G, Nz, Ny, Nx):
-    """3D v += dt/rho div(sigma); u += dt v (Graves 1996 layout).
+    """3D v += dt/rho div(sigma) (Graves 1996 layout).
 
     vx[k, j, i+1/2]: D+_x sxx + D-_y sxy + D-_z sxz;  vy[k, j+1/2, i]: D-_x sxy + D+_y syy + D-_z syz;
     vz[k+1/2, j, i]: D-_x sxz + D-_y syz + D+_z szz
@@ -85,7 +104,6 @@ def velocity_3d(vx, vy, vz, ux, uy, uz, sxx, syy, szz, sxy, sxz, syz, bdt, dt, i
                      + c1 * (sxy[k, j, i] - sxy[k, j - 1, i]) + c2 * (sxy[k, j + 1, i] - sxy[k, j - 2, i])
                      + c1 * (sxz[k, j, i] - sxz[k - 1, j, i]) + c2 * (sxz[k + 1, j, i] - sxz[k - 2, j, i]))
                 vx[k, j, i] += bdt * inv_h * d
-                ux[k, j, i] += dt * vx[k, j, i]
             if jj < Ny - 1:
                 for ii in range(Nx):
                     i = ii + G
@@ -93,7 +111,6 @@ def velocity_3d(vx, vy, vz, ux, uy, uz, sxx, syy, szz, sxy, sxz, syz, bdt, dt, i
                          + c1 * (syy[k, j + 1, i] - syy[k, j, i]) + c2 * (syy[k, j + 2, i] - syy[k, j - 1, i])
                          + c1 * (syz[k, j, i] - syz[k - 1, j, i]) + c2 * (syz[k + 1, j, i] - syz[k - 2, j, i]))
                     vy[k, j, i] += bdt * inv_h * d
-                    uy[k, j, i] += dt * vy[k, j, i]
             if kk < Nz - 1:
                 for ii in range(Nx):
                     i = ii + G
@@ -101,7 +118,6 @@ def velocity_3d(vx, vy, vz, ux, uy, uz, sxx, syy, szz, sxy, sxz, syz, bdt, dt, i
                          + c1 * (syz[k, j, i] - syz[k, j - 1, i]) + c2 * (syz[k, j + 1, i] - syz[k, j - 2, i])
                          + c1 * (szz[k + 1, j, i] - szz[k, j, i]) + c2 * (szz[k + 2, j, i] - szz[k - 1, j, i]))
                     vz[k, j, i] += bdt * inv_h * d
-                    uz[k, j, i] += dt * vz[k, j, i]
 
 
 @nb.njit(parallel=True, cache=True, fastmath=False)

@@ -24,13 +24,16 @@ def _diff(f, G, region, axis, plus, c1, c2):
     return c1 * (at(0) - at(-1)) + c2 * (at(1) - at(-2))
 
 
-def velocity_2d(vx, vz, ux, uz, sxx, szz, sxz, bdt, dt, inv_h, c1, c2, G, Nz, Nx):
+def velocity_2d(vx, vz, sxx, szz, sxz, bdt, inv_h, c1, c2, G, Nz, Nx):
     rx = ((0, Nz), (0, Nx - 1))
     rz = ((0, Nz - 1), (0, Nx))
     _view(vx, G, rx, (0, 0))[...] += bdt * inv_h * (_diff(sxx, G, rx, 1, True, c1, c2) + _diff(sxz, G, rx, 0, False, c1, c2))
-    _view(ux, G, rx, (0, 0))[...] += dt * _view(vx, G, rx, (0, 0))
     _view(vz, G, rz, (0, 0))[...] += bdt * inv_h * (_diff(sxz, G, rz, 1, False, c1, c2) + _diff(szz, G, rz, 0, True, c1, c2))
-    _view(uz, G, rz, (0, 0))[...] += dt * _view(vz, G, rz, (0, 0))
+
+
+def integrate(u, v, dt, lo0, n0, lo1, n1, lo2, n2):
+    block = (slice(lo0, lo0 + n0), slice(lo1, lo1 + n1), slice(lo2, lo2 + n2))
+    u[block] += dt * v[block]
 
 
 def stress_2d(vx, vz, sxx, szz, sxz, dt_lam, dt_mu, inv_h, ax1, ax2, az1, az2, bx1, bx2, bz1, bz2, G, Nz, Nx):
@@ -43,7 +46,7 @@ def stress_2d(vx, vz, sxx, szz, sxz, dt_lam, dt_mu, inv_h, ax1, ax2, az1, az2, b
     _view(sxz, G, rs, (0, 0))[...] += dt_mu * inv_h * (_diff(vx, G, rs, 0, True, bz1, bz2) + _diff(vz, G, rs, 1, True, bx1, bx2))
 
 
-def velocity_3d(vx, vy, vz, ux, uy, uz, sxx, syy, szz, sxy, sxz, syz, bdt, dt, inv_h, c1, c2, G, Nz, Ny, Nx):
+def velocity_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, bdt, inv_h, c1, c2, G, Nz, Ny, Nx):
     Z, Y, X = 0, 1, 2
     r = {"x": ((0, Nz), (0, Ny), (0, Nx - 1)), "y": ((0, Nz), (0, Ny - 1), (0, Nx)), "z": ((0, Nz - 1), (0, Ny), (0, Nx))}
     d = {
@@ -51,9 +54,8 @@ def velocity_3d(vx, vy, vz, ux, uy, uz, sxx, syy, szz, sxy, sxz, syz, bdt, dt, i
         "y": _diff(sxy, G, r["y"], X, False, c1, c2) + _diff(syy, G, r["y"], Y, True, c1, c2) + _diff(syz, G, r["y"], Z, False, c1, c2),
         "z": _diff(sxz, G, r["z"], X, False, c1, c2) + _diff(syz, G, r["z"], Y, False, c1, c2) + _diff(szz, G, r["z"], Z, True, c1, c2),
     }
-    for c, v, u in (("x", vx, ux), ("y", vy, uy), ("z", vz, uz)):
+    for c, v in (("x", vx), ("y", vy), ("z", vz)):
         _view(v, G, r[c], (0, 0, 0))[...] += bdt * inv_h * d[c]
-        _view(u, G, r[c], (0, 0, 0))[...] += dt * _view(v, G, r[c], (0, 0, 0))
 
 
 def stress_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h,

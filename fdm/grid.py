@@ -67,8 +67,10 @@ class EdgeState:
 class Grid:
     """Shapes, ghost indexing and the boundary-condition operations of the staggered grid."""
 
-    def __init__(self, dim: int, n: dict[str, int], h: float, order: int, mirror: dict[tuple, bool]):
+    def __init__(self, dim: int, n: dict[str, int], h: float, order: int, mirror: dict[tuple, bool],
+                 dtype=np.float64):
         self.dim, self.n, self.h, self.order = dim, n, h, order
+        self.dtype = np.dtype(dtype)
         self.axes = AXES[dim]
         self.axis_index = {a: i for i, a in enumerate(self.axes)}
         self.shape = tuple(n[a] + 2 * G for a in self.axes)
@@ -87,7 +89,7 @@ class Grid:
             for side, idx in ((0, 0), (1, length - 1)):
                 if not mirror[(a, side)]:
                     k1[idx], k2[idx] = 1.0, 0.0
-            out[kind] = (k1, k2)
+            out[kind] = (k1.astype(self.dtype), k2.astype(self.dtype))
         return out
 
     # ---- indexing -------------------------------------------------------------------------
@@ -123,20 +125,23 @@ class Grid:
             vn, un = VELOCITY[e.axis], DISPLACEMENT[e.axis]
             if e.normal in ("velocity", "mirror"):
                 self._image(F[vn], e.axis, e.side, True, -1.0, 2.0 * e.vn)
-                self._image(F[un], e.axis, e.side, True, -1.0, 2.0 * e.un)
+                if un in F:
+                    self._image(F[un], e.axis, e.side, True, -1.0, 2.0 * e.un)
             for t in e.tangential_axes:
                 vt, ut = VELOCITY[t], DISPLACEMENT[t]
                 p = self.plane(e.axis, e.side)
                 if e.tangential == "mirror":
                     self._image(F[vt], e.axis, e.side, False, 1.0)
-                    self._image(F[ut], e.axis, e.side, False, 1.0)
+                    if ut in F:
+                        self._image(F[ut], e.axis, e.side, False, 1.0)
                 elif e.tangential == "velocity":
                     value_v = e.vt if t == e.drive_axis else 0.0
                     value_u = e.ut if t == e.drive_axis else 0.0
                     F[vt][self._sl(e.axis, p, False)] = value_v
-                    F[ut][self._sl(e.axis, p, False)] = value_u
                     self._image(F[vt], e.axis, e.side, False, -1.0, 2.0 * value_v)
-                    self._image(F[ut], e.axis, e.side, False, -1.0, 2.0 * value_u)
+                    if ut in F:
+                        F[ut][self._sl(e.axis, p, False)] = value_u
+                        self._image(F[ut], e.axis, e.side, False, -1.0, 2.0 * value_u)
         free = {(e.axis, e.side) for e in edges if e.normal == "traction"}
         for e in edges:
             if e.normal == "traction":
@@ -159,13 +164,14 @@ class Grid:
             n_free = n_free + on_free
             K = K + np.where(on_free, 0.0, self._d_minus_at_plane(F[VELOCITY[b]], a, p, b))
         e_n = -lam * K / (2 * mu + n_free * lam)
-        vel, disp = F[VELOCITY[a]], F[DISPLACEMENT[a]]
+        vel = F[VELOCITY[a]]
         (g1, s1), (g2, s2) = self.mirror_pairs(a, e.side, True)
         sign = -1.0 if e.side == 0 else 1.0
         vel[self._sl(a, g1)] = vel[self._sl(a, s1)] + sign * h * e_n
         vel[self._sl(a, g2)] = vel[self._sl(a, s2)]
-        for g in (g1, g2):
-            disp[self._sl(a, g)] += dt * vel[self._sl(a, g)]
+        if DISPLACEMENT[a] in F:
+            for g in (g1, g2):
+                F[DISPLACEMENT[a]][self._sl(a, g)] += dt * vel[self._sl(a, g)]
 
     def _d_minus_at_plane(self, v, a, p, b):
         """D-_b v (integer nodes along b, coefficients of the stress update) on the plane a = p."""

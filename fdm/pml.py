@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .grid import DISPLACEMENT, G, VELOCITY, shear_name
+from .grid import G, VELOCITY, shear_name
 
 
 @dataclass
@@ -56,7 +56,7 @@ class CPML:
             for a in axes:  # v_a += dt/rho D_b sigma_ab: forward for the normal stress, backward for shears
                 src = "s" + a + a if a == axis else shear_name(a, axis)
                 self._add("velocity", src, axis, side, a == axis, VELOCITY[a],
-                          [(VELOCITY[a], "bdt", 1.0), (DISPLACEMENT[a], "bdt_dt", 1.0)], (c1v, c2v))
+                          [(VELOCITY[a], "bdt", 1.0)], (c1v, c2v))
             self._add("stress", VELOCITY[axis], axis, side, False, "s" + axis + axis,
                       [("s" + c + c, "dt_lam" if c != axis else "dt_l2m", 1.0) for c in axes], None)
             for a in axes:
@@ -104,15 +104,15 @@ class CPML:
             lo.insert(1, 0)
             shape.insert(1, 1)
         view_axis = {"z": 0, "y": 1, "x": 2}[axis]
-        self.terms[phase].append(_Term(src, view_axis, forward, tuple(lo), b, a, np.ascontiguousarray(c1),
-                                       np.ascontiguousarray(c2), np.zeros(shape, dtype=self.dtype), targets))
+        cast = [np.ascontiguousarray(x, dtype=self.dtype) for x in (b, a, c1, c2)]
+        self.terms[phase].append(_Term(src, view_axis, forward, tuple(lo), *cast, np.zeros(shape, dtype=self.dtype), targets))
 
     def apply(self, phase: str, F: dict, scales: dict, inv_h: float, kern):
         """Update the memory variables of `phase` ("velocity" or "stress") and correct the fields."""
         for t in self.terms[phase]:
-            kern.pml_memory(_as3d(F[t.src]), t.psi, t.b, t.a, t.c1, t.c2, inv_h, t.forward, t.axis, *t.lo)
+            kern.pml_memory(_as3d(F[t.src]), t.psi, t.b, t.a, t.c1, t.c2, t.psi.dtype.type(inv_h), t.forward, t.axis, *t.lo)
             for name, key, factor in t.targets:
-                kern.pml_add(_as3d(F[name]), t.psi, factor * scales[key], *t.lo)
+                kern.pml_add(_as3d(F[name]), t.psi, F[name].dtype.type(factor * scales[key]), *t.lo)
 
     def nbytes(self) -> int:
         return sum(t.psi.nbytes for ts in self.terms.values() for t in ts)

@@ -65,7 +65,9 @@ def source_frequency(scene: Scene) -> float:
 class FDMRun:
     """State of one FDM run: grid, fields, coefficients; `step` advances one dt."""
 
-    def __init__(self, scene: Scene, config: FDMConfig, backend: str = "numba"):
+    def __init__(self, scene: Scene, config: FDMConfig, backend: str = "numba", displacement: bool = True):
+        """displacement: keep u (needed for displacement snapshots and receiver traces); without it
+        only v and sigma are stored and stepped."""
         self.scene, self.config = scene, config
         self.dim = scene.dim
         self.h = config.spacing
@@ -84,9 +86,11 @@ class FDMRun:
         self.origin = {a: config.pml_width * ((a, 0) in absorbing) for a in self.body_n}
         n = {a: self.body_n[a] + config.pml_width * (((a, 0) in absorbing) + ((a, 1) in absorbing))
              for a in self.body_n}
-        self.grid = Grid(self.dim, n, self.h, config.order, mirror)
         dtype = np.dtype(config.dtype)
-        self.F = {name: np.zeros(self.grid.shape, dtype=dtype) for name in self.grid.stagger}
+        self.real = dtype.type  # scalars passed to the kernels in the fields' precision
+        self.grid = Grid(self.dim, n, self.h, config.order, mirror, dtype)
+        self.F = {name: np.zeros(self.grid.shape, dtype=dtype) for name in self.grid.stagger
+                  if displacement or not name.startswith("u")}
         self.kern = _kernels if backend == "numba" else _reference
         self.c1, self.c2 = STENCILS[config.order]
         self.pml = None
@@ -117,7 +121,8 @@ class FDMRun:
             f = lambda x, t: pw.amplitude * np.exp(-((x - pw.x0 - c * t) / pw.width) ** 2)
             df = lambda x, t: -2 * (x - pw.x0 - c * t) / pw.width ** 2 * f(x, t)
             comp = pw.component
-            self.F[DISPLACEMENT[comp]] += f(self._mesh(DISPLACEMENT[comp])["x"], 0.0)
+            if DISPLACEMENT[comp] in self.F:
+                self.F[DISPLACEMENT[comp]] += f(self._mesh(DISPLACEMENT[comp])["x"], 0.0)
             self.F[VELOCITY[comp]] -= c * df(self._mesh(VELOCITY[comp])["x"], -0.5 * self.dt)
             if comp == "x":
                 self.F["sxx"] += (self.lam + 2 * self.mu) * df(self._mesh("sxx")["x"], 0.0)
@@ -151,28 +156,35 @@ class FDMRun:
     # ---- time stepping ------------------------------------------------------------------------
     def step(self):
         """One leapfrog step n -> n+1: velocities to n+1/2, displacements and stresses to n+1."""
-        F, g, dt, k = self.F, self.grid, self.dt, self.kern
+        F, g, dt, k, r = self.F, self.grid, self.dt, self.kern, self.real
         inv_h = 1.0 / self.h
         t_v, t_u = (self.n + 0.5) * dt, (self.n + 1) * dt
         if self.dim == 2:
-            k.velocity_2d(F["vx"], F["vz"], F["ux"], F["uz"], F["sxx"], F["szz"], F["sxz"], dt / self.rho, dt,
-                          inv_h, self.c1, self.c2, G, g.n["z"], g.n["x"])
+            k.velocity_2d(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], r(dt / self.rho), r(inv_h), r(self.c1),
+                          r(self.c2), G, g.n["z"], g.n["x"])
         else:
-            k.velocity_3d(F["vx"], F["vy"], F["vz"], F["ux"], F["uy"], F["uz"], F["sxx"], F["syy"], F["szz"],
-                          F["sxy"], F["sxz"], F["syz"], dt / self.rho, dt, inv_h, self.c1, self.c2,
-                          G, g.n["z"], g.n["y"], g.n["x"])
+            k.velocity_3d(F["vx"], F["vy"], F["vz"], F["sxx"], F["syy"], F["szz"], F["sxy"], F["sxz"], F["syz"],
+                          r(dt / self.rho), r(inv_h), r(self.c1), r(self.c2), G, g.n["z"], g.n["y"], g.n["x"])
         for name, idx, scale, wav in self._forces:
             val, _ = wav.evaluate(self.n * dt, self.scene.material.cp(self.dim))
             F[name][idx] += dt * scale * float(val)
-            F[DISPLACEMENT[name[1]]][idx] += dt * dt * scale * float(val)
         dl, dm = dt * self.lam, dt * self.mu
         if self.pml is not None:
-            scales = {"bdt": dt / self.rho, "bdt_dt": dt * dt / self.rho, "dt_lam": dl, "dt_mu": dm,
-                      "dt_l2m": dl + 2 * dm}
+            scales = {"bdt": dt / self.rho, "dt_lam": dl, "dt_mu": dm, "dt_l2m": dl + 2 * dm}
             self.pml.apply("velocity", F, scales, inv_h, k)
+        if "ux" in F:  # u^{n+1} = u^n + dt v^{n+1/2} on the valid points (ghosts follow the boundary images)
+            for a in g.axes:
+                v, u = F[VELOCITY[a]], F[DISPLACEMENT[a]]
+                counts = [g.n[b] - (1 if b == a else 0) for b in g.axes]
+                if self.dim == 2:
+                    k.integrate(u.reshape(u.shape[0], 1, -1), v.reshape(v.shape[0], 1, -1), r(dt),
+                                G, counts[0], 0, 1, G, counts[1])
+                else:
+                    k.integrate(u, v, r(dt), G, counts[0], G, counts[1], G, counts[2])
         edges = _edge_states(self.scene, g, t_v, t_u)
         g.velocity_bc(F, edges, self.lam, self.mu, dt)
         C = g.coeffs
+        dl, dm, inv_h = r(dl), r(dm), r(inv_h)
         if self.dim == 2:
             k.stress_2d(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], dl, dm, inv_h,
                         *C["x"]["int"], *C["z"]["int"], *C["x"]["half"], *C["z"]["half"], G, g.n["z"], g.n["x"])
@@ -263,10 +275,13 @@ class FDMRun:
 def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba", show_progress: bool = False):
     """Run the FDM on `scene` and return the shared-schema xarray.Dataset."""
     config = config or FDMConfig()
-    run = FDMRun(scene, config, backend)
+    snapshots = bool(scene.output.snapshot_times or scene.output.snapshot_steps)
+    wants_u = (bool(scene.receivers.coordinates())
+               or (snapshots and any(f in ("ux", "uz", "uy") for f in scene.output.fields)))
+    run = FDMRun(scene, config, backend, displacement=wants_u)
     run._forces = run._force_terms()
     sched = Schedule.from_scene(scene, run.dt)
-    fields = [f for f in scene.output.fields if f in run.F]
+    fields = [f for f in scene.output.fields if f in run.F]  # u only when kept, v when asked
     points = scene.receivers.coordinates()
     lines = receiver_line_names(scene)
     rec_op = run.receiver_operator(points) if points else None
@@ -296,7 +311,11 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
     bar = progress(sched.n_steps, show_progress, "fdm")
     t0 = _time.perf_counter()
     sample(0)
-    guard = [run.F[DISPLACEMENT[a]] for a in run.grid.axes]
+    if "ux" in run.F:
+        guard = [run.F[DISPLACEMENT[a]] for a in run.grid.axes]
+    else:  # no displacement kept: guard the velocities (|v| ~ cp |u| / h at the grid scale)
+        guard = [run.F[VELOCITY[a]] for a in run.grid.axes]
+        limit *= scene.material.cp(scene.dim) / run.h
     for n in range(sched.n_steps):
         if n in esteps:  # strain energy of sigma^n, kinetic of v^{n-1/2} . v^{n+1/2}
             se = run.strain_energy()

@@ -1,6 +1,7 @@
 """MPS elastic-solid kernels (Uenishi 2009 eqs. 1-21, after Koshizuka, Chikazawa & Oka 1999).
 
-Arrays: pos (n, d) current positions, theta (n,) rotation angles in 2D (positive from x towards z),
+Arrays: pos (n, d) current positions, half (n, 2) = (cos, sin) of half the rotation angle theta in
+2D (theta positive from x towards z; see `half_angles`),
 quat (n, 4) unit quaternions (qx, qy, qz, s) in 3D; bonds in CSR form (indptr, indices) with
 reference vectors r0 (n_bonds, d), lengths dist and weights w = w(|r0|) (eq. 12). Every particle
 sums over its own bonds, so the parallel loops write only their own entries (no races).
@@ -17,32 +18,41 @@ import numba as nb
 from numba import prange
 
 
+@nb.njit(parallel=True, cache=True)
+def half_angles(theta, half):
+    """half[i] = (cos(theta_i/2), sin(theta_i/2)): the bond loops then form the averaged rotation of
+    eq. 3 by the angle-sum rule instead of two transcendental calls per bond."""
+    for i in prange(theta.shape[0]):
+        half[i, 0] = math.cos(0.5 * theta[i])
+        half[i, 1] = math.sin(0.5 * theta[i])
+
+
 @nb.njit(inline="always")
-def _relative_2d(pos, theta, i, j, r0, b):
-    """u_ij = r_ij - R((theta_i + theta_j)/2) r0_ij (eqs. 2-3) and r_ij."""
+def _relative_2d(pos, half, i, j, r0, b):
+    """u_ij = r_ij - R((theta_i + theta_j)/2) r0_ij (eqs. 2-3), r_ij, and cos, sin of the mean angle."""
     rx = pos[j, 0] - pos[i, 0]
     rz = pos[j, 1] - pos[i, 1]
-    th = 0.5 * (theta[i] + theta[j])
-    c, s = math.cos(th), math.sin(th)
-    return rx - (c * r0[b, 0] - s * r0[b, 1]), rz - (s * r0[b, 0] + c * r0[b, 1]), rx, rz
+    c = half[i, 0] * half[j, 0] - half[i, 1] * half[j, 1]
+    s = half[i, 1] * half[j, 0] + half[i, 0] * half[j, 1]
+    return rx - (c * r0[b, 0] - s * r0[b, 1]), rz - (s * r0[b, 0] + c * r0[b, 1]), rx, rz, c, s
 
 
 @nb.njit(parallel=True, cache=True)
-def pressure_2d(pos, theta, indptr, indices, r0, dist, w, coef_p, p):
+def pressure_2d(pos, half, indptr, indices, r0, dist, w, coef_p, p):
     """p_i = -lam d/n0 sum_j eps^n_ij w_ij (eq. 10), eps^n_ij = u_ij . r_ij/|r_ij| / |r0_ij| (eq. 9),
     u_ij = r_ij - R((theta_i + theta_j)/2) r0_ij (eqs. 2-3)."""
     for i in prange(pos.shape[0]):
         acc = 0.0
         for b in range(indptr[i], indptr[i + 1]):
             j = indices[b]
-            ux, uz, rx, rz = _relative_2d(pos, theta, i, j, r0, b)
+            ux, uz, rx, rz, _, _ = _relative_2d(pos, half, i, j, r0, b)
             rl = math.sqrt(rx * rx + rz * rz)
             acc += (ux * rx + uz * rz) / (rl * dist[b]) * w[b]
         p[i] = coef_p[i] * acc
 
 
 @nb.njit(parallel=True, cache=True)
-def force_2d(pos, theta, p, indptr, indices, r0, dist, w, coef_a, coef_r, two_mu, literal_pj, acc, alpha):
+def force_2d(pos, half, p, indptr, indices, r0, dist, w, coef_a, coef_r, two_mu, literal_pj, acc, alpha):
     """Acceleration (eq. 13) and angular acceleration (eqs. 15-17):
 
     a_i = coef_a [sum_j 2 mu u_ij w/|r0|^2 - sum_j p_ij r_ij w/(|r0||r|)],  sigma^n + sigma^s = 2 mu u_ij/|r0|
@@ -55,7 +65,7 @@ def force_2d(pos, theta, p, indptr, indices, r0, dist, w, coef_a, coef_r, two_mu
         tq = 0.0
         for b in range(indptr[i], indptr[i + 1]):
             j = indices[b]
-            ux, uz, rx, rz = _relative_2d(pos, theta, i, j, r0, b)
+            ux, uz, rx, rz, _, _ = _relative_2d(pos, half, i, j, r0, b)
             rl = math.sqrt(rx * rx + rz * rz)
             wr2 = w[b] / (dist[b] * dist[b])
             pij = p[j] if literal_pj else 0.5 * (p[i] + p[j])
@@ -171,7 +181,7 @@ def advance_3d(pos, vel, quat, omega, acc, alpha, dt):
 
 
 @nb.njit(parallel=True, cache=True)
-def bond_energy_2d(pos, theta, indptr, indices, r0, dist, w, coef_a):
+def bond_energy_2d(pos, half, indptr, indices, r0, dist, w, coef_a):
     """sum_i coef_a[i] sum_j w_ij |u_ij|^2 / |r0_ij|^2 (the bond part of the strain energy, times
     m 2 mu / 4 in `MPSRun.energy`); a parallel reduction, no writes."""
     total = 0.0
@@ -179,7 +189,7 @@ def bond_energy_2d(pos, theta, indptr, indices, r0, dist, w, coef_a):
         acc = 0.0
         for b in range(indptr[i], indptr[i + 1]):
             j = indices[b]
-            ux, uz, _, _ = _relative_2d(pos, theta, i, j, r0, b)
+            ux, uz, _, _, _, _ = _relative_2d(pos, half, i, j, r0, b)
             acc += w[b] * (ux * ux + uz * uz) / (dist[b] * dist[b])
         total += coef_a[i] * acc
     return total

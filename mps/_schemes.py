@@ -36,35 +36,31 @@ from ._kernels import _relative_2d
 
 
 @nb.njit(parallel=True, cache=True)
-def corrected_pressure_2d(pos, theta, indptr, indices, r0, dist, w, L, lam, p):
+def corrected_pressure_2d(pos, half, indptr, indices, r0, dist, w, L, lam, p):
     for i in prange(pos.shape[0]):
         acc = 0.0
         for b in range(indptr[i], indptr[i + 1]):
             j = indices[b]
-            ux, uz, _, _ = _relative_2d(pos, theta, i, j, r0, b)
+            ux, uz, _, _, c, s = _relative_2d(pos, half, i, j, r0, b)
             lx = L[i, 0] * r0[b, 0] + L[i, 1] * r0[b, 1]
             lz = L[i, 2] * r0[b, 0] + L[i, 3] * r0[b, 1]
-            th = 0.5 * (theta[i] + theta[j])
-            c, s = math.cos(th), math.sin(th)
             acc += w[b] * (ux * (c * lx - s * lz) + uz * (s * lx + c * lz)) / (dist[b] * dist[b])
         p[i] = -lam * acc
 
 
 @nb.njit(parallel=True, cache=True)
-def corrected_force_2d(pos, theta, p, indptr, indices, r0, dist, w, L, coef_a, coef_r, two_mu, inv_rho, acc, alpha):
+def corrected_force_2d(pos, half, p, indptr, indices, r0, dist, w, L, coef_a, coef_r, two_mu, inv_rho, acc, alpha):
     for i in prange(pos.shape[0]):
         ax = 0.0
         az = 0.0
         tq = 0.0
         for b in range(indptr[i], indptr[i + 1]):
             j = indices[b]
-            ux, uz, rx, rz = _relative_2d(pos, theta, i, j, r0, b)
+            ux, uz, rx, rz, c, s = _relative_2d(pos, half, i, j, r0, b)
             wr2 = w[b] / (dist[b] * dist[b])
             # (p_i L_i + p_j L_j) r0_ij, then rotated by the bond's mean rotation
             mx = (p[i] * L[i, 0] + p[j] * L[j, 0]) * r0[b, 0] + (p[i] * L[i, 1] + p[j] * L[j, 1]) * r0[b, 1]
             mz = (p[i] * L[i, 2] + p[j] * L[j, 2]) * r0[b, 0] + (p[i] * L[i, 3] + p[j] * L[j, 3]) * r0[b, 1]
-            th = 0.5 * (theta[i] + theta[j])
-            c, s = math.cos(th), math.sin(th)
             ax += coef_a[i] * two_mu * ux * wr2 - inv_rho * wr2 * (c * mx - s * mz)
             az += coef_a[i] * two_mu * uz * wr2 - inv_rho * wr2 * (s * mx + c * mz)
             tq += (ux * rz - uz * rx) * wr2

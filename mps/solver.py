@@ -121,6 +121,7 @@ class MPSRun:
         self.p = np.zeros(N, dtype)
         if self.dim == 2:
             self.theta = np.zeros(N, dtype)
+            self.half = np.zeros((N, 2), dtype)
             self.omega = np.zeros(N, dtype)
             self.alpha = np.zeros(N, dtype)
         else:
@@ -197,14 +198,16 @@ class MPSRun:
         "corrected": the renormalised p_i; "tlsph": F_i, P_i and p_i = -lam tr(E_i), eq. 10's measure."""
         b, k = self.bonds, _kernels
         scheme = self.config.scheme
+        if self.dim == 2:
+            k.half_angles(self.theta, self.half)
         if scheme == "corrected":
-            _schemes.corrected_pressure_2d(self.pos, self.theta, b.indptr, b.indices, self.r0, self.dist, self.w,
+            _schemes.corrected_pressure_2d(self.pos, self.half, b.indptr, b.indices, self.r0, self.dist, self.w,
                                            self.L, self.lam, self.p)
         elif scheme == "tlsph":
             _schemes.tlsph_stress_2d(self.pos, b.indptr, b.indices, self.gt, self.lam, self.mu, self.F, self.P)
             self.p[:] = -0.5 * self.lam * (np.sum(self.F ** 2, axis=1) - 2.0)
         elif self.dim == 2:
-            k.pressure_2d(self.pos, self.theta, b.indptr, b.indices, self.r0, self.dist, self.w, self.coef_p, self.p)
+            k.pressure_2d(self.pos, self.half, b.indptr, b.indices, self.r0, self.dist, self.w, self.coef_p, self.p)
         else:
             k.rotation_matrices(self.quat, self.R)
             k.pressure_3d(self.pos, self.R, b.indptr, b.indices, self.r0, self.dist, self.w, self.coef_p, self.p)
@@ -215,13 +218,13 @@ class MPSRun:
         self.pressures()
         scheme = self.config.scheme
         if scheme == "corrected":
-            _schemes.corrected_force_2d(self.pos, self.theta, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
+            _schemes.corrected_force_2d(self.pos, self.half, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
                                         self.L, self.coef_a, self.coef_r, 2 * self.mu, 1.0 / self.rho, self.acc, self.alpha)
         elif scheme == "tlsph":
             _schemes.tlsph_force_2d(self.pos, self.F, self.P, b.indptr, b.indices, self.r0, self.dist, self.g,
                                     self.kern_w, self.MinvT, 1.0 / self.rho, self.hg, self.acc)
         elif self.dim == 2:
-            k.force_2d(self.pos, self.theta, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
+            k.force_2d(self.pos, self.half, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
                        self.coef_a, self.coef_r, 2 * self.mu, literal, self.acc, self.alpha)
         else:
             k.force_3d(self.pos, self.R, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
@@ -277,7 +280,8 @@ class MPSRun:
         if self.config.scheme == "tlsph":  # the hourglass force's own (small) energy is not counted
             return ke, float(_schemes.tlsph_energy_2d(self.F, self.lam, self.mu)) * self.l0 ** 2
         if self.dim == 2:
-            bond = _kernels.bond_energy_2d(self.pos, self.theta, b.indptr, b.indices, self.r0, self.dist, self.w,
+            _kernels.half_angles(self.theta, self.half)
+            bond = _kernels.bond_energy_2d(self.pos, self.half, b.indptr, b.indices, self.r0, self.dist, self.w,
                                            self.coef_a)
         else:
             _kernels.rotation_matrices(self.quat, self.R)

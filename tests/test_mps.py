@@ -215,7 +215,7 @@ def test_kernels_match_all_pairs_numpy_twin(dim):
     np.testing.assert_allclose(run.alpha, alpha, rtol=1e-10, atol=1e-12 * np.abs(alpha).max())
     b = run.bonds
     if dim == 2:
-        bond = _kernels.bond_energy_2d(run.pos, run.theta, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_a)
+        bond = _kernels.bond_energy_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_a)
     else:
         bond = _kernels.bond_energy_3d(run.pos, run.R, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_a)
     twin = getattr(_reference, f"bond_energy_{dim}d")(run.pos, state, run.x0, re, run.coef_a)

@@ -1,0 +1,243 @@
+"""Benchmarks (not tests): solver throughput against the machine's memory bandwidth and Devito.
+
+    python -m mpsfdm.bench --suite --out build/bench/bench.json      (make bench)
+    mpsfdm bench fdm|mps --size N --steps K --threads T --dtype D [--order O] [--dim 2|3] --json
+
+FDM figure: million grid-point updates per second (one full time step at one grid point, both
+passes and the boundary images). MPS: million particle-steps per second and bond evaluations per
+second (two per bond per step: the pressure and the force pass). Each run reports the JIT
+(compile or cache-load) time apart from the timed steps, the peak resident memory, the STREAM
+triad bandwidth measured in the same process, and the throughput as a fraction of the bandwidth
+bound bandwidth / (bytes moved per point per step), with the byte count stated.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import resource
+import sys
+import time
+from pathlib import Path
+
+import numba as nb
+import numpy as np
+
+
+# ---- machine ------------------------------------------------------------------------------------
+@nb.njit(parallel=True, cache=True)
+def _triad(a, b, c, s):
+    for i in nb.prange(a.shape[0]):
+        a[i] = b[i] + s * c[i]
+
+
+def stream_triad(n: int = 1 << 25, repeats: int = 5) -> float:
+    """Best-of STREAM triad a = b + s c over float64 arrays of n elements [GB/s], 24 bytes/element
+    (McCalpin's convention: no write-allocate traffic counted)."""
+    a, b, c = np.zeros(n), np.ones(n), np.full(n, 2.0)
+    _triad(a, b, c, 3.0)
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        _triad(a, b, c, 3.0)
+        best = min(best, time.perf_counter() - t0)
+    return 24.0 * n / best / 1e9
+
+
+def peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _square_scene(n: int, dim: int, h: float):
+    from scene import Boundaries, Boundary, Geometry, Output, Receivers, Scene, load_scene
+    mat = load_scene("uenishi2009").material
+    L = (n - 1) * h
+    faces = {"front": Boundary(), "back": Boundary()} if dim == 3 else {}
+    return Scene(name=f"bench_{dim}d_{n}", material=mat, duration=1.0,
+                 geometry=Geometry(Lx=L, Lz=L, Ly=L if dim == 3 else None),
+                 boundaries=Boundaries(left=Boundary("fixed"), **faces), receivers=Receivers(), output=Output())
+
+
+# ---- FDM ------------------------------------------------------------------------------------------
+def fdm_bytes_per_point(dim: int, order: int, itemsize: int) -> int:
+    """Compulsory traffic of one step per grid point with perfect stencil reuse in cache, without
+    displacement (no outputs): the velocity pass reads the stresses and reads+writes v, the stress
+    pass reads v and reads+writes the stresses. 2D: 3 + 2*2 + 2 + 2*3 = 15 arrays; 3D: 6 + 2*3 +
+    3 + 2*6 = 27."""
+    arrays = 15 if dim == 2 else 27
+    return arrays * itemsize
+
+
+def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order: int = 2, dim: int = 2) -> dict:
+    from fdm import FDMConfig, FDMRun
+    nb.set_num_threads(threads)
+    h = 0.01
+    t0 = time.perf_counter()
+    # no outputs are asked for, so no displacement is kept: v and sigma only, as in Devito's operator
+    run = FDMRun(_square_scene(size, dim, h), FDMConfig(spacing=h, order=order, dtype=dtype, courant=0.3),
+                 displacement=False)
+    run._forces = []
+    setup = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    run.step()  # compiles or loads the kernels
+    jit = time.perf_counter() - t0
+    run.step()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        run.step()
+    wall = time.perf_counter() - t0
+    points = size ** dim
+    itemsize = np.dtype(dtype).itemsize
+    fields = sum(a.nbytes for a in run.F.values())
+    return {"solver": "fdm", "dim": dim, "order": order, "dtype": dtype, "threads": threads, "points": points,
+            "steps": steps, "wall_s": wall, "mpts_per_s": points * steps / wall / 1e6, "jit_s": jit,
+            "setup_s": setup, "bytes_per_point_step": fdm_bytes_per_point(dim, order, itemsize),
+            "field_bytes": fields, "peak_rss_mb": peak_rss_mb()}
+
+
+# ---- MPS ------------------------------------------------------------------------------------------
+def bench_mps(size: int, steps: int, threads: int, dtype: str = "float64", dim: int = 2, scheme: str = "paper") -> dict:
+    """size = particles per side; times the neighbour build and each pass separately."""
+    from mps import MPSConfig, MPSRun
+    from mps import _kernels as k
+    nb.set_num_threads(threads)
+    l0 = 0.01
+    t0 = time.perf_counter()
+    run = MPSRun(_square_scene(size, dim, l0), MPSConfig(spacing=l0, dtype=dtype, scheme=scheme))
+    build = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    run.step()
+    jit = time.perf_counter() - t0
+    run.step()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        run.step()
+    wall = time.perf_counter() - t0
+    parts = {}
+    if scheme == "paper" and dim == 2:  # where the time goes, pass by pass
+        b = run.bonds
+        for name, fn in (("pressure", lambda: run.pressures()),
+                         ("force", lambda: k.force_2d(run.pos, run.half, run.p, b.indptr, b.indices, run.r0, run.dist,
+                                                      run.w, run.coef_a, run.coef_r, 2 * run.mu, False, run.acc, run.alpha)),
+                         ("update", lambda: k.advance_2d(run.pos, run.vel, run.theta, run.omega, run.acc * 0, run.alpha * 0, 0.0))):
+            fn()
+            t1 = time.perf_counter()
+            for _ in range(steps):
+                fn()
+            parts[name + "_s_per_step"] = (time.perf_counter() - t1) / steps
+    n, nbonds = len(run.x0), run.bonds.n_bonds
+    itemsize = np.dtype(dtype).itemsize
+    # per bond and pass: index (8 B) + r0 (d items) + dist + w; per particle: pos, vel, theta/omega...
+    per_bond = 8 + (dim + 2) * itemsize
+    per_particle = (4 * dim + 6) * itemsize
+    bytes_step = 2 * nbonds * per_bond + n * per_particle
+    return {"solver": "mps", "dim": dim, "scheme": scheme, "dtype": dtype, "threads": threads, "particles": n,
+            "bonds": nbonds, "steps": steps, "wall_s": wall, "mparticle_steps_per_s": n * steps / wall / 1e6,
+            "bond_evals_per_s": 2 * nbonds * steps / wall, "jit_s": jit, "neighbour_build_s": build,
+            "bytes_per_particle_step": bytes_step / n, "bond_bytes_per_particle": run.bonds.nbytes() / n,
+            "peak_rss_mb": peak_rss_mb(), **parts}
+
+
+# ---- Devito -----------------------------------------------------------------------------------------
+def bench_devito(size: int, steps: int, threads: int, dtype: str = "float64", order: int = 2) -> dict:
+    """Devito's elastic velocity-stress operator (staggered grid, the form of its elastic tutorial)
+    on the same grid, order, dtype and thread count; OpenMP, default optimisation."""
+    os.environ.setdefault("DEVITO_LANGUAGE", "openmp")
+    os.environ["OMP_NUM_THREADS"] = str(threads)
+    os.environ.setdefault("DEVITO_LOGGING", "ERROR")
+    from devito import (Eq, Grid, Operator, TensorTimeFunction, VectorTimeFunction, diag, div, grad, solve)
+    from scene import load_scene
+    mat = load_scene("uenishi2009").material
+    h = 0.01
+    extent = ((size - 1) * h, (size - 1) * h)
+    grid = Grid(shape=(size, size), extent=extent, dtype=np.dtype(dtype).type)
+    v = VectorTimeFunction(name="v", grid=grid, space_order=order, time_order=1)
+    tau = TensorTimeFunction(name="t", grid=grid, space_order=order, time_order=1)
+    lam, mu, b = mat.lam(2), mat.mu, 1.0 / mat.rho
+    u_v = Eq(v.forward, solve(v.dt - b * div(tau), v.forward))
+    u_t = Eq(tau.forward, solve(tau.dt - lam * diag(div(v.forward)) - mu * (grad(v.forward) + grad(v.forward).transpose(inner=False)),
+                                tau.forward))
+    op = Operator([u_v, u_t])
+    dt = 0.3 * h / mat.cp(2)
+    t0 = time.perf_counter()
+    op.apply(time_m=0, time_M=1, dt=dt)  # JIT compile
+    jit = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    summary = op.apply(time_m=0, time_M=steps - 1, dt=dt)
+    wall = time.perf_counter() - t0
+    gpts = None
+    try:
+        gpts = float(summary.globals["fdlike"].gpointss)
+    except (KeyError, AttributeError, TypeError):
+        pass
+    return {"solver": "devito", "order": order, "dtype": dtype, "threads": threads, "points": size * size,
+            "steps": steps, "wall_s": wall, "mpts_per_s": size * size * steps / wall / 1e6, "jit_s": jit,
+            "devito_gpts_per_s": gpts}
+
+
+# ---- suite -----------------------------------------------------------------------------------------
+def suite(out: Path, quick: bool = False) -> dict:
+    """The fixed `make bench` suite (quick: small sizes, for a smoke check)."""
+    T = 2
+    res = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0], "numba": nb.__version__,
+                       "stream_triad_gb_s": stream_triad(1 << (22 if quick else 25))}, "runs": []}
+    bw = res["machine"]["stream_triad_gb_s"] * 1e9
+    big = 400 if quick else 2000
+
+    def add(r):
+        if "mpts_per_s" in r and r["solver"] == "fdm":
+            r["bandwidth_fraction"] = r["mpts_per_s"] * 1e6 * r["bytes_per_point_step"] / bw
+        if r["solver"] == "mps":
+            r["bandwidth_fraction"] = r["mparticle_steps_per_s"] * 1e6 * r["bytes_per_particle_step"] / bw
+        res["runs"].append(r)
+        print(json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()}), flush=True)
+
+    for dtype in ("float32", "float64"):
+        add(bench_fdm(big, 20 if quick else 100, T, dtype, 2, 2))
+        try:
+            add(bench_devito(big, 20 if quick else 100, T, dtype, 2))
+        except ImportError as err:
+            res.setdefault("skipped", []).append(f"devito: {err} (pip install -e '.[bench]')")
+    add(bench_fdm(big, 20 if quick else 100, T, "float64", 4, 2))
+    add(bench_fdm(64 if quick else 200, 10 if quick else 50, T, "float64", 2, 3))
+    add(bench_fdm(64 if quick else 200, 10 if quick else 50, T, "float64", 4, 3))
+    add(bench_mps(100 if quick else 448, 20 if quick else 100, T, "float64", 2))  # 448^2 = 200,704 particles
+    add(bench_mps(100 if quick else 448, 20 if quick else 100, T, "float32", 2))
+    add(bench_mps(22 if quick else 47, 10 if quick else 50, T, "float64", 3))     # 47^3 = 103,823 particles
+    for scheme in ("corrected", "tlsph"):
+        add(bench_mps(100 if quick else 448, 20 if quick else 100, T, "float64", 2, scheme))
+    # scaling: cost per step against size, 1e3 ... 1e7 points (FDM) and 1e3 ... 1e6 particles (MPS)
+    for n in ((32, 100, 316) if quick else (32, 100, 316, 1000, 3162)):
+        add({**bench_fdm(n, max(5, int(2e7 / n ** 2)) if not quick else 10, T), "scaling": True})
+    for n in ((32, 100) if quick else (32, 100, 316, 1000)):
+        add({**bench_mps(n, max(5, int(2e6 / n ** 2)) if not quick else 10, T), "scaling": True})
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(res, indent=2))
+    return res
+
+
+def run_bench(args) -> dict:
+    """One `mpsfdm bench` run from parsed CLI arguments."""
+    if args.solver == "fdm":
+        r = bench_fdm(args.size, args.steps, args.threads, args.dtype, args.order, args.dim)
+        r["bandwidth_fraction"] = r["mpts_per_s"] * 1e6 * r["bytes_per_point_step"] / (stream_triad() * 1e9)
+    else:
+        r = bench_mps(args.size, args.steps, args.threads, args.dtype, args.dim)
+        r["bandwidth_fraction"] = r["mparticle_steps_per_s"] * 1e6 * r["bytes_per_particle_step"] / (stream_triad() * 1e9)
+    return r
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m mpsfdm.bench", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--suite", action="store_true", help="run the fixed suite")
+    ap.add_argument("--quick", action="store_true", help="small sizes (a smoke run)")
+    ap.add_argument("--out", default="build/bench/bench.json")
+    args = ap.parse_args(argv)
+    suite(Path(args.out), quick=args.quick)
+    print(f"bench -> {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
