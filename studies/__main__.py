@@ -14,11 +14,13 @@ def main(argv=None):
     p.add_argument("study", choices=STUDIES)
     p.add_argument("--mode", choices=MODES, default="full")
     p.add_argument("--out", default="build/studies")
+    p.add_argument("--scheduler", default=None,
+                   help="dask scheduler address, or 'serial' (default: MPSFDM_SCHEDULER, else a LocalCluster)")
     args = p.parse_args(argv)
     out = Path(args.out)
     mod = importlib.import_module(f"studies.{args.study}")
     print(f"study {args.study} ({args.mode}) ...", flush=True)
-    ds = mod.compute(out, args.mode)
+    ds = mod.compute(out, args.mode, args.scheduler)
     save_result(ds, out, args.study)
     import matplotlib
     matplotlib.use("Agg")

@@ -14,12 +14,21 @@ from scene import PRESETS, load_scene
 MODES = ("quick", "full")
 
 
+def _key(solver, scene_name, config, scene_overrides) -> str:
+    return json.dumps([solver, scene_name, config, scene_overrides or {}], sort_keys=True)
+
+
+def cached_path(outdir: Path, solver: str, scene_name: str, config: dict, scene_overrides: dict | None = None) -> Path:
+    """The file of one run: its name hashes every parameter."""
+    tag = hashlib.sha1(_key(solver, scene_name, config, scene_overrides).encode()).hexdigest()[:12]
+    return Path(outdir) / "runs" / f"{solver}_{scene_name}_{tag}.nc"
+
+
 def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_overrides: dict | None = None) -> Path:
     """Run (or reuse) one solver run; the file name hashes every parameter, so a rerun skips
     finished runs and a killed sweep loses nothing that completed."""
-    key = json.dumps([solver, scene_name, config, scene_overrides or {}], sort_keys=True)
-    tag = hashlib.sha1(key.encode()).hexdigest()[:12]
-    path = Path(outdir) / "runs" / f"{solver}_{scene_name}_{tag}.nc"
+    key = _key(solver, scene_name, config, scene_overrides)
+    path = cached_path(outdir, solver, scene_name, config, scene_overrides)
     if path.exists():
         return path
     scene = load_scene(scene_name, scene_overrides or {})

@@ -1,5 +1,15 @@
-"""Error against resolution for MPS and FDM (order 2 and 4) on the paper plate, with the paper's
-kinked drive and a smooth drive; the reference is the finest order-4 FDM run."""
+"""Error against resolution for MPS and FDM (order 2 and 4).
+
+Scenes and references:
+* uenishi2009 (the paper's kinked drive) and uenishi2009_smooth: relative L2 of u over all paper
+  snapshots against the finest order-4 FDM run, whose own error is estimated from its run at twice
+  the spacing;
+* plate_s0: |c/c_S0 - 1| of the guided wave's phase velocity (mean over 1.6, 1.8, 2.0 Hz) against
+  the exact Rayleigh-Lamb root, for both methods;
+* lamb (FDM only; the MPS has no absorbing edges): worst relative L2 trace misfit against the exact
+  half-space solution (compare.exact);
+* plane_wave (FDM only; the MPS has no symmetry planes): max error against u = f(x - cp t).
+"""
 from __future__ import annotations
 
 from pathlib import Path
@@ -7,51 +17,122 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from compare import window_error
+from compare import guided_wave_speeds, window_error
+from compare.exact import lamb_line_load
+from scene import load_scene
 
-from .common import open_result, run_cached
+from .common import open_result
+from .sweep import Job, run_jobs
 
-SPACINGS = {"quick": [0.01, 0.005], "full": [0.01, 0.005, 0.0025]}
-REFERENCE = {"quick": 0.0025, "full": 0.00125}
+SPACINGS = {"quick": [0.01, 0.005], "full": [0.01, 0.005, 0.0025, 0.00125]}
+REFERENCE = {"quick": 0.0025, "full": 0.000625}
+S0_SPACINGS = {"quick": [0.01, 0.005], "full": [0.01, 0.005, 0.0025]}
 METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}, "FDM o4"), ("mps", {}, "MPS"))
-SCENES = ("uenishi2009", "uenishi2009_smooth")
+PLATES = ("uenishi2009", "uenishi2009_smooth")
+SCENES = PLATES + ("plate_s0", "lamb", "plane_wave")
+FDM_ONLY = ("lamb", "plane_wave")
 
 
-def compute(outdir: Path, mode: str = "full") -> xr.Dataset:
-    hs = SPACINGS[mode]
-    err = np.full((len(SCENES), len(METHODS), len(hs)), np.nan)
+def _spacings(scene: str, mode: str):
+    if scene == "plate_s0":
+        return S0_SPACINGS[mode]
+    if scene == "plane_wave":
+        return [0.02, 0.01, 0.005] if mode == "quick" else [0.02, 0.01, 0.005, 0.0025]
+    if scene == "lamb":
+        return [0.01, 0.005] if mode == "quick" else [0.02, 0.01, 0.005, 0.0025]
+    return SPACINGS[mode]
+
+
+def _jobs(mode: str):
+    jobs = {}
+    for scene in SCENES:
+        for solver, cfg, name in METHODS:
+            if solver == "mps" and scene in FDM_ONLY:
+                continue
+            for h in _spacings(scene, mode):
+                extra = {"courant": 0.4 * h / 0.02} if (scene == "plane_wave" and cfg.get("order") == 4) else {}
+                jobs[(scene, name, h)] = Job(solver, scene, {**cfg, **extra, "spacing": h})
+    refs = {}
+    for scene in PLATES:
+        for h in (REFERENCE[mode], 2 * REFERENCE[mode]):
+            refs[(scene, h)] = Job("fdm", scene, {"order": 4, "courant": 0.4, "spacing": h})
+    return jobs, refs
+
+
+def _exact_error(scene: str, ds: xr.Dataset) -> float:
+    sc = load_scene(scene)
+    m = sc.material
+    if scene == "plate_s0":
+        g = guided_wave_speeds(ds, "middle", [1.6, 1.8, 2.0], sc.geometry.Lz)
+        return float(np.mean(np.abs(g.phase_velocity / g.s0_phase_velocity - 1)))
+    if scene == "lamb":
+        f = sc.forces[0]
+        t = ds.trace_time.values
+        ux, ud = lamb_line_load(m.rho, m.lam(2), m.mu, lambda tt: -f.fz * f.wavelet.evaluate(tt, m.cp(2))[0],
+                                ds.receiver_x.values - f.x, sc.geometry.Lz - ds.receiver_z.values, t)
+        mis = [np.linalg.norm(ds.trace_ux.values - ux, axis=1) / np.linalg.norm(ux, axis=1),
+               np.linalg.norm(-ds.trace_uz.values - ud, axis=1) / np.linalg.norm(ud, axis=1)]
+        return float(np.max(mis))
+    pw = sc.plane_waves[0]
+    tt = float(ds.time[-1])
+    exact = pw.amplitude * np.exp(-((ds.x.values - pw.x0 - m.cp(2) * tt) / pw.width) ** 2)
+    return float(np.abs(ds.ux.isel(time=-1).values - exact).max() / pw.amplitude)
+
+
+def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
+    jobs, refs = _jobs(mode)
+    files = run_jobs(outdir, list(jobs.values()) + list(refs.values()), scheduler)
+    hs = sorted({h for (_, _, h) in jobs}, reverse=True)
+    names = [m[2] for m in METHODS]
+    err = np.full((len(SCENES), len(names), len(hs)), np.nan)
     wall = np.full_like(err, np.nan)
-    ref_err = np.zeros(len(SCENES))
-    for s, scene in enumerate(SCENES):
-        ref = open_result(run_cached(outdir, "fdm", scene, {"order": 4, "courant": 0.4, "spacing": REFERENCE[mode]}))
-        ref_half = open_result(run_cached(outdir, "fdm", scene, {"order": 4, "courant": 0.4, "spacing": 2 * REFERENCE[mode]}))
-        ref_err[s] = window_error(ref_half, ref)
-        for m, (solver, cfg, _) in enumerate(METHODS):
-            for k, h in enumerate(hs):
-                run = open_result(run_cached(outdir, solver, scene, {**cfg, "spacing": h}))
-                err[s, m, k] = window_error(run, ref)
-                wall[s, m, k] = float(run.attrs["wall_time_s"])
+    ref_err = np.full(len(SCENES), np.nan)
+    ref = {}
+    for s, scene in enumerate(PLATES):
+        fine, half = (files.get(refs[(scene, h)]) for h in (REFERENCE[mode], 2 * REFERENCE[mode]))
+        if fine is not None and half is not None:
+            ref[scene] = open_result(fine)
+            ref_err[s] = window_error(open_result(half), ref[scene])
+    for (scene, name, h), job in jobs.items():
+        if job not in files:
+            continue
+        run = open_result(files[job])
+        s, m, k = SCENES.index(scene), names.index(name), hs.index(h)
+        if scene in PLATES:
+            if scene in ref:
+                err[s, m, k] = window_error(run, ref[scene])
+        else:
+            err[s, m, k] = _exact_error(scene, run)
+        wall[s, m, k] = float(run.attrs["wall_time_s"])
     ds = xr.Dataset({"error": (("scene", "scheme", "spacing"), err), "wall_time_s": (("scene", "scheme", "spacing"), wall),
                      "reference_self_error": (("scene",), ref_err)},
-                    coords={"scene": list(SCENES), "scheme": [m[2] for m in METHODS], "spacing": hs})
-    ds["slope"] = (("scene", "scheme"), np.array([[np.polyfit(np.log(hs), np.log(err[s, m]), 1)[0]
-                                                   for m in range(len(METHODS))] for s in range(len(SCENES))]))
-    ds.error.attrs["method"] = "relative L2 of u over all paper snapshots against the finest FDM order-4 run"
-    ds.reference_self_error.attrs["method"] = "the same norm between the reference and its run at twice the spacing"
+                    coords={"scene": list(SCENES), "scheme": names, "spacing": hs})
+    slope = np.full((len(SCENES), len(names)), np.nan)
+    for s in range(len(SCENES)):
+        for m in range(len(names)):
+            ok = np.isfinite(err[s, m]) & (err[s, m] > 0)
+            if ok.sum() >= 2:
+                slope[s, m] = np.polyfit(np.log(np.array(hs)[ok]), np.log(err[s, m][ok]), 1)[0]
+    ds["slope"] = (("scene", "scheme"), slope)
+    ds.error.attrs["method"] = __doc__.split("\n\n")[1].strip()
+    ds.reference_self_error.attrs["method"] = "the plate norm between the reference and its run at twice the spacing"
     ds.attrs["mode"] = mode
     return ds
 
 
 def plot(ds: xr.Dataset):
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, ds.sizes["scene"], figsize=(11, 4), sharey=True)
+    n = ds.sizes["scene"]
+    fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 3.8))
     for ax, sc in zip(axes, ds.scene.values):
         for m in ds.scheme.values:
             e = ds.error.sel({"scene": sc, "scheme": m})
-            ax.loglog(ds.spacing, e, "o-", label=f"{m} (slope {float(ds.slope.sel({'scene': sc, 'scheme': m})):.2f})")
-        ax.set_title(sc)
+            if np.isfinite(e).sum() < 1:
+                continue
+            ax.loglog(ds.spacing, e, "o-", label=f"{m} ({float(ds.slope.sel({'scene': sc, 'scheme': m})):.2f})")
+        ax.set_title(sc, fontsize=9)
         ax.set_xlabel("spacing [m]")
-        ax.legend(fontsize=8)
-    axes[0].set_ylabel("relative L2 error of u")
+        ax.legend(fontsize=7, title="slope", title_fontsize=7)
+    axes[0].set_ylabel("error (see report for the measure)")
     fig.tight_layout()
     return fig

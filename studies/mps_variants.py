@@ -1,5 +1,7 @@
-"""The MPS switches side by side on the paper plate: p_ij vs the printed p_j (eq. 13), global n0
-vs each particle's n0_i; speeds, head waves, boundary strain and error against the FDM."""
+"""Every MPS scheme side by side on the paper plate: the paper's switches (p_ij vs the printed p_j
+of eq. 13, global n0 vs each particle's n0_i) and the remedies ("corrected", "tlsph"): error
+against the FDM reference, head waves, boundary strain, S0 speed, the static patch check,
+stability limit and cost per particle-step."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -7,46 +9,82 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from compare import boundary_deficit, window_error
-from compare.report import head_wave_summary
-from mps.dispersion import phase_speeds
+from compare import boundary_deficit, energy_norm_error, guided_wave_speeds, head_wave_picks, window_error
+from mps import MPSConfig, stable_dt
+from mps.patch import uniform_strain_response
 from scene import load_scene
 
-from .common import open_result, run_cached
+from .common import open_result
+from .sweep import Job, run_jobs
 
-VARIANTS = (("pij", "global"), ("pj", "global"), ("pij", "local"), ("pj", "local"))
+VARIANTS = {
+    "paper p_ij, n0": {},
+    "printed p_j, n0": {"pressure": "pj"},
+    "p_ij, n0_i": {"n0": "local"},
+    "p_j, n0_i": {"pressure": "pj", "n0": "local"},
+    "corrected": {"scheme": "corrected"},
+    "tlsph a=1": {"scheme": "tlsph"},
+    "tlsph a=10": {"scheme": "tlsph", "hourglass": 10.0},
+}
+REFERENCE = Job("fdm", "uenishi2009", {"order": 4, "courant": 0.4, "spacing": 0.005})
+COLUMNS = ("error", "energy_error_top", "pick_error_top_5", "amplitude_top_5", "top_deficit", "top_1_deficit",
+           "interior_deficit", "s0_error", "static_edge_ratio", "static_corner_ratio", "stable_courant",
+           "ns_per_particle_step")
 
 
-def compute(outdir: Path, mode: str = "full") -> xr.Dataset:
-    ref = open_result(run_cached(outdir, "fdm", "uenishi2009", {"order": 2}))
-    mat = load_scene("uenishi2009").material
-    rows = {k: [] for k in ("error", "pick_error", "top_deficit", "interior_deficit", "cp_ratio", "cs_ratio", "wall")}
-    for pressure, n0 in VARIANTS:
-        run = open_result(run_cached(outdir, "mps", "uenishi2009", {"pressure": pressure, "n0": n0}))
+def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
+    plate = {name: Job("mps", "uenishi2009", cfg) for name, cfg in VARIANTS.items()}
+    guided = {name: Job("mps", "plate_s0", cfg) for name, cfg in VARIANTS.items()}
+    files = run_jobs(outdir, [REFERENCE] + list(plate.values()) + list(guided.values()), scheduler)
+    ref = open_result(files[REFERENCE])
+    scene = load_scene("uenishi2009")
+    rows = {c: [] for c in COLUMNS}
+    for name, cfg in VARIANTS.items():
+        if plate[name] not in files:
+            for c in COLUMNS:
+                rows[c].append(np.nan)
+            continue
+        run = open_result(files[plate[name]])
         rows["error"].append(window_error(run, ref))
-        rows["pick_error"].append(head_wave_summary(run)["mean_abs_error_s"])
+        hw = head_wave_picks(run, "top_5")
+        rows["pick_error_top_5"].append(float(hw.mean_abs_error))
+        rows["amplitude_top_5"].append(float(hw.amplitude_ratio))
         dfc = boundary_deficit(run, ref)
         rows["top_deficit"].append(float(dfc.deficit.sel(face="top", row=0)))
+        rows["top_1_deficit"].append(float(dfc.deficit.sel(face="top", row=1)))
         rows["interior_deficit"].append(float(dfc.interior_deficit))
-        cP, cS = phase_speeds(2 * np.pi / 0.64, (1, 0), 2, 2.1, 0.01, mat.rho, mat.lam(2), mat.mu, pressure == "pj")
-        rows["cp_ratio"].append(cP / mat.cp(2))
-        rows["cs_ratio"].append(cS / mat.cs())
-        rows["wall"].append(float(run.attrs["wall_time_s"]))
-    names = [f"{p}/{n}" for p, n in VARIANTS]
-    ds = xr.Dataset({k: ("variant", np.array(v)) for k, v in rows.items()}, coords={"variant": names})
-    ds.error.attrs["method"] = "relative L2 of u over the paper snapshots against FDM order 2 on the same points"
-    ds.cp_ratio.attrs["method"] = "interior lattice dispersion (mps.dispersion) at the paper's 0.64 m wavelength"
+        rows["energy_error_top"].append(float(energy_norm_error(run, ref).mean()))
+        if guided[name] in files:
+            g = guided_wave_speeds(open_result(files[guided[name]]), "middle", [1.6, 1.8, 2.0], 0.19)
+            rows["s0_error"].append(float((g.phase_velocity / g.s0_phase_velocity - 1).mean()))
+        else:
+            rows["s0_error"].append(np.nan)
+        patch = uniform_strain_response(scene, MPSConfig(**cfg), 1e-4 * np.eye(2))
+        rows["static_edge_ratio"].append(float(patch.volumetric_ratio.isel(z=-1, x=patch.sizes["x"] // 2)))
+        rows["static_corner_ratio"].append(float(patch.volumetric_ratio.isel(z=-1, x=-1)))
+        rows["stable_courant"].append(stable_dt(scene, MPSConfig(**cfg)) * scene.material.cp(2) / 0.01)
+        rows["ns_per_particle_step"].append(1e9 * float(run.attrs["wall_time_s"]) / (run.attrs["n_steps"] * run.attrs["n_particles"]))
+    ds = xr.Dataset({k: ("variant", np.array(v, float)) for k, v in rows.items()}, coords={"variant": list(VARIANTS)})
+    ds.error.attrs["method"] = "relative L2 of u over the paper snapshots against FDM order 4 at h = 0.005 m"
+    ds.energy_error_top.attrs["method"] = "strain-energy-norm error against the same reference, mean over snapshots"
+    ds.top_deficit.attrs["method"] = "1 - |eps_MPS|/|eps_FDM| on the top face row (negative: MPS strains too large)"
+    ds.s0_error.attrs["method"] = "mean c/c_S0 - 1 at 1.6-2.0 Hz on the plate_s0 mid-line"
+    ds.static_edge_ratio.attrs["method"] = "volumetric strain seen / imposed, isotropic uniform strain, top edge (mps.patch)"
+    ds.stable_courant.attrs["method"] = "stable_dt cp / l0"
+    ds.ns_per_particle_step.attrs["method"] = "time loop of the paper run (one core in the sweep) per particle and step"
     ds.attrs["mode"] = mode
     return ds
 
 
 def plot(ds: xr.Dataset):
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.5))
-    for ax, var, label in zip(axes, ("error", "top_deficit", "cp_ratio"),
-                              ("L2 error against FDM", "top-row strain deficit", "cp(MPS)/cp at 0.64 m")):
+    cols = ("error", "top_deficit", "s0_error", "pick_error_top_5")
+    labels = ("L2 error vs FDM o4", "top-row strain deficit", "S0 phase speed error", "head-wave pick error [s]")
+    fig, axes = plt.subplots(1, len(cols), figsize=(15, 3.8))
+    for ax, var, label in zip(axes, cols, labels):
         ax.bar(ds.variant.values, ds[var].values)
-        ax.set_title(label)
-        ax.tick_params(axis="x", rotation=30)
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set_title(label, fontsize=9)
+        ax.tick_params(axis="x", rotation=60, labelsize=7)
     fig.tight_layout()
     return fig

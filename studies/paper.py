@@ -1,5 +1,5 @@
 """The paper's Figs. 4 (MPS) and 5 (FDM) on the paper plate, with difference maps, head-wave
-picks and boundary-strain deficits (Uenishi 2009, sec. 3)."""
+picks, boundary-strain deficits and a verdict table (Uenishi 2009, sec. 3)."""
 from __future__ import annotations
 
 import json
@@ -8,27 +8,68 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from compare import boundary_deficit, error_norms
-from compare.report import head_wave_summary
+from compare import boundary_deficit, error_norms, head_wave_picks, window_error
+from mps import MPSConfig
+from mps.patch import uniform_strain_response
+from scene import load_scene
 
-from .common import open_result, run_cached
+from .common import open_result
+from .sweep import Job, run_jobs
+
+# the methods of the verdict: the paper's two, and a fine order-4 FDM as the reference
+METHODS = {"MPS": Job("mps", "uenishi2009", {}), "FDM o2": Job("fdm", "uenishi2009", {"order": 2}),
+           "FDM o4 h/2 (reference)": Job("fdm", "uenishi2009", {"order": 4, "courant": 0.4, "spacing": 0.005})}
+LINES = ("top_1", "top_3", "top_5")
 
 
-def compute(outdir: Path, mode: str = "full") -> xr.Dataset:
-    f = run_cached(outdir, "fdm", "uenishi2009", {"order": 2})
-    m = run_cached(outdir, "mps", "uenishi2009", {})
-    a, b = open_result(m), open_result(f)
-    norms = error_norms(a, b)
-    dfc = boundary_deficit(a, b)
-    hw = {"mps": head_wave_summary(a), "fdm": head_wave_summary(b)}
+VERDICT_RULE = ("a method shows the von Schmidt wave on a line d below the face when its curl picks lie "
+                "closer to the head-wave time than a third of the head wave's lag behind the P front, "
+                "d cos(theta_c)/cs, and the curl carries > 10 % of the P wave's strain")
+
+
+def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
+    files = run_jobs(outdir, list(METHODS.values()), scheduler)
+    runs = {name: open_result(files[job]) for name, job in METHODS.items()}
+    mps_run, fdm_run, ref = runs["MPS"], runs["FDM o2"], runs["FDM o4 h/2 (reference)"]
+    norms = error_norms(mps_run, fdm_run)
+    dfc = boundary_deficit(mps_run, fdm_run)
+    mat = load_scene("uenishi2009").material
+    cos_c = np.sqrt(1 - (mat.cs() / mat.cp(2)) ** 2)
+    names = list(METHODS)
+    pick_err = np.full((len(names), len(LINES)), np.nan)
+    amp = np.full_like(pick_err, np.nan)
+    shows = np.zeros_like(pick_err, dtype="int8")
+    first_pick = np.full_like(pick_err, np.nan)
+    for m, name in enumerate(names):
+        for k, line in enumerate(LINES):
+            hw = head_wave_picks(runs[name], line)
+            lag = float(hw.distance_to_face[0]) * cos_c / mat.cs()
+            pick_err[m, k] = float(hw.mean_abs_error)
+            amp[m, k] = float(hw.amplitude_ratio)
+            first_pick[m, k] = float(hw.pick[0])
+            shows[m, k] = int(pick_err[m, k] < lag / 3 and amp[m, k] > 0.1)
+    # the particle model's own strain at the free surface, statically (mps.patch)
+    patch = uniform_strain_response(load_scene("uenishi2009"), MPSConfig(), 1e-4 * np.eye(2))
     ds = xr.merge([norms, dfc.rename({"deficit": "strain_deficit"})])
-    ds["head_wave_pick_mps"] = ("hw_x", np.array(hw["mps"]["pick"]))
-    ds["head_wave_pick_fdm"] = ("hw_x", np.array(hw["fdm"]["pick"]))
-    ds["head_wave_theory"] = ("hw_x", np.array(hw["mps"]["theory"]))
-    ds = ds.assign_coords(hw_x=np.array(hw["mps"]["x"]))
-    ds.attrs.update(fdm_file=str(f), mps_file=str(m), mode=mode,
-                    head_wave=json.dumps({k: {kk: v[kk] for kk in ("mean_abs_error_s", "amplitude_ratio")} for k, v in hw.items()}),
-                    mps_wall_time_s=float(a.attrs["wall_time_s"]), fdm_wall_time_s=float(b.attrs["wall_time_s"]))
+    ds["pick_error"] = (("run", "line"), pick_err, {"units": "s", "method": "mean |curl pick - head-wave time|"})
+    ds["amplitude_ratio"] = (("run", "line"), amp, {"units": "1", "method": "max|curl| / max|du_x/dx| on the line"})
+    ds["shows_head_wave"] = (("run", "line"), shows, {"method": VERDICT_RULE})
+    ds["first_pick"] = (("run", "line"), first_pick, {"units": "s"})
+    ds["window_error_vs_reference"] = (("run",), np.array([window_error(runs[n], ref) for n in names]))
+    ds["wall_time_s"] = (("run",), np.array([float(runs[n].attrs["wall_time_s"]) for n in names]))
+    ds["static_edge_ratio"] = ((), float(patch.volumetric_ratio.isel(z=-1, x=patch.sizes["x"] // 2)))
+    ds["static_corner_ratio"] = ((), float(patch.volumetric_ratio.isel(z=-1, x=-1)))
+    hw_mps, hw_fdm = head_wave_picks(mps_run, "top_5"), head_wave_picks(fdm_run, "top_5")
+    ds = ds.assign_coords(run=names, line=list(LINES), hw_x=hw_mps.receiver_x.values)
+    ds["head_wave_pick_mps"] = ("hw_x", hw_mps.pick.values)
+    ds["head_wave_pick_fdm"] = ("hw_x", hw_fdm.pick.values)
+    ds["head_wave_theory"] = ("hw_x", hw_mps.theory.values)
+    ds.attrs.update(fdm_file=str(files[METHODS["FDM o2"]]), mps_file=str(files[METHODS["MPS"]]), mode=mode,
+                    head_wave=json.dumps({"mps": {"mean_abs_error_s": float(hw_mps.mean_abs_error),
+                                                  "amplitude_ratio": float(hw_mps.amplitude_ratio)},
+                                          "fdm": {"mean_abs_error_s": float(hw_fdm.mean_abs_error),
+                                                  "amplitude_ratio": float(hw_fdm.amplitude_ratio)}}),
+                    mps_wall_time_s=float(mps_run.attrs["wall_time_s"]), fdm_wall_time_s=float(fdm_run.attrs["wall_time_s"]))
     return ds
 
 
@@ -56,11 +97,12 @@ def plot(ds: xr.Dataset):
 def plot_picks(ds: xr.Dataset):
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(ds.hw_x, ds.head_wave_theory, "k-", label="theory x/cp + d cos(theta_c)/cs")
-    ax.plot(ds.hw_x, ds.head_wave_pick_fdm, "o", ms=3, label="FDM pick")
-    ax.plot(ds.hw_x, ds.head_wave_pick_mps, "x", ms=3, label="MPS pick")
+    ax.plot(ds.hw_x, ds.head_wave_theory, "k-", label="head wave x/cp + d cos(theta_c)/cs")
+    ax.plot(ds.hw_x, ds.hw_x / load_scene("uenishi2009").material.cp(2), "k:", label="direct P x/cp")
+    ax.plot(ds.hw_x, ds.head_wave_pick_fdm, "o", ms=3, label="FDM pick (curl)")
+    ax.plot(ds.hw_x, ds.head_wave_pick_mps, "x", ms=3, label="MPS pick (curl)")
     ax.set_xlabel("x [m]")
-    ax.set_ylabel("arrival of rotation, one row below the top face [s]")
-    ax.legend()
+    ax.set_ylabel("arrival 5 rows below the top face [s]")
+    ax.legend(fontsize=8)
     fig.tight_layout()
     return fig

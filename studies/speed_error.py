@@ -1,4 +1,6 @@
-"""Wall time of the time loop against error for every convergence run (one run at a time)."""
+"""Wall time of the time loop against error for every convergence run (the sweep runs one
+single-threaded run per core, so each wall time is one core's), and the time each method needs to
+reach 10 %, 3 % and 1 % error."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -9,13 +11,14 @@ import xarray as xr
 TARGETS = (0.10, 0.03, 0.01)
 
 
-def compute(outdir: Path, mode: str = "full") -> xr.Dataset:
+def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     conv = xr.load_dataset(Path(outdir) / "convergence" / "result.nc")
     need = np.full((conv.sizes["scene"], conv.sizes["scheme"], len(TARGETS)), np.nan)
     for s in range(conv.sizes["scene"]):
         for m in range(conv.sizes["scheme"]):
-            e = conv.error[s, m].values
-            t = conv.wall_time_s[s, m].values
+            ok = np.isfinite(conv.error[s, m].values)
+            e = conv.error[s, m].values[ok]
+            t = conv.wall_time_s[s, m].values[ok]
             for k, target in enumerate(TARGETS):
                 ok = np.flatnonzero(e <= target)
                 if ok.size:
@@ -36,9 +39,11 @@ def compute(outdir: Path, mode: str = "full") -> xr.Dataset:
 def plot(ds: xr.Dataset):
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    for sc, mk in zip(ds.scene.values, ("o", "s")):
+    for sc, mk in zip(ds.scene.values, ("o", "s", "^", "v", "D")):
         for m in ds.scheme.values:
-            ax.loglog(ds.wall_time_s.sel({"scene": sc, "scheme": m}), ds.error.sel({"scene": sc, "scheme": m}), mk + "-", label=f"{m}, {sc}")
+            e = ds.error.sel({"scene": sc, "scheme": m})
+            if np.isfinite(e).sum():
+                ax.loglog(ds.wall_time_s.sel({"scene": sc, "scheme": m}), e, mk + "-", label=f"{m}, {sc}")
     ax.set_xlabel("time loop wall time [s]")
     ax.set_ylabel("relative L2 error of u")
     ax.legend(fontsize=7)

@@ -1,4 +1,7 @@
-"""Hard cases for both methods: Poisson's ratio up to 0.49 and dt around each documented limit."""
+"""Hard cases for both methods: Poisson's ratio up to 0.49 and dt from 0.5 to 1.1 of each
+documented limit (a stability map from random noise), plus long runs with their energy drift, a
+drive of amplitude l0 (large rotations), a plate three particles thick, and the corners of the
+closed plate. A material interface is not run: scene/ holds one material per body."""
 from __future__ import annotations
 
 from dataclasses import replace
@@ -13,6 +16,8 @@ from scene import Boundary, Output, Receivers, load_scene
 NUS = {"quick": [0.2, 0.3, 0.49], "full": [0.2, 0.3, 0.4, 0.45, 0.49]}
 FACTORS = {"quick": [0.5, 0.99, 1.01, 1.1], "full": [0.5, 0.9, 0.99, 1.01, 1.05, 1.1]}
 STEPS = {"quick": 600, "full": 3000}
+LONG = {"quick": 20000, "full": 100000}
+CASES = ("long_run_energy_drift", "drive_amplitude_l0", "plate_3_particles_thick")
 
 
 def _case(solver, nu, factor, steps):
@@ -46,7 +51,42 @@ def _case(solver, nu, factor, steps):
     return rate, -1
 
 
-def compute(outdir: Path, mode: str = "full") -> xr.Dataset:
+def _hard_case(solver: str, case: str, mode: str):
+    """(completed without blow-up, metric, what the metric is) for one hard case."""
+    import fdm
+    import mps
+    from compare import energy_drift
+    solve = fdm.solve if solver == "fdm" else mps.solve
+    cfg = fdm.FDMConfig() if solver == "fdm" else mps.MPSConfig()
+    if case == "long_run_energy_drift":
+        s = load_scene("closed_plate")
+        dt = 0.5 * 0.01 / s.material.cp(2)
+        s = replace(s, duration=LONG[mode] * dt, output=Output(energy=True, energy_interval=200 * dt))
+        T = s.boundaries.left.wavelet.resolved_period(s.material.cp(2))
+        try:
+            ds = solve(s, cfg)
+        except SolverDiverged:
+            return False, np.nan, "blew up"
+        return True, energy_drift(ds, after=T + 0.05), f"(E_end - E_start)/E_start over {LONG[mode]} steps"
+    if case == "drive_amplitude_l0":
+        s = load_scene("uenishi2009", {"boundaries.left.wavelet.amplitude": 0.01})
+        try:
+            ds = solve(s, cfg)
+        except SolverDiverged:
+            return False, np.nan, "blew up"
+        rot = ds.trace_rotation if "trace_rotation" in ds else ds.trace_curl
+        return True, float(np.abs(rot).max()), "max |rotation| [rad] on the receiver lines (drive amplitude = l0)"
+    s = load_scene("uenishi2009")
+    s = replace(s, geometry=replace(s.geometry, Lz=0.02), receivers=Receivers(), output=Output(energy=True, energy_interval=0.02))
+    try:
+        ds = solve(s, cfg)
+    except SolverDiverged:
+        return False, np.nan, "blew up"
+    E = (ds.kinetic_energy + ds.strain_energy).values
+    return bool(np.all(np.isfinite(E))), float(E.max()), "max energy [J/m] of the paper drive in a 0.02 m (3-particle) plate"
+
+
+def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     nus, facs, steps = NUS[mode], FACTORS[mode], STEPS[mode]
     rate = np.zeros((2, len(nus), len(facs)))
     blow = np.zeros_like(rate, dtype=int)
@@ -58,6 +98,20 @@ def compute(outdir: Path, mode: str = "full") -> xr.Dataset:
                      "blowup_step": (("solver", "nu", "dt_factor"), blow)},
                     coords={"solver": ["fdm", "mps"], "nu": nus, "dt_factor": facs})
     ds["stable"] = (ds.growth_rate < 1.0).astype("int8")
+    done = np.zeros((2, len(CASES)), "int8")
+    metric = np.full((2, len(CASES)), np.nan)
+    what = []
+    for s_, solver in enumerate(("fdm", "mps")):
+        for c, case in enumerate(CASES):
+            ok, value, desc = _hard_case(solver, case, mode)
+            done[s_, c], metric[s_, c] = ok, value
+            if s_ == 0:
+                what.append(desc)
+    ds["case_completed"] = (("solver", "case"), done)
+    ds["case_metric"] = (("solver", "case"), metric)
+    ds = ds.assign_coords(case=list(CASES))
+    ds.case_metric.attrs["method"] = " | ".join(f"{c}: {w}" for c, w in zip(CASES, what))
+    ds.attrs["not_run"] = "material interface with a 10x stiffness contrast: scene/ has one material per body"
     ds.growth_rate.attrs.update(units="s-1", method=f"log growth of max velocity per second over {steps} steps from random noise")
     ds.attrs["mode"] = mode
     return ds

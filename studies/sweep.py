@@ -1,0 +1,77 @@
+"""Sweeps of solver runs on dask.distributed.
+
+By default a LocalCluster with one single-threaded worker per core (NUMBA_NUM_THREADS=1 in each
+worker, so that two runs never share a core and each run's wall time is its own); an existing
+cluster with `--scheduler ADDRESS` or the MPSFDM_SCHEDULER environment variable; in-process with
+scheduler "serial". Each run writes its file as soon as it finishes (`common.run_cached`, named by
+a hash of its parameters), so a rerun skips finished runs and a killed sweep loses nothing that
+completed. A failing run is reported with its parameters and does not stop the others.
+"""
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+
+@dataclass(frozen=True)
+class Job:
+    solver: str
+    scene: str
+    config: dict = field(default_factory=dict)
+    overrides: dict = field(default_factory=dict)
+
+    def __hash__(self):
+        return hash(repr(self))
+
+
+def _run(outdir: str, job: Job):
+    from .common import run_cached
+    try:
+        return str(run_cached(Path(outdir), job.solver, job.scene, job.config, job.overrides)), None
+    except Exception as err:  # reported with the job's parameters; the sweep goes on
+        return None, f"{type(err).__name__}: {err}"
+
+
+def scheduler_address(explicit: str | None = None) -> str | None:
+    return explicit or os.environ.get("MPSFDM_SCHEDULER") or None
+
+
+def run_jobs(outdir: Path, jobs: list[Job], scheduler: str | None = None) -> dict[Job, Path]:
+    """Run every job (skipping finished ones); returns job -> file for the runs that succeeded and
+    prints one line per failure."""
+    from .common import cached_path
+    outdir = Path(outdir)
+    todo = [j for j in dict.fromkeys(jobs) if not cached_path(outdir, j.solver, j.scene, j.config, j.overrides).exists()]
+    results: dict[Job, tuple] = {}
+    address = scheduler_address(scheduler)
+    if todo and address != "serial" and len(todo) > 1:
+        from dask.distributed import Client, LocalCluster, as_completed
+        if address:
+            client, cluster = Client(address), None
+        else:
+            cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
+            client = Client(cluster)
+        try:
+            futures = {client.submit(_run, str(outdir), j, pure=False): j for j in todo}
+            for fut in as_completed(futures):
+                results[futures[fut]] = fut.result()
+                print(f"  run {len(results)}/{len(todo)} done: {futures[fut].solver} {futures[fut].scene} "
+                      f"{futures[fut].config}", flush=True)
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    else:
+        for j in todo:
+            results[j] = _run(str(outdir), j)
+    out = {}
+    for j in dict.fromkeys(jobs):
+        path, err = results.get(j, (str(cached_path(outdir, j.solver, j.scene, j.config, j.overrides)), None))
+        if err:
+            print(f"  FAILED {j.solver} {j.scene} config={j.config} overrides={j.overrides}: {err}", file=sys.stderr)
+        else:
+            out[j] = Path(path)
+    return out
