@@ -146,6 +146,8 @@ def bench_devito(size: int, steps: int, threads: int, dtype: str = "float64", or
     os.environ.setdefault("DEVITO_LANGUAGE", "openmp")
     os.environ["OMP_NUM_THREADS"] = str(threads)
     os.environ.setdefault("DEVITO_LOGGING", "ERROR")
+    import warnings
+    warnings.filterwarnings("ignore", module="sympy")  # Devito's own use of deprecated sympy forms
     from devito import (Eq, Grid, Operator, TensorTimeFunction, VectorTimeFunction, diag, div, grad, solve)
     from scene import load_scene
     mat = load_scene("uenishi2009").material

@@ -6,10 +6,11 @@ from studies.__main__ import STUDIES, main as study_main
 
 
 def test_quick_report_has_every_section(tmp_path):
-    """Runs all five studies in quick mode, builds the HTML, and checks that each section and at
-    least one embedded figure per study is there, plus the MPS convergence finding."""
+    """Runs all five studies in quick mode (in-process; tests/test_sweep.py covers the dask path),
+    builds the HTML, and checks that each section and at least one embedded figure per study is
+    there, plus the convergence, head-wave, stability and scheme findings."""
     for s in STUDIES:
-        assert study_main([s, "--mode", "quick", "--out", str(tmp_path)]) == 0
+        assert study_main([s, "--mode", "quick", "--out", str(tmp_path), "--scheduler", "serial"]) == 0
     out = tmp_path / "index.html"
     assert report_main(["--studies", str(tmp_path), "--out", str(out)]) == 0
     html = out.read_text()
@@ -17,3 +18,5 @@ def test_quick_report_has_every_section(tmp_path):
         assert f'id="{sid}"' in html
     assert len(re.findall(r"<img src=\"data:image/png;base64,", html)) >= 6
     assert "MPS converges at order" in html
+    assert "shows head wave" in html and "Stability failures below the documented limit" in html
+    assert "tlsph" in html and "corrected" in html
