@@ -188,3 +188,56 @@ def pml_add(target, psi, scale, lo0, lo1, lo2):
         for m1 in range(n1):
             for m2 in range(n2):
                 target[lo0 + m0, lo1 + m1, lo2 + m2] += scale * psi[m0, m1, m2]
+
+
+# ---- heterogeneous media (scenes with layers): per-point coefficients ---------------------------
+@nb.njit(parallel=True, cache=True, fastmath=False)
+def velocity_2d_var(vx, vz, sxx, szz, sxz, bx, bz, dt, inv_h, c1, c2, G, Nz, Nx):
+    """velocity_2d with the buoyancy 1/rho per velocity point (bx at vx, bz at vz; arrays shaped
+    like the fields), the density averaged arithmetically onto the staggered points (Graves 1996)."""
+    s = dt * inv_h
+    for kk in prange(Nz):
+        k = kk + G
+        vxk, sxxk, bxk = vx[k], sxx[k], bx[k]
+        sxz_k, sxz_m, sxz_p, sxz_mm = sxz[k], sxz[k - 1], sxz[k + 1], sxz[k - 2]
+        for ii in range(Nx - 1):
+            i = ii + G
+            dsxx = c1 * (sxxk[i + 1] - sxxk[i]) + c2 * (sxxk[i + 2] - sxxk[i - 1])
+            dsxz = c1 * (sxz_k[i] - sxz_m[i]) + c2 * (sxz_p[i] - sxz_mm[i])
+            vxk[i] += s * bxk[i] * (dsxx + dsxz)
+        if kk < Nz - 1:
+            vzk, bzk = vz[k], bz[k]
+            szz_k, szz_p, szz_pp, szz_m = szz[k], szz[k + 1], szz[k + 2], szz[k - 1]
+            for ii in range(Nx):
+                i = ii + G
+                dsxz = c1 * (sxz_k[i] - sxz_k[i - 1]) + c2 * (sxz_k[i + 1] - sxz_k[i - 2])
+                dszz = c1 * (szz_p[i] - szz_k[i]) + c2 * (szz_pp[i] - szz_m[i])
+                vzk[i] += s * bzk[i] * (dsxz + dszz)
+
+
+@nb.njit(parallel=True, cache=True, fastmath=False)
+def stress_2d_var(vx, vz, sxx, szz, sxz, lam, mu_n, mu_s, dt, inv_h, ax1, ax2, az1, az2, bx1, bx2, bz1, bz2,
+                  G, Nz, Nx):
+    """stress_2d with lam, mu per normal-stress node and mu_s per shear node (the harmonic mean of
+    the four surrounding nodes, Graves 1996), arrays shaped like the fields."""
+    for kk in prange(Nz):
+        k = kk + G
+        a1z, a2z = az1[kk] * inv_h, az2[kk] * inv_h
+        vxk, vzk, vz_m, vz_p, vz_mm = vx[k], vz[k], vz[k - 1], vz[k + 1], vz[k - 2]
+        sxxk, szzk, lamk, muk = sxx[k], szz[k], lam[k], mu_n[k]
+        for ii in range(Nx):
+            i = ii + G
+            exx = inv_h * (ax1[ii] * (vxk[i] - vxk[i - 1]) + ax2[ii] * (vxk[i + 1] - vxk[i - 2]))
+            ezz = a1z * (vzk[i] - vz_m[i]) + a2z * (vz_p[i] - vz_mm[i])
+            dl, d2m = dt * lamk[i], 2.0 * dt * muk[i]
+            sxxk[i] += (dl + d2m) * exx + dl * ezz
+            szzk[i] += dl * exx + (dl + d2m) * ezz
+        if kk < Nz - 1:
+            b1z, b2z = bz1[kk], bz2[kk]
+            vx_p, vx_pp, vx_m = vx[k + 1], vx[k + 2], vx[k - 1]
+            sxzk, msk = sxz[k], mu_s[k]
+            for ii in range(Nx - 1):
+                i = ii + G
+                dvx = b1z * (vx_p[i] - vxk[i]) + b2z * (vx_pp[i] - vx_m[i])
+                dvz = bx1[ii] * (vzk[i + 1] - vzk[i]) + bx2[ii] * (vzk[i + 2] - vzk[i - 1])
+                sxzk[i] += dt * msk[i] * inv_h * (dvx + dvz)

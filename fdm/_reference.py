@@ -92,3 +92,24 @@ def pml_memory(src, psi, b, a, c1, c2, inv_h, forward, axis, lo0, lo1, lo2):
 
 def pml_add(target, psi, scale, lo0, lo1, lo2):
     target[lo0:lo0 + psi.shape[0], lo1:lo1 + psi.shape[1], lo2:lo2 + psi.shape[2]] += scale * psi
+
+
+def velocity_2d_var(vx, vz, sxx, szz, sxz, bx, bz, dt, inv_h, c1, c2, G, Nz, Nx):
+    rx = ((0, Nz), (0, Nx - 1))
+    rz = ((0, Nz - 1), (0, Nx))
+    _view(vx, G, rx, (0, 0))[...] += dt * inv_h * _view(bx, G, rx, (0, 0)) * (
+        _diff(sxx, G, rx, 1, True, c1, c2) + _diff(sxz, G, rx, 0, False, c1, c2))
+    _view(vz, G, rz, (0, 0))[...] += dt * inv_h * _view(bz, G, rz, (0, 0)) * (
+        _diff(sxz, G, rz, 1, False, c1, c2) + _diff(szz, G, rz, 0, True, c1, c2))
+
+
+def stress_2d_var(vx, vz, sxx, szz, sxz, lam, mu_n, mu_s, dt, inv_h, ax1, ax2, az1, az2, bx1, bx2, bz1, bz2, G, Nz, Nx):
+    rn = ((0, Nz), (0, Nx))
+    rs = ((0, Nz - 1), (0, Nx - 1))
+    exx = inv_h * _diff(vx, G, rn, 1, False, ax1, ax2)
+    ezz = inv_h * _diff(vz, G, rn, 0, False, az1, az2)
+    dl, d2m = dt * _view(lam, G, rn, (0, 0)), 2 * dt * _view(mu_n, G, rn, (0, 0))
+    _view(sxx, G, rn, (0, 0))[...] += (dl + d2m) * exx + dl * ezz
+    _view(szz, G, rn, (0, 0))[...] += dl * exx + (dl + d2m) * ezz
+    _view(sxz, G, rs, (0, 0))[...] += dt * inv_h * _view(mu_s, G, rs, (0, 0)) * (
+        _diff(vx, G, rs, 0, True, bz1, bz2) + _diff(vz, G, rs, 1, True, bx1, bx2))

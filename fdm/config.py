@@ -57,15 +57,15 @@ def stable_dt(scene: Scene, config: FDMConfig) -> float:
     Levander 1988 eq. 7 for order 4: sum |c_k| = 7/6), d the dimension.
     """
     c1, c2 = STENCILS[config.order]
-    cp = scene.material.cp(scene.dim)
+    cp = scene.fastest_cp()  # layered bodies: the fastest layer bounds dt
     return config.spacing / (cp * math.sqrt(scene.dim) * (abs(c1) + abs(c2)))
 
 
 def time_step(scene: Scene, config: FDMConfig) -> float:
-    """The run's dt: config.dt or courant h / cp, checked against `stable_dt`."""
-    dt = config.dt if config.dt is not None else config.courant * config.spacing / scene.material.cp(scene.dim)
+    """The run's dt: config.dt or courant h / cp (cp of the fastest material), checked against `stable_dt`."""
+    dt = config.dt if config.dt is not None else config.courant * config.spacing / scene.fastest_cp()
     limit = stable_dt(scene, config)
     if config.check_stability and dt > limit:
         raise SceneError("config.dt", f"dt = {dt:.6g} s exceeds the stable limit {limit:.6g} s of the order-{config.order} "
-                         f"FDM", f"use courant <= {limit * scene.material.cp(scene.dim) / config.spacing:.4f} or a smaller dt")
+                         f"FDM", f"use courant <= {limit * scene.fastest_cp() / config.spacing:.4f} or a smaller dt")
     return dt

@@ -163,6 +163,8 @@ class Grid:
             on_free = on_free.reshape(shape)
             n_free = n_free + on_free
             K = K + np.where(on_free, 0.0, self._d_minus_at_plane(F[VELOCITY[b]], a, p, b))
+        if np.ndim(lam):  # layered media: the local Lame constants on the plane
+            lam, mu = lam[self._sl(a, p)], mu[self._sl(a, p)]
         e_n = -lam * K / (2 * mu + n_free * lam)
         vel = F[VELOCITY[a]]
         (g1, s1), (g2, s2) = self.mirror_pairs(a, e.side, True)

@@ -93,6 +93,14 @@ class FDMRun:
                   if displacement or not name.startswith("u")}
         self.kern = _kernels if backend == "numba" else _reference
         self.c1, self.c2 = STENCILS[config.order]
+        self.layered = bool(scene.layers)
+        if self.layered:
+            if self.dim != 2:
+                raise SceneError("layers", "layered media are 2D only in the FDM", "use a 2D scene or drop the layers")
+            if absorbing:
+                raise SceneError("layers", "layered media with absorbing edges are not supported",
+                                 "use free, fixed, driven or symmetry edges with layers")
+            self._init_layers(dtype)
         self.pml = None
         if absorbing:
             self.pml = CPML(self.grid, self.origin, self.body_n, absorbing, config.pml_width, mat.cp(self.dim),
@@ -101,6 +109,26 @@ class FDMRun:
         self._init_plane_waves()
 
     # ---- set-up --------------------------------------------------------------------------------
+    def _init_layers(self, dtype):
+        """Per-point coefficients of a layered body (Graves 1996): lam, mu at the normal-stress
+        nodes, the harmonic mean of the four surrounding nodes' mu at the shear nodes, and the
+        buoyancy 1/rho of the arithmetic mean density of the two neighbouring nodes at each velocity
+        point. Ghost nodes take the material of the nearest body node."""
+        g = self.grid
+        L = {"x": self.scene.geometry.Lx, "z": self.scene.geometry.Lz}
+        c = {a: np.clip(np.arange(-G, g.n[a] + G) * self.h, 0.0, L[a]) for a in g.axes}
+        Z, X = np.meshgrid(c["z"], c["x"], indexing="ij")
+        idx = self.scene.material_index({"x": X, "z": Z})
+        mats = self.scene.materials()
+        lam = np.array([m.lam(2) for m in mats])[idx]
+        mu = np.array([m.mu for m in mats])[idx]
+        rho = np.array([m.rho for m in mats])[idx]
+        nxt = lambda a, ax: np.concatenate([a[1:], a[-1:]], 0) if ax == 0 else np.concatenate([a[:, 1:], a[:, -1:]], 1)
+        mu_s = 4.0 / (1 / mu + 1 / nxt(mu, 0) + 1 / nxt(mu, 1) + 1 / nxt(nxt(mu, 0), 1))
+        self.coef = {"lam": lam, "mu_n": mu, "mu_s": mu_s, "bx": 2.0 / (rho + nxt(rho, 1)), "bz": 2.0 / (rho + nxt(rho, 0))}
+        self.coef = {k: np.ascontiguousarray(v, dtype=dtype) for k, v in self.coef.items()}
+        self.lam, self.mu = self.coef["lam"], self.coef["mu_n"]  # the free-surface ghosts use them pointwise
+
     def coords(self, name: str | None = None) -> dict[str, np.ndarray]:
         """Node coordinates per axis; with `name`, that field's own (possibly staggered) points."""
         out = {}
@@ -149,7 +177,8 @@ class FDMRun:
                     i = int(round(pos[b] / self.h - shift)) + self.origin[b]
                     i = min(max(i, 0), self.grid.n[b] - 1 - (1 if shift else 0))
                     idx.append(i + G)
-                scale = comps[a] / (self.rho * self.h ** self.dim)
+                rho = 1.0 / float(self.coef["b" + a][tuple(idx)]) if self.layered else self.rho
+                scale = comps[a] / (rho * self.h ** self.dim)
                 terms.append((name, tuple(idx), scale, f.wavelet))
         return terms
 
@@ -159,7 +188,10 @@ class FDMRun:
         F, g, dt, k, r = self.F, self.grid, self.dt, self.kern, self.real
         inv_h = 1.0 / self.h
         t_v, t_u = (self.n + 0.5) * dt, (self.n + 1) * dt
-        if self.dim == 2:
+        if self.layered:
+            k.velocity_2d_var(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], self.coef["bx"], self.coef["bz"], r(dt),
+                              r(inv_h), r(self.c1), r(self.c2), G, g.n["z"], g.n["x"])
+        elif self.dim == 2:
             k.velocity_2d(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], r(dt / self.rho), r(inv_h), r(self.c1),
                           r(self.c2), G, g.n["z"], g.n["x"])
         else:
@@ -168,7 +200,7 @@ class FDMRun:
         for name, idx, scale, wav in self._forces:
             val, _ = wav.evaluate(self.n * dt, self.scene.material.cp(self.dim))
             F[name][idx] += dt * scale * float(val)
-        dl, dm = dt * self.lam, dt * self.mu
+        dl, dm = (0.0, 0.0) if self.layered else (dt * self.lam, dt * self.mu)
         if self.pml is not None:
             scales = {"bdt": dt / self.rho, "dt_lam": dl, "dt_mu": dm, "dt_l2m": dl + 2 * dm}
             self.pml.apply("velocity", F, scales, inv_h, k)
@@ -185,7 +217,11 @@ class FDMRun:
         g.velocity_bc(F, edges, self.lam, self.mu, dt)
         C = g.coeffs
         dl, dm, inv_h = r(dl), r(dm), r(inv_h)
-        if self.dim == 2:
+        if self.layered:
+            k.stress_2d_var(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], self.coef["lam"], self.coef["mu_n"],
+                            self.coef["mu_s"], r(dt), inv_h, *C["x"]["int"], *C["z"]["int"], *C["x"]["half"],
+                            *C["z"]["half"], G, g.n["z"], g.n["x"])
+        elif self.dim == 2:
             k.stress_2d(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], dl, dm, inv_h,
                         *C["x"]["int"], *C["z"]["int"], *C["x"]["half"], *C["z"]["half"], G, g.n["z"], g.n["x"])
         else:
@@ -212,16 +248,20 @@ class FDMRun:
         ke = 0.0
         for a in g.axes:
             name = VELOCITY[a]
-            ke += 0.5 * self.rho * float(np.sum(g.quadrature_weights(name) * g.valid(v_old[name], name) * g.valid(F[name], name)))
+            rho = 1.0 / g.valid(self.coef["b" + a], name) if self.layered else self.rho
+            ke += 0.5 * float(np.sum(rho * g.quadrature_weights(name) * g.valid(v_old[name], name) * g.valid(F[name], name)))
         return ke
 
     def strain_energy(self) -> float:
         g, F, lam, mu = self.grid, self.F, self.lam, self.mu
         if self.dim == 2:
+            mu_s = mu
+            if self.layered:
+                lam, mu, mu_s = g.valid(lam, "sxx"), g.valid(mu, "sxx"), g.valid(self.coef["mu_s"], "sxz")
             sxx, szz = g.valid(F["sxx"], "sxx"), g.valid(F["szz"], "szz")
             wn = g.quadrature_weights("sxx")
             w = np.sum(wn * ((sxx + szz) ** 2 / (8 * (lam + mu)) + (sxx - szz) ** 2 / (8 * mu)))
-            return float(w + np.sum(g.quadrature_weights("sxz") * g.valid(F["sxz"], "sxz") ** 2) / (2 * mu))
+            return float(w + np.sum(g.quadrature_weights("sxz") * g.valid(F["sxz"], "sxz") ** 2 / (2 * mu_s)))
         E = mu * (3 * lam + 2 * mu) / (lam + mu)
         nu = lam / (2 * (lam + mu))
         s = {n: g.valid(F[n], n) for n in ("sxx", "syy", "szz")}

@@ -9,6 +9,9 @@ Per-particle coefficients carry n0 (global or each particle's own):
     coef_p[i] = -lam d / n0_i      (eq. 10)
     coef_a[i] = 2 d / (rho n0_i)   (eq. 13)
     coef_r[i] = coef_a[i] mu m / I (eqs. 15-17 with I = m l0^2 / 6)
+Layered bodies: the shear springs and torques of bond b carry the factor kb[b * ks] = mu_ij / mu,
+mu_ij the harmonic mean of the two particles' moduli (ks = 0 and kb = [1] for one material), and
+coef_p, coef_a use each particle's lam and rho, so that pair forces stay equal and opposite.
 """
 from __future__ import annotations
 
@@ -52,7 +55,7 @@ def pressure_2d(pos, half, indptr, indices, r0, dist, w, coef_p, p):
 
 
 @nb.njit(parallel=True, cache=True)
-def force_2d(pos, half, p, indptr, indices, r0, dist, w, coef_a, coef_r, two_mu, literal_pj, acc, alpha):
+def force_2d(pos, half, p, indptr, indices, r0, dist, w, coef_a, coef_r, two_mu, kb, ks, literal_pj, acc, alpha):
     """Acceleration (eq. 13) and angular acceleration (eqs. 15-17):
 
     a_i = coef_a [sum_j 2 mu u_ij w/|r0|^2 - sum_j p_ij r_ij w/(|r0||r|)],  sigma^n + sigma^s = 2 mu u_ij/|r0|
@@ -67,7 +70,7 @@ def force_2d(pos, half, p, indptr, indices, r0, dist, w, coef_a, coef_r, two_mu,
             j = indices[b]
             ux, uz, rx, rz, _, _ = _relative_2d(pos, half, i, j, r0, b)
             rl = math.sqrt(rx * rx + rz * rz)
-            wr2 = w[b] / (dist[b] * dist[b])
+            wr2 = kb[b * ks] * w[b] / (dist[b] * dist[b])
             pij = p[j] if literal_pj else 0.5 * (p[i] + p[j])
             pf = pij * w[b] / (dist[b] * rl)
             ax += two_mu * ux * wr2 - pf * rx
@@ -130,7 +133,7 @@ def pressure_3d(pos, R, indptr, indices, r0, dist, w, coef_p, p):
 
 
 @nb.njit(parallel=True, cache=True)
-def force_3d(pos, R, p, indptr, indices, r0, dist, w, coef_a, coef_r, two_mu, literal_pj, acc, alpha):
+def force_3d(pos, R, p, indptr, indices, r0, dist, w, coef_a, coef_r, two_mu, kb, ks, literal_pj, acc, alpha):
     """3D eq. 13 and eqs. 15-17: alpha_i = -coef_r sum_j (u_ij x r_ij) w/|r0|^2."""
     for i in prange(pos.shape[0]):
         a0 = a1 = a2 = 0.0
@@ -139,7 +142,7 @@ def force_3d(pos, R, p, indptr, indices, r0, dist, w, coef_a, coef_r, two_mu, li
             j = indices[b]
             u0, u1, u2, rx, ry, rz = _relative_3d(pos, R, i, j, r0, b)
             rl = math.sqrt(rx * rx + ry * ry + rz * rz)
-            wr2 = w[b] / (dist[b] * dist[b])
+            wr2 = kb[b * ks] * w[b] / (dist[b] * dist[b])
             pij = p[j] if literal_pj else 0.5 * (p[i] + p[j])
             pf = pij * w[b] / (dist[b] * rl)
             a0 += two_mu * u0 * wr2 - pf * rx
@@ -181,7 +184,7 @@ def advance_3d(pos, vel, quat, omega, acc, alpha, dt):
 
 
 @nb.njit(parallel=True, cache=True)
-def bond_energy_2d(pos, half, indptr, indices, r0, dist, w, coef_a):
+def bond_energy_2d(pos, half, indptr, indices, r0, dist, w, coef_a, kb, ks):
     """sum_i coef_a[i] sum_j w_ij |u_ij|^2 / |r0_ij|^2 (the bond part of the strain energy, times
     m 2 mu / 4 in `MPSRun.energy`); a parallel reduction, no writes."""
     total = 0.0
@@ -190,19 +193,19 @@ def bond_energy_2d(pos, half, indptr, indices, r0, dist, w, coef_a):
         for b in range(indptr[i], indptr[i + 1]):
             j = indices[b]
             ux, uz, _, _, _, _ = _relative_2d(pos, half, i, j, r0, b)
-            acc += w[b] * (ux * ux + uz * uz) / (dist[b] * dist[b])
+            acc += kb[b * ks] * w[b] * (ux * ux + uz * uz) / (dist[b] * dist[b])
         total += coef_a[i] * acc
     return total
 
 
 @nb.njit(parallel=True, cache=True)
-def bond_energy_3d(pos, R, indptr, indices, r0, dist, w, coef_a):
+def bond_energy_3d(pos, R, indptr, indices, r0, dist, w, coef_a, kb, ks):
     """3D twin of `bond_energy_2d` with u_ij of eq. 8."""
     total = 0.0
     for i in prange(pos.shape[0]):
         acc = 0.0
         for b in range(indptr[i], indptr[i + 1]):
             u0, u1, u2, _, _, _ = _relative_3d(pos, R, i, indices[b], r0, b)
-            acc += w[b] * (u0 * u0 + u1 * u1 + u2 * u2) / (dist[b] * dist[b])
+            acc += kb[b * ks] * w[b] * (u0 * u0 + u1 * u1 + u2 * u2) / (dist[b] * dist[b])
         total += coef_a[i] * acc
     return total

@@ -37,9 +37,9 @@ def stable_dt(scene: Scene, config: MPSConfig) -> float:
     tighter than any P-wave bound. Remedy schemes: omega_max of the linearised force operator of a
     free 16 x 16 block (edges and corners included) by power iteration (`_omega_max_numeric`)."""
     m = scene.material
-    if config.scheme == "paper":
-        return 2.0 / _omega_max(scene.dim, config.re, config.spacing, m.rho, m.lam(scene.dim), m.mu,
-                                config.pressure == "pj")
+    if config.scheme == "paper":  # layered bodies: the stiffest layer's limit
+        return min(2.0 / _omega_max(scene.dim, config.re, config.spacing, mm.rho, mm.lam(scene.dim), mm.mu,
+                                    config.pressure == "pj") for mm in scene.materials())
     return 2.0 / _omega_max_numeric(m, config.spacing, config.re, config.scheme, config.n0, config.hourglass)
 
 
@@ -71,7 +71,7 @@ def _omega_max_numeric(material, l0, re, scheme, n0, hourglass, n_side=16, itera
 
 
 def time_step(scene: Scene, config: MPSConfig) -> float:
-    cp = scene.material.cp(scene.dim)
+    cp = scene.fastest_cp()
     dt = config.dt if config.dt is not None else config.courant * config.spacing / cp
     if not config.check_stability:
         return dt
@@ -108,11 +108,30 @@ class MPSRun:
         self.lam, self.mu, self.rho = mat.lam(self.dim), mat.mu, mat.rho
         self.mass = self.rho * self.l0 ** self.dim
         self.inertia = self.mass * self.l0 ** 2 / 6.0
+        # one material: scalars and a unit bond factor; layers: per-particle lam, rho and the
+        # harmonic-mean shear modulus per bond (equal and opposite pair forces across an interface)
+        lam_i, rho_i = self.lam, self.rho
+        self.mass_i, self.kb, self.ks = self.mass, np.ones(1, dtype), 0
+        if scene.layers:
+            if config.scheme != "paper":
+                raise SceneError("config.scheme", "layered bodies run with the paper scheme only",
+                                 "use scheme = \"paper\" or drop the layers")
+            cols = ("x", "z") if self.dim == 2 else ("x", "y", "z")
+            idx = scene.material_index({c: self.x0[:, k] for k, c in enumerate(cols)})
+            mats = scene.materials()
+            lam_i = np.array([m.lam(self.dim) for m in mats])[idx]
+            rho_i = np.array([m.rho for m in mats])[idx]
+            mu_i = np.array([m.mu for m in mats])[idx]
+            i_of_b = np.repeat(np.arange(len(self.x0)), np.diff(b.indptr))
+            self.kb = (2.0 / (1.0 / mu_i[i_of_b] + 1.0 / mu_i[b.indices]) / self.mu).astype(dtype)
+            self.ks = 1
+            self.mass_i = rho_i * self.l0 ** self.dim
         n0_global = interior_n0(self.dim, config.re)
         n0_own = np.add.reduceat(b.w, b.indptr[:-1]) if b.n_bonds else np.zeros(len(self.x0))
         self.n0 = np.full(len(self.x0), n0_global) if config.n0 == "global" else n0_own
-        self.coef_p = (-self.lam * self.dim / self.n0).astype(dtype)
-        self.coef_a = (2 * self.dim / (self.rho * self.n0)).astype(dtype)
+        self.coef_p = (-lam_i * self.dim / self.n0).astype(dtype)
+        self.coef_a = (2 * self.dim / (rho_i * self.n0)).astype(dtype)
+        self.lam_i = lam_i
         self.coef_r = (self.coef_a * self.mu * self.mass / self.inertia).astype(dtype)
         N = len(self.x0)
         self.pos = self.x0.astype(dtype).copy()
@@ -176,7 +195,7 @@ class MPSRun:
             pos = np.array([f.x, f.z] if self.dim == 2 else [f.x, f.y, f.z])
             i = int(np.argmin(np.linalg.norm(self.x0 - pos, axis=1)))
             direction = np.array([f.fx, f.fz] if self.dim == 2 else [f.fx, f.fy, f.fz])
-            out.append((i, direction / self.mass, f.wavelet))
+            out.append((i, direction / float(np.broadcast_to(self.mass_i, (len(self.x0),))[i]), f.wavelet))
         return out
 
     def _init_plane_waves(self):
@@ -225,10 +244,10 @@ class MPSRun:
                                     self.kern_w, self.MinvT, 1.0 / self.rho, self.hg, self.acc)
         elif self.dim == 2:
             k.force_2d(self.pos, self.half, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
-                       self.coef_a, self.coef_r, 2 * self.mu, literal, self.acc, self.alpha)
+                       self.coef_a, self.coef_r, 2 * self.mu, self.kb, self.ks, literal, self.acc, self.alpha)
         else:
             k.force_3d(self.pos, self.R, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
-                       self.coef_a, self.coef_r, 2 * self.mu, literal, self.acc, self.alpha)
+                       self.coef_a, self.coef_r, 2 * self.mu, self.kb, self.ks, literal, self.acc, self.alpha)
 
     def step(self):
         """Symplectic Euler step k -> k+1 (eq. 14) with prescribed particles set at t^{k+1}."""
@@ -274,20 +293,25 @@ class MPSRun:
         """(kinetic, strain): sum m v^2/2 + I omega^2/2, and sum_pairs k_ij |u_ij|^2/2 +
         sum_i V p_i^2/(2 lam), k_ij = m 2 mu coef_a w/|r0|^2, the potential whose gradient gives
         the p_ij forces of the linearised model [J, per unit thickness in 2D]."""
-        ke = 0.5 * self.mass * float(np.sum(self.vel.astype(float) ** 2))
-        ke += 0.5 * self.inertia * float(np.sum(self.omega.astype(float) ** 2))
+        per = (-1,) + (1,) * (self.vel.ndim - 1)
+        m = np.reshape(self.mass_i, per) if np.ndim(self.mass_i) else self.mass_i
+        ke = 0.5 * float(np.sum(m * self.vel.astype(float) ** 2))
+        mo = np.reshape(self.mass_i, (-1,) + (1,) * (self.omega.ndim - 1)) if np.ndim(self.mass_i) else self.mass_i
+        ke += 0.5 * float(np.sum(mo * self.l0 ** 2 / 6.0 * self.omega.astype(float) ** 2))
         b = self.bonds
+        coef = self.coef_a * (np.asarray(self.mass_i) / self.mass)  # m_i coef_a_i / m: rho-free
         if self.config.scheme == "tlsph":  # the hourglass force's own (small) energy is not counted
             return ke, float(_schemes.tlsph_energy_2d(self.F, self.lam, self.mu)) * self.l0 ** 2
         if self.dim == 2:
             _kernels.half_angles(self.theta, self.half)
             bond = _kernels.bond_energy_2d(self.pos, self.half, b.indptr, b.indices, self.r0, self.dist, self.w,
-                                           self.coef_a)
+                                           coef, self.kb, self.ks)
         else:
             _kernels.rotation_matrices(self.quat, self.R)
-            bond = _kernels.bond_energy_3d(self.pos, self.R, b.indptr, b.indices, self.r0, self.dist, self.w, self.coef_a)
+            bond = _kernels.bond_energy_3d(self.pos, self.R, b.indptr, b.indices, self.r0, self.dist, self.w, coef,
+                                           self.kb, self.ks)
         se = 0.25 * self.mass * 2 * self.mu * float(bond)
-        se += float(np.sum(self.mass / self.rho * self.p.astype(float) ** 2)) / (2 * self.lam)
+        se += float(np.sum(self.l0 ** self.dim * self.p.astype(float) ** 2 / (2 * self.lam_i)))
         return ke, se
 
 

@@ -119,7 +119,8 @@ def bench_mps(size: int, steps: int, threads: int, dtype: str = "float64", dim: 
         b = run.bonds
         for name, fn in (("pressure", lambda: run.pressures()),
                          ("force", lambda: k.force_2d(run.pos, run.half, run.p, b.indptr, b.indices, run.r0, run.dist,
-                                                      run.w, run.coef_a, run.coef_r, 2 * run.mu, False, run.acc, run.alpha)),
+                                                      run.w, run.coef_a, run.coef_r, 2 * run.mu, run.kb, run.ks, False, run.acc,
+                                                      run.alpha)),
                          ("update", lambda: k.advance_2d(run.pos, run.vel, run.theta, run.omega, run.acc * 0, run.alpha * 0, 0.0))):
             fn()
             t1 = time.perf_counter()

@@ -102,7 +102,8 @@ def _stability(ds, findings, sections, studies):
     rows = [[sv, c, "yes" if int(ds.case_completed.sel(solver=sv, case=c)) else "NO", float(ds.case_metric.sel(solver=sv, case=c))]
             for sv in ds.solver.values for c in ds.case.values]
     sections.append(dict(id="stability", title="Stability map and hard cases",
-                         text=ds.case_metric.attrs.get("method", "") + ". Not run: " + ds.attrs.get("not_run", ""),
+                         text=ds.case_metric.attrs.get("method", "")
+                         + ("" if ds.attrs.get("not_run", "none") == "none" else ". Not run: " + ds.attrs["not_run"]),
                          tables=[_table(["solver", "case", "completed", "metric"], rows)], images=_images(studies / "stability")))
 
 

@@ -164,6 +164,23 @@ class PlaneWave:
 
 
 @dataclass(frozen=True)
+class Layer:
+    """A slab lo <= coordinate `axis` <= hi [m] made of `material` instead of the scene's base
+    material (later layers win where they overlap). Layers are how a material interface is set."""
+
+    axis: str
+    lo: float
+    hi: float
+    material: Material
+
+    def __post_init__(self):
+        if self.axis not in ("x", "z", "y"):
+            raise SceneError("layers.axis", f"got {self.axis!r}", "use \"x\", \"z\" or \"y\"")
+        if not self.hi > self.lo:
+            raise SceneError("layers.hi", f"must exceed lo ({self.lo}), got {self.hi}", "give lo < hi in m")
+
+
+@dataclass(frozen=True)
 class Line:
     """n receivers evenly from start to end (reference coordinates, [m])."""
 
@@ -217,9 +234,16 @@ class Scene:
     plane_waves: tuple[PlaneWave, ...] = ()
     receivers: Receivers = field(default_factory=Receivers)
     output: Output = field(default_factory=Output)
+    layers: tuple[Layer, ...] = ()
 
     def __post_init__(self):
         dim = self.geometry.dim
+        for k, layer in enumerate(self.layers):
+            if layer.material.plane != self.material.plane:
+                raise SceneError(f"layers[{k}].material.plane", "differs from the base material's",
+                                 f"use plane = {self.material.plane!r} in every layer")
+            if layer.axis == "y" and dim == 2:
+                raise SceneError(f"layers[{k}].axis", "a 2D scene has no y axis", "use \"x\" or \"z\"")
         if not self.duration > 0:
             raise SceneError("duration", f"must be > 0, got {self.duration}", "give the simulated time in s")
         if dim == 3 and (self.boundaries.front is None or self.boundaries.back is None):
@@ -254,6 +278,23 @@ class Scene:
     def edges(self):
         """[(edge name, Boundary)] for this dimension."""
         return self.boundaries.items(self.dim)
+
+    def materials(self) -> tuple[Material, ...]:
+        """The base material, then each layer's (index 0, 1, ...)."""
+        return (self.material,) + tuple(layer.material for layer in self.layers)
+
+    def material_index(self, coords: dict):
+        """Index into `materials()` at points {"x": array, "z": array[, "y"]} (arrays broadcast)."""
+        import numpy as np
+        shape = np.broadcast(*coords.values()).shape
+        idx = np.zeros(shape, dtype=np.int64)
+        for k, layer in enumerate(self.layers):
+            c = np.broadcast_to(coords[layer.axis], shape)
+            idx = np.where((c >= layer.lo - 1e-12) & (c <= layer.hi + 1e-12), k + 1, idx)
+        return idx
+
+    def fastest_cp(self) -> float:
+        return max(m.cp(self.dim) for m in self.materials())
 
     def scale_displacement(self) -> float:
         """A displacement scale [m] of the loading, used to recognise a run that blows up."""

@@ -1,7 +1,7 @@
 """Hard cases for both methods: Poisson's ratio up to 0.49 and dt from 0.5 to 1.1 of each
 documented limit (a stability map from random noise), plus long runs with their energy drift, a
-drive of amplitude l0 (large rotations), a plate three particles thick, and the corners of the
-closed plate. A material interface is not run: scene/ holds one material per body."""
+drive of amplitude l0 (large rotations), a plate three particles thick, the corners of the closed
+plate, and a material interface (the lower half of the plate 10x stiffer, scene layers)."""
 from __future__ import annotations
 
 from dataclasses import replace
@@ -17,7 +17,7 @@ NUS = {"quick": [0.2, 0.3, 0.49], "full": [0.2, 0.3, 0.4, 0.45, 0.49]}
 FACTORS = {"quick": [0.5, 0.99, 1.01, 1.1], "full": [0.5, 0.9, 0.99, 1.01, 1.05, 1.1]}
 STEPS = {"quick": 600, "full": 3000}
 LONG = {"quick": 20000, "full": 100000}
-CASES = ("long_run_energy_drift", "drive_amplitude_l0", "plate_3_particles_thick")
+CASES = ("long_run_energy_drift", "drive_amplitude_l0", "plate_3_particles_thick", "interface_10x_stiffer")
 
 
 def _case(solver, nu, factor, steps):
@@ -77,6 +77,17 @@ def _hard_case(solver: str, case: str, mode: str):
         rot = ds.trace_rotation if "trace_rotation" in ds else ds.trace_curl
         return True, float(np.abs(rot).max()), "max |rotation| [rad] on the receiver lines (drive amplitude = l0)"
     s = load_scene("uenishi2009")
+    if case == "interface_10x_stiffer":
+        from scene import Layer
+        stiff = replace(s.material, E=10 * s.material.E)
+        s = replace(s, layers=(Layer("z", 0.0, 0.09, stiff),), receivers=Receivers(),
+                    output=Output(energy=True, energy_interval=0.02))
+        try:
+            ds = solve(s, cfg)
+        except SolverDiverged:
+            return False, np.nan, "blew up"
+        E = (ds.kinetic_energy + ds.strain_energy).values
+        return bool(np.all(np.isfinite(E))), float(E.max()), "max energy [J/m] with the lower half 10x stiffer"
     s = replace(s, geometry=replace(s.geometry, Lz=0.02), receivers=Receivers(), output=Output(energy=True, energy_interval=0.02))
     try:
         ds = solve(s, cfg)
@@ -111,7 +122,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds["case_metric"] = (("solver", "case"), metric)
     ds = ds.assign_coords(case=list(CASES))
     ds.case_metric.attrs["method"] = " | ".join(f"{c}: {w}" for c, w in zip(CASES, what))
-    ds.attrs["not_run"] = "material interface with a 10x stiffness contrast: scene/ has one material per body"
+    ds.attrs["not_run"] = "none"
     ds.growth_rate.attrs.update(units="s-1", method=f"log growth of max velocity per second over {steps} steps from random noise")
     ds.attrs["mode"] = mode
     return ds

@@ -115,19 +115,23 @@ ABSORBING = Boundaries(left=Boundary("absorbing"), right=Boundary("absorbing"), 
 
 
 @pytest.mark.parametrize("dim,order,absorbing", [(2, 2, False), (2, 4, False), (3, 2, False), (3, 4, False),
-                                                 (2, 4, True), (3, 2, True)])
+                                                 (2, 4, True), (3, 2, True), (2, 4, "layered")])
 def test_numba_kernels_match_numpy_twin(dim, order, absorbing):
     """One step of the numba kernels equals the numpy twin to round-off on random fields
-    (relative 1e-12), boundaries, bands and CPML strips (memory variables included)."""
+    (relative 1e-12), boundaries, bands, CPML strips (memory variables included) and the
+    per-point coefficients of a layered body."""
     s = load_scene("uenishi2009" if dim == 2 else "uenishi2009_3d")
     if dim == 3:
         s = replace(s, geometry=replace(s.geometry, Lx=0.12, Ly=0.06, Lz=0.08), receivers=Receivers(), output=Output())
-    if absorbing:
+    if absorbing == "layered":
+        from scene import Layer, Material
+        s = replace(s, layers=(Layer("z", 0.0, 0.09, Material(2000.0, 1e4, 0.25)),))
+    elif absorbing:
         b = ABSORBING if dim == 3 else replace(ABSORBING, front=None, back=None)
         s = replace(s, boundaries=b)
     cfg = FDMConfig(spacing=0.01 if dim == 2 else 0.02, order=order, courant=0.3, pml_width=5)
     runs = [FDMRun(s, cfg, backend=b) for b in ("numba", "numpy")]
-    assert (runs[0].pml is not None) == absorbing
+    assert (runs[0].pml is not None) == (absorbing is True)
     rng = np.random.default_rng(2)
     for name in runs[0].F:
         a = rng.standard_normal(runs[0].F[name].shape)
@@ -139,7 +143,7 @@ def test_numba_kernels_match_numpy_twin(dim, order, absorbing):
             r.step()
     for name in runs[0].F:
         np.testing.assert_allclose(runs[0].F[name], runs[1].F[name], rtol=1e-12, atol=1e-12)
-    if absorbing:
+    if absorbing is True:
         for phase in ("velocity", "stress"):
             for t0, t1 in zip(runs[0].pml.terms[phase], runs[1].pml.terms[phase]):
                 assert np.abs(t0.psi).max() > 0
@@ -215,3 +219,36 @@ def test_cpml_reflections_are_small():
         assert np.abs(pml[var].values - ref[var].values).max() < 3e-3 * peak
         assert np.abs(box[var].values - ref[var].values).max() > 0.3 * peak
     assert pml.attrs["pml_bytes"] > 0 and ref.attrs["pml_bytes"] == 0
+
+
+def test_interface_reflection_and_transmission():
+    """A P pulse meets a layer 10x stiffer (Layer x >= 1.2 m): the reflected and transmitted pulses
+    have the amplitudes R = (Z1 - Z2)/(Z1 + Z2) = -0.519 and T = 2 Z1/(Z1 + Z2) = 0.481 of
+    continuity of u and traction (Z = rho cp), within 0.1 % at h = 0.005 m; the whole field matches
+    the exact piecewise solution with a max error falling at first order (0.038, 0.021, 0.011 at
+    h = 0.01, 0.005, 0.0025: a node-aligned sharp interface with averaged staggered coefficients is
+    first-order accurate, Graves 1996), slope 0.9 +- 0.15."""
+    from scene import Layer, Material
+    base = load_scene("plane_wave")
+    m = base.material
+    stiff = Material(m.rho, 10 * m.E, m.nu)
+    c1, c2, xi = m.cp(2), stiff.cp(2), 1.2
+    ts = (xi - 0.5 + 0.3) / c1
+    s = replace(base, geometry=replace(base.geometry, Lx=3.0), layers=(Layer("x", xi, 3.0, stiff),), duration=ts,
+                output=Output(snapshot_times=(ts,)))
+    Z1, Z2 = m.rho * c1, stiff.rho * c2
+    R, T = (Z1 - Z2) / (Z1 + Z2), 2 * Z1 / (Z1 + Z2)
+    pw = base.plane_waves[0]
+    f = lambda x: pw.amplitude * np.exp(-((x - pw.x0) / pw.width) ** 2)
+    errs, hs = [], [0.01, 0.005, 0.0025]
+    for h in hs:
+        ds = solve(s, FDMConfig(spacing=h, order=2, courant=0.5))
+        x, t = ds.x.values, float(ds.time[-1])
+        exact = np.where(x < xi, f(x - c1 * t) + R * f(2 * xi - x - c1 * t), T * f(xi + (x - xi) * c1 / c2 - c1 * t))
+        u = ds.ux.isel(time=-1, z=0).values
+        errs.append(np.abs(u - exact).max() / pw.amplitude)
+        if h == 0.005:
+            assert u[x < xi].min() / pw.amplitude == pytest.approx(R, rel=1e-3)
+            assert u[x > xi].max() / pw.amplitude == pytest.approx(T, rel=1e-3)
+    slope = np.polyfit(np.log(hs), np.log(errs), 1)[0]
+    assert abs(slope - 0.9) < 0.15 and errs[-1] < 0.015, errs

@@ -215,9 +215,11 @@ def test_kernels_match_all_pairs_numpy_twin(dim):
     np.testing.assert_allclose(run.alpha, alpha, rtol=1e-10, atol=1e-12 * np.abs(alpha).max())
     b = run.bonds
     if dim == 2:
-        bond = _kernels.bond_energy_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_a)
+        bond = _kernels.bond_energy_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_a,
+                                       run.kb, run.ks)
     else:
-        bond = _kernels.bond_energy_3d(run.pos, run.R, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_a)
+        bond = _kernels.bond_energy_3d(run.pos, run.R, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_a,
+                                       run.kb, run.ks)
     twin = getattr(_reference, f"bond_energy_{dim}d")(run.pos, state, run.x0, re, run.coef_a)
     assert bond == pytest.approx(twin, rel=1e-10)
 
@@ -288,3 +290,31 @@ def test_uniform_strain_patch_check_of_the_paper_scheme():
     assert float(ds.volumetric_ratio.isel(z=-1, x=-1)) == pytest.approx(quarter, rel=1e-10)
     local = uniform_strain_response(s, MPSConfig(n0="local"), eps)
     np.testing.assert_allclose(local.volumetric_ratio.values, 1.0, atol=1e-10)
+
+
+def test_layered_body_conserves_momentum_and_energy():
+    """A free plate whose lower half is 10x stiffer and 2x denser (scene layers): with per-particle
+    lam, rho and harmonic-mean bond moduli the pair forces stay equal and opposite, so linear
+    momentum is constant to 1e-10 of its scale over 300 steps, and the energy (kinetic + strain)
+    stays within 6 % with no drift over steps 300-3000 (the one-material bounds; the first steps of
+    white noise carry the O(omega dt) offset of symplectic Euler's energy at its largest)."""
+    from scene import Layer, Material
+    s = replace(load_scene("uenishi2009"), layers=(Layer("z", 0.0, 0.09, Material(2000.0, 1e4, 0.3)),),
+                boundaries=Boundaries(), receivers=Receivers(), output=Output(energy=True, energy_interval=0.0))
+    run = MPSRun(s, MPSConfig())
+    rng = np.random.default_rng(7)
+    run.vel[:] = 1e-5 * rng.standard_normal(run.vel.shape)
+    P0 = np.sum(run.mass_i[:, None] * run.vel, 0)
+    E = []
+    for n in range(3000):
+        run.step()
+        if n == 299:
+            P1 = np.sum(run.mass_i[:, None] * run.vel, 0)
+        if n >= 300 and n % 30 == 0:  # after the white noise has spread over the modes
+            run.pressures()
+            E.append(sum(run.energy()))
+    assert np.abs(P1 - P0).max() < 1e-10 * run.mass * 1e-5 * np.sqrt(len(run.x0))
+    E = np.array(E)
+    assert (E.max() - E.min()) / E.mean() < 6e-2
+    q = len(E) // 4
+    assert abs(E[-q:].mean() - E[:q].mean()) / E.mean() < 5e-3
