@@ -22,26 +22,24 @@ def velocity_2d(vx, vz, sxx, szz, sxz, bdt, inv_h, c1, c2, G, Nz, Nx):
     """v += dt/rho div(sigma)  (Virieux 1986, eq. 5-6).
 
     vx[k, i+1/2] += dt/rho (D+_x sxx + D-_z sxz),  vz[k+1/2, i] += dt/rho (D-_x sxz + D+_z szz)
-    Rows are taken as 1D views once per k so that the inner loops are unit-stride streams.
+    Each row's shifted neighbours are taken as 1D views indexed from 0, so the inner loops carry
+    no negative offsets and LLVM vectorises them.
     """
     s = bdt * inv_h
+    n = Nx - 1
     for kk in prange(Nz):
         k = kk + G
-        vxk, sxxk = vx[k], sxx[k]
-        sxz_k, sxz_m, sxz_p, sxz_mm = sxz[k], sxz[k - 1], sxz[k + 1], sxz[k - 2]
-        for ii in range(Nx - 1):
-            i = ii + G
-            dsxx = c1 * (sxxk[i + 1] - sxxk[i]) + c2 * (sxxk[i + 2] - sxxk[i - 1])
-            dsxz = c1 * (sxz_k[i] - sxz_m[i]) + c2 * (sxz_p[i] - sxz_mm[i])
-            vxk[i] += s * (dsxx + dsxz)
+        v = vx[k, G:G + n]
+        a0, a1, a2, am = sxx[k, G:G + n], sxx[k, G + 1:G + 1 + n], sxx[k, G + 2:G + 2 + n], sxx[k, G - 1:G - 1 + n]
+        b0, bm, bp, bmm = sxz[k, G:G + n], sxz[k - 1, G:G + n], sxz[k + 1, G:G + n], sxz[k - 2, G:G + n]
+        for i in range(n):
+            v[i] += s * (c1 * (a1[i] - a0[i]) + c2 * (a2[i] - am[i]) + c1 * (b0[i] - bm[i]) + c2 * (bp[i] - bmm[i]))
         if kk < Nz - 1:
-            vzk = vz[k]
-            szz_k, szz_p, szz_pp, szz_m = szz[k], szz[k + 1], szz[k + 2], szz[k - 1]
-            for ii in range(Nx):
-                i = ii + G
-                dsxz = c1 * (sxz_k[i] - sxz_k[i - 1]) + c2 * (sxz_k[i + 1] - sxz_k[i - 2])
-                dszz = c1 * (szz_p[i] - szz_k[i]) + c2 * (szz_pp[i] - szz_m[i])
-                vzk[i] += s * (dsxz + dszz)
+            w = vz[k, G:G + Nx]
+            d0, dm, dp, dmm = sxz[k, G:G + Nx], sxz[k, G - 1:G - 1 + Nx], sxz[k, G + 1:G + 1 + Nx], sxz[k, G - 2:G - 2 + Nx]
+            e0, e1, e2, em = szz[k, G:G + Nx], szz[k + 1, G:G + Nx], szz[k + 2, G:G + Nx], szz[k - 1, G:G + Nx]
+            for i in range(Nx):
+                w[i] += s * (c1 * (d0[i] - dm[i]) + c2 * (dp[i] - dmm[i]) + c1 * (e1[i] - e0[i]) + c2 * (e2[i] - em[i]))
 
 
 @nb.njit(parallel=True, cache=True, fastmath=False)
@@ -60,30 +58,35 @@ def stress_2d(vx, vz, sxx, szz, sxz, dt_lam, dt_mu, inv_h, ax1, ax2, az1, az2, b
     """sigma += dt C : grad v  (Virieux 1986, eqs. 7-9), per-index stencil coefficients.
 
     sxx += dt ((lam+2mu) exx + lam ezz), szz += dt (lam exx + (lam+2mu) ezz), exx = D-_x vx, ezz = D-_z vz
-    sxz += dt mu (D+_z vx + D+_x vz)
+    sxz += dt mu (D+_z vx + D+_x vz); rows as zero-based 1D views (see velocity_2d).
     """
     dt_l2m = dt_lam + 2.0 * dt_mu
     s = dt_mu * inv_h
+    n = Nx - 1
     for kk in prange(Nz):
         k = kk + G
         a1z, a2z = az1[kk] * inv_h, az2[kk] * inv_h
-        vxk, vzk, vz_m, vz_p, vz_mm = vx[k], vz[k], vz[k - 1], vz[k + 1], vz[k - 2]
-        sxxk, szzk = sxx[k], szz[k]
-        for ii in range(Nx):
-            i = ii + G
-            exx = inv_h * (ax1[ii] * (vxk[i] - vxk[i - 1]) + ax2[ii] * (vxk[i + 1] - vxk[i - 2]))
-            ezz = a1z * (vzk[i] - vz_m[i]) + a2z * (vz_p[i] - vz_mm[i])
-            sxxk[i] += dt_l2m * exx + dt_lam * ezz
-            szzk[i] += dt_lam * exx + dt_l2m * ezz
+        p, q = sxx[k, G:G + Nx], szz[k, G:G + Nx]
+        x0, xm, xp, xmm = vx[k, G:G + Nx], vx[k, G - 1:G - 1 + Nx], vx[k, G + 1:G + 1 + Nx], vx[k, G - 2:G - 2 + Nx]
+        z0, zm, zp, zmm = vz[k, G:G + Nx], vz[k - 1, G:G + Nx], vz[k + 1, G:G + Nx], vz[k - 2, G:G + Nx]
+        for i in range(Nx):
+            exx = inv_h * (ax1[i] * (x0[i] - xm[i]) + ax2[i] * (xp[i] - xmm[i]))
+            ezz = a1z * (z0[i] - zm[i]) + a2z * (zp[i] - zmm[i])
+            p[i] += dt_l2m * exx + dt_lam * ezz
+            q[i] += dt_lam * exx + dt_l2m * ezz
         if kk < Nz - 1:
             b1z, b2z = bz1[kk], bz2[kk]
-            vx_p, vx_pp, vx_m = vx[k + 1], vx[k + 2], vx[k - 1]
-            sxzk = sxz[k]
-            for ii in range(Nx - 1):
-                i = ii + G
-                dvx = b1z * (vx_p[i] - vxk[i]) + b2z * (vx_pp[i] - vx_m[i])
-                dvz = bx1[ii] * (vzk[i + 1] - vzk[i]) + bx2[ii] * (vzk[i + 2] - vzk[i - 1])
-                sxzk[i] += s * (dvx + dvz)
+            r = sxz[k, G:G + n]
+            u0, u1, u2, um = vx[k, G:G + n], vx[k + 1, G:G + n], vx[k + 2, G:G + n], vx[k - 1, G:G + n]
+            w0, w1, w2, wm = vz[k, G:G + n], vz[k, G + 1:G + 1 + n], vz[k, G + 2:G + 2 + n], vz[k, G - 1:G - 1 + n]
+            for i in range(n):
+                r[i] += s * (b1z * (u1[i] - u0[i]) + b2z * (u2[i] - um[i]) + bx1[i] * (w1[i] - w0[i]) + bx2[i] * (w2[i] - wm[i]))
+
+
+@nb.njit(inline="always")
+def _d(c1, c2, a1, a0, a2, am, i):
+    """c1 (a1 - a0) + c2 (a2 - am) at i: one staggered difference from four shifted row views."""
+    return c1 * (a1[i] - a0[i]) + c2 * (a2[i] - am[i])
 
 
 @nb.njit(parallel=True, cache=True, fastmath=False)
@@ -92,64 +95,82 @@ def velocity_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, bdt, inv_h, c1, c2,
     """3D v += dt/rho div(sigma) (Graves 1996 layout).
 
     vx[k, j, i+1/2]: D+_x sxx + D-_y sxy + D-_z sxz;  vy[k, j+1/2, i]: D-_x sxy + D+_y syy + D-_z syz;
-    vz[k+1/2, j, i]: D-_x sxz + D-_y syz + D+_z szz
+    vz[k+1/2, j, i]: D-_x sxz + D-_y syz + D+_z szz; rows as zero-based 1D views (see velocity_2d).
     """
+    s = bdt * inv_h
+    n = Nx - 1
     for kk in prange(Nz):
         k = kk + G
         for jj in range(Ny):
             j = jj + G
-            for ii in range(Nx - 1):
-                i = ii + G
-                d = (c1 * (sxx[k, j, i + 1] - sxx[k, j, i]) + c2 * (sxx[k, j, i + 2] - sxx[k, j, i - 1])
-                     + c1 * (sxy[k, j, i] - sxy[k, j - 1, i]) + c2 * (sxy[k, j + 1, i] - sxy[k, j - 2, i])
-                     + c1 * (sxz[k, j, i] - sxz[k - 1, j, i]) + c2 * (sxz[k + 1, j, i] - sxz[k - 2, j, i]))
-                vx[k, j, i] += bdt * inv_h * d
+            v = vx[k, j, G:G + n]
+            a0, a1, a2, am = sxx[k, j, G:G + n], sxx[k, j, G + 1:G + 1 + n], sxx[k, j, G + 2:G + 2 + n], sxx[k, j, G - 1:G - 1 + n]
+            b0, bm, bp, bmm = sxy[k, j, G:G + n], sxy[k, j - 1, G:G + n], sxy[k, j + 1, G:G + n], sxy[k, j - 2, G:G + n]
+            e0, em, ep, emm = sxz[k, j, G:G + n], sxz[k - 1, j, G:G + n], sxz[k + 1, j, G:G + n], sxz[k - 2, j, G:G + n]
+            for i in range(n):
+                v[i] += s * (_d(c1, c2, a1, a0, a2, am, i) + _d(c1, c2, b0, bm, bp, bmm, i) + _d(c1, c2, e0, em, ep, emm, i))
             if jj < Ny - 1:
-                for ii in range(Nx):
-                    i = ii + G
-                    d = (c1 * (sxy[k, j, i] - sxy[k, j, i - 1]) + c2 * (sxy[k, j, i + 1] - sxy[k, j, i - 2])
-                         + c1 * (syy[k, j + 1, i] - syy[k, j, i]) + c2 * (syy[k, j + 2, i] - syy[k, j - 1, i])
-                         + c1 * (syz[k, j, i] - syz[k - 1, j, i]) + c2 * (syz[k + 1, j, i] - syz[k - 2, j, i]))
-                    vy[k, j, i] += bdt * inv_h * d
+                v = vy[k, j, G:G + Nx]
+                a0, am, ap, amm = sxy[k, j, G:G + Nx], sxy[k, j, G - 1:G - 1 + Nx], sxy[k, j, G + 1:G + 1 + Nx], sxy[k, j, G - 2:G - 2 + Nx]
+                b0, b1, b2, bm = syy[k, j, G:G + Nx], syy[k, j + 1, G:G + Nx], syy[k, j + 2, G:G + Nx], syy[k, j - 1, G:G + Nx]
+                e0, em, ep, emm = syz[k, j, G:G + Nx], syz[k - 1, j, G:G + Nx], syz[k + 1, j, G:G + Nx], syz[k - 2, j, G:G + Nx]
+                for i in range(Nx):
+                    v[i] += s * (_d(c1, c2, a0, am, ap, amm, i) + _d(c1, c2, b1, b0, b2, bm, i) + _d(c1, c2, e0, em, ep, emm, i))
             if kk < Nz - 1:
-                for ii in range(Nx):
-                    i = ii + G
-                    d = (c1 * (sxz[k, j, i] - sxz[k, j, i - 1]) + c2 * (sxz[k, j, i + 1] - sxz[k, j, i - 2])
-                         + c1 * (syz[k, j, i] - syz[k, j - 1, i]) + c2 * (syz[k, j + 1, i] - syz[k, j - 2, i])
-                         + c1 * (szz[k + 1, j, i] - szz[k, j, i]) + c2 * (szz[k + 2, j, i] - szz[k - 1, j, i]))
-                    vz[k, j, i] += bdt * inv_h * d
+                v = vz[k, j, G:G + Nx]
+                a0, am, ap, amm = sxz[k, j, G:G + Nx], sxz[k, j, G - 1:G - 1 + Nx], sxz[k, j, G + 1:G + 1 + Nx], sxz[k, j, G - 2:G - 2 + Nx]
+                b0, bm, bp, bmm = syz[k, j, G:G + Nx], syz[k, j - 1, G:G + Nx], syz[k, j + 1, G:G + Nx], syz[k, j - 2, G:G + Nx]
+                e0, e1, e2, em = szz[k, j, G:G + Nx], szz[k + 1, j, G:G + Nx], szz[k + 2, j, G:G + Nx], szz[k - 1, j, G:G + Nx]
+                for i in range(Nx):
+                    v[i] += s * (_d(c1, c2, a0, am, ap, amm, i) + _d(c1, c2, b0, bm, bp, bmm, i) + _d(c1, c2, e1, e0, e2, em, i))
 
 
 @nb.njit(parallel=True, cache=True, fastmath=False)
 def stress_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h,
               ax1, ax2, ay1, ay2, az1, az2, bx1, bx2, by1, by2, bz1, bz2, G, Nz, Ny, Nx):
-    """3D sigma += dt C : grad v; a* coefficients at integer nodes, b* at half nodes, per axis."""
-    dt_l2m = dt_lam + 2.0 * dt_mu
+    """3D sigma += dt C : grad v; a* coefficients at integer nodes, b* at half nodes, per axis;
+    rows as zero-based 1D views (see velocity_2d)."""
+    l, m2 = dt_lam * inv_h, 2.0 * dt_mu * inv_h
+    s = dt_mu * inv_h
+    n = Nx - 1
     for kk in prange(Nz):
         k = kk + G
         for jj in range(Ny):
             j = jj + G
-            for ii in range(Nx):
-                i = ii + G
-                exx = ax1[ii] * (vx[k, j, i] - vx[k, j, i - 1]) + ax2[ii] * (vx[k, j, i + 1] - vx[k, j, i - 2])
-                eyy = ay1[jj] * (vy[k, j, i] - vy[k, j - 1, i]) + ay2[jj] * (vy[k, j + 1, i] - vy[k, j - 2, i])
-                ezz = az1[kk] * (vz[k, j, i] - vz[k - 1, j, i]) + az2[kk] * (vz[k + 1, j, i] - vz[k - 2, j, i])
-                tr = dt_lam * inv_h * (exx + eyy + ezz)
-                sxx[k, j, i] += tr + 2.0 * dt_mu * inv_h * exx
-                syy[k, j, i] += tr + 2.0 * dt_mu * inv_h * eyy
-                szz[k, j, i] += tr + 2.0 * dt_mu * inv_h * ezz
-                if ii < Nx - 1 and jj < Ny - 1:
-                    d = (by1[jj] * (vx[k, j + 1, i] - vx[k, j, i]) + by2[jj] * (vx[k, j + 2, i] - vx[k, j - 1, i])
-                         + bx1[ii] * (vy[k, j, i + 1] - vy[k, j, i]) + bx2[ii] * (vy[k, j, i + 2] - vy[k, j, i - 1]))
-                    sxy[k, j, i] += dt_mu * inv_h * d
-                if ii < Nx - 1 and kk < Nz - 1:
-                    d = (bz1[kk] * (vx[k + 1, j, i] - vx[k, j, i]) + bz2[kk] * (vx[k + 2, j, i] - vx[k - 1, j, i])
-                         + bx1[ii] * (vz[k, j, i + 1] - vz[k, j, i]) + bx2[ii] * (vz[k, j, i + 2] - vz[k, j, i - 1]))
-                    sxz[k, j, i] += dt_mu * inv_h * d
-                if jj < Ny - 1 and kk < Nz - 1:
-                    d = (bz1[kk] * (vy[k + 1, j, i] - vy[k, j, i]) + bz2[kk] * (vy[k + 2, j, i] - vy[k - 1, j, i])
-                         + by1[jj] * (vz[k, j + 1, i] - vz[k, j, i]) + by2[jj] * (vz[k, j + 2, i] - vz[k, j - 1, i]))
-                    syz[k, j, i] += dt_mu * inv_h * d
+            p, q, r = sxx[k, j, G:G + Nx], syy[k, j, G:G + Nx], szz[k, j, G:G + Nx]
+            x0, xm, xp, xmm = vx[k, j, G:G + Nx], vx[k, j, G - 1:G - 1 + Nx], vx[k, j, G + 1:G + 1 + Nx], vx[k, j, G - 2:G - 2 + Nx]
+            y0, ym, yp, ymm = vy[k, j, G:G + Nx], vy[k, j - 1, G:G + Nx], vy[k, j + 1, G:G + Nx], vy[k, j - 2, G:G + Nx]
+            z0, zm, zp, zmm = vz[k, j, G:G + Nx], vz[k - 1, j, G:G + Nx], vz[k + 1, j, G:G + Nx], vz[k - 2, j, G:G + Nx]
+            cy1, cy2, cz1, cz2 = ay1[jj], ay2[jj], az1[kk], az2[kk]
+            for i in range(Nx):
+                exx = ax1[i] * (x0[i] - xm[i]) + ax2[i] * (xp[i] - xmm[i])
+                eyy = _d(cy1, cy2, y0, ym, yp, ymm, i)
+                ezz = _d(cz1, cz2, z0, zm, zp, zmm, i)
+                tr = l * (exx + eyy + ezz)
+                p[i] += tr + m2 * exx
+                q[i] += tr + m2 * eyy
+                r[i] += tr + m2 * ezz
+            if jj < Ny - 1:
+                t = sxy[k, j, G:G + n]
+                u0, u1, u2, um = vx[k, j, G:G + n], vx[k, j + 1, G:G + n], vx[k, j + 2, G:G + n], vx[k, j - 1, G:G + n]
+                w0, w1, w2, wm = vy[k, j, G:G + n], vy[k, j, G + 1:G + 1 + n], vy[k, j, G + 2:G + 2 + n], vy[k, j, G - 1:G - 1 + n]
+                d1, d2 = by1[jj], by2[jj]
+                for i in range(n):
+                    t[i] += s * (_d(d1, d2, u1, u0, u2, um, i) + bx1[i] * (w1[i] - w0[i]) + bx2[i] * (w2[i] - wm[i]))
+            if kk < Nz - 1:
+                t = sxz[k, j, G:G + n]
+                u0, u1, u2, um = vx[k, j, G:G + n], vx[k + 1, j, G:G + n], vx[k + 2, j, G:G + n], vx[k - 1, j, G:G + n]
+                w0, w1, w2, wm = vz[k, j, G:G + n], vz[k, j, G + 1:G + 1 + n], vz[k, j, G + 2:G + 2 + n], vz[k, j, G - 1:G - 1 + n]
+                d1, d2 = bz1[kk], bz2[kk]
+                for i in range(n):
+                    t[i] += s * (_d(d1, d2, u1, u0, u2, um, i) + bx1[i] * (w1[i] - w0[i]) + bx2[i] * (w2[i] - wm[i]))
+            if jj < Ny - 1 and kk < Nz - 1:
+                t = syz[k, j, G:G + Nx]
+                u0, u1, u2, um = vy[k, j, G:G + Nx], vy[k + 1, j, G:G + Nx], vy[k + 2, j, G:G + Nx], vy[k - 1, j, G:G + Nx]
+                w0, w1, w2, wm = vz[k, j, G:G + Nx], vz[k, j + 1, G:G + Nx], vz[k, j + 2, G:G + Nx], vz[k, j - 1, G:G + Nx]
+                d1, d2, e1, e2 = bz1[kk], bz2[kk], by1[jj], by2[jj]
+                for i in range(Nx):
+                    t[i] += s * (_d(d1, d2, u1, u0, u2, um, i) + _d(e1, e2, w1, w0, w2, wm, i))
 
 
 @nb.njit(parallel=True, cache=True, fastmath=False)
@@ -196,23 +217,20 @@ def velocity_2d_var(vx, vz, sxx, szz, sxz, bx, bz, dt, inv_h, c1, c2, G, Nz, Nx)
     """velocity_2d with the buoyancy 1/rho per velocity point (bx at vx, bz at vz; arrays shaped
     like the fields), the density averaged arithmetically onto the staggered points (Graves 1996)."""
     s = dt * inv_h
+    n = Nx - 1
     for kk in prange(Nz):
         k = kk + G
-        vxk, sxxk, bxk = vx[k], sxx[k], bx[k]
-        sxz_k, sxz_m, sxz_p, sxz_mm = sxz[k], sxz[k - 1], sxz[k + 1], sxz[k - 2]
-        for ii in range(Nx - 1):
-            i = ii + G
-            dsxx = c1 * (sxxk[i + 1] - sxxk[i]) + c2 * (sxxk[i + 2] - sxxk[i - 1])
-            dsxz = c1 * (sxz_k[i] - sxz_m[i]) + c2 * (sxz_p[i] - sxz_mm[i])
-            vxk[i] += s * bxk[i] * (dsxx + dsxz)
+        v, bb = vx[k, G:G + n], bx[k, G:G + n]
+        a0, a1, a2, am = sxx[k, G:G + n], sxx[k, G + 1:G + 1 + n], sxx[k, G + 2:G + 2 + n], sxx[k, G - 1:G - 1 + n]
+        b0, bm, bp, bmm = sxz[k, G:G + n], sxz[k - 1, G:G + n], sxz[k + 1, G:G + n], sxz[k - 2, G:G + n]
+        for i in range(n):
+            v[i] += s * bb[i] * (_d(c1, c2, a1, a0, a2, am, i) + _d(c1, c2, b0, bm, bp, bmm, i))
         if kk < Nz - 1:
-            vzk, bzk = vz[k], bz[k]
-            szz_k, szz_p, szz_pp, szz_m = szz[k], szz[k + 1], szz[k + 2], szz[k - 1]
-            for ii in range(Nx):
-                i = ii + G
-                dsxz = c1 * (sxz_k[i] - sxz_k[i - 1]) + c2 * (sxz_k[i + 1] - sxz_k[i - 2])
-                dszz = c1 * (szz_p[i] - szz_k[i]) + c2 * (szz_pp[i] - szz_m[i])
-                vzk[i] += s * bzk[i] * (dsxz + dszz)
+            w, bb = vz[k, G:G + Nx], bz[k, G:G + Nx]
+            d0, dm, dp, dmm = sxz[k, G:G + Nx], sxz[k, G - 1:G - 1 + Nx], sxz[k, G + 1:G + 1 + Nx], sxz[k, G - 2:G - 2 + Nx]
+            e0, e1, e2, em = szz[k, G:G + Nx], szz[k + 1, G:G + Nx], szz[k + 2, G:G + Nx], szz[k - 1, G:G + Nx]
+            for i in range(Nx):
+                w[i] += s * bb[i] * (_d(c1, c2, d0, dm, dp, dmm, i) + _d(c1, c2, e1, e0, e2, em, i))
 
 
 @nb.njit(parallel=True, cache=True, fastmath=False)
@@ -220,24 +238,23 @@ def stress_2d_var(vx, vz, sxx, szz, sxz, lam, mu_n, mu_s, dt, inv_h, ax1, ax2, a
                   G, Nz, Nx):
     """stress_2d with lam, mu per normal-stress node and mu_s per shear node (the harmonic mean of
     the four surrounding nodes, Graves 1996), arrays shaped like the fields."""
+    n = Nx - 1
     for kk in prange(Nz):
         k = kk + G
         a1z, a2z = az1[kk] * inv_h, az2[kk] * inv_h
-        vxk, vzk, vz_m, vz_p, vz_mm = vx[k], vz[k], vz[k - 1], vz[k + 1], vz[k - 2]
-        sxxk, szzk, lamk, muk = sxx[k], szz[k], lam[k], mu_n[k]
-        for ii in range(Nx):
-            i = ii + G
-            exx = inv_h * (ax1[ii] * (vxk[i] - vxk[i - 1]) + ax2[ii] * (vxk[i + 1] - vxk[i - 2]))
-            ezz = a1z * (vzk[i] - vz_m[i]) + a2z * (vz_p[i] - vz_mm[i])
-            dl, d2m = dt * lamk[i], 2.0 * dt * muk[i]
-            sxxk[i] += (dl + d2m) * exx + dl * ezz
-            szzk[i] += dl * exx + (dl + d2m) * ezz
+        p, q, lk, mk = sxx[k, G:G + Nx], szz[k, G:G + Nx], lam[k, G:G + Nx], mu_n[k, G:G + Nx]
+        x0, xm, xp, xmm = vx[k, G:G + Nx], vx[k, G - 1:G - 1 + Nx], vx[k, G + 1:G + 1 + Nx], vx[k, G - 2:G - 2 + Nx]
+        z0, zm, zp, zmm = vz[k, G:G + Nx], vz[k - 1, G:G + Nx], vz[k + 1, G:G + Nx], vz[k - 2, G:G + Nx]
+        for i in range(Nx):
+            exx = inv_h * (ax1[i] * (x0[i] - xm[i]) + ax2[i] * (xp[i] - xmm[i]))
+            ezz = _d(a1z, a2z, z0, zm, zp, zmm, i)
+            dl, d2m = dt * lk[i], 2.0 * dt * mk[i]
+            p[i] += (dl + d2m) * exx + dl * ezz
+            q[i] += dl * exx + (dl + d2m) * ezz
         if kk < Nz - 1:
             b1z, b2z = bz1[kk], bz2[kk]
-            vx_p, vx_pp, vx_m = vx[k + 1], vx[k + 2], vx[k - 1]
-            sxzk, msk = sxz[k], mu_s[k]
-            for ii in range(Nx - 1):
-                i = ii + G
-                dvx = b1z * (vx_p[i] - vxk[i]) + b2z * (vx_pp[i] - vx_m[i])
-                dvz = bx1[ii] * (vzk[i + 1] - vzk[i]) + bx2[ii] * (vzk[i + 2] - vzk[i - 1])
-                sxzk[i] += dt * msk[i] * inv_h * (dvx + dvz)
+            r, ms = sxz[k, G:G + n], mu_s[k, G:G + n]
+            u0, u1, u2, um = vx[k, G:G + n], vx[k + 1, G:G + n], vx[k + 2, G:G + n], vx[k - 1, G:G + n]
+            w0, w1, w2, wm = vz[k, G:G + n], vz[k, G + 1:G + 1 + n], vz[k, G + 2:G + 2 + n], vz[k, G - 1:G - 1 + n]
+            for i in range(n):
+                r[i] += dt * ms[i] * inv_h * (_d(b1z, b2z, u1, u0, u2, um, i) + bx1[i] * (w1[i] - w0[i]) + bx2[i] * (w2[i] - wm[i]))
