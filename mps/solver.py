@@ -100,6 +100,7 @@ class MPSRun:
         self.n = node_counts(scene, self.l0)
         self.dt = time_step(scene, config)
         dtype = np.dtype(config.dtype)
+        self.real = dtype.type  # scalars passed to the kernels in the state's precision
         self.x0 = lattice(self.n, self.l0, self.axes)
         self.bonds = build_bonds(self.x0, config.re * self.l0)
         b = self.bonds
@@ -244,10 +245,10 @@ class MPSRun:
                                     self.kern_w, self.MinvT, 1.0 / self.rho, self.hg, self.acc)
         elif self.dim == 2:
             k.force_2d(self.pos, self.half, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
-                       self.coef_a, self.coef_r, 2 * self.mu, self.kb, self.ks, literal, self.acc, self.alpha)
+                       self.coef_a, self.coef_r, self.real(2 * self.mu), self.kb, self.ks, literal, self.acc, self.alpha)
         else:
             k.force_3d(self.pos, self.R, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
-                       self.coef_a, self.coef_r, 2 * self.mu, self.kb, self.ks, literal, self.acc, self.alpha)
+                       self.coef_a, self.coef_r, self.real(2 * self.mu), self.kb, self.ks, literal, self.acc, self.alpha)
 
     def step(self):
         """Symplectic Euler step k -> k+1 (eq. 14) with prescribed particles set at t^{k+1}."""
@@ -259,9 +260,9 @@ class MPSRun:
             val, _ = wav.evaluate(t, cp)
             self.acc[i] += float(val) * direction
         if self.dim == 2:
-            _kernels.advance_2d(self.pos, self.vel, self.theta, self.omega, self.acc, self.alpha, dt)
+            _kernels.advance_2d(self.pos, self.vel, self.theta, self.omega, self.acc, self.alpha, self.real(dt))
         else:
-            _kernels.advance_3d(self.pos, self.vel, self.quat, self.omega, self.acc, self.alpha, dt)
+            _kernels.advance_3d(self.pos, self.vel, self.quat, self.omega, self.acc, self.alpha, self.real(dt))
         self.step_index += 1
         self.apply_constraints(self.step_index * dt)
 
@@ -393,6 +394,6 @@ def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = F
 def _warm_advance(run: MPSRun):
     """Compile the update kernel with dt = 0 (no change to the state)."""
     if run.dim == 2:
-        _kernels.advance_2d(run.pos, run.vel, run.theta, run.omega, run.acc * 0, run.alpha * 0, 0.0)
+        _kernels.advance_2d(run.pos, run.vel, run.theta, run.omega, run.acc * 0, run.alpha * 0, run.real(0.0))
     else:
-        _kernels.advance_3d(run.pos, run.vel, run.quat, run.omega, run.acc * 0, run.alpha * 0, 0.0)
+        _kernels.advance_3d(run.pos, run.vel, run.quat, run.omega, run.acc * 0, run.alpha * 0, run.real(0.0))

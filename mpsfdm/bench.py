@@ -45,6 +45,18 @@ def stream_triad(n: int = 1 << 25, repeats: int = 5) -> float:
     return 24.0 * n / best / 1e9
 
 
+def _timed_steps(run, steps: int) -> tuple[float, float]:
+    """(first-step time, i.e. JIT compile or cache load; wall time of `steps` further steps)."""
+    t0 = time.perf_counter()
+    run.step()
+    jit = time.perf_counter() - t0
+    run.step()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        run.step()
+    return jit, time.perf_counter() - t0
+
+
 def peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
@@ -79,14 +91,7 @@ def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order
                  displacement=False)
     run._forces = []
     setup = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    run.step()  # compiles or loads the kernels
-    jit = time.perf_counter() - t0
-    run.step()
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        run.step()
-    wall = time.perf_counter() - t0
+    jit, wall = _timed_steps(run, steps)
     points = size ** dim
     itemsize = np.dtype(dtype).itemsize
     fields = sum(a.nbytes for a in run.F.values())
@@ -106,22 +111,15 @@ def bench_mps(size: int, steps: int, threads: int, dtype: str = "float64", dim: 
     t0 = time.perf_counter()
     run = MPSRun(_square_scene(size, dim, l0), MPSConfig(spacing=l0, dtype=dtype, scheme=scheme))
     build = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    run.step()
-    jit = time.perf_counter() - t0
-    run.step()
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        run.step()
-    wall = time.perf_counter() - t0
+    jit, wall = _timed_steps(run, steps)
     parts = {}
     if scheme == "paper" and dim == 2:  # where the time goes, pass by pass
         b = run.bonds
         for name, fn in (("pressure", lambda: run.pressures()),
                          ("force", lambda: k.force_2d(run.pos, run.half, run.p, b.indptr, b.indices, run.r0, run.dist,
-                                                      run.w, run.coef_a, run.coef_r, 2 * run.mu, run.kb, run.ks, False, run.acc,
+                                                      run.w, run.coef_a, run.coef_r, run.real(2 * run.mu), run.kb, run.ks, False, run.acc,
                                                       run.alpha)),
-                         ("update", lambda: k.advance_2d(run.pos, run.vel, run.theta, run.omega, run.acc * 0, run.alpha * 0, 0.0))):
+                         ("update", lambda: k.advance_2d(run.pos, run.vel, run.theta, run.omega, run.acc * 0, run.alpha * 0, run.real(0.0)))):
             fn()
             t1 = time.perf_counter()
             for _ in range(steps):

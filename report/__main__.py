@@ -61,30 +61,31 @@ def _paper(ds, findings, sections, studies):
                          images=_images(studies / "paper")))
 
 
-def _convergence(ds, findings, sections, studies):
-    rows = []
+def _measured(ds):
+    """(scene, scheme, selector) for the combinations a convergence-like result has numbers for."""
     for sc in ds.scene.values:
         for m in ds.scheme.values:
-            e = ds.error.sel({"scene": sc, "scheme": m}).values
-            if not np.isfinite(e).any():
-                continue
-            rows.append([sc, m] + list(e) + [float(ds.slope.sel({"scene": sc, "scheme": m}))])
-            if m == "MPS":
-                findings.append(f"MPS converges at order {float(ds.slope.sel({'scene': sc, 'scheme': m})):.2f} on {sc} "
-                                f"(finest error {e[np.isfinite(e)][-1]:.3g}).")
+            at = {"scene": sc, "scheme": m}
+            if np.isfinite(ds.error.sel(at)).any():
+                yield sc, m, at
+
+
+def _convergence(ds, findings, sections, studies):
+    rows = []
+    for sc, m, at in _measured(ds):
+        e = ds.error.sel(at).values
+        rows.append([sc, m] + list(e) + [float(ds.slope.sel(at))])
+        if m == "MPS":
+            findings.append(f"MPS converges at order {float(ds.slope.sel(at)):.2f} on {sc} "
+                            f"(finest error {e[np.isfinite(e)][-1]:.3g}).")
     sections.append(dict(id="convergence", title="Convergence", text=ds.error.attrs.get("method", ""),
                          tables=[_table(["scene", "scheme"] + [f"h={h:g}" for h in ds.spacing.values] + ["slope"], rows)],
                          images=_images(studies / "convergence")))
 
 
 def _speed(ds, findings, sections, studies):
-    rows = []
-    for sc in ds.scene.values:
-        for m in ds.scheme.values:
-            v = ds.time_to_target_s.sel({"scene": sc, "scheme": m}).values
-            if not np.isfinite(ds.error.sel({"scene": sc, "scheme": m})).any():
-                continue
-            rows.append([sc, m] + [("~" + _fmt(-x) + " (extrapolated)") if x < 0 else _fmt(x) for x in v])
+    rows = [[sc, m] + [("~" + _fmt(-x) + " (extrapolated)") if x < 0 else _fmt(x) for x in ds.time_to_target_s.sel(at).values]
+            for sc, m, at in _measured(ds)]
     sections.append(dict(id="speed", title="Speed against error (Pareto)", text=ds.time_to_target_s.attrs.get("method", ""),
                          tables=[[["scene", "scheme"] + [f"time to {t:.0%} [s]" for t in ds.target.values]] + rows],
                          images=_images(studies / "speed_error")))

@@ -77,24 +77,20 @@ def _hard_case(solver: str, case: str, mode: str):
         rot = ds.trace_rotation if "trace_rotation" in ds else ds.trace_curl
         return True, float(np.abs(rot).max()), "max |rotation| [rad] on the receiver lines (drive amplitude = l0)"
     s = load_scene("uenishi2009")
+    s = replace(s, receivers=Receivers(), output=Output(energy=True, energy_interval=0.02))
     if case == "interface_10x_stiffer":
         from scene import Layer
-        stiff = replace(s.material, E=10 * s.material.E)
-        s = replace(s, layers=(Layer("z", 0.0, 0.09, stiff),), receivers=Receivers(),
-                    output=Output(energy=True, energy_interval=0.02))
-        try:
-            ds = solve(s, cfg)
-        except SolverDiverged:
-            return False, np.nan, "blew up"
-        E = (ds.kinetic_energy + ds.strain_energy).values
-        return bool(np.all(np.isfinite(E))), float(E.max()), "max energy [J/m] with the lower half 10x stiffer"
-    s = replace(s, geometry=replace(s.geometry, Lz=0.02), receivers=Receivers(), output=Output(energy=True, energy_interval=0.02))
+        s = replace(s, layers=(Layer("z", 0.0, 0.09, replace(s.material, E=10 * s.material.E)),))
+        what = "max energy [J/m] with the lower half 10x stiffer"
+    else:
+        s = replace(s, geometry=replace(s.geometry, Lz=0.02))
+        what = "max energy [J/m] of the paper drive in a 0.02 m (3-particle) plate"
     try:
         ds = solve(s, cfg)
     except SolverDiverged:
         return False, np.nan, "blew up"
     E = (ds.kinetic_energy + ds.strain_energy).values
-    return bool(np.all(np.isfinite(E))), float(E.max()), "max energy [J/m] of the paper drive in a 0.02 m (3-particle) plate"
+    return bool(np.all(np.isfinite(E))), float(E.max()), what
 
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
