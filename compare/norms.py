@@ -9,11 +9,18 @@ import xarray as xr
 from mpsfdm.schema import SchemaError
 
 
+def _scene_dict(ds: xr.Dataset) -> dict:
+    """The run's scene as the current scene/ definition reads it (fields a file predates take their
+    defaults), without its name."""
+    from scene import scene_from_json, to_dict
+    d = to_dict(scene_from_json(ds.attrs["scene"]))
+    d.pop("name", None)
+    return d
+
+
 def same_scene(a: xr.Dataset, b: xr.Dataset) -> None:
-    """Refuse runs of different scenes (the scene JSON must match, apart from its name)."""
-    sa, sb = json.loads(a.attrs["scene"]), json.loads(b.attrs["scene"])
-    sa.pop("name", None)
-    sb.pop("name", None)
+    """Refuse runs of different scenes (the scenes must match, apart from their names)."""
+    sa, sb = _scene_dict(a), _scene_dict(b)
     if sa != sb:
         diff = sorted(k for k in set(sa) | set(sb) if sa.get(k) != sb.get(k))
         raise SchemaError(f"the two runs are of different scenes (they differ in {diff}); compare runs of one scene")

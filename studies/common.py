@@ -14,8 +14,22 @@ from scene import PRESETS, load_scene
 MODES = ("quick", "full")
 
 
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def code_tag(solver: str) -> str:
+    """A hash of the source a run depends on (scene/, the shared mpsfdm/ modules and the solver's
+    package): a run is recomputed when that code changes, never silently reused."""
+    h = hashlib.sha1()
+    files = sorted((ROOT / "scene").glob("*.py")) + sorted((ROOT / solver).glob("*.py"))
+    files += [ROOT / "mpsfdm" / f for f in ("schema.py", "timeloop.py", "lattice.py")]
+    for f in files:
+        h.update(f.read_bytes())
+    return h.hexdigest()[:10]
+
+
 def _key(solver, scene_name, config, scene_overrides) -> str:
-    return json.dumps([solver, scene_name, config, scene_overrides or {}], sort_keys=True)
+    return json.dumps([solver, scene_name, config, scene_overrides or {}, code_tag(solver)], sort_keys=True)
 
 
 def cached_path(outdir: Path, solver: str, scene_name: str, config: dict, scene_overrides: dict | None = None) -> Path:
