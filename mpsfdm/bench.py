@@ -7,8 +7,9 @@ FDM figure: million grid-point updates per second (one full time step at one gri
 passes and the boundary images). MPS: million particle-steps per second and bond evaluations per
 second (two per bond per step: the pressure and the force pass). Each run reports the JIT
 (compile or cache-load) time apart from the timed steps, the peak resident memory, the STREAM
-triad bandwidth measured in the same process, and the throughput as a fraction of the bandwidth
-bound bandwidth / (bytes moved per point per step), with the byte count stated.
+triad bandwidth measured in the same process (32 bytes per element, write-allocate counted; the
+24-byte McCalpin figure beside it), and the throughput as a fraction of the bandwidth bound
+bandwidth / (bytes moved per point per step), with the byte count stated.
 """
 from __future__ import annotations
 
@@ -32,9 +33,11 @@ def _triad(a, b, c, s):
         a[i] = b[i] + s * c[i]
 
 
-def stream_triad(n: int = 1 << 25, repeats: int = 5) -> float:
-    """Best-of STREAM triad a = b + s c over float64 arrays of n elements [GB/s], 24 bytes/element
-    (McCalpin's convention: no write-allocate traffic counted)."""
+def stream_triad(n: int = 1 << 25, repeats: int = 5, write_allocate: bool = True) -> float:
+    """Best-of STREAM triad a = b + s c over float64 arrays of n elements [GB/s]. McCalpin's
+    convention counts 24 bytes per element; the memory actually moves 32 (the store's cache line
+    is read first: write-allocate), which is the bound a stencil whose every written array is also
+    read can approach, so that is the default here."""
     a, b, c = np.zeros(n), np.ones(n), np.full(n, 2.0)
     _triad(a, b, c, 3.0)
     best = math.inf
@@ -42,7 +45,7 @@ def stream_triad(n: int = 1 << 25, repeats: int = 5) -> float:
         t0 = time.perf_counter()
         _triad(a, b, c, 3.0)
         best = min(best, time.perf_counter() - t0)
-    return 24.0 * n / best / 1e9
+    return (32.0 if write_allocate else 24.0) * n / best / 1e9
 
 
 def _timed_steps(run, steps: int) -> tuple[float, float]:
@@ -146,7 +149,7 @@ def bench_devito(size: int, steps: int, threads: int, dtype: str = "float64", or
     os.environ["OMP_NUM_THREADS"] = str(threads)
     os.environ.setdefault("DEVITO_LOGGING", "ERROR")
     import warnings
-    warnings.filterwarnings("ignore", module="sympy")  # Devito's own use of deprecated sympy forms
+    warnings.simplefilter("ignore", DeprecationWarning)  # Devito's own use of deprecated sympy forms
     from devito import (Eq, Grid, Operator, TensorTimeFunction, VectorTimeFunction, diag, div, grad, solve)
     from scene import load_scene
     mat = load_scene("uenishi2009").material
@@ -181,8 +184,10 @@ def bench_devito(size: int, steps: int, threads: int, dtype: str = "float64", or
 def suite(out: Path, quick: bool = False) -> dict:
     """The fixed `make bench` suite (quick: small sizes, for a smoke check)."""
     T = 2
+    n_triad = 1 << (22 if quick else 25)
     res = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0], "numba": nb.__version__,
-                       "stream_triad_gb_s": stream_triad(1 << (22 if quick else 25))}, "runs": []}
+                       "stream_triad_gb_s": stream_triad(n_triad),
+                       "stream_triad_gb_s_mccalpin_24B": stream_triad(n_triad, write_allocate=False)}, "runs": []}
     bw = res["machine"]["stream_triad_gb_s"] * 1e9
     big = 400 if quick else 2000
 
