@@ -31,20 +31,28 @@ def _omega_max(dim, re, l0, rho, lam, mu, literal_pj):
 def stable_dt(scene: Scene, config: MPSConfig) -> float:
     """Largest stable dt of symplectic Euler for the particle lattice: 2 / omega_max.
 
-    Paper scheme: omega_max is the highest frequency of the linearised equations over the
-    Brillouin zone (`mps.dispersion`); with re = 2.1 it is the rotational (optical) mode at k = 0,
-    omega^2 = 24 mu/(rho l0^2) in 2D and 3D, so dt_max = 0.408 l0/cs (0.764 l0/cp at nu = 0.3),
-    tighter than any P-wave bound. Remedy schemes: omega_max of the linearised force operator of a
-    free 16 x 16 block (edges and corners included) by power iteration (`_omega_max_numeric`)."""
-    m = scene.material
-    if config.scheme == "paper":  # layered bodies: the stiffest layer's limit
-        return min(2.0 / _omega_max(scene.dim, config.re, config.spacing, mm.rho, mm.lam(scene.dim), mm.mu,
-                                    config.pressure == "pj") for mm in scene.materials())
-    return 2.0 / _omega_max_numeric(m, config.spacing, config.re, config.scheme, config.n0, config.hourglass)
+    Paper scheme: omega_max is the larger of the highest frequency of the linearised equations
+    over the Brillouin zone (`mps.dispersion`) and that of a free 16 x 16 block's operator by power
+    iteration (`_omega_max_numeric`), since free surfaces can carry faster modes than the interior.
+    With re = 2.1 and nu <= 0.45 it is the rotational (optical) mode at k = 0, omega^2 = 24 mu/(rho
+    l0^2) in 2D and 3D, so dt_max = 0.408 l0/cs (0.764 l0/cp at nu = 0.3), tighter than any P-wave
+    bound; at nu = 0.49 the block's surface modes are 5.4 % faster than the interior and set it.
+    Remedy schemes: the block's omega_max. Layered bodies: the stiffest material's limit."""
+    limits = []
+    for m in scene.materials():
+        if config.scheme == "paper":
+            w = _omega_max(scene.dim, config.re, config.spacing, m.rho, m.lam(scene.dim), m.mu, config.pressure == "pj")
+            if scene.dim == 2:
+                w = max(w, _omega_max_numeric(m, config.spacing, config.re, "paper", config.n0, config.hourglass,
+                                              pressure=config.pressure))
+        else:
+            w = _omega_max_numeric(m, config.spacing, config.re, config.scheme, config.n0, config.hourglass)
+        limits.append(2.0 / w)
+    return min(limits)
 
 
 @lru_cache(maxsize=64)
-def _omega_max_numeric(material, l0, re, scheme, n0, hourglass, n_side=16, iterations=400):
+def _omega_max_numeric(material, l0, re, scheme, n0, hourglass, n_side=16, iterations=400, pressure="pij"):
     """Largest |eigenvalue|^(1/2) of the linearised map y -> -(acc, alpha)(x0 + y) (translations
     and rotations; the mass and inertia are inside the accelerations), by power iteration on a
     free n_side x n_side block at amplitude 1e-7 l0."""
@@ -53,7 +61,8 @@ def _omega_max_numeric(material, l0, re, scheme, n0, hourglass, n_side=16, itera
     from scene import Boundaries, Geometry
     block = Scene(name="omega_max_block", material=material, duration=1.0, boundaries=Boundaries(),
                   geometry=Geometry(Lx=(n_side - 1) * l0, Lz=(n_side - 1) * l0))
-    cfg = MPSConfig(spacing=l0, re=re, scheme=scheme, n0=n0, hourglass=hourglass, check_stability=False, dt=1.0)
+    cfg = MPSConfig(spacing=l0, re=re, scheme=scheme, n0=n0, hourglass=hourglass, pressure=pressure,
+                    check_stability=False, dt=1.0)
     run = MPSRun(block, cfg)
     rng = np.random.default_rng(0)
     y = rng.standard_normal((len(run.x0), 3))

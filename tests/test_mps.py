@@ -134,11 +134,16 @@ def test_kernels_match_the_linearised_analysis(dim):
     np.testing.assert_allclose(got, expect, rtol=1e-5, atol=1e-6 * np.abs(expect).max())
 
 
-def test_stability_limit():
-    """Random velocities in the free paper plate: bounded at 0.99 of stable_dt (the rotational
-    mode's 2/omega_max), growing > 1e6 in 400 steps at 1.02."""
+@pytest.mark.parametrize("nu", [0.3, 0.49])
+def test_stability_limit(nu):
+    """Random velocities in the free paper plate: bounded at 0.99 of stable_dt, growing > 1e6 in
+    400 steps at 1.02. At nu = 0.3 the limit is the rotational mode's 2/omega_max (interior
+    analysis); at nu = 0.49 free-surface modes are 5.4 % faster than any interior mode and the
+    block power iteration inside stable_dt sets it (with the interior value alone the plate grows
+    at 0.99: the stability study found that)."""
     s = load_scene("uenishi2009")
-    s = replace(s, boundaries=replace(s.boundaries, left=Boundary("free")), receivers=Receivers(), output=Output())
+    s = replace(s, material=replace(s.material, nu=nu), boundaries=replace(s.boundaries, left=Boundary("free")),
+                receivers=Receivers(), output=Output())
     out = {}
     for f in (0.99, 1.02):
         cfg = MPSConfig(spacing=0.01, check_stability=False)
@@ -149,11 +154,14 @@ def test_stability_limit():
         for _ in range(20):
             run.step()
         a = np.abs(run.displacement()).max()
-        for _ in range(400):
-            run.step()
-        out[f] = np.abs(run.displacement()).max() / a
+        with np.errstate(all="ignore"):
+            for _ in range(400):
+                run.step()
+        grown = np.abs(run.displacement()).max() / a
+        out[f] = grown if np.isfinite(grown) else np.inf  # overflowed: it grew
     assert out[0.99] < 5 and out[1.02] > 1e6
-    assert stable_dt(s, MPSConfig()) * MAT.cs() / 0.01 == pytest.approx(2 / np.sqrt(24), rel=1e-6)
+    if nu == 0.3:
+        assert stable_dt(s, MPSConfig()) * MAT.cs() / 0.01 == pytest.approx(2 / np.sqrt(24), rel=1e-6)
 
 
 def test_energy_stays_bounded_in_a_closed_free_plate():
