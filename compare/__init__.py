@@ -1,8 +1,7 @@
 """Pure functions of mpsfdm Datasets: error norms, head-wave picks, strain deficits, speeds, energy."""
 from .norms import common_points, energy_norm_error, error_norms, same_scene, trace_error, window_error
 from .picks import envelope_pick, head_wave_picks, head_wave_time, rotation_traces
-from .speeds import (guided_wave_speeds, line_group_velocity, line_phase_velocity, phase_velocity, s0_dispersion,
-                     s0_group_velocity, s0_phase_velocity)
+from .speeds import guided_wave_speeds, line_group_velocity, line_phase_velocity, s0_dispersion, s0_group_velocity
 from .strain import boundary_deficit, strains
 
 
@@ -14,4 +13,4 @@ def energy_drift(ds, after: float = 0.0) -> float:
 
 __all__ = ["head_wave_picks", "energy_norm_error", "trace_error", "guided_wave_speeds", "line_group_velocity", "line_phase_velocity",
            "s0_dispersion", "s0_group_velocity", "common_points", "error_norms", "same_scene", "window_error", "envelope_pick", "head_wave_time",
-           "rotation_traces", "phase_velocity", "s0_phase_velocity", "boundary_deficit", "strains", "energy_drift"]
+           "rotation_traces", "boundary_deficit", "strains", "energy_drift"]

@@ -73,3 +73,19 @@ def lamb_line_load(rho: float, lam: float, mu: float, force, x, depth, times, k_
     ud_t = (np.fft.fft(ud, axis=1) / (nt * dt)).real * damp
     return (np.array([np.interp(times, t, u) for u in ux_t]),
             np.array([np.interp(times, t, u) for u in ud_t]))
+
+
+def lamb_misfits(ds) -> np.ndarray:
+    """Relative L2 misfit ||d - d_exact|| / ||d_exact|| of every receiver trace of a run of a
+    line-load scene (its first force, on the top face z = Lz) against `lamb_line_load`: the ux
+    misfits of all receivers, then the uz ones (the scene's z points out of the half-space, so
+    u_z = -u_depth)."""
+    from ._runs import run_scene
+    sc = run_scene(ds)
+    m, f = sc.material, sc.forces[0]
+    ux, ud = lamb_line_load(m.rho, m.lam(2), m.mu, lambda tt: -f.fz * f.wavelet.evaluate(tt, m.cp(2))[0],
+                            ds.receiver_x.values - f.x, sc.geometry.Lz - ds.receiver_z.values, ds.trace_time.values)
+
+    def rel(a, b):
+        return np.linalg.norm(a - b, axis=1) / np.linalg.norm(b, axis=1)
+    return np.concatenate([rel(ds.trace_ux.values, ux), rel(-ds.trace_uz.values, ud)])

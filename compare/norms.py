@@ -1,19 +1,18 @@
 """Displacement-error norms between two runs of one scene, on common reference points."""
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import xarray as xr
 
 from mpsfdm.schema import SchemaError
 
+from ._runs import run_scene
+
 
 def _scene_dict(ds: xr.Dataset) -> dict:
-    """The run's scene as the current scene/ definition reads it (fields a file predates take their
-    defaults), without its name."""
-    from scene import scene_from_json, to_dict
-    d = to_dict(scene_from_json(ds.attrs["scene"]))
+    """The run's scene as a dict, without its name."""
+    from scene import to_dict
+    d = to_dict(run_scene(ds))
     d.pop("name", None)
     return d
 
@@ -86,12 +85,6 @@ def window_error(run: xr.Dataset, reference: xr.Dataset) -> float:
     return float(np.sqrt(num / den))
 
 
-def _material(ds: xr.Dataset):
-    m = json.loads(ds.attrs["scene"])["material"]
-    from scene import Material  # the scene's material definition, not a solver
-    return Material(**m)
-
-
 def energy_norm_error(run: xr.Dataset, reference: xr.Dataset) -> xr.DataArray:
     """Relative error in the strain-energy norm per snapshot (2D runs):
 
@@ -102,7 +95,7 @@ def energy_norm_error(run: xr.Dataset, reference: xr.Dataset) -> xr.DataArray:
     that the L2 norm of u hides."""
     same_scene(run, reference)
     (ux, ux_r), (uz, uz_r) = common_points(run, reference, "ux"), common_points(run, reference, "uz")
-    mat = _material(run)
+    mat = run_scene(run).material
     lam, mu = mat.lam(2), mat.mu
     h = float(ux.x[1] - ux.x[0])
     iz, ix = ux.dims.index("z"), ux.dims.index("x")

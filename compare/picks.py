@@ -5,6 +5,8 @@ import numpy as np
 import xarray as xr
 from scipy.signal import hilbert
 
+from ._runs import line_mask, run_scene
+
 
 def head_wave_time(x, d, cp: float, cs: float, x_source: float = 0.0):
     """t = (x - x_s)/cp + d cos(theta_c)/cs, theta_c = asin(cs/cp): the von Schmidt wave launched
@@ -62,14 +64,6 @@ def rotation_traces(ds: xr.Dataset, line: str) -> xr.DataArray:
                         attrs={"units": "rad", "method": "finite differences of displacement traces along the line"})
 
 
-def _scene_material(ds):
-    import json
-
-    from scene import Material
-    sc = json.loads(ds.attrs["scene"])
-    return Material(**sc["material"]), sc["geometry"]
-
-
 def head_wave_picks(ds: xr.Dataset, line: str = "top_1", lo: float = 0.3, hi: float = 0.9,
                     fraction: float = 0.1) -> xr.Dataset:
     """Head-wave picks on a receiver line of a 2D plate run, against t = x/cp + d cos(theta_c)/cs.
@@ -82,15 +76,12 @@ def head_wave_picks(ds: xr.Dataset, line: str = "top_1", lo: float = 0.3, hi: fl
     `theory`, `error` = pick - theory. `amplitude_ratio` is the head wave's size against the
     direct P wave's, both dimensionless: max |rotation| over the line divided by max |du_x/dx|
     (the P wave's strain) on the same line and traces."""
-    mat, geo = _scene_material(ds)
-    cp, cs = mat.cp(2), mat.cs()
-    sel = (ds.receiver_line == line).values
-    if not sel.any():
-        from mpsfdm.schema import SchemaError
-        raise SchemaError(f"no receiver line named {line!r} in the run; give one of the scene's receiver lines")
+    scene = run_scene(ds)
+    cp, cs = scene.material.cp(2), scene.material.cs()
+    sel = line_mask(ds, line)
     rot = rotation_traces(ds, line)
     xs, zs = rot.receiver_x.values, rot.receiver_z.values
-    Lz = geo["Lz"]
+    Lz = scene.geometry.Lz
     d = np.minimum(zs, Lz - zs)
     along = np.ptp(xs) > np.ptp(zs)
     keep = (xs >= lo) & (xs <= hi) if along else (d > 1e-9)

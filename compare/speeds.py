@@ -1,9 +1,11 @@
-"""Rayleigh-Lamb S0 dispersion of a plate and phase velocity measured from two traces."""
+"""Rayleigh-Lamb S0 dispersion of a plate, and phase and group velocity measured along a receiver line."""
 from __future__ import annotations
 
 import numpy as np
 import xarray as xr
 from scipy.optimize import brentq
+
+from ._runs import line_mask, run_scene
 
 
 def _sinc_b(q2, b):
@@ -64,11 +66,6 @@ def s0_dispersion(freqs, thickness: float, cp: float, cs: float) -> np.ndarray:
     return np.array([out[f] for f in freqs])
 
 
-def s0_phase_velocity(freq: float, thickness: float, cp: float, cs: float) -> float:
-    """S0 phase velocity [m/s] at one frequency (see `s0_dispersion`)."""
-    return float(s0_dispersion([freq], thickness, cp, cs)[0])
-
-
 def s0_group_velocity(freqs, thickness: float, cp: float, cs: float) -> np.ndarray:
     """S0 group velocity d omega / d k [m/s], by central differences of k(omega) = omega / c(omega)."""
     freqs = np.atleast_1d(np.asarray(freqs, float))
@@ -77,16 +74,6 @@ def s0_group_velocity(freqs, thickness: float, cp: float, cs: float) -> np.ndarr
     c_hi = s0_dispersion(freqs + df, thickness, cp, cs)
     k_lo, k_hi = 2 * np.pi * (freqs - df) / c_lo, 2 * np.pi * (freqs + df) / c_hi
     return 2 * np.pi * 2 * df / (k_hi - k_lo)
-
-
-def phase_velocity(trace_a, trace_b, dx: float, dt: float, freqs):
-    """Phase velocity [m/s] at `freqs` [Hz] from two traces dx apart: c = 2 pi f dx / dphi, with
-    dphi the unwrapped phase lag of b behind a in their Fourier transforms (zero-padded 8x)."""
-    n = 8 * len(trace_a)
-    fa, fb = np.fft.rfft(trace_a, n), np.fft.rfft(trace_b, n)
-    f = np.fft.rfftfreq(n, dt)
-    lag = np.unwrap(np.angle(fa) - np.angle(fb))
-    return 2 * np.pi * np.asarray(freqs) * dx / np.interp(freqs, f, lag)
 
 
 def line_phase_velocity(traces, x, dt: float, freqs):
@@ -120,14 +107,8 @@ def guided_wave_speeds(ds, line: str, freqs, thickness: float) -> xr.Dataset:
     """Phase (`line_phase_velocity`) and group (`line_group_velocity`) velocity of ux along a
     receiver line of a run, beside the Rayleigh-Lamb S0 values for a plate of `thickness` made of
     the run's material (plane strain)."""
-    import json
-
-    from scene import Material
-    mat = Material(**json.loads(ds.attrs["scene"])["material"])
-    sel = (ds.receiver_line == line).values
-    if not sel.any():
-        from mpsfdm.schema import SchemaError
-        raise SchemaError(f"no receiver line named {line!r} in the run; give one of the scene's receiver lines")
+    mat = run_scene(ds).material
+    sel = line_mask(ds, line)
     tr, x = ds.trace_ux.values[sel], ds.receiver_x.values[sel]
     dt = float(ds.trace_time[1] - ds.trace_time[0])
     freqs = np.asarray(freqs, float)

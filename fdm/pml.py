@@ -34,7 +34,7 @@ class _Term:
     c1: np.ndarray
     c2: np.ndarray
     psi: np.ndarray
-    targets: list      # [(field name, scale key, factor)]
+    targets: list      # [(field name, scale key)]
 
 
 def _as3d(f):
@@ -56,13 +56,13 @@ class CPML:
             for a in axes:  # v_a += dt/rho D_b sigma_ab: forward for the normal stress, backward for shears
                 src = "s" + a + a if a == axis else shear_name(a, axis)
                 self._add("velocity", src, axis, side, a == axis, VELOCITY[a],
-                          [(VELOCITY[a], "bdt", 1.0)], (c1v, c2v))
+                          [(VELOCITY[a], "bdt")], (c1v, c2v))
             self._add("stress", VELOCITY[axis], axis, side, False, "s" + axis + axis,
-                      [("s" + c + c, "dt_lam" if c != axis else "dt_l2m", 1.0) for c in axes], None)
+                      [("s" + c + c, "dt_lam" if c != axis else "dt_l2m") for c in axes], None)
             for a in axes:
                 if a != axis:
                     s = shear_name(a, axis)
-                    self._add("stress", VELOCITY[a], axis, side, True, s, [(s, "dt_mu", 1.0)], None)
+                    self._add("stress", VELOCITY[a], axis, side, True, s, [(s, "dt_mu")], None)
 
     def _strip(self, target: str, axis: str, side: int):
         """Array index range along `axis` of the target's points beyond the body, and their depth s."""
@@ -111,8 +111,8 @@ class CPML:
         """Update the memory variables of `phase` ("velocity" or "stress") and correct the fields."""
         for t in self.terms[phase]:
             kern.pml_memory(_as3d(F[t.src]), t.psi, t.b, t.a, t.c1, t.c2, t.psi.dtype.type(inv_h), t.forward, t.axis, *t.lo)
-            for name, key, factor in t.targets:
-                kern.pml_add(_as3d(F[name]), t.psi, F[name].dtype.type(factor * scales[key]), *t.lo)
+            for name, key in t.targets:
+                kern.pml_add(_as3d(F[name]), t.psi, F[name].dtype.type(scales[key]), *t.lo)
 
     def nbytes(self) -> int:
         return sum(t.psi.nbytes for ts in self.terms.values() for t in ts)

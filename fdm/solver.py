@@ -17,11 +17,6 @@ from .grid import DISPLACEMENT, G, EdgeState, Grid, VELOCITY
 from .pml import CPML
 
 
-def grid_size(scene: Scene, h: float) -> dict[str, int]:
-    """Nodes per axis (shared with the MPS lattice, so both solvers use the same points)."""
-    return node_counts(scene, h)
-
-
 def _edge_states(scene: Scene, grid: Grid, t_v: float, t_u: float) -> list[EdgeState]:
     """Boundary modes and prescribed values at t^{n+1/2} (velocity) and t^{n+1} (displacement)."""
     cp = scene.material.cp(scene.dim)
@@ -80,7 +75,7 @@ class FDMRun:
             mirror[(axis, side)] = b.kind == "symmetry"
             if b.kind == "absorbing":
                 absorbing.append((axis, side))
-        self.body_n = grid_size(scene, self.h)
+        self.body_n = node_counts(scene, self.h)  # the MPS lattice's points too
         # the grid is the body plus config.pml_width cells beyond every absorbing edge;
         # origin[a] is the array node (before ghosts) of the body's first node
         self.origin = {a: config.pml_width * ((a, 0) in absorbing) for a in self.body_n}
@@ -145,9 +140,9 @@ class FDMRun:
         """Exact leapfrog start: u^0, sigma^0 at t = 0 and v^{-1/2} at t = -dt/2."""
         mat = self.scene.material
         for pw in self.scene.plane_waves:
-            c = mat.cp(self.dim) if pw.component == "x" else mat.cs()
-            f = lambda x, t: pw.amplitude * np.exp(-((x - pw.x0 - c * t) / pw.width) ** 2)
-            df = lambda x, t: -2 * (x - pw.x0 - c * t) / pw.width ** 2 * f(x, t)
+            c = pw.speed(mat, self.dim)
+            f = lambda x, t: pw.profile(x, t, mat, self.dim)[0]
+            df = lambda x, t: pw.profile(x, t, mat, self.dim)[1]
             comp = pw.component
             if DISPLACEMENT[comp] in self.F:
                 self.F[DISPLACEMENT[comp]] += f(self._mesh(DISPLACEMENT[comp])["x"], 0.0)

@@ -36,12 +36,18 @@ def pressure_2d(pos, theta, x0, re, coef_p):
     return coef_p * np.sum(eps * w, axis=1)
 
 
-def force_2d(pos, theta, p, x0, re, coef_a, coef_r, two_mu, literal_pj):
-    u, r, d, w = relative_2d(pos, theta, x0, re)
-    rl = np.linalg.norm(r, axis=-1) + np.eye(len(pos))
+def _translational(u, r, d, w, p, coef_a, two_mu, literal_pj):
+    """Eq. 13 summed over all pairs (2D and 3D), and w/|r0|^2 for the torque sums."""
+    rl = np.linalg.norm(r, axis=-1) + np.eye(len(p))
     pij = np.broadcast_to(p[None, :], w.shape) if literal_pj else 0.5 * (p[:, None] + p[None, :])
     wr2 = w / d ** 2
     acc = coef_a[:, None] * (np.sum(two_mu * u * wr2[..., None], 1) - np.sum((pij * w / (d * rl))[..., None] * r, 1))
+    return acc, wr2
+
+
+def force_2d(pos, theta, p, x0, re, coef_a, coef_r, two_mu, literal_pj):
+    u, r, d, w = relative_2d(pos, theta, x0, re)
+    acc, wr2 = _translational(u, r, d, w, p, coef_a, two_mu, literal_pj)
     cross = u[..., 0] * r[..., 1] - u[..., 1] * r[..., 0]
     alpha = -coef_r * np.sum(cross * wr2, 1)
     return acc, alpha
@@ -71,10 +77,7 @@ def pressure_3d(pos, quat, x0, re, coef_p):
 
 def force_3d(pos, quat, p, x0, re, coef_a, coef_r, two_mu, literal_pj):
     u, r, d, w = relative_3d(pos, quat, x0, re)
-    rl = np.linalg.norm(r, axis=-1) + np.eye(len(pos))
-    pij = np.broadcast_to(p[None, :], w.shape) if literal_pj else 0.5 * (p[:, None] + p[None, :])
-    wr2 = w / d ** 2
-    acc = coef_a[:, None] * (np.sum(two_mu * u * wr2[..., None], 1) - np.sum((pij * w / (d * rl))[..., None] * r, 1))
+    acc, wr2 = _translational(u, r, d, w, p, coef_a, two_mu, literal_pj)
     alpha = -coef_r[:, None] * np.sum(np.cross(u, r) * wr2[..., None], 1)
     return acc, alpha
 

@@ -70,8 +70,9 @@ def corrected_force_2d(pos, half, p, indptr, indices, r0, dist, w, L, coef_a, co
 
 
 @nb.njit(parallel=True, cache=True)
-def tlsph_stress_2d(pos, indptr, indices, gt, lam, mu, F, P):
-    """F_i = sum_j r_ij (x) gt_ij (gt = M_i^-T g_ij, precomputed) and the PK1 stress P_i = F_i S_i."""
+def tlsph_stress_2d(pos, indptr, indices, gt, lam, mu, F, P, p):
+    """F_i = sum_j r_ij (x) gt_ij (gt = M_i^-T g_ij, precomputed), the PK1 stress P_i = F_i S_i and
+    p_i = -lam tr(E_i), eq. 10's pressure measure (for outputs and the patch check)."""
     for i in prange(pos.shape[0]):
         f00 = f01 = f10 = f11 = 0.0
         for b in range(indptr[i], indptr[i + 1]):
@@ -87,6 +88,7 @@ def tlsph_stress_2d(pos, indptr, indices, gt, lam, mu, F, P):
         e01 = 0.5 * (f00 * f01 + f10 * f11)
         e11 = 0.5 * (f01 * f01 + f11 * f11 - 1.0)
         tr = e00 + e11
+        p[i] = -lam * tr
         s00 = lam * tr + 2.0 * mu * e00
         s01 = 2.0 * mu * e01
         s11 = lam * tr + 2.0 * mu * e11

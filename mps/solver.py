@@ -121,7 +121,7 @@ class MPSRun:
         # one material: scalars and a unit bond factor; layers: per-particle lam, rho and the
         # harmonic-mean shear modulus per bond (equal and opposite pair forces across an interface)
         lam_i, rho_i = self.lam, self.rho
-        self.mass_i, self.kb, self.ks = self.mass, np.ones(1, dtype), 0
+        self.mass_i, self.kb, self.ks = np.full(len(self.x0), self.mass), np.ones(1, dtype), 0
         if scene.layers:
             if config.scheme != "paper":
                 raise SceneError("config.scheme", "layered bodies run with the paper scheme only",
@@ -205,16 +205,15 @@ class MPSRun:
             pos = np.array([f.x, f.z] if self.dim == 2 else [f.x, f.y, f.z])
             i = int(np.argmin(np.linalg.norm(self.x0 - pos, axis=1)))
             direction = np.array([f.fx, f.fz] if self.dim == 2 else [f.fx, f.fy, f.fz])
-            out.append((i, direction / float(np.broadcast_to(self.mass_i, (len(self.x0),))[i]), f.wavelet))
+            out.append((i, direction / self.mass_i[i], f.wavelet))
         return out
 
     def _init_plane_waves(self):
         mat = self.scene.material
         x = self.x0[:, 0]
         for pw in self.scene.plane_waves:
-            c = mat.cp(self.dim) if pw.component == "x" else mat.cs()
-            f = pw.amplitude * np.exp(-((x - pw.x0) / pw.width) ** 2)
-            df = -2 * (x - pw.x0) / pw.width ** 2 * f
+            c = pw.speed(mat, self.dim)
+            f, df = pw.profile(x, 0.0, mat, self.dim)
             col = self.column(pw.component)
             self.pos[:, col] += f
             self.vel[:, col] -= c * df
@@ -233,8 +232,7 @@ class MPSRun:
             _schemes.corrected_pressure_2d(self.pos, self.half, b.indptr, b.indices, self.r0, self.dist, self.w,
                                            self.L, self.lam, self.p)
         elif scheme == "tlsph":
-            _schemes.tlsph_stress_2d(self.pos, b.indptr, b.indices, self.gt, self.lam, self.mu, self.F, self.P)
-            self.p[:] = -0.5 * self.lam * (np.sum(self.F ** 2, axis=1) - 2.0)
+            _schemes.tlsph_stress_2d(self.pos, b.indptr, b.indices, self.gt, self.lam, self.mu, self.F, self.P, self.p)
         elif self.dim == 2:
             k.pressure_2d(self.pos, self.half, b.indptr, b.indices, self.r0, self.dist, self.w, self.coef_p, self.p)
         else:
@@ -303,13 +301,12 @@ class MPSRun:
         """(kinetic, strain): sum m v^2/2 + I omega^2/2, and sum_pairs k_ij |u_ij|^2/2 +
         sum_i V p_i^2/(2 lam), k_ij = m 2 mu coef_a w/|r0|^2, the potential whose gradient gives
         the p_ij forces of the linearised model [J, per unit thickness in 2D]."""
-        per = (-1,) + (1,) * (self.vel.ndim - 1)
-        m = np.reshape(self.mass_i, per) if np.ndim(self.mass_i) else self.mass_i
+        m = self.mass_i[:, None]
         ke = 0.5 * float(np.sum(m * self.vel.astype(float) ** 2))
-        mo = np.reshape(self.mass_i, (-1,) + (1,) * (self.omega.ndim - 1)) if np.ndim(self.mass_i) else self.mass_i
-        ke += 0.5 * float(np.sum(mo * self.l0 ** 2 / 6.0 * self.omega.astype(float) ** 2))
+        inertia = (m if self.omega.ndim == 2 else self.mass_i) * self.l0 ** 2 / 6.0
+        ke += 0.5 * float(np.sum(inertia * self.omega.astype(float) ** 2))
         b = self.bonds
-        coef = self.coef_a * (np.asarray(self.mass_i) / self.mass)  # m_i coef_a_i / m: rho-free
+        coef = self.coef_a * (self.mass_i / self.mass)  # m_i coef_a_i / m: rho-free
         if self.config.scheme == "tlsph":  # the hourglass force's own (small) energy is not counted
             return ke, float(_schemes.tlsph_energy_2d(self.F, self.lam, self.mu)) * self.l0 ** 2
         if self.dim == 2:

@@ -162,6 +162,17 @@ class PlaneWave:
         if not self.width > 0:
             raise SceneError("plane_wave.width", f"must be > 0, got {self.width}", "give a positive width in m")
 
+    def speed(self, material: Material, dim: int) -> float:
+        """cp for a P wave (component "x"), cs for an S wave."""
+        return material.cp(dim) if self.component == "x" else material.cs()
+
+    def profile(self, x, t, material: Material, dim: int):
+        """The exact solution and its x-derivative at positions x [m] and time t [s]."""
+        import numpy as np
+        xi = (np.asarray(x, float) - self.x0 - self.speed(material, dim) * t) / self.width
+        u = self.amplitude * np.exp(-xi ** 2)
+        return u, -2 * xi / self.width * u
+
 
 @dataclass(frozen=True)
 class Layer:

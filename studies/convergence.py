@@ -18,7 +18,7 @@ import numpy as np
 import xarray as xr
 
 from compare import guided_wave_speeds, window_error
-from compare.exact import lamb_line_load
+from compare.exact import lamb_misfits
 from scene import load_scene
 
 from .common import open_result
@@ -61,21 +61,13 @@ def _jobs(mode: str):
 
 def _exact_error(scene: str, ds: xr.Dataset) -> float:
     sc = load_scene(scene)
-    m = sc.material
     if scene == "plate_s0":
         g = guided_wave_speeds(ds, "middle", [1.6, 1.8, 2.0], sc.geometry.Lz)
         return float(np.mean(np.abs(g.phase_velocity / g.s0_phase_velocity - 1)))
     if scene == "lamb":
-        f = sc.forces[0]
-        t = ds.trace_time.values
-        ux, ud = lamb_line_load(m.rho, m.lam(2), m.mu, lambda tt: -f.fz * f.wavelet.evaluate(tt, m.cp(2))[0],
-                                ds.receiver_x.values - f.x, sc.geometry.Lz - ds.receiver_z.values, t)
-        mis = [np.linalg.norm(ds.trace_ux.values - ux, axis=1) / np.linalg.norm(ux, axis=1),
-               np.linalg.norm(-ds.trace_uz.values - ud, axis=1) / np.linalg.norm(ud, axis=1)]
-        return float(np.max(mis))
+        return float(np.max(lamb_misfits(ds)))
     pw = sc.plane_waves[0]
-    tt = float(ds.time[-1])
-    exact = pw.amplitude * np.exp(-((ds.x.values - pw.x0 - m.cp(2) * tt) / pw.width) ** 2)
+    exact, _ = pw.profile(ds.x.values, float(ds.time[-1]), sc.material, sc.dim)
     return float(np.abs(ds.ux.isel(time=-1).values - exact).max() / pw.amplitude)
 
 

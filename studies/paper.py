@@ -40,9 +40,10 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     amp = np.full_like(pick_err, np.nan)
     shows = np.zeros_like(pick_err, dtype="int8")
     first_pick = np.full_like(pick_err, np.nan)
+    picks = {}
     for m, name in enumerate(names):
         for k, line in enumerate(LINES):
-            hw = head_wave_picks(runs[name], line)
+            hw = picks[(name, line)] = head_wave_picks(runs[name], line)
             lag = float(hw.distance_to_face[0]) * cos_c / mat.cs()
             pick_err[m, k] = float(hw.mean_abs_error)
             amp[m, k] = float(hw.amplitude_ratio)
@@ -59,7 +60,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds["wall_time_s"] = (("run",), np.array([float(runs[n].attrs["wall_time_s"]) for n in names]))
     ds["static_edge_ratio"] = ((), float(patch.volumetric_ratio.isel(z=-1, x=patch.sizes["x"] // 2)))
     ds["static_corner_ratio"] = ((), float(patch.volumetric_ratio.isel(z=-1, x=-1)))
-    hw_mps, hw_fdm = head_wave_picks(mps_run, "top_5"), head_wave_picks(fdm_run, "top_5")
+    hw_mps, hw_fdm = picks[("MPS", "top_5")], picks[("FDM o2", "top_5")]
     ds = ds.assign_coords(run=names, line=list(LINES), hw_x=hw_mps.receiver_x.values)
     ds["head_wave_pick_mps"] = ("hw_x", hw_mps.pick.values)
     ds["head_wave_pick_fdm"] = ("hw_x", hw_fdm.pick.values)

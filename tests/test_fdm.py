@@ -12,9 +12,7 @@ from scene import Boundaries, Boundary, Output, PlaneWave, Receivers, load_scene
 def _plane_wave_error(scene, h, order, courant):
     ds = solve(scene, FDMConfig(spacing=h, order=order, courant=courant))
     pw = scene.plane_waves[0]
-    c = scene.material.cp(scene.dim) if pw.component == "x" else scene.material.cs()
-    t = float(ds.time[-1])
-    exact = pw.amplitude * np.exp(-((ds.x.values - pw.x0 - c * t) / pw.width) ** 2)
+    exact, _ = pw.profile(ds.x.values, float(ds.time[-1]), scene.material, scene.dim)
     var = "ux" if pw.component == "x" else "uz"
     field = ds[var].isel(time=-1).values
     return float(np.abs(field - exact).max() / pw.amplitude), ds
@@ -171,17 +169,8 @@ def test_driven_edge_reproduces_the_prescribed_displacement():
 
 def _lamb_misfits(h, order):
     """Relative L2 misfit per receiver and component between the FDM and the exact solution."""
-    from compare.exact import lamb_line_load
-    s = load_scene("lamb")
-    m, force = s.material, s.forces[0]
-    ds = solve(s, FDMConfig(spacing=h, order=order, courant=0.5))
-    t = ds.trace_time.values
-    ux, ud = lamb_line_load(m.rho, m.lam(2), m.mu, lambda tt: -force.fz * force.wavelet.evaluate(tt, m.cp(2))[0],
-                            ds.receiver_x.values - force.x, s.geometry.Lz - ds.receiver_z.values, t)
-    def rel(a, b):
-        return np.linalg.norm(a - b, axis=1) / np.linalg.norm(b, axis=1)
-    # the scene's z points up, out of the half-space: u_z = -u_depth
-    return np.concatenate([rel(ds.trace_ux.values, ux), rel(-ds.trace_uz.values, ud)])
+    from compare.exact import lamb_misfits
+    return lamb_misfits(solve(load_scene("lamb"), FDMConfig(spacing=h, order=order, courant=0.5)))
 
 
 def test_lamb_problem_matches_the_exact_half_space_solution():

@@ -8,6 +8,7 @@ from scipy.spatial.transform import Rotation
 from mps import MPSConfig, MPSRun, solve, stable_dt
 from mps import _kernels, _reference
 from mps.dispersion import dynamical_matrix, phase_speeds
+from stability_probe import noise_growth
 from scene import Boundaries, Boundary, Geometry, Output, Receivers, Scene, load_scene
 
 MAT = load_scene("uenishi2009").material
@@ -144,21 +145,7 @@ def test_stability_limit(nu):
     s = load_scene("uenishi2009")
     s = replace(s, material=replace(s.material, nu=nu), boundaries=replace(s.boundaries, left=Boundary("free")),
                 receivers=Receivers(), output=Output())
-    out = {}
-    for f in (0.99, 1.02):
-        cfg = MPSConfig(spacing=0.01, check_stability=False)
-        run = MPSRun(s, replace(cfg, dt=f * stable_dt(s, cfg)))
-        rng = np.random.default_rng(4)
-        run.vel[:] = rng.standard_normal(run.vel.shape) * 1e-6
-        run.omega[:] = rng.standard_normal(run.omega.shape) * 1e-4
-        for _ in range(20):
-            run.step()
-        a = np.abs(run.displacement()).max()
-        with np.errstate(all="ignore"):
-            for _ in range(400):
-                run.step()
-        grown = np.abs(run.displacement()).max() / a
-        out[f] = grown if np.isfinite(grown) else np.inf  # overflowed: it grew
+    out = noise_growth(s, MPSConfig(spacing=0.01), (0.99, 1.02), spin=True)
     assert out[0.99] < 5 and out[1.02] > 1e6
     if nu == 0.3:
         assert stable_dt(s, MPSConfig()) * MAT.cs() / 0.01 == pytest.approx(2 / np.sqrt(24), rel=1e-6)

@@ -9,6 +9,7 @@ from mps import MPSConfig, MPSRun, solve, stable_dt
 from mps.dispersion import measured_phase_speeds
 from mps.patch import uniform_strain_response
 from scene import Boundary, Output, Receivers, load_scene
+from stability_probe import noise_growth
 
 PLATE = load_scene("uenishi2009")
 MAT = PLATE.material
@@ -110,22 +111,7 @@ def test_stability_limit_of_the_remedies(scheme):
     velocities stay bounded at 0.97 of it for 400 steps and grow > 1e4 at 1.05 (the limit is
     found on a 16 x 16 block and applied to the 20 x 101 plate, hence the 3-5 % margins)."""
     s = replace(PLATE, boundaries=replace(PLATE.boundaries, left=Boundary("free")), receivers=Receivers(), output=Output())
-    out = {}
-    for f in (0.97, 1.05):
-        cfg = MPSConfig(scheme=scheme, check_stability=False)
-        run = MPSRun(s, replace(cfg, dt=f * stable_dt(s, MPSConfig(scheme=scheme))))
-        rng = np.random.default_rng(4)
-        run.vel[:] = rng.standard_normal(run.vel.shape) * 1e-6
-        if scheme == "corrected":
-            run.omega[:] = rng.standard_normal(run.omega.shape) * 1e-4
-        for _ in range(20):
-            run.step()
-        a = np.abs(run.displacement()).max()
-        with np.errstate(all="ignore"):
-            for _ in range(400):
-                run.step()
-        grown = np.abs(run.displacement()).max() / a
-        out[f] = grown if np.isfinite(grown) else np.inf  # TLSPH's nonlinear stress overflows
+    out = noise_growth(s, MPSConfig(scheme=scheme), (0.97, 1.05), spin=scheme == "corrected")
     assert out[0.97] < 5 and out[1.05] > 1e4, out
 
 
