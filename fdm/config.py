@@ -22,6 +22,8 @@ class FDMConfig:
     check_stability : refuse a dt above `stable_dt`
     pml_width : cells of CPML beyond each absorbing edge
     pml_reflection : the CPML's target normal-incidence reflection coefficient R
+    time_block : steps each cache-resident tile advances per sweep (uniform 2D bodies without CPML)
+    tile_bytes : rows of state per tile of that stepper [bytes], about a core's share of L2
     """
 
     spacing: float = 0.01
@@ -32,6 +34,8 @@ class FDMConfig:
     check_stability: bool = True
     pml_width: int = 20
     pml_reflection: float = 1e-4
+    time_block: int = 4
+    tile_bytes: int = 1 << 20
 
     def __post_init__(self):
         if not self.spacing > 0:
@@ -46,6 +50,10 @@ class FDMConfig:
             raise SceneError("config.pml_width", f"must be >= 4 cells, got {self.pml_width}", "use 10 to 30 cells")
         if not 0 < self.pml_reflection < 1:
             raise SceneError("config.pml_reflection", f"must be in (0, 1), got {self.pml_reflection}", "use 1e-3 to 1e-6")
+        if self.time_block < 1:
+            raise SceneError("config.time_block", f"must be >= 1, got {self.time_block}", "use 1 to 8 steps")
+        if self.tile_bytes < 1:
+            raise SceneError("config.tile_bytes", f"must be > 0, got {self.tile_bytes}", "use about 1 MB")
         if not self.courant > 0:
             raise SceneError("config.courant", f"must be > 0, got {self.courant}", "give a positive Courant number")
 

@@ -11,10 +11,29 @@ from mpsfdm.schema import build_dataset
 from mpsfdm.timeloop import Schedule, check_finite, progress
 from scene import EDGES, Scene, SceneError, to_json
 
-from . import _kernels, _reference
+from . import _blocked, _kernels, _reference
+from ._blocked import MIRROR, TRACTION, VELOCITY as VELOCITY_BC
 from .config import STENCILS, FDMConfig, stable_dt, time_step
 from .grid import DISPLACEMENT, G, EdgeState, Grid, VELOCITY
 from .pml import CPML
+
+BLOCK_ORDER = ("vx", "vz", "sxx", "szz", "sxz", "ux", "uz")
+
+
+def tiling(Nz: int, row_bytes: int, config: FDMConfig):
+    """(steps per block T, tile seams) for the blocked stepper; seams None: one tile, one thread.
+
+    A tile holds about config.tile_bytes of rows; it must outlast 2T half-steps of shrinking by
+    L = order/2 rows per side with the seam trapezoids disjoint: inner tiles >= (4T + 3) L rows,
+    edge tiles >= (2T + 2) L + G + 2 (the z edges' images reach G rows in)."""
+    T, L = max(1, config.time_block), config.order // 2
+    if Nz * row_bytes <= config.tile_bytes:
+        return T, None
+    rows = max((4 * T + 3) * L, (2 * T + 2) * L + G + 2, config.tile_bytes // row_bytes)
+    n_tiles = Nz // rows
+    if n_tiles < 2:
+        return T, None
+    return T, np.linspace(0, Nz, n_tiles + 1).round().astype(np.int64)
 
 
 def _edge_states(scene: Scene, grid: Grid, t_v: float, t_u: float) -> list[EdgeState]:
@@ -84,8 +103,11 @@ class FDMRun:
         dtype = np.dtype(config.dtype)
         self.real = dtype.type  # scalars passed to the kernels in the fields' precision
         self.grid = Grid(self.dim, n, self.h, config.order, mirror, dtype)
-        self.F = {name: np.zeros(self.grid.shape, dtype=dtype) for name in self.grid.stagger
-                  if displacement or not name.startswith("u")}
+        names = [name for name in self.grid.stagger if displacement or not name.startswith("u")]
+        if self.dim == 2:  # one block, in the order the blocked stepper indexes it (fdm/_blocked.py)
+            names = [n for n in BLOCK_ORDER if n in names]
+        self.S = np.zeros((len(names),) + self.grid.shape, dtype=dtype)
+        self.F = dict(zip(names, self.S))
         self.kern = _kernels if backend == "numba" else _reference
         self.c1, self.c2 = STENCILS[config.order]
         self.layered = bool(scene.layers)
@@ -102,6 +124,11 @@ class FDMRun:
                             source_frequency(scene), self.dt, config.pml_reflection, dtype, (self.c1, self.c2))
         self.n = 0
         self._init_plane_waves()
+        self._forces = self._force_terms()
+        # uniform 2D bodies without CPML take the temporally blocked stepper: many steps per call
+        self.blocked = self.dim == 2 and not self.layered and self.pml is None and backend == "numba"
+        if self.blocked:
+            self._init_blocked()
 
     # ---- set-up --------------------------------------------------------------------------------
     def _init_layers(self, dtype):
@@ -177,6 +204,76 @@ class FDMRun:
                 terms.append((name, tuple(idx), scale, f.wavelet))
         return terms
 
+    def _init_blocked(self):
+        """Constant arguments of the blocked stepper and its tiling (fdm/_blocked.py)."""
+        g, r, dt = self.grid, self.real, self.dt
+        C = g.coeffs
+        Nx, Nz = g.n["x"], g.n["z"]
+        self._cx = np.zeros((4, Nx), dtype=g.dtype)
+        self._cz = np.zeros((4, Nz), dtype=g.dtype)
+        for c, a, N in ((self._cx, "x", Nx), (self._cz, "z", Nz)):
+            c[0], c[1] = C[a]["int"]
+            c[2, :N - 1], c[3, :N - 1] = C[a]["half"]
+        self._rp = np.array([r(dt / self.rho) * r(1.0 / self.h), self.c1, self.c2, dt * self.lam, dt * self.mu,
+                             1.0 / self.h, dt], dtype=g.dtype)
+        self._fp = np.array([self.h, self.lam, self.mu, dt])
+        comp = {"vx": 0, "vz": 1}
+        self._fcomp = np.array([comp[name] for name, *_ in self._forces], dtype=np.int64)
+        self._frow = np.array([idx[0] for _, idx, *_ in self._forces], dtype=np.int64)
+        self._fcol = np.array([idx[1] for _, idx, *_ in self._forces], dtype=np.int64)
+        self.time_block, self.tiles = tiling(Nz, self.S[0].nbytes // g.shape[0] * len(self.S), self.config)
+
+    def _edge_codes(self, n0: int, k: int):
+        """Per step n0 ... n0+k-1: condition codes [k, 4, 2] and offsets (2 vn, 2 un, vt, ut) [k, 4, 4] of
+        the edges left, right, bottom, top (the vectorised form of _edge_states)."""
+        steps = np.arange(n0, n0 + k)
+        t_v, t_u = (steps + 0.5) * self.dt, (steps + 1.0) * self.dt
+        cp = self.scene.material.cp(self.dim)
+        modes = np.zeros((k, 4, 2), dtype=np.int64)
+        vals = np.zeros((k, 4, 4))
+        code = {"free": (TRACTION, TRACTION), "fixed": (VELOCITY_BC, VELOCITY_BC), "symmetry": (MIRROR, MIRROR),
+                "absorbing": (VELOCITY_BC, VELOCITY_BC)}
+        for e, (name, b) in enumerate(self.scene.edges()):
+            if b.kind != "driven":
+                modes[:, e] = code[b.kind]
+                continue
+            other = TRACTION if b.others == "free" else VELOCITY_BC
+            u, _ = b.wavelet.evaluate(t_u, cp)
+            _, v = b.wavelet.evaluate(t_v, cp)
+            if b.direction == "normal":
+                modes[:, e] = (VELOCITY_BC, other)
+                vals[:, e, 0], vals[:, e, 1] = 2.0 * v, 2.0 * u
+            else:
+                modes[:, e] = (other, VELOCITY_BC)
+                vals[:, e, 2], vals[:, e, 3] = v, u
+            if b.after == "free":
+                released = t_v > b.wavelet.end_time(cp)
+                modes[released, e] = (TRACTION, TRACTION)
+                vals[released, e] = 0.0
+        return modes, vals.astype(self.grid.dtype)
+
+    def advance(self, k: int):
+        """k steps in one call of the blocked stepper (or k calls of `step` where it does not apply)."""
+        if not self.blocked:
+            for _ in range(k):
+                self.step()
+            return
+        modes, vals = self._edge_codes(self.n, k)
+        times = (self.n + np.arange(k)) * self.dt
+        famp = np.zeros((k, len(self._forces)))
+        for f, (_, _, scale, wav) in enumerate(self._forces):
+            famp[:, f] = self.dt * scale * wav.evaluate(times, self.scene.material.cp(self.dim))[0]
+        famp = famp.astype(self.grid.dtype)
+        g = self.grid
+        args = (modes, vals, self._fcomp, self._frow, self._fcol, famp, self._cx, self._cz, self._rp, self._fp,
+                G, g.n["z"], g.n["x"])
+        has_u = "ux" in self.F
+        if self.tiles is None:
+            _blocked.advance_whole_2d(self.S, has_u, k, *args)
+        else:
+            _blocked.advance_tiles_2d(self.S, has_u, k, self.time_block, self.tiles, self.config.order // 2, *args)
+        self.n += k
+
     # ---- time stepping ------------------------------------------------------------------------
     def step(self):
         """One leapfrog step n -> n+1: velocities to n+1/2, displacements and stresses to n+1."""
@@ -230,6 +327,11 @@ class FDMRun:
 
     def warm_up(self):
         """Compile (or load) the kernels on the real arrays with dt = 0, which changes nothing."""
+        if self.blocked:  # zero steps: compiles (or loads) the stepper, touches nothing
+            saved = self.n
+            self.advance(0)
+            self.n = saved
+            return
         saved = self.dt, self.n
         self.dt = 0.0
         self.step()  # the boundary images it applies are re-applied by the first real step
@@ -314,7 +416,6 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
     wants_u = (bool(scene.receivers.coordinates())
                or (snapshots and any(f in ("ux", "uz", "uy") for f in scene.output.fields)))
     run = FDMRun(scene, config, backend, displacement=wants_u)
-    run._forces = run._force_terms()
     sched = Schedule.from_scene(scene, run.dt)
     fields = [f for f in scene.output.fields if f in run.F]  # u only when kept, v when asked
     points = scene.receivers.coordinates()
@@ -351,23 +452,27 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
     else:  # no displacement kept: guard the velocities (|v| ~ cp |u| / h at the grid scale)
         guard = [run.F[VELOCITY[a]] for a in run.grid.axes]
         limit *= scene.material.cp(scene.dim) / run.h
-    for n in range(sched.n_steps):
+    # one stepper call per stretch between outputs (samples, energy, the blow-up check every 50 steps)
+    stops = set(range(50, sched.n_steps, 50)) | set(sched.snapshot_steps) | esteps | {sched.n_steps}
+    if rec_op:
+        stops |= set(sched.receiver_steps().tolist())
+    stops = np.array(sorted(s for s in stops if s > 0))
+    while run.n < sched.n_steps:
+        n = run.n
         if n in esteps:  # strain energy of sigma^n, kinetic of v^{n-1/2} . v^{n+1/2}
             se = run.strain_energy()
             v_old = {VELOCITY[a]: run.F[VELOCITY[a]].copy() for a in run.grid.axes}
-        else:
-            v_old = None
-        run.step()
-        if v_old is not None:
-            ke = run.kinetic_energy(v_old)
+            run.advance(1)
             energy["time"].append(n * run.dt)
-            energy["kinetic_energy"].append(ke)
+            energy["kinetic_energy"].append(run.kinetic_energy(v_old))
             energy["strain_energy"].append(se)
+        else:
+            run.advance(int(stops[np.searchsorted(stops, n, side="right")]) - n)
         sample(run.n)
         if run.n % 50 == 0 or run.n == sched.n_steps:
             check_finite("fdm", guard, run.n, run.dt, limit)
         if bar is not None:
-            bar.update(1)
+            bar.update(run.n - n)
     wall = _time.perf_counter() - t0
     if bar is not None:
         bar.close()

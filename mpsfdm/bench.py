@@ -49,14 +49,19 @@ def stream_triad(n: int = 1 << 25, repeats: int = 5, write_allocate: bool = True
 
 
 def _timed_steps(run, steps: int) -> tuple[float, float]:
-    """(first-step time, i.e. JIT compile or cache load; wall time of `steps` further steps)."""
+    """(first-step time, i.e. JIT compile or cache load; wall time of `steps` further steps), the
+    steps taken the way the solver's time loop takes them (FDM: `advance`, one call)."""
+    advance = getattr(run, "advance", None)
     t0 = time.perf_counter()
-    run.step()
+    run.step() if advance is None else advance(1)
     jit = time.perf_counter() - t0
-    run.step()
+    run.step() if advance is None else advance(1)
     t0 = time.perf_counter()
-    for _ in range(steps):
-        run.step()
+    if advance is None:
+        for _ in range(steps):
+            run.step()
+    else:
+        advance(steps)
     return jit, time.perf_counter() - t0
 
 
@@ -84,15 +89,15 @@ def fdm_bytes_per_point(dim: int, order: int, itemsize: int) -> int:
     return arrays * itemsize
 
 
-def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order: int = 2, dim: int = 2) -> dict:
+def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order: int = 2, dim: int = 2,
+              **config) -> dict:
     from fdm import FDMConfig, FDMRun
     nb.set_num_threads(threads)
     h = 0.01
     t0 = time.perf_counter()
     # no outputs are asked for, so no displacement is kept: v and sigma only, as in Devito's operator
-    run = FDMRun(_square_scene(size, dim, h), FDMConfig(spacing=h, order=order, dtype=dtype, courant=0.3),
+    run = FDMRun(_square_scene(size, dim, h), FDMConfig(spacing=h, order=order, dtype=dtype, courant=0.3, **config),
                  displacement=False)
-    run._forces = []
     setup = time.perf_counter() - t0
     jit, wall = _timed_steps(run, steps)
     points = size ** dim

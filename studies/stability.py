@@ -32,7 +32,6 @@ def _case(solver, nu, factor, steps):
     run = (fdm.FDMRun if solver == "fdm" else mps.MPSRun)(s, replace(cfg, dt=dt))
     rng = np.random.default_rng(0)
     if solver == "fdm":
-        run._forces = []
         for k in ("vx", "vz"):
             run.F[k][:] = 1e-6 * rng.standard_normal(run.F[k].shape)
         amp = lambda: max(float(np.abs(run.F[k]).max()) for k in ("vx", "vz"))

@@ -78,15 +78,12 @@ def _growth(scene, order, factor, steps=600):
     cfg = FDMConfig(spacing=0.01, order=order, check_stability=False)
     cfg = replace(cfg, dt=factor * stable_dt(scene, cfg))
     run = FDMRun(scene, cfg)
-    run._forces = []
     rng = np.random.default_rng(1)
     for name in ("vx", "vz"):
         run.F[name][:] = rng.standard_normal(run.F[name].shape)
-    for _ in range(50):
-        run.step()
+    run.advance(50)
     a = max(np.abs(run.F[k]).max() for k in ("vx", "vz"))
-    for _ in range(steps):
-        run.step()
+    run.advance(steps)
     return max(np.abs(run.F[k]).max() for k in ("vx", "vz")) / a
 
 
@@ -135,7 +132,6 @@ def test_numba_kernels_match_numpy_twin(dim, order, absorbing):
         a = rng.standard_normal(runs[0].F[name].shape)
         for r in runs:
             r.F[name][:] = a
-            r._forces = []
     for _ in range(3):
         for r in runs:
             r.step()
@@ -146,6 +142,47 @@ def test_numba_kernels_match_numpy_twin(dim, order, absorbing):
             for t0, t1 in zip(runs[0].pml.terms[phase], runs[1].pml.terms[phase]):
                 assert np.abs(t0.psi).max() > 0
                 np.testing.assert_allclose(t0.psi, t1.psi, rtol=1e-12, atol=1e-12)
+
+
+def _blocked_scenes():
+    """Plates tall enough for several tiles, with every edge condition, a tangential drive, a
+    drive released to free and a point force."""
+    from scene import PointForce
+    base = load_scene("uenishi2009")
+    wav = base.boundaries.left.wavelet
+    base = replace(base, geometry=replace(base.geometry, Lx=0.3, Lz=0.6), receivers=Receivers(), output=Output())
+    mixed = Boundaries(left=Boundary("symmetry"), right=Boundary("fixed"), bottom=Boundary("free"),
+                       top=Boundary("driven", wav, after="free"))
+    shear = Boundaries(left=Boundary("driven", wav, direction="tangential", others="fixed"), right=Boundary("symmetry"),
+                       bottom=Boundary("fixed"), top=Boundary("free"))
+    return [base, replace(base, boundaries=mixed),
+            replace(base, boundaries=shear, forces=(PointForce(0.13, 0.31, wav, fx=0.6, fz=0.8),))]
+
+
+@pytest.mark.parametrize("order,time_block", [(2, 1), (2, 3), (4, 2), (4, 4)])
+def test_blocked_stepper_equals_the_two_pass_step(order, time_block):
+    """The temporally blocked stepper (fdm/_blocked.py: cache tiles advanced time_block steps,
+    then the seam trapezoids) gives the two-pass `step` result on every body point to round-off
+    (relative 1e-13) after 23 steps from random fields with displacement kept: all edge
+    conditions, corners, drives switching mode, point forces, several tiles, a partial block."""
+    for scene in _blocked_scenes():
+        cfg = FDMConfig(spacing=0.005, order=order, courant=0.3, time_block=time_block, tile_bytes=20000)
+        blocked, two_pass = FDMRun(scene, cfg), FDMRun(scene, cfg)
+        assert blocked.blocked and blocked.tiles is not None and len(blocked.tiles) > 3
+        two_pass.blocked = False
+        rng = np.random.default_rng(4)
+        for name in blocked.F:
+            a = rng.standard_normal(blocked.F[name].shape)
+            blocked.F[name][:], two_pass.F[name][:] = a, a
+        end = round(load_scene("uenishi2009").boundaries.left.wavelet.end_time(scene.material.cp(2)) / blocked.dt)
+        blocked.n = two_pass.n = end - 10  # the drive's last steps, then (mixed) its release to free
+        if scene.boundaries.top.kind == "driven":
+            assert len(np.unique(blocked._edge_codes(blocked.n, 23)[0][:, 3, 0])) == 2
+        blocked.advance(23)
+        two_pass.advance(23)
+        for name in blocked.F:
+            body = blocked.grid.valid(blocked.F[name], name)
+            np.testing.assert_allclose(body, two_pass.grid.valid(two_pass.F[name], name), rtol=1e-13, atol=1e-13)
 
 
 def test_3d_plane_wave_matches_exact_solution():
