@@ -183,7 +183,7 @@ def _half_step(S, has_u, half, n, lo, hi, glo, ghi, bottom, top, modes, vals, fc
     if half % 2 == 1:
         m, v = modes[n], vals[n]
         for kk in range(lo, hi):
-            velocity_row_2d(S[0], S[1], S[2], S[3], S[4], rp[0], rp[1], rp[2], G, Nz, Nx, kk)
+            velocity_row_2d(S[0], S[1], S[2], S[3], S[4], rp[0], rp[1], rp[2], Nz, Nx, kk)
         for f in range(fcomp.shape[0]):
             if lo <= frow[f] - G < hi:
                 S[fcomp[f], frow[f], fcol[f]] += famp[n, f]
@@ -211,7 +211,7 @@ def _half_step(S, has_u, half, n, lo, hi, glo, ghi, bottom, top, modes, vals, fc
         order2 = rp[2] == 0.0
         for kk in range(lo, hi):
             stress_row_2d(S[0], S[1], S[2], S[3], S[4], rp[3], rp[4], rp[5], cx[0], cx[1], cz[0], cz[1],
-                          cx[2], cx[3], cz[2], cz[3], G, Nz, Nx, kk, order2)
+                          cx[2], cx[3], cz[2], cz[3], Nz, Nx, kk, order2)
         _x_stress_images(S, m, G, Nx, lo, hi)
         if bottom:
             _z_stress_images(S, m, G, Nz, 0)

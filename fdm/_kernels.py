@@ -16,31 +16,31 @@ from __future__ import annotations
 import numba as nb
 from numba import prange
 
+GHOSTS = 2  # ghost layers on every side (fdm.grid.G); a compile-time constant of the row kernels
+
 
 @nb.njit(inline="always")
-def velocity_row_2d(vx, vz, sxx, szz, sxz, s, c1, c2, G, Nz, Nx, kk):
-    """Row kk of velocity_2d (s = dt/(rho h)); also the row operation of the blocked stepper."""
-    n = Nx - 1
-    k = kk + G
-    v = vx[k, G:G + n]
-    a0, a1, a2, am = sxx[k, G:G + n], sxx[k, G + 1:G + 1 + n], sxx[k, G + 2:G + 2 + n], sxx[k, G - 1:G - 1 + n]
-    b0, bm, bp, bmm = sxz[k, G:G + n], sxz[k - 1, G:G + n], sxz[k + 1, G:G + n], sxz[k - 2, G:G + n]
+def velocity_row_2d(vx, vz, sxx, szz, sxz, s, c1, c2, Nz, Nx, kk):
+    """Row kk of velocity_2d (s = dt/(rho h)); also the row operation of the blocked stepper.
+    Indices are offsets from the compile-time GHOSTS, so LLVM drops the negative-index checks and
+    vectorises the row without building per-row views."""
+    k = kk + GHOSTS
+    o = GHOSTS
     if c2 == 0.0:  # order 2: the second-neighbour terms are zero, skip their loads
-        for i in range(n):
-            v[i] += s * (c1 * (a1[i] - a0[i]) + c1 * (b0[i] - bm[i]))
+        for i in range(Nx - 1):
+            vx[k, o + i] += s * (c1 * (sxx[k, o + 1 + i] - sxx[k, o + i]) + c1 * (sxz[k, o + i] - sxz[k - 1, o + i]))
     else:
-        for i in range(n):
-            v[i] += s * (c1 * (a1[i] - a0[i]) + c2 * (a2[i] - am[i]) + c1 * (b0[i] - bm[i]) + c2 * (bp[i] - bmm[i]))
+        for i in range(Nx - 1):
+            vx[k, o + i] += s * (c1 * (sxx[k, o + 1 + i] - sxx[k, o + i]) + c2 * (sxx[k, o + 2 + i] - sxx[k, o - 1 + i])
+                                 + c1 * (sxz[k, o + i] - sxz[k - 1, o + i]) + c2 * (sxz[k + 1, o + i] - sxz[k - 2, o + i]))
     if kk < Nz - 1:
-        w = vz[k, G:G + Nx]
-        d0, dm, dp, dmm = sxz[k, G:G + Nx], sxz[k, G - 1:G - 1 + Nx], sxz[k, G + 1:G + 1 + Nx], sxz[k, G - 2:G - 2 + Nx]
-        e0, e1, e2, em = szz[k, G:G + Nx], szz[k + 1, G:G + Nx], szz[k + 2, G:G + Nx], szz[k - 1, G:G + Nx]
         if c2 == 0.0:
             for i in range(Nx):
-                w[i] += s * (c1 * (d0[i] - dm[i]) + c1 * (e1[i] - e0[i]))
+                vz[k, o + i] += s * (c1 * (sxz[k, o + i] - sxz[k, o - 1 + i]) + c1 * (szz[k + 1, o + i] - szz[k, o + i]))
         else:
             for i in range(Nx):
-                w[i] += s * (c1 * (d0[i] - dm[i]) + c2 * (dp[i] - dmm[i]) + c1 * (e1[i] - e0[i]) + c2 * (e2[i] - em[i]))
+                vz[k, o + i] += s * (c1 * (sxz[k, o + i] - sxz[k, o - 1 + i]) + c2 * (sxz[k, o + 1 + i] - sxz[k, o - 2 + i])
+                                     + c1 * (szz[k + 1, o + i] - szz[k, o + i]) + c2 * (szz[k + 2, o + i] - szz[k - 1, o + i]))
 
 
 @nb.njit(parallel=True, cache=True, fastmath=False)
@@ -51,9 +51,11 @@ def velocity_2d(vx, vz, sxx, szz, sxz, bdt, inv_h, c1, c2, G, Nz, Nx):
     Each row's shifted neighbours are taken as 1D views indexed from 0, so the inner loops carry
     no negative offsets and LLVM vectorises them.
     """
+    if G != GHOSTS:
+        raise ValueError("the 2D kernels are compiled for GHOSTS ghost layers")
     s = bdt * inv_h
     for kk in prange(Nz):
-        velocity_row_2d(vx, vz, sxx, szz, sxz, s, c1, c2, G, Nz, Nx, kk)
+        velocity_row_2d(vx, vz, sxx, szz, sxz, s, c1, c2, Nz, Nx, kk)
 
 
 @nb.njit(parallel=True, cache=True, fastmath=False)
@@ -68,40 +70,35 @@ def integrate(u, v, dt, lo0, n0, lo1, n1, lo2, n2):
 
 @nb.njit(inline="always")
 def stress_row_2d(vx, vz, sxx, szz, sxz, dt_lam, dt_mu, inv_h, ax1, ax2, az1, az2, bx1, bx2, bz1, bz2,
-                  G, Nz, Nx, kk, order2):
+                  Nz, Nx, kk, order2):
     """Row kk of stress_2d (order2: every second-neighbour coefficient is zero); also the row
-    operation of the blocked stepper."""
+    operation of the blocked stepper (indices as in velocity_row_2d)."""
     dt_l2m = dt_lam + (dt_mu + dt_mu)  # = dt (lam + 2 mu), in the fields' precision (no float64 literal)
     s = dt_mu * inv_h
-    n = Nx - 1
-    k = kk + G
+    k = kk + GHOSTS
+    o = GHOSTS
     a1z, a2z = az1[kk] * inv_h, az2[kk] * inv_h
-    p, q = sxx[k, G:G + Nx], szz[k, G:G + Nx]
-    x0, xm, xp, xmm = vx[k, G:G + Nx], vx[k, G - 1:G - 1 + Nx], vx[k, G + 1:G + 1 + Nx], vx[k, G - 2:G - 2 + Nx]
-    z0, zm, zp, zmm = vz[k, G:G + Nx], vz[k - 1, G:G + Nx], vz[k + 1, G:G + Nx], vz[k - 2, G:G + Nx]
-    if order2:  # all second-neighbour coefficients are zero: skip their loads
+    if order2:
         for i in range(Nx):
-            exx = inv_h * (ax1[i] * (x0[i] - xm[i]))
-            ezz = a1z * (z0[i] - zm[i])
-            p[i] += dt_l2m * exx + dt_lam * ezz
-            q[i] += dt_lam * exx + dt_l2m * ezz
+            exx = inv_h * (ax1[i] * (vx[k, o + i] - vx[k, o - 1 + i]))
+            ezz = a1z * (vz[k, o + i] - vz[k - 1, o + i])
+            sxx[k, o + i] += dt_l2m * exx + dt_lam * ezz
+            szz[k, o + i] += dt_lam * exx + dt_l2m * ezz
     else:
         for i in range(Nx):
-            exx = inv_h * (ax1[i] * (x0[i] - xm[i]) + ax2[i] * (xp[i] - xmm[i]))
-            ezz = a1z * (z0[i] - zm[i]) + a2z * (zp[i] - zmm[i])
-            p[i] += dt_l2m * exx + dt_lam * ezz
-            q[i] += dt_lam * exx + dt_l2m * ezz
+            exx = inv_h * (ax1[i] * (vx[k, o + i] - vx[k, o - 1 + i]) + ax2[i] * (vx[k, o + 1 + i] - vx[k, o - 2 + i]))
+            ezz = a1z * (vz[k, o + i] - vz[k - 1, o + i]) + a2z * (vz[k + 1, o + i] - vz[k - 2, o + i])
+            sxx[k, o + i] += dt_l2m * exx + dt_lam * ezz
+            szz[k, o + i] += dt_lam * exx + dt_l2m * ezz
     if kk < Nz - 1:
         b1z, b2z = bz1[kk], bz2[kk]
-        r = sxz[k, G:G + n]
-        u0, u1, u2, um = vx[k, G:G + n], vx[k + 1, G:G + n], vx[k + 2, G:G + n], vx[k - 1, G:G + n]
-        w0, w1, w2, wm = vz[k, G:G + n], vz[k, G + 1:G + 1 + n], vz[k, G + 2:G + 2 + n], vz[k, G - 1:G - 1 + n]
         if order2:
-            for i in range(n):
-                r[i] += s * (b1z * (u1[i] - u0[i]) + bx1[i] * (w1[i] - w0[i]))
+            for i in range(Nx - 1):
+                sxz[k, o + i] += s * (b1z * (vx[k + 1, o + i] - vx[k, o + i]) + bx1[i] * (vz[k, o + 1 + i] - vz[k, o + i]))
         else:
-            for i in range(n):
-                r[i] += s * (b1z * (u1[i] - u0[i]) + b2z * (u2[i] - um[i]) + bx1[i] * (w1[i] - w0[i]) + bx2[i] * (w2[i] - wm[i]))
+            for i in range(Nx - 1):
+                sxz[k, o + i] += s * (b1z * (vx[k + 1, o + i] - vx[k, o + i]) + b2z * (vx[k + 2, o + i] - vx[k - 1, o + i])
+                                      + bx1[i] * (vz[k, o + 1 + i] - vz[k, o + i]) + bx2[i] * (vz[k, o + 2 + i] - vz[k, o - 1 + i]))
 
 
 @nb.njit(parallel=True, cache=True, fastmath=False)
@@ -112,10 +109,12 @@ def stress_2d(vx, vz, sxx, szz, sxz, dt_lam, dt_mu, inv_h, ax1, ax2, az1, az2, b
     sxx += dt ((lam+2mu) exx + lam ezz), szz += dt (lam exx + (lam+2mu) ezz), exx = D-_x vx, ezz = D-_z vz
     sxz += dt mu (D+_z vx + D+_x vz); rows as zero-based 1D views (see velocity_2d).
     """
+    if G != GHOSTS:
+        raise ValueError("the 2D kernels are compiled for GHOSTS ghost layers")
     order2 = not (ax2.any() or az2.any() or bx2.any() or bz2.any())
     for kk in prange(Nz):
         stress_row_2d(vx, vz, sxx, szz, sxz, dt_lam, dt_mu, inv_h, ax1, ax2, az1, az2, bx1, bx2, bz1, bz2,
-                      G, Nz, Nx, kk, order2)
+                      Nz, Nx, kk, order2)
 
 
 @nb.njit(inline="always")

@@ -22,9 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._kernels import GHOSTS as G  # ghost layers on every side
 from .config import STENCILS
-
-G = 2  # ghost layers on every side
 AXES = {2: ("z", "x"), 3: ("z", "y", "x")}
 VELOCITY = {"x": "vx", "y": "vy", "z": "vz"}
 DISPLACEMENT = {"x": "ux", "y": "uy", "z": "uz"}

@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 import time as _time
 
+import numba as nb
 import numpy as np
 
 from mpsfdm.lattice import lattice_interpolator, node_counts, node_curl, receiver_line_names
@@ -23,14 +24,13 @@ BLOCK_ORDER = ("vx", "vz", "sxx", "szz", "sxz", "ux", "uz")
 def tiling(Nz: int, row_bytes: int, config: FDMConfig):
     """(steps per block T, tile seams) for the blocked stepper; seams None: one tile, one thread.
 
-    A tile holds about config.tile_bytes of rows; it must outlast 2T half-steps of shrinking by
+    A tile holds at most about config.tile_bytes of rows; it must outlast 2T half-steps of shrinking by
     L = order/2 rows per side with the seam trapezoids disjoint: inner tiles >= (4T + 3) L rows,
     edge tiles >= (2T + 2) L + G + 2 (the z edges' images reach G rows in)."""
     T, L = max(1, config.time_block), config.order // 2
-    if Nz * row_bytes <= config.tile_bytes:
-        return T, None
-    rows = max((4 * T + 3) * L, (2 * T + 2) * L + G + 2, config.tile_bytes // row_bytes)
-    n_tiles = Nz // rows
+    shortest = max((4 * T + 3) * L, (2 * T + 2) * L + G + 2)
+    # as many tiles as the cache budget asks, and at least two per thread where they fit
+    n_tiles = max(Nz // max(shortest, config.tile_bytes // row_bytes), min(Nz // shortest, 2 * nb.get_num_threads()))
     if n_tiles < 2:
         return T, None
     return T, np.linspace(0, Nz, n_tiles + 1).round().astype(np.int64)
