@@ -3,8 +3,9 @@
     python -m mpsfdm.bench --suite --out build/bench/bench.json      (make bench)
     mpsfdm bench fdm|mps --size N --steps K --threads T --dtype D [--order O] [--dim 2|3] --json
 
-FDM figure: million grid-point updates per second (one full time step at one grid point, both
-passes and the boundary images). MPS: million particle-steps per second and bond evaluations per
+FDM figure: million grid-point updates per second (one full time step at one grid point, the
+boundary images included), for the solver's own stepper (2D: temporally blocked, fdm/_blocked.py)
+and the two-pass sweeps beside it; best of three repeats. MPS: million particle-steps per second and bond evaluations per
 second (two per bond per step: the pressure and the force pass). Each run reports the JIT
 (compile or cache-load) time apart from the timed steps, the peak resident memory, the STREAM
 triad bandwidth measured in the same process (32 bytes per element, write-allocate counted; the
@@ -48,21 +49,26 @@ def stream_triad(n: int = 1 << 25, repeats: int = 5, write_allocate: bool = True
     return (32.0 if write_allocate else 24.0) * n / best / 1e9
 
 
-def _timed_steps(run, steps: int) -> tuple[float, float]:
-    """(first-step time, i.e. JIT compile or cache load; wall time of `steps` further steps), the
-    steps taken the way the solver's time loop takes them (FDM: `advance`, one call)."""
+def _timed_steps(run, steps: int, repeats: int = 1) -> tuple[float, list[float]]:
+    """(first-step time, i.e. JIT compile or cache load; wall times of `repeats` runs of `steps`
+    further steps), the steps taken the way the solver's time loop takes them (FDM: `advance`,
+    one call)."""
     advance = getattr(run, "advance", None)
+    one = run.step if advance is None else (lambda: advance(1))
     t0 = time.perf_counter()
-    run.step() if advance is None else advance(1)
+    one()
     jit = time.perf_counter() - t0
-    run.step() if advance is None else advance(1)
-    t0 = time.perf_counter()
-    if advance is None:
-        for _ in range(steps):
-            run.step()
-    else:
-        advance(steps)
-    return jit, time.perf_counter() - t0
+    one()
+    walls = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        if advance is None:
+            for _ in range(steps):
+                run.step()
+        else:
+            advance(steps)
+        walls.append(time.perf_counter() - t0)
+    return jit, walls
 
 
 def peak_rss_mb() -> float:
@@ -81,16 +87,28 @@ def _square_scene(n: int, dim: int, h: float):
 
 # ---- FDM ------------------------------------------------------------------------------------------
 def fdm_bytes_per_point(dim: int, order: int, itemsize: int) -> int:
-    """Compulsory traffic of one step per grid point with perfect stencil reuse in cache, without
-    displacement (no outputs): the velocity pass reads the stresses and reads+writes v, the stress
-    pass reads v and reads+writes the stresses. 2D: 3 + 2*2 + 2 + 2*3 = 15 arrays; 3D: 6 + 2*3 +
-    3 + 2*6 = 27."""
+    """Compulsory traffic of one two-pass step per grid point with perfect stencil reuse in cache,
+    without displacement (no outputs): the velocity pass reads the stresses and reads+writes v, the
+    stress pass reads v and reads+writes the stresses. 2D: 3 + 2*2 + 2 + 2*3 = 15 arrays; 3D: 6 +
+    2*3 + 3 + 2*6 = 27."""
     arrays = 15 if dim == 2 else 27
     return arrays * itemsize
 
 
+def fdm_blocked_bytes_per_point(run) -> float:
+    """Traffic per point and step of the blocked stepper (fdm/_blocked.py): per block of T steps
+    every state array is read and written once by the tile sweep, and the rows within (2T + 1) L
+    of each seam a second time by the seam sweep; divided by T."""
+    T, L = run.time_block, run.config.order // 2
+    Nz = run.grid.n["z"]
+    seams = 0 if run.tiles is None else len(run.tiles) - 2
+    per_block = 2 * len(run.S) * run.S.itemsize * (1.0 + seams * (4 * T + 2) * L / Nz)
+    return per_block / T
+
+
 def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order: int = 2, dim: int = 2,
-              **config) -> dict:
+              two_pass: bool = False, repeats: int = 3, **config) -> dict:
+    """The solver's stepper (2D: blocked; two_pass: the per-step sweeps instead), best of `repeats`."""
     from fdm import FDMConfig, FDMRun
     nb.set_num_threads(threads)
     h = 0.01
@@ -98,14 +116,21 @@ def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order
     # no outputs are asked for, so no displacement is kept: v and sigma only, as in Devito's operator
     run = FDMRun(_square_scene(size, dim, h), FDMConfig(spacing=h, order=order, dtype=dtype, courant=0.3, **config),
                  displacement=False)
+    if two_pass:
+        run.blocked = False
     setup = time.perf_counter() - t0
-    jit, wall = _timed_steps(run, steps)
+    jit, walls = _timed_steps(run, steps, repeats)
+    wall = min(walls)
     points = size ** dim
     itemsize = np.dtype(dtype).itemsize
     fields = sum(a.nbytes for a in run.F.values())
-    return {"solver": "fdm", "dim": dim, "order": order, "dtype": dtype, "threads": threads, "points": points,
-            "steps": steps, "wall_s": wall, "mpts_per_s": points * steps / wall / 1e6, "jit_s": jit,
-            "setup_s": setup, "bytes_per_point_step": fdm_bytes_per_point(dim, order, itemsize),
+    per_point = fdm_blocked_bytes_per_point(run) if run.blocked else fdm_bytes_per_point(dim, order, itemsize)
+    return {"solver": "fdm", "stepper": "blocked" if run.blocked else "two-pass", "dim": dim, "order": order,
+            "dtype": dtype, "threads": threads, "points": points, "steps": steps, "wall_s": wall,
+            "mpts_per_s": points * steps / wall / 1e6, "mpts_per_s_median": points * steps / float(np.median(walls)) / 1e6,
+            "jit_s": jit, "setup_s": setup, "bytes_per_point_step": per_point,
+            "time_block": run.time_block if run.blocked else 1,
+            "tiles": 0 if not run.blocked or run.tiles is None else len(run.tiles) - 1,
             "field_bytes": fields, "peak_rss_mb": peak_rss_mb()}
 
 
@@ -119,7 +144,7 @@ def bench_mps(size: int, steps: int, threads: int, dtype: str = "float64", dim: 
     t0 = time.perf_counter()
     run = MPSRun(_square_scene(size, dim, l0), MPSConfig(spacing=l0, dtype=dtype, scheme=scheme))
     build = time.perf_counter() - t0
-    jit, wall = _timed_steps(run, steps)
+    jit, (wall,) = _timed_steps(run, steps)
     parts = {}
     if scheme == "paper" and dim == 2:  # where the time goes, pass by pass
         b = run.bonds
@@ -147,9 +172,11 @@ def bench_mps(size: int, steps: int, threads: int, dtype: str = "float64", dim: 
 
 
 # ---- Devito -----------------------------------------------------------------------------------------
-def bench_devito(size: int, steps: int, threads: int, dtype: str = "float64", order: int = 2) -> dict:
+def bench_devito(size: int, steps: int, threads: int, dtype: str = "float64", order: int = 2,
+                 autotune: bool = False, repeats: int = 3) -> dict:
     """Devito's elastic velocity-stress operator (staggered grid, the form of its elastic tutorial)
-    on the same grid, order, dtype and thread count; OpenMP, default optimisation."""
+    on the same grid, order, dtype and thread count; OpenMP, default optimisation ('advanced'),
+    best of `repeats`; autotune: one aggressive autotuning apply first (not timed)."""
     os.environ.setdefault("DEVITO_LANGUAGE", "openmp")
     os.environ["OMP_NUM_THREADS"] = str(threads)
     os.environ.setdefault("DEVITO_LOGGING", "ERROR")
@@ -172,15 +199,20 @@ def bench_devito(size: int, steps: int, threads: int, dtype: str = "float64", or
     t0 = time.perf_counter()
     op.apply(time_m=0, time_M=1, dt=dt)  # JIT compile
     jit = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    summary = op.apply(time_m=0, time_M=steps - 1, dt=dt)
-    wall = time.perf_counter() - t0
+    if autotune:
+        op.apply(time_m=0, time_M=steps - 1, dt=dt, autotune="aggressive")
+    walls = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        summary = op.apply(time_m=0, time_M=steps - 1, dt=dt)
+        walls.append(time.perf_counter() - t0)
+    wall = min(walls)
     gpts = None
     try:
         gpts = float(summary.globals["fdlike"].gpointss)
     except (KeyError, AttributeError, TypeError):
         pass
-    return {"solver": "devito", "order": order, "dtype": dtype, "threads": threads, "points": size * size,
+    return {"solver": "devito", "stepper": "autotuned" if autotune else "default", "order": order, "dtype": dtype, "threads": threads, "points": size * size,
             "steps": steps, "wall_s": wall, "mpts_per_s": size * size * steps / wall / 1e6, "jit_s": jit,
             "devito_gpts_per_s": gpts}
 
@@ -204,13 +236,21 @@ def suite(out: Path, quick: bool = False) -> dict:
         res["runs"].append(r)
         print(json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()}), flush=True)
 
+    steps2d = 24 if quick else 96  # a multiple of the default time_block
     for dtype in ("float32", "float64"):
-        add(bench_fdm(big, 20 if quick else 100, T, dtype, 2, 2))
-        try:
-            add(bench_devito(big, 20 if quick else 100, T, dtype, 2))
-        except ImportError as err:
-            res.setdefault("skipped", []).append(f"devito: {err} (pip install -e '.[bench]')")
-    add(bench_fdm(big, 20 if quick else 100, T, "float64", 4, 2))
+        ours = bench_fdm(big, steps2d, T, dtype, 2, 2)
+        add(ours)
+        add(bench_fdm(big, steps2d, T, dtype, 2, 2, two_pass=True))
+        for autotune in (False, True):
+            try:
+                add(bench_devito(big, steps2d, T, dtype, 2, autotune=autotune))
+            except ImportError as err:
+                res.setdefault("skipped", []).append(f"devito: {err} (pip install -e '.[bench]')")
+                break
+        devito = [r for r in res["runs"] if r["solver"] == "devito" and r["dtype"] == dtype]
+        if devito:  # against Devito's faster setting
+            res.setdefault("devito_ratio", {})[dtype] = ours["mpts_per_s"] / max(r["mpts_per_s"] for r in devito)
+    add(bench_fdm(big, steps2d, T, "float64", 4, 2))
     add(bench_fdm(64 if quick else 200, 10 if quick else 50, T, "float64", 2, 3))
     add(bench_fdm(64 if quick else 200, 10 if quick else 50, T, "float64", 4, 3))
     add(bench_mps(100 if quick else 448, 20 if quick else 100, T, "float64", 2))  # 448^2 = 200,704 particles
@@ -220,7 +260,7 @@ def suite(out: Path, quick: bool = False) -> dict:
         add(bench_mps(100 if quick else 448, 20 if quick else 100, T, "float64", 2, scheme))
     # scaling: cost per step against size, 1e3 ... 1e7 points (FDM) and 1e3 ... 1e6 particles (MPS)
     for n in ((32, 100, 316) if quick else (32, 100, 316, 1000, 3162)):
-        add({**bench_fdm(n, max(5, int(2e7 / n ** 2)) if not quick else 10, T), "scaling": True})
+        add({**bench_fdm(n, max(16, int(2e7 / n ** 2)) if not quick else 16, T), "scaling": True})
     for n in ((32, 100) if quick else (32, 100, 316, 1000)):
         add({**bench_mps(n, max(5, int(2e6 / n ** 2)) if not quick else 10, T), "scaling": True})
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -231,7 +271,8 @@ def suite(out: Path, quick: bool = False) -> dict:
 def run_bench(args) -> dict:
     """One `mpsfdm bench` run from parsed CLI arguments."""
     if args.solver == "fdm":
-        r = bench_fdm(args.size, args.steps, args.threads, args.dtype, args.order, args.dim)
+        r = bench_fdm(args.size, args.steps, args.threads, args.dtype, args.order, args.dim,
+                      two_pass=getattr(args, "two_pass", False))
         r["bandwidth_fraction"] = r["mpts_per_s"] * 1e6 * r["bytes_per_point_step"] / (stream_triad() * 1e9)
     else:
         r = bench_mps(args.size, args.steps, args.threads, args.dtype, args.dim)

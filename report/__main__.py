@@ -143,7 +143,8 @@ def _bench(bench_file: Path, findings, sections):
     for r in runs:
         size = r.get("points", r.get("particles"))
         rate = r.get("mpts_per_s", r.get("mparticle_steps_per_s"))
-        rows.append([r["solver"], r.get("dim", 2), r.get("order", r.get("scheme", "")), r["dtype"], size, rate,
+        label = f'{r.get("order", r.get("scheme", ""))} {r.get("stepper", "")}'.strip()
+        rows.append([r["solver"], r.get("dim", 2), label, r["dtype"], size, rate,
                      r.get("bandwidth_fraction", float("nan")), r.get("jit_s"), r.get("peak_rss_mb", float("nan"))])
     fig, ax = plt.subplots(figsize=(6, 4))
     for solver, key, n_key in (("fdm", "mpts_per_s", "points"), ("mps", "mparticle_steps_per_s", "particles")):
@@ -159,7 +160,9 @@ def _bench(bench_file: Path, findings, sections):
     fig.savefig(buf, format="png", dpi=90)
     plt.close(fig)
     findings.append(f"Throughput (2 threads, STREAM triad {res['machine']['stream_triad_gb_s']:.1f} GB/s): "
-                    + "; ".join(f"{r[0]} {r[1]}D {r[2]} {r[3]}: {r[5]:.1f} M/s" for r in rows) + ".")
+                    + "; ".join(f"{r[0]} {r[1]}D {r[2]} {r[3]}: {r[5]:.1f} M/s" for r in rows) + "."
+                    + "".join(f" FDM 2D order 2 {d} against Devito's faster setting: {x:.2f}x." for d, x in
+                              res.get("devito_ratio", {}).items()))
     sections.append(dict(id="performance", title="Performance (make bench)",
                          text="M/s: million grid-point updates (FDM, Devito) or particle-steps (MPS) per second; bandwidth "
                               "fraction: achieved traffic (bytes per point and step stated in bench.json) over the triad bandwidth.",
