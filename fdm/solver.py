@@ -77,7 +77,8 @@ def source_frequency(scene: Scene) -> float:
 
 
 class FDMRun:
-    """State of one FDM run: grid, fields, coefficients; `step` advances one dt."""
+    """State of one FDM run: grid, fields, coefficients; `advance(k)` takes k steps in one call of
+    the blocked stepper (uniform 2D bodies without CPML) or of `step`, the two-pass sweeps."""
 
     def __init__(self, scene: Scene, config: FDMConfig, backend: str = "numba", displacement: bool = True):
         """displacement: keep u (needed for displacement snapshots and receiver traces); without it

@@ -227,10 +227,16 @@ def suite(out: Path, quick: bool = False) -> dict:
                        "stream_triad_gb_s_mccalpin_24B": stream_triad(n_triad, write_allocate=False)}, "runs": []}
     bw = res["machine"]["stream_triad_gb_s"] * 1e9
     big = 400 if quick else 2000
+    # the same triad over three arrays as large as the 2D float64 state (5 fields of big^2): where the
+    # host's last-level cache holds that much, this is the bound the 2D kernels actually face
+    res["machine"]["stream_triad_gb_s_at_2d_state_size"] = stream_triad(5 * (big + 4) ** 2 // 3)
+    bw_state = res["machine"]["stream_triad_gb_s_at_2d_state_size"] * 1e9
 
     def add(r):
         if "mpts_per_s" in r and r["solver"] == "fdm":
             r["bandwidth_fraction"] = r["mpts_per_s"] * 1e6 * r["bytes_per_point_step"] / bw
+            if r["dim"] == 2 and r["points"] == big ** 2:
+                r["bandwidth_fraction_at_state_size"] = r["mpts_per_s"] * 1e6 * r["bytes_per_point_step"] / bw_state
         if r["solver"] == "mps":
             r["bandwidth_fraction"] = r["mparticle_steps_per_s"] * 1e6 * r["bytes_per_particle_step"] / bw
         res["runs"].append(r)

@@ -9,8 +9,8 @@ from fdm import _kernels, _reference
 from scene import Boundaries, Boundary, Output, PlaneWave, Receivers, load_scene
 
 
-def _plane_wave_error(scene, h, order, courant):
-    ds = solve(scene, FDMConfig(spacing=h, order=order, courant=courant))
+def _plane_wave_error(scene, h, order, courant, dtype="float64"):
+    ds = solve(scene, FDMConfig(spacing=h, order=order, courant=courant, dtype=dtype))
     pw = scene.plane_waves[0]
     exact, _ = pw.profile(ds.x.values, float(ds.time[-1]), scene.material, scene.dim)
     var = "ux" if pw.component == "x" else "uz"
@@ -30,6 +30,19 @@ def test_plane_wave_converges_at_design_order(order, expected):
     slope = np.polyfit(np.log(hs), np.log(errs), 1)[0]
     assert abs(slope - expected) < 0.15, (slope, errs)
     assert errs[-1] < (3e-3 if order == 2 else 5e-5)
+
+
+def test_float32_costs_accuracy_only_near_its_rounding_floor():
+    """The plane-wave problem in float32 and float64: the two solutions differ by ~1e-6 of the
+    amplitude after 320-6400 steps (bound 5e-6), so at order 2 (error 2.6e-3) the float32 error is
+    the float64 one within 0.1 %, while at order 4, h = 0.0025 (float64 error 1.6e-6) rounding is
+    the floor: the float32 error is larger but below 3x."""
+    scene = load_scene("plane_wave")
+    for order, h, courant, ratio in ((2, 0.005, 0.5, (0.999, 1.001)), (4, 0.0025, 0.05, (1.0, 3.0))):
+        (e64, d64), (e32, d32) = (_plane_wave_error(scene, h, order, courant, d) for d in ("float64", "float32"))
+        diff = float(np.abs(d32.ux.isel(time=-1) - d64.ux.isel(time=-1)).max()) / scene.plane_waves[0].amplitude
+        assert 1e-8 < diff < 5e-6, (order, diff)
+        assert ratio[0] <= e32 / e64 <= ratio[1], (order, e32, e64)
 
 
 @pytest.mark.parametrize("component,plane", [("x", "strain"), ("x", "stress")])
