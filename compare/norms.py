@@ -7,6 +7,7 @@ import xarray as xr
 from mpsfdm.schema import SchemaError
 
 from ._runs import run_scene
+from .strain import strain_components
 
 
 def _scene_dict(ds: xr.Dataset) -> dict:
@@ -90,7 +91,7 @@ def energy_norm_error(run: xr.Dataset, reference: xr.Dataset) -> xr.DataArray:
 
         ||e||_E / ||u_ref||_E,   ||v||_E^2 = sum_nodes (lam/2 (tr eps)^2 + mu eps:eps) h^2,  e = u - u_ref
 
-    with eps(v) from numpy.gradient (edge_order=2) on the coarser run's nodes, applied to both
+    with eps(v) from `strain.strain_components` on the coarser run's nodes, applied to both
     displacement fields after `common_points`. Weighs gradients, so it sees boundary-strain errors
     that the L2 norm of u hides."""
     same_scene(run, reference)
@@ -101,9 +102,7 @@ def energy_norm_error(run: xr.Dataset, reference: xr.Dataset) -> xr.DataArray:
     iz, ix = ux.dims.index("z"), ux.dims.index("x")
 
     def energy(a, b):
-        exx = np.gradient(a, h, axis=ix, edge_order=2)
-        ezz = np.gradient(b, h, axis=iz, edge_order=2)
-        exz = 0.5 * (np.gradient(a, h, axis=iz, edge_order=2) + np.gradient(b, h, axis=ix, edge_order=2))
+        exx, ezz, exz = strain_components(a, b, h, iz, ix)
         dens = 0.5 * lam * (exx + ezz) ** 2 + mu * (exx ** 2 + ezz ** 2 + 2 * exz ** 2)
         return dens.sum(axis=(iz, ix)) * h * h
 

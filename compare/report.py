@@ -7,7 +7,7 @@ import numpy as np
 
 from mpsfdm.schema import open_run
 
-from .norms import energy_norm_error, error_norms, same_scene, trace_error, window_error
+from .norms import energy_norm_error, error_norms, trace_error, window_error
 from .picks import head_wave_picks
 from .strain import boundary_deficit
 
@@ -25,8 +25,7 @@ def head_wave_summary(ds, line="top_1", x_min=0.3, x_max=0.9) -> dict:
 
 def compare_files(path_a: str, path_b: str) -> dict:
     a, b = open_run(path_a), open_run(path_b)
-    same_scene(a, b)
-    norms = error_norms(a, b)
+    norms = error_norms(a, b)  # refuses runs of different scenes first
     out = {"a": {"file": str(path_a), "solver": a.attrs["solver"]},
            "b": {"file": str(path_b), "solver": b.attrs["solver"]},
            "time": [float(t) for t in norms.time.values],

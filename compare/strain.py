@@ -5,16 +5,21 @@ import numpy as np
 import xarray as xr
 
 
-def strains(ds: xr.Dataset) -> xr.Dataset:
-    """exx, ezz, exz = (du_x/dz + du_z/dx)/2 from ux, uz on the nodes: second-order central
-    differences inside and second-order one-sided differences on the edges (numpy.gradient,
-    edge_order=2), the same operator whichever solver made the file."""
-    h = float(ds.x[1] - ds.x[0])
-    ux, uz = ds.ux.values, ds.uz.values
-    iz, ix = ds.ux.dims.index("z"), ds.ux.dims.index("x")
+def strain_components(ux: np.ndarray, uz: np.ndarray, h: float, iz: int, ix: int):
+    """(exx, ezz, exz), exz = (du_x/dz + du_z/dx)/2, from node displacements with spacing h (iz, ix
+    the z and x axes): second-order central differences inside and second-order one-sided
+    differences on the edges (numpy.gradient, edge_order=2)."""
     exx = np.gradient(ux, h, axis=ix, edge_order=2)
     ezz = np.gradient(uz, h, axis=iz, edge_order=2)
     exz = 0.5 * (np.gradient(ux, h, axis=iz, edge_order=2) + np.gradient(uz, h, axis=ix, edge_order=2))
+    return exx, ezz, exz
+
+
+def strains(ds: xr.Dataset) -> xr.Dataset:
+    """exx, ezz, exz from ux, uz on the nodes (`strain_components`), the same operator whichever
+    solver made the file."""
+    h = float(ds.x[1] - ds.x[0])
+    exx, ezz, exz = strain_components(ds.ux.values, ds.uz.values, h, ds.ux.dims.index("z"), ds.ux.dims.index("x"))
     out = xr.Dataset({n: (ds.ux.dims, v) for n, v in (("exx", exx), ("ezz", ezz), ("exz", exz))}, coords=ds.ux.coords)
     for n in out.data_vars:
         out[n].attrs.update(units="1", method="numpy.gradient, edge_order=2, on node displacements")
@@ -35,19 +40,13 @@ def boundary_deficit(run: xr.Dataset, reference: xr.Dataset, rows: int = 3) -> x
     b = norm_field(reference).sel(time=times, method="nearest").assign_coords(time=a.time)
     b = b.interp(x=a.x, z=a.z)
     nz = a.sizes["z"]
-    data = {}
-    for k in range(rows + 1):
-        for face, zi in (("bottom", k), ("top", nz - 1 - k)):
-            ra = float(np.sqrt((a.isel(z=zi) ** 2).sum()))
-            rb = float(np.sqrt((b.isel(z=zi) ** 2).sum()))
-            data[(face, k)] = 1 - ra / rb
-    inner = slice(rows + 1, nz - rows - 1)
-    interior = 1 - float(np.sqrt((a.isel(z=inner) ** 2).sum() / (b.isel(z=inner) ** 2).sum()))
-    corners = {}
-    for name, (zi, xi) in {"top_right": (nz - 1, -1), "bottom_right": (0, -1)}.items():
-        ra = float(np.sqrt((a.isel(z=zi, x=xi) ** 2).sum()))
-        rb = float(np.sqrt((b.isel(z=zi, x=xi) ** 2).sum()))
-        corners[name] = 1 - ra / rb
+
+    def deficit(**at):
+        return 1 - float(np.sqrt((a.isel(**at) ** 2).sum() / (b.isel(**at) ** 2).sum()))
+
+    data = {(face, k): deficit(z=zi) for k in range(rows + 1) for face, zi in (("bottom", k), ("top", nz - 1 - k))}
+    interior = deficit(z=slice(rows + 1, nz - rows - 1))
+    corners = {name: deficit(z=zi, x=xi) for name, (zi, xi) in {"top_right": (nz - 1, -1), "bottom_right": (0, -1)}.items()}
     ds = xr.Dataset(
         {"deficit": (("face", "row"), np.array([[data[(f, k)] for k in range(rows + 1)] for f in ("bottom", "top")])),
          "interior_deficit": ((), interior),

@@ -28,151 +28,84 @@ from ._kernels import stress_row_2d, velocity_row_2d
 TRACTION, VELOCITY, MIRROR = 0, 1, 2
 
 
-@nb.njit(cache=True)
-def _x_velocity_images(S, has_u, modes, vals, G, Nx, r0, r1):
-    """Velocity (and displacement) images about the x edges on rows [r0, r1)."""
-    for side in range(2):
-        nm, tm = modes[side, 0], modes[side, 1]
-        p = G if side == 0 else G + Nx - 1
-        for kk in range(r0, r1):
-            k = kk + G
-            if tm == VELOCITY:
-                S[1, k, p] = vals[side, 2]
-                if has_u:
-                    S[6, k, p] = vals[side, 3]
-            for m in range(1, G + 1):
-                gh, sh = (G - m, G + m - 1) if side == 0 else (p + m - 1, p - m)
-                gi, si = (G - m, G + m) if side == 0 else (p + m, p - m)
-                if nm != TRACTION:
-                    S[0, k, gh] = vals[side, 0] - S[0, k, sh]
-                    if has_u:
-                        S[5, k, gh] = vals[side, 1] - S[5, k, sh]
-                if tm == MIRROR:
-                    S[1, k, gi] = S[1, k, si]
-                    if has_u:
-                        S[6, k, gi] = S[6, k, si]
-                elif tm == VELOCITY:
-                    S[1, k, gi] = 2.0 * vals[side, 2] - S[1, k, si]
-                    if has_u:
-                        S[6, k, gi] = 2.0 * vals[side, 3] - S[6, k, si]
-
+# The edge operations below act on A = S for the x edges (lines = rows) and on A = S transposed
+# to (component, column, row) for the z edges (lines = columns): the edge is normal to A's last
+# axis either way. cn is the normal velocity component (0 vx, 1 vz), 1 - cn the tangential one;
+# the displacements are 5 + cn, 6 - cn, the normal stress 2 + cn, the shear stress 4.
 
 @nb.njit(cache=True)
-def _z_velocity_images(S, has_u, modes, vals, G, Nz, side):
-    """Velocity (and displacement) images about a z edge, whole rows (ghost columns included)."""
-    e = 2 + side
-    nm, tm = modes[e, 0], modes[e, 1]
-    p = G if side == 0 else G + Nz - 1
-    width = S.shape[2]
+def _velocity_images(A, cn, has_u, mode, val, G, N, side, k0, k1):
+    """Velocity (and displacement) images about one edge on the array lines [k0, k1); N nodes
+    along the normal, `mode` = (normal, tangential) codes, `val` = (2 vn, 2 un, vt, ut)."""
+    nm, tm = mode[0], mode[1]
+    ct, un, ut = 1 - cn, 5 + cn, 6 - cn
+    p = G if side == 0 else G + N - 1
     if tm == VELOCITY:
-        for i in range(width):
-            S[0, p, i] = vals[e, 2]
+        for k in range(k0, k1):
+            A[ct, k, p] = val[2]
             if has_u:
-                S[5, p, i] = vals[e, 3]
+                A[ut, k, p] = val[3]
+    # ghost level outermost: along a z edge the inner loop then walks a contiguous row
     for m in range(1, G + 1):
         gh, sh = (G - m, G + m - 1) if side == 0 else (p + m - 1, p - m)
         gi, si = (G - m, G + m) if side == 0 else (p + m, p - m)
-        for i in range(width):
+        for k in range(k0, k1):
             if nm != TRACTION:
-                S[1, gh, i] = vals[e, 0] - S[1, sh, i]
+                A[cn, k, gh] = val[0] - A[cn, k, sh]
                 if has_u:
-                    S[6, gh, i] = vals[e, 1] - S[6, sh, i]
+                    A[un, k, gh] = val[1] - A[un, k, sh]
             if tm == MIRROR:
-                S[0, gi, i] = S[0, si, i]
+                A[ct, k, gi] = A[ct, k, si]
                 if has_u:
-                    S[5, gi, i] = S[5, si, i]
+                    A[ut, k, gi] = A[ut, k, si]
             elif tm == VELOCITY:
-                S[0, gi, i] = 2.0 * vals[e, 2] - S[0, si, i]
+                A[ct, k, gi] = 2.0 * val[2] - A[ct, k, si]
                 if has_u:
-                    S[5, gi, i] = 2.0 * vals[e, 3] - S[5, si, i]
+                    A[ut, k, gi] = 2.0 * val[3] - A[ut, k, si]
 
 
 @nb.njit(cache=True)
-def _x_free_ghosts(S, has_u, modes, az1, az2, h, lam, mu, dt, G, Nz, Nx, r0, r1):
-    """Traction-free ghost vx beyond the free x edges on rows [r0, r1): D_x vx = -lam K /
-    (2 mu + |F| lam), K = D-_z vz unless the node also lies on a free z edge (Graves 1996, eq. 14)."""
-    bottom_free, top_free = modes[2, 0] == TRACTION, modes[3, 0] == TRACTION
-    for side in range(2):
-        if modes[side, 0] != TRACTION:
-            continue
-        p = G if side == 0 else G + Nx - 1
-        g1, s1, g2, s2 = (G - 1, G, G - 2, G + 1) if side == 0 else (p, p - 1, p + 1, p - 2)
-        sign = -1.0 if side == 0 else 1.0
-        for kk in range(r0, r1):
-            k = kk + G
-            on_free = (kk == 0 and bottom_free) or (kk == Nz - 1 and top_free)
-            n_free = 1.0 + (1.0 if kk == 0 and bottom_free else 0.0) + (1.0 if kk == Nz - 1 and top_free else 0.0)
-            K = 0.0
-            if not on_free:
-                K = (az1[kk] * (S[1, k, p] - S[1, k - 1, p]) + az2[kk] * (S[1, k + 1, p] - S[1, k - 2, p])) / h
-            e_n = -lam * K / (2 * mu + n_free * lam)
-            S[0, k, g1] = S[0, k, s1] + sign * h * e_n
-            S[0, k, g2] = S[0, k, s2]
-            if has_u:
-                S[5, k, g1] += dt * S[0, k, g1]
-                S[5, k, g2] += dt * S[0, k, g2]
-
-
-@nb.njit(cache=True)
-def _z_free_ghosts(S, has_u, modes, ax1, ax2, h, lam, mu, dt, G, Nz, Nx, side):
-    """Traction-free ghost vz beyond a free z edge (see _x_free_ghosts), valid columns."""
-    if modes[2 + side, 0] != TRACTION:
-        return
-    left_free, right_free = modes[0, 0] == TRACTION, modes[1, 0] == TRACTION
-    p = G if side == 0 else G + Nz - 1
+def _free_ghosts(A, cn, has_u, lo_free, hi_free, c1, c2, h, lam, mu, dt, G, N, M, side, k0, k1):
+    """Traction-free ghost normal velocity beyond one free edge on the array lines [k0, k1) (M body
+    lines): D_n v_n = -lam K / (2 mu + |F| lam), K = D-_t v_t along the line unless the node also lies
+    on a free edge across (lo_free, hi_free at line 0, M - 1) (Graves 1996, eq. 14)."""
+    ct, un = 1 - cn, 5 + cn
+    p = G if side == 0 else G + N - 1
     g1, s1, g2, s2 = (G - 1, G, G - 2, G + 1) if side == 0 else (p, p - 1, p + 1, p - 2)
     sign = -1.0 if side == 0 else 1.0
-    for i in range(Nx):
-        on_free = (i == 0 and left_free) or (i == Nx - 1 and right_free)
-        n_free = 1.0 + (1.0 if i == 0 and left_free else 0.0) + (1.0 if i == Nx - 1 and right_free else 0.0)
+    for k in range(k0, k1):
+        kk = k - G
+        on_lo, on_hi = kk == 0 and lo_free, kk == M - 1 and hi_free
+        n_free = 1.0 + (1.0 if on_lo else 0.0) + (1.0 if on_hi else 0.0)
         K = 0.0
-        if not on_free:
-            c = G + i
-            K = (ax1[i] * (S[0, p, c] - S[0, p, c - 1]) + ax2[i] * (S[0, p, c + 1] - S[0, p, c - 2])) / h
+        if not (on_lo or on_hi):
+            K = (c1[kk] * (A[ct, k, p] - A[ct, k - 1, p]) + c2[kk] * (A[ct, k + 1, p] - A[ct, k - 2, p])) / h
         e_n = -lam * K / (2 * mu + n_free * lam)
-        S[1, g1, G + i] = S[1, s1, G + i] + sign * h * e_n
-        S[1, g2, G + i] = S[1, s2, G + i]
+        A[cn, k, g1] = A[cn, k, s1] + sign * h * e_n
+        A[cn, k, g2] = A[cn, k, s2]
         if has_u:
-            S[6, g1, G + i] += dt * S[1, g1, G + i]
-            S[6, g2, G + i] += dt * S[1, g2, G + i]
+            A[un, k, g1] += dt * A[cn, k, g1]
+            A[un, k, g2] += dt * A[cn, k, g2]
 
 
 @nb.njit(cache=True)
-def _x_stress_images(S, modes, G, Nx, r0, r1):
-    """Stress images about the x edges on rows [r0, r1): odd sxx (zero on the plane) where the
-    normal traction vanishes, even elsewhere; sxz even beside a tangential velocity, odd otherwise."""
-    for side in range(2):
-        nm, tm = modes[side, 0], modes[side, 1]
-        p = G if side == 0 else G + Nx - 1
-        parity = 1.0 if tm == VELOCITY else -1.0
-        for kk in range(r0, r1):
-            k = kk + G
-            if nm == TRACTION:
-                S[2, k, p] = 0.0
-            for m in range(1, G + 1):
-                gh, sh = (G - m, G + m - 1) if side == 0 else (p + m - 1, p - m)
-                gi, si = (G - m, G + m) if side == 0 else (p + m, p - m)
-                S[2, k, gi] = -S[2, k, si] if nm == TRACTION else S[2, k, si]
-                S[4, k, gh] = parity * S[4, k, sh]
-
-
-@nb.njit(cache=True)
-def _z_stress_images(S, modes, G, Nz, side):
-    """Stress images about a z edge on whole rows (see _x_stress_images)."""
-    e = 2 + side
-    nm, tm = modes[e, 0], modes[e, 1]
-    p = G if side == 0 else G + Nz - 1
+def _stress_images(A, cn, mode, G, N, side, k0, k1):
+    """Stress images about one edge on the array lines [k0, k1): odd normal stress (zero on the
+    plane) where the normal traction vanishes, even elsewhere; the shear stress even beside a
+    tangential velocity, odd otherwise."""
+    nm, tm = mode[0], mode[1]
+    snn = 2 + cn
+    p = G if side == 0 else G + N - 1
     parity = 1.0 if tm == VELOCITY else -1.0
-    width = S.shape[2]
     if nm == TRACTION:
-        for i in range(width):
-            S[3, p, i] = 0.0
+        for k in range(k0, k1):
+            A[snn, k, p] = 0.0
     for m in range(1, G + 1):
         gh, sh = (G - m, G + m - 1) if side == 0 else (p + m - 1, p - m)
         gi, si = (G - m, G + m) if side == 0 else (p + m, p - m)
-        for i in range(width):
-            S[3, gi, i] = -S[3, si, i] if nm == TRACTION else S[3, si, i]
-            S[4, gh, i] = parity * S[4, sh, i]
+        for k in range(k0, k1):
+            A[snn, k, gi] = -A[snn, k, si] if nm == TRACTION else A[snn, k, si]
+            A[4, k, gh] = parity * A[4, k, sh]
 
 
 @nb.njit(cache=True)
@@ -196,27 +129,32 @@ def _half_step(S, has_u, half, n, lo, hi, glo, ghi, bottom, top, modes, vals, fc
                 if kk < Nz - 1:
                     for i in range(G, G + Nx):
                         S[6, k, i] += dt * S[1, k, i]
-        _x_velocity_images(S, has_u, m, v, G, Nx, lo, hi)
-        if bottom:
-            _z_velocity_images(S, has_u, m, v, G, Nz, 0)
-        if top:
-            _z_velocity_images(S, has_u, m, v, G, Nz, 1)
-        _x_free_ghosts(S, has_u, m, cz[0], cz[1], fp[0], fp[1], fp[2], fp[3], G, Nz, Nx, glo, ghi)
-        if bottom:
-            _z_free_ghosts(S, has_u, m, cx[0], cx[1], fp[0], fp[1], fp[2], fp[3], G, Nz, Nx, 0)
-        if top:
-            _z_free_ghosts(S, has_u, m, cx[0], cx[1], fp[0], fp[1], fp[2], fp[3], G, Nz, Nx, 1)
+        zs = S.transpose(0, 2, 1)
+        width = S.shape[2]
+        for side in range(2):  # images on every edge, then the free ghosts (Grid.velocity_bc's order)
+            _velocity_images(S, 0, has_u, m[side], v[side], G, Nx, side, lo + G, hi + G)
+        for side in range(2):
+            if (bottom, top)[side]:
+                _velocity_images(zs, 1, has_u, m[2 + side], v[2 + side], G, Nz, side, 0, width)
+        for side in range(2):
+            if m[side, 0] == TRACTION:
+                _free_ghosts(S, 0, has_u, m[2, 0] == TRACTION, m[3, 0] == TRACTION, cz[0], cz[1],
+                             fp[0], fp[1], fp[2], fp[3], G, Nx, Nz, side, glo + G, ghi + G)
+        for side in range(2):
+            if (bottom, top)[side] and m[2 + side, 0] == TRACTION:
+                _free_ghosts(zs, 1, has_u, m[0, 0] == TRACTION, m[1, 0] == TRACTION, cx[0], cx[1],
+                             fp[0], fp[1], fp[2], fp[3], G, Nz, Nx, side, G, G + Nx)
     else:
         m = modes[n]
         order2 = rp[2] == 0.0
         for kk in range(lo, hi):
             stress_row_2d(S[0], S[1], S[2], S[3], S[4], rp[3], rp[4], rp[5], cx[0], cx[1], cz[0], cz[1],
                           cx[2], cx[3], cz[2], cz[3], Nz, Nx, kk, order2)
-        _x_stress_images(S, m, G, Nx, lo, hi)
-        if bottom:
-            _z_stress_images(S, m, G, Nz, 0)
-        if top:
-            _z_stress_images(S, m, G, Nz, 1)
+        for side in range(2):
+            _stress_images(S, 0, m[side], G, Nx, side, lo + G, hi + G)
+        for side in range(2):
+            if (bottom, top)[side]:
+                _stress_images(S.transpose(0, 2, 1), 1, m[2 + side], G, Nz, side, 0, S.shape[2])
 
 
 @nb.njit(cache=True)

@@ -48,8 +48,7 @@ def velocity_2d(vx, vz, sxx, szz, sxz, bdt, inv_h, c1, c2, G, Nz, Nx):
     """v += dt/rho div(sigma)  (Virieux 1986, eq. 5-6).
 
     vx[k, i+1/2] += dt/rho (D+_x sxx + D-_z sxz),  vz[k+1/2, i] += dt/rho (D-_x sxz + D+_z szz)
-    Each row's shifted neighbours are taken as 1D views indexed from 0, so the inner loops carry
-    no negative offsets and LLVM vectorises them.
+    row by row (velocity_row_2d).
     """
     if G != GHOSTS:
         raise ValueError("the 2D kernels are compiled for GHOSTS ghost layers")
@@ -107,7 +106,7 @@ def stress_2d(vx, vz, sxx, szz, sxz, dt_lam, dt_mu, inv_h, ax1, ax2, az1, az2, b
     """sigma += dt C : grad v  (Virieux 1986, eqs. 7-9), per-index stencil coefficients.
 
     sxx += dt ((lam+2mu) exx + lam ezz), szz += dt (lam exx + (lam+2mu) ezz), exx = D-_x vx, ezz = D-_z vz
-    sxz += dt mu (D+_z vx + D+_x vz); rows as zero-based 1D views (see velocity_2d).
+    sxz += dt mu (D+_z vx + D+_x vz); row by row (stress_row_2d).
     """
     if G != GHOSTS:
         raise ValueError("the 2D kernels are compiled for GHOSTS ghost layers")
@@ -129,7 +128,8 @@ def velocity_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, bdt, inv_h, c1, c2,
     """3D v += dt/rho div(sigma) (Graves 1996 layout).
 
     vx[k, j, i+1/2]: D+_x sxx + D-_y sxy + D-_z sxz;  vy[k, j+1/2, i]: D-_x sxy + D+_y syy + D-_z syz;
-    vz[k+1/2, j, i]: D-_x sxz + D-_y syz + D+_z szz; rows as zero-based 1D views (see velocity_2d).
+    vz[k+1/2, j, i]: D-_x sxz + D-_y syz + D+_z szz. Each row's shifted neighbours are taken as 1D
+    views indexed from 0, so the inner loops carry no negative offsets and LLVM vectorises them.
     """
     s = bdt * inv_h
     n = Nx - 1
@@ -163,7 +163,7 @@ def velocity_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, bdt, inv_h, c1, c2,
 def stress_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h,
               ax1, ax2, ay1, ay2, az1, az2, bx1, bx2, by1, by2, bz1, bz2, G, Nz, Ny, Nx):
     """3D sigma += dt C : grad v; a* coefficients at integer nodes, b* at half nodes, per axis;
-    rows as zero-based 1D views (see velocity_2d)."""
+    rows as zero-based 1D views (see velocity_3d)."""
     l, m2 = dt_lam * inv_h, 2.0 * dt_mu * inv_h
     s = dt_mu * inv_h
     n = Nx - 1

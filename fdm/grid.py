@@ -22,9 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mpsfdm.lattice import AXES
+
 from ._kernels import GHOSTS as G  # ghost layers on every side
 from .config import STENCILS
-AXES = {2: ("z", "x"), 3: ("z", "y", "x")}
 VELOCITY = {"x": "vx", "y": "vy", "z": "vz"}
 DISPLACEMENT = {"x": "ux", "y": "uy", "z": "uz"}
 

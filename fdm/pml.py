@@ -37,7 +37,8 @@ class _Term:
     targets: list      # [(field name, scale key)]
 
 
-def _as3d(f):
+def as_3d(f):
+    """A 2D (z, x) field as the (z, 1, x) view the 3D-shaped kernels take; 3D fields as they are."""
     return f.reshape(f.shape[0], 1, f.shape[1]) if f.ndim == 2 else f
 
 
@@ -110,9 +111,9 @@ class CPML:
     def apply(self, phase: str, F: dict, scales: dict, inv_h: float, kern):
         """Update the memory variables of `phase` ("velocity" or "stress") and correct the fields."""
         for t in self.terms[phase]:
-            kern.pml_memory(_as3d(F[t.src]), t.psi, t.b, t.a, t.c1, t.c2, t.psi.dtype.type(inv_h), t.forward, t.axis, *t.lo)
+            kern.pml_memory(as_3d(F[t.src]), t.psi, t.b, t.a, t.c1, t.c2, t.psi.dtype.type(inv_h), t.forward, t.axis, *t.lo)
             for name, key in t.targets:
-                kern.pml_add(_as3d(F[name]), t.psi, F[name].dtype.type(scales[key]), *t.lo)
+                kern.pml_add(as_3d(F[name]), t.psi, F[name].dtype.type(scales[key]), *t.lo)
 
     def nbytes(self) -> int:
         return sum(t.psi.nbytes for ts in self.terms.values() for t in ts)

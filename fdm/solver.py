@@ -1,13 +1,14 @@
 """The FDM time loop: scene -> staggered grid -> kernels -> shared-schema Dataset."""
 from __future__ import annotations
 
-import math
+import json
 import time as _time
+from dataclasses import asdict
 
 import numba as nb
 import numpy as np
 
-from mpsfdm.lattice import lattice_interpolator, node_counts, node_curl, receiver_line_names
+from mpsfdm.lattice import lattice_interpolator, node_counts, node_curl, receiver_block
 from mpsfdm.schema import build_dataset
 from mpsfdm.timeloop import Schedule, check_finite, progress
 from scene import EDGES, Scene, SceneError, to_json
@@ -16,7 +17,7 @@ from . import _blocked, _kernels, _reference
 from ._blocked import MIRROR, TRACTION, VELOCITY as VELOCITY_BC
 from .config import STENCILS, FDMConfig, stable_dt, time_step
 from .grid import DISPLACEMENT, G, EdgeState, Grid, VELOCITY
-from .pml import CPML
+from .pml import CPML, as_3d
 
 BLOCK_ORDER = ("vx", "vz", "sxx", "szz", "sxz", "ux", "uz")
 
@@ -36,34 +37,51 @@ def tiling(Nz: int, row_bytes: int, config: FDMConfig):
     return T, np.linspace(0, Nz, n_tiles + 1).round().astype(np.int64)
 
 
-def _edge_states(scene: Scene, grid: Grid, t_v: float, t_u: float) -> list[EdgeState]:
-    """Boundary modes and prescribed values at t^{n+1/2} (velocity) and t^{n+1} (displacement)."""
+CONDITION_CODES = {"free": (TRACTION, TRACTION), "fixed": (VELOCITY_BC, VELOCITY_BC), "symmetry": (MIRROR, MIRROR),
+                   "absorbing": (VELOCITY_BC, VELOCITY_BC)}  # absorbing: the CPML closed by a rigid outer plane
+CONDITION_NAMES = {TRACTION: "traction", VELOCITY_BC: "velocity", MIRROR: "mirror"}
+
+
+def edge_conditions(scene: Scene, dt: float, n0: int, k: int):
+    """Per step n0 ... n0+k-1 and edge of scene.edges(): the (normal, tangential) condition codes
+    [k, edges, 2] and the offsets (2 vn, 2 un, vt, ut) [k, edges, 4], vn and vt at t^{n+1/2}, un and
+    ut at t^{n+1}; a driven edge with after = "free" turns traction-free once its wavelet has ended."""
+    steps = np.arange(n0, n0 + k)
+    t_v, t_u = (steps + 0.5) * dt, (steps + 1.0) * dt
     cp = scene.material.cp(scene.dim)
+    edges = scene.edges()
+    modes = np.zeros((k, len(edges), 2), dtype=np.int64)
+    vals = np.zeros((k, len(edges), 4))
+    for e, (_, b) in enumerate(edges):
+        if b.kind != "driven":
+            modes[:, e] = CONDITION_CODES[b.kind]
+            continue
+        other = TRACTION if b.others == "free" else VELOCITY_BC
+        u, _ = b.wavelet.evaluate(t_u, cp)
+        _, v = b.wavelet.evaluate(t_v, cp)
+        if b.direction == "normal":
+            modes[:, e] = (VELOCITY_BC, other)
+            vals[:, e, 0], vals[:, e, 1] = 2.0 * v, 2.0 * u
+        else:
+            modes[:, e] = (other, VELOCITY_BC)
+            vals[:, e, 2], vals[:, e, 3] = v, u
+        if b.after == "free":
+            released = t_v > b.wavelet.end_time(cp)
+            modes[released, e] = (TRACTION, TRACTION)
+            vals[released, e] = 0.0
+    return modes, vals
+
+
+def _edge_states(scene: Scene, grid: Grid, dt: float, n: int) -> list[EdgeState]:
+    """The conditions of step n as the two-pass step's EdgeStates (see edge_conditions)."""
+    modes, vals = edge_conditions(scene, dt, n, 1)
     states = []
-    for name, b in scene.edges():
+    for e, (name, _) in enumerate(scene.edges()):
         axis, side = EDGES[name]
-        tang = tuple(a for a in grid.axes if a != axis)
-        kind = b.kind
-        if kind == "driven" and b.after == "free" and t_v > b.wavelet.end_time(cp):
-            kind = "free"
-        if kind == "free":
-            states.append(EdgeState(axis, side, "traction", "traction", tang))
-        elif kind == "fixed":
-            states.append(EdgeState(axis, side, "velocity", "velocity", tang))
-        elif kind == "symmetry":
-            states.append(EdgeState(axis, side, "mirror", "mirror", tang))
-        elif kind == "driven":
-            u, _ = b.wavelet.evaluate(t_u, cp)
-            _, v = b.wavelet.evaluate(t_v, cp)
-            other = "traction" if b.others == "free" else "velocity"
-            if b.direction == "normal":
-                states.append(EdgeState(axis, side, "velocity", other, tang, vn=float(v), un=float(u)))
-            else:
-                drive_axis = "z" if axis != "z" else "x"
-                states.append(EdgeState(axis, side, other, "velocity", tang, vt=float(v), ut=float(u),
-                                        drive_axis=drive_axis))
-        else:  # absorbing: the body continues into the CPML, closed by a rigid outer plane
-            states.append(EdgeState(axis, side, "velocity", "velocity", tang))
+        (vn2, un2, vt, ut), (normal, tangential) = vals[0, e], modes[0, e]
+        states.append(EdgeState(axis, side, CONDITION_NAMES[normal], CONDITION_NAMES[tangential],
+                                tuple(a for a in grid.axes if a != axis), vn=vn2 / 2, un=un2 / 2, vt=vt, ut=ut,
+                                drive_axis="z" if axis != "z" else "x"))
     return states
 
 
@@ -225,32 +243,8 @@ class FDMRun:
         self.time_block, self.tiles = tiling(Nz, self.S[0].nbytes // g.shape[0] * len(self.S), self.config)
 
     def _edge_codes(self, n0: int, k: int):
-        """Per step n0 ... n0+k-1: condition codes [k, 4, 2] and offsets (2 vn, 2 un, vt, ut) [k, 4, 4] of
-        the edges left, right, bottom, top (the vectorised form of _edge_states)."""
-        steps = np.arange(n0, n0 + k)
-        t_v, t_u = (steps + 0.5) * self.dt, (steps + 1.0) * self.dt
-        cp = self.scene.material.cp(self.dim)
-        modes = np.zeros((k, 4, 2), dtype=np.int64)
-        vals = np.zeros((k, 4, 4))
-        code = {"free": (TRACTION, TRACTION), "fixed": (VELOCITY_BC, VELOCITY_BC), "symmetry": (MIRROR, MIRROR),
-                "absorbing": (VELOCITY_BC, VELOCITY_BC)}
-        for e, (name, b) in enumerate(self.scene.edges()):
-            if b.kind != "driven":
-                modes[:, e] = code[b.kind]
-                continue
-            other = TRACTION if b.others == "free" else VELOCITY_BC
-            u, _ = b.wavelet.evaluate(t_u, cp)
-            _, v = b.wavelet.evaluate(t_v, cp)
-            if b.direction == "normal":
-                modes[:, e] = (VELOCITY_BC, other)
-                vals[:, e, 0], vals[:, e, 1] = 2.0 * v, 2.0 * u
-            else:
-                modes[:, e] = (other, VELOCITY_BC)
-                vals[:, e, 2], vals[:, e, 3] = v, u
-            if b.after == "free":
-                released = t_v > b.wavelet.end_time(cp)
-                modes[released, e] = (TRACTION, TRACTION)
-                vals[released, e] = 0.0
+        """edge_conditions of steps n0 ... n0+k-1, the offsets in the fields' precision."""
+        modes, vals = edge_conditions(self.scene, self.dt, n0, k)
         return modes, vals.astype(self.grid.dtype)
 
     def advance(self, k: int):
@@ -280,7 +274,6 @@ class FDMRun:
         """One leapfrog step n -> n+1: velocities to n+1/2, displacements and stresses to n+1."""
         F, g, dt, k, r = self.F, self.grid, self.dt, self.kern, self.real
         inv_h = 1.0 / self.h
-        t_v, t_u = (self.n + 0.5) * dt, (self.n + 1) * dt
         if self.layered:
             k.velocity_2d_var(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], self.coef["bx"], self.coef["bz"], r(dt),
                               r(inv_h), r(self.c1), r(self.c2), G, g.n["z"], g.n["x"])
@@ -302,11 +295,10 @@ class FDMRun:
                 v, u = F[VELOCITY[a]], F[DISPLACEMENT[a]]
                 counts = [g.n[b] - (1 if b == a else 0) for b in g.axes]
                 if self.dim == 2:
-                    k.integrate(u.reshape(u.shape[0], 1, -1), v.reshape(v.shape[0], 1, -1), r(dt),
-                                G, counts[0], 0, 1, G, counts[1])
+                    k.integrate(as_3d(u), as_3d(v), r(dt), G, counts[0], 0, 1, G, counts[1])
                 else:
                     k.integrate(u, v, r(dt), G, counts[0], G, counts[1], G, counts[2])
-        edges = _edge_states(self.scene, g, t_v, t_u)
+        edges = _edge_states(self.scene, g, dt, self.n)
         g.velocity_bc(F, edges, self.lam, self.mu, dt)
         C = g.coeffs
         dl, dm, inv_h = r(dl), r(dm), r(inv_h)
@@ -377,36 +369,22 @@ class FDMRun:
 
     def receiver_operator(self, points):
         """(flat indices, weights) so that sum(w * field.ravel()[idx], axis=1) interpolates node
-        values (multilinear in the reference coordinates) at the receivers, per displacement."""
+        values (multilinear in the reference coordinates, mpsfdm.lattice.lattice_interpolator) at
+        the receivers, per displacement; a staggered field's node value is the mean of its two
+        neighbours along the staggered axis."""
         g = self.grid
+        idx, w = lattice_interpolator(points, self.h, self.body_n, g.axes)
+        nodes = [i + G + self.origin[a] for i, a in zip(np.unravel_index(idx, tuple(self.body_n[a] for a in g.axes)), g.axes)]
         ops = {}
         for a in g.axes:
             name = DISPLACEMENT[a]
-            rows_i, rows_w = [], []
-            for p in points:
-                pos = dict(zip(("x", "z", "y"), p))
-                corners = [([], 1.0)]
-                for b in g.axes:
-                    s = pos[b] / self.h + self.origin[b]
-                    i0 = min(int(math.floor(s)), g.n[b] - 2)
-                    fr = s - i0
-                    corners = [(c + [(i0, 1 - fr)], w) for c, w in corners] + [(c + [(i0 + 1, fr)], w) for c, w in corners]
-                idx, wts = [], []
-                for c, _ in corners:
-                    wnode = np.prod([wc for _, wc in c])
-                    node = [i + G for i, _ in c]
-                    members = [node]
-                    if a in g.stagger[name]:
-                        ax = g.axis_index[a]
-                        other = list(node)
-                        other[ax] -= 1
-                        members = [node, other]
-                    for m in members:
-                        idx.append(np.ravel_multi_index(m, g.shape))
-                        wts.append(wnode / len(members))
-                rows_i.append(idx)
-                rows_w.append(wts)
-            ops[name] = (np.array(rows_i), np.array(rows_w))
+            members = [nodes]
+            if a in g.stagger[name]:
+                other = list(nodes)
+                other[g.axis_index[a]] = nodes[g.axis_index[a]] - 1
+                members = [nodes, other]
+            flat = np.stack([np.ravel_multi_index(m, g.shape) for m in members], axis=2).reshape(len(points), -1)
+            ops[name] = (flat, np.repeat(w / len(members), len(members), axis=1))
         return ops
 
 
@@ -420,7 +398,6 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
     sched = Schedule.from_scene(scene, run.dt)
     fields = [f for f in scene.output.fields if f in run.F]  # u only when kept, v when asked
     points = scene.receivers.coordinates()
-    lines = receiver_line_names(scene)
     rec_op = run.receiver_operator(points) if points else None
     curl_op = (lattice_interpolator(points, run.h, run.body_n, run.grid.axes)
                if points and "curl" in scene.output.fields else None)
@@ -478,16 +455,7 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
     if bar is not None:
         bar.close()
     grid_coords = {a: np.arange(run.body_n[a]) * run.h for a in run.grid.axes}
-    receivers = None
-    if rec_op:
-        rc = np.array(points)
-        coords = {"receiver_x": rc[:, 0], "receiver_z": rc[:, 1]}
-        if scene.dim == 3:
-            coords["receiver_y"] = rc[:, 2]
-        receivers = {"coords": coords, "line": lines, "time": trace_times,
-                     "traces": {k: np.array(v).T for k, v in traces.items()}}
-    import json
-    from dataclasses import asdict
+    receivers = receiver_block(scene, trace_times, traces)
     return build_dataset(
         "fdm", to_json(scene), json.dumps(asdict(config), sort_keys=True), grid_coords, np.array(snap_times),
         {f: np.array(v) for f, v in snaps.items() if v}, receivers, energy if energy["time"] else None,

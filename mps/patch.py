@@ -67,3 +67,10 @@ def uniform_strain_response(scene: Scene, config: MPSConfig, strain) -> xr.Datas
                     imposed_volumetric_strain=tr, acceleration_unit="lam |eps|_max / (rho l0)",
                     method=__doc__.split("\n\n")[0])
     return ds
+
+
+def surface_ratios(patch: xr.Dataset) -> tuple[float, float]:
+    """(edge, corner): the volumetric strain a particle sees over the imposed one, at the middle of
+    the top face and at its right-hand corner, from `uniform_strain_response`."""
+    r = patch.volumetric_ratio
+    return float(r.isel(z=-1, x=patch.sizes["x"] // 2)), float(r.isel(z=-1, x=-1))

@@ -9,7 +9,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from mpsfdm.lattice import lattice_interpolator, node_counts, node_curl, receiver_line_names
+from mpsfdm.lattice import AXES, lattice_interpolator, node_counts, node_curl, receiver_block
 from mpsfdm.schema import build_dataset
 from mpsfdm.timeloop import Schedule, check_finite, progress
 from scene import EDGES, Scene, SceneError, to_json
@@ -19,8 +19,6 @@ from .bonds import build_bonds, interior_n0, lattice
 from .config import MPSConfig
 from .dispersion import max_frequency
 from .schemes import correction_matrices, tlsph_setup
-
-AXES = {2: ("z", "x"), 3: ("z", "y", "x")}
 
 
 @lru_cache(maxsize=64)
@@ -159,7 +157,6 @@ class MPSRun:
             self.omega = np.zeros((N, 3), dtype)
             self.alpha = np.zeros((N, 3), dtype)
             self.R = np.zeros((N, 9), dtype)
-        N = len(self.x0)
         if config.scheme == "corrected":
             self.L = correction_matrices(b, N).astype(dtype)
         elif config.scheme == "tlsph":
@@ -240,9 +237,15 @@ class MPSRun:
             k.pressure_3d(self.pos, self.R, b.indptr, b.indices, self.r0, self.dist, self.w, self.coef_p, self.p)
 
     def accelerations(self):
+        """Accelerations and angular accelerations of the current state: the pressure pass, then
+        the force pass."""
+        self.pressures()
+        self.force_pass()
+
+    def force_pass(self):
+        """acc and alpha from the current state and the pressures of `pressures`."""
         b, k = self.bonds, _kernels
         literal = self.config.pressure == "pj"
-        self.pressures()
         scheme = self.config.scheme
         if scheme == "corrected":
             _schemes.corrected_force_2d(self.pos, self.half, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
@@ -266,12 +269,16 @@ class MPSRun:
         for i, direction, wav in self.forces:
             val, _ = wav.evaluate(t, cp)
             self.acc[i] += float(val) * direction
+        self.update(dt)
+        self.step_index += 1
+        self.apply_constraints(self.step_index * dt)
+
+    def update(self, dt: float):
+        """The symplectic Euler update with the current accelerations (dt = 0 changes nothing)."""
         if self.dim == 2:
             _kernels.advance_2d(self.pos, self.vel, self.theta, self.omega, self.acc, self.alpha, self.real(dt))
         else:
             _kernels.advance_3d(self.pos, self.vel, self.quat, self.omega, self.acc, self.alpha, self.real(dt))
-        self.step_index += 1
-        self.apply_constraints(self.step_index * dt)
 
     def apply_constraints(self, t: float):
         cp = self.scene.material.cp(self.dim)
@@ -364,7 +371,7 @@ def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = F
             energy["strain_energy"].append(se)
 
     run.accelerations()  # compile or load the kernels outside the timed loop
-    _warm_advance(run)
+    run.update(0.0)
     run.apply_constraints(0.0)
     bar = progress(sched.n_steps, show_progress, "mps")
     t0 = _time.perf_counter()
@@ -380,14 +387,7 @@ def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = F
     if bar is not None:
         bar.close()
     grid_coords = {a: np.arange(run.n[a]) * run.l0 for a in run.axes}
-    receivers = None
-    if interp is not None:
-        rc = np.array(points)
-        coords = {"receiver_x": rc[:, 0], "receiver_z": rc[:, 1]}
-        if scene.dim == 3:
-            coords["receiver_y"] = rc[:, 2]
-        receivers = {"coords": coords, "line": receiver_line_names(scene), "time": trace_times,
-                     "traces": {k: np.array(v).T for k, v in traces.items()}}
+    receivers = receiver_block(scene, trace_times, traces)
     return build_dataset(
         "mps", to_json(scene), json.dumps(asdict(config), sort_keys=True), grid_coords, np.array(snap_times),
         {f: np.array(v) for f, v in snaps.items() if v}, receivers, energy if energy["time"] else None,
@@ -396,10 +396,3 @@ def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = F
          "n0": float(interior_n0(scene.dim, config.re)), "dtype": config.dtype,
          "bond_bytes_per_particle": run.bonds.nbytes() / len(run.x0)})
 
-
-def _warm_advance(run: MPSRun):
-    """Compile the update kernel with dt = 0 (no change to the state)."""
-    if run.dim == 2:
-        _kernels.advance_2d(run.pos, run.vel, run.theta, run.omega, run.acc * 0, run.alpha * 0, run.real(0.0))
-    else:
-        _kernels.advance_3d(run.pos, run.vel, run.quat, run.omega, run.acc * 0, run.alpha * 0, run.real(0.0))

@@ -138,7 +138,6 @@ def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order
 def bench_mps(size: int, steps: int, threads: int, dtype: str = "float64", dim: int = 2, scheme: str = "paper") -> dict:
     """size = particles per side; times the neighbour build and each pass separately."""
     from mps import MPSConfig, MPSRun
-    from mps import _kernels as k
     nb.set_num_threads(threads)
     l0 = 0.01
     t0 = time.perf_counter()
@@ -146,18 +145,12 @@ def bench_mps(size: int, steps: int, threads: int, dtype: str = "float64", dim: 
     build = time.perf_counter() - t0
     jit, (wall,) = _timed_steps(run, steps)
     parts = {}
-    if scheme == "paper" and dim == 2:  # where the time goes, pass by pass
-        b = run.bonds
-        for name, fn in (("pressure", lambda: run.pressures()),
-                         ("force", lambda: k.force_2d(run.pos, run.half, run.p, b.indptr, b.indices, run.r0, run.dist,
-                                                      run.w, run.coef_a, run.coef_r, run.real(2 * run.mu), run.kb, run.ks, False, run.acc,
-                                                      run.alpha)),
-                         ("update", lambda: k.advance_2d(run.pos, run.vel, run.theta, run.omega, run.acc * 0, run.alpha * 0, run.real(0.0)))):
+    for name, fn in (("pressure", run.pressures), ("force", run.force_pass), ("update", lambda: run.update(0.0))):
+        fn()  # where the time goes, pass by pass (update with dt = 0 leaves the state as it is)
+        t1 = time.perf_counter()
+        for _ in range(steps):
             fn()
-            t1 = time.perf_counter()
-            for _ in range(steps):
-                fn()
-            parts[name + "_s_per_step"] = (time.perf_counter() - t1) / steps
+        parts[name + "_s_per_step"] = (time.perf_counter() - t1) / steps
     n, nbonds = len(run.x0), run.bonds.n_bonds
     itemsize = np.dtype(dtype).itemsize
     # per bond and pass: index (8 B) + r0 (d items) + dist + w; per particle: pos, vel, theta/omega...

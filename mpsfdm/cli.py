@@ -8,7 +8,7 @@ import sys
 SOLVERS = ("fdm", "mps")
 
 
-def _solver_module(name: str):
+def solver_module(name: str):
     if name == "fdm":
         import fdm
         return fdm, fdm.FDMConfig
@@ -40,17 +40,20 @@ def split_overrides(pairs: list[str], config_cls):
 
 
 def make_config(scene_name: str, config_cls, overrides: dict):
+    """The solver config of a run: the preset's own settings that config_cls knows (none for a
+    TOML scene), then the overrides, checked field by field."""
+    from dataclasses import fields
+
     from scene import PRESETS, build
-    base = dict(PRESETS[scene_name].config) if scene_name in PRESETS else {}
-    base = {k: v for k, v in base.items() if k in {f.name for f in __import__("dataclasses").fields(config_cls)}}
-    base.update(overrides)
-    return build(config_cls, base, "config")
+    known = {f.name for f in fields(config_cls)}
+    base = {k: v for k, v in (PRESETS[scene_name].config if scene_name in PRESETS else {}).items() if k in known}
+    return build(config_cls, {**base, **overrides}, "config")
 
 
 def cmd_run(args):
     from mpsfdm.schema import write_atomic
     from scene import load_scene
-    module, config_cls = _solver_module(args.solver)
+    module, config_cls = solver_module(args.solver)
     scene_ov, config_ov = split_overrides(args.set or [], config_cls)
     scene = load_scene(args.scene, scene_ov)
     config = make_config(args.scene, config_cls, config_ov)

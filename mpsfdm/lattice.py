@@ -1,4 +1,5 @@
-"""Lattice helpers both solvers share: node counts and multilinear receiver interpolation."""
+"""Lattice helpers both solvers share: node counts, multilinear receiver interpolation, the
+receiver block of the Dataset and the curl operator."""
 from __future__ import annotations
 
 import math
@@ -6,6 +7,8 @@ import math
 import numpy as np
 
 from scene import Scene, SceneError
+
+AXES = {2: ("z", "x"), 3: ("z", "y", "x")}  # array order of both solvers' node fields, last fastest
 
 
 def node_counts(scene: Scene, h: float) -> dict[str, int]:
@@ -45,6 +48,20 @@ def receiver_line_names(scene: Scene) -> list[str]:
     for ln in scene.receivers.lines:
         names += [ln.name] * ln.n
     return names
+
+
+def receiver_block(scene: Scene, times: list, traces: dict[str, list]) -> dict | None:
+    """The `receivers` argument of schema.build_dataset from per-sample lists of trace values
+    (None for a scene without receivers)."""
+    points = scene.receivers.coordinates()
+    if not points:
+        return None
+    rc = np.array(points)
+    coords = {"receiver_x": rc[:, 0], "receiver_z": rc[:, 1]}
+    if scene.dim == 3:
+        coords["receiver_y"] = rc[:, 2]
+    return {"coords": coords, "line": receiver_line_names(scene), "time": times,
+            "traces": {k: np.array(v).T for k, v in traces.items()}}
 
 
 def node_curl(ux: np.ndarray, uz: np.ndarray, h: float) -> np.ndarray:

@@ -29,7 +29,6 @@ def _table(header, rows):
 
 
 def _paper(ds, findings, sections, studies):
-    hw = json.loads(ds.attrs["head_wave"])
     findings.append(f"Paper plate, MPS vs FDM (same 20 x 101 points): relative L2 error of ux {float(ds.l2_ux.min()):.3f}-"
                     f"{float(ds.l2_ux.max()):.3f}, of uz {float(ds.l2_uz.min()):.3f}-{float(ds.l2_uz.max()):.3f} over the snapshots; "
                     f"against the order-4 FDM at h/2 the MPS run is off by {float(ds.window_error_vs_reference.sel(run='MPS')):.3f} "

@@ -9,7 +9,7 @@ from pathlib import Path
 import xarray as xr
 
 from mpsfdm.schema import write_atomic
-from scene import PRESETS, load_scene
+from scene import load_scene
 
 MODES = ("quick", "full")
 
@@ -32,29 +32,25 @@ def _key(solver, scene_name, config, scene_overrides) -> str:
     return json.dumps([solver, scene_name, config, scene_overrides or {}, code_tag(solver)], sort_keys=True)
 
 
+def _path(outdir: Path, solver: str, scene_name: str, key: str) -> Path:
+    return Path(outdir) / "runs" / f"{solver}_{scene_name}_{hashlib.sha1(key.encode()).hexdigest()[:12]}.nc"
+
+
 def cached_path(outdir: Path, solver: str, scene_name: str, config: dict, scene_overrides: dict | None = None) -> Path:
     """The file of one run: its name hashes every parameter."""
-    tag = hashlib.sha1(_key(solver, scene_name, config, scene_overrides).encode()).hexdigest()[:12]
-    return Path(outdir) / "runs" / f"{solver}_{scene_name}_{tag}.nc"
+    return _path(outdir, solver, scene_name, _key(solver, scene_name, config, scene_overrides))
 
 
 def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_overrides: dict | None = None) -> Path:
     """Run (or reuse) one solver run; the file name hashes every parameter, so a rerun skips
     finished runs and a killed sweep loses nothing that completed."""
     key = _key(solver, scene_name, config, scene_overrides)
-    path = cached_path(outdir, solver, scene_name, config, scene_overrides)
+    path = _path(outdir, solver, scene_name, key)
     if path.exists():
         return path
-    scene = load_scene(scene_name, scene_overrides or {})
-    if solver == "fdm":
-        import fdm
-        cfg = fdm.FDMConfig(**{**PRESETS[scene_name].config, **config})
-        ds = fdm.solve(scene, cfg)
-    else:
-        import mps
-        base = {k: v for k, v in PRESETS[scene_name].config.items()}
-        cfg = mps.MPSConfig(**{**base, **config})
-        ds = mps.solve(scene, cfg)
+    from mpsfdm.cli import solver_module, make_config
+    module, config_cls = solver_module(solver)
+    ds = module.solve(load_scene(scene_name, scene_overrides or {}), make_config(scene_name, config_cls, config))
     ds.attrs["study_key"] = key
     write_atomic(ds, path)
     return path

@@ -11,7 +11,7 @@ import xarray as xr
 
 from compare import boundary_deficit, energy_norm_error, guided_wave_speeds, head_wave_picks, window_error
 from mps import MPSConfig, stable_dt
-from mps.patch import uniform_strain_response
+from mps.patch import surface_ratios, uniform_strain_response
 from scene import load_scene
 
 from .common import open_result
@@ -38,6 +38,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     files = run_jobs(outdir, [REFERENCE] + list(plate.values()) + list(guided.values()), scheduler)
     ref = open_result(files[REFERENCE])
     scene = load_scene("uenishi2009")
+    thickness = load_scene("plate_s0").geometry.Lz
     rows = {c: [] for c in COLUMNS}
     for name, cfg in VARIANTS.items():
         if plate[name] not in files:
@@ -55,13 +56,14 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         rows["interior_deficit"].append(float(dfc.interior_deficit))
         rows["energy_error_top"].append(float(energy_norm_error(run, ref).mean()))
         if guided[name] in files:
-            g = guided_wave_speeds(open_result(files[guided[name]]), "middle", [1.6, 1.8, 2.0], 0.19)
+            g = guided_wave_speeds(open_result(files[guided[name]]), "middle", [1.6, 1.8, 2.0], thickness)
             rows["s0_error"].append(float((g.phase_velocity / g.s0_phase_velocity - 1).mean()))
         else:
             rows["s0_error"].append(np.nan)
         patch = uniform_strain_response(scene, MPSConfig(**cfg), 1e-4 * np.eye(2))
-        rows["static_edge_ratio"].append(float(patch.volumetric_ratio.isel(z=-1, x=patch.sizes["x"] // 2)))
-        rows["static_corner_ratio"].append(float(patch.volumetric_ratio.isel(z=-1, x=-1)))
+        edge, corner = surface_ratios(patch)
+        rows["static_edge_ratio"].append(edge)
+        rows["static_corner_ratio"].append(corner)
         rows["stable_courant"].append(stable_dt(scene, MPSConfig(**cfg)) * scene.material.cp(2) / 0.01)
         rows["ns_per_particle_step"].append(1e9 * float(run.attrs["wall_time_s"]) / (run.attrs["n_steps"] * run.attrs["n_particles"]))
     ds = xr.Dataset({k: ("variant", np.array(v, float)) for k, v in rows.items()}, coords={"variant": list(VARIANTS)})

@@ -2,7 +2,6 @@
 picks, boundary-strain deficits and a verdict table (Uenishi 2009, sec. 3)."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +9,7 @@ import xarray as xr
 
 from compare import boundary_deficit, error_norms, head_wave_picks, window_error
 from mps import MPSConfig
-from mps.patch import uniform_strain_response
+from mps.patch import surface_ratios, uniform_strain_response
 from scene import load_scene
 
 from .common import open_result
@@ -33,7 +32,8 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     mps_run, fdm_run, ref = runs["MPS"], runs["FDM o2"], runs["FDM o4 h/2 (reference)"]
     norms = error_norms(mps_run, fdm_run)
     dfc = boundary_deficit(mps_run, fdm_run)
-    mat = load_scene("uenishi2009").material
+    scene = load_scene("uenishi2009")
+    mat = scene.material
     cos_c = np.sqrt(1 - (mat.cs() / mat.cp(2)) ** 2)
     names = list(METHODS)
     pick_err = np.full((len(names), len(LINES)), np.nan)
@@ -50,7 +50,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
             first_pick[m, k] = float(hw.pick[0])
             shows[m, k] = int(pick_err[m, k] < lag / 3 and amp[m, k] > 0.1)
     # the particle model's own strain at the free surface, statically (mps.patch)
-    patch = uniform_strain_response(load_scene("uenishi2009"), MPSConfig(), 1e-4 * np.eye(2))
+    patch = uniform_strain_response(scene, MPSConfig(), 1e-4 * np.eye(2))
     ds = xr.merge([norms, dfc.rename({"deficit": "strain_deficit"})])
     ds["pick_error"] = (("run", "line"), pick_err, {"units": "s", "method": "mean |curl pick - head-wave time|"})
     ds["amplitude_ratio"] = (("run", "line"), amp, {"units": "1", "method": "max|curl| / max|du_x/dx| on the line"})
@@ -58,19 +58,15 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds["first_pick"] = (("run", "line"), first_pick, {"units": "s"})
     ds["window_error_vs_reference"] = (("run",), np.array([window_error(runs[n], ref) for n in names]))
     ds["wall_time_s"] = (("run",), np.array([float(runs[n].attrs["wall_time_s"]) for n in names]))
-    ds["static_edge_ratio"] = ((), float(patch.volumetric_ratio.isel(z=-1, x=patch.sizes["x"] // 2)))
-    ds["static_corner_ratio"] = ((), float(patch.volumetric_ratio.isel(z=-1, x=-1)))
+    edge, corner = surface_ratios(patch)
+    ds["static_edge_ratio"] = ((), edge)
+    ds["static_corner_ratio"] = ((), corner)
     hw_mps, hw_fdm = picks[("MPS", "top_5")], picks[("FDM o2", "top_5")]
     ds = ds.assign_coords(run=names, line=list(LINES), hw_x=hw_mps.receiver_x.values)
     ds["head_wave_pick_mps"] = ("hw_x", hw_mps.pick.values)
     ds["head_wave_pick_fdm"] = ("hw_x", hw_fdm.pick.values)
     ds["head_wave_theory"] = ("hw_x", hw_mps.theory.values)
-    ds.attrs.update(fdm_file=str(files[METHODS["FDM o2"]]), mps_file=str(files[METHODS["MPS"]]), mode=mode,
-                    head_wave=json.dumps({"mps": {"mean_abs_error_s": float(hw_mps.mean_abs_error),
-                                                  "amplitude_ratio": float(hw_mps.amplitude_ratio)},
-                                          "fdm": {"mean_abs_error_s": float(hw_fdm.mean_abs_error),
-                                                  "amplitude_ratio": float(hw_fdm.amplitude_ratio)}}),
-                    mps_wall_time_s=float(mps_run.attrs["wall_time_s"]), fdm_wall_time_s=float(fdm_run.attrs["wall_time_s"]))
+    ds.attrs.update(fdm_file=str(files[METHODS["FDM o2"]]), mps_file=str(files[METHODS["MPS"]]), mode=mode)
     return ds
 
 
