@@ -23,6 +23,8 @@ from __future__ import annotations
 import numba as nb
 from numba import prange
 
+from mpsfdm.jit import kernel
+
 from ._kernels import stress_row_2d, velocity_row_2d
 
 TRACTION, VELOCITY, MIRROR = 0, 1, 2
@@ -33,7 +35,7 @@ TRACTION, VELOCITY, MIRROR = 0, 1, 2
 # axis either way. cn is the normal velocity component (0 vx, 1 vz), 1 - cn the tangential one;
 # the displacements are 5 + cn, 6 - cn, the normal stress 2 + cn, the shear stress 4.
 
-@nb.njit(cache=True)
+@kernel()
 def _velocity_images(A, cn, has_u, mode, val, G, N, side, k0, k1):
     """Velocity (and displacement) images about one edge on the array lines [k0, k1); N nodes
     along the normal, `mode` = (normal, tangential) codes, `val` = (2 vn, 2 un, vt, ut)."""
@@ -64,7 +66,7 @@ def _velocity_images(A, cn, has_u, mode, val, G, N, side, k0, k1):
                     A[ut, k, gi] = 2.0 * val[3] - A[ut, k, si]
 
 
-@nb.njit(cache=True)
+@kernel()
 def _free_ghosts(A, cn, has_u, lo_free, hi_free, c1, c2, h, lam, mu, dt, G, N, M, side, k0, k1):
     """Traction-free ghost normal velocity beyond one free edge on the array lines [k0, k1) (M body
     lines): D_n v_n = -lam K / (2 mu + |F| lam), K = D-_t v_t along the line unless the node also lies
@@ -88,7 +90,7 @@ def _free_ghosts(A, cn, has_u, lo_free, hi_free, c1, c2, h, lam, mu, dt, G, N, M
             A[un, k, g2] += dt * A[cn, k, g2]
 
 
-@nb.njit(cache=True)
+@kernel()
 def _stress_images(A, cn, mode, G, N, side, k0, k1):
     """Stress images about one edge on the array lines [k0, k1): odd normal stress (zero on the
     plane) where the normal traction vanishes, even elsewhere; the shear stress even beside a
@@ -108,7 +110,7 @@ def _stress_images(A, cn, mode, G, N, side, k0, k1):
             A[4, k, gh] = parity * A[4, k, sh]
 
 
-@nb.njit(cache=True)
+@kernel()
 def _half_step(S, has_u, half, n, lo, hi, glo, ghi, bottom, top, modes, vals, fcomp, frow, fcol, famp,
                cx, cz, rp, fp, G, Nz, Nx):
     """Half-step `half` (1-based within the block; odd: velocity of step n, even: stress) on rows
@@ -157,7 +159,7 @@ def _half_step(S, has_u, half, n, lo, hi, glo, ghi, bottom, top, modes, vals, fc
                 _stress_images(S.transpose(0, 2, 1), 1, m[2 + side], G, Nz, side, 0, S.shape[2])
 
 
-@nb.njit(cache=True)
+@kernel()
 def _tile(S, has_u, a, b, first, last, n0, T, L, modes, vals, fcomp, frow, fcol, famp, cx, cz, rp, fp, G, Nz, Nx):
     """Tile rows [a, b) through T steps: half-step h on [a + hL, b - hL) (no shrink at the body's edges)."""
     for half in range(1, 2 * T + 1):
@@ -169,7 +171,7 @@ def _tile(S, has_u, a, b, first, last, n0, T, L, modes, vals, fcomp, frow, fcol,
                    fcomp, frow, fcol, famp, cx, cz, rp, fp, G, Nz, Nx)
 
 
-@nb.njit(cache=True)
+@kernel()
 def _seam(S, has_u, b, n0, T, L, modes, vals, fcomp, frow, fcol, famp, cx, cz, rp, fp, G, Nz, Nx):
     """The inverted trapezoid around the seam row b: half-step h on [b - hL, b + hL)."""
     for half in range(1, 2 * T + 1):
@@ -177,7 +179,7 @@ def _seam(S, has_u, b, n0, T, L, modes, vals, fcomp, frow, fcol, famp, cx, cz, r
                    b + (half + 1) * L, False, False, modes, vals, fcomp, frow, fcol, famp, cx, cz, rp, fp, G, Nz, Nx)
 
 
-@nb.njit(parallel=True, cache=True)
+@kernel(parallel=True)
 def advance_tiles_2d(S, has_u, n_steps, T, tiles, L, modes, vals, fcomp, frow, fcol, famp, cx, cz, rp, fp, G, Nz, Nx):
     """n_steps leapfrog steps in blocks of T: the tiles (rows tiles[t] ... tiles[t+1]) in parallel,
     then the seams in parallel."""
@@ -193,7 +195,7 @@ def advance_tiles_2d(S, has_u, n_steps, T, tiles, L, modes, vals, fcomp, frow, f
             _seam(S, has_u, tiles[j + 1], n0, tb, L, modes, vals, fcomp, frow, fcol, famp, cx, cz, rp, fp, G, Nz, Nx)
 
 
-@nb.njit(cache=True)
+@kernel()
 def advance_whole_2d(S, has_u, n_steps, modes, vals, fcomp, frow, fcol, famp, cx, cz, rp, fp, G, Nz, Nx):
     """n_steps leapfrog steps of a grid small enough to stay in cache: one tile, one thread, no
     parallel start-up cost."""

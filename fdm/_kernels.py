@@ -16,6 +16,8 @@ from __future__ import annotations
 import numba as nb
 from numba import prange
 
+from mpsfdm.jit import kernel
+
 GHOSTS = 2  # ghost layers on every side (fdm.grid.G); a compile-time constant of the row kernels
 
 
@@ -43,7 +45,7 @@ def velocity_row_2d(vx, vz, sxx, szz, sxz, s, c1, c2, Nz, Nx, kk):
                                      + c1 * (szz[k + 1, o + i] - szz[k, o + i]) + c2 * (szz[k + 2, o + i] - szz[k - 1, o + i]))
 
 
-@nb.njit(parallel=True, cache=True, fastmath=False)
+@kernel(parallel=True, fastmath=False)
 def velocity_2d(vx, vz, sxx, szz, sxz, bdt, inv_h, c1, c2, G, Nz, Nx):
     """v += dt/rho div(sigma)  (Virieux 1986, eq. 5-6).
 
@@ -57,7 +59,7 @@ def velocity_2d(vx, vz, sxx, szz, sxz, bdt, inv_h, c1, c2, G, Nz, Nx):
         velocity_row_2d(vx, vz, sxx, szz, sxz, s, c1, c2, Nz, Nx, kk)
 
 
-@nb.njit(parallel=True, cache=True, fastmath=False)
+@kernel(parallel=True, fastmath=False)
 def integrate(u, v, dt, lo0, n0, lo1, n1, lo2, n2):
     """u += dt v on the block lo + [0, n) of 3D views (2D fields as (Nz, 1, Nx)): the displacement,
     kept only when a scene asks for it (snapshots or receivers)."""
@@ -100,7 +102,7 @@ def stress_row_2d(vx, vz, sxx, szz, sxz, dt_lam, dt_mu, inv_h, ax1, ax2, az1, az
                                       + bx1[i] * (vz[k, o + 1 + i] - vz[k, o + i]) + bx2[i] * (vz[k, o + 2 + i] - vz[k, o - 1 + i]))
 
 
-@nb.njit(parallel=True, cache=True, fastmath=False)
+@kernel(parallel=True, fastmath=False)
 def stress_2d(vx, vz, sxx, szz, sxz, dt_lam, dt_mu, inv_h, ax1, ax2, az1, az2, bx1, bx2, bz1, bz2,
               G, Nz, Nx):
     """sigma += dt C : grad v  (Virieux 1986, eqs. 7-9), per-index stencil coefficients.
@@ -122,7 +124,7 @@ def _d(c1, c2, a1, a0, a2, am, i):
     return c1 * (a1[i] - a0[i]) + c2 * (a2[i] - am[i])
 
 
-@nb.njit(parallel=True, cache=True, fastmath=False)
+@kernel(parallel=True, fastmath=False)
 def velocity_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, bdt, inv_h, c1, c2,
                 G, Nz, Ny, Nx):
     """3D v += dt/rho div(sigma) (Graves 1996 layout).
@@ -159,7 +161,7 @@ def velocity_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, bdt, inv_h, c1, c2,
                     v[i] += s * (_d(c1, c2, a0, am, ap, amm, i) + _d(c1, c2, b0, bm, bp, bmm, i) + _d(c1, c2, e1, e0, e2, em, i))
 
 
-@nb.njit(parallel=True, cache=True, fastmath=False)
+@kernel(parallel=True, fastmath=False)
 def stress_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h,
               ax1, ax2, ay1, ay2, az1, az2, bx1, bx2, by1, by2, bz1, bz2, G, Nz, Ny, Nx):
     """3D sigma += dt C : grad v; a* coefficients at integer nodes, b* at half nodes, per axis;
@@ -207,7 +209,7 @@ def stress_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h,
                     t[i] += s * (_d(d1, d2, u1, u0, u2, um, i) + _d(e1, e2, w1, w0, w2, wm, i))
 
 
-@nb.njit(parallel=True, cache=True, fastmath=False)
+@kernel(parallel=True, fastmath=False)
 def pml_memory(src, psi, b, a, c1, c2, inv_h, forward, axis, lo0, lo1, lo2):
     """CPML memory update (Komatitsch & Martin 2007, eqs. 24-25 with kappa = 1) on one strip:
 
@@ -235,7 +237,7 @@ def pml_memory(src, psi, b, a, c1, c2, inv_h, forward, axis, lo0, lo1, lo2):
                 psi[m0, m1, m2] = b[m] * psi[m0, m1, m2] + a[m] * inv_h * d
 
 
-@nb.njit(parallel=True, cache=True, fastmath=False)
+@kernel(parallel=True, fastmath=False)
 def pml_add(target, psi, scale, lo0, lo1, lo2):
     """target += scale psi on the strip psi covers (the CPML correction of one derivative)."""
     n0, n1, n2 = psi.shape
@@ -246,7 +248,7 @@ def pml_add(target, psi, scale, lo0, lo1, lo2):
 
 
 # ---- heterogeneous media (scenes with layers): per-point coefficients ---------------------------
-@nb.njit(parallel=True, cache=True, fastmath=False)
+@kernel(parallel=True, fastmath=False)
 def velocity_2d_var(vx, vz, sxx, szz, sxz, bx, bz, dt, inv_h, c1, c2, G, Nz, Nx):
     """velocity_2d with the buoyancy 1/rho per velocity point (bx at vx, bz at vz; arrays shaped
     like the fields), the density averaged arithmetically onto the staggered points (Graves 1996)."""
@@ -267,7 +269,7 @@ def velocity_2d_var(vx, vz, sxx, szz, sxz, bx, bz, dt, inv_h, c1, c2, G, Nz, Nx)
                 w[i] += s * bb[i] * (_d(c1, c2, d0, dm, dp, dmm, i) + _d(c1, c2, e1, e0, e2, em, i))
 
 
-@nb.njit(parallel=True, cache=True, fastmath=False)
+@kernel(parallel=True, fastmath=False)
 def stress_2d_var(vx, vz, sxx, szz, sxz, lam, mu_n, mu_s, dt, inv_h, ax1, ax2, az1, az2, bx1, bx2, bz1, bz2,
                   G, Nz, Nx):
     """stress_2d with lam, mu per normal-stress node and mu_s per shear node (the harmonic mean of

@@ -20,8 +20,10 @@ import math
 import numba as nb
 from numba import prange
 
+from mpsfdm.jit import kernel
 
-@nb.njit(parallel=True, cache=True)
+
+@kernel(parallel=True)
 def half_angles(theta, half):
     """half[i] = (cos(theta_i/2), sin(theta_i/2)): the bond loops then form the averaged rotation of
     eq. 3 by the angle-sum rule instead of two transcendental calls per bond."""
@@ -40,7 +42,7 @@ def _relative_2d(pos, half, i, j, r0, b):
     return rx - (c * r0[b, 0] - s * r0[b, 1]), rz - (s * r0[b, 0] + c * r0[b, 1]), rx, rz, c, s
 
 
-@nb.njit(parallel=True, cache=True)
+@kernel(parallel=True)
 def pressure_2d(pos, half, indptr, indices, r0, dist, w, coef_p, p):
     """p_i = -lam d/n0 sum_j eps^n_ij w_ij (eq. 10), eps^n_ij = u_ij . r_ij/|r_ij| / |r0_ij| (eq. 9),
     u_ij = r_ij - R((theta_i + theta_j)/2) r0_ij (eqs. 2-3)."""
@@ -54,7 +56,7 @@ def pressure_2d(pos, half, indptr, indices, r0, dist, w, coef_p, p):
         p[i] = coef_p[i] * acc
 
 
-@nb.njit(parallel=True, cache=True)
+@kernel(parallel=True)
 def force_2d(pos, half, p, indptr, indices, r0, dist, w, coef_a, coef_r, two_mu, kb, ks, literal_pj, acc, alpha):
     """Acceleration (eq. 13) and angular acceleration (eqs. 15-17):
 
@@ -81,7 +83,7 @@ def force_2d(pos, half, p, indptr, indices, r0, dist, w, coef_a, coef_r, two_mu,
         alpha[i] = -coef_r[i] * tq
 
 
-@nb.njit(parallel=True, cache=True)
+@kernel(parallel=True)
 def advance_2d(pos, vel, theta, omega, acc, alpha, dt):
     """Symplectic Euler (eq. 14, eqs. 18-19 with the signed 2D angular velocity)."""
     for i in prange(pos.shape[0]):
@@ -92,7 +94,7 @@ def advance_2d(pos, vel, theta, omega, acc, alpha, dt):
         theta[i] += omega[i] * dt
 
 
-@nb.njit(parallel=True, cache=True)
+@kernel(parallel=True)
 def rotation_matrices(quat, R):
     """R(q) of eq. 7 for every particle, stored row-major in R (n, 9)."""
     for i in prange(quat.shape[0]):
@@ -119,7 +121,7 @@ def _relative_3d(pos, R, i, j, r0, b):
     return u0, u1, u2, r[0], r[1], r[2]
 
 
-@nb.njit(parallel=True, cache=True)
+@kernel(parallel=True)
 def pressure_3d(pos, R, indptr, indices, r0, dist, w, coef_p, p):
     """3D eq. 10 with u_ij of eq. 8."""
     for i in prange(pos.shape[0]):
@@ -132,7 +134,7 @@ def pressure_3d(pos, R, indptr, indices, r0, dist, w, coef_p, p):
         p[i] = coef_p[i] * acc
 
 
-@nb.njit(parallel=True, cache=True)
+@kernel(parallel=True)
 def force_3d(pos, R, p, indptr, indices, r0, dist, w, coef_a, coef_r, two_mu, kb, ks, literal_pj, acc, alpha):
     """3D eq. 13 and eqs. 15-17: alpha_i = -coef_r sum_j (u_ij x r_ij) w/|r0|^2."""
     for i in prange(pos.shape[0]):
@@ -159,7 +161,7 @@ def force_3d(pos, R, p, indptr, indices, r0, dist, w, coef_a, coef_r, two_mu, kb
         alpha[i, 2] = -coef_r[i] * t2
 
 
-@nb.njit(parallel=True, cache=True)
+@kernel(parallel=True)
 def advance_3d(pos, vel, quat, omega, acc, alpha, dt):
     """Symplectic Euler for u (eq. 14) and omega (eq. 18); q <- q' q with q' the rotation by
     |omega| dt about omega/|omega| (eqs. 20-21), renormalised."""
@@ -183,7 +185,7 @@ def advance_3d(pos, vel, quat, omega, acc, alpha, dt):
         quat[i, 0], quat[i, 1], quat[i, 2], quat[i, 3] = nx / norm, ny / norm, nz / norm, ns / norm
 
 
-@nb.njit(parallel=True, cache=True)
+@kernel(parallel=True)
 def bond_energy_2d(pos, half, indptr, indices, r0, dist, w, coef_a, kb, ks):
     """sum_i coef_a[i] sum_j w_ij |u_ij|^2 / |r0_ij|^2 (the bond part of the strain energy, times
     m 2 mu / 4 in `MPSRun.energy`); a parallel reduction, no writes."""
@@ -198,7 +200,7 @@ def bond_energy_2d(pos, half, indptr, indices, r0, dist, w, coef_a, kb, ks):
     return total
 
 
-@nb.njit(parallel=True, cache=True)
+@kernel(parallel=True)
 def bond_energy_3d(pos, R, indptr, indices, r0, dist, w, coef_a, kb, ks):
     """3D twin of `bond_energy_2d` with u_ij of eq. 8."""
     total = 0.0

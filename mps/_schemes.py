@@ -32,10 +32,12 @@ import math
 import numba as nb
 from numba import prange
 
+from mpsfdm.jit import kernel
+
 from ._kernels import _relative_2d
 
 
-@nb.njit(parallel=True, cache=True)
+@kernel(parallel=True)
 def corrected_pressure_2d(pos, half, indptr, indices, r0, dist, w, L, lam, p):
     for i in prange(pos.shape[0]):
         acc = 0.0
@@ -48,7 +50,7 @@ def corrected_pressure_2d(pos, half, indptr, indices, r0, dist, w, L, lam, p):
         p[i] = -lam * acc
 
 
-@nb.njit(parallel=True, cache=True)
+@kernel(parallel=True)
 def corrected_force_2d(pos, half, p, indptr, indices, r0, dist, w, L, coef_a, coef_r, two_mu, inv_rho, acc, alpha):
     for i in prange(pos.shape[0]):
         ax = 0.0
@@ -69,7 +71,7 @@ def corrected_force_2d(pos, half, p, indptr, indices, r0, dist, w, L, coef_a, co
         alpha[i] = -coef_r[i] * tq
 
 
-@nb.njit(parallel=True, cache=True)
+@kernel(parallel=True)
 def tlsph_stress_2d(pos, indptr, indices, gt, lam, mu, F, P, p):
     """F_i = sum_j r_ij (x) gt_ij (gt = M_i^-T g_ij, precomputed), the PK1 stress P_i = F_i S_i and
     p_i = -lam tr(E_i), eq. 10's pressure measure (for outputs and the patch check)."""
@@ -98,7 +100,7 @@ def tlsph_stress_2d(pos, indptr, indices, gt, lam, mu, F, P, p):
         P[i, 3] = f10 * s01 + f11 * s11
 
 
-@nb.njit(parallel=True, cache=True)
+@kernel(parallel=True)
 def tlsph_force_2d(pos, F, P, indptr, indices, r0, dist, g, kern, MinvT, inv_rho, hg, acc):
     """a_i = (1/rho) sum_j (P_i M_i^-T + P_j M_j^-T) g_ij + hourglass force; hg = alpha E V / (2 rho),
     kern = W(|r0_ij|) per bond."""
@@ -131,7 +133,7 @@ def tlsph_force_2d(pos, F, P, indptr, indices, r0, dist, g, kern, MinvT, inv_rho
         acc[i, 1] = az
 
 
-@nb.njit(parallel=True, cache=True)
+@kernel(parallel=True)
 def tlsph_energy_2d(F, lam, mu):
     """sum_i Psi(F_i), Psi = lam/2 tr(E)^2 + mu E:E (St Venant-Kirchhoff), per unit volume."""
     total = 0.0

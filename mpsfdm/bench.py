@@ -26,9 +26,11 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
+from mpsfdm.jit import kernel
+
 
 # ---- machine ------------------------------------------------------------------------------------
-@nb.njit(parallel=True, cache=True)
+@kernel(parallel=True)
 def _triad(a, b, c, s):
     for i in nb.prange(a.shape[0]):
         a[i] = b[i] + s * c[i]

@@ -1,0 +1,55 @@
+"""numba compilation with an on-disk cache that cannot go stale.
+
+numba's `cache=True` checks only the source file that defines a function: a kernel that inlines a
+helper from another file (the blocked FDM stepper inlines the row kernels of fdm/_kernels.py) keeps
+its old machine code after an edit of that helper. Here the cache directory is keyed by a hash of
+every file that defines a kernel (KERNEL_SOURCES), so any edit in any of them starts a fresh cache;
+tests/test_jit.py checks that every numba file is listed and that an edited inlined helper is seen.
+Import this module (kernel files do, through `kernel`) before any kernel is decorated.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import numba as nb
+
+ROOT = Path(__file__).resolve().parent.parent
+# every file that defines a numba function, relative to the project root
+KERNEL_SOURCES = ("mpsfdm/jit.py", "fdm/_kernels.py", "fdm/_blocked.py", "mps/_kernels.py", "mps/_schemes.py",
+                  "mpsfdm/bench.py")
+
+
+def kernel_hash(root: Path = ROOT, sources: tuple[str, ...] = KERNEL_SOURCES) -> str:
+    """sha1 over the names and bytes of the kernel sources (first 12 hex digits)."""
+    h = hashlib.sha1()
+    for rel in sources:
+        h.update(rel.encode() + b"\0" + (Path(root) / rel).read_bytes() + b"\0")
+    return h.hexdigest()[:12]
+
+
+def cache_base() -> Path:
+    """Where the keyed caches live: $MPSFDM_CACHE_BASE (set from NUMBA_CACHE_DIR on first import),
+    else ~/.cache/mpsfdm/numba."""
+    base = os.environ.get("MPSFDM_CACHE_BASE") or os.environ.get("NUMBA_CACHE_DIR")
+    return Path(base) if base else Path.home() / ".cache" / "mpsfdm" / "numba"
+
+
+def _configure() -> Path:
+    base = cache_base()
+    # remember the base so that a child process (dask worker, subprocess) keys from the same place
+    os.environ["MPSFDM_CACHE_BASE"] = str(base)
+    path = base / kernel_hash()
+    # numba re-reads NUMBA_CACHE_DIR when the environment changes (config.reload_config), so both agree
+    os.environ["NUMBA_CACHE_DIR"] = str(path)
+    nb.config.CACHE_DIR = str(path)
+    return path
+
+
+CACHE_DIR = _configure()
+
+
+def kernel(**options):
+    """`numba.njit(cache=True, **options)` with the keyed cache directory in force."""
+    return nb.njit(cache=True, **options)
