@@ -15,8 +15,9 @@ exp(eps t)), and in each (k, omega) the half-space response is solved exactly:
 (the surface tractions of the P and S parts derived from Hooke's law; the traction on the
 surface, outward normal -d, equals the applied load). Nothing here is shared with the solvers.
 The result is exact up to three controlled errors: the wavenumber cut-off (a cosine taper to
-k_max, by default twice the largest wavenumber omega / cs the source excites: a spatial
-smoothing over less than a shear wavelength / 2), the periodic images (absent while
+k_max, by default four times the largest wavenumber omega / cs the source excites: a spatial
+smoothing over less than a shear wavelength / 4; twice that changes a 2 Hz Ricker's traces 0.2 m
+from the source by < 1e-4, twice less by up to 2.4e-3), the periodic images (absent while
 t < (L - |x|) / cp) and the time wrap-around (damped by exp(-eps T)).
 """
 from __future__ import annotations
@@ -46,7 +47,7 @@ def lamb_line_load(rho: float, lam: float, mu: float, force, x, depth, times, k_
     active = np.nonzero(np.abs(f_hat) > 1e-9 * np.abs(f_hat).max())[0]
     L = period_x or 2.0 * (cp * t_end + np.max(np.abs(x))) + 4 * cp * dt
     if k_max is None:
-        k_max = 2.0 * np.max(np.abs(omega.real[active])) / cs
+        k_max = 4.0 * np.max(np.abs(omega.real[active])) / cs
     nk = int(np.ceil(k_max * L / (2 * np.pi)))
     k = 2 * np.pi / L * np.arange(-nk, nk + 1)
     taper = np.where(np.abs(k) < 0.75 * k_max, 1.0, 0.5 * (1 + np.cos(np.pi * (np.abs(k) / k_max - 0.75) / 0.25)))

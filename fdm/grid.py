@@ -8,6 +8,10 @@ condition is one of: traction-free, prescribed velocity, or mirror (symmetry pla
   D_n v_n = -lam K / (2 mu + |F| lam), K the divergence along the non-free directions, |F| the
   number of free planes through the node (the free-surface condition of Graves 1996, eq. 14,
   written for edges and corners at once);
+* a normal surface load T on a free plane (a point force lying on a free face): s_nn = T on the
+  plane, images odd about T (s_nn(ghost) = 2 T - s_nn(mirror)), and the ghost normal velocity
+  chosen so that the order-2 update of s_nn on the plane is dT/dt: D_n v_n = (dT/dt - lam K) /
+  (2 mu + |F| lam) (the stress-imaging traction condition; Graves 1996, sec. "free surface");
 * traction-free tangential: odd images of the shear stress (zero on the plane);
 * prescribed velocity: odd images of the velocity about the prescribed value, even stress images;
 * mirror: exact even/odd images of every field; the stencil keeps its full order.
@@ -62,6 +66,8 @@ class EdgeState:
     vt: float = 0.0
     ut: float = 0.0
     drive_axis: str | None = None  # the tangential axis a tangential drive acts along
+    traction: np.ndarray | None = None       # applied normal traction s_nn on the plane at t^{n+1} [Pa]
+    traction_rate: np.ndarray | None = None  # its rate (T^{n+1} - T^n)/dt on the plane [Pa/s]
 
 
 class Grid:
@@ -166,6 +172,8 @@ class Grid:
         if np.ndim(lam):  # layered media: the local Lame constants on the plane
             lam, mu = lam[self._sl(a, p)], mu[self._sl(a, p)]
         e_n = -lam * K / (2 * mu + n_free * lam)
+        if e.traction_rate is not None:
+            e_n = e_n + e.traction_rate[tuple(slice(G, G + self.n[b]) for b in others)] / (2 * mu + n_free * lam)
         vel = F[VELOCITY[a]]
         (g1, s1), (g2, s2) = self.mirror_pairs(a, e.side, True)
         sign = -1.0 if e.side == 0 else 1.0
@@ -201,8 +209,9 @@ class Grid:
         for e in edges:
             snn = "s" + e.axis + e.axis
             if e.normal == "traction":
-                F[snn][self._sl(e.axis, self.plane(e.axis, e.side), False)] = 0.0
-                self._image(F[snn], e.axis, e.side, False, -1.0)
+                load = 0.0 if e.traction is None else e.traction
+                F[snn][self._sl(e.axis, self.plane(e.axis, e.side), False)] = load
+                self._image(F[snn], e.axis, e.side, False, -1.0, 2.0 * load)
             else:
                 self._image(F[snn], e.axis, e.side, False, 1.0)
             for t in e.tangential_axes:

@@ -22,6 +22,10 @@ from .pml import CPML, as_3d
 BLOCK_ORDER = ("vx", "vz", "sxx", "szz", "sxz", "ux", "uz")
 
 
+def _edge_name(axis: str, side: int) -> str:
+    return next(name for name, key in EDGES.items() if key == (axis, side))
+
+
 def tiling(Nz: int, row_bytes: int, config: FDMConfig):
     """(steps per block T, tile seams) for the blocked stepper; seams None: one tile, one thread.
 
@@ -143,9 +147,10 @@ class FDMRun:
                             source_frequency(scene), self.dt, config.pml_reflection, dtype, (self.c1, self.c2))
         self.n = 0
         self._init_plane_waves()
-        self._forces = self._force_terms()
-        # uniform 2D bodies without CPML take the temporally blocked stepper: many steps per call
-        self.blocked = self.dim == 2 and not self.layered and self.pml is None and backend == "numba"
+        self._forces, self._loads = self._force_terms()
+        # uniform 2D bodies without CPML or surface loads take the temporally blocked stepper: many steps per call
+        self.blocked = (self.dim == 2 and not self.layered and self.pml is None and not self._loads
+                        and backend == "numba")
         if self.blocked:
             self._init_blocked()
 
@@ -202,26 +207,68 @@ class FDMRun:
                 s = "s" + "".join(sorted(("x", comp), key="xyz".index))
                 self.F[s] += self.mu * df(self._mesh(s)["x"], 0.0)
 
+    def _face_of(self, f, i: int):
+        """(axis, side) of the free face a point force lies on, or None for a force inside the body
+        (or on a face that is not free, where it stays a body force)."""
+        L = {"x": self.scene.geometry.Lx, "z": self.scene.geometry.Lz, "y": self.scene.geometry.Ly}
+        pos = {"x": f.x, "z": f.z, "y": f.y}
+        kinds = dict(self.scene.edges())
+        faces = [(a, side) for a in self.grid.axes for side in (0, 1)
+                 if abs(pos[a] - side * L[a]) <= 1e-9 * L[a] and kinds[_edge_name(a, side)].kind == "free"]
+        if not faces:
+            return None
+        if len(faces) > 1:
+            raise SceneError(f"forces[{i}]", "a load on an edge or corner where free faces meet is not supported",
+                             "move the force along the face, away from the corner")
+        axis = faces[0][0]
+        comps = {"x": f.fx, "z": f.fz, "y": f.fy}
+        if any(comps[a] != 0.0 for a in self.grid.axes if a != axis):
+            raise SceneError(f"forces[{i}]", "a load on a free face must be normal to it (tangential surface "
+                             "tractions are not modelled)", f"set the force's components other than f{axis} to 0")
+        return faces[0]
+
     def _force_terms(self):
-        """(field, flat index, scale, wavelet) for each point-force component."""
-        terms = []
-        for f in self.scene.forces:
+        """Body forces: (field, flat index, scale, wavelet) per point-force component, applied to the
+        nearest velocity node as a force density. Surface loads (a point force on a free face):
+        (axis, side, plane index, scale, wavelet), the normal traction s_nn = scale * wavelet on the
+        face's stress plane (fdm.grid), scale = f_n / h^(d-1)."""
+        body, surface = [], []
+        for i, f in enumerate(self.scene.forces):
             comps = {"x": f.fx, "z": f.fz, "y": f.fy}
+            pos = {"x": f.x, "z": f.z, "y": f.y}
+            face = self._face_of(f, i)
+            if face is not None:
+                axis, side = face
+                plane = tuple(int(round(pos[b] / self.h)) + self.origin[b] + G for b in self.grid.axes if b != axis)
+                surface.append((axis, side, plane, comps[axis] / self.h ** (self.dim - 1), f.wavelet))
+                continue
             for a in self.grid.axes:
                 if comps[a] == 0.0:
                     continue
                 name = VELOCITY[a]
-                pos = {"x": f.x, "z": f.z, "y": f.y}
                 idx = []
                 for b in self.grid.axes:
                     shift = 0.5 if b in self.grid.stagger[name] else 0.0
-                    i = int(round(pos[b] / self.h - shift)) + self.origin[b]
-                    i = min(max(i, 0), self.grid.n[b] - 1 - (1 if shift else 0))
-                    idx.append(i + G)
+                    k = int(round(pos[b] / self.h - shift)) + self.origin[b]
+                    k = min(max(k, 0), self.grid.n[b] - 1 - (1 if shift else 0))
+                    idx.append(k + G)
                 rho = 1.0 / float(self.coef["b" + a][tuple(idx)]) if self.layered else self.rho
                 scale = comps[a] / (rho * self.h ** self.dim)
-                terms.append((name, tuple(idx), scale, f.wavelet))
-        return terms
+                body.append((name, tuple(idx), scale, f.wavelet))
+        return body, surface
+
+    def _surface_loads(self, edges: list[EdgeState]):
+        """Attach this step's surface tractions T(t^{n+1}) and rates (T^{n+1} - T^n)/dt to `edges`."""
+        cp = self.scene.material.cp(self.dim)
+        t = np.array([self.n, self.n + 1]) * self.dt
+        for axis, side, plane, scale, wav in self._loads:
+            e = next(e for e in edges if (e.axis, e.side) == (axis, side))
+            shape = tuple(self.grid.shape[self.grid.axis_index[b]] for b in self.grid.axes if b != axis)
+            if e.traction is None:
+                e.traction, e.traction_rate = np.zeros(shape), np.zeros(shape)
+            now, nxt = scale * wav.evaluate(t, cp)[0]
+            e.traction[plane] += nxt
+            e.traction_rate[plane] += (nxt - now) / self.dt if self.dt > 0 else 0.0  # dt = 0: warm_up
 
     def _init_blocked(self):
         """Constant arguments of the blocked stepper and its tiling (fdm/_blocked.py)."""
@@ -299,6 +346,8 @@ class FDMRun:
                 else:
                     k.integrate(u, v, r(dt), G, counts[0], G, counts[1], G, counts[2])
         edges = _edge_states(self.scene, g, dt, self.n)
+        if self._loads:
+            self._surface_loads(edges)
         g.velocity_bc(F, edges, self.lam, self.mu, dt)
         C = g.coeffs
         dl, dm, inv_h = r(dl), r(dm), r(inv_h)

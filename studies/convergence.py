@@ -6,8 +6,9 @@ Scenes and references:
   the spacing;
 * plate_s0: |c/c_S0 - 1| of the guided wave's phase velocity (mean over 1.6, 1.8, 2.0 Hz) against
   the exact Rayleigh-Lamb root, for both methods;
-* lamb (FDM only; the MPS has no absorbing edges): worst relative L2 trace misfit against the exact
-  half-space solution (compare.exact);
+* lamb (FDM only; the MPS has no absorbing edges): worst relative L2 misfit of the surface traces
+  against the exact half-space solution (compare.exact); the line load is a surface traction and
+  the CPML 0.2 m thick at every spacing;
 * plane_wave (FDM only; the MPS has no symmetry planes): max error against u = f(x - cp t).
 """
 from __future__ import annotations
@@ -31,6 +32,7 @@ METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}
 PLATES = ("uenishi2009", "uenishi2009_smooth")
 SCENES = PLATES + ("plate_s0", "lamb", "plane_wave")
 FDM_ONLY = ("lamb", "plane_wave")
+LAMB_PML_THICKNESS = 0.2  # m
 
 
 def _spacings(scene: str, mode: str):
@@ -51,6 +53,8 @@ def _jobs(mode: str):
                 continue
             for h in _spacings(scene, mode):
                 extra = {"courant": 0.4 * h / 0.02} if (scene == "plane_wave" and cfg.get("order") == 4) else {}
+                if scene == "lamb":  # a CPML of fixed thickness, 0.2 m, so that its reflections fall with h
+                    extra["pml_width"] = round(LAMB_PML_THICKNESS / h)
                 jobs[(scene, name, h)] = Job(solver, scene, {**cfg, **extra, "spacing": h})
     refs = {}
     for scene in PLATES:
@@ -64,8 +68,10 @@ def _exact_error(scene: str, ds: xr.Dataset) -> float:
     if scene == "plate_s0":
         g = guided_wave_speeds(ds, "middle", [1.6, 1.8, 2.0], sc.geometry.Lz)
         return float(np.mean(np.abs(g.phase_velocity / g.s0_phase_velocity - 1)))
-    if scene == "lamb":
-        return float(np.max(lamb_misfits(ds)))
+    if scene == "lamb":  # the surface receivers: ux misfits first, then uz (compare.exact.lamb_misfits)
+        m = lamb_misfits(ds)
+        surface = np.isclose(ds.receiver_z.values, sc.geometry.Lz)
+        return float(np.max(m[np.r_[surface, surface]]))
     pw = sc.plane_waves[0]
     exact, _ = pw.profile(ds.x.values, float(ds.time[-1]), sc.material, sc.dim)
     return float(np.abs(ds.ux.isel(time=-1).values - exact).max() / pw.amplitude)

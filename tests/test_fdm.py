@@ -217,25 +217,54 @@ def test_driven_edge_reproduces_the_prescribed_displacement():
     np.testing.assert_allclose(ds.ux.isel(x=0).values, np.repeat(g[:, None], ds.sizes["z"], 1), atol=1e-15)
 
 
-def _lamb_misfits(h, order):
-    """Relative L2 misfit per receiver and component between the FDM and the exact solution."""
+def _lamb_surface_misfits(h, order):
+    """Relative L2 misfits of the three surface receivers (ux then uz) against the exact solution,
+    with a CPML of fixed thickness 0.2 m (its cell count grows as h falls, so its reflections fall
+    too; 20 cells at every h would leave a 0.2 % floor at h = 0.0025)."""
     from compare.exact import lamb_misfits
-    return lamb_misfits(solve(load_scene("lamb"), FDMConfig(spacing=h, order=order, courant=0.5)))
+    m = lamb_misfits(solve(load_scene("lamb"), FDMConfig(spacing=h, order=order, courant=0.5, pml_width=round(0.2 / h))))
+    return np.r_[m[:3], m[4:7]]
 
 
-def test_lamb_problem_matches_the_exact_half_space_solution():
-    """Lamb's problem: a 2 Hz Ricker line force on the free surface, CPML on the other three edges,
-    against the discrete-wavenumber half-space solution (compare.exact, converged to < 1e-3 in its
-    own cut-offs). P, S, Rayleigh waves and CPML reflections are all inside the 2.6 s window.
-    Measured at h = 0.01 m (11 points per Rayleigh wavelength at 2.5 f0): 2.4-4.3 % (order 2 and 4);
-    tolerance 5 %. At h = 0.005 m: 0.8-1.7 %, tolerance 2 %; halving h must cut the worst misfit
-    by 1.8x at least (the force acts on the v_z node h/2 below the surface and the free-surface
-    images are first-order accurate for surface waves, so the rate is about 1, not 4)."""
-    order2, order4 = _lamb_misfits(0.01, 2), _lamb_misfits(0.01, 4)
-    assert max(order2.max(), order4.max()) < 0.05, (order2, order4)
-    fine = _lamb_misfits(0.005, 4)
-    assert fine.max() < 0.02, fine
-    assert order4.max() / fine.max() > 1.8
+@pytest.mark.parametrize("order", [2, 4])
+def test_lamb_problem_surface_traces_converge_at_second_order(order):
+    """Lamb's problem: a 2 Hz Ricker line load on the free surface, applied as the normal traction
+    s_zz = F/h on the surface stress plane (fdm.grid), CPML on the other three edges, against the
+    discrete-wavenumber half-space solution (compare.exact, independent of the solvers, converged
+    to < 1e-4). P, S, Rayleigh waves and CPML reflections are all inside the 2.6 s window. The
+    worst surface-trace misfit falls at order >= 1.9 over h = 0.01, 0.005, 0.0025 m (measured 1.98
+    at order 2 and 1.97 at order 4: the free-surface images are second order, and the order-4
+    scheme falls back to order 2 next to the surface); at h = 0.0025 it is 0.24 % (order 2) and
+    0.31 % (order 4), bound 0.4 %. The same load as a body force on the v_z node h/2 below the
+    surface converges at order 1 and fails the slope."""
+    hs = [0.01, 0.005, 0.0025]
+    worst = [_lamb_surface_misfits(h, order).max() for h in hs]
+    slope = np.polyfit(np.log(hs), np.log(worst), 1)[0]
+    assert slope >= 1.9, (slope, worst)
+    assert worst[-1] < 4e-3, worst
+
+
+def test_a_force_on_a_free_face_is_a_surface_traction():
+    """A point force on a free face sets s_nn = f_n F(t)/h on that face's stress plane (and takes
+    the two-pass step); a force inside the body stays a body force; a tangential or corner load
+    on a free face is refused."""
+    from scene import SceneError
+    s = load_scene("lamb")
+    run = FDMRun(s, FDMConfig(spacing=0.02, pml_width=5))
+    assert run._loads and not run._forces and not run.blocked
+    run.advance(400)
+    f = s.forces[0]
+    g = run.grid
+    T, _ = f.wavelet.evaluate(run.n * run.dt, s.material.cp(2))
+    col = round(f.x / 0.02) + run.origin["x"] + 2
+    assert run.F["szz"][g.plane("z", 1), col] == pytest.approx(f.fz * float(T) / 0.02, rel=1e-12)
+    buried = replace(s, forces=(replace(f, z=s.geometry.Lz - 0.1),))
+    assert FDMRun(buried, FDMConfig(spacing=0.02, pml_width=5))._forces
+    for bad in (replace(f, fx=0.5), replace(f, x=0.0, z=s.geometry.Lz)):
+        free_box = replace(s, forces=(bad,), boundaries=Boundaries(left=Boundary("free"), right=Boundary("free"),
+                                                                  bottom=Boundary("free"), top=Boundary("free")))
+        with pytest.raises(SceneError, match="forces"):
+            FDMRun(free_box, FDMConfig(spacing=0.02))
 
 
 def test_cpml_reflections_are_small():
