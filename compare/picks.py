@@ -20,7 +20,11 @@ def envelope_pick(trace, t, fraction: float = 0.1):
     between samples; NaN for a trace with no signal. The envelope is the Hilbert envelope
     (scipy.signal.hilbert) of the trace zero-padded to 4x its length and bounded below by |trace|;
     the causal running maximum of that envelope is thresholded, so leakage of the transform ahead
-    of the first arrival is cut at |trace|'s own level."""
+    of the first arrival is cut at |trace|'s own level. Without that clamp the picks on the plate's
+    curl traces come 11-39 ms early (the first lobe has a net area, whose transform leaks far
+    ahead); with it the reference FDM's picks lie within 1-2 ms of the head-wave time. Known bias:
+    on a burst with about one carrier cycle in its rise the clamp binds and the pick is late by up
+    to a quarter period (7.6 samples for an 8 Hz burst with s = 0.08 s at some carrier phases)."""
     x = np.asarray(trace, float)
     n = len(x)
     env = np.abs(hilbert(np.concatenate([x, np.zeros(3 * n)])))[:n]

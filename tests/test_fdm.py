@@ -45,31 +45,51 @@ def test_float32_costs_accuracy_only_near_its_rounding_floor():
         assert ratio[0] <= e32 / e64 <= ratio[1], (order, e32, e64)
 
 
-@pytest.mark.parametrize("component,plane", [("x", "strain"), ("x", "stress")])
+@pytest.mark.parametrize("component,plane", [("x", "strain"), ("x", "stress"), ("z", "strain")])
 def test_wave_speeds_match_theory(component, plane):
-    """P speed sqrt((lam+2mu)/rho) in plane strain and sqrt(E/(rho (1-nu^2))) in plane stress: the
-    best-fit shift of the numerical pulse (order 4, 50 points per pulse
-    width) gives the speed within 0.05 % (the dispersion error at this resolution is ~1e-5)."""
+    """P speed sqrt((lam+2mu)/rho) in plane strain and sqrt(E/(rho (1-nu^2))) in plane stress, S
+    speed sqrt(mu/rho): the best-fit shift of the numerical pulse (order 4, 50 points per pulse
+    width) gives the speed within 0.05 % (the dispersion error at this resolution is ~1e-5). The
+    S pulse (u_z, the FDM's shear initial state) runs in a strip 1.4 m tall and is measured on its
+    mid-line, which the disturbance from the mirror planes (they force u_z = 0 there) reaches only
+    after 0.7 m / cp = 0.6 s, later than the 0.48 s measured."""
     from scipy.optimize import minimize_scalar
     s = load_scene("plane_wave")
     s = replace(s, material=replace(s.material, plane=plane),
                 plane_waves=(PlaneWave(x0=0.5, width=0.1, component=component),))
+    m = s.material
+    if component == "z":
+        t_end = 0.3 / m.cs()
+        s = replace(s, geometry=replace(s.geometry, Lz=1.4), duration=t_end, output=Output(snapshot_times=(t_end,)))
     _, ds = _plane_wave_error(s, 0.005, 4, 0.25)
     pw = s.plane_waves[0]
     t = float(ds.time[-1])
-    field = ds["ux" if component == "x" else "uz"].isel(time=-1, z=0).values
+    field = ds["ux" if component == "x" else "uz"].isel(time=-1).sel(z=0.5 * s.geometry.Lz, method="nearest").values
     x = ds.x.values
 
     def misfit(c):
         return np.sum((field - pw.amplitude * np.exp(-((x - pw.x0 - c * t) / pw.width) ** 2)) ** 2)
 
-    m = s.material
-    theory = {"x": m.cp(2), "z": m.cs()}[component]
-    if component == "x" and plane == "stress":
-        assert theory == pytest.approx(np.sqrt(m.E / (m.rho * (1 - m.nu ** 2))), rel=1e-12)
+    lam, mu = m.E * m.nu / ((1 + m.nu) * (1 - 2 * m.nu)), m.E / (2 * (1 + m.nu))
+    theory = {"x": np.sqrt((lam + 2 * mu) / m.rho) if plane == "strain" else np.sqrt(m.E / (m.rho * (1 - m.nu ** 2))),
+              "z": np.sqrt(mu / m.rho)}[component]
+    assert theory == pytest.approx(m.cp(2) if component == "x" else m.cs(), rel=1e-12)
     fit = minimize_scalar(misfit, bounds=(0.5 * theory, 1.5 * theory), method="bounded",
                           options={"xatol": 1e-9}).x
     assert fit == pytest.approx(theory, rel=5e-4)
+
+
+def test_paper_material_is_plane_strain():
+    """The paper's plate is in plane strain: its snapshot times, dt = 0.5 l0/cp after 10, 30, ...,
+    270 steps, match the published 0.043, 0.129, ..., 1.164 s to the printed millisecond (plane
+    stress, cp 10 % lower, would put step 270 at 1.29 s)."""
+    from scene import paper_times
+    s = load_scene("uenishi2009")
+    assert s.material.plane == "strain"
+    published = (0.043, 0.129, 0.216, 0.302, 0.388, 0.474, 0.560, 0.646, 0.733, 1.164)
+    np.testing.assert_allclose(paper_times(), published, atol=1.0e-3)
+    lam, mu = 1000 * 0.3 / (1.3 * 0.4), 1000 / 2.6
+    assert s.material.cp(2) == pytest.approx(np.sqrt((lam + 2 * mu) / 1000), rel=1e-12)
 
 
 def test_energy_is_conserved_in_a_closed_free_plate():
@@ -87,17 +107,19 @@ def test_energy_is_conserved_in_a_closed_free_plate():
         assert (E.max() - E.min()) / E.mean() < tol, order
 
 
-def _growth(scene, order, factor, steps=600):
-    cfg = FDMConfig(spacing=0.01, order=order, check_stability=False)
+def _growth(scene, order, factor, steps=600, spacing=0.01):
+    cfg = FDMConfig(spacing=spacing, order=order, check_stability=False)
     cfg = replace(cfg, dt=factor * stable_dt(scene, cfg))
     run = FDMRun(scene, cfg)
     rng = np.random.default_rng(1)
-    for name in ("vx", "vz"):
+    names = [n for n in run.F if n.startswith("v")]
+    for name in names:
         run.F[name][:] = rng.standard_normal(run.F[name].shape)
     run.advance(50)
-    a = max(np.abs(run.F[k]).max() for k in ("vx", "vz"))
-    run.advance(steps)
-    return max(np.abs(run.F[k]).max() for k in ("vx", "vz")) / a
+    a = max(np.abs(run.F[k]).max() for k in names)
+    with np.errstate(all="ignore"):
+        run.advance(steps)
+    return max(np.abs(run.F[k]).max() for k in names) / a
 
 
 @pytest.mark.parametrize("order", [2, 4])
@@ -107,6 +129,22 @@ def test_stability_limit(order):
     in 600 steps; a 1 % overshoot gives growth ~e^{0.3} per step)."""
     s = load_scene("uenishi2009")
     s = replace(s, boundaries=replace(s.boundaries, left=Boundary("free")), receivers=Receivers(), output=Output())
+    assert _growth(s, order, 0.99) < 2.0
+    assert _growth(s, order, 1.01) > 1e6
+
+
+@pytest.mark.parametrize("order", [2, 4])
+def test_stability_limit_3d(order):
+    """The same in a free 3D cube (0.3 m, h = 0.01 m, 31^3 points): bounded at 0.99 of
+    h/(cp sqrt(3) sum|c|), growing > 1e6 in 600 steps at 1.01 (measured 1e66-1e67). The cube must
+    be this large: its highest mode sits cos(pi/2N) below the Brillouin-zone corner, 1.5 % at
+    N = 9, which would hide a 1 % overshoot. With sqrt(2) in place of sqrt(3) the 'limit' is 22 %
+    too large and 0.99 of it blows up."""
+    s = load_scene("uenishi2009_3d")
+    free = Boundaries(left=Boundary("free"), right=Boundary("free"), bottom=Boundary("free"), top=Boundary("free"),
+                      front=Boundary("free"), back=Boundary("free"))
+    s = replace(s, geometry=replace(s.geometry, Lx=0.3, Ly=0.3, Lz=0.3), boundaries=free, receivers=Receivers(),
+                output=Output())
     assert _growth(s, order, 0.99) < 2.0
     assert _growth(s, order, 1.01) > 1e6
 

@@ -187,10 +187,26 @@ def test_rotation_matrix_and_quaternion_product_match_scipy():
                                quat * np.sign(quat[:, 3:] * _reference.quaternion_step(q, omega, dt)[:, 3:]), atol=1e-12)
 
 
+def _paper_coefficients(dim, l0, re, E, nu, rho, n_particles):
+    """The coefficients of eqs. 10, 13 and 17 from the paper's definitions, independently of the
+    solver: n0 (eq. 11) summed over the infinite lattice's neighbours within re, lam and mu from
+    E and nu (plane strain in 2D), m = rho l0^d and I = m l0^2/6 (the paper's square/cube)."""
+    offsets = np.array(np.meshgrid(*[np.arange(-3, 4)] * dim)).reshape(dim, -1).T * l0
+    r = np.linalg.norm(offsets, axis=1)
+    n0 = np.sum(np.where((r > 0) & (r < re), re / np.where(r > 0, r, 1.0) - 1.0, 0.0))
+    lam, mu = E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
+    m = rho * l0 ** dim
+    coef_a = 2 * dim / (rho * n0)                  # eq. 13
+    ones = np.ones(n_particles)
+    return -lam * dim / n0 * ones, coef_a * ones, coef_a * mu * m / (m * l0 ** 2 / 6) * ones, mu
+
+
 @pytest.mark.parametrize("dim", [2, 3])
 def test_kernels_match_all_pairs_numpy_twin(dim):
     """Pressure, acceleration, angular acceleration and bond energy of the CSR numba kernels equal
-    the dense all-pairs numpy twin to round-off on a randomly deformed and rotated block."""
+    the dense all-pairs numpy twin to round-off on a randomly deformed and rotated block. The
+    twin's coefficients (n0, lam, mu, rho, the inertia) come from the paper's formulas
+    (`_paper_coefficients`), not from the solver, so a wrong coefficient fails here."""
     run = MPSRun(free_block(dim, Lx=0.06, Lz=0.05, Ly=0.04), MPSConfig(spacing=0.01))
     rng = np.random.default_rng(6)
     run.pos += 1e-3 * rng.standard_normal(run.pos.shape)
@@ -202,9 +218,10 @@ def test_kernels_match_all_pairs_numpy_twin(dim):
         state = run.quat
     run.accelerations()
     re = 2.1 * 0.01
+    coef_p, coef_a, coef_r, mu = _paper_coefficients(dim, 0.01, re, 1000.0, 0.3, 1000.0, len(run.x0))
     f = getattr(_reference, f"pressure_{dim}d")
-    p = f(run.pos, state, run.x0, re, run.coef_p)
-    acc, alpha = getattr(_reference, f"force_{dim}d")(run.pos, state, p, run.x0, re, run.coef_a, run.coef_r, 2 * MAT.mu, False)
+    p = f(run.pos, state, run.x0, re, coef_p)
+    acc, alpha = getattr(_reference, f"force_{dim}d")(run.pos, state, p, run.x0, re, coef_a, coef_r, 2 * mu, False)
     np.testing.assert_allclose(run.p, p, rtol=1e-10, atol=1e-12 * np.abs(p).max())
     np.testing.assert_allclose(run.acc, acc, rtol=1e-10, atol=1e-12 * np.abs(acc).max())
     np.testing.assert_allclose(run.alpha, alpha, rtol=1e-10, atol=1e-12 * np.abs(alpha).max())
@@ -215,7 +232,7 @@ def test_kernels_match_all_pairs_numpy_twin(dim):
     else:
         bond = _kernels.bond_energy_3d(run.pos, run.R, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_a,
                                        run.kb, run.ks)
-    twin = getattr(_reference, f"bond_energy_{dim}d")(run.pos, state, run.x0, re, run.coef_a)
+    twin = getattr(_reference, f"bond_energy_{dim}d")(run.pos, state, run.x0, re, coef_a)
     assert bond == pytest.approx(twin, rel=1e-10)
 
 
