@@ -11,7 +11,7 @@ export MPLBACKEND := Agg
 STUDIES := paper convergence speed_error stability mps_variants
 STUDY_SRC := $(wildcard scene/*.py fdm/*.py mps/*.py compare/*.py mpsfdm/*.py)
 
-.PHONY: all setup test report paper bench clean $(STUDIES)
+.PHONY: all setup test test-quick report paper bench clean $(STUDIES)
 
 all: test
 
@@ -26,20 +26,27 @@ setup: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
-# Each study writes build/studies/<study>/result.nc; make reruns it only when code changed.
-$(BUILD)/studies/%/result.nc: $(STAMP) studies/%.py $(STUDY_SRC)
-	$(BIN)/python -m studies $* --mode $(REPORT) --out $(BUILD)/studies
+test-quick: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow"
 
-paper: $(BUILD)/studies/paper/result.nc
-convergence: $(BUILD)/studies/convergence/result.nc
-speed_error: $(BUILD)/studies/speed_error/result.nc
-stability: $(BUILD)/studies/stability/result.nc
-mps_variants: $(BUILD)/studies/mps_variants/result.nc
+# Each study writes build/studies/<mode>/<study>/result.nc (the modes never share results);
+# make reruns it only when code changed.
+RESULTS := $(BUILD)/studies/$(REPORT)
+$(RESULTS)/%/result.nc: $(STAMP) studies/%.py studies/common.py studies/sweep.py $(STUDY_SRC)
+	$(BIN)/python -m studies $* --mode $(REPORT) --out $(RESULTS)
 
-$(BUILD)/studies/speed_error/result.nc: $(BUILD)/studies/convergence/result.nc
+paper: $(RESULTS)/paper/result.nc
+convergence: $(RESULTS)/convergence/result.nc
+speed_error: $(RESULTS)/speed_error/result.nc
+stability: $(RESULTS)/stability/result.nc
+mps_variants: $(RESULTS)/mps_variants/result.nc
 
-report: $(foreach s,$(STUDIES),$(BUILD)/studies/$(s)/result.nc)
-	$(BIN)/python -m report --studies $(BUILD)/studies --out $(BUILD)/report/index.html
+$(RESULTS)/speed_error/result.nc: $(RESULTS)/convergence/result.nc
+
+# build/report/index.html for the full mode, build/report/quick/index.html for REPORT=quick
+REPORT_HTML := $(BUILD)/report/$(if $(filter full,$(REPORT)),,$(REPORT)/)index.html
+report: $(foreach s,$(STUDIES),$(RESULTS)/$(s)/result.nc)
+	$(BIN)/python -m report --studies $(RESULTS) --out $(REPORT_HTML)
 
 bench: $(STAMP)
 	$(BIN)/python -m mpsfdm.bench --suite --out $(BUILD)/bench/bench.json

@@ -472,7 +472,7 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
     run.warm_up()
     run.n = 0
     bar = progress(sched.n_steps, show_progress, "fdm")
-    t0 = _time.perf_counter()
+    t0, cpu0 = _time.perf_counter(), _time.thread_time()
     sample(0)
     if "ux" in run.F:
         guard = [run.F[DISPLACEMENT[a]] for a in run.grid.axes]
@@ -500,7 +500,7 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
             check_finite("fdm", guard, run.n, run.dt, limit)
         if bar is not None:
             bar.update(run.n - n)
-    wall = _time.perf_counter() - t0
+    wall, cpu = _time.perf_counter() - t0, _time.thread_time() - cpu0
     if bar is not None:
         bar.close()
     grid_coords = {a: np.arange(run.body_n[a]) * run.h for a in run.grid.axes}
@@ -508,7 +508,8 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
     return build_dataset(
         "fdm", to_json(scene), json.dumps(asdict(config), sort_keys=True), grid_coords, np.array(snap_times),
         {f: np.array(v) for f, v in snaps.items() if v}, receivers, energy if energy["time"] else None,
-        {"n_steps": sched.n_steps, "dt": run.dt, "wall_time_s": wall, "spacing": run.h, "order": config.order,
+        {"n_steps": sched.n_steps, "dt": run.dt, "wall_time_s": wall, "cpu_time_s": cpu, "threads": nb.get_num_threads(),
+         "spacing": run.h, "order": config.order,
          "stable_dt": stable_dt(scene, config), "backend": backend, "dtype": config.dtype,
          "grid_points": int(np.prod([run.grid.n[a] for a in run.grid.axes])),
          "pml_bytes": run.pml.nbytes() if run.pml is not None else 0})

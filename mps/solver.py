@@ -7,6 +7,7 @@ import time as _time
 from dataclasses import asdict
 from functools import lru_cache
 
+import numba as nb
 import numpy as np
 
 from mpsfdm.lattice import AXES, lattice_interpolator, node_counts, node_curl, receiver_block
@@ -374,7 +375,7 @@ def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = F
     run.update(0.0)
     run.apply_constraints(0.0)
     bar = progress(sched.n_steps, show_progress, "mps")
-    t0 = _time.perf_counter()
+    t0, cpu0 = _time.perf_counter(), _time.thread_time()
     sample(0)
     for n in range(sched.n_steps):
         run.step()
@@ -383,7 +384,7 @@ def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = F
             check_finite("mps", [run.displacement()], run.step_index, run.dt, limit)
         if bar is not None:
             bar.update(1)
-    wall = _time.perf_counter() - t0
+    wall, cpu = _time.perf_counter() - t0, _time.thread_time() - cpu0
     if bar is not None:
         bar.close()
     grid_coords = {a: np.arange(run.n[a]) * run.l0 for a in run.axes}
@@ -391,7 +392,8 @@ def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = F
     return build_dataset(
         "mps", to_json(scene), json.dumps(asdict(config), sort_keys=True), grid_coords, np.array(snap_times),
         {f: np.array(v) for f, v in snaps.items() if v}, receivers, energy if energy["time"] else None,
-        {"n_steps": sched.n_steps, "dt": run.dt, "wall_time_s": wall, "spacing": run.l0,
+        {"n_steps": sched.n_steps, "dt": run.dt, "wall_time_s": wall, "cpu_time_s": cpu, "threads": nb.get_num_threads(),
+         "spacing": run.l0,
          "stable_dt": stable_dt(scene, config), "n_particles": len(run.x0), "n_bonds": run.bonds.n_bonds,
          "n0": float(interior_n0(scene.dim, config.re)), "dtype": config.dtype,
          "bond_bytes_per_particle": run.bonds.nbytes() / len(run.x0)})

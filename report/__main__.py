@@ -55,8 +55,8 @@ def _paper(ds, findings, sections, studies):
                                          "head/P amplitude"], rows),
                                  _table(["time [s]", "L2 ux", "L2 uz", "max |u|"],
                                         zip(ds.time.values, ds.l2_ux.values, ds.l2_uz.values, ds.max_magnitude.values)),
-                                 _table(["method", "error vs reference", "time loop [s]"],
-                                        zip(ds.run.values, ds.window_error_vs_reference.values, ds.wall_time_s.values))],
+                                 _table(["method", "error vs reference", "time loop CPU [s]"],
+                                        zip(ds.run.values, ds.window_error_vs_reference.values, ds.cpu_time_s.values))],
                          images=_images(studies / "paper")))
 
 
@@ -83,10 +83,13 @@ def _convergence(ds, findings, sections, studies):
 
 
 def _speed(ds, findings, sections, studies):
-    rows = [[sc, m] + [("~" + _fmt(-x) + " (extrapolated)") if x < 0 else _fmt(x) for x in ds.time_to_target_s.sel(at).values]
+    rows = [[sc, m] + [("~" + _fmt(x) + " (extrapolated)") if flag else _fmt(x)
+                       for x, flag in zip(ds.time_to_target_s.sel(at).values, ds.time_to_target_extrapolated.sel(at).values)]
             for sc, m, at in _measured(ds)]
-    sections.append(dict(id="speed", title="Speed against error (Pareto)", text=ds.time_to_target_s.attrs.get("method", ""),
-                         tables=[[["scene", "scheme"] + [f"time to {t:.0%} [s]" for t in ds.target.values]] + rows],
+    text = (f"Cost: {ds.attrs.get('cost_measure', '?')}; machine: {ds.attrs.get('machine', '?')}, "
+            f"{ds.attrs.get('threads', '?')} thread. " + ds.time_to_target_s.attrs.get("method", ""))
+    sections.append(dict(id="speed", title="Speed against error (Pareto)", text=text,
+                         tables=[[["scene", "scheme"] + [f"CPU time to {t:.0%} [s]" for t in ds.target.values]] + rows],
                          images=_images(studies / "speed_error")))
 
 
@@ -172,14 +175,18 @@ def _bench(bench_file: Path, findings, sections):
 
 def build(studies: Path, bench_file: Path | None = None):
     findings, sections = [], []
-    mode = "?"
+    modes = {}
     for name, fn in (("paper", _paper), ("convergence", _convergence), ("speed_error", _speed),
                      ("stability", _stability), ("mps_variants", _variants)):
         p = studies / name / "result.nc"
         if p.exists():
             ds = xr.load_dataset(p)
-            mode = ds.attrs.get("mode", mode)
+            modes[name] = ds.attrs.get("mode", "?")
             fn(ds, findings, sections, studies)
+    if len(set(modes.values())) > 1:
+        raise SystemExit(f"error: {studies}: the study results mix modes ({modes}); rerun them in one mode "
+                         "(make report REPORT=quick|full keeps each mode under build/studies/<mode>/)")
+    mode = next(iter(modes.values()), "?")
     if bench_file is not None and bench_file.exists():
         _bench(bench_file, findings, sections)
     return mode, findings, sections

@@ -6,12 +6,17 @@ import json
 import time
 from pathlib import Path
 
+import numba as nb
 import xarray as xr
 
 from mpsfdm.schema import write_atomic
 from scene import load_scene
 
 MODES = ("quick", "full")
+SHORT_RUN_S = 3.0        # runs whose time loop takes less CPU than this are repeated ...
+SHORT_RUN_REPEATS = 3    # ... up to this many times, and the minimum is kept
+COST_MEASURE = ("thread CPU time of the solver's time loop on one numba thread (time.thread_time), "
+                f"the minimum of up to {SHORT_RUN_REPEATS} repeats for runs under {SHORT_RUN_S:g} s")
 
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -50,8 +55,18 @@ def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_o
         return path
     from mpsfdm.cli import solver_module, make_config
     module, config_cls = solver_module(solver)
-    ds = module.solve(load_scene(scene_name, scene_overrides or {}), make_config(scene_name, config_cls, config))
-    ds.attrs["study_key"] = key
+    scene, cfg = load_scene(scene_name, scene_overrides or {}), make_config(scene_name, config_cls, config)
+    threads = nb.get_num_threads()
+    nb.set_num_threads(1)  # the cost measure: the time loop's thread CPU time on one thread
+    try:
+        ds = module.solve(scene, cfg)
+        cpu = [float(ds.attrs["cpu_time_s"])]
+        while len(cpu) < SHORT_RUN_REPEATS and sum(cpu) < SHORT_RUN_S:  # short runs: the minimum of repeats
+            cpu.append(float(module.solve(scene, cfg).attrs["cpu_time_s"]))
+    finally:
+        nb.set_num_threads(threads)
+    ds.attrs.update(cpu_time_s=min(cpu), cpu_time_repeats=len(cpu), cpu_time_spread=max(cpu) / min(cpu) - 1,
+                    study_key=key)
     write_atomic(ds, path)
     return path
 

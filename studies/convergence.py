@@ -4,8 +4,8 @@ Scenes and references:
 * uenishi2009 (the paper's kinked drive) and uenishi2009_smooth: relative L2 of u over all paper
   snapshots against the finest order-4 FDM run, whose own error is estimated from its run at twice
   the spacing;
-* plate_s0: |c/c_S0 - 1| of the guided wave's phase velocity (mean over 1.6, 1.8, 2.0 Hz) against
-  the exact Rayleigh-Lamb root, for both methods;
+* plate_s0: the worst |c/c_S0 - 1| of the guided wave's phase velocity over 1.6, 1.8 and 2.0 Hz
+  against the exact Rayleigh-Lamb root, for both methods;
 * lamb (FDM only; the MPS has no absorbing edges): worst relative L2 misfit of the surface traces
   against the exact half-space solution (compare.exact); the line load is a surface traction and
   the CPML 0.2 m thick at every spacing;
@@ -22,7 +22,7 @@ from compare import guided_wave_speeds, window_error
 from compare.exact import lamb_misfits
 from scene import load_scene
 
-from .common import open_result
+from .common import COST_MEASURE, open_result
 from .sweep import Job, run_jobs
 
 SPACINGS = {"quick": [0.01, 0.005], "full": [0.01, 0.005, 0.0025, 0.00125]}
@@ -32,6 +32,7 @@ METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}
 PLATES = ("uenishi2009", "uenishi2009_smooth")
 SCENES = PLATES + ("plate_s0", "lamb", "plane_wave")
 FDM_ONLY = ("lamb", "plane_wave")
+S0_FREQUENCIES = (1.6, 1.8, 2.0)  # Hz, inside the plate_s0 burst's band
 LAMB_PML_THICKNESS = 0.2  # m
 
 
@@ -66,8 +67,8 @@ def _jobs(mode: str):
 def _exact_error(scene: str, ds: xr.Dataset) -> float:
     sc = load_scene(scene)
     if scene == "plate_s0":
-        g = guided_wave_speeds(ds, "middle", [1.6, 1.8, 2.0], sc.geometry.Lz)
-        return float(np.mean(np.abs(g.phase_velocity / g.s0_phase_velocity - 1)))
+        g = guided_wave_speeds(ds, "middle", S0_FREQUENCIES, sc.geometry.Lz)
+        return float(np.max(np.abs(g.phase_velocity / g.s0_phase_velocity - 1)))
     if scene == "lamb":  # the surface receivers: ux misfits first, then uz (compare.exact.lamb_misfits)
         m = lamb_misfits(ds)
         surface = np.isclose(ds.receiver_z.values, sc.geometry.Lz)
@@ -83,7 +84,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     hs = sorted({h for (_, _, h) in jobs}, reverse=True)
     names = [m[2] for m in METHODS]
     err = np.full((len(SCENES), len(names), len(hs)), np.nan)
-    wall = np.full_like(err, np.nan)
+    cost = np.full_like(err, np.nan)
     ref_err = np.full(len(SCENES), np.nan)
     ref = {}
     for s, scene in enumerate(PLATES):
@@ -101,8 +102,8 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
                 err[s, m, k] = window_error(run, ref[scene])
         else:
             err[s, m, k] = _exact_error(scene, run)
-        wall[s, m, k] = float(run.attrs["wall_time_s"])
-    ds = xr.Dataset({"error": (("scene", "scheme", "spacing"), err), "wall_time_s": (("scene", "scheme", "spacing"), wall),
+        cost[s, m, k] = float(run.attrs["cpu_time_s"])
+    ds = xr.Dataset({"error": (("scene", "scheme", "spacing"), err), "cpu_time_s": (("scene", "scheme", "spacing"), cost),
                      "reference_self_error": (("scene",), ref_err)},
                     coords={"scene": list(SCENES), "scheme": names, "spacing": hs})
     slope = np.full((len(SCENES), len(names)), np.nan)
@@ -114,6 +115,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds["slope"] = (("scene", "scheme"), slope)
     ds.error.attrs["method"] = __doc__.split("\n\n")[1].strip()
     ds.reference_self_error.attrs["method"] = "the plate norm between the reference and its run at twice the spacing"
+    ds.cpu_time_s.attrs.update(units="s", long_name="cost of the run", method=COST_MEASURE)
     ds.attrs["mode"] = mode
     return ds
 

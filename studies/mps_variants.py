@@ -65,7 +65,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         rows["static_edge_ratio"].append(edge)
         rows["static_corner_ratio"].append(corner)
         rows["stable_courant"].append(stable_dt(scene, MPSConfig(**cfg)) * scene.material.cp(2) / 0.01)
-        rows["ns_per_particle_step"].append(1e9 * float(run.attrs["wall_time_s"]) / (run.attrs["n_steps"] * run.attrs["n_particles"]))
+        rows["ns_per_particle_step"].append(1e9 * float(run.attrs["cpu_time_s"]) / (run.attrs["n_steps"] * run.attrs["n_particles"]))
     ds = xr.Dataset({k: ("variant", np.array(v, float)) for k, v in rows.items()}, coords={"variant": list(VARIANTS)})
     ds.error.attrs["method"] = "relative L2 of u over the paper snapshots against FDM order 4 at h = 0.005 m"
     ds.energy_error_top.attrs["method"] = "strain-energy-norm error against the same reference, mean over snapshots"
@@ -73,7 +73,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds.s0_error.attrs["method"] = "mean c/c_S0 - 1 at 1.6-2.0 Hz on the plate_s0 mid-line"
     ds.static_edge_ratio.attrs["method"] = "volumetric strain seen / imposed, isotropic uniform strain, top edge (mps.patch)"
     ds.stable_courant.attrs["method"] = "stable_dt cp / l0"
-    ds.ns_per_particle_step.attrs["method"] = "time loop of the paper run (one core in the sweep) per particle and step"
+    ds.ns_per_particle_step.attrs["method"] = "thread CPU time of the paper run's time loop on one thread per particle and step"
     ds.attrs["mode"] = mode
     return ds
 

@@ -12,7 +12,7 @@ from mps import MPSConfig
 from mps.patch import surface_ratios, uniform_strain_response
 from scene import load_scene
 
-from .common import open_result
+from .common import COST_MEASURE, open_result
 from .sweep import Job, run_jobs
 
 # the methods of the verdict: the paper's two, and a fine order-4 FDM as the reference
@@ -57,7 +57,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds["shows_head_wave"] = (("run", "line"), shows, {"method": VERDICT_RULE})
     ds["first_pick"] = (("run", "line"), first_pick, {"units": "s"})
     ds["window_error_vs_reference"] = (("run",), np.array([window_error(runs[n], ref) for n in names]))
-    ds["wall_time_s"] = (("run",), np.array([float(runs[n].attrs["wall_time_s"]) for n in names]))
+    ds["cpu_time_s"] = (("run",), np.array([float(runs[n].attrs["cpu_time_s"]) for n in names]), {"units": "s", "method": COST_MEASURE})
     edge, corner = surface_ratios(patch)
     ds["static_edge_ratio"] = ((), edge)
     ds["static_corner_ratio"] = ((), corner)
