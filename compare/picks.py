@@ -68,17 +68,47 @@ def rotation_traces(ds: xr.Dataset, line: str) -> xr.DataArray:
                         attrs={"units": "rad", "method": "finite differences of displacement traces along the line"})
 
 
+def first_lobe_lag(trace, t, t_pick: float, t_end: float, level: float = 0.5) -> float:
+    """Rise time of an arrival: from `t_pick` to the first local extremum of the trace after it
+    whose |value| is at least `level` of the trace's max |value| in [t_pick, t_end] (the first
+    lobe's peak, parabolically refined between samples); NaN if there is none."""
+    x, t = np.asarray(trace, float), np.asarray(t, float)
+    if not np.isfinite(t_pick):
+        return np.nan
+    inside = np.flatnonzero((t >= t_pick) & (t <= t_end))
+    if inside.size < 3:
+        return np.nan
+    a = np.abs(x)
+    top = a[inside].max()
+    for k in inside[1:-1]:
+        if a[k] >= level * top and a[k] >= a[k - 1] and a[k] >= a[k + 1]:
+            den = a[k - 1] - 2 * a[k] + a[k + 1]
+            shift = 0.5 * (a[k - 1] - a[k + 1]) / den if den != 0 else 0.0
+            return float(t[k] + shift * (t[k + 1] - t[k]) - t_pick)
+    return np.nan
+
+
+def _window_max(traces, t, t0, t1):
+    """max |trace| of each trace over its own window [t0_i, t1_i]."""
+    inside = (t[None, :] >= np.asarray(t0)[:, None]) & (t[None, :] <= np.asarray(t1)[:, None])
+    return np.max(np.where(inside, np.abs(traces), 0.0), axis=1)
+
+
 def head_wave_picks(ds: xr.Dataset, line: str = "top_1", lo: float = 0.3, hi: float = 0.9,
-                    fraction: float = 0.1) -> xr.Dataset:
+                    fraction: float = 0.1, window: float | None = None) -> xr.Dataset:
     """Head-wave picks on a receiver line of a 2D plate run, against t = x/cp + d cos(theta_c)/cs.
 
     Along a line (x varies, d its distance from the nearer free face) the receivers with
     lo <= x <= hi are used; across a line (z varies) every receiver off the faces (d > 0). For each receiver: `pick` from `envelope_pick` (threshold `fraction` of
     the trace's envelope maximum) on the rotation from displacement differences
     (`rotation_traces`), `pick_particle` on the MPS particle rotation when the run has it,
-    `theory`, `error` = pick - theory. `amplitude_ratio` is the head wave's size against the
-    direct P wave's, both dimensionless: max |rotation| over the line divided by max |du_x/dx|
-    (the P wave's strain) on the same line and traces."""
+    `theory`, `error` = pick - theory. Windows of length W (`window`, default the driven edge's
+    period: one pulse) from a quarter W before an arrival to half a W after it isolate each
+    event: `amplitude_ratio` is the head wave's size against the direct P wave's, both
+    dimensionless, max |rotation| in the window around the head-wave time over the line divided
+    by max |du_x/dx| (the P wave's strain) in the window around x/cp; `rise_lag` is the head
+    wave's shape, the time from the pick to its first lobe's peak (`first_lobe_lag`), per
+    receiver and as the line's median: an arrival on time but smeared out has a long rise."""
     scene = run_scene(ds)
     cp, cs = scene.material.cp(2), scene.material.cs()
     sel = line_mask(ds, line)
@@ -96,18 +126,29 @@ def head_wave_picks(ds: xr.Dataset, line: str = "top_1", lo: float = 0.3, hi: fl
     if "trace_rotation" in ds:
         own = ds.trace_rotation.values[sel][keep]
         data["pick_particle"] = ("receiver", np.array([envelope_pick(tr, t, fraction) for tr in own]))
+    if window is None:
+        drives = [b.wavelet for _, b in scene.edges() if b.kind == "driven"]
+        window = drives[0].resolved_period(cp) if drives else float(t[-1] - t[0])
     ux = ds.trace_ux.values[sel]
+    head_max = _window_max(rot.values[keep], t, theory - window / 4, theory + window / 2)
     if along:
-        exx = np.gradient(ux, xs, axis=0)
-        ratio = float(np.abs(rot.values[keep]).max() / np.abs(exx[keep]).max())
+        exx = np.gradient(ux, xs, axis=0)[keep]
+        p_time = xs[keep] / cp
+        ratio = float(head_max.max() / _window_max(exx, t, p_time - window / 4, p_time + window / 2).max())
     else:
         ratio = np.nan  # du_x/dx is not available from a line across the plate
+    lags = np.array([first_lobe_lag(tr, t, p, th + window / 2) for tr, p, th in zip(rot.values[keep], picks, theory)])
+    data["rise_lag"] = ("receiver", lags)
     out = xr.Dataset(data, coords={"receiver_x": ("receiver", xs[keep]), "receiver_z": ("receiver", zs[keep]),
                                    "distance_to_face": ("receiver", d[keep])})
-    for v in ("pick", "theory", "error", "direct_p_time") + (("pick_particle",) if "pick_particle" in data else ()):
+    for v in ("pick", "theory", "error", "direct_p_time", "rise_lag") + (("pick_particle",) if "pick_particle" in data else ()):
         out[v].attrs["units"] = "s"
-    out["amplitude_ratio"] = ((), ratio, {"units": "1", "long_name": "max |rotation| / max |du_x/dx| on the line"})
+    out["amplitude_ratio"] = ((), ratio, {"units": "1", "long_name": "max |rotation| near the head-wave time / "
+                                          "max |du_x/dx| near the P time, on the line"})
+    out["median_rise_lag"] = ((), float(np.nanmedian(lags)) if np.isfinite(lags).any() else np.nan,
+                              {"units": "s", "long_name": "median time from the pick to the first lobe's peak"})
     out["mean_abs_error"] = ((), float(np.nanmean(np.abs(picks - theory))), {"units": "s"})
     out.attrs.update(line=line, solver=ds.attrs["solver"], picker=f"Hilbert-envelope threshold at {fraction:g} of the maximum",
+                     window=window,
                      theory="t = x/cp + d cos(asin(cs/cp))/cs (von Schmidt head wave, source at x = 0)")
     return out

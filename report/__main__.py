@@ -29,15 +29,27 @@ def _table(header, rows):
 
 
 def _paper(ds, findings, sections, studies):
+    ref, mps_, o2 = "FDM o4 h/2 (reference)", "MPS", "FDM o2"
+    at = lambda run, line="top_5": {"run": run, "line": line}
     findings.append(f"Paper plate, MPS vs FDM (same 20 x 101 points): relative L2 error of ux {float(ds.l2_ux.min()):.3f}-"
                     f"{float(ds.l2_ux.max()):.3f}, of uz {float(ds.l2_uz.min()):.3f}-{float(ds.l2_uz.max()):.3f} over the snapshots; "
-                    f"against the order-4 FDM at h/2 the MPS run is off by {float(ds.window_error_vs_reference.sel(run='MPS')):.3f} "
-                    f"and the paper's order-2 FDM by {float(ds.window_error_vs_reference.sel(run='FDM o2')):.3f}.")
-    findings.append(f"Von Schmidt (head) waves: MPS shows them (curl picks 5 rows below the top within "
-                    f"{float(ds.pick_error.sel(run='MPS', line='top_5')):.4f} s of x/cp + d cos(theta_c)/cs, head-wave/P amplitude "
-                    f"{float(ds.amplitude_ratio.sel(run='MPS', line='top_5')):.2f} against the reference FDM's "
-                    f"{float(ds.amplitude_ratio.sel(run='FDM o4 h/2 (reference)', line='top_5')):.2f}). This does not reproduce "
-                    "the paper's finding that MPS misses them.")
+                    f"against the order-4 FDM at h/2 the MPS run is off by {float(ds.window_error_vs_reference.sel(run=mps_)):.3f} "
+                    f"and the paper's order-2 FDM by {float(ds.window_error_vs_reference.sel(run=o2)):.3f}.")
+    findings.append(f"Von Schmidt (head) waves: MPS shows them on time (curl picks 5 rows below the top within "
+                    f"{float(ds.pick_error.sel(at(mps_))):.4f} s of x/cp + d cos(theta_c)/cs; head-wave/P amplitude in windows "
+                    f"around each arrival {float(ds.amplitude_ratio.sel(at(mps_))):.2f} against the reference FDM's "
+                    f"{float(ds.amplitude_ratio.sel(at(ref))):.2f}), but smeared: the rise from the pick to the first lobe's "
+                    f"peak takes {1e3 * float(ds.head_rise_lag.sel(at(mps_))):.0f} ms against the reference's "
+                    f"{1e3 * float(ds.head_rise_lag.sel(at(ref))):.0f} ms (the paper's order-2 FDM "
+                    f"{1e3 * float(ds.head_rise_lag.sel(at(o2))):.0f} ms). The paper's finding that MPS misses them is not "
+                    "reproduced as stated; what MPS loses is their sharpness.")
+    verdict = "reproduced" if int(ds.too_little_focusing.sel(run=mps_)) else "not reproduced"
+    findings.append(f"Wave focusing at 1.164 s (x >= 0.7 m): the mid-plane/face peak |u| ratio is "
+                    f"{float(ds.focus_ratio.sel(run=mps_)):.2f} for MPS, {float(ds.focus_ratio.sel(run=o2)):.2f} for the paper's "
+                    f"FDM and {float(ds.focus_ratio.sel(run=ref)):.2f} for the reference (peak |u| {float(ds.focus_peak.sel(run=mps_)):.3g}, "
+                    f"{float(ds.focus_peak.sel(run=o2)):.3g}, {float(ds.focus_peak.sel(run=ref)):.3g} m): MPS falls "
+                    f"{float(ds.focus_shortfall.sel(run=mps_)):.0%} short, the paper's FDM "
+                    f"{float(ds.focus_shortfall.sel(run=o2)):.0%}; the paper's claim of too little focusing in MPS is {verdict}.")
     findings.append(f"Free-surface strain: the MPS displacement gradient on the top row exceeds the FDM's "
                     f"(deficit {float(ds.strain_deficit.sel(face='top', row=0)):+.3f}; interior {float(ds.interior_deficit):+.3f}), "
                     f"while the particle model's own strain measure sees only {float(ds.static_edge_ratio):.2f} of a uniform strain "
@@ -46,13 +58,18 @@ def _paper(ds, findings, sections, studies):
     rows = []
     for m in ds.run.values:
         for ln in ds.line.values:
-            at = {"run": m, "line": ln}
-            rows.append([m, ln, "yes" if int(ds.shows_head_wave.sel(at)) else "no",
-                         float(ds.first_pick.sel(at)), float(ds.pick_error.sel(at)), float(ds.amplitude_ratio.sel(at))])
-    sections.append(dict(id="paper", title="Paper figures 4 and 5, difference maps, head-wave verdict",
-                         text=ds.shows_head_wave.attrs.get("method", ""),
+            rows.append([m, ln, "yes" if int(ds.shows_head_wave.sel(at(m, ln))) else "no", float(ds.first_pick.sel(at(m, ln))),
+                         float(ds.pick_error.sel(at(m, ln))), float(ds.amplitude_ratio.sel(at(m, ln))),
+                         float(ds.head_rise_lag.sel(at(m, ln)))])
+    focus_rows = [[m, float(ds.focus_peak.sel(run=m)), float(ds.focus_mid_peak.sel(run=m)), float(ds.focus_surface_peak.sel(run=m)),
+                   float(ds.focus_ratio.sel(run=m)), float(ds.focus_shortfall.sel(run=m)),
+                   "yes" if int(ds.too_little_focusing.sel(run=m)) else "no"] for m in ds.run.values]
+    sections.append(dict(id="paper", title="Paper figures 4 and 5, difference maps, head-wave and focusing verdicts",
+                         text=ds.shows_head_wave.attrs.get("method", "") + ". " + ds.too_little_focusing.attrs.get("method", ""),
                          tables=[_table(["method", "line", "shows head wave", "first pick [s]", "mean |pick - theory| [s]",
-                                         "head/P amplitude"], rows),
+                                         "head/P amplitude (windowed)", "rise to first lobe [s]"], rows),
+                                 _table(["method", "peak |u| x>=0.7 [m]", "mid-plane peak [m]", "face peak [m]", "mid/face",
+                                         "shortfall vs reference", "too little focusing"], focus_rows),
                                  _table(["time [s]", "L2 ux", "L2 uz", "max |u|"],
                                         zip(ds.time.values, ds.l2_ux.values, ds.l2_uz.values, ds.max_magnitude.values)),
                                  _table(["method", "error vs reference", "time loop CPU [s]"],
@@ -77,6 +94,11 @@ def _convergence(ds, findings, sections, studies):
         if m == "MPS":
             findings.append(f"MPS converges at order {float(ds.slope.sel(at)):.2f} on {sc} "
                             f"(finest error {e[np.isfinite(e)][-1]:.3g}).")
+        if sc == "lamb":
+            h = ds.spacing.values[np.isfinite(e)][-1]
+            findings.append(f"Lamb's problem ({m}; line load as a surface traction, CPML 0.2 m thick): the worst surface-trace "
+                            f"misfit against the exact solution falls at order {float(ds.slope.sel(at)):.2f}; "
+                            f"{e[np.isfinite(e)][-1]:.2%} at h = {h:g} m.")
     sections.append(dict(id="convergence", title="Convergence", text=ds.error.attrs.get("method", ""),
                          tables=[_table(["scene", "scheme"] + [f"h={h:g}" for h in ds.spacing.values] + ["slope"], rows)],
                          images=_images(studies / "convergence")))
@@ -86,6 +108,11 @@ def _speed(ds, findings, sections, studies):
     rows = [[sc, m] + [("~" + _fmt(x) + " (extrapolated)") if flag else _fmt(x)
                        for x, flag in zip(ds.time_to_target_s.sel(at).values, ds.time_to_target_extrapolated.sel(at).values)]
             for sc, m, at in _measured(ds)]
+    for sc, m, at in _measured(ds):
+        if sc == "uenishi2009_smooth":
+            x, flag = ds.time_to_target_s.sel(at).values, ds.time_to_target_extrapolated.sel(at).values
+            findings.append(f"Cost to reach 10/3/1 % on the smooth-drive plate, {m}: "
+                            + " / ".join(("~" if f else "") + f"{v:.3g}" for v, f in zip(x, flag)) + " s CPU (~ extrapolated).")
     text = (f"Cost: {ds.attrs.get('cost_measure', '?')}; machine: {ds.attrs.get('machine', '?')}, "
             f"{ds.attrs.get('threads', '?')} thread. " + ds.time_to_target_s.attrs.get("method", ""))
     sections.append(dict(id="speed", title="Speed against error (Pareto)", text=text,
@@ -94,43 +121,52 @@ def _speed(ds, findings, sections, studies):
 
 
 def _stability(ds, findings, sections, studies):
-    fails = []
     for sv in ds.solver.values:
-        for nu in ds.nu.values:
-            for f in ds.dt_factor.values:
-                r = float(ds.growth_rate.sel(solver=sv, nu=nu, dt_factor=f))
-                if not r < 1.0 and f < 1.0:
-                    fails.append(f"{sv}: nu={nu:g}, dt={f:g} x limit grows (rate {r:.3g}/s)")
-    findings.append("Stability failures below the documented limit: " + ("; ".join(fails) if fails else "none") + ".")
+        lim = ds.measured_limit.sel(solver=sv).values
+        findings.append(f"Stability ({sv}): measured limit / documented limit "
+                        + ", ".join(f"{x:.3f} at nu = {nu:g}" for x, nu in zip(lim, ds.nu.values))
+                        + f" ({ds.measured_limit.attrs.get('method', '')}); unstable below the documented limit at nu = "
+                        + (", ".join(f"{nu:g}" for nu in ds.nu.values[ds.unstable_below_limit.sel(solver=sv).values == 1]) or "none")
+                        + ".")
     rows = [[sv, c, "yes" if int(ds.case_completed.sel(solver=sv, case=c)) else "NO", float(ds.case_metric.sel(solver=sv, case=c))]
             for sv in ds.solver.values for c in ds.case.values]
-    sections.append(dict(id="stability", title="Stability map and hard cases",
-                         text=ds.case_metric.attrs.get("method", "")
+    limits = [[sv, nu, float(ds.measured_limit.sel(solver=sv, nu=nu))] for sv in ds.solver.values for nu in ds.nu.values]
+    sections.append(dict(id="stability", title="Stability map, measured limits and hard cases",
+                         text=ds.stable.attrs.get("method", "") + ". " + ds.case_metric.attrs.get("method", "")
                          + ("" if ds.attrs.get("not_run", "none") == "none" else ". Not run: " + ds.attrs["not_run"]),
-                         tables=[_table(["solver", "case", "completed", "metric"], rows)], images=_images(studies / "stability")))
+                         tables=[_table(["solver", "nu", "measured limit / documented"], limits),
+                                 _table(["solver", "case", "completed", "metric"], rows)], images=_images(studies / "stability")))
 
 
 def _variants(ds, findings, sections, studies):
-    cols = [c for c in ds.data_vars]
+    cols = [c for c in ds.data_vars if ds[c].dims == ("variant",)]
     rows = [[v] + [float(ds[c].sel(variant=v)) for c in cols] for v in ds.variant.values]
     best = str(ds.variant.values[int(np.nanargmin(ds.error.values))])
     paper = "paper p_ij, n0"
+    s0 = lambda v: ", ".join(f"{x:+.4f}" for x in ds.s0_error.sel(variant=v).values)
+    freqs = "/".join(f"{f:g}" for f in ds.frequency.values)
     findings.append(f"MPS schemes: lowest error against the FDM reference with '{best}' ({float(ds.error.min()):.3f}; the paper's "
-                    f"scheme {float(ds.error.sel(variant=paper)):.3f}); S0 speed error {float(ds.s0_error.sel(variant=best)):+.4f} "
-                    f"against the paper scheme's {float(ds.s0_error.sel(variant=paper)):+.4f}; the printed p_j is "
+                    f"scheme {float(ds.error.sel(variant=paper)):.3f}); S0 speed error at {freqs} Hz {s0(best)} (worst "
+                    f"{float(ds.s0_worst_error.sel(variant=best)):.4f}) against the paper scheme's {s0(paper)} (worst "
+                    f"{float(ds.s0_worst_error.sel(variant=paper)):.4f}); the printed p_j is "
                     f"{float(ds.error.sel(variant='printed p_j, n0')):.3f} off.")
     for v in ds.variant.values:
         if v == paper:
             continue
-        better = [c for c in ("error", "top_deficit", "s0_error", "pick_error_top_5")
+        better = [c for c in ("error", "top_deficit", "s0_worst_error", "pick_error_top_5", "focus_shortfall")
                   if abs(float(ds[c].sel(variant=v))) < abs(float(ds[c].sel(variant=paper)))]
         findings.append(f"'{v}' against the paper scheme: improves {', '.join(better) if better else 'nothing'} "
                         f"(error {float(ds.error.sel(variant=v)):.3f}, top deficit {float(ds.top_deficit.sel(variant=v)):+.3f}, "
-                        f"S0 {float(ds.s0_error.sel(variant=v)):+.4f}, pick {float(ds.pick_error_top_5.sel(variant=v)):.4f} s, "
+                        f"worst |S0| {float(ds.s0_worst_error.sel(variant=v)):.4f}, pick {float(ds.pick_error_top_5.sel(variant=v)):.4f} s, "
+                        f"focusing shortfall {float(ds.focus_shortfall.sel(variant=v)):+.2f}, "
                         f"stable Courant {float(ds.stable_courant.sel(variant=v)):.3f}).")
+    s0_rows = [[v] + list(ds.s0_error.sel(variant=v).values) + [float(ds.s0_worst_error.sel(variant=v))] for v in ds.variant.values]
     sections.append(dict(id="variants", title="MPS schemes and remedies",
-                         text="; ".join(f"{c}: {ds[c].attrs['method']}" for c in cols if "method" in ds[c].attrs),
-                         tables=[_table(["variant"] + cols, rows)], images=_images(studies / "mps_variants")))
+                         text="; ".join(f"{c}: {ds[c].attrs['method']}" for c in ds.data_vars if "method" in ds[c].attrs),
+                         tables=[_table(["variant"] + cols, rows),
+                                 _table(["variant"] + [f"S0 c/c-1 at {f:g} Hz" for f in ds.frequency.values] + ["worst |error|"],
+                                        s0_rows)],
+                         images=_images(studies / "mps_variants")))
 
 
 def _bench(bench_file: Path, findings, sections):

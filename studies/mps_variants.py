@@ -10,6 +10,7 @@ import numpy as np
 import xarray as xr
 
 from compare import boundary_deficit, energy_norm_error, guided_wave_speeds, head_wave_picks, window_error
+from compare.focusing import focusing
 from mps import MPSConfig, stable_dt
 from mps.patch import surface_ratios, uniform_strain_response
 from scene import load_scene
@@ -27,9 +28,10 @@ VARIANTS = {
     "tlsph a=10": {"scheme": "tlsph", "hourglass": 10.0},
 }
 REFERENCE = Job("fdm", "uenishi2009", {"order": 4, "courant": 0.4, "spacing": 0.005})
-COLUMNS = ("error", "energy_error_top", "pick_error_top_5", "amplitude_top_5", "top_deficit", "top_1_deficit",
-           "interior_deficit", "s0_error", "static_edge_ratio", "static_corner_ratio", "stable_courant",
-           "ns_per_particle_step")
+COLUMNS = ("error", "energy_error_top", "pick_error_top_5", "amplitude_top_5", "rise_lag_top_5", "focus_ratio",
+           "focus_shortfall", "top_deficit", "top_1_deficit", "interior_deficit", "s0_worst_error",
+           "static_edge_ratio", "static_corner_ratio", "stable_courant", "ns_per_particle_step")
+S0_FREQUENCIES = (1.6, 1.8, 2.0)  # Hz
 
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
@@ -40,7 +42,9 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     scene = load_scene("uenishi2009")
     thickness = load_scene("plate_s0").geometry.Lz
     rows = {c: [] for c in COLUMNS}
-    for name, cfg in VARIANTS.items():
+    s0 = np.full((len(VARIANTS), len(S0_FREQUENCIES)), np.nan)
+    ref_focus = float(focusing(ref).ratio)
+    for v, (name, cfg) in enumerate(VARIANTS.items()):
         if plate[name] not in files:
             for c in COLUMNS:
                 rows[c].append(np.nan)
@@ -50,16 +54,18 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         hw = head_wave_picks(run, "top_5")
         rows["pick_error_top_5"].append(float(hw.mean_abs_error))
         rows["amplitude_top_5"].append(float(hw.amplitude_ratio))
+        rows["rise_lag_top_5"].append(float(hw.median_rise_lag))
+        rows["focus_ratio"].append(float(focusing(run).ratio))
+        rows["focus_shortfall"].append(1 - rows["focus_ratio"][-1] / ref_focus)
         dfc = boundary_deficit(run, ref)
         rows["top_deficit"].append(float(dfc.deficit.sel(face="top", row=0)))
         rows["top_1_deficit"].append(float(dfc.deficit.sel(face="top", row=1)))
         rows["interior_deficit"].append(float(dfc.interior_deficit))
         rows["energy_error_top"].append(float(energy_norm_error(run, ref).mean()))
         if guided[name] in files:
-            g = guided_wave_speeds(open_result(files[guided[name]]), "middle", [1.6, 1.8, 2.0], thickness)
-            rows["s0_error"].append(float((g.phase_velocity / g.s0_phase_velocity - 1).mean()))
-        else:
-            rows["s0_error"].append(np.nan)
+            g = guided_wave_speeds(open_result(files[guided[name]]), "middle", S0_FREQUENCIES, thickness)
+            s0[v] = (g.phase_velocity / g.s0_phase_velocity - 1).values
+        rows["s0_worst_error"].append(float(np.max(np.abs(s0[v]))))
         patch = uniform_strain_response(scene, MPSConfig(**cfg), 1e-4 * np.eye(2))
         edge, corner = surface_ratios(patch)
         rows["static_edge_ratio"].append(edge)
@@ -67,10 +73,16 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         rows["stable_courant"].append(stable_dt(scene, MPSConfig(**cfg)) * scene.material.cp(2) / 0.01)
         rows["ns_per_particle_step"].append(1e9 * float(run.attrs["cpu_time_s"]) / (run.attrs["n_steps"] * run.attrs["n_particles"]))
     ds = xr.Dataset({k: ("variant", np.array(v, float)) for k, v in rows.items()}, coords={"variant": list(VARIANTS)})
+    ds["s0_error"] = (("variant", "frequency"), s0, {"units": "1", "method": "c/c_S0 - 1 per frequency on the plate_s0 "
+                                                     "mid-line (phase velocity against Rayleigh-Lamb)"})
+    ds = ds.assign_coords(frequency=("frequency", list(S0_FREQUENCIES), {"units": "Hz"}))
     ds.error.attrs["method"] = "relative L2 of u over the paper snapshots against FDM order 4 at h = 0.005 m"
     ds.energy_error_top.attrs["method"] = "strain-energy-norm error against the same reference, mean over snapshots"
     ds.top_deficit.attrs["method"] = "1 - |eps_MPS|/|eps_FDM| on the top face row (negative: MPS strains too large)"
-    ds.s0_error.attrs["method"] = "mean c/c_S0 - 1 at 1.6-2.0 Hz on the plate_s0 mid-line"
+    ds.s0_worst_error.attrs["method"] = "max over 1.6, 1.8, 2.0 Hz of |c/c_S0 - 1| on the plate_s0 mid-line"
+    ds.rise_lag_top_5.attrs["method"] = "median time from the curl pick to the head wave's first lobe peak, 5 rows in"
+    ds.focus_ratio.attrs["method"] = "peak |u| on the mid-plane over that on the faces at 1.164 s, x >= 0.7 m"
+    ds.focus_shortfall.attrs["method"] = "1 - focus_ratio / the reference FDM's"
     ds.static_edge_ratio.attrs["method"] = "volumetric strain seen / imposed, isotropic uniform strain, top edge (mps.patch)"
     ds.stable_courant.attrs["method"] = "stable_dt cp / l0"
     ds.ns_per_particle_step.attrs["method"] = "thread CPU time of the paper run's time loop on one thread per particle and step"
@@ -80,9 +92,10 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
 
 def plot(ds: xr.Dataset):
     import matplotlib.pyplot as plt
-    cols = ("error", "top_deficit", "s0_error", "pick_error_top_5")
-    labels = ("L2 error vs FDM o4", "top-row strain deficit", "S0 phase speed error", "head-wave pick error [s]")
-    fig, axes = plt.subplots(1, len(cols), figsize=(15, 3.8))
+    cols = ("error", "top_deficit", "s0_worst_error", "pick_error_top_5", "focus_shortfall")
+    labels = ("L2 error vs FDM o4", "top-row strain deficit", "worst |S0 phase speed error|", "head-wave pick error [s]",
+              "focusing shortfall at 1.164 s")
+    fig, axes = plt.subplots(1, len(cols), figsize=(18, 3.8))
     for ax, var, label in zip(axes, cols, labels):
         ax.bar(ds.variant.values, ds[var].values)
         ax.axhline(0, color="k", lw=0.5)

@@ -8,6 +8,7 @@ import numpy as np
 import xarray as xr
 
 from compare import boundary_deficit, error_norms, head_wave_picks, window_error
+from compare.focusing import focusing
 from mps import MPSConfig
 from mps.patch import surface_ratios, uniform_strain_response
 from scene import load_scene
@@ -23,7 +24,13 @@ LINES = ("top_1", "top_3", "top_5")
 
 VERDICT_RULE = ("a method shows the von Schmidt wave on a line d below the face when its curl picks lie "
                 "closer to the head-wave time than a third of the head wave's lag behind the P front, "
-                "d cos(theta_c)/cs, and the curl carries > 10 % of the P wave's strain")
+                "d cos(theta_c)/cs, and the curl in a window around the head-wave time carries > 10 % of "
+                "the P wave's strain in a window around the P time")
+FOCUS_TIME, FOCUS_X = 1.164, 0.7  # the paper's example time [s], the part of the plate near the right edge [m]
+FOCUS_SHORTFALL = 0.15  # a method's mid/surface ratio this far below the reference's is "too little focusing"
+FOCUS_RULE = (f"focusing at t = {FOCUS_TIME} s for x >= {FOCUS_X} m: ratio of the peak |u| on the mid-plane row to "
+              f"that on the faces (compare.focusing); too little when the ratio falls more than "
+              f"{FOCUS_SHORTFALL:.0%} below the reference FDM's")
 
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
@@ -40,6 +47,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     amp = np.full_like(pick_err, np.nan)
     shows = np.zeros_like(pick_err, dtype="int8")
     first_pick = np.full_like(pick_err, np.nan)
+    rise = np.full_like(pick_err, np.nan)
     picks = {}
     for m, name in enumerate(names):
         for k, line in enumerate(LINES):
@@ -48,6 +56,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
             pick_err[m, k] = float(hw.mean_abs_error)
             amp[m, k] = float(hw.amplitude_ratio)
             first_pick[m, k] = float(hw.pick[0])
+            rise[m, k] = float(hw.median_rise_lag)
             shows[m, k] = int(pick_err[m, k] < lag / 3 and amp[m, k] > 0.1)
     # the particle model's own strain at the free surface, statically (mps.patch)
     patch = uniform_strain_response(scene, MPSConfig(), 1e-4 * np.eye(2))
@@ -56,6 +65,16 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds["amplitude_ratio"] = (("run", "line"), amp, {"units": "1", "method": "max|curl| / max|du_x/dx| on the line"})
     ds["shows_head_wave"] = (("run", "line"), shows, {"method": VERDICT_RULE})
     ds["first_pick"] = (("run", "line"), first_pick, {"units": "s"})
+    ds["head_rise_lag"] = (("run", "line"), rise, {"units": "s", "method": "median time from the curl pick to the "
+                                                   "first lobe's peak (compare.picks.first_lobe_lag)"})
+    focus = {n: focusing(runs[n], FOCUS_TIME, FOCUS_X) for n in names}
+    ref_ratio = float(focus["FDM o4 h/2 (reference)"].ratio)
+    for v in ("peak", "mid_peak", "surface_peak", "ratio"):
+        ds[f"focus_{v}"] = (("run",), np.array([float(focus[n][v]) for n in names]), dict(focus[names[0]][v].attrs))
+    ds["focus_shortfall"] = (("run",), 1 - ds.focus_ratio.values / ref_ratio,
+                             {"units": "1", "long_name": "1 - focus_ratio / the reference's"})
+    ds["too_little_focusing"] = (("run",), (ds.focus_shortfall.values > FOCUS_SHORTFALL).astype("int8"),
+                                 {"method": FOCUS_RULE})
     ds["window_error_vs_reference"] = (("run",), np.array([window_error(runs[n], ref) for n in names]))
     ds["cpu_time_s"] = (("run",), np.array([float(runs[n].attrs["cpu_time_s"]) for n in names]), {"units": "s", "method": COST_MEASURE})
     edge, corner = surface_ratios(patch)

@@ -15,39 +15,65 @@ from scene import Boundary, Output, Receivers, load_scene
 
 NUS = {"quick": [0.2, 0.3, 0.49], "full": [0.2, 0.3, 0.4, 0.45, 0.49]}
 FACTORS = {"quick": [0.5, 0.99, 1.01, 1.1], "full": [0.5, 0.9, 0.99, 1.01, 1.05, 1.1]}
-STEPS = {"quick": 600, "full": 3000}
+STEPS = {"quick": 800, "full": 4000}
+BISECTIONS = {"quick": 4, "full": 9}   # the measured limit's bracket shrinks from 0.8-1.6 to 0.8/2^n
 LONG = {"quick": 20000, "full": 100000}
 CASES = ("long_run_energy_drift", "drive_amplitude_l0", "plate_3_particles_thick", "interface_10x_stiffer")
+GROWTH_LIMIT = 1.0  # log10 growth of max|v| over the second half of a run above which it is unstable
+CRITERION = (f"unstable when max|v| grows more than 10^{GROWTH_LIMIT:g} over the second half of the run from seeded "
+             "random velocities (and angular velocities for MPS), or overflows; the first half lets transients pass")
 
 
-def _case(solver, nu, factor, steps):
-    """Growth rate per unit time of max|u| from step 50 to the end, and whether the run blew up."""
+def _growth(solver: str, nu: float, factor: float, steps: int) -> float:
+    """log10(max|v| at the end / max|v| at mid-run) from the same seeded noise (inf on overflow)
+    in the free-edged paper plate at dt = factor x the documented limit."""
     import fdm
     import mps
     s = load_scene("uenishi2009")
     s = replace(s, material=replace(s.material, nu=nu), receivers=Receivers(), output=Output(),
                 boundaries=replace(s.boundaries, left=Boundary("free")))
     mod, cfg = (fdm, fdm.FDMConfig(check_stability=False)) if solver == "fdm" else (mps, mps.MPSConfig(check_stability=False))
-    dt = factor * mod.stable_dt(s, cfg)
-    run = (fdm.FDMRun if solver == "fdm" else mps.MPSRun)(s, replace(cfg, dt=dt))
+    run = (fdm.FDMRun if solver == "fdm" else mps.MPSRun)(s, replace(cfg, dt=factor * mod.stable_dt(s, cfg)))
     rng = np.random.default_rng(0)
     if solver == "fdm":
         for k in ("vx", "vz"):
             run.F[k][:] = 1e-6 * rng.standard_normal(run.F[k].shape)
         amp = lambda: max(float(np.abs(run.F[k]).max()) for k in ("vx", "vz"))
+        advance = run.advance
     else:
         run.vel[:] = 1e-6 * rng.standard_normal(run.vel.shape)
+        run.omega[:] = 1e-4 * rng.standard_normal(run.omega.shape)
         amp = lambda: float(np.abs(run.vel).max())
-    for _ in range(50):
-        run.step()
-    a0 = amp()
+
+        def advance(k):
+            for _ in range(k):
+                run.step()
     with np.errstate(all="ignore"):
-        for n in range(steps):
-            run.step()
-            if not np.isfinite(amp()) or amp() > 1e100:
-                return np.inf, n + 50
-    rate = np.log(amp() / a0) / (steps * dt)
-    return rate, -1
+        advance(steps // 2)
+        mid = amp()
+        advance(steps - steps // 2)
+        end = amp()
+    if not (np.isfinite(mid) and np.isfinite(end)) or mid > 1e100 or end > 1e100:
+        return np.inf
+    return float(np.log10(end / mid))
+
+
+def measured_limit(solver: str, nu: float, steps: int, bisections: int) -> float:
+    """The smallest dt / documented limit found unstable by CRITERION, bisected in [0.8, 1.6]
+    (doubling the upper end while it is still stable); finite runs see growth only above the true
+    limit, so this bounds it from above by at most the bracket's width."""
+    lo, hi = 0.8, 1.6
+    while not _growth(solver, nu, hi, steps) > GROWTH_LIMIT:
+        lo, hi = hi, 2 * hi
+        if hi > 10:
+            return np.nan
+    for _ in range(bisections):
+        mid = 0.5 * (lo + hi)
+        if _growth(solver, nu, mid, steps) > GROWTH_LIMIT:
+            hi = mid
+        else:
+            lo = mid
+    return hi
 
 
 def _hard_case(solver: str, case: str, mode: str):
@@ -94,16 +120,20 @@ def _hard_case(solver: str, case: str, mode: str):
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     nus, facs, steps = NUS[mode], FACTORS[mode], STEPS[mode]
-    rate = np.zeros((2, len(nus), len(facs)))
-    blow = np.zeros_like(rate, dtype=int)
-    for s, solver in enumerate(("fdm", "mps")):
-        for i, nu in enumerate(nus):
-            for j, f in enumerate(facs):
-                rate[s, i, j], blow[s, i, j] = _case(solver, nu, f, steps)
-    ds = xr.Dataset({"growth_rate": (("solver", "nu", "dt_factor"), rate),
-                     "blowup_step": (("solver", "nu", "dt_factor"), blow)},
+    growth = np.array([[[_growth(sv, nu, f, steps) for f in facs] for nu in nus] for sv in ("fdm", "mps")])
+    limit = np.array([[measured_limit(sv, nu, steps, BISECTIONS[mode]) for nu in nus] for sv in ("fdm", "mps")])
+    ds = xr.Dataset({"growth": (("solver", "nu", "dt_factor"), growth,
+                                {"units": "1", "long_name": "log10 growth of max|v| over the second half of the run",
+                                 "method": CRITERION}),
+                     "measured_limit": (("solver", "nu"), limit,
+                                        {"units": "1", "long_name": "measured stable dt / documented stable_dt",
+                                         "method": f"bisection with {BISECTIONS[mode]} halvings of [0.8, 1.6] "
+                                                   f"(resolution {0.8 / 2 ** BISECTIONS[mode]:.4f}), {steps} steps each"})},
                     coords={"solver": ["fdm", "mps"], "nu": nus, "dt_factor": facs})
-    ds["stable"] = (ds.growth_rate < 1.0).astype("int8")
+    ds["stable"] = (ds.growth <= GROWTH_LIMIT).astype("int8")
+    ds.stable.attrs.update(long_name="1: stable by the criterion", method=CRITERION)
+    ds["unstable_below_limit"] = ((ds.stable == 0) & (ds.dt_factor < 1.0)).any("dt_factor").astype("int8")
+    ds.unstable_below_limit.attrs["long_name"] = "1: some dt below the documented limit is unstable"
     done = np.zeros((2, len(CASES)), "int8")
     metric = np.full((2, len(CASES)), np.nan)
     what = []
@@ -118,27 +148,27 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds = ds.assign_coords(case=list(CASES))
     ds.case_metric.attrs["method"] = " | ".join(f"{c}: {w}" for c, w in zip(CASES, what))
     ds.attrs["not_run"] = "none"
-    ds.growth_rate.attrs.update(units="s-1", method=f"log growth of max velocity per second over {steps} steps from random noise")
     ds.attrs["mode"] = mode
     return ds
 
 
 def plot(ds: xr.Dataset):
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
     for ax, solver in zip(axes, ds.solver.values):
-        r = ds.growth_rate.sel(solver=solver).values
-        shown = np.where(np.isfinite(r), np.clip(r, -5, 200), 200)
-        im = ax.imshow(shown, origin="lower", aspect="auto", cmap="magma",
+        g = ds.growth.sel(solver=solver).values
+        shown = np.where(np.isfinite(g), np.clip(g, -1, 3), 3)
+        im = ax.imshow(shown, origin="lower", aspect="auto", cmap="magma", vmin=-1, vmax=3,
                        extent=[-0.5, len(ds.dt_factor) - 0.5, -0.5, len(ds.nu) - 0.5])
         ax.set_xticks(range(len(ds.dt_factor)), [f"{f:g}" for f in ds.dt_factor.values])
-        ax.set_yticks(range(len(ds.nu)), [f"{n:g}" for n in ds.nu.values])
+        ax.set_yticks(range(len(ds.nu)), [f"{n:g}\n(limit {m:.3f})" for n, m in
+                                          zip(ds.nu.values, ds.measured_limit.sel(solver=solver).values)], fontsize=7)
         for i in range(len(ds.nu)):
             for j in range(len(ds.dt_factor)):
                 ax.text(j, i, "ok" if bool(ds.stable.sel(solver=solver)[i, j]) else "X", ha="center", va="center", color="c")
-        ax.set_title(f"{solver}: growth rate [1/s] (X: unstable)")
+        ax.set_title(f"{solver}: log10 growth over the second half (X: > {GROWTH_LIMIT:g})", fontsize=9)
         ax.set_xlabel("dt / documented limit")
-        ax.set_ylabel("nu")
-        fig.colorbar(im, ax=ax)
+        ax.set_ylabel("nu (measured limit / documented)")
+        fig.colorbar(im, ax=ax, label="log10 growth (clipped to [-1, 3])")
     fig.tight_layout()
     return fig

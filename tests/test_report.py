@@ -1,10 +1,13 @@
 """The quick report: every study runs on coarse settings and the page has each section and figure."""
 import re
 
+import pytest
+
 from report.__main__ import main as report_main
 from studies.__main__ import STUDIES, main as study_main
 
 
+@pytest.mark.slow
 def test_quick_report_has_every_section(tmp_path):
     """Runs all five studies in quick mode (in-process; tests/test_sweep.py covers the dask path),
     builds the HTML, and checks that each section and at least one embedded figure per study is
@@ -18,5 +21,6 @@ def test_quick_report_has_every_section(tmp_path):
         assert f'id="{sid}"' in html
     assert len(re.findall(r"<img src=\"data:image/png;base64,", html)) >= 6
     assert "MPS converges at order" in html
-    assert "shows head wave" in html and "Stability failures below the documented limit" in html
+    assert "shows head wave" in html and "measured limit / documented limit" in html
+    assert "Wave focusing at 1.164 s" in html and "rise from the pick" in html and "Lamb&#39;s problem" in html
     assert "tlsph" in html and "corrected" in html
