@@ -211,17 +211,17 @@ def _bench(bench_file: Path, findings, sections):
 
 def build(studies: Path, bench_file: Path | None = None):
     findings, sections = [], []
-    modes = {}
-    for name, fn in (("paper", _paper), ("convergence", _convergence), ("speed_error", _speed),
-                     ("stability", _stability), ("mps_variants", _variants)):
-        p = studies / name / "result.nc"
-        if p.exists():
-            ds = xr.load_dataset(p)
-            modes[name] = ds.attrs.get("mode", "?")
-            fn(ds, findings, sections, studies)
+    steps = (("paper", _paper), ("convergence", _convergence), ("speed_error", _speed), ("stability", _stability),
+             ("mps_variants", _variants))
+    results = {name: xr.load_dataset(studies / name / "result.nc") for name, _ in steps
+               if (studies / name / "result.nc").exists()}
+    modes = {name: ds.attrs.get("mode", "?") for name, ds in results.items()}
     if len(set(modes.values())) > 1:
         raise SystemExit(f"error: {studies}: the study results mix modes ({modes}); rerun them in one mode "
                          "(make report REPORT=quick|full keeps each mode under build/studies/<mode>/)")
+    for name, fn in steps:
+        if name in results:
+            fn(results[name], findings, sections, studies)
     mode = next(iter(modes.values()), "?")
     if bench_file is not None and bench_file.exists():
         _bench(bench_file, findings, sections)

@@ -41,8 +41,8 @@ def _spacings(scene: str, mode: str):
         return S0_SPACINGS[mode]
     if scene == "plane_wave":
         return [0.02, 0.01, 0.005] if mode == "quick" else [0.02, 0.01, 0.005, 0.0025]
-    if scene == "lamb":
-        return [0.01, 0.005] if mode == "quick" else [0.02, 0.01, 0.005, 0.0025]
+    if scene == "lamb":  # from 0.01 m (11 points per Rayleigh wavelength at 2.5 f0): the asymptotic range
+        return [0.01, 0.005] if mode == "quick" else [0.01, 0.005, 0.0025]
     return SPACINGS[mode]
 
 

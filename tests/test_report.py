@@ -24,3 +24,14 @@ def test_quick_report_has_every_section(tmp_path):
     assert "shows head wave" in html and "measured limit / documented limit" in html
     assert "Wave focusing at 1.164 s" in html and "rise from the pick" in html and "Lamb&#39;s problem" in html
     assert "tlsph" in html and "corrected" in html
+
+
+def test_report_refuses_results_of_mixed_modes(tmp_path):
+    """Results of the quick and the full mode are never combined into one report."""
+    import xarray as xr
+    for name, mode in (("paper", "quick"), ("convergence", "full")):
+        (tmp_path / name).mkdir()
+        xr.Dataset(attrs={"mode": mode}).to_netcdf(tmp_path / name / "result.nc")
+    with pytest.raises(SystemExit, match="mix modes"):
+        report_main(["--studies", str(tmp_path), "--out", str(tmp_path / "index.html")])
+    assert not (tmp_path / "index.html").exists()
