@@ -8,8 +8,11 @@ import xarray as xr
 
 from mpsfdm.schema import SchemaError
 
+PAPER_TIME = 1.164    # s, the paper's example of late-time focusing
+RIGHT_PART_X = 0.7    # m, where the plate's right part (near the right edge) begins
 
-def focusing(ds: xr.Dataset, time: float = 1.164, x_min: float = 0.7) -> xr.Dataset:
+
+def focusing(ds: xr.Dataset, time: float = PAPER_TIME, x_min: float = RIGHT_PART_X) -> xr.Dataset:
     """Focusing measures on the snapshot nearest `time` [s] (within half a step), over the part of
     the plate with x >= x_min [m] (near the right edge), from |u| = sqrt(ux^2 + uz^2):
 

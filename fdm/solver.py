@@ -22,10 +22,6 @@ from .pml import CPML, as_3d
 BLOCK_ORDER = ("vx", "vz", "sxx", "szz", "sxz", "ux", "uz")
 
 
-def _edge_name(axis: str, side: int) -> str:
-    return next(name for name, key in EDGES.items() if key == (axis, side))
-
-
 def tiling(Nz: int, row_bytes: int, config: FDMConfig):
     """(steps per block T, tile seams) for the blocked stepper; seams None: one tile, one thread.
 
@@ -212,9 +208,9 @@ class FDMRun:
         (or on a face that is not free, where it stays a body force)."""
         L = {"x": self.scene.geometry.Lx, "z": self.scene.geometry.Lz, "y": self.scene.geometry.Ly}
         pos = {"x": f.x, "z": f.z, "y": f.y}
-        kinds = dict(self.scene.edges())
+        kinds = {EDGES[name]: b.kind for name, b in self.scene.edges()}
         faces = [(a, side) for a in self.grid.axes for side in (0, 1)
-                 if abs(pos[a] - side * L[a]) <= 1e-9 * L[a] and kinds[_edge_name(a, side)].kind == "free"]
+                 if abs(pos[a] - side * L[a]) <= 1e-9 * L[a] and kinds[(a, side)] == "free"]
         if not faces:
             return None
         if len(faces) > 1:

@@ -15,6 +15,7 @@ from scene import load_scene
 MODES = ("quick", "full")
 SHORT_RUN_S = 3.0        # runs whose time loop takes less CPU than this are repeated ...
 SHORT_RUN_REPEATS = 3    # ... up to this many times, and the minimum is kept
+S0_FREQUENCIES = (1.6, 1.8, 2.0)  # Hz, inside the plate_s0 burst's band: where S0 speeds are read
 COST_MEASURE = ("thread CPU time of the solver's time loop on one numba thread (time.thread_time), "
                 f"the minimum of up to {SHORT_RUN_REPEATS} repeats for runs under {SHORT_RUN_S:g} s")
 

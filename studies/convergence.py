@@ -22,7 +22,7 @@ from compare import guided_wave_speeds, window_error
 from compare.exact import lamb_misfits
 from scene import load_scene
 
-from .common import COST_MEASURE, open_result
+from .common import COST_MEASURE, S0_FREQUENCIES, open_result
 from .sweep import Job, run_jobs
 
 SPACINGS = {"quick": [0.01, 0.005], "full": [0.01, 0.005, 0.0025, 0.00125]}
@@ -32,7 +32,6 @@ METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}
 PLATES = ("uenishi2009", "uenishi2009_smooth")
 SCENES = PLATES + ("plate_s0", "lamb", "plane_wave")
 FDM_ONLY = ("lamb", "plane_wave")
-S0_FREQUENCIES = (1.6, 1.8, 2.0)  # Hz, inside the plate_s0 burst's band
 LAMB_PML_THICKNESS = 0.2  # m
 
 

@@ -15,7 +15,7 @@ from mps import MPSConfig, stable_dt
 from mps.patch import surface_ratios, uniform_strain_response
 from scene import load_scene
 
-from .common import open_result
+from .common import S0_FREQUENCIES, open_result
 from .sweep import Job, run_jobs
 
 VARIANTS = {
@@ -31,7 +31,6 @@ REFERENCE = Job("fdm", "uenishi2009", {"order": 4, "courant": 0.4, "spacing": 0.
 COLUMNS = ("error", "energy_error_top", "pick_error_top_5", "amplitude_top_5", "rise_lag_top_5", "focus_ratio",
            "focus_shortfall", "top_deficit", "top_1_deficit", "interior_deficit", "s0_worst_error",
            "static_edge_ratio", "static_corner_ratio", "stable_courant", "ns_per_particle_step")
-S0_FREQUENCIES = (1.6, 1.8, 2.0)  # Hz
 
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:

@@ -8,7 +8,7 @@ import numpy as np
 import xarray as xr
 
 from compare import boundary_deficit, error_norms, head_wave_picks, window_error
-from compare.focusing import focusing
+from compare.focusing import PAPER_TIME, RIGHT_PART_X, focusing
 from mps import MPSConfig
 from mps.patch import surface_ratios, uniform_strain_response
 from scene import load_scene
@@ -26,9 +26,8 @@ VERDICT_RULE = ("a method shows the von Schmidt wave on a line d below the face 
                 "closer to the head-wave time than a third of the head wave's lag behind the P front, "
                 "d cos(theta_c)/cs, and the curl in a window around the head-wave time carries > 10 % of "
                 "the P wave's strain in a window around the P time")
-FOCUS_TIME, FOCUS_X = 1.164, 0.7  # the paper's example time [s], the part of the plate near the right edge [m]
 FOCUS_SHORTFALL = 0.15  # a method's mid/surface ratio this far below the reference's is "too little focusing"
-FOCUS_RULE = (f"focusing at t = {FOCUS_TIME} s for x >= {FOCUS_X} m: ratio of the peak |u| on the mid-plane row to "
+FOCUS_RULE = (f"focusing at t = {PAPER_TIME} s for x >= {RIGHT_PART_X} m: ratio of the peak |u| on the mid-plane row to "
               f"that on the faces (compare.focusing); too little when the ratio falls more than "
               f"{FOCUS_SHORTFALL:.0%} below the reference FDM's")
 
@@ -67,7 +66,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds["first_pick"] = (("run", "line"), first_pick, {"units": "s"})
     ds["head_rise_lag"] = (("run", "line"), rise, {"units": "s", "method": "median time from the curl pick to the "
                                                    "first lobe's peak (compare.picks.first_lobe_lag)"})
-    focus = {n: focusing(runs[n], FOCUS_TIME, FOCUS_X) for n in names}
+    focus = {n: focusing(runs[n]) for n in names}
     ref_ratio = float(focus["FDM o4 h/2 (reference)"].ratio)
     for v in ("peak", "mid_peak", "surface_peak", "ratio"):
         ds[f"focus_{v}"] = (("run",), np.array([float(focus[n][v]) for n in names]), dict(focus[names[0]][v].attrs))
