@@ -17,8 +17,8 @@ def focusing(ds: xr.Dataset, time: float = PAPER_TIME, x_min: float = RIGHT_PART
     the plate with x >= x_min [m] (near the right edge), from |u| = sqrt(ux^2 + uz^2):
 
     * peak: max |u| in that region [m];
-    * mid_peak, surface_peak: max |u| on the mid-plane row (z nearest Lz/2) and on the top and
-      bottom rows there [m];
+    * mid_peak, surface_peak: max |u| on the mid-plane row (the rows nearest Lz/2: two when it
+      falls between rows, as on the paper's 20-row plate) and on the top and bottom rows there [m];
     * ratio = mid_peak / surface_peak: > 1 when the waves reflected by the two faces focus on the
       mid-plane, the effect the paper finds too weak in MPS."""
     for v in ("ux", "uz"):
@@ -31,7 +31,8 @@ def focusing(ds: xr.Dataset, time: float = PAPER_TIME, x_min: float = RIGHT_PART
     region = ds.x.values >= x_min - 1e-9
     mag = np.hypot(ds.ux.values[k], ds.uz.values[k])[:, region]
     z = ds.z.values
-    mid = int(np.argmin(np.abs(z - 0.5 * (z[0] + z[-1]))))
+    off = np.abs(z - 0.5 * (z[0] + z[-1]))
+    mid = off <= off.min() + 1e-6 * (z[1] - z[0])  # both rows when the mid-plane falls between two
     peak, mid_peak, surface_peak = float(mag.max()), float(mag[mid].max()), float(max(mag[0].max(), mag[-1].max()))
     out = xr.Dataset({"peak": ((), peak, {"units": "m", "long_name": f"max |u| for x >= {x_min} m"}),
                       "mid_peak": ((), mid_peak, {"units": "m", "long_name": "max |u| on the mid-plane row there"}),

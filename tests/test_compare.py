@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from compare import energy_drift, envelope_pick, error_norms, head_wave_time
+from compare import energy_drift, envelope_pick, error_norms, head_wave_picks, head_wave_time
+from compare.focusing import focusing
+from compare.picks import first_lobe_lag
 from compare.norms import energy_norm_error, trace_error, window_error
 from compare.speeds import (line_group_velocity, line_phase_velocity, rayleigh_lamb_symmetric, s0_dispersion,
                             s0_group_velocity)
@@ -20,15 +22,17 @@ MAT = SCENE.material
 H = 0.01
 
 
-def synthetic_run(ux, uz, solver="fdm", scene=SCENE, times=(0.1, 0.2), traces=None, trace_time=None):
-    """A shared-schema Dataset on the paper plate's nodes (20 x 101) holding given fields."""
+def synthetic_run(ux, uz, solver="fdm", scene=SCENE, times=(0.1, 0.2), traces=None, trace_time=None, extra_traces=None):
+    """A shared-schema Dataset on the paper plate's nodes (20 x 101) holding given fields; `traces`
+    serve as ux and uz traces unless `extra_traces` ({name: traces}) overrides them."""
     z, x = np.arange(20) * H, np.arange(101) * H
     Z, X = np.meshgrid(z, x, indexing="ij")
     snaps = {"ux": np.array([ux(X, Z, t) for t in times]), "uz": np.array([uz(X, Z, t) for t in times])}
     receivers = None
     if traces is not None:
         receivers = {"coords": {"receiver_x": np.linspace(0.1, 0.9, len(traces)), "receiver_z": np.full(len(traces), 0.18)},
-                     "line": ["top_1"] * len(traces), "time": trace_time, "traces": {"ux": traces, "uz": traces}}
+                     "line": ["top_1"] * len(traces), "time": trace_time,
+                     "traces": {"ux": traces, "uz": traces, **(extra_traces or {})}}
     return build_dataset(solver, to_json(scene), "{}", {"z": z, "x": x}, np.array(times), snaps, receivers, None,
                          {"dt": 0.004, "n_steps": 100, "wall_time_s": 0.0, "spacing": H})
 
@@ -135,6 +139,61 @@ def test_envelope_pick_recovers_known_onsets_and_shifts():
     assert p0 == pytest.approx(0.7 - s * np.sqrt(np.log(10)), abs=0.5 * dt)
     assert p1 - p0 == pytest.approx(0.1255, abs=0.5 * dt)
     assert np.isnan(envelope_pick(np.zeros_like(t), t))
+
+
+def test_first_lobe_lag_of_a_known_lobe():
+    """A trace zero until t0 and then sin(2 pi f (t - t0)): its first lobe peaks a quarter period
+    after t0, off the sample grid; the lag from t0 equals 1/(4f) within 2 % of a sample (the
+    parabolic refinement; without it the error reaches half a sample). Small wiggles below half
+    the lobe's height before the peak are passed over."""
+    dt, f, t0 = 0.002, 3.0, 0.4013
+    t = np.arange(0, 2, dt)
+    x = np.where(t > t0, np.sin(2 * np.pi * f * (t - t0)), 0.0)
+    assert first_lobe_lag(x, t, t0, t0 + 1 / f) == pytest.approx(1 / (4 * f), abs=0.02 * dt)
+    wiggle = x + np.where((t > t0) & (t < t0 + 0.02), 0.05 * np.sin(2 * np.pi * 200 * (t - t0)), 0.0)
+    assert first_lobe_lag(wiggle, t, t0, t0 + 1 / f) == pytest.approx(1 / (4 * f), abs=0.02 * dt)
+    assert np.isnan(first_lobe_lag(x, t, np.nan, 1.0))
+
+
+def test_head_wave_amplitude_is_windowed_around_the_arrivals():
+    """Synthetic top_1 line (d = 0.01 m): ux = eps (x - 0.5) q(t) gives du_x/dx = eps q(t) exactly,
+    a bump at 0.5 s inside every P window of the receivers with x/cp near it; the curl carries a
+    head pulse of amplitude a at each receiver's head-wave time and a late event 10 a one drive
+    period W after it, outside the window [t_h - W/4, t_h + W/2]. The ratio must be a / (eps max q),
+    not the whole record's 10 a / (eps max q)."""
+    cp, cs = MAT.cp(2), MAT.cs()
+    t = np.arange(0, 3, 0.002)
+    n = 81
+    xs = np.linspace(0.1, 0.9, n)
+    W = SCENE.boundaries.left.wavelet.resolved_period(cp)
+    eps, a = 1e-3, 2e-4
+    q = np.exp(-((t - 0.5) / 0.03) ** 2)
+    ux = eps * (xs[:, None] - 0.5) * q[None, :]
+    th = head_wave_time(xs, 0.01, cp, cs)[:, None]
+    pulse = lambda tc, w: np.exp(-((t[None, :] - tc) / w) ** 2)
+    curl = a * pulse(th + 0.05, 0.02) + 10 * a * pulse(th + W, 0.02)
+    run = synthetic_run(wave, wave, traces=ux, trace_time=t, extra_traces={"curl": curl})
+    hw = head_wave_picks(run, "top_1")
+    assert float(hw.amplitude_ratio) == pytest.approx(a / eps, rel=1e-3)
+
+
+def test_focusing_of_a_known_field():
+    """A field with |u| = 1 on the mid-plane row and 0.5 on the faces for x >= 0.7 m, and 3 on
+    the mid-plane further left: peak 1, mid/face ratio 2 (the left part is outside the region);
+    a run without a snapshot at the asked time is refused."""
+    mid = 10  # z = 0.10 m, the row nearest Lz/2 = 0.095 m on the 20-row plate
+
+    def ux(X, Z, t):
+        rows = np.rint(Z / H).astype(int)
+        right = X >= 0.7 - 1e-9
+        return np.where(rows == mid, np.where(right, 1.0, 3.0), np.where((rows == 0) | (rows == 19), 0.5, 0.1))
+
+    run = synthetic_run(ux, lambda X, Z, t: 0 * X, times=(0.5, 1.164))
+    f = focusing(run)
+    assert float(f.peak) == 1.0 and float(f.ratio) == pytest.approx(2.0, rel=1e-12)
+    assert float(f.surface_peak) == 0.5
+    with pytest.raises(SchemaError, match="no snapshot"):
+        focusing(synthetic_run(ux, lambda X, Z, t: 0 * X, times=(0.5, 1.0)))
 
 
 def test_head_wave_time_equals_the_ray_path_time():

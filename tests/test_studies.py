@@ -1,0 +1,39 @@
+"""The studies' own measurements on inputs with known answers: time to a target error, the
+stability criterion and its bisected limit."""
+import numpy as np
+import pytest
+
+from studies import stability
+from studies.speed_error import time_to_target
+
+
+def test_time_to_target_measured_and_extrapolated():
+    """Errors 0.2, 0.05, 0.0125 at costs 1, 8, 64 (cost ~ error^-1.5): 10 % is first reached by the
+    run of cost 8 (measured, not flagged); 1 % lies beyond the finest run, so it is the log-log
+    extrapolation along the last segment, 64 (0.01/0.0125)^-1.5 = 89.44, flagged; a run that stops
+    improving gives no extrapolation."""
+    e, c = np.array([0.2, 0.05, 0.0125]), np.array([1.0, 8.0, 64.0])
+    assert time_to_target(e, c, 0.10) == (8.0, False)
+    cost, flag = time_to_target(e, c, 0.01)
+    assert flag and cost == pytest.approx(64 * 0.8 ** -1.5, rel=1e-12)
+    cost, flag = time_to_target(np.array([0.2, 0.05, 0.06]), c, 0.01)
+    assert np.isnan(cost) and not flag
+
+
+def test_bisected_limit_brackets_a_known_threshold(monkeypatch):
+    """With a growth that is unstable exactly above dt = 1.0413 x the limit, the bisection returns
+    a factor above 1.0413 and within its stated resolution 0.8 / 2^n of it; a threshold above the
+    first bracket (2.3) is found after the bracket is widened."""
+    for threshold in (1.0413, 2.3):
+        monkeypatch.setattr(stability, "_growth", lambda s, nu, f, steps, th=threshold: np.inf if f > th else 0.0)
+        lim = stability.measured_limit("fdm", 0.3, 10, 9)
+        width = 0.8 if threshold < 1.6 else 1.6  # the bracket [0.8, 1.6], or [1.6, 3.2] once widened
+        assert threshold < lim <= threshold + width / 2 ** 9 + 1e-12
+
+
+def test_growth_criterion_separates_the_fdm_limit():
+    """The study's criterion on the FDM plate, whose limit is sharp (tests/test_fdm.py): at 0.99 of
+    the documented dt the growth over the second half of 400 steps is below the mark, at 1.01 it
+    is far above it, the same seeded noise in both."""
+    assert stability._growth("fdm", 0.3, 0.99, 400) < stability.GROWTH_LIMIT
+    assert stability._growth("fdm", 0.3, 1.01, 400) > 10 * stability.GROWTH_LIMIT
