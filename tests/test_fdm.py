@@ -23,7 +23,8 @@ def test_plane_wave_converges_at_design_order(order, expected):
     """Exact 1D solution u = f(x - cp t) between mirror walls: the max-norm error falls with the
     design order. For order 4 the Courant number shrinks with h so the O(dt^2) time error falls as
     h^4 too. Slope tolerance 0.15 (the fitted slopes are 1.98 and 4.01 on these grids; a first-order
-    defect anywhere would give <= 1.5), plus a ceiling on the finest error."""
+    defect anywhere would give <= 1.5), plus a ceiling on the finest error. Regression pin: the
+    ceilings 3e-3 and 5e-5 (measured 2.6e-3 and 3e-5); the slopes are theory."""
     scene = load_scene("plane_wave")
     hs = [0.02, 0.01, 0.005] if order == 2 else [0.02, 0.01, 0.005]
     errs = [_plane_wave_error(scene, h, order, 0.5 if order == 2 else 0.4 * h / 0.02)[0] for h in hs]
@@ -36,7 +37,8 @@ def test_float32_costs_accuracy_only_near_its_rounding_floor():
     """The plane-wave problem in float32 and float64: the two solutions differ by ~1e-6 of the
     amplitude after 320-6400 steps (bound 5e-6), so at order 2 (error 2.6e-3) the float32 error is
     the float64 one within 0.1 %, while at order 4, h = 0.0025 (float64 error 1.6e-6) rounding is
-    the floor: the float32 error is larger but below 3x."""
+    the floor: the float32 error is larger but below 3x. Regression pins, all: the bounds are
+    measured values with margin, not derived from float32's epsilon."""
     scene = load_scene("plane_wave")
     for order, h, courant, ratio in ((2, 0.005, 0.5, (0.999, 1.001)), (4, 0.0025, 0.05, (1.0, 3.0))):
         (e64, d64), (e32, d32) = (_plane_wave_error(scene, h, order, courant, d) for d in ("float64", "float32"))
@@ -96,7 +98,8 @@ def test_energy_is_conserved_in_a_closed_free_plate():
     """After the smooth drive stops and the edge is released, the plate is closed and all-free:
     the leapfrog invariant 1/2 rho v^{n-1/2}.v^{n+1/2} + W(sigma^n) of the order-2 scheme stays
     constant to round-off (measured 1e-15 relative) through free edges and corners; order 4, whose
-    boundary band breaks summation by parts, stays within 1 % (measured 0.4 %)."""
+    boundary band breaks summation by parts, stays within 1 % (measured 0.4 %). The order-2 bound
+    is theory (an exact discrete invariant); the order-4 1 % is a regression pin."""
     base = load_scene("closed_plate")
     scene = replace(base, duration=8.0)
     T = base.boundaries.left.wavelet.resolved_period(base.material.cp(2))
@@ -238,7 +241,8 @@ def test_blocked_stepper_equals_the_two_pass_step(order, time_block):
 
 def test_3d_plane_wave_matches_exact_solution():
     """The 3D solver carries the exact plane P pulse between four mirror faces: order-2 max error
-    at h = 0.02 m within 1.5x the 2D error (the solution is 1D, so both must agree)."""
+    at h = 0.02 m within 1.5x the 2D error (the solution is 1D, so both must agree). Regression
+    pin: the 1.5x margin and the 0.06 ceiling are not derived."""
     s3 = load_scene("plane_wave_3d")
     s3 = replace(s3, geometry=replace(s3.geometry, Ly=0.04, Lz=0.04))
     e3, ds = _plane_wave_error(s3, 0.02, 2, 0.5)
@@ -274,7 +278,8 @@ def test_lamb_problem_surface_traces_converge_at_second_order(order):
     at order 2 and 1.97 at order 4: the free-surface images are second order, and the order-4
     scheme falls back to order 2 next to the surface); at h = 0.0025 it is 0.24 % (order 2) and
     0.31 % (order 4), bound 0.4 %. The same load as a body force on the v_z node h/2 below the
-    surface converges at order 1 and fails the slope."""
+    surface converges at order 1 and fails the slope. The slope bound is theory; the 0.4 % ceiling
+    is a regression pin."""
     hs = [0.01, 0.005, 0.0025]
     worst = [_lamb_surface_misfits(h, order).max() for h in hs]
     slope = np.polyfit(np.log(hs), np.log(worst), 1)[0]
@@ -308,7 +313,9 @@ def test_a_force_on_a_free_face_is_a_surface_traction():
 def test_cpml_reflections_are_small():
     """CPML (20 cells, R = 1e-4) against the same run in a domain large enough that nothing comes
     back in the window: the trace difference (the reflected energy) stays below 0.3 % of the peak
-    (measured 0.07 %); the same box with rigid edges differs by 35 % or more, so the check bites."""
+    (measured 0.07 %); the same box with rigid edges differs by 35 % or more, so the check bites.
+    Regression pin: 0.3 % is a measured value with margin (the design R = 1e-4 is for normal
+    incidence only, and the Rayleigh wave meets the CPML along the free surface)."""
     s = load_scene("lamb")
     shift_x, Lx_big, Lz_big = 2.0, 5.6, 3.0
     lift = Lz_big - s.geometry.Lz
@@ -333,7 +340,8 @@ def test_interface_reflection_and_transmission():
     continuity of u and traction (Z = rho cp), within 0.1 % at h = 0.005 m; the whole field matches
     the exact piecewise solution with a max error falling at first order (0.038, 0.021, 0.011 at
     h = 0.01, 0.005, 0.0025: a node-aligned sharp interface with averaged staggered coefficients is
-    first-order accurate, Graves 1996), slope 0.9 +- 0.15."""
+    first-order accurate, Graves 1996), slope 0.9 +- 0.15. R and T are theory; the slope's
+    centre 0.9 and the 0.015 ceiling are regression pins of the measured errors."""
     from scene import Layer, Material
     base = load_scene("plane_wave")
     m = base.material

@@ -155,7 +155,9 @@ def test_energy_stays_bounded_in_a_closed_free_plate():
     """Closed all-free plate after the smooth drive is released, 1e4 steps: the energy of the
     p_ij model (bond potential + V p^2/(2 lam) + kinetic) oscillates by < 6 % (symplectic Euler
     evaluates kinetic and potential energy half a step apart, an O(dt) offset: measured 4.4 % at
-    Courant 0.5), and the means of the first and last quarter differ by < 0.5 % (no secular drift)."""
+    Courant 0.5), and the means of the first and last quarter differ by < 0.5 % (no secular drift).
+    Regression pins: 6 % and 0.5 % are measured values with margin; only the absence of a secular
+    drift is theory (symplectic Euler)."""
     s = load_scene("closed_plate")
     cfg = MPSConfig(spacing=0.01)
     dt = 0.5 * 0.01 / MAT.cp(2)
@@ -264,7 +266,9 @@ def test_guided_wave_travels_at_the_rayleigh_lamb_s0_speed():
     The measurement itself is checked on the order-4 FDM (converged: h = 0.01 and 0.005 agree to
     3e-4): within 0.5 % (measured 0.25 %). The paper's MPS scheme is slower, by 0.8-2.1 % at
     h = 0.01 (its free surfaces are too soft; see the mps-variants study): tolerance 3 %, and it must
-    be slower than S0 at 1.8 and 2.0 Hz by > 1 %, a finding this test pins down."""
+    be slower than S0 at 1.8 and 2.0 Hz by > 1 %, a finding this test pins down. Regression pins,
+    all three bounds: 0.5 % is the line measurement's floor (measured 0.25 %), not a derived
+    bound; 3 % and the > 1 % slowdown pin the MPS measurement."""
     from fdm import FDMConfig, solve as fdm_solve
     s = load_scene("plate_s0")
     freqs = np.array([1.6, 1.8, 2.0])
@@ -309,7 +313,8 @@ def test_layered_body_conserves_momentum_and_energy():
     lam, rho and harmonic-mean bond moduli the pair forces stay equal and opposite, so linear
     momentum is constant to 1e-10 of its scale over 300 steps, and the energy (kinetic + strain)
     stays within 6 % with no drift over steps 300-3000 (the one-material bounds; the first steps of
-    white noise carry the O(omega dt) offset of symplectic Euler's energy at its largest)."""
+    white noise carry the O(omega dt) offset of symplectic Euler's energy at its largest).
+    Momentum is theory (equal and opposite pair forces); the 6 % is a regression pin."""
     from scene import Layer, Material
     s = replace(load_scene("uenishi2009"), layers=(Layer("z", 0.0, 0.09, Material(2000.0, 1e4, 0.3)),),
                 boundaries=Boundaries(), receivers=Receivers(), output=Output(energy=True, energy_interval=0.0))

@@ -109,7 +109,8 @@ def test_tlsph_phase_speeds_approach_continuum():
 def test_stability_limit_of_the_remedies(scheme):
     """The numerically found limit (2/omega_max of the block operator, power iteration): random
     velocities stay bounded at 0.97 of it for 400 steps and grow > 1e4 at 1.05 (the limit is
-    found on a 16 x 16 block and applied to the 20 x 101 plate, hence the 3-5 % margins)."""
+    found on a 16 x 16 block and applied to the 20 x 101 plate, hence the 3-5 % margins).
+    Regression pin: the margins are measured, not derived."""
     s = replace(PLATE, boundaries=replace(PLATE.boundaries, left=Boundary("free")), receivers=Receivers(), output=Output())
     out = noise_growth(s, MPSConfig(scheme=scheme), (0.97, 1.05), spin=scheme == "corrected")
     assert out[0.97] < 5 and out[1.05] > 1e4, out
@@ -120,7 +121,7 @@ def test_energy_stays_bounded(scheme):
     """Closed all-free plate after the smooth drive, 1e4 steps: kinetic + strain energy oscillates
     by < 8 % and the first and last quarters' means differ by < 1 % (no secular growth). TLSPH's
     hourglass force does work that its St Venant-Kirchhoff energy does not count, so its bound is
-    the looser of the two measured values."""
+    the looser of the two measured values. Regression pins: 8 % and 1 %."""
     s = load_scene("closed_plate")
     dt = 0.5 * 0.01 / MAT.cp(2)
     s = replace(s, duration=10000 * dt, output=Output(energy=True, energy_interval=100 * dt))
