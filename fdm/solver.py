@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import math
 import time as _time
 from dataclasses import asdict
 
@@ -10,7 +11,7 @@ import numpy as np
 
 from mpsfdm.lattice import lattice_interpolator, node_counts, node_curl, receiver_block
 from mpsfdm.schema import build_dataset
-from mpsfdm.timeloop import Schedule, check_finite, progress
+from mpsfdm.timeloop import Schedule, check_finite, check_work, output_bytes, progress
 from scene import EDGES, Scene, SceneError, to_json
 
 from . import _blocked, _kernels, _reference
@@ -85,6 +86,18 @@ def _edge_states(scene: Scene, grid: Grid, dt: float, n: int) -> list[EdgeState]
     return states
 
 
+def work_bytes(scene: Scene, config: FDMConfig, n: dict, absorbing: list, displacement: bool, dt: float) -> float:
+    """Memory a run will allocate [bytes]: the padded fields, the CPML memory variables on their
+    strips (two per field, an upper bound), layered coefficients, and the outputs."""
+    points = math.prod(n[a] + 2 * G for a in n)
+    fields = (5 if scene.dim == 2 else 9) + (scene.dim if displacement else 0)
+    strips = sum(config.pml_width * points / (n[a] + 2 * G) for a, _ in absorbing)
+    itemsize = np.dtype(config.dtype).itemsize
+    body = math.prod(n.values())
+    return (itemsize * (fields * points + 2 * fields * strips + 5 * points * bool(scene.layers))
+            + output_bytes(scene, dt, body, math.ceil(scene.duration / dt)))
+
+
 def source_frequency(scene: Scene) -> float:
     """Dominant frequency of the scene's sources [Hz] (the CPML's alpha_max = pi f0)."""
     cp = scene.material.cp(scene.dim)
@@ -120,6 +133,8 @@ class FDMRun:
         n = {a: self.body_n[a] + config.pml_width * (((a, 0) in absorbing) + ((a, 1) in absorbing))
              for a in self.body_n}
         dtype = np.dtype(config.dtype)
+        check_work("fdm", work_bytes(scene, config, n, absorbing, displacement, self.dt),
+                   math.ceil(scene.duration / self.dt), config.force)
         self.real = dtype.type  # scalars passed to the kernels in the fields' precision
         self.grid = Grid(self.dim, n, self.h, config.order, mirror, dtype)
         names = [name for name in self.grid.stagger if displacement or not name.startswith("u")]

@@ -12,7 +12,7 @@ import numpy as np
 
 from mpsfdm.lattice import AXES, lattice_interpolator, node_counts, node_curl, receiver_block
 from mpsfdm.schema import build_dataset
-from mpsfdm.timeloop import Schedule, check_finite, progress
+from mpsfdm.timeloop import Schedule, check_finite, check_work, output_bytes, progress
 from scene import EDGES, Scene, SceneError, to_json
 
 from . import _kernels, _schemes
@@ -20,6 +20,11 @@ from .bonds import build_bonds, interior_n0, lattice
 from .config import MPSConfig
 from .dispersion import max_frequency
 from .schemes import correction_matrices, tlsph_setup
+
+
+# state, reference positions and bonds per particle [bytes]: the bonds measured 486 (2D) and
+# 1477 (3D) bytes per particle (make bench), doubled for the neighbour build's temporaries
+BYTES_PER_PARTICLE = {2: 1200, 3: 3500}
 
 
 @lru_cache(maxsize=64)
@@ -107,6 +112,10 @@ class MPSRun:
         self.axes = AXES[self.dim]
         self.n = node_counts(scene, self.l0)
         self.dt = time_step(scene, config)
+        particles = math.prod(self.n.values())
+        check_work("mps", particles * BYTES_PER_PARTICLE[self.dim]
+                   + output_bytes(scene, self.dt, particles, math.ceil(scene.duration / self.dt)),
+                   math.ceil(scene.duration / self.dt), config.force)
         dtype = np.dtype(config.dtype)
         self.real = dtype.type  # scalars passed to the kernels in the state's precision
         self.x0 = lattice(self.n, self.l0, self.axes)

@@ -50,13 +50,30 @@ def make_config(scene_name: str, config_cls, overrides: dict):
     return build(config_cls, {**base, **overrides}, "config")
 
 
+def warn(text: str) -> None:
+    print(f"mpsfdm: warning: {text}", file=sys.stderr)
+
+
 def cmd_run(args):
-    from mpsfdm.schema import write_atomic
+    from dataclasses import replace
+
+    from mpsfdm.schema import check_output_path, write_atomic
     from scene import load_scene
     module, config_cls = solver_module(args.solver)
     scene_ov, config_ov = split_overrides(args.set or [], config_cls)
+    if args.force:
+        config_ov["force"] = True
     scene = load_scene(args.scene, scene_ov)
     config = make_config(args.scene, config_cls, config_ov)
+    if check_output_path(args.out):
+        warn(f"{args.out} exists and will be replaced")
+    for text in scene.warnings():
+        warn(text)
+    if not config.check_stability:
+        dt, limit = module.time_step(scene, config), module.stable_dt(scene, config)
+        if dt > limit:
+            warn(f"dt = {dt:.6g} s exceeds the stable limit {limit:.6g} s (check_stability = false): "
+                 "expect a blow-up or meaningless output")
     ds = module.solve(scene, config, show_progress=not args.quiet)
     write_atomic(ds, args.out)
     if not args.quiet:
@@ -73,11 +90,22 @@ def cmd_scenes(args):
     return 0
 
 
+def _json_safe(obj):
+    """NaN and infinities as null: JSON has no such numbers."""
+    if isinstance(obj, float):
+        return obj if obj == obj and abs(obj) != float("inf") else None
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_json_safe(v) for v in obj]
+    return obj
+
+
 def cmd_compare(args):
     from compare.report import compare_files
     result = compare_files(args.a, args.b)
     if args.json:
-        print(json.dumps(result, indent=2, sort_keys=True))
+        print(json.dumps(_json_safe(result), indent=2, sort_keys=True, allow_nan=False))
     else:
         from compare.report import format_text
         print(format_text(result))
@@ -86,6 +114,14 @@ def cmd_compare(args):
 
 def cmd_bench(args):
     from mpsfdm.bench import run_bench
+    from scene import SceneError
+    for name, low in (("size", 2), ("steps", 1), ("threads", 1)):
+        if getattr(args, name) < low:
+            raise SceneError(f"--{name}", f"must be >= {low}, got {getattr(args, name)}", f"give --{name} {low} or more")
+    import os
+    if args.threads > (os.cpu_count() or 1):
+        raise SceneError("--threads", f"{args.threads} is more than the {os.cpu_count()} cores here",
+                         f"give --threads {os.cpu_count()} or fewer")
     result = run_bench(args)
     print(json.dumps(result, indent=2) if args.json else "\n".join(f"{k}: {v}" for k, v in result.items()))
     return 0
@@ -101,6 +137,8 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a scene field (material.nu=0.25) or a solver setting (spacing=0.005)")
     r.add_argument("--quiet", action="store_true", help="no progress bar, no summary line")
+    r.add_argument("--force", action="store_true",
+                   help="run even when the estimated memory or step count exceeds the machine's (config.force)")
     r.set_defaults(func=cmd_run)
     s = sub.add_parser("scenes", help="list the preset scenes")
     s.set_defaults(func=cmd_scenes)
@@ -123,20 +161,52 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def _terminate(signum, frame):
+    raise Terminated()
+
+
+class Terminated(Exception):
+    """SIGTERM, handled like Ctrl-C: the temporary file is removed on the way out."""
+
+
 def main(argv: list[str] | None = None) -> int:
+    import signal
+
     from mpsfdm.schema import SchemaError
     from mpsfdm.timeloop import SolverDiverged
     from scene import SceneError
     args = parser().parse_args(argv)
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         return args.func(args)
     except (SceneError, SchemaError, SolverDiverged) as err:
         print(f"mpsfdm: error: {err}", file=sys.stderr)
         return 2
+    except OSError as err:  # a write that failed after the checks (disk full, permissions changed)
+        if isinstance(err, BrokenPipeError):
+            raise
+        print(f"mpsfdm: error: {getattr(err, 'filename', '') or 'output'}: {err.strerror or err}; "
+              "free space or choose another --out", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("mpsfdm: interrupted; no output written", file=sys.stderr)
         return 130
+    except Terminated:
+        print("mpsfdm: terminated; no output written", file=sys.stderr)
+        return 143
+
+
+def entry() -> int:
+    """The console script: main(), with a closed stdout (mpsfdm compare ... | head) ending quietly."""
+    import os
+    try:
+        code = main()
+        sys.stdout.flush()
+        return code
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(entry())

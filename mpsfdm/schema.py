@@ -2,16 +2,21 @@
 from __future__ import annotations
 
 import datetime
+import glob
 import json
 import os
 import subprocess
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
+from scene import SceneError, scene_from_json
+
 from . import __version__
+from .timeloop import available_memory
 
 VARIABLES = {
     "ux": ("m", "horizontal displacement (along x)"),
@@ -95,14 +100,72 @@ def build_dataset(solver: str, scene_json: str, config_json: str, grid_coords: d
     return ds
 
 
+def check_output_path(path: str | Path) -> bool:
+    """Refuse, before any work, an output that cannot be written: an empty or over-long name, a
+    directory, a path under a regular file, or a folder this process may not write (probed by
+    creating and removing a file there). Returns whether a file already stands at `path`."""
+    text = str(path)
+    if not text.strip() or text.endswith(os.sep):
+        raise SchemaError(f"--out {text!r}: not a file name; give a path such as run.nc")
+    p = Path(path)
+    if len(p.name.encode()) > 255 - 40:  # NAME_MAX, less room for the temporary file's prefix and suffix
+        raise SchemaError(f"--out: the file name is {len(p.name.encode())} bytes long; use a name under 215 bytes")
+    if p.is_dir():
+        raise SchemaError(f"--out {text}: is a directory; give a file name inside it, e.g. {p / 'run.nc'}")
+    parent = p.parent
+    for up in [parent, *parent.parents]:
+        if up.exists():
+            if not up.is_dir():
+                raise SchemaError(f"--out {text}: {up} is a file, not a folder; choose another --out")
+            break
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=f".{p.name}.probe.", dir=parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as err:
+        raise SchemaError(f"--out {text}: cannot write in {parent} ({err.strerror}); choose a writable place") from None
+    return p.exists()
+
+
+def _temp_prefix(path: Path, pid: int) -> str:
+    return f".{path.name}.{pid}."
+
+
+def _remove_stale_temps(path: Path) -> None:
+    """Temporary files that a killed writer (SIGKILL, power loss) left beside `path`: those whose
+    writer's process no longer exists are removed."""
+    for tmp in path.parent.glob(f".{glob.escape(path.name)}.*.tmp"):
+        pid = tmp.name[len(path.name) + 2:].split(".", 1)[0]
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            os.kill(int(pid), 0)
+        except ProcessLookupError:
+            tmp.unlink(missing_ok=True)
+        except PermissionError:  # a live process of another user
+            pass
+
+
 def write_atomic(ds: xr.Dataset, path: str | Path) -> Path:
-    """Write netCDF4 to a temporary file beside `path`, then rename: no partial file survives."""
+    """Write netCDF4 to a temporary file beside `path`, then rename: no partial file survives a
+    failure or an interrupt (SIGINT, and SIGTERM where the caller turns it into an exception, as
+    the CLI does); the temporary file carries the writer's pid, so one left by a killed writer is
+    removed by the next write. The file gets the usual permissions (0666 less the umask).
+    Concurrent writers of one path: the last rename wins."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    _remove_stale_temps(path)
+    fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(path, os.getpid()), suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
         ds.to_netcdf(tmp, format="NETCDF4", engine="netcdf4")
+        pause = float(os.environ.get("MPSFDM_TEST_WRITE_PAUSE", "0"))  # tests: a window to signal the writer
+        if pause > 0:
+            time.sleep(pause)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
@@ -110,16 +173,62 @@ def write_atomic(ds: xr.Dataset, path: str | Path) -> Path:
     return path
 
 
+def _check_sizes(path: Path, ds: xr.Dataset, scene) -> None:
+    """The file's dimensions must be those its own scene, spacing and step count imply."""
+    h, n_steps = float(ds.attrs["spacing"]), int(ds.attrs["n_steps"])
+    lengths = {"x": scene.geometry.Lx, "z": scene.geometry.Lz, "y": scene.geometry.Ly}
+    expected = {a: round(lengths[a] / h) + 1 for a in ("x", "z", "y") if a in ds.dims}
+    n_rec = len(scene.receivers.points) + sum(ln.n for ln in scene.receivers.lines)
+    if "receiver" in ds.dims:
+        expected["receiver"] = n_rec
+    for dim, n in expected.items():
+        if ds.sizes[dim] != n:
+            raise SchemaError(f"{path}: dimension {dim} has {ds.sizes[dim]} entries, its scene and spacing give {n}; "
+                              "the file is damaged or not written by mpsfdm run")
+    for dim in ("time", "trace_time", "energy_time"):
+        if ds.sizes.get(dim, 0) > n_steps + 1:
+            raise SchemaError(f"{path}: dimension {dim} has {ds.sizes[dim]} entries for a run of {n_steps} steps; "
+                              "the file is damaged or not written by mpsfdm run")
+
+
+MAX_VARIABLE_SHARE = 0.5  # of the available memory: a file whose data would need more is refused unread
+
+
 def open_run(path: str | Path) -> xr.Dataset:
-    """Open an mpsfdm file, refusing anything that is not one."""
+    """Open an mpsfdm file, refusing anything that is not one: the attributes, the scene and the
+    variables' sizes are checked lazily, before any data is read; then every value must be finite
+    (a NaN would otherwise be skipped by the norms and compare as zero error)."""
     path = Path(path)
     if not path.is_file():
         raise SchemaError(f"{path}: file not found; give the path of a .nc file written by mpsfdm run")
     try:
-        ds = xr.load_dataset(path, engine="netcdf4")
-    except (OSError, ValueError) as err:
-        raise SchemaError(f"{path}: not a netCDF file ({err}); give a file written by mpsfdm run") from None
-    missing = [a for a in REQUIRED_ATTRS if a not in ds.attrs]
-    if missing:
-        raise SchemaError(f"{path}: not an mpsfdm dataset (attributes {missing} missing); give a file written by mpsfdm run")
+        lazy = xr.open_dataset(path, engine="netcdf4")
+    except (OSError, ValueError, RuntimeError) as err:
+        raise SchemaError(f"{path}: not a readable netCDF file ({err}); give a file written by mpsfdm run") from None
+    with lazy:
+        missing = [a for a in REQUIRED_ATTRS + ("spacing",) if a not in lazy.attrs]
+        if missing:
+            raise SchemaError(f"{path}: not an mpsfdm dataset (attributes {missing} missing); give a file written by mpsfdm run")
+        try:
+            scene = scene_from_json(lazy.attrs["scene"])
+        except (json.JSONDecodeError, TypeError) as err:
+            raise SchemaError(f"{path}: its scene attribute is not JSON ({err}); give a file written by mpsfdm run") from None
+        except SceneError as err:
+            raise SchemaError(f"{path}: its scene attribute is not a valid scene ({err})") from None
+        grid = [d for d in ("z", "y", "x") if d in lazy.dims]
+        if "ux" not in lazy or len(grid) != scene.dim:
+            raise SchemaError(f"{path}: no {scene.dim}D displacement field ux; give a run with snapshots")
+        _check_sizes(path, lazy, scene)
+        lazy = lazy.drop_vars([v for v in lazy.variables if v not in VARIABLES and v not in COORDS])
+        need = sum(v.size * v.dtype.itemsize for v in lazy.variables.values())
+        if need > MAX_VARIABLE_SHARE * available_memory():
+            raise SchemaError(f"{path}: its variables declare {need / 2**30:.3g} GiB, more than half the available "
+                              "memory; this is not a run file of this machine's size")
+        ds = lazy.load()
+    for name, var in ds.data_vars.items():
+        if np.issubdtype(var.dtype, np.floating):
+            bad = int(np.size(var.values) - np.count_nonzero(np.isfinite(var.values)))
+            if bad:
+                raise SchemaError(f"{path}: variable {name} holds {bad} non-finite values (NaN or inf); the run "
+                                  "blew up or the file is damaged: rerun it")
     return ds

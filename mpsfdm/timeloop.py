@@ -6,6 +6,48 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from scene import SceneError
+
+
+MAX_STEPS = 100_000_000  # time steps of one run before it is refused (config.force lifts it)
+MEMORY_SHARE = 0.8       # share of the available memory one run may plan to use
+
+
+def available_memory() -> int:
+    """MemAvailable of /proc/meminfo [bytes] (the physical memory where that is unreadable)."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    import os
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def check_work(solver: str, need_bytes: float, n_steps: float, force: bool) -> None:
+    """Refuse, before anything is allocated, a run whose planned memory exceeds MEMORY_SHARE of the
+    available memory or whose step count exceeds MAX_STEPS, naming the estimate and the fix."""
+    if force:
+        return
+    have = available_memory()
+    fix = "use a coarser spacing, a smaller body or a shorter duration, or force = true (--force) if you know it fits"
+    if need_bytes > MEMORY_SHARE * have:
+        raise SceneError("work", f"the {solver} run needs about {need_bytes / 2**30:.3g} GiB, the machine has "
+                         f"{have / 2**30:.3g} GiB available", fix)
+    if n_steps > MAX_STEPS:
+        raise SceneError("work", f"the {solver} run takes {n_steps:.3g} time steps, more than {MAX_STEPS:.0e}", fix)
+
+
+def output_bytes(scene, dt: float, body_points: int, n_steps: float) -> float:
+    """Snapshots and receiver traces kept in memory [bytes], twice (lists, then the Dataset)."""
+    n_rec = len(scene.receivers.points) + sum(ln.n for ln in scene.receivers.lines)
+    every = max(1, round(scene.receivers.interval / dt)) if scene.receivers.interval > 0 else 1
+    n_snap = len(scene.output.snapshot_times) + len(scene.output.snapshot_steps)
+    comps = len(scene.output.fields) + 1
+    return 2 * 8.0 * comps * (n_snap * body_points + n_rec * (n_steps / every + 1))
+
 
 class SolverDiverged(RuntimeError):
     """The run blew up; says at which step and time."""
@@ -28,6 +70,10 @@ class Schedule:
     @classmethod
     def from_scene(cls, scene, dt: float) -> "Schedule":
         n_steps = int(math.ceil(scene.duration / dt - 1e-6))
+        late = [s for s in scene.output.snapshot_steps if s > n_steps]
+        if late:
+            raise SceneError("output.snapshot_steps", f"steps {late} lie beyond the run's last step {n_steps}",
+                             "drop them or extend duration")
         snaps = {int(round(t / dt)) for t in scene.output.snapshot_times} | set(scene.output.snapshot_steps)
         snaps = sorted(s for s in snaps if 0 <= s <= n_steps)
         rec = max(1, int(round(scene.receivers.interval / dt))) if scene.receivers.interval > 0 else 1

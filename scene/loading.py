@@ -1,8 +1,10 @@
 """Strict construction of frozen dataclasses from TOML tables, dotted overrides and JSON round trips."""
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
+import math
 import tomllib
 import types
 import typing
@@ -44,6 +46,8 @@ def _convert(tp, value, path: str):
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise SceneError(path, f"expected a number, got {value!r}", "give a number")
+        if not math.isfinite(value):
+            raise SceneError(path, f"must be a finite number, got {value}", "give a finite value")
         return float(value)
     if tp is int:
         if isinstance(value, bool) or not (isinstance(value, int) or (isinstance(value, float) and value.is_integer())):
@@ -91,14 +95,31 @@ def to_json(obj) -> str:
     return json.dumps(to_dict(obj), sort_keys=True)
 
 
+MAX_SCENE_BYTES = 1 << 20  # a scene file is a few kB; anything near this is not a scene
+
+
 def read_toml(path: str | Path) -> dict:
+    """A TOML scene file as a dict: refused with one line if missing, over MAX_SCENE_BYTES, not
+    UTF-8 (the byte named), nested too deeply, or not valid TOML."""
     p = Path(path)
     if not p.is_file():
         raise SceneError("SCENE", f"file {str(p)!r} not found", "give a preset name (mpsfdm scenes) or an existing .toml path")
+    size = p.stat().st_size
+    if size > MAX_SCENE_BYTES:
+        raise SceneError(str(p), f"is {size} bytes, over the {MAX_SCENE_BYTES}-byte limit of a scene file",
+                         "give a scene file (a few kB of TOML)")
+    raw = p.read_bytes()
     try:
-        return tomllib.loads(p.read_text())
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise SceneError(str(p), f"is not UTF-8 text (byte {err.start}: {raw[err.start:err.start + 1]!r})",
+                         "save the scene as UTF-8") from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise SceneError(str(p), f"is not valid TOML ({err})", "fix the syntax") from None
+    except RecursionError:
+        raise SceneError(str(p), "nests arrays or tables too deeply", "a scene nests at most a few levels") from None
 
 
 def parse_value(text: str):
@@ -109,21 +130,47 @@ def parse_value(text: str):
         return text
 
 
+def _as_lists(obj):
+    """Tuples (from dataclasses.asdict) as lists, so that override paths can index them."""
+    if isinstance(obj, dict):
+        return {k: _as_lists(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_as_lists(v) for v in obj]
+    return obj
+
+
 def apply_overrides(data: dict, overrides: dict[str, object]) -> dict:
-    """Set dotted keys ("material.nu") in a nested dict; list indices are integers ("forces.0.x")."""
-    out = json.loads(json.dumps(data))
+    """Set dotted keys ("material.nu") in a nested dict; list indices are integers ("forces.0.x").
+    A path through a number or string, a bad or missing list index, or an empty key is refused
+    with the key named."""
+    out = _as_lists(copy.deepcopy(data))
     for dotted, value in overrides.items():
-        node = out
         parts = dotted.split(".")
-        for part in parts[:-1]:
+        if not dotted or any(not p for p in parts):
+            raise SceneError("--set", f"key {dotted!r} is empty or has an empty part", "write e.g. --set material.nu=0.25")
+        node = out
+        for depth, part in enumerate(parts):
+            where = ".".join(parts[:depth + 1])
+            last = depth == len(parts) - 1
             if isinstance(node, list):
-                node = node[int(part)]
+                if not part.isdigit():
+                    raise SceneError(dotted, f"{where!r} indexes a list with {part!r}", "use a number: e.g. forces.0.x")
+                k = int(part)
+                if k >= len(node):
+                    raise SceneError(dotted, f"{'.'.join(parts[:depth]) or 'the list'} has {len(node)} entries, "
+                                     f"no index {k}", f"set the whole list instead: --set '{'.'.join(parts[:depth])}=[...]'")
+                if last:
+                    node[k] = value
+                else:
+                    node = node[k]
+            elif isinstance(node, dict):
+                if last:
+                    node[part] = value
+                else:
+                    node = node.setdefault(part, {})
+                    if node is None:
+                        raise SceneError(dotted, f"{where} is empty here", "set the whole table instead")
             else:
-                node = node.setdefault(part, {})
-                if node is None:
-                    raise SceneError(dotted, f"{part} is empty here", "set the whole table instead")
-        if isinstance(node, list):
-            node[int(parts[-1])] = value
-        else:
-            node[parts[-1]] = value
+                raise SceneError(dotted, f"{'.'.join(parts[:depth])} is a value ({node!r}), not a table",
+                                 f"set {'.'.join(parts[:depth])} itself")
     return out

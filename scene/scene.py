@@ -9,6 +9,7 @@ from .material import Material
 from .wavelets import WAVELETS
 
 BOUNDARY_KINDS = ("free", "fixed", "driven", "absorbing", "symmetry")
+MAX_RECEIVERS = 1_000_000  # receivers of one scene (points and line points together)
 # edge name -> (axis, side); x = 0 is "left", z = 0 "bottom", y = 0 "front"
 EDGES = {"left": ("x", 0), "right": ("x", 1), "bottom": ("z", 0), "top": ("z", 1),
          "front": ("y", 0), "back": ("y", 1)}
@@ -248,7 +249,24 @@ class Scene:
     layers: tuple[Layer, ...] = ()
 
     def __post_init__(self):
+        _require_finite(self, "")
         dim = self.geometry.dim
+        n_receivers = len(self.receivers.points) + sum(ln.n for ln in self.receivers.lines)
+        for k, ln in enumerate(self.receivers.lines):
+            if ln.n < 1:
+                raise SceneError(f"receivers.lines[{k}].n", f"must be >= 1, got {ln.n}", "give the number of receivers")
+        if n_receivers > MAX_RECEIVERS:
+            raise SceneError("receivers", f"{n_receivers} receivers, more than {MAX_RECEIVERS}",
+                             "use fewer line points (traces of every point are kept in memory)")
+        if self.receivers.interval < 0:
+            raise SceneError("receivers.interval", f"must be >= 0, got {self.receivers.interval}",
+                             "give the sampling interval in s (0: every step)")
+        if self.output.energy_interval < 0:
+            raise SceneError("output.energy_interval", f"must be >= 0, got {self.output.energy_interval}",
+                             "give the interval in s (0: every step)")
+        if any(k < 0 for k in self.output.snapshot_steps):
+            raise SceneError("output.snapshot_steps", f"negative step in {self.output.snapshot_steps}",
+                             "give step numbers >= 0")
         for k, layer in enumerate(self.layers):
             if layer.material.plane != self.material.plane:
                 raise SceneError(f"layers[{k}].material.plane", "differs from the base material's",
@@ -277,6 +295,19 @@ class Scene:
         for t in self.output.snapshot_times:
             if not 0 <= t <= self.duration * (1 + 1e-9):
                 raise SceneError("output.snapshot_times", f"{t} s is outside [0, duration]", "drop it or extend duration")
+
+    def warnings(self) -> list[str]:
+        """Things that are allowed but probably not meant: one line each."""
+        out = []
+        drives = [(n, b) for n, b in self.edges() if b.kind == "driven"]
+        if not drives and not self.forces and not self.plane_waves:
+            out.append("the scene has no source (no driven edge, force or plane wave): every field stays zero")
+        size = min(v for v in (self.geometry.Lx, self.geometry.Lz, self.geometry.Ly) if v is not None)
+        for n, b in drives:
+            if abs(b.wavelet.amplitude) > 0.01 * size:
+                out.append(f"boundaries.{n}.wavelet.amplitude = {b.wavelet.amplitude:g} m is over 1 % of the body's "
+                           f"smallest size ({size:g} m): the linear models assume small displacements")
+        return out
 
     @staticmethod
     def _xzy(p):
@@ -309,7 +340,20 @@ class Scene:
 
     def scale_displacement(self) -> float:
         """A displacement scale [m] of the loading, used to recognise a run that blows up."""
-        amps = [b.wavelet.amplitude for _, b in self.edges() if b.wavelet is not None]
+        amps = [abs(b.wavelet.amplitude) for _, b in self.edges() if b.wavelet is not None]
         amps += [abs(p.amplitude) for p in self.plane_waves]
         amps += [abs(f.wavelet.amplitude) / self.material.E for f in self.forces]
         return max(amps, default=1.0)
+
+
+def _require_finite(obj, path: str) -> None:
+    """Every number in a scene (nested dataclasses and tuples) must be finite."""
+    import dataclasses
+    if dataclasses.is_dataclass(obj):
+        for f in dataclasses.fields(obj):
+            _require_finite(getattr(obj, f.name), f"{path}.{f.name}" if path else f.name)
+    elif isinstance(obj, (tuple, list)):
+        for k, v in enumerate(obj):
+            _require_finite(v, f"{path}[{k}]")
+    elif isinstance(obj, float) and not math.isfinite(obj):
+        raise SceneError(path, f"must be a finite number, got {obj}", "give a finite value")

@@ -47,12 +47,33 @@ def cached_path(outdir: Path, solver: str, scene_name: str, config: dict, scene_
     return _path(outdir, solver, scene_name, _key(solver, scene_name, config, scene_overrides))
 
 
+def cached_run_ok(path: Path, key: str | None = None) -> bool:
+    """Whether a cached run file can be reused: it exists, opens as netCDF, holds the attributes a
+    study reads, and (given `key`) was written for that key. A damaged file (a truncated write, a
+    full disk) is removed with a message, so that the run is computed again."""
+    path = Path(path)
+    if not path.exists():
+        return False
+    try:
+        with xr.open_dataset(path) as ds:
+            ok = all(a in ds.attrs for a in ("study_key", "cpu_time_s", "n_steps")) and (
+                key is None or ds.attrs["study_key"] == key)
+    except Exception as err:  # any reason the file cannot be read means: compute it again
+        ok, why = False, f"{type(err).__name__}: {err}"
+    else:
+        why = "its attributes do not match its key"
+    if not ok:
+        print(f"  cached run {path.name} is damaged or stale ({why}); computing it again", flush=True)
+        path.unlink(missing_ok=True)
+    return ok
+
+
 def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_overrides: dict | None = None) -> Path:
     """Run (or reuse) one solver run; the file name hashes every parameter, so a rerun skips
-    finished runs and a killed sweep loses nothing that completed."""
+    finished runs and a killed sweep loses nothing that completed; a damaged file is recomputed."""
     key = _key(solver, scene_name, config, scene_overrides)
     path = _path(outdir, solver, scene_name, key)
-    if path.exists():
+    if cached_run_ok(path, key):
         return path
     from mpsfdm.cli import solver_module, make_config
     module, config_cls = solver_module(solver)

@@ -41,9 +41,9 @@ def scheduler_address(explicit: str | None = None) -> str | None:
 def run_jobs(outdir: Path, jobs: list[Job], scheduler: str | None = None) -> dict[Job, Path]:
     """Run every job (skipping finished ones); returns job -> file for the runs that succeeded and
     prints one line per failure."""
-    from .common import cached_path
+    from .common import cached_path, cached_run_ok
     outdir = Path(outdir)
-    todo = [j for j in dict.fromkeys(jobs) if not cached_path(outdir, j.solver, j.scene, j.config, j.overrides).exists()]
+    todo = [j for j in dict.fromkeys(jobs) if not cached_run_ok(cached_path(outdir, j.solver, j.scene, j.config, j.overrides))]
     results: dict[Job, tuple] = {}
     address = scheduler_address(scheduler)
     if todo and address != "serial" and len(todo) > 1:

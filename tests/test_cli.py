@@ -91,11 +91,13 @@ def test_toml_scene_file(tmp_path):
 
 
 def test_blow_up_stops_with_step_and_time(tmp_path):
-    """An unstable run (dt 5 % above the limit, checks off): stops with a line giving the step and
-    the time of the blow-up, exit 2, no file."""
+    """An unstable run (dt 5 % above the limit, checks off): warned of before it starts (one line),
+    then stops with a line giving the step and the time of the blow-up, exit 2, no file."""
     out = tmp_path / "boom.nc"
     r = _cli("run", "uenishi2009", "--solver", "fdm", "--out", str(out), "--quiet", "--set", "check_stability=false",
              "--set", "courant=0.745", "--set", "duration=20.0")
     assert r.returncode == 2
-    assert "blew up at step" in r.stderr and "t = " in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 2 and "exceeds the stable limit" in lines[0]
+    assert "blew up at step" in lines[1] and "t = " in lines[1]
     assert not out.exists()
