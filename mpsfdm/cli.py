@@ -57,7 +57,7 @@ def warn(text: str) -> None:
 def cmd_run(args):
     from dataclasses import replace
 
-    from mpsfdm.schema import check_output_path, write_atomic
+    from mpsfdm.schema import SchemaError, check_output_path, write_atomic
     from scene import load_scene
     module, config_cls = solver_module(args.solver)
     scene_ov, config_ov = split_overrides(args.set or [], config_cls)
@@ -75,7 +75,11 @@ def cmd_run(args):
             warn(f"dt = {dt:.6g} s exceeds the stable limit {limit:.6g} s (check_stability = false): "
                  "expect a blow-up or meaningless output")
     ds = module.solve(scene, config, show_progress=not args.quiet)
-    write_atomic(ds, args.out)
+    try:
+        write_atomic(ds, args.out)
+    except OSError as err:  # the disk filled up or the folder changed after the checks
+        raise SchemaError(f"--out {args.out}: the write failed ({err.strerror or err}); free space or choose "
+                          "another --out") from None
     if not args.quiet:
         print(f"{args.solver}: {scene.name}, {ds.attrs['n_steps']} steps of {ds.attrs['dt']:.6g} s, "
               f"time loop {ds.attrs['wall_time_s']:.3f} s -> {args.out}")
@@ -185,8 +189,8 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as err:  # a write that failed after the checks (disk full, permissions changed)
         if isinstance(err, BrokenPipeError):
             raise
-        print(f"mpsfdm: error: {getattr(err, 'filename', '') or 'output'}: {err.strerror or err}; "
-              "free space or choose another --out", file=sys.stderr)
+        print(f"mpsfdm: error: {getattr(err, 'filename', '') or 'input'}: {err.strerror or err}; "
+              "check the path and the free space", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("mpsfdm: interrupted; no output written", file=sys.stderr)

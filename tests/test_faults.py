@@ -269,3 +269,18 @@ def test_a_damaged_cached_run_is_recomputed(tmp_path, capsys):
     again = run_cached(tmp_path, "fdm", "uenishi2009", cfg)
     assert "damaged or stale" in capsys.readouterr().out
     np.testing.assert_array_equal(xr.load_dataset(again).ux.values, good.ux.values)
+
+
+def test_a_failed_write_is_one_line_and_leaves_nothing(tmp_path, capsys, monkeypatch):
+    """A write that fails after the checks passed (the disk fills up during it): one line naming
+    the problem, exit 2, neither the output nor the temporary file left."""
+    import errno
+
+    def full_disk(self, path, *args, **kwargs):
+        Path(path).write_bytes(b"partial")
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", full_disk)
+    code, err = _main(["run", "uenishi2009", "--solver", "fdm", "--out", str(tmp_path / "run.nc"), "--quiet"], capsys)
+    assert code == 2 and len(err) == 1 and "No space left on device" in err[0], err
+    assert _left_files(tmp_path) == []
