@@ -37,3 +37,29 @@ def test_growth_criterion_separates_the_fdm_limit():
     is far above it, the same seeded noise in both."""
     assert stability._growth("fdm", 0.3, 0.99, 400) < stability.GROWTH_LIMIT
     assert stability._growth("fdm", 0.3, 1.01, 400) > 10 * stability.GROWTH_LIMIT
+
+
+def _fake_results(folder, cost, verdict):
+    import xarray as xr
+    sizes = {"speed_error": {"cpu_time_s": (("run",), cost), "time_to_target_s": (("run",), 2 * cost)},
+             "paper": {"shows_head_wave": (("run",), [1, 0]), "too_little_focusing": (("run",), [verdict, 0])},
+             "stability": {"stable": (("nu",), [1, 1]), "measured_limit": (("nu",), [1.003, 1.002])},
+             "mps_variants": {"focus_shortfall": (("variant",), [0.3, 0.1]), "s0_worst_error": (("variant",), [0.02, 0.005])}}
+    for study, data in sizes.items():
+        (folder / study).mkdir(parents=True)
+        xr.Dataset(data).to_netcdf(folder / study / "result.nc")
+
+
+def test_reproducibility_compares_costs_and_verdicts(tmp_path):
+    """Cost ratios are B/A over the runs longer than 0.3 s, and one differing verdict makes the
+    command fail."""
+    from studies.reproducibility import compare_results, main
+    _fake_results(tmp_path / "a", np.array([0.1, 1.0, 10.0]), 1)
+    _fake_results(tmp_path / "b", np.array([0.5, 1.1, 9.0]), 1)
+    _fake_results(tmp_path / "c", np.array([0.1, 1.0, 10.0]), 0)
+    r = compare_results(tmp_path / "a", tmp_path / "b")
+    assert r["cost_ratio"] == pytest.approx((0.9, 1.0, 1.1))
+    assert r["target_ratio"] == pytest.approx((0.9, 5.0))
+    assert all(r["verdicts_equal"].values())
+    assert main([str(tmp_path / "a"), str(tmp_path / "b")]) == 0
+    assert main([str(tmp_path / "a"), str(tmp_path / "c")]) == 1
