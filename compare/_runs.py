@@ -5,12 +5,12 @@ import numpy as np
 import xarray as xr
 
 from mpsfdm.schema import SchemaError
+from scene import scene_from_json
 
 
 def run_scene(ds: xr.Dataset):
     """The run's scene as the current scene/ definition reads it (fields a file predates take
     their defaults); scene/ is the shared definition, not a solver."""
-    from scene import scene_from_json
     return scene_from_json(ds.attrs["scene"])
 
 

@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._runs import run_scene
+
 
 def lamb_line_load(rho: float, lam: float, mu: float, force, x, depth, times, k_max: float | None = None,
                    period_x: float | None = None):
@@ -81,7 +83,6 @@ def lamb_misfits(ds) -> np.ndarray:
     line-load scene (its first force, on the top face z = Lz) against `lamb_line_load`: the ux
     misfits of all receivers, then the uz ones (the scene's z points out of the half-space, so
     u_z = -u_depth)."""
-    from ._runs import run_scene
     sc = run_scene(ds)
     m, f = sc.material, sc.forces[0]
     ux, ud = lamb_line_load(m.rho, m.lam(2), m.mu, lambda tt: -f.fz * f.wavelet.evaluate(tt, m.cp(2))[0],

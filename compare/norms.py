@@ -5,6 +5,7 @@ import numpy as np
 import xarray as xr
 
 from mpsfdm.schema import SchemaError
+from scene import to_dict
 
 from ._runs import run_scene
 from .strain import strain_components
@@ -12,7 +13,6 @@ from .strain import strain_components
 
 def _scene_dict(ds: xr.Dataset) -> dict:
     """The run's scene as a dict, without its name."""
-    from scene import to_dict
     d = to_dict(run_scene(ds))
     d.pop("name", None)
     return d

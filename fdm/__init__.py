@@ -2,4 +2,6 @@
 from .config import FDMConfig, stable_dt, time_step
 from .solver import FDMRun, solve
 
-__all__ = ["FDMConfig", "FDMRun", "solve", "stable_dt", "time_step"]
+Config = FDMConfig  # the solver's config class, for code that handles either solver
+
+__all__ = ["Config", "FDMConfig", "FDMRun", "solve", "stable_dt", "time_step"]

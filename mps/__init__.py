@@ -2,4 +2,6 @@
 from .config import MPSConfig
 from .solver import MPSRun, solve, stable_dt, time_step
 
-__all__ = ["MPSConfig", "MPSRun", "solve", "stable_dt", "time_step"]
+Config = MPSConfig  # the solver's config class, for code that handles either solver
+
+__all__ = ["Config", "MPSConfig", "MPSRun", "solve", "stable_dt", "time_step"]

@@ -5,6 +5,8 @@ from dataclasses import dataclass
 
 from scene import SceneError
 
+from .schemes import SCHEMES
+
 PRESSURE_FORMS = ("pij", "pj")   # eq. 13 with p_ij = (p_i + p_j)/2 (default) or the printed p_j
 N0_FORMS = ("global", "local")   # n0 of an interior particle (eq. 11) or each particle's own n0_i
 
@@ -48,7 +50,6 @@ class MPSConfig:
             raise SceneError("config.pressure", f"got {self.pressure!r}", f"use one of {PRESSURE_FORMS}")
         if self.n0 not in N0_FORMS:
             raise SceneError("config.n0", f"got {self.n0!r}", f"use one of {N0_FORMS}")
-        from .schemes import SCHEMES
         if self.scheme not in SCHEMES:
             raise SceneError("config.scheme", f"got {self.scheme!r}", f"use one of {SCHEMES}")
         if not self.hourglass >= 0:

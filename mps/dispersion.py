@@ -94,27 +94,3 @@ def max_frequency(dim, re, l0, rho, lam, mu, literal_pj=False, n=24):
         vals = np.linalg.eigvals(-dynamical_matrix(k, dim, re, l0, rho, lam, mu, literal_pj))
         best = max(best, float(np.max(np.sqrt(np.abs(vals)))))
     return best
-
-
-def measured_phase_speeds(material, config, wavelength: float, n_side: int = 24):
-    """P and S phase speeds along x of a rotation-free particle scheme (`config.scheme` "tlsph"),
-    measured from its own force kernel: on a free n_side^2 block, u = A cos(k (x - x_c)) e_x (P) or
-    e_z (S) with A = 1e-9 l0 gives a(x_c) = -omega^2 u(x_c) at the centre particle, whose
-    neighbourhood (and its neighbours') is a full interior lattice; c = omega / k."""
-    from scene import Boundaries, Geometry, Scene
-
-    from .solver import MPSRun
-    l0 = config.spacing
-    block = Scene(name="dispersion_block", material=material, duration=1.0, boundaries=Boundaries(),
-                  geometry=Geometry(Lx=(n_side - 1) * l0, Lz=(n_side - 1) * l0))
-    run = MPSRun(block, config)
-    c = int(np.argmin(np.linalg.norm(run.x0 - run.x0.mean(0), axis=1)))
-    k = 2 * np.pi / wavelength
-    A = 1e-9 * l0
-    out = []
-    for col in (0, 1):
-        run.pos[:] = run.x0
-        run.pos[:, col] += A * np.cos(k * (run.x0[:, 0] - run.x0[c, 0]))
-        run.accelerations()
-        out.append(np.sqrt(-run.acc[c, col] / A) / k)
-    return tuple(out)

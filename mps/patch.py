@@ -21,7 +21,7 @@ from dataclasses import asdict, replace
 import numpy as np
 import xarray as xr
 
-from scene import Boundaries, Boundary, Scene
+from scene import Boundaries, Boundary, Geometry, Scene
 
 from .config import MPSConfig
 from .solver import MPSRun
@@ -74,3 +74,24 @@ def surface_ratios(patch: xr.Dataset) -> tuple[float, float]:
     the top face and at its right-hand corner, from `uniform_strain_response`."""
     r = patch.volumetric_ratio
     return float(r.isel(z=-1, x=patch.sizes["x"] // 2)), float(r.isel(z=-1, x=-1))
+
+
+def measured_phase_speeds(material, config, wavelength: float, n_side: int = 24):
+    """P and S phase speeds along x of a rotation-free particle scheme (`config.scheme` "tlsph"),
+    measured from its own force kernel: on a free n_side^2 block, u = A cos(k (x - x_c)) e_x (P) or
+    e_z (S) with A = 1e-9 l0 gives a(x_c) = -omega^2 u(x_c) at the centre particle, whose
+    neighbourhood (and its neighbours') is a full interior lattice; c = omega / k."""
+    l0 = config.spacing
+    block = Scene(name="dispersion_block", material=material, duration=1.0, boundaries=Boundaries(),
+                  geometry=Geometry(Lx=(n_side - 1) * l0, Lz=(n_side - 1) * l0))
+    run = MPSRun(block, config)
+    c = int(np.argmin(np.linalg.norm(run.x0 - run.x0.mean(0), axis=1)))
+    k = 2 * np.pi / wavelength
+    A = 1e-9 * l0
+    out = []
+    for col in (0, 1):
+        run.pos[:] = run.x0
+        run.pos[:, col] += A * np.cos(k * (run.x0[:, 0] - run.x0[c, 0]))
+        run.accelerations()
+        out.append(np.sqrt(-run.acc[c, col] / A) / k)
+    return tuple(out)

@@ -13,7 +13,7 @@ import numpy as np
 from mpsfdm.lattice import AXES, lattice_interpolator, node_counts, node_curl, receiver_block
 from mpsfdm.schema import build_dataset
 from mpsfdm.timeloop import Schedule, check_finite, check_work, output_bytes, progress
-from scene import EDGES, Scene, SceneError, to_json
+from scene import EDGES, Boundaries, Geometry, Scene, SceneError, to_json
 
 from . import _kernels, _schemes
 from .bonds import build_bonds, interior_n0, lattice
@@ -60,9 +60,6 @@ def _omega_max_numeric(material, l0, re, scheme, n0, hourglass, n_side=16, itera
     """Largest |eigenvalue|^(1/2) of the linearised map y -> -(acc, alpha)(x0 + y) (translations
     and rotations; the mass and inertia are inside the accelerations), by power iteration on a
     free n_side x n_side block at amplitude 1e-7 l0."""
-    from dataclasses import replace as _replace
-
-    from scene import Boundaries, Geometry
     block = Scene(name="omega_max_block", material=material, duration=1.0, boundaries=Boundaries(),
                   geometry=Geometry(Lx=(n_side - 1) * l0, Lz=(n_side - 1) * l0))
     cfg = MPSConfig(spacing=l0, re=re, scheme=scheme, n0=n0, hourglass=hourglass, pressure=pressure,

@@ -26,7 +26,11 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from mpsfdm.jit import kernel
+from fdm import FDMConfig, FDMRun
+from mps import MPSConfig, MPSRun
+from scene import Boundaries, Boundary, Geometry, Output, Receivers, Scene, load_scene
+
+from .jit import kernel
 
 
 # ---- machine ------------------------------------------------------------------------------------
@@ -78,7 +82,6 @@ def peak_rss_mb() -> float:
 
 
 def _square_scene(n: int, dim: int, h: float):
-    from scene import Boundaries, Boundary, Geometry, Output, Receivers, Scene, load_scene
     mat = load_scene("uenishi2009").material
     L = (n - 1) * h
     faces = {"front": Boundary(), "back": Boundary()} if dim == 3 else {}
@@ -111,7 +114,6 @@ def fdm_blocked_bytes_per_point(run) -> float:
 def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order: int = 2, dim: int = 2,
               two_pass: bool = False, repeats: int = 3, **config) -> dict:
     """The solver's stepper (2D: blocked; two_pass: the per-step sweeps instead), best of `repeats`."""
-    from fdm import FDMConfig, FDMRun
     nb.set_num_threads(threads)
     h = 0.01
     t0 = time.perf_counter()
@@ -139,7 +141,6 @@ def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order
 # ---- MPS ------------------------------------------------------------------------------------------
 def bench_mps(size: int, steps: int, threads: int, dtype: str = "float64", dim: int = 2, scheme: str = "paper") -> dict:
     """size = particles per side; times the neighbour build and each pass separately."""
-    from mps import MPSConfig, MPSRun
     nb.set_num_threads(threads)
     l0 = 0.01
     t0 = time.perf_counter()
@@ -178,7 +179,6 @@ def bench_devito(size: int, steps: int, threads: int, dtype: str = "float64", or
     import warnings
     warnings.simplefilter("ignore", DeprecationWarning)  # Devito's own use of deprecated sympy forms
     from devito import (Eq, Grid, Operator, TensorTimeFunction, VectorTimeFunction, diag, div, grad, solve)
-    from scene import load_scene
     mat = load_scene("uenishi2009").material
     h = 0.01
     extent = ((size - 1) * h, (size - 1) * h)

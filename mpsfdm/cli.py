@@ -3,25 +3,25 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import sys
+from dataclasses import fields
 
-SOLVERS = ("fdm", "mps")
+from compare.report import compare_files, format_text
+from scene import PRESETS, SceneError, load_scene, make_config, parse_value
+from studies.common import SOLVERS as SOLVER_MODULES
 
+from .bench import run_bench
+from .schema import SchemaError, check_output_path, write_atomic
+from .timeloop import SolverDiverged
 
-def solver_module(name: str):
-    if name == "fdm":
-        import fdm
-        return fdm, fdm.FDMConfig
-    import mps
-    return mps, mps.MPSConfig
+SOLVERS = tuple(SOLVER_MODULES)
 
 
 def split_overrides(pairs: list[str], config_cls):
     """--set key=value pairs -> (scene overrides, config overrides). A key naming a field of the
     solver's config (optionally as config.<field>) goes to the config, any other to the scene."""
-    from dataclasses import fields
-
-    from scene import SceneError, parse_value
     names = {f.name for f in fields(config_cls)}
     scene_ov, config_ov = {}, {}
     for pair in pairs:
@@ -39,27 +39,13 @@ def split_overrides(pairs: list[str], config_cls):
     return scene_ov, config_ov
 
 
-def make_config(scene_name: str, config_cls, overrides: dict):
-    """The solver config of a run: the preset's own settings that config_cls knows (none for a
-    TOML scene), then the overrides, checked field by field."""
-    from dataclasses import fields
-
-    from scene import PRESETS, build
-    known = {f.name for f in fields(config_cls)}
-    base = {k: v for k, v in (PRESETS[scene_name].config if scene_name in PRESETS else {}).items() if k in known}
-    return build(config_cls, {**base, **overrides}, "config")
-
-
 def warn(text: str) -> None:
     print(f"mpsfdm: warning: {text}", file=sys.stderr)
 
 
 def cmd_run(args):
-    from dataclasses import replace
-
-    from mpsfdm.schema import SchemaError, check_output_path, write_atomic
-    from scene import load_scene
-    module, config_cls = solver_module(args.solver)
+    module = SOLVER_MODULES[args.solver]
+    config_cls = module.Config
     scene_ov, config_ov = split_overrides(args.set or [], config_cls)
     if args.force:
         config_ov["force"] = True
@@ -87,7 +73,6 @@ def cmd_run(args):
 
 
 def cmd_scenes(args):
-    from scene import PRESETS
     for name in sorted(PRESETS):
         p = PRESETS[name]
         print(f"{name:22s} {p.summary}  [{', '.join(f'{k}={v}' for k, v in p.config.items())}]")
@@ -106,23 +91,18 @@ def _json_safe(obj):
 
 
 def cmd_compare(args):
-    from compare.report import compare_files
     result = compare_files(args.a, args.b)
     if args.json:
         print(json.dumps(_json_safe(result), indent=2, sort_keys=True, allow_nan=False))
     else:
-        from compare.report import format_text
         print(format_text(result))
     return 0
 
 
 def cmd_bench(args):
-    from mpsfdm.bench import run_bench
-    from scene import SceneError
     for name, low in (("size", 2), ("steps", 1), ("threads", 1)):
         if getattr(args, name) < low:
             raise SceneError(f"--{name}", f"must be >= {low}, got {getattr(args, name)}", f"give --{name} {low} or more")
-    import os
     if args.threads > (os.cpu_count() or 1):
         raise SceneError("--threads", f"{args.threads} is more than the {os.cpu_count()} cores here",
                          f"give --threads {os.cpu_count()} or fewer")
@@ -174,11 +154,6 @@ class Terminated(Exception):
 
 
 def main(argv: list[str] | None = None) -> int:
-    import signal
-
-    from mpsfdm.schema import SchemaError
-    from mpsfdm.timeloop import SolverDiverged
-    from scene import SceneError
     args = parser().parse_args(argv)
     signal.signal(signal.SIGTERM, _terminate)
     try:
@@ -202,7 +177,6 @@ def main(argv: list[str] | None = None) -> int:
 
 def entry() -> int:
     """The console script: main(), with a closed stdout (mpsfdm compare ... | head) ending quietly."""
-    import os
     try:
         code = main()
         sys.stdout.flush()

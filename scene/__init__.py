@@ -8,6 +8,15 @@ from .scene import (BOUNDARY_KINDS, EDGES, Boundaries, Boundary, Geometry, Layer
 from .wavelets import WAVELETS
 
 
+def make_config(scene_name: str, config_cls, overrides: dict):
+    """A solver config for a run of `scene_name`: the preset's own settings that config_cls knows
+    (none for a TOML scene), then the overrides, checked field by field."""
+    import dataclasses
+    known = {f.name for f in dataclasses.fields(config_cls)}
+    base = {k: v for k, v in (PRESETS[scene_name].config if scene_name in PRESETS else {}).items() if k in known}
+    return build(config_cls, {**base, **overrides}, "config")
+
+
 def scene_from_dict(data: dict) -> Scene:
     return build(Scene, data)
 
@@ -29,7 +38,7 @@ def load_scene(source: str, overrides: dict | None = None) -> Scene:
     return scene_from_dict(apply_overrides(data, overrides or {}))
 
 
-__all__ = ["SceneError", "Material", "Geometry", "Boundary", "Boundaries", "Wavelet", "PointForce",
+__all__ = ["make_config", "SceneError", "Material", "Geometry", "Boundary", "Boundaries", "Wavelet", "PointForce",
            "PlaneWave", "Layer", "Line", "Receivers", "Output", "Scene", "PRESETS", "get_preset", "load_scene",
            "scene_from_dict", "scene_from_json", "to_dict", "to_json", "build", "parse_value",
            "paper_times", "EDGES", "BOUNDARY_KINDS", "WAVELETS", "apply_overrides", "read_toml"]

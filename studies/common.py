@@ -10,9 +10,12 @@ import numba as nb
 import xarray as xr
 
 from mpsfdm.schema import write_atomic
-from scene import load_scene
+import fdm
+import mps
+from scene import load_scene, make_config
 
 MODES = ("quick", "full")
+SOLVERS = {"fdm": fdm, "mps": mps}  # each has solve(scene, config) and its Config class
 SHORT_RUN_S = 3.0        # runs whose time loop takes less CPU than this are repeated ...
 SHORT_RUN_REPEATS = 3    # ... up to this many times, and the minimum is kept
 S0_FREQUENCIES = (1.6, 1.8, 2.0)  # Hz, inside the plate_s0 burst's band: where S0 speeds are read
@@ -75,9 +78,8 @@ def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_o
     path = _path(outdir, solver, scene_name, key)
     if cached_run_ok(path, key):
         return path
-    from mpsfdm.cli import solver_module, make_config
-    module, config_cls = solver_module(solver)
-    scene, cfg = load_scene(scene_name, scene_overrides or {}), make_config(scene_name, config_cls, config)
+    module = SOLVERS[solver]
+    scene, cfg = load_scene(scene_name, scene_overrides or {}), make_config(scene_name, module.Config, config)
     threads = nb.get_num_threads()
     nb.set_num_threads(1)  # the cost measure: the time loop's thread CPU time on one thread
     try:

@@ -10,8 +10,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+import fdm
+import mps
+from compare import energy_drift
 from mpsfdm.timeloop import SolverDiverged
-from scene import Boundary, Output, Receivers, load_scene
+from scene import Boundary, Layer, Output, Receivers, load_scene
 
 NUS = {"quick": [0.2, 0.3, 0.49], "full": [0.2, 0.3, 0.4, 0.45, 0.49]}
 FACTORS = {"quick": [0.5, 0.99, 1.01, 1.1], "full": [0.5, 0.9, 0.99, 1.01, 1.05, 1.1]}
@@ -27,8 +30,6 @@ CRITERION = (f"unstable when max|v| grows more than 10^{GROWTH_LIMIT:g} over the
 def _growth(solver: str, nu: float, factor: float, steps: int) -> float:
     """log10(max|v| at the end / max|v| at mid-run) from the same seeded noise (inf on overflow)
     in the free-edged paper plate at dt = factor x the documented limit."""
-    import fdm
-    import mps
     s = load_scene("uenishi2009")
     s = replace(s, material=replace(s.material, nu=nu), receivers=Receivers(), output=Output(),
                 boundaries=replace(s.boundaries, left=Boundary("free")))
@@ -78,9 +79,6 @@ def measured_limit(solver: str, nu: float, steps: int, bisections: int) -> float
 
 def _hard_case(solver: str, case: str, mode: str):
     """(completed without blow-up, metric, what the metric is) for one hard case."""
-    import fdm
-    import mps
-    from compare import energy_drift
     solve = fdm.solve if solver == "fdm" else mps.solve
     cfg = fdm.FDMConfig() if solver == "fdm" else mps.MPSConfig()
     if case == "long_run_energy_drift":
@@ -104,7 +102,6 @@ def _hard_case(solver: str, case: str, mode: str):
     s = load_scene("uenishi2009")
     s = replace(s, receivers=Receivers(), output=Output(energy=True, energy_interval=0.02))
     if case == "interface_10x_stiffer":
-        from scene import Layer
         s = replace(s, layers=(Layer("z", 0.0, 0.09, replace(s.material, E=10 * s.material.E)),))
         what = "max energy [J/m] with the lower half 10x stiffer"
     else:

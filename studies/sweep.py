@@ -14,6 +14,8 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .common import cached_path, cached_run_ok, run_cached
+
 
 @dataclass(frozen=True)
 class Job:
@@ -27,7 +29,6 @@ class Job:
 
 
 def _run(outdir: str, job: Job):
-    from .common import run_cached
     try:
         return str(run_cached(Path(outdir), job.solver, job.scene, job.config, job.overrides)), None
     except Exception as err:  # reported with the job's parameters; the sweep goes on
@@ -41,7 +42,6 @@ def scheduler_address(explicit: str | None = None) -> str | None:
 def run_jobs(outdir: Path, jobs: list[Job], scheduler: str | None = None) -> dict[Job, Path]:
     """Run every job (skipping finished ones); returns job -> file for the runs that succeeded and
     prints one line per failure."""
-    from .common import cached_path, cached_run_ok
     outdir = Path(outdir)
     todo = [j for j in dict.fromkeys(jobs) if not cached_run_ok(cached_path(outdir, j.solver, j.scene, j.config, j.overrides))]
     results: dict[Job, tuple] = {}

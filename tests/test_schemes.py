@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mps import MPSConfig, MPSRun, solve, stable_dt
-from mps.dispersion import measured_phase_speeds
+from mps.patch import measured_phase_speeds
 from mps.patch import uniform_strain_response
 from scene import Boundary, Output, Receivers, load_scene
 from stability_probe import noise_growth
@@ -93,7 +93,7 @@ def test_corrected_equals_the_paper_scheme_inside():
 
 
 def test_tlsph_phase_speeds_approach_continuum():
-    """TLSPH P and S phase speeds along x from its own kernel (mps.dispersion.measured_phase_speeds)
+    """TLSPH P and S phase speeds along x from its own kernel (mps.patch.measured_phase_speeds)
     at 8, 16, 32, 64 particles per wavelength approach cp and cs at second order (fitted slope
     2 +- 0.2); at 64 ppw within 0.2 % (P) and 0.2 % (S)."""
     ppw = np.array([8, 16, 32, 64])

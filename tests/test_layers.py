@@ -1,0 +1,112 @@
+"""The layout's floors: every module imports only from its own floor or below, no import of the
+project hides inside a function, and no two modules import each other (directly or in a ring).
+
+Floors (README, "Layout"): 0 scene; 1 the shared Dataset contract (mpsfdm.jit, mpsfdm.schema,
+mpsfdm.lattice, mpsfdm.timeloop); 2 the solvers fdm, mps; 3 compare; 4 studies; 5 report; 6 the
+command line and the bench (mpsfdm.cli, mpsfdm.bench, mpsfdm.__main__)."""
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGES = ("scene", "mpsfdm", "fdm", "mps", "compare", "studies", "report")
+FLOORS = {"scene": 0, "mpsfdm.jit": 1, "mpsfdm.schema": 1, "mpsfdm.lattice": 1, "mpsfdm.timeloop": 1, "mpsfdm": 1,
+          "fdm": 2, "mps": 2, "compare": 3, "studies": 4, "report": 5,
+          "mpsfdm.cli": 6, "mpsfdm.bench": 6, "mpsfdm.__main__": 6}
+
+
+def floor(module: str) -> int:
+    """The floor of a dotted module name: its own entry, else its package's."""
+    parts = module.split(".")
+    for k in range(len(parts), 0, -1):
+        if ".".join(parts[:k]) in FLOORS:
+            return FLOORS[".".join(parts[:k])]
+    raise KeyError(module)
+
+
+def modules():
+    """{dotted name: path} of every project module outside tests."""
+    out = {}
+    for pkg in PACKAGES:
+        for path in sorted((ROOT / pkg).glob("*.py")):
+            name = pkg if path.stem == "__init__" else f"{pkg}.{path.stem}"
+            out[name] = path
+    return out
+
+
+def project_imports(name: str, path: Path):
+    """[(imported module, line, inside a function)] of the project modules `name` imports."""
+    tree = ast.parse(path.read_text())
+    package = name if path.stem == "__init__" else name.rsplit(".", 1)[0]
+    functions = {id(n) for f in ast.walk(tree) if isinstance(f, (ast.FunctionDef, ast.AsyncFunctionDef))
+                 for n in ast.walk(f)}
+    out = []
+    for node in ast.walk(tree):
+        targets = []
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                stem = ".".join(base + ([node.module] if node.module else []))
+            else:
+                stem = node.module
+            # "from pkg import sub" names a submodule when one exists
+            targets = [f"{stem}.{a.name}" for a in node.names]
+        for t in targets:
+            if t.split(".")[0] in PACKAGES:
+                out.append((_resolve(t), node.lineno, id(node) in functions))
+    return out
+
+
+def _resolve(dotted: str) -> str:
+    """The longest prefix of an imported name that is a project module (pkg.mod.func -> pkg.mod)."""
+    parts = dotted.split(".")
+    for k in range(len(parts), 0, -1):
+        if ".".join(parts[:k]) in MODULES:
+            return ".".join(parts[:k])
+    return parts[0]
+
+
+MODULES = modules()
+
+
+def test_no_module_imports_from_a_higher_floor_or_inside_a_function():
+    """Every import of a project module is at module level and from the module's floor or below."""
+    bad = []
+    for name, path in MODULES.items():
+        for target, line, in_function in project_imports(name, path):
+            if in_function:
+                bad.append(f"{path.relative_to(ROOT)}:{line} imports {target} inside a function")
+            elif floor(target) > floor(name):
+                bad.append(f"{path.relative_to(ROOT)}:{line} ({name}, floor {floor(name)}) imports {target} "
+                           f"(floor {floor(target)})")
+    assert not bad, "\n".join(bad)
+
+
+def test_no_import_cycles():
+    """The module import graph (module-level imports) has no cycle."""
+    graph = {name: {t for t, _, f in project_imports(name, path) if not f and t != name and t in MODULES}
+             for name, path in MODULES.items()}
+    state, cycle = {}, []
+
+    def visit(n, stack):
+        state[n] = "open"
+        for m in sorted(graph[n]):
+            if m.startswith(n + ".") or n.startswith(m + "."):
+                continue  # a package and its own submodules
+            if state.get(m) == "open":
+                cycle.append(stack[stack.index(m):] + [m] if m in stack else [n, m])
+            elif m not in state:
+                visit(m, stack + [m])
+        state[n] = "done"
+
+    for n in sorted(graph):
+        if n not in state:
+            visit(n, [n])
+    assert not cycle, cycle
+
+
+def test_the_floor_table_is_complete():
+    """Every project module has a floor (a new package must be placed in the table)."""
+    for name in MODULES:
+        floor(name)
