@@ -11,7 +11,7 @@ export MPLBACKEND := Agg
 STUDIES := paper convergence speed_error stability mps_variants
 STUDY_SRC := $(wildcard scene/*.py fdm/*.py mps/*.py compare/*.py mpsfdm/*.py)
 
-.PHONY: all setup test test-quick report paper bench clean $(STUDIES)
+.PHONY: all setup lint test test-quick report paper bench clean $(STUDIES)
 
 all: test
 
@@ -23,10 +23,15 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
-test: $(STAMP)
+LINTED := scene fdm mps compare studies report mpsfdm tests
+
+lint: $(STAMP)
+	$(BIN)/ruff check $(LINTED)
+
+test: lint
 	$(BIN)/python -m pytest -q
 
-test-quick: $(STAMP)
+test-quick: lint
 	$(BIN)/python -m pytest -q -m "not slow"
 
 # Each study writes build/studies/<mode>/<study>/result.nc (the modes never share results);

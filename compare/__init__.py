@@ -12,5 +12,6 @@ def energy_drift(ds, after: float = 0.0) -> float:
 
 
 __all__ = ["head_wave_picks", "energy_norm_error", "trace_error", "guided_wave_speeds", "line_group_velocity", "line_phase_velocity",
-           "s0_dispersion", "s0_group_velocity", "common_points", "error_norms", "same_scene", "window_error", "envelope_pick", "head_wave_time",
+           "s0_dispersion", "s0_group_velocity", "common_points", "error_norms", "same_scene", "window_error", "envelope_pick",
+           "head_wave_time",
            "rotation_traces", "boundary_deficit", "strains", "energy_drift"]

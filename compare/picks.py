@@ -99,7 +99,8 @@ def head_wave_picks(ds: xr.Dataset, line: str = "top_1", lo: float = 0.3, hi: fl
     """Head-wave picks on a receiver line of a 2D plate run, against t = x/cp + d cos(theta_c)/cs.
 
     Along a line (x varies, d its distance from the nearer free face) the receivers with
-    lo <= x <= hi are used; across a line (z varies) every receiver off the faces (d > 0). For each receiver: `pick` from `envelope_pick` (threshold `fraction` of
+    lo <= x <= hi are used; across a line (z varies) every receiver off the faces (d > 0). For
+    each receiver: `pick` from `envelope_pick` (threshold `fraction` of
     the trace's envelope maximum) on the rotation from displacement differences
     (`rotation_traces`), `pick_particle` on the MPS particle rotation when the run has it,
     `theory`, `error` = pick - theory. Windows of length W (`window`, default the driven edge's

@@ -1,8 +1,6 @@
 """`mpsfdm compare A.nc B.nc`: the comparison of two runs of one scene as a dict or text."""
 from __future__ import annotations
 
-import json
-
 import numpy as np
 
 from mpsfdm.schema import open_run

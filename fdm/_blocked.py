@@ -20,7 +20,6 @@ dt mu, 1/h, dt) in the fields' precision, fp = (h, lam, mu, dt) in double, as th
 """
 from __future__ import annotations
 
-import numba as nb
 from numba import prange
 
 from mpsfdm.jit import kernel

@@ -30,6 +30,7 @@ from mpsfdm.lattice import AXES
 
 from ._kernels import GHOSTS as G  # ghost layers on every side
 from .config import STENCILS
+
 VELOCITY = {"x": "vx", "y": "vy", "z": "vz"}
 DISPLACEMENT = {"x": "ux", "y": "uy", "z": "uz"}
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .grid import G, VELOCITY, shear_name
+from .grid import VELOCITY, G, shear_name
 
 
 @dataclass

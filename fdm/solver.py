@@ -15,9 +15,10 @@ from mpsfdm.timeloop import Schedule, check_finite, check_work, output_bytes, pr
 from scene import EDGES, Scene, SceneError, to_json
 
 from . import _blocked, _kernels, _reference
-from ._blocked import MIRROR, TRACTION, VELOCITY as VELOCITY_BC
+from ._blocked import MIRROR, TRACTION
+from ._blocked import VELOCITY as VELOCITY_BC
 from .config import STENCILS, FDMConfig, stable_dt, time_step
-from .grid import DISPLACEMENT, G, EdgeState, Grid, VELOCITY
+from .grid import DISPLACEMENT, VELOCITY, EdgeState, G, Grid
 from .pml import CPML, as_3d
 
 BLOCK_ORDER = ("vx", "vz", "sxx", "szz", "sxz", "ux", "uz")
@@ -462,7 +463,8 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
     curl_op = (lattice_interpolator(points, run.h, run.body_n, run.grid.axes)
                if points and "curl" in scene.output.fields else None)
     snaps = {f: [] for f in fields}
-    snap_times, traces, trace_times, energy = [], {n: [] for n in (rec_op or {})}, [], {"time": [], "kinetic_energy": [], "strain_energy": []}
+    snap_times, traces, trace_times = [], {n: [] for n in (rec_op or {})}, []
+    energy = {"time": [], "kinetic_energy": [], "strain_energy": []}
     esteps = set(sched.energy_steps().tolist())
     limit = 1e6 * scene.scale_displacement()
 

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 from numba import prange
 
 from mpsfdm.jit import kernel

@@ -21,7 +21,6 @@ from .config import MPSConfig
 from .dispersion import max_frequency
 from .schemes import correction_matrices, tlsph_setup
 
-
 # state, reference positions and bonds per particle [bytes]: the bonds measured 486 (2D) and
 # 1477 (3D) bytes per particle (make bench), doubled for the neighbour build's temporaries
 BYTES_PER_PARTICLE = {2: 1200, 3: 3500}

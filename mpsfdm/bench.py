@@ -178,7 +178,7 @@ def bench_devito(size: int, steps: int, threads: int, dtype: str = "float64", or
     os.environ.setdefault("DEVITO_LOGGING", "ERROR")
     import warnings
     warnings.simplefilter("ignore", DeprecationWarning)  # Devito's own use of deprecated sympy forms
-    from devito import (Eq, Grid, Operator, TensorTimeFunction, VectorTimeFunction, diag, div, grad, solve)
+    from devito import Eq, Grid, Operator, TensorTimeFunction, VectorTimeFunction, diag, div, grad, solve
     mat = load_scene("uenishi2009").material
     h = 0.01
     extent = ((size - 1) * h, (size - 1) * h)
@@ -207,7 +207,8 @@ def bench_devito(size: int, steps: int, threads: int, dtype: str = "float64", or
         gpts = float(summary.globals["fdlike"].gpointss)
     except (KeyError, AttributeError, TypeError):
         pass
-    return {"solver": "devito", "stepper": "autotuned" if autotune else "default", "order": order, "dtype": dtype, "threads": threads, "points": size * size,
+    return {"solver": "devito", "stepper": "autotuned" if autotune else "default", "order": order, "dtype": dtype,
+            "threads": threads, "points": size * size,
             "steps": steps, "wall_s": wall, "mpts_per_s": size * size * steps / wall / 1e6, "jit_s": jit,
             "devito_gpts_per_s": gpts}
 

@@ -8,7 +8,6 @@ import numpy as np
 
 from scene import SceneError
 
-
 MAX_STEPS = 100_000_000  # time steps of one run before it is refused (config.force lifts it)
 MEMORY_SHARE = 0.8       # share of the available memory one run may plan to use
 

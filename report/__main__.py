@@ -46,7 +46,8 @@ def _paper(ds, findings, sections, studies):
     verdict = "reproduced" if int(ds.too_little_focusing.sel(run=mps_)) else "not reproduced"
     findings.append(f"Wave focusing at 1.164 s (x >= 0.7 m): the mid-plane/face peak |u| ratio is "
                     f"{float(ds.focus_ratio.sel(run=mps_)):.2f} for MPS, {float(ds.focus_ratio.sel(run=o2)):.2f} for the paper's "
-                    f"FDM and {float(ds.focus_ratio.sel(run=ref)):.2f} for the reference (peak |u| {float(ds.focus_peak.sel(run=mps_)):.3g}, "
+                    f"FDM and {float(ds.focus_ratio.sel(run=ref)):.2f} for the reference "
+                    f"(peak |u| {float(ds.focus_peak.sel(run=mps_)):.3g}, "
                     f"{float(ds.focus_peak.sel(run=o2)):.3g}, {float(ds.focus_peak.sel(run=ref)):.3g} m): MPS falls "
                     f"{float(ds.focus_shortfall.sel(run=mps_)):.0%} short, the paper's FDM "
                     f"{float(ds.focus_shortfall.sel(run=o2)):.0%}; the paper's claim of too little focusing in MPS is {verdict}.")
@@ -157,7 +158,8 @@ def _variants(ds, findings, sections, studies):
                   if abs(float(ds[c].sel(variant=v))) < abs(float(ds[c].sel(variant=paper)))]
         findings.append(f"'{v}' against the paper scheme: improves {', '.join(better) if better else 'nothing'} "
                         f"(error {float(ds.error.sel(variant=v)):.3f}, top deficit {float(ds.top_deficit.sel(variant=v)):+.3f}, "
-                        f"worst |S0| {float(ds.s0_worst_error.sel(variant=v)):.4f}, pick {float(ds.pick_error_top_5.sel(variant=v)):.4f} s, "
+                        f"worst |S0| {float(ds.s0_worst_error.sel(variant=v)):.4f}, "
+                        f"pick {float(ds.pick_error_top_5.sel(variant=v)):.4f} s, "
                         f"focusing shortfall {float(ds.focus_shortfall.sel(variant=v)):+.2f}, "
                         f"stable Courant {float(ds.stable_courant.sel(variant=v)):.3f}).")
     s0_rows = [[v] + list(ds.s0_error.sel(variant=v).values) + [float(ds.s0_worst_error.sel(variant=v))] for v in ds.variant.values]

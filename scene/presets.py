@@ -6,8 +6,7 @@ from typing import Callable
 
 from .errors import SceneError
 from .material import Material
-from .scene import (Boundaries, Boundary, Geometry, Line, Output, PlaneWave, PointForce, Receivers,
-                    Scene, Wavelet)
+from .scene import Boundaries, Boundary, Geometry, Line, Output, PlaneWave, PointForce, Receivers, Scene, Wavelet
 
 
 @dataclass(frozen=True)

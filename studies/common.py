@@ -9,9 +9,9 @@ from pathlib import Path
 import numba as nb
 import xarray as xr
 
-from mpsfdm.schema import write_atomic
 import fdm
 import mps
+from mpsfdm.schema import write_atomic
 from scene import load_scene, make_config
 
 MODES = ("quick", "full")

@@ -9,10 +9,9 @@ import xarray as xr
 
 from compare import energy_drift, envelope_pick, error_norms, head_wave_picks, head_wave_time
 from compare.focusing import focusing
-from compare.picks import first_lobe_lag
 from compare.norms import energy_norm_error, trace_error, window_error
-from compare.speeds import (line_group_velocity, line_phase_velocity, rayleigh_lamb_symmetric, s0_dispersion,
-                            s0_group_velocity)
+from compare.picks import first_lobe_lag
+from compare.speeds import line_group_velocity, line_phase_velocity, rayleigh_lamb_symmetric, s0_dispersion, s0_group_velocity
 from compare.strain import boundary_deficit
 from mpsfdm.schema import SchemaError, build_dataset, write_atomic
 from scene import load_scene, to_json
@@ -292,8 +291,10 @@ def _cli(*args):
 
 @pytest.fixture(scope="module")
 def paper_files(tmp_path_factory):
-    from fdm import FDMConfig, solve as fdm_solve
-    from mps import MPSConfig, solve as mps_solve
+    from fdm import FDMConfig
+    from fdm import solve as fdm_solve
+    from mps import MPSConfig
+    from mps import solve as mps_solve
     d = tmp_path_factory.mktemp("runs")
     files = {"fdm": d / "fdm.nc", "mps": d / "mps.nc"}
     write_atomic(fdm_solve(SCENE, FDMConfig()), files["fdm"])
@@ -319,7 +320,8 @@ def test_compare_cli_bad_input(paper_files, tmp_path):
     foreign = tmp_path / "foreign.nc"
     xr.Dataset({"a": ("t", [1.0])}).to_netcdf(foreign)
     other = tmp_path / "other.nc"
-    from fdm import FDMConfig, solve as fdm_solve
+    from fdm import FDMConfig
+    from fdm import solve as fdm_solve
     write_atomic(fdm_solve(load_scene("uenishi2009", {"material.nu": 0.25}), FDMConfig()), other)
     cases = {(str(tmp_path / "missing.nc"), str(paper_files["fdm"])): "file not found",
              (str(foreign), str(paper_files["fdm"])): "not an mpsfdm dataset",

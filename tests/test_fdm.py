@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 
 from fdm import FDMConfig, FDMRun, solve, stable_dt
-from fdm import _kernels, _reference
 from scene import Boundaries, Boundary, Output, PlaneWave, Receivers, load_scene
 
 
@@ -246,7 +245,8 @@ def test_3d_plane_wave_matches_exact_solution():
     s3 = load_scene("plane_wave_3d")
     s3 = replace(s3, geometry=replace(s3.geometry, Ly=0.04, Lz=0.04))
     e3, ds = _plane_wave_error(s3, 0.02, 2, 0.5)
-    e2, _ = _plane_wave_error(replace(load_scene("plane_wave"), geometry=replace(load_scene("plane_wave").geometry, Lz=0.04)), 0.02, 2, 0.5 * np.sqrt(1.0))
+    s2 = load_scene("plane_wave")
+    e2, _ = _plane_wave_error(replace(s2, geometry=replace(s2.geometry, Lz=0.04)), 0.02, 2, 0.5 * np.sqrt(1.0))
     assert ds.ux.dims == ("time", "z", "y", "x")
     assert e3 < 1.5 * e2 + 1e-12 and e3 < 0.06
 

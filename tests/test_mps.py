@@ -4,11 +4,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
-
-from mps import MPSConfig, MPSRun, solve, stable_dt
-from mps import _kernels, _reference
-from mps.dispersion import dynamical_matrix, phase_speeds
 from stability_probe import noise_growth
+
+from mps import MPSConfig, MPSRun, _kernels, _reference, solve, stable_dt
+from mps.dispersion import dynamical_matrix, phase_speeds
 from scene import Boundaries, Boundary, Geometry, Output, Receivers, Scene, load_scene
 
 MAT = load_scene("uenishi2009").material
@@ -180,7 +179,7 @@ def test_rotation_matrix_and_quaternion_product_match_scipy():
     np.testing.assert_allclose(R.reshape(-1, 3, 3), Rotation.from_quat(q).as_matrix(), atol=1e-14)
     omega = rng.standard_normal((50, 3))
     dt = 0.3
-    pos = np.zeros((50, 3)); vel = np.zeros((50, 3)); quat = q.copy()
+    pos, vel, quat = np.zeros((50, 3)), np.zeros((50, 3)), q.copy()
     _kernels.advance_3d(pos, vel, quat, omega, np.zeros((50, 3)), np.zeros((50, 3)), dt)
     expect = (Rotation.from_rotvec(omega * dt) * Rotation.from_quat(q)).as_matrix()
     np.testing.assert_allclose(Rotation.from_quat(quat).as_matrix(), expect, atol=1e-12)
@@ -269,7 +268,8 @@ def test_guided_wave_travels_at_the_rayleigh_lamb_s0_speed():
     be slower than S0 at 1.8 and 2.0 Hz by > 1 %, a finding this test pins down. Regression pins,
     all three bounds: 0.5 % is the line measurement's floor (measured 0.25 %), not a derived
     bound; 3 % and the > 1 % slowdown pin the MPS measurement."""
-    from fdm import FDMConfig, solve as fdm_solve
+    from fdm import FDMConfig
+    from fdm import solve as fdm_solve
     s = load_scene("plate_s0")
     freqs = np.array([1.6, 1.8, 2.0])
     fdm_err = _s0_speed_errors(fdm_solve(s, FDMConfig(spacing=0.01, order=4)), freqs)

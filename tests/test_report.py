@@ -4,7 +4,8 @@ import re
 import pytest
 
 from report.__main__ import main as report_main
-from studies.__main__ import STUDIES, main as study_main
+from studies.__main__ import STUDIES
+from studies.__main__ import main as study_main
 
 
 @pytest.mark.slow

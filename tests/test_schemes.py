@@ -4,12 +4,11 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-
-from mps import MPSConfig, MPSRun, solve, stable_dt
-from mps.patch import measured_phase_speeds
-from mps.patch import uniform_strain_response
-from scene import Boundary, Output, Receivers, load_scene
 from stability_probe import noise_growth
+
+from mps import MPSConfig, MPSRun, solve
+from mps.patch import measured_phase_speeds, uniform_strain_response
+from scene import Boundary, Output, Receivers, load_scene
 
 PLATE = load_scene("uenishi2009")
 MAT = PLATE.material
