@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import json
 import math
-import time as _time
 from dataclasses import asdict
 
 import numba as nb
@@ -11,7 +10,7 @@ import numpy as np
 
 from mpsfdm.lattice import lattice_interpolator, node_counts, node_curl, receiver_block
 from mpsfdm.schema import build_dataset
-from mpsfdm.timeloop import Schedule, check_finite, check_work, output_bytes, progress
+from mpsfdm.timeloop import Schedule, check_work, drive, output_bytes
 from scene import EDGES, Scene, SceneError, to_json
 
 from . import _blocked, _kernels, _reference
@@ -482,40 +481,31 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
                 curl = node_curl(run.node_field("ux"), run.node_field("uz"), run.h)
                 traces.setdefault("curl", []).append(np.sum(w * curl.ravel()[idx], axis=1))
 
+    pending = {}  # an energy sample begun at step n: strain energy of sigma^n and v^{n-1/2}
+
+    def on_stop(n):
+        if pending:  # kinetic energy 1/2 rho v^{n-1/2} . v^{n+1/2}, one step after it began
+            energy["time"].append(pending["time"])
+            energy["kinetic_energy"].append(run.kinetic_energy(pending["v"]))
+            energy["strain_energy"].append(pending["strain"])
+            pending.clear()
+        sample(n)
+        if n in esteps and n < sched.n_steps:
+            pending.update(time=n * run.dt, strain=run.strain_energy(),
+                           v={VELOCITY[a]: run.F[VELOCITY[a]].copy() for a in run.grid.axes})
+
     run.warm_up()
     run.n = 0
-    bar = progress(sched.n_steps, show_progress, "fdm")
-    t0, cpu0 = _time.perf_counter(), _time.thread_time()
-    sample(0)
     if "ux" in run.F:
         guard = [run.F[DISPLACEMENT[a]] for a in run.grid.axes]
     else:  # no displacement kept: guard the velocities (|v| ~ cp |u| / h at the grid scale)
         guard = [run.F[VELOCITY[a]] for a in run.grid.axes]
         limit *= scene.material.cp(scene.dim) / run.h
-    # one stepper call per stretch between outputs (samples, energy, the blow-up check every 50 steps)
-    stops = set(range(50, sched.n_steps, 50)) | set(sched.snapshot_steps) | esteps | {sched.n_steps}
+    # one stepper call per stretch between outputs (samples, energy and the step after it, the guard)
+    stops = set(sched.snapshot_steps) | esteps | {e + 1 for e in esteps}
     if rec_op:
         stops |= set(sched.receiver_steps().tolist())
-    stops = np.array(sorted(s for s in stops if s > 0))
-    while run.n < sched.n_steps:
-        n = run.n
-        if n in esteps:  # strain energy of sigma^n, kinetic of v^{n-1/2} . v^{n+1/2}
-            se = run.strain_energy()
-            v_old = {VELOCITY[a]: run.F[VELOCITY[a]].copy() for a in run.grid.axes}
-            run.advance(1)
-            energy["time"].append(n * run.dt)
-            energy["kinetic_energy"].append(run.kinetic_energy(v_old))
-            energy["strain_energy"].append(se)
-        else:
-            run.advance(int(stops[np.searchsorted(stops, n, side="right")]) - n)
-        sample(run.n)
-        if run.n % 50 == 0 or run.n == sched.n_steps:
-            check_finite("fdm", guard, run.n, run.dt, limit)
-        if bar is not None:
-            bar.update(run.n - n)
-    wall, cpu = _time.perf_counter() - t0, _time.thread_time() - cpu0
-    if bar is not None:
-        bar.close()
+    wall, cpu = drive("fdm", run, sched.n_steps, stops, on_stop, lambda: guard, limit, show_progress)
     grid_coords = {a: np.arange(run.body_n[a]) * run.h for a in run.grid.axes}
     receivers = receiver_block(scene, trace_times, traces)
     return build_dataset(

@@ -42,7 +42,7 @@ def uniform_strain_response(scene: Scene, config: MPSConfig, strain) -> xr.Datas
     mat = body.material
     lam, mu = mat.lam(body.dim), mat.mu
     tr = float(np.trace(eps))
-    shape = tuple(run.n[a] for a in run.axes)
+    shape = tuple(run.body_n[a] for a in run.axes)
     scale = lam * np.abs(eps).max() / (mat.rho * run.l0)
     sigma = lam * tr * np.eye(body.dim) + 2 * mu * eps
     # outward normals of the faces each particle lies on (corners: the sum of both)
@@ -61,7 +61,7 @@ def uniform_strain_response(scene: Scene, config: MPSConfig, strain) -> xr.Datas
             "on_corner": (dims, (np.abs(normal).sum(1) > 1).reshape(shape))}
     for k, c in enumerate(names):
         data[f"acceleration_{c}"] = (dims, (run.acc[:, k] / scale).reshape(shape))
-    coords = {a: np.arange(run.n[a]) * run.l0 for a in run.axes}
+    coords = {a: np.arange(run.body_n[a]) * run.l0 for a in run.axes}
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update(config=json.dumps(asdict(config), sort_keys=True), strain=json.dumps(eps.tolist()),
                     imposed_volumetric_strain=tr, acceleration_unit="lam |eps|_max / (rho l0)",

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import json
 import math
-import time as _time
 from dataclasses import asdict
 from functools import lru_cache
 
@@ -12,7 +11,7 @@ import numpy as np
 
 from mpsfdm.lattice import AXES, lattice_interpolator, node_counts, node_curl, receiver_block
 from mpsfdm.schema import build_dataset
-from mpsfdm.timeloop import Schedule, check_finite, check_work, output_bytes, progress
+from mpsfdm.timeloop import Schedule, check_work, drive, output_bytes
 from scene import EDGES, Boundaries, Geometry, Scene, SceneError, to_json
 
 from . import _kernels, _schemes
@@ -106,15 +105,15 @@ class MPSRun:
                                  "use free, fixed or driven edges for MPS runs")
         self.l0 = config.spacing
         self.axes = AXES[self.dim]
-        self.n = node_counts(scene, self.l0)
+        self.body_n = node_counts(scene, self.l0)  # particles per axis (the FDM's body nodes)
         self.dt = time_step(scene, config)
-        particles = math.prod(self.n.values())
+        particles = math.prod(self.body_n.values())
         check_work("mps", particles * BYTES_PER_PARTICLE[self.dim]
                    + output_bytes(scene, self.dt, particles, math.ceil(scene.duration / self.dt)),
                    math.ceil(scene.duration / self.dt), config.force)
         dtype = np.dtype(config.dtype)
         self.real = dtype.type  # scalars passed to the kernels in the state's precision
-        self.x0 = lattice(self.n, self.l0, self.axes)
+        self.x0 = lattice(self.body_n, self.l0, self.axes)
         self.bonds = build_bonds(self.x0, config.re * self.l0)
         b = self.bonds
         self.r0, self.dist, self.w = b.r0.astype(dtype), b.dist.astype(dtype), b.w.astype(dtype)
@@ -173,7 +172,7 @@ class MPSRun:
             self.hg = config.hourglass * mat.E * self.l0 ** 2 / (2.0 * self.rho)
         self.constraints = self._constraints()
         self.forces = self._forces()
-        self.step_index = 0
+        self.n = 0  # the step the state is at
         self._init_plane_waves()
 
     # ---- set-up ------------------------------------------------------------------------------
@@ -270,14 +269,19 @@ class MPSRun:
         """Symplectic Euler step k -> k+1 (eq. 14) with prescribed particles set at t^{k+1}."""
         dt = self.dt
         self.accelerations()
-        t = self.step_index * dt
+        t = self.n * dt
         cp = self.scene.material.cp(self.dim)
         for i, direction, wav in self.forces:
             val, _ = wav.evaluate(t, cp)
             self.acc[i] += float(val) * direction
         self.update(dt)
-        self.step_index += 1
-        self.apply_constraints(self.step_index * dt)
+        self.n += 1
+        self.apply_constraints(self.n * dt)
+
+    def advance(self, k: int):
+        """k steps."""
+        for _ in range(k):
+            self.step()
 
     def update(self, dt: float):
         """The symplectic Euler update with the current accelerations (dt = 0 changes nothing)."""
@@ -340,11 +344,11 @@ def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = F
     config = config or MPSConfig()
     run = MPSRun(scene, config)
     sched = Schedule.from_scene(scene, run.dt)
-    shape = tuple(run.n[a] for a in run.axes)
+    shape = tuple(run.body_n[a] for a in run.axes)
     comp_names = {"ux": "x", "uz": "z", "uy": "y"}
     fields = [f for f in scene.output.fields if f in comp_names and comp_names[f] in run.axes or f == "rotation"]
     points = scene.receivers.coordinates()
-    interp = lattice_interpolator(points, run.l0, run.n, run.axes) if points else None
+    interp = lattice_interpolator(points, run.l0, run.body_n, run.axes) if points else None
     snaps = {f: [] for f in fields}
     snap_times, trace_times = [], []
     traces = {f: [] for f in ("ux", "uz", "uy", "rotation") if f in comp_names and comp_names[f] in run.axes or f == "rotation"}
@@ -379,20 +383,11 @@ def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = F
     run.accelerations()  # compile or load the kernels outside the timed loop
     run.update(0.0)
     run.apply_constraints(0.0)
-    bar = progress(sched.n_steps, show_progress, "mps")
-    t0, cpu0 = _time.perf_counter(), _time.thread_time()
-    sample(0)
-    for n in range(sched.n_steps):
-        run.step()
-        sample(run.step_index)
-        if run.step_index % 50 == 0 or run.step_index == sched.n_steps:
-            check_finite("mps", [run.displacement()], run.step_index, run.dt, limit)
-        if bar is not None:
-            bar.update(1)
-    wall, cpu = _time.perf_counter() - t0, _time.thread_time() - cpu0
-    if bar is not None:
-        bar.close()
-    grid_coords = {a: np.arange(run.n[a]) * run.l0 for a in run.axes}
+    stops = set(sched.snapshot_steps) | set(sched.energy_steps().tolist())
+    if interp is not None:
+        stops |= set(sched.receiver_steps().tolist())
+    wall, cpu = drive("mps", run, sched.n_steps, stops, sample, lambda: [run.displacement()], limit, show_progress)
+    grid_coords = {a: np.arange(run.body_n[a]) * run.l0 for a in run.axes}
     receivers = receiver_block(scene, trace_times, traces)
     return build_dataset(
         "mps", to_json(scene), json.dumps(asdict(config), sort_keys=True), grid_coords, np.array(snap_times),

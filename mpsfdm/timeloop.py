@@ -2,7 +2,9 @@
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -94,6 +96,35 @@ def check_finite(solver: str, arrays, step: int, dt: float, limit: float):
         m = float(np.max(np.abs(a)))
         if not math.isfinite(m) or m > limit:
             raise SolverDiverged(solver, step, step * dt, f"|u| reached {m:.3g} m (limit {limit:.3g} m)")
+
+
+GUARD_EVERY = 50  # steps between blow-up checks (and always at the last step)
+
+
+def drive(solver: str, run, n_steps: int, stops, on_stop: Callable[[int], None],
+          guarded: Callable[[], list], limit: float, show_progress: bool) -> tuple[float, float]:
+    """The time loop both solvers use: advance `run` (attributes n and dt, method advance(k)) from
+    its step 0 to n_steps in stretches that end at every step in `stops` and every GUARD_EVERY
+    steps; call on_stop(n) at step 0 and at the end of each stretch (samples, energy); check the
+    arrays of guarded() with `check_finite` every GUARD_EVERY steps and at the end. Returns the
+    loop's (wall time, thread CPU time) [s], on_stop(0) included."""
+    ends = set(range(GUARD_EVERY, n_steps, GUARD_EVERY)) | {int(s) for s in stops} | {n_steps}
+    ends = np.array(sorted(e for e in ends if 0 < e <= n_steps))
+    bar = progress(n_steps, show_progress, solver)
+    t0, cpu0 = time.perf_counter(), time.thread_time()
+    on_stop(0)
+    while run.n < n_steps:
+        n = run.n
+        run.advance(int(ends[np.searchsorted(ends, n, side="right")]) - n)
+        on_stop(run.n)
+        if run.n % GUARD_EVERY == 0 or run.n == n_steps:
+            check_finite(solver, guarded(), run.n, run.dt, limit)
+        if bar is not None:
+            bar.update(run.n - n)
+    wall, cpu = time.perf_counter() - t0, time.thread_time() - cpu0
+    if bar is not None:
+        bar.close()
+    return wall, cpu
 
 
 def progress(total: int, enabled: bool, desc: str):
