@@ -51,7 +51,7 @@ class MPSConfig:
         if self.n0 not in N0_FORMS:
             raise SceneError("config.n0", f"got {self.n0!r}", f"use one of {N0_FORMS}")
         if self.scheme not in SCHEMES:
-            raise SceneError("config.scheme", f"got {self.scheme!r}", f"use one of {SCHEMES}")
+            raise SceneError("config.scheme", f"got {self.scheme!r}", f"use one of {sorted(SCHEMES)}")
         if not self.hourglass >= 0:
             raise SceneError("config.hourglass", f"must be >= 0, got {self.hourglass}", "use e.g. 1.0")
         if self.dtype not in ("float64", "float32"):

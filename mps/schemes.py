@@ -1,9 +1,135 @@
-"""Reference-configuration set-up of the remedy schemes (see `mps._schemes` for their equations)."""
+"""The MPS schemes as registered objects, and the reference-configuration set-up of the remedies.
+
+A scheme owns its set-up on a run (`setup`), its pressure pass (`pressures`), its force pass
+(`forces`), its strain energy and rotation measure, and what bounds its stable time step
+(`lattice_bound`: the paper's linearised lattice analysis applies; otherwise the numerical
+block operator alone). `MPSRun` holds no scheme tests: it calls these. A new scheme is a class
+with `@register("name")` (here or in a module imported by `mps/__init__.py`). The equations are
+in `mps._kernels` (paper, eqs. 10-17) and `mps._schemes` (the remedies).
+"""
 from __future__ import annotations
 
 import numpy as np
 
-SCHEMES = ("paper", "corrected", "tlsph")
+from . import _kernels, _schemes
+
+SCHEMES: dict[str, type["Scheme"]] = {}
+
+
+def register(name: str):
+    def deco(cls):
+        cls.name = name
+        SCHEMES[name] = cls
+        return cls
+    return deco
+
+
+class Scheme:
+    """The paper's model (eqs. 1-21), 2D and 3D; the remedies override what they change."""
+
+    name = "paper"
+    dims = (2, 3)
+    layers = True          # per-particle moduli of scene layers
+    lattice_bound = True   # stable_dt may use mps.dispersion's Brillouin-zone bound
+
+    def setup(self, run) -> None:
+        """Arrays this scheme needs beyond the paper's state."""
+
+    def pressures(self, run) -> None:
+        """p_i of eq. 10 (3D: refreshes the rotation matrices first)."""
+        b = run.bonds
+        if run.dim == 2:
+            _kernels.pressure_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_p, run.p)
+        else:
+            _kernels.rotation_matrices(run.quat, run.R)
+            _kernels.pressure_3d(run.pos, run.R, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_p, run.p)
+
+    def forces(self, run) -> None:
+        """acc and alpha of eqs. 13-17 from the current state and pressures."""
+        b, literal = run.bonds, run.config.pressure == "pj"
+        kernel = _kernels.force_2d if run.dim == 2 else _kernels.force_3d
+        frame = run.half if run.dim == 2 else run.R
+        kernel(run.pos, frame, run.p, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_a, run.coef_r,
+               run.real(2 * run.mu), run.kb, run.ks, literal, run.acc, run.alpha)
+
+    def strain_energy(self, run) -> float:
+        """sum_pairs k_ij |u_ij|^2/2 + sum_i V p_i^2/(2 lam), k_ij = m 2 mu coef_a w/|r0|^2: the
+        potential whose gradient gives the p_ij forces of the linearised model."""
+        b = run.bonds
+        coef = run.coef_a * (run.mass_i / run.mass)  # m_i coef_a_i / m: rho-free
+        if run.dim == 2:
+            _kernels.half_angles(run.theta, run.half)
+            bond = _kernels.bond_energy_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w,
+                                           coef, run.kb, run.ks)
+        else:
+            _kernels.rotation_matrices(run.quat, run.R)
+            bond = _kernels.bond_energy_3d(run.pos, run.R, b.indptr, b.indices, run.r0, run.dist, run.w, coef,
+                                           run.kb, run.ks)
+        se = 0.25 * run.mass * 2 * run.mu * float(bond)
+        return se + float(np.sum(run.l0 ** run.dim * run.p.astype(float) ** 2 / (2 * run.lam_i)))
+
+    def rotation(self, run) -> np.ndarray:
+        """The particle rotation angle (2D) or the rotation angle of the quaternion (3D)."""
+        if run.dim == 2:
+            return run.theta.astype(float)
+        qv = np.linalg.norm(run.quat[:, :3], axis=1)
+        return 2 * np.arctan2(qv, np.abs(run.quat[:, 3]))
+
+
+register("paper")(Scheme)
+
+
+@register("corrected")
+class Corrected(Scheme):
+    """The paper's bonds with the pressure and its gradient renormalised by L_i (mps._schemes)."""
+
+    dims, layers, lattice_bound = (2,), False, False
+
+    def setup(self, run) -> None:
+        run.L = correction_matrices(run.bonds, len(run.x0)).astype(run.pos.dtype)
+
+    def pressures(self, run) -> None:
+        b = run.bonds
+        _schemes.corrected_pressure_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w,
+                                       run.L, run.lam, run.p)
+
+    def forces(self, run) -> None:
+        b = run.bonds
+        _schemes.corrected_force_2d(run.pos, run.half, run.p, b.indptr, b.indices, run.r0, run.dist, run.w,
+                                    run.L, run.coef_a, run.coef_r, 2 * run.mu, 1.0 / run.rho, run.acc, run.alpha)
+
+
+@register("tlsph")
+class TLSPH(Scheme):
+    """Total-Lagrangian SPH with hourglass control (Ganzenmueller 2015; mps._schemes)."""
+
+    dims, layers, lattice_bound = (2,), False, False
+
+    def setup(self, run) -> None:
+        dtype, N = run.pos.dtype, len(run.x0)
+        kern, g, MinvT, gt = tlsph_setup(run.bonds, N, run.l0, run.config.re)
+        run.kern_w, run.g, run.MinvT, run.gt = (a.astype(dtype) for a in (kern, g, MinvT, gt))
+        run.F = np.zeros((N, 4), dtype)
+        run.P = np.zeros((N, 4), dtype)
+        run.hg = run.config.hourglass * run.scene.material.E * run.l0 ** 2 / (2.0 * run.rho)
+
+    def pressures(self, run) -> None:
+        """F_i, P_i and p_i = -lam tr(E_i), eq. 10's measure."""
+        b = run.bonds
+        _schemes.tlsph_stress_2d(run.pos, b.indptr, b.indices, run.gt, run.lam, run.mu, run.F, run.P, run.p)
+
+    def forces(self, run) -> None:
+        b = run.bonds
+        _schemes.tlsph_force_2d(run.pos, run.F, run.P, b.indptr, b.indices, run.r0, run.dist, run.g,
+                                run.kern_w, run.MinvT, 1.0 / run.rho, run.hg, run.acc)
+
+    def strain_energy(self, run) -> float:
+        """St Venant-Kirchhoff energy (the hourglass force's own small energy is not counted)."""
+        return float(_schemes.tlsph_energy_2d(run.F, run.lam, run.mu)) * run.l0 ** 2
+
+    def rotation(self, run) -> np.ndarray:
+        """The rotation of F's polar decomposition."""
+        return np.arctan2(run.F[:, 2] - run.F[:, 1], run.F[:, 0] + run.F[:, 3]).astype(float)
 
 
 def _inv2(M):

@@ -14,11 +14,11 @@ from mpsfdm.schema import build_dataset
 from mpsfdm.timeloop import Schedule, check_work, drive, output_bytes
 from scene import EDGES, Boundaries, Geometry, Scene, SceneError, to_json
 
-from . import _kernels, _schemes
+from . import _kernels
 from .bonds import build_bonds, interior_n0, lattice
 from .config import MPSConfig
 from .dispersion import max_frequency
-from .schemes import correction_matrices, tlsph_setup
+from .schemes import SCHEMES
 
 # state, reference positions and bonds per particle [bytes]: the bonds measured 486 (2D) and
 # 1477 (3D) bytes per particle (make bench), doubled for the neighbour build's temporaries
@@ -42,13 +42,12 @@ def stable_dt(scene: Scene, config: MPSConfig) -> float:
     Remedy schemes: the block's omega_max. Layered bodies: the stiffest material's limit."""
     limits = []
     for m in scene.materials():
-        if config.scheme == "paper":
+        w = 0.0
+        if SCHEMES[config.scheme].lattice_bound:
             w = _omega_max(scene.dim, config.re, config.spacing, m.rho, m.lam(scene.dim), m.mu, config.pressure == "pj")
-            if scene.dim == 2:
-                w = max(w, _omega_max_numeric(m, config.spacing, config.re, "paper", config.n0, config.hourglass,
-                                              pressure=config.pressure))
-        else:
-            w = _omega_max_numeric(m, config.spacing, config.re, config.scheme, config.n0, config.hourglass)
+        if scene.dim == 2:
+            w = max(w, _omega_max_numeric(m, config.spacing, config.re, config.scheme, config.n0, config.hourglass,
+                                          pressure=config.pressure))
         limits.append(2.0 / w)
     return min(limits)
 
@@ -96,9 +95,10 @@ class MPSRun:
 
     def __init__(self, scene: Scene, config: MPSConfig):
         self.scene, self.config, self.dim = scene, config, scene.dim
-        if config.scheme != "paper" and scene.dim != 2:
-            raise SceneError("config.scheme", f"the {config.scheme!r} scheme is 2D only",
-                             "use scheme = \"paper\" for 3D scenes")
+        self.scheme = SCHEMES[config.scheme]()
+        if scene.dim not in self.scheme.dims:
+            raise SceneError("config.scheme", f"the {config.scheme!r} scheme is {'/'.join(map(str, self.scheme.dims))}D only",
+                             f"use one of {sorted(k for k, v in SCHEMES.items() if scene.dim in v.dims)} for this scene")
         for name, b in scene.edges():
             if b.kind in ("absorbing", "symmetry"):
                 raise SceneError(f"boundaries.{name}.kind", f"{b.kind} edges are not available in the MPS solver",
@@ -126,9 +126,9 @@ class MPSRun:
         lam_i, rho_i = self.lam, self.rho
         self.mass_i, self.kb, self.ks = np.full(len(self.x0), self.mass), np.ones(1, dtype), 0
         if scene.layers:
-            if config.scheme != "paper":
-                raise SceneError("config.scheme", "layered bodies run with the paper scheme only",
-                                 "use scheme = \"paper\" or drop the layers")
+            if not self.scheme.layers:
+                raise SceneError("config.scheme", f"layered bodies do not run with the {config.scheme!r} scheme",
+                                 f"use one of {sorted(k for k, v in SCHEMES.items() if v.layers)} or drop the layers")
             cols = ("x", "z") if self.dim == 2 else ("x", "y", "z")
             idx = scene.material_index({c: self.x0[:, k] for k, c in enumerate(cols)})
             mats = scene.materials()
@@ -162,14 +162,7 @@ class MPSRun:
             self.omega = np.zeros((N, 3), dtype)
             self.alpha = np.zeros((N, 3), dtype)
             self.R = np.zeros((N, 9), dtype)
-        if config.scheme == "corrected":
-            self.L = correction_matrices(b, N).astype(dtype)
-        elif config.scheme == "tlsph":
-            kern, g, MinvT, gt = tlsph_setup(b, N, self.l0, config.re)
-            self.kern_w, self.g, self.MinvT, self.gt = (a.astype(dtype) for a in (kern, g, MinvT, gt))
-            self.F = np.zeros((N, 4), dtype)
-            self.P = np.zeros((N, 4), dtype)
-            self.hg = config.hourglass * mat.E * self.l0 ** 2 / (2.0 * self.rho)
+        self.scheme.setup(self)
         self.constraints = self._constraints()
         self.forces = self._forces()
         self.n = 0  # the step the state is at
@@ -224,22 +217,10 @@ class MPSRun:
 
     # ---- time stepping -----------------------------------------------------------------------
     def pressures(self):
-        """p_i of eq. 10 for the current state (3D: refreshes the rotation matrices first);
-        "corrected": the renormalised p_i; "tlsph": F_i, P_i and p_i = -lam tr(E_i), eq. 10's measure."""
-        b, k = self.bonds, _kernels
-        scheme = self.config.scheme
+        """The scheme's pressure pass on the current state (mps.schemes); 2D: the half angles first."""
         if self.dim == 2:
-            k.half_angles(self.theta, self.half)
-        if scheme == "corrected":
-            _schemes.corrected_pressure_2d(self.pos, self.half, b.indptr, b.indices, self.r0, self.dist, self.w,
-                                           self.L, self.lam, self.p)
-        elif scheme == "tlsph":
-            _schemes.tlsph_stress_2d(self.pos, b.indptr, b.indices, self.gt, self.lam, self.mu, self.F, self.P, self.p)
-        elif self.dim == 2:
-            k.pressure_2d(self.pos, self.half, b.indptr, b.indices, self.r0, self.dist, self.w, self.coef_p, self.p)
-        else:
-            k.rotation_matrices(self.quat, self.R)
-            k.pressure_3d(self.pos, self.R, b.indptr, b.indices, self.r0, self.dist, self.w, self.coef_p, self.p)
+            _kernels.half_angles(self.theta, self.half)
+        self.scheme.pressures(self)
 
     def accelerations(self):
         """Accelerations and angular accelerations of the current state: the pressure pass, then
@@ -249,21 +230,7 @@ class MPSRun:
 
     def force_pass(self):
         """acc and alpha from the current state and the pressures of `pressures`."""
-        b, k = self.bonds, _kernels
-        literal = self.config.pressure == "pj"
-        scheme = self.config.scheme
-        if scheme == "corrected":
-            _schemes.corrected_force_2d(self.pos, self.half, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
-                                        self.L, self.coef_a, self.coef_r, 2 * self.mu, 1.0 / self.rho, self.acc, self.alpha)
-        elif scheme == "tlsph":
-            _schemes.tlsph_force_2d(self.pos, self.F, self.P, b.indptr, b.indices, self.r0, self.dist, self.g,
-                                    self.kern_w, self.MinvT, 1.0 / self.rho, self.hg, self.acc)
-        elif self.dim == 2:
-            k.force_2d(self.pos, self.half, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
-                       self.coef_a, self.coef_r, self.real(2 * self.mu), self.kb, self.ks, literal, self.acc, self.alpha)
-        else:
-            k.force_3d(self.pos, self.R, self.p, b.indptr, b.indices, self.r0, self.dist, self.w,
-                       self.coef_a, self.coef_r, self.real(2 * self.mu), self.kb, self.ks, literal, self.acc, self.alpha)
+        self.scheme.forces(self)
 
     def step(self):
         """Symplectic Euler step k -> k+1 (eq. 14) with prescribed particles set at t^{k+1}."""
@@ -307,36 +274,16 @@ class MPSRun:
         return self.pos - self.x0
 
     def rotation(self) -> np.ndarray:
-        if self.config.scheme == "tlsph":  # the rotation of F's polar decomposition
-            return np.arctan2(self.F[:, 2] - self.F[:, 1], self.F[:, 0] + self.F[:, 3]).astype(float)
-        if self.dim == 2:
-            return self.theta.astype(float)
-        qv = np.linalg.norm(self.quat[:, :3], axis=1)
-        return 2 * np.arctan2(qv, np.abs(self.quat[:, 3]))
+        return self.scheme.rotation(self)
 
     def energy(self) -> tuple[float, float]:
-        """(kinetic, strain): sum m v^2/2 + I omega^2/2, and sum_pairs k_ij |u_ij|^2/2 +
-        sum_i V p_i^2/(2 lam), k_ij = m 2 mu coef_a w/|r0|^2, the potential whose gradient gives
-        the p_ij forces of the linearised model [J, per unit thickness in 2D]."""
+        """(kinetic, strain): sum m v^2/2 + I omega^2/2, and the scheme's strain energy [J, per unit
+        thickness in 2D]."""
         m = self.mass_i[:, None]
         ke = 0.5 * float(np.sum(m * self.vel.astype(float) ** 2))
         inertia = (m if self.omega.ndim == 2 else self.mass_i) * self.l0 ** 2 / 6.0
         ke += 0.5 * float(np.sum(inertia * self.omega.astype(float) ** 2))
-        b = self.bonds
-        coef = self.coef_a * (self.mass_i / self.mass)  # m_i coef_a_i / m: rho-free
-        if self.config.scheme == "tlsph":  # the hourglass force's own (small) energy is not counted
-            return ke, float(_schemes.tlsph_energy_2d(self.F, self.lam, self.mu)) * self.l0 ** 2
-        if self.dim == 2:
-            _kernels.half_angles(self.theta, self.half)
-            bond = _kernels.bond_energy_2d(self.pos, self.half, b.indptr, b.indices, self.r0, self.dist, self.w,
-                                           coef, self.kb, self.ks)
-        else:
-            _kernels.rotation_matrices(self.quat, self.R)
-            bond = _kernels.bond_energy_3d(self.pos, self.R, b.indptr, b.indices, self.r0, self.dist, self.w, coef,
-                                           self.kb, self.ks)
-        se = 0.25 * self.mass * 2 * self.mu * float(bond)
-        se += float(np.sum(self.l0 ** self.dim * self.p.astype(float) ** 2 / (2 * self.lam_i)))
-        return ke, se
+        return ke, self.scheme.strain_energy(self)
 
 
 def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = False):
