@@ -29,7 +29,7 @@ def _table(header, rows):
 
 
 def _paper(ds, findings, sections, studies):
-    ref, mps_, o2 = "FDM o4 h/2 (reference)", "MPS", "FDM o2"
+    ref, mps_, o2 = (ds.attrs[f"role_{r}"] for r in ("reference", "mps", "paper_fdm"))
     at = lambda run, line="top_5": {"run": run, "line": line}
     findings.append(f"Paper plate, MPS vs FDM (same 20 x 101 points): relative L2 error of ux {float(ds.l2_ux.min()):.3f}-"
                     f"{float(ds.l2_ux.max()):.3f}, of uz {float(ds.l2_uz.min()):.3f}-{float(ds.l2_uz.max()):.3f} over the snapshots; "
@@ -92,7 +92,7 @@ def _convergence(ds, findings, sections, studies):
     for sc, m, at in _measured(ds):
         e = ds.error.sel(at).values
         rows.append([sc, m] + list(e) + [float(ds.slope.sel(at))])
-        if m == "MPS":
+        if str(ds.solver.sel(scheme=m).values) == "mps":
             findings.append(f"MPS converges at order {float(ds.slope.sel(at)):.2f} on {sc} "
                             f"(finest error {e[np.isfinite(e)][-1]:.3g}).")
         if sc == "lamb":
@@ -143,14 +143,14 @@ def _variants(ds, findings, sections, studies):
     cols = [c for c in ds.data_vars if ds[c].dims == ("variant",)]
     rows = [[v] + [float(ds[c].sel(variant=v)) for c in cols] for v in ds.variant.values]
     best = str(ds.variant.values[int(np.nanargmin(ds.error.values))])
-    paper = "paper p_ij, n0"
+    paper, printed = ds.attrs["paper_variant"], ds.attrs["printed_variant"]
     s0 = lambda v: ", ".join(f"{x:+.4f}" for x in ds.s0_error.sel(variant=v).values)
     freqs = "/".join(f"{f:g}" for f in ds.frequency.values)
     findings.append(f"MPS schemes: lowest error against the FDM reference with '{best}' ({float(ds.error.min()):.3f}; the paper's "
                     f"scheme {float(ds.error.sel(variant=paper)):.3f}); S0 speed error at {freqs} Hz {s0(best)} (worst "
                     f"{float(ds.s0_worst_error.sel(variant=best)):.4f}) against the paper scheme's {s0(paper)} (worst "
                     f"{float(ds.s0_worst_error.sel(variant=paper)):.4f}); the printed p_j is "
-                    f"{float(ds.error.sel(variant='printed p_j, n0')):.3f} off.")
+                    f"{float(ds.error.sel(variant=printed)):.3f} off.")
     for v in ds.variant.values:
         if v == paper:
             continue

@@ -104,7 +104,8 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         cost[s, m, k] = float(run.attrs["cpu_time_s"])
     ds = xr.Dataset({"error": (("scene", "scheme", "spacing"), err), "cpu_time_s": (("scene", "scheme", "spacing"), cost),
                      "reference_self_error": (("scene",), ref_err)},
-                    coords={"scene": list(SCENES), "scheme": names, "spacing": hs})
+                    coords={"scene": list(SCENES), "scheme": names, "spacing": hs,
+                            "solver": ("scheme", [m[0] for m in METHODS])})
     slope = np.full((len(SCENES), len(names)), np.nan)
     for s in range(len(SCENES)):
         for m in range(len(names)):

@@ -18,6 +18,7 @@ from scene import load_scene
 from .common import S0_FREQUENCIES, open_result
 from .sweep import Job, run_jobs
 
+PAPER_VARIANT, PRINTED_VARIANT = "paper p_ij, n0", "printed p_j, n0"
 VARIANTS = {
     "paper p_ij, n0": {},
     "printed p_j, n0": {"pressure": "pj"},
@@ -85,7 +86,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds.static_edge_ratio.attrs["method"] = "volumetric strain seen / imposed, isotropic uniform strain, top edge (mps.patch)"
     ds.stable_courant.attrs["method"] = "stable_dt cp / l0"
     ds.ns_per_particle_step.attrs["method"] = "thread CPU time of the paper run's time loop on one thread per particle and step"
-    ds.attrs["mode"] = mode
+    ds.attrs.update(mode=mode, paper_variant=PAPER_VARIANT, printed_variant=PRINTED_VARIANT)
     return ds
 
 

@@ -19,6 +19,7 @@ from .sweep import Job, run_jobs
 # the methods of the verdict: the paper's two, and a fine order-4 FDM as the reference
 METHODS = {"MPS": Job("mps", "uenishi2009", {}), "FDM o2": Job("fdm", "uenishi2009", {"order": 2}),
            "FDM o4 h/2 (reference)": Job("fdm", "uenishi2009", {"order": 4, "courant": 0.4, "spacing": 0.005})}
+ROLES = {"mps": "MPS", "paper_fdm": "FDM o2", "reference": "FDM o4 h/2 (reference)"}  # stored as attrs role_*
 LINES = ("top_1", "top_3", "top_5")
 
 
@@ -35,7 +36,7 @@ FOCUS_RULE = (f"focusing at t = {PAPER_TIME} s for x >= {RIGHT_PART_X} m: ratio 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     files = run_jobs(outdir, list(METHODS.values()), scheduler)
     runs = {name: open_result(files[job]) for name, job in METHODS.items()}
-    mps_run, fdm_run, ref = runs["MPS"], runs["FDM o2"], runs["FDM o4 h/2 (reference)"]
+    mps_run, fdm_run, ref = runs[ROLES["mps"]], runs[ROLES["paper_fdm"]], runs[ROLES["reference"]]
     norms = error_norms(mps_run, fdm_run)
     dfc = boundary_deficit(mps_run, fdm_run)
     scene = load_scene("uenishi2009")
@@ -67,7 +68,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds["head_rise_lag"] = (("run", "line"), rise, {"units": "s", "method": "median time from the curl pick to the "
                                                    "first lobe's peak (compare.picks.first_lobe_lag)"})
     focus = {n: focusing(runs[n]) for n in names}
-    ref_ratio = float(focus["FDM o4 h/2 (reference)"].ratio)
+    ref_ratio = float(focus[ROLES["reference"]].ratio)
     for v in ("peak", "mid_peak", "surface_peak", "ratio"):
         ds[f"focus_{v}"] = (("run",), np.array([float(focus[n][v]) for n in names]), dict(focus[names[0]][v].attrs))
     ds["focus_shortfall"] = (("run",), 1 - ds.focus_ratio.values / ref_ratio,
@@ -79,18 +80,26 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     edge, corner = surface_ratios(patch)
     ds["static_edge_ratio"] = ((), edge)
     ds["static_corner_ratio"] = ((), corner)
-    hw_mps, hw_fdm = picks[("MPS", "top_5")], picks[("FDM o2", "top_5")]
+    hw_mps, hw_fdm = picks[(ROLES["mps"], "top_5")], picks[(ROLES["paper_fdm"], "top_5")]
     ds = ds.assign_coords(run=names, line=list(LINES), hw_x=hw_mps.receiver_x.values)
     ds["head_wave_pick_mps"] = ("hw_x", hw_mps.pick.values)
     ds["head_wave_pick_fdm"] = ("hw_x", hw_fdm.pick.values)
     ds["head_wave_theory"] = ("hw_x", hw_mps.theory.values)
-    ds.attrs.update(fdm_file=str(files[METHODS["FDM o2"]]), mps_file=str(files[METHODS["MPS"]]), mode=mode)
+    # the paper's figures 4 and 5: both methods' snapshots, so that plot() needs no run file
+    shown = [ROLES["mps"], ROLES["paper_fdm"]]
+    for c in ("ux", "uz"):
+        ds[f"snapshot_{c}"] = (("shown", "snapshot_time", "z", "x"), np.stack([runs[n][c].values for n in shown]),
+                               {"units": "m", "long_name": f"{c} of the paper figures"})
+    ds = ds.assign_coords(shown=shown, snapshot_time=("snapshot_time", mps_run.time.values, {"units": "s"}),
+                          x=mps_run.x, z=mps_run.z)
+    ds.attrs.update({f"role_{r}": name for r, name in ROLES.items()}, mode=mode)
     return ds
 
 
 def plot(ds: xr.Dataset):
     import matplotlib.pyplot as plt
-    a, b = open_result(Path(ds.attrs["mps_file"])), open_result(Path(ds.attrs["fdm_file"]))
+    a, b = (xr.Dataset({c: ds[f"snapshot_{c}"].sel(shown=ds.attrs[f"role_{r}"]).rename(snapshot_time="time")
+                        for c in ("ux", "uz")}) for r in ("mps", "paper_fdm"))
     nt = a.sizes["time"]
     fig, axes = plt.subplots(nt, 6, figsize=(16, 1.2 * nt + 1), sharex=True, sharey=True)
     lim = {c: float(max(np.abs(a[c]).max(), np.abs(b[c]).max())) for c in ("ux", "uz")}
