@@ -294,7 +294,7 @@ def test_a_force_on_a_free_face_is_a_surface_traction():
     from scene import SceneError
     s = load_scene("lamb")
     run = FDMRun(s, FDMConfig(spacing=0.02, pml_width=5))
-    assert run._loads and not run._forces and not run.blocked
+    assert run.loads and not run._forces and not run.blocked
     run.advance(400)
     f = s.forces[0]
     g = run.grid

@@ -1,0 +1,295 @@
+"""One FDM run's state and stepping: the padded staggered grid, its fields and coefficients, the
+CPML, and `advance(k)` through the temporally blocked stepper or the two-pass sweeps."""
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from mpsfdm.lattice import lattice_interpolator, node_counts
+from mpsfdm.timeloop import check_work, output_bytes
+from scene import EDGES, Scene, SceneError
+
+from . import _blocked, _kernels, _reference
+from .conditions import edge_conditions, edge_states, source_frequency
+from .config import STENCILS, FDMConfig, time_step
+from .grid import DISPLACEMENT, VELOCITY, G, Grid
+from .loads import force_terms, surface_loads
+from .pml import CPML, as_3d
+
+BLOCK_ORDER = ("vx", "vz", "sxx", "szz", "sxz", "ux", "uz")
+
+
+def tiling(Nz: int, row_bytes: int, config: FDMConfig):
+    """(steps per block T, tile seams) for the blocked stepper; seams None: one tile, one thread.
+
+    A tile holds at most about config.tile_bytes of rows; it must outlast 2T half-steps of shrinking by
+    L = order/2 rows per side with the seam trapezoids disjoint: inner tiles >= (4T + 3) L rows,
+    edge tiles >= (2T + 2) L + G + 2 (the z edges' images reach G rows in)."""
+    T, L = max(1, config.time_block), config.order // 2
+    shortest = max((4 * T + 3) * L, (2 * T + 2) * L + G + 2)
+    # as many tiles as the cache budget asks, and at least two per thread where they fit
+    n_tiles = max(Nz // max(shortest, config.tile_bytes // row_bytes), min(Nz // shortest, 2 * nb.get_num_threads()))
+    if n_tiles < 2:
+        return T, None
+    return T, np.linspace(0, Nz, n_tiles + 1).round().astype(np.int64)
+
+
+def work_bytes(scene: Scene, config: FDMConfig, n: dict, absorbing: list, displacement: bool, dt: float) -> float:
+    """Memory a run will allocate [bytes]: the padded fields, the CPML memory variables on their
+    strips (two per field, an upper bound), layered coefficients, and the outputs."""
+    points = math.prod(n[a] + 2 * G for a in n)
+    fields = (5 if scene.dim == 2 else 9) + (scene.dim if displacement else 0)
+    strips = sum(config.pml_width * points / (n[a] + 2 * G) for a, _ in absorbing)
+    itemsize = np.dtype(config.dtype).itemsize
+    body = math.prod(n.values())
+    return (itemsize * (fields * points + 2 * fields * strips + 5 * points * bool(scene.layers))
+            + output_bytes(scene, dt, body, math.ceil(scene.duration / dt)))
+
+
+class FDMRun:
+    """State of one FDM run: grid, fields, coefficients; `advance(k)` takes k steps in one call of
+    the blocked stepper (uniform 2D bodies without CPML) or of `step`, the two-pass sweeps."""
+
+    def __init__(self, scene: Scene, config: FDMConfig, backend: str = "numba", displacement: bool = True):
+        """displacement: keep u (needed for displacement snapshots and receiver traces); without it
+        only v and sigma are stored and stepped."""
+        self.scene, self.config = scene, config
+        self.dim = scene.dim
+        self.h = config.spacing
+        self.dt = time_step(scene, config)
+        mat = scene.material
+        self.lam, self.mu, self.rho = mat.lam(self.dim), mat.mu, mat.rho
+        mirror, absorbing = {}, []
+        for name, b in scene.edges():
+            axis, side = EDGES[name]
+            mirror[(axis, side)] = b.kind == "symmetry"
+            if b.kind == "absorbing":
+                absorbing.append((axis, side))
+        self.body_n = node_counts(scene, self.h)  # the MPS lattice's points too
+        # the grid is the body plus config.pml_width cells beyond every absorbing edge;
+        # origin[a] is the array node (before ghosts) of the body's first node
+        self.origin = {a: config.pml_width * ((a, 0) in absorbing) for a in self.body_n}
+        n = {a: self.body_n[a] + config.pml_width * (((a, 0) in absorbing) + ((a, 1) in absorbing))
+             for a in self.body_n}
+        dtype = np.dtype(config.dtype)
+        check_work("fdm", work_bytes(scene, config, n, absorbing, displacement, self.dt),
+                   math.ceil(scene.duration / self.dt), config.force)
+        self.real = dtype.type  # scalars passed to the kernels in the fields' precision
+        self.grid = Grid(self.dim, n, self.h, config.order, mirror, dtype)
+        names = [name for name in self.grid.stagger if displacement or not name.startswith("u")]
+        if self.dim == 2:  # one block, in the order the blocked stepper indexes it (fdm/_blocked.py)
+            names = [n for n in BLOCK_ORDER if n in names]
+        self.S = np.zeros((len(names),) + self.grid.shape, dtype=dtype)
+        self.F = dict(zip(names, self.S))
+        self.kern = _kernels if backend == "numba" else _reference
+        self.c1, self.c2 = STENCILS[config.order]
+        self.layered = bool(scene.layers)
+        if self.layered:
+            if self.dim != 2:
+                raise SceneError("layers", "layered media are 2D only in the FDM", "use a 2D scene or drop the layers")
+            if absorbing:
+                raise SceneError("layers", "layered media with absorbing edges are not supported",
+                                 "use free, fixed, driven or symmetry edges with layers")
+            self._init_layers(dtype)
+        self.pml = None
+        if absorbing:
+            self.pml = CPML(self.grid, self.origin, self.body_n, absorbing, config.pml_width, mat.cp(self.dim),
+                            source_frequency(scene), self.dt, config.pml_reflection, dtype, (self.c1, self.c2))
+        self.n = 0
+        self._init_plane_waves()
+        self._forces, self.loads = force_terms(self)
+        # uniform 2D bodies without CPML or surface loads take the temporally blocked stepper: many steps per call
+        self.blocked = (self.dim == 2 and not self.layered and self.pml is None and not self.loads
+                        and backend == "numba")
+        if self.blocked:
+            self._init_blocked()
+
+    # ---- set-up --------------------------------------------------------------------------------
+    def _init_layers(self, dtype):
+        """Per-point coefficients of a layered body (Graves 1996): lam, mu at the normal-stress
+        nodes, the harmonic mean of the four surrounding nodes' mu at the shear nodes, and the
+        buoyancy 1/rho of the arithmetic mean density of the two neighbouring nodes at each velocity
+        point. Ghost nodes take the material of the nearest body node."""
+        g = self.grid
+        L = {"x": self.scene.geometry.Lx, "z": self.scene.geometry.Lz}
+        c = {a: np.clip(np.arange(-G, g.n[a] + G) * self.h, 0.0, L[a]) for a in g.axes}
+        Z, X = np.meshgrid(c["z"], c["x"], indexing="ij")
+        idx = self.scene.material_index({"x": X, "z": Z})
+        mats = self.scene.materials()
+        lam = np.array([m.lam(2) for m in mats])[idx]
+        mu = np.array([m.mu for m in mats])[idx]
+        rho = np.array([m.rho for m in mats])[idx]
+        nxt = lambda a, ax: np.concatenate([a[1:], a[-1:]], 0) if ax == 0 else np.concatenate([a[:, 1:], a[:, -1:]], 1)
+        mu_s = 4.0 / (1 / mu + 1 / nxt(mu, 0) + 1 / nxt(mu, 1) + 1 / nxt(nxt(mu, 0), 1))
+        self.coef = {"lam": lam, "mu_n": mu, "mu_s": mu_s, "bx": 2.0 / (rho + nxt(rho, 1)), "bz": 2.0 / (rho + nxt(rho, 0))}
+        self.coef = {k: np.ascontiguousarray(v, dtype=dtype) for k, v in self.coef.items()}
+        self.lam, self.mu = self.coef["lam"], self.coef["mu_n"]  # the free-surface ghosts use them pointwise
+
+    def coords(self, name: str | None = None) -> dict[str, np.ndarray]:
+        """Node coordinates per axis; with `name`, that field's own (possibly staggered) points."""
+        out = {}
+        for a in self.grid.axes:
+            shift = 0.5 if name is not None and a in self.grid.stagger[name] else 0.0
+            out[a] = (np.arange(-G, self.grid.n[a] + G) - self.origin[a] + shift) * self.h
+        return out
+
+    def _mesh(self, name):
+        c = self.coords(name)
+        return dict(zip(self.grid.axes, np.meshgrid(*(c[a] for a in self.grid.axes), indexing="ij")))
+
+    def _init_plane_waves(self):
+        """Exact leapfrog start: u^0, sigma^0 at t = 0 and v^{-1/2} at t = -dt/2."""
+        mat = self.scene.material
+        for pw in self.scene.plane_waves:
+            c = pw.speed(mat, self.dim)
+            f = lambda x, t: pw.profile(x, t, mat, self.dim)[0]
+            df = lambda x, t: pw.profile(x, t, mat, self.dim)[1]
+            comp = pw.component
+            if DISPLACEMENT[comp] in self.F:
+                self.F[DISPLACEMENT[comp]] += f(self._mesh(DISPLACEMENT[comp])["x"], 0.0)
+            self.F[VELOCITY[comp]] -= c * df(self._mesh(VELOCITY[comp])["x"], -0.5 * self.dt)
+            if comp == "x":
+                self.F["sxx"] += (self.lam + 2 * self.mu) * df(self._mesh("sxx")["x"], 0.0)
+                for a in self.grid.axes:
+                    if a != "x":
+                        self.F["s" + a + a] += self.lam * df(self._mesh("s" + a + a)["x"], 0.0)
+            else:
+                s = "s" + "".join(sorted(("x", comp), key="xyz".index))
+                self.F[s] += self.mu * df(self._mesh(s)["x"], 0.0)
+
+    def _init_blocked(self):
+        """Constant arguments of the blocked stepper and its tiling (fdm/_blocked.py)."""
+        g, r, dt = self.grid, self.real, self.dt
+        C = g.coeffs
+        Nx, Nz = g.n["x"], g.n["z"]
+        self._cx = np.zeros((4, Nx), dtype=g.dtype)
+        self._cz = np.zeros((4, Nz), dtype=g.dtype)
+        for c, a, N in ((self._cx, "x", Nx), (self._cz, "z", Nz)):
+            c[0], c[1] = C[a]["int"]
+            c[2, :N - 1], c[3, :N - 1] = C[a]["half"]
+        self._rp = np.array([r(dt / self.rho) * r(1.0 / self.h), self.c1, self.c2, dt * self.lam, dt * self.mu,
+                             1.0 / self.h, dt], dtype=g.dtype)
+        self._fp = np.array([self.h, self.lam, self.mu, dt])
+        comp = {"vx": 0, "vz": 1}
+        self._fcomp = np.array([comp[name] for name, *_ in self._forces], dtype=np.int64)
+        self._frow = np.array([idx[0] for _, idx, *_ in self._forces], dtype=np.int64)
+        self._fcol = np.array([idx[1] for _, idx, *_ in self._forces], dtype=np.int64)
+        self.time_block, self.tiles = tiling(Nz, self.S[0].nbytes // g.shape[0] * len(self.S), self.config)
+
+    def _edge_codes(self, n0: int, k: int):
+        """edge_conditions of steps n0 ... n0+k-1, the offsets in the fields' precision."""
+        modes, vals = edge_conditions(self.scene, self.dt, n0, k)
+        return modes, vals.astype(self.grid.dtype)
+
+    def advance(self, k: int):
+        """k steps in one call of the blocked stepper (or k calls of `step` where it does not apply)."""
+        if not self.blocked:
+            for _ in range(k):
+                self.step()
+            return
+        modes, vals = self._edge_codes(self.n, k)
+        times = (self.n + np.arange(k)) * self.dt
+        famp = np.zeros((k, len(self._forces)))
+        for f, (_, _, scale, wav) in enumerate(self._forces):
+            famp[:, f] = self.dt * scale * wav.evaluate(times, self.scene.material.cp(self.dim))[0]
+        famp = famp.astype(self.grid.dtype)
+        g = self.grid
+        args = (modes, vals, self._fcomp, self._frow, self._fcol, famp, self._cx, self._cz, self._rp, self._fp,
+                G, g.n["z"], g.n["x"])
+        has_u = "ux" in self.F
+        if self.tiles is None:
+            _blocked.advance_whole_2d(self.S, has_u, k, *args)
+        else:
+            _blocked.advance_tiles_2d(self.S, has_u, k, self.time_block, self.tiles, self.config.order // 2, *args)
+        self.n += k
+
+    # ---- time stepping ------------------------------------------------------------------------
+    def step(self):
+        """One leapfrog step n -> n+1: velocities to n+1/2, displacements and stresses to n+1."""
+        F, g, dt, k, r = self.F, self.grid, self.dt, self.kern, self.real
+        inv_h = 1.0 / self.h
+        if self.layered:
+            k.velocity_2d_var(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], self.coef["bx"], self.coef["bz"], r(dt),
+                              r(inv_h), r(self.c1), r(self.c2), G, g.n["z"], g.n["x"])
+        elif self.dim == 2:
+            k.velocity_2d(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], r(dt / self.rho), r(inv_h), r(self.c1),
+                          r(self.c2), G, g.n["z"], g.n["x"])
+        else:
+            k.velocity_3d(F["vx"], F["vy"], F["vz"], F["sxx"], F["syy"], F["szz"], F["sxy"], F["sxz"], F["syz"],
+                          r(dt / self.rho), r(inv_h), r(self.c1), r(self.c2), G, g.n["z"], g.n["y"], g.n["x"])
+        for name, idx, scale, wav in self._forces:
+            val, _ = wav.evaluate(self.n * dt, self.scene.material.cp(self.dim))
+            F[name][idx] += dt * scale * float(val)
+        dl, dm = (0.0, 0.0) if self.layered else (dt * self.lam, dt * self.mu)
+        if self.pml is not None:
+            scales = {"bdt": dt / self.rho, "dt_lam": dl, "dt_mu": dm, "dt_l2m": dl + 2 * dm}
+            self.pml.apply("velocity", F, scales, inv_h, k)
+        if "ux" in F:  # u^{n+1} = u^n + dt v^{n+1/2} on the valid points (ghosts follow the boundary images)
+            for a in g.axes:
+                v, u = F[VELOCITY[a]], F[DISPLACEMENT[a]]
+                counts = [g.n[b] - (1 if b == a else 0) for b in g.axes]
+                if self.dim == 2:
+                    k.integrate(as_3d(u), as_3d(v), r(dt), G, counts[0], 0, 1, G, counts[1])
+                else:
+                    k.integrate(u, v, r(dt), G, counts[0], G, counts[1], G, counts[2])
+        edges = edge_states(self.scene, g, dt, self.n)
+        if self.loads:
+            surface_loads(self, edges)
+        g.velocity_bc(F, edges, self.lam, self.mu, dt)
+        C = g.coeffs
+        dl, dm, inv_h = r(dl), r(dm), r(inv_h)
+        if self.layered:
+            k.stress_2d_var(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], self.coef["lam"], self.coef["mu_n"],
+                            self.coef["mu_s"], r(dt), inv_h, *C["x"]["int"], *C["z"]["int"], *C["x"]["half"],
+                            *C["z"]["half"], G, g.n["z"], g.n["x"])
+        elif self.dim == 2:
+            k.stress_2d(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], dl, dm, inv_h,
+                        *C["x"]["int"], *C["z"]["int"], *C["x"]["half"], *C["z"]["half"], G, g.n["z"], g.n["x"])
+        else:
+            k.stress_3d(F["vx"], F["vy"], F["vz"], F["sxx"], F["syy"], F["szz"], F["sxy"], F["sxz"], F["syz"],
+                        dl, dm, inv_h, *C["x"]["int"], *C["y"]["int"], *C["z"]["int"],
+                        *C["x"]["half"], *C["y"]["half"], *C["z"]["half"], G, g.n["z"], g.n["y"], g.n["x"])
+        if self.pml is not None:
+            self.pml.apply("stress", F, scales, inv_h, k)
+        g.stress_bc(F, edges)
+        self.n += 1
+
+    def warm_up(self):
+        """Compile (or load) the kernels on the real arrays with dt = 0, which changes nothing."""
+        if self.blocked:  # zero steps: compiles (or loads) the stepper, touches nothing
+            saved = self.n
+            self.advance(0)
+            self.n = saved
+            return
+        saved = self.dt, self.n
+        self.dt = 0.0
+        self.step()  # the boundary images it applies are re-applied by the first real step
+        self.dt, self.n = saved
+
+    # ---- diagnostics --------------------------------------------------------------------------
+    def node_field(self, name: str) -> np.ndarray:
+        """A field on the body's nodes (the CPML cells cropped off)."""
+        full = self.grid.node_values(self.F[name], name)
+        return full[tuple(slice(self.origin[a], self.origin[a] + self.body_n[a]) for a in self.grid.axes)]
+
+    def receiver_operator(self, points):
+        """(flat indices, weights) so that sum(w * field.ravel()[idx], axis=1) interpolates node
+        values (multilinear in the reference coordinates, mpsfdm.lattice.lattice_interpolator) at
+        the receivers, per displacement; a staggered field's node value is the mean of its two
+        neighbours along the staggered axis."""
+        g = self.grid
+        idx, w = lattice_interpolator(points, self.h, self.body_n, g.axes)
+        nodes = [i + G + self.origin[a] for i, a in zip(np.unravel_index(idx, tuple(self.body_n[a] for a in g.axes)), g.axes)]
+        ops = {}
+        for a in g.axes:
+            name = DISPLACEMENT[a]
+            members = [nodes]
+            if a in g.stagger[name]:
+                other = list(nodes)
+                other[g.axis_index[a]] = nodes[g.axis_index[a]] - 1
+                members = [nodes, other]
+            flat = np.stack([np.ravel_multi_index(m, g.shape) for m in members], axis=2).reshape(len(points), -1)
+            ops[name] = (flat, np.repeat(w / len(members), len(members), axis=1))
+        return ops
