@@ -28,7 +28,7 @@ from ._runs import run_scene
 
 
 def lamb_line_load(rho: float, lam: float, mu: float, force, x, depth, times, k_max: float | None = None,
-                   period_x: float | None = None):
+                   period_x: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Displacements (u_x, u_d) [m] at offsets `x` [m] and depths `depth` [m] (arrays of one shape)
     at `times` [s], due to the line force `force(t)` [N/m] at x = 0 on the surface, along +d (into
     the body). Returns two arrays of shape (len(x), len(times))."""

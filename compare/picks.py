@@ -8,14 +8,14 @@ from scipy.signal import hilbert
 from ._runs import line_mask, run_scene
 
 
-def head_wave_time(x, d, cp: float, cs: float, x_source: float = 0.0):
+def head_wave_time(x, d, cp: float, cs: float, x_source: float = 0.0) -> np.ndarray:
     """t = (x - x_s)/cp + d cos(theta_c)/cs, theta_c = asin(cs/cp): the von Schmidt wave launched
     by the P front grazing a free surface, seen at distance d from that surface."""
     theta_c = np.arcsin(cs / cp)
     return (np.asarray(x) - x_source) / cp + np.asarray(d) * np.cos(theta_c) / cs
 
 
-def envelope_pick(trace, t, fraction: float = 0.1):
+def envelope_pick(trace, t, fraction: float = 0.1) -> float:
     """First time the amplitude envelope exceeds `fraction` of its maximum, linearly interpolated
     between samples; NaN for a trace with no signal. The envelope is the Hilbert envelope
     (scipy.signal.hilbert) of the trace zero-padded to 4x its length and bounded below by |trace|;

@@ -76,7 +76,7 @@ def s0_group_velocity(freqs, thickness: float, cp: float, cs: float) -> np.ndarr
     return 2 * np.pi * 2 * df / (k_hi - k_lo)
 
 
-def line_phase_velocity(traces, x, dt: float, freqs):
+def line_phase_velocity(traces, x, dt: float, freqs) -> np.ndarray:
     """Phase velocity [m/s] at `freqs` [Hz] along a receiver line: the phase of each trace's Fourier
     component at f, unwrapped along the line (receivers closer than half a wavelength, so each step
     is unambiguous) and fitted by least squares, phi(x) = phi0 - k x; c = 2 pi f / k. This avoids
@@ -93,7 +93,7 @@ def line_phase_velocity(traces, x, dt: float, freqs):
     return np.array(out)
 
 
-def line_group_velocity(traces, x, dt: float, freq: float, rel_step: float = 0.05):
+def line_group_velocity(traces, x, dt: float, freq: float, rel_step: float = 0.05) -> float:
     """Group velocity d omega / d k [m/s] at `freq` along a receiver line: the wavenumbers
     k = 2 pi f / c of `line_phase_velocity` at f (1 -+ rel_step), centrally differenced. (An
     envelope-peak time fit was tried and rejected: on a 1 m line the band-pass it needs either

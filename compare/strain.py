@@ -5,7 +5,7 @@ import numpy as np
 import xarray as xr
 
 
-def strain_components(ux: np.ndarray, uz: np.ndarray, h: float, iz: int, ix: int):
+def strain_components(ux: np.ndarray, uz: np.ndarray, h: float, iz: int, ix: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(exx, ezz, exz), exz = (du_x/dz + du_z/dx)/2, from node displacements with spacing h (iz, ix
     the z and x axes): second-order central differences inside and second-order one-sided
     differences on the edges (numpy.gradient, edge_order=2)."""

@@ -14,7 +14,7 @@ CONDITION_CODES = {"free": (TRACTION, TRACTION), "fixed": (VELOCITY_BC, VELOCITY
 CONDITION_NAMES = {TRACTION: "traction", VELOCITY_BC: "velocity", MIRROR: "mirror"}
 
 
-def edge_conditions(scene: Scene, dt: float, n0: int, k: int):
+def edge_conditions(scene: Scene, dt: float, n0: int, k: int) -> tuple[np.ndarray, np.ndarray]:
     """Per step n0 ... n0+k-1 and edge of scene.edges(): the (normal, tangential) condition codes
     [k, edges, 2] and the offsets (2 vn, 2 un, vt, ut) [k, edges, 4], vn and vt at t^{n+1/2}, un and
     ut at t^{n+1}; a driven edge with after = "free" turns traction-free once its wavelet has ended."""

@@ -113,7 +113,7 @@ class Grid:
     def plane(self, axis: str, side: int) -> int:
         return G if side == 0 else G + self.n[axis] - 1
 
-    def mirror_pairs(self, axis: str, side: int, half: bool):
+    def mirror_pairs(self, axis: str, side: int, half: bool) -> list[tuple[int, int]]:
         """[(ghost index, interior index)] for ghost levels 1..G along axis (array indices)."""
         N = self.n[axis]
         if side == 0:
@@ -126,7 +126,7 @@ class Grid:
             f[self._sl(axis, ghost, False)] = offset + parity * f[self._sl(axis, src, False)]
 
     # ---- boundary conditions ----------------------------------------------------------------
-    def velocity_bc(self, F: dict, edges: list[EdgeState], lam: float, mu: float, dt: float):
+    def velocity_bc(self, F: dict, edges: list[EdgeState], lam: float, mu: float, dt: float) -> None:
         """Velocity ghosts and prescribed values after the velocity update (see module docstring)."""
         for e in edges:
             vn, un = VELOCITY[e.axis], DISPLACEMENT[e.axis]
@@ -205,7 +205,7 @@ class Grid:
         k1, k2 = k1.reshape(shape), k2.reshape(shape)
         return (k1 * (take(0) - take(-1)) + k2 * (take(1) - take(-2))) / self.h
 
-    def stress_bc(self, F: dict, edges: list[EdgeState]):
+    def stress_bc(self, F: dict, edges: list[EdgeState]) -> None:
         """Stress images after the stress update: odd where a traction vanishes, even elsewhere."""
         for e in edges:
             snn = "s" + e.axis + e.axis
@@ -256,5 +256,5 @@ class Grid:
             w = np.multiply.outer(w, wa)
         return w
 
-    def valid(self, f, name: str):
+    def valid(self, f, name: str) -> np.ndarray:
         return f[tuple(slice(G, G + self.n[a] - (1 if a in self.stagger[name] else 0)) for a in self.axes)]

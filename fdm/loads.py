@@ -9,7 +9,7 @@ from scene import EDGES, SceneError
 from .grid import VELOCITY, EdgeState, G
 
 
-def free_face_of(run, f, i: int):
+def free_face_of(run, f, i: int) -> tuple[str, int] | None:
     """(axis, side) of the free face a point force lies on, or None for a force inside the body
     (or on a face that is not free, where it stays a body force)."""
     L = {"x": run.scene.geometry.Lx, "z": run.scene.geometry.Lz, "y": run.scene.geometry.Ly}
@@ -30,7 +30,7 @@ def free_face_of(run, f, i: int):
     return faces[0]
 
 
-def force_terms(run):
+def force_terms(run) -> tuple[list, list]:
     """Body forces: (field, flat index, scale, wavelet) per point-force component, applied to the
     nearest velocity node as a force density. Surface loads (a point force on a free face):
     (axis, side, plane index, scale, wavelet), the normal traction s_nn = scale * wavelet on the

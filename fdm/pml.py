@@ -37,7 +37,7 @@ class _Term:
     targets: list      # [(field name, scale key)]
 
 
-def as_3d(f):
+def as_3d(f) -> np.ndarray:
     """A 2D (z, x) field as the (z, 1, x) view the 3D-shaped kernels take; 3D fields as they are."""
     return f.reshape(f.shape[0], 1, f.shape[1]) if f.ndim == 2 else f
 
@@ -108,7 +108,7 @@ class CPML:
         cast = [np.ascontiguousarray(x, dtype=self.dtype) for x in (b, a, c1, c2)]
         self.terms[phase].append(_Term(src, view_axis, forward, tuple(lo), *cast, np.zeros(shape, dtype=self.dtype), targets))
 
-    def apply(self, phase: str, F: dict, scales: dict, inv_h: float, kern):
+    def apply(self, phase: str, F: dict, scales: dict, inv_h: float, kern) -> None:
         """Update the memory variables of `phase` ("velocity" or "stress") and correct the fields."""
         for t in self.terms[phase]:
             kern.pml_memory(as_3d(F[t.src]), t.psi, t.b, t.a, t.c1, t.c2, t.psi.dtype.type(inv_h), t.forward, t.axis, *t.lo)

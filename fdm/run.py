@@ -21,7 +21,7 @@ from .pml import CPML, as_3d
 BLOCK_ORDER = ("vx", "vz", "sxx", "szz", "sxz", "ux", "uz")
 
 
-def tiling(Nz: int, row_bytes: int, config: FDMConfig):
+def tiling(Nz: int, row_bytes: int, config: FDMConfig) -> tuple[int, np.ndarray | None]:
     """(steps per block T, tile seams) for the blocked stepper; seams None: one tile, one thread.
 
     A tile holds at most about config.tile_bytes of rows; it must outlast 2T half-steps of shrinking by
@@ -183,7 +183,7 @@ class FDMRun:
         modes, vals = edge_conditions(self.scene, self.dt, n0, k)
         return modes, vals.astype(self.grid.dtype)
 
-    def advance(self, k: int):
+    def advance(self, k: int) -> None:
         """k steps in one call of the blocked stepper (or k calls of `step` where it does not apply)."""
         if not self.blocked:
             for _ in range(k):
@@ -206,7 +206,7 @@ class FDMRun:
         self.n += k
 
     # ---- time stepping ------------------------------------------------------------------------
-    def step(self):
+    def step(self) -> None:
         """One leapfrog step n -> n+1: velocities to n+1/2, displacements and stresses to n+1."""
         F, g, dt, k, r = self.F, self.grid, self.dt, self.kern, self.real
         inv_h = 1.0 / self.h
@@ -256,7 +256,7 @@ class FDMRun:
         g.stress_bc(F, edges)
         self.n += 1
 
-    def warm_up(self):
+    def warm_up(self) -> None:
         """Compile (or load) the kernels on the real arrays with dt = 0, which changes nothing."""
         if self.blocked:  # zero steps: compiles (or loads) the stepper, touches nothing
             saved = self.n
@@ -274,7 +274,7 @@ class FDMRun:
         full = self.grid.node_values(self.F[name], name)
         return full[tuple(slice(self.origin[a], self.origin[a] + self.body_n[a]) for a in self.grid.axes)]
 
-    def receiver_operator(self, points):
+    def receiver_operator(self, points) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """(flat indices, weights) so that sum(w * field.ravel()[idx], axis=1) interpolates node
         values (multilinear in the reference coordinates, mpsfdm.lattice.lattice_interpolator) at
         the receivers, per displacement; a staggered field's node value is the mean of its two

@@ -6,6 +6,7 @@ from dataclasses import asdict
 
 import numba as nb
 import numpy as np
+import xarray as xr
 
 from mpsfdm.lattice import lattice_interpolator, node_curl, receiver_block
 from mpsfdm.schema import build_dataset
@@ -18,7 +19,7 @@ from .grid import DISPLACEMENT, VELOCITY
 from .run import FDMRun
 
 
-def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba", show_progress: bool = False):
+def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba", show_progress: bool = False) -> xr.Dataset:
     """Run the FDM on `scene` and return the shared-schema xarray.Dataset."""
     config = config or FDMConfig()
     snapshots = bool(scene.output.snapshot_times or scene.output.snapshot_steps)

@@ -7,7 +7,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 
-def weight(r, re):
+def weight(r, re) -> np.ndarray:
     """w(r) = re/r - 1 for r < re, else 0 (eq. 12)."""
     r = np.asarray(r, float)
     return np.where(r < re, re / np.maximum(r, 1e-300) - 1.0, 0.0)

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 
-def lattice_offsets(dim: int, re: float, l0: float = 1.0):
+def lattice_offsets(dim: int, re: float, l0: float = 1.0) -> np.ndarray:
     """Offsets r0 (n, d) of an interior particle's bonds, their lengths and weights (eq. 12)."""
     m = int(np.ceil(re))
     rng = np.arange(-m, m + 1)
@@ -39,7 +39,7 @@ def _cross_matrix(a):
     return np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]], dtype=complex)
 
 
-def dynamical_matrix(k, dim, re, l0, rho, lam, mu, literal_pj=False):
+def dynamical_matrix(k, dim, re, l0, rho, lam, mu, literal_pj=False) -> np.ndarray:
     """M(k) with q'' = M q, q = (U, Theta); k [rad/m] of length dim (x, z) or (x, y, z)."""
     offs, r, w = lattice_offsets(dim, re, l0)
     n0 = w.sum()
@@ -71,7 +71,7 @@ def dynamical_matrix(k, dim, re, l0, rho, lam, mu, literal_pj=False):
     return M
 
 
-def phase_speeds(kappa, direction, dim, re, l0, rho, lam, mu, literal_pj=False):
+def phase_speeds(kappa, direction, dim, re, l0, rho, lam, mu, literal_pj=False) -> np.ndarray:
     """(cP, cS) phase speeds [m/s] of the acoustic branches at wavenumber kappa [rad/m] along the
     unit vector `direction`; P is the branch polarised along k."""
     d = np.asarray(direction, float) / np.linalg.norm(direction)
@@ -85,7 +85,7 @@ def phase_speeds(kappa, direction, dim, re, l0, rho, lam, mu, literal_pj=False):
     return om[p] / kappa, float(np.mean(om[s])) / kappa
 
 
-def max_frequency(dim, re, l0, rho, lam, mu, literal_pj=False, n=24):
+def max_frequency(dim, re, l0, rho, lam, mu, literal_pj=False, n=24) -> float:
     """Largest |omega| [rad/s] over the Brillouin zone [0, pi/l0]^d (sampled n per axis)."""
     ks = np.linspace(0, np.pi / l0, n)
     grids = np.meshgrid(*([ks] * dim), indexing="ij")

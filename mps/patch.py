@@ -76,7 +76,7 @@ def surface_ratios(patch: xr.Dataset) -> tuple[float, float]:
     return float(r.isel(z=-1, x=patch.sizes["x"] // 2)), float(r.isel(z=-1, x=-1))
 
 
-def measured_phase_speeds(material, config, wavelength: float, n_side: int = 24):
+def measured_phase_speeds(material, config, wavelength: float, n_side: int = 24) -> tuple[float, float]:
     """P and S phase speeds along x of a rotation-free particle scheme (`config.scheme` "tlsph"),
     measured from its own force kernel: on a free n_side^2 block, u = A cos(k (x - x_c)) e_x (P) or
     e_z (S) with A = 1e-9 l0 gives a(x_c) = -omega^2 u(x_c) at the centre particle, whose

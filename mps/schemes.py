@@ -9,6 +9,8 @@ in `mps._kernels` (paper, eqs. 10-17) and `mps._schemes` (the remedies).
 """
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 
 from . import _kernels, _schemes
@@ -16,7 +18,7 @@ from . import _kernels, _schemes
 SCHEMES: dict[str, type["Scheme"]] = {}
 
 
-def register(name: str):
+def register(name: str) -> Callable[[type], type]:
     def deco(cls):
         cls.name = name
         SCHEMES[name] = cls
@@ -147,14 +149,14 @@ def correction_matrices(bonds, n_particles: int) -> np.ndarray:
     return _inv2(M)
 
 
-def wendland_c2(r, H):
+def wendland_c2(r, H) -> tuple[np.ndarray, np.ndarray]:
     """2D Wendland C2 kernel with support radius H and its derivative: W = 7/(pi H^2) (1-q)^4 (1+4q)."""
     q = np.clip(np.asarray(r, float) / H, 0.0, 1.0)
     c = 7.0 / (np.pi * H * H)
     return c * (1 - q) ** 4 * (1 + 4 * q), c * (-20.0 * q * (1 - q) ** 3) / H
 
 
-def tlsph_setup(bonds, n_particles: int, l0: float, re: float):
+def tlsph_setup(bonds, n_particles: int, l0: float, re: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Kernel values per bond, g_ij = V W'(|r0|) r0/|r0|, M_i^-T (n, 4) and gt_ij = M_i^-T g_ij."""
     V = l0 * l0
     W, dW = wendland_c2(bonds.dist, re * l0)

@@ -8,6 +8,7 @@ from functools import lru_cache
 
 import numba as nb
 import numpy as np
+import xarray as xr
 
 from mpsfdm.lattice import AXES, lattice_interpolator, node_counts, node_curl, receiver_block
 from mpsfdm.schema import build_dataset
@@ -216,23 +217,23 @@ class MPSRun:
                 self.theta += 0.5 * df  # the local rotation (d uz/dx)/2
 
     # ---- time stepping -----------------------------------------------------------------------
-    def pressures(self):
+    def pressures(self) -> None:
         """The scheme's pressure pass on the current state (mps.schemes); 2D: the half angles first."""
         if self.dim == 2:
             _kernels.half_angles(self.theta, self.half)
         self.scheme.pressures(self)
 
-    def accelerations(self):
+    def accelerations(self) -> None:
         """Accelerations and angular accelerations of the current state: the pressure pass, then
         the force pass."""
         self.pressures()
         self.force_pass()
 
-    def force_pass(self):
+    def force_pass(self) -> None:
         """acc and alpha from the current state and the pressures of `pressures`."""
         self.scheme.forces(self)
 
-    def step(self):
+    def step(self) -> None:
         """Symplectic Euler step k -> k+1 (eq. 14) with prescribed particles set at t^{k+1}."""
         dt = self.dt
         self.accelerations()
@@ -245,19 +246,19 @@ class MPSRun:
         self.n += 1
         self.apply_constraints(self.n * dt)
 
-    def advance(self, k: int):
+    def advance(self, k: int) -> None:
         """k steps."""
         for _ in range(k):
             self.step()
 
-    def update(self, dt: float):
+    def update(self, dt: float) -> None:
         """The symplectic Euler update with the current accelerations (dt = 0 changes nothing)."""
         if self.dim == 2:
             _kernels.advance_2d(self.pos, self.vel, self.theta, self.omega, self.acc, self.alpha, self.real(dt))
         else:
             _kernels.advance_3d(self.pos, self.vel, self.quat, self.omega, self.acc, self.alpha, self.real(dt))
 
-    def apply_constraints(self, t: float):
+    def apply_constraints(self, t: float) -> None:
         cp = self.scene.material.cp(self.dim)
         for idx, col, b in self.constraints:
             if b is None:
@@ -286,7 +287,7 @@ class MPSRun:
         return ke, self.scheme.strain_energy(self)
 
 
-def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = False):
+def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = False) -> xr.Dataset:
     """Run the MPS model on `scene` and return the shared-schema xarray.Dataset."""
     config = config or MPSConfig()
     run = MPSRun(scene, config)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import os
 from pathlib import Path
+from typing import Callable
 
 import numba as nb
 
@@ -50,6 +51,6 @@ def _configure() -> Path:
 CACHE_DIR = _configure()
 
 
-def kernel(**options):
+def kernel(**options) -> Callable:
     """`numba.njit(cache=True, **options)` with the keyed cache directory in force."""
     return nb.njit(cache=True, **options)

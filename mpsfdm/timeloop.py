@@ -90,7 +90,7 @@ class Schedule:
         return np.arange(0, self.n_steps + 1, self.energy_every) if self.energy_every else np.array([], int)
 
 
-def check_finite(solver: str, arrays, step: int, dt: float, limit: float):
+def check_finite(solver: str, arrays, step: int, dt: float, limit: float) -> None:
     """Raise SolverDiverged if any array holds a non-finite value or one above `limit`."""
     for a in arrays:
         m = float(np.max(np.abs(a)))
@@ -127,7 +127,7 @@ def drive(solver: str, run, n_steps: int, stops, on_stop: Callable[[int], None],
     return wall, cpu
 
 
-def progress(total: int, enabled: bool, desc: str):
+def progress(total: int, enabled: bool, desc: str) -> object | None:
     """A tqdm bar that only shows on runs longer than about 2 s."""
     if not enabled:
         return None

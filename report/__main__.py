@@ -211,7 +211,7 @@ def _bench(bench_file: Path, findings, sections):
                          images=[base64.b64encode(buf.getvalue()).decode()]))
 
 
-def build(studies: Path, bench_file: Path | None = None):
+def build(studies: Path, bench_file: Path | None = None) -> tuple[str, list, list]:
     findings, sections = [], []
     steps = (("paper", _paper), ("convergence", _convergence), ("speed_error", _speed), ("stability", _stability),
              ("mps_variants", _variants))
@@ -230,7 +230,7 @@ def build(studies: Path, bench_file: Path | None = None):
     return mode, findings, sections
 
 
-def main(argv=None):
+def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m report")
     ap.add_argument("--studies", default="build/studies")
     ap.add_argument("--out", default="build/report/index.html")

@@ -64,7 +64,7 @@ def _convert(tp, value, path: str):
     return value
 
 
-def build(cls, data: dict, path: str = ""):
+def build(cls, data: dict, path: str = "") -> object:
     """An instance of dataclass `cls` from a dict; unknown keys and wrong types raise SceneError."""
     hints = typing.get_type_hints(cls)
     names = {f.name for f in dataclasses.fields(cls)}
@@ -122,7 +122,7 @@ def read_toml(path: str | Path) -> dict:
         raise SceneError(str(p), "nests arrays or tables too deeply", "a scene nests at most a few levels") from None
 
 
-def parse_value(text: str):
+def parse_value(text: str) -> object:
     """A --set value: TOML syntax (numbers, booleans, quoted strings, lists), else a bare string."""
     try:
         return tomllib.loads(f"v = {text}")["v"]

@@ -20,7 +20,7 @@ class Preset:
 PRESETS: dict[str, Preset] = {}
 
 
-def preset(name: str, summary: str, **config):
+def preset(name: str, summary: str, **config) -> Callable:
     def deco(fn):
         PRESETS[name] = Preset(name, fn, config, summary)
         return fn
@@ -37,7 +37,7 @@ PAPER_MATERIAL = Material(rho=1000.0, E=1000.0, nu=0.3, plane="strain")
 PAPER_STEPS = (10, 30, 50, 70, 90, 110, 130, 150, 170, 270)
 
 
-def paper_times(spacing: float = 0.01, courant: float = 0.5):
+def paper_times(spacing: float = 0.01, courant: float = 0.5) -> tuple[float, ...]:
     """The paper's snapshot times: steps 10, 30, ..., 170 and 270 of dt = 0.5 l0/cp (l0 = 0.01 m)."""
     dt = courant * spacing / PAPER_MATERIAL.cp(2)
     return tuple(round(k * dt, 10) for k in PAPER_STEPS)

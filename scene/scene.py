@@ -4,6 +4,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from .errors import SceneError
 from .material import Material
 from .wavelets import WAVELETS
@@ -49,7 +51,7 @@ class Wavelet:
     def resolved_period(self, cp: float) -> float:
         return self.period if self.period is not None else self.wavelength / cp
 
-    def evaluate(self, t, cp: float):
+    def evaluate(self, t, cp: float) -> tuple[np.ndarray, np.ndarray]:
         """(value, d/dt value) at times t [s]."""
         return WAVELETS[self.kind](t, amplitude=self.amplitude, period=self.resolved_period(cp),
                                    cycles=self.cycles, delay=self.delay)
@@ -101,7 +103,7 @@ class Boundaries:
     front: Boundary | None = None
     back: Boundary | None = None
 
-    def items(self, dim: int):
+    def items(self, dim: int) -> list[tuple[str, Boundary]]:
         names = ("left", "right", "bottom", "top") + (("front", "back") if dim == 3 else ())
         return [(n, getattr(self, n)) for n in names]
 
@@ -167,9 +169,8 @@ class PlaneWave:
         """cp for a P wave (component "x"), cs for an S wave."""
         return material.cp(dim) if self.component == "x" else material.cs()
 
-    def profile(self, x, t, material: Material, dim: int):
+    def profile(self, x, t, material: Material, dim: int) -> tuple[np.ndarray, np.ndarray]:
         """The exact solution and its x-derivative at positions x [m] and time t [s]."""
-        import numpy as np
         xi = (np.asarray(x, float) - self.x0 - self.speed(material, dim) * t) / self.width
         u = self.amplitude * np.exp(-xi ** 2)
         return u, -2 * xi / self.width * u
@@ -317,7 +318,7 @@ class Scene:
     def dim(self) -> int:
         return self.geometry.dim
 
-    def edges(self):
+    def edges(self) -> list[tuple[str, Boundary]]:
         """[(edge name, Boundary)] for this dimension."""
         return self.boundaries.items(self.dim)
 
@@ -325,9 +326,8 @@ class Scene:
         """The base material, then each layer's (index 0, 1, ...)."""
         return (self.material,) + tuple(layer.material for layer in self.layers)
 
-    def material_index(self, coords: dict):
+    def material_index(self, coords: dict) -> np.ndarray:
         """Index into `materials()` at points {"x": array, "z": array[, "y"]} (arrays broadcast)."""
-        import numpy as np
         shape = np.broadcast(*coords.values()).shape
         idx = np.zeros(shape, dtype=np.int64)
         for k, layer in enumerate(self.layers):

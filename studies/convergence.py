@@ -14,6 +14,7 @@ Scenes and references:
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import xarray as xr
@@ -24,6 +25,9 @@ from scene import load_scene
 
 from .common import COST_MEASURE, S0_FREQUENCIES, open_result
 from .sweep import Job, run_jobs
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 SPACINGS = {"quick": [0.01, 0.005], "full": [0.01, 0.005, 0.0025, 0.00125]}
 REFERENCE = {"quick": 0.0025, "full": 0.000625}
@@ -120,7 +124,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     return ds
 
 
-def plot(ds: xr.Dataset):
+def plot(ds: xr.Dataset) -> Figure:
     import matplotlib.pyplot as plt
     n = ds.sizes["scene"]
     fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 3.8))

@@ -5,6 +5,7 @@ stability limit and cost per particle-step."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import xarray as xr
@@ -17,6 +18,9 @@ from scene import load_scene
 
 from .common import S0_FREQUENCIES, open_result
 from .sweep import Job, run_jobs
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 PAPER_VARIANT, PRINTED_VARIANT = "paper p_ij, n0", "printed p_j, n0"
 VARIANTS = {
@@ -90,7 +94,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     return ds
 
 
-def plot(ds: xr.Dataset):
+def plot(ds: xr.Dataset) -> Figure:
     import matplotlib.pyplot as plt
     cols = ("error", "top_deficit", "s0_worst_error", "pick_error_top_5", "focus_shortfall")
     labels = ("L2 error vs FDM o4", "top-row strain deficit", "worst |S0 phase speed error|", "head-wave pick error [s]",

@@ -3,6 +3,7 @@ picks, boundary-strain deficits and a verdict table (Uenishi 2009, sec. 3)."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import xarray as xr
@@ -15,6 +16,9 @@ from scene import load_scene
 
 from .common import COST_MEASURE, open_result
 from .sweep import Job, run_jobs
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 # the methods of the verdict: the paper's two, and a fine order-4 FDM as the reference
 METHODS = {"MPS": Job("mps", "uenishi2009", {}), "FDM o2": Job("fdm", "uenishi2009", {"order": 2}),
@@ -96,7 +100,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     return ds
 
 
-def plot(ds: xr.Dataset):
+def plot(ds: xr.Dataset) -> Figure:
     import matplotlib.pyplot as plt
     a, b = (xr.Dataset({c: ds[f"snapshot_{c}"].sel(shown=ds.attrs[f"role_{r}"]).rename(snapshot_time="time")
                         for c in ("ux", "uz")}) for r in ("mps", "paper_fdm"))
@@ -118,7 +122,7 @@ def plot(ds: xr.Dataset):
     return fig
 
 
-def plot_picks(ds: xr.Dataset):
+def plot_picks(ds: xr.Dataset) -> Figure:
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(ds.hw_x, ds.head_wave_theory, "k-", label="head wave x/cp + d cos(theta_c)/cs")

@@ -6,11 +6,15 @@ from __future__ import annotations
 
 import platform
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import xarray as xr
 
 from .common import COST_MEASURE
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 TARGETS = (0.10, 0.03, 0.01)
 
@@ -52,7 +56,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     return ds
 
 
-def plot(ds: xr.Dataset):
+def plot(ds: xr.Dataset) -> Figure:
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(6, 4.5))
     for sc, mk in zip(ds.scene.values, ("o", "s", "^", "v", "D")):

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import xarray as xr
@@ -15,6 +16,9 @@ import mps
 from compare import energy_drift
 from mpsfdm.timeloop import SolverDiverged
 from scene import Boundary, Layer, Output, Receivers, load_scene
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 NUS = {"quick": [0.2, 0.3, 0.49], "full": [0.2, 0.3, 0.4, 0.45, 0.49]}
 FACTORS = {"quick": [0.5, 0.99, 1.01, 1.1], "full": [0.5, 0.9, 0.99, 1.01, 1.05, 1.1]}
@@ -149,7 +153,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     return ds
 
 
-def plot(ds: xr.Dataset):
+def plot(ds: xr.Dataset) -> Figure:
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
     for ax, solver in zip(axes, ds.solver.values):
