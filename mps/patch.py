@@ -24,7 +24,7 @@ import xarray as xr
 from scene import Boundaries, Boundary, Geometry, Scene
 
 from .config import MPSConfig
-from .solver import MPSRun
+from .run import MPSRun
 
 
 def uniform_strain_response(scene: Scene, config: MPSConfig, strain) -> xr.Dataset:

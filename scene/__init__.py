@@ -2,22 +2,9 @@
 from .errors import SceneError
 from .loading import apply_overrides, build, parse_value, read_toml, to_dict, to_json
 from .material import Material
+from .parts import BOUNDARY_KINDS, EDGES, Boundaries, Boundary, Geometry, Layer, Line, Output, PlaneWave, PointForce, Receivers, Wavelet
 from .presets import PRESETS, get_preset, paper_times
-from .scene import (
-    BOUNDARY_KINDS,
-    EDGES,
-    Boundaries,
-    Boundary,
-    Geometry,
-    Layer,
-    Line,
-    Output,
-    PlaneWave,
-    PointForce,
-    Receivers,
-    Scene,
-    Wavelet,
-)
+from .scene import Scene
 from .wavelets import WAVELETS
 
 

@@ -6,7 +6,8 @@ from typing import Callable
 
 from .errors import SceneError
 from .material import Material
-from .scene import Boundaries, Boundary, Geometry, Line, Output, PlaneWave, PointForce, Receivers, Scene, Wavelet
+from .parts import Boundaries, Boundary, Geometry, Line, Output, PlaneWave, PointForce, Receivers, Wavelet
+from .scene import Scene
 
 
 @dataclass(frozen=True)

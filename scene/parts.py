@@ -1,0 +1,235 @@
+"""The parts of a scene: source time functions, edge conditions, geometry, sources, layers,
+receivers and the output plan (frozen dataclasses, each validated where it is built)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import SceneError
+from .material import Material
+from .wavelets import WAVELETS
+
+BOUNDARY_KINDS = ("free", "fixed", "driven", "absorbing", "symmetry")
+MAX_RECEIVERS = 1_000_000  # receivers of one scene (points and line points together)
+# edge name -> (axis, side); x = 0 is "left", z = 0 "bottom", y = 0 "front"
+EDGES = {"left": ("x", 0), "right": ("x", 1), "bottom": ("z", 0), "top": ("z", 1),
+         "front": ("y", 0), "back": ("y", 1)}
+
+
+@dataclass(frozen=True)
+class Wavelet:
+    """A source time function from the registry in `scene.wavelets`.
+
+    Parameters
+    ----------
+    kind : registry name ("sine", "sine_hann4", "ricker")
+    amplitude : displacement [m] for a drive, force per unit length [N/m] (2D) or force [N] (3D)
+    wavelength : [m]; the period is wavelength / cp of the material (used when period is unset)
+    period : [s]; overrides wavelength
+    cycles : number of periods of a sine drive
+    delay : Ricker centre time [s] (default 1.5 period)
+    """
+
+    kind: str = "sine"
+    amplitude: float = 1e-4
+    wavelength: float | None = None
+    period: float | None = None
+    cycles: float = 1.0
+    delay: float | None = None
+
+    def __post_init__(self):
+        if self.kind not in WAVELETS:
+            raise SceneError("wavelet.kind", f"unknown wavelet {self.kind!r}", f"use one of {sorted(WAVELETS)}")
+        if self.wavelength is None and self.period is None:
+            raise SceneError("wavelet.period", "neither period nor wavelength is set", "give one of them")
+        for name in ("wavelength", "period", "cycles"):
+            v = getattr(self, name)
+            if v is not None and not v > 0:
+                raise SceneError(f"wavelet.{name}", f"must be > 0, got {v}", "give a positive value")
+
+    def resolved_period(self, cp: float) -> float:
+        return self.period if self.period is not None else self.wavelength / cp
+
+    def evaluate(self, t, cp: float) -> tuple[np.ndarray, np.ndarray]:
+        """(value, d/dt value) at times t [s]."""
+        return WAVELETS[self.kind](t, amplitude=self.amplitude, period=self.resolved_period(cp),
+                                   cycles=self.cycles, delay=self.delay)
+
+    def end_time(self, cp: float) -> float:
+        """Time after which the wavelet is zero (inf for a Ricker, which only decays)."""
+        return self.cycles * self.resolved_period(cp) if self.kind != "ricker" else math.inf
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """Condition on one edge (2D) or face (3D).
+
+    kind : "free" (traction-free), "fixed" (u = 0), "driven" (prescribed displacement history),
+           "absorbing" (CPML), "symmetry" (mirror plane: zero normal displacement and shear traction)
+    direction : driven component, "normal" or "tangential" (2D) to the edge
+    others : the components not driven, "free" (traction-free) or "fixed" (zero displacement)
+    after : once the wavelet has ended, "hold" keeps the edge at the wavelet's final value (zero),
+            "free" releases it to traction-free
+    """
+
+    kind: str = "free"
+    wavelet: Wavelet | None = None
+    direction: str = "normal"
+    others: str = "free"
+    after: str = "hold"
+
+    def __post_init__(self):
+        if self.kind not in BOUNDARY_KINDS:
+            raise SceneError("boundary.kind", f"unknown kind {self.kind!r}", f"use one of {BOUNDARY_KINDS}")
+        if self.kind == "driven" and self.wavelet is None:
+            raise SceneError("boundary.wavelet", "a driven edge needs a wavelet", "add a [boundaries.<edge>.wavelet] table")
+        if self.direction not in ("normal", "tangential"):
+            raise SceneError("boundary.direction", f"got {self.direction!r}", "use \"normal\" or \"tangential\"")
+        if self.others not in ("free", "fixed"):
+            raise SceneError("boundary.others", f"got {self.others!r}", "use \"free\" or \"fixed\"")
+        if self.after not in ("hold", "free"):
+            raise SceneError("boundary.after", f"got {self.after!r}", "use \"hold\" or \"free\"")
+
+
+@dataclass(frozen=True)
+class Boundaries:
+    """One Boundary per edge; front/back (the y faces) only in 3D."""
+
+    left: Boundary = field(default_factory=Boundary)
+    right: Boundary = field(default_factory=Boundary)
+    bottom: Boundary = field(default_factory=Boundary)
+    top: Boundary = field(default_factory=Boundary)
+    front: Boundary | None = None
+    back: Boundary | None = None
+
+    def items(self, dim: int) -> list[tuple[str, Boundary]]:
+        names = ("left", "right", "bottom", "top") + (("front", "back") if dim == 3 else ())
+        return [(n, getattr(self, n)) for n in names]
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Rectangle [0, Lx] x [0, Lz] (2D) or box [0, Lx] x [0, Ly] x [0, Lz] (3D) [m]."""
+
+    Lx: float
+    Lz: float
+    Ly: float | None = None
+
+    def __post_init__(self):
+        for name in ("Lx", "Lz", "Ly"):
+            v = getattr(self, name)
+            if v is not None and not v > 0:
+                raise SceneError(f"geometry.{name}", f"must be > 0, got {v}", "give a positive length in m")
+
+    @property
+    def dim(self) -> int:
+        return 2 if self.Ly is None else 3
+
+    def contains(self, x: float, z: float, y: float | None = None, tol: float = 1e-12) -> bool:
+        ok = -tol <= x <= self.Lx + tol and -tol <= z <= self.Lz + tol
+        if self.dim == 3:
+            ok = ok and y is not None and -tol <= y <= self.Ly + tol
+        return ok
+
+
+@dataclass(frozen=True)
+class PointForce:
+    """Point (2D: line) force at (x, z[, y]) [m] along the unit vector (fx, fz[, fy])."""
+
+    x: float
+    z: float
+    wavelet: Wavelet
+    y: float | None = None
+    fx: float = 0.0
+    fz: float = 1.0
+    fy: float = 0.0
+
+
+@dataclass(frozen=True)
+class PlaneWave:
+    """Initial plane wave travelling in +x: u_c(x, 0) = A exp(-((x - x0)/width)^2), v = -c du/dx.
+
+    component "x" makes a P wave (c = cp), "z" an S wave (c = cs); the exact solution is
+    u_c(x, t) = A exp(-((x - x0 - c t)/width)^2) until the pulse meets an edge.
+    """
+
+    x0: float
+    width: float
+    amplitude: float = 1e-4
+    component: str = "x"
+
+    def __post_init__(self):
+        if self.component not in ("x", "z", "y"):
+            raise SceneError("plane_wave.component", f"got {self.component!r}", "use \"x\", \"z\" or \"y\"")
+        if not self.width > 0:
+            raise SceneError("plane_wave.width", f"must be > 0, got {self.width}", "give a positive width in m")
+
+    def speed(self, material: Material, dim: int) -> float:
+        """cp for a P wave (component "x"), cs for an S wave."""
+        return material.cp(dim) if self.component == "x" else material.cs()
+
+    def profile(self, x, t, material: Material, dim: int) -> tuple[np.ndarray, np.ndarray]:
+        """The exact solution and its x-derivative at positions x [m] and time t [s]."""
+        xi = (np.asarray(x, float) - self.x0 - self.speed(material, dim) * t) / self.width
+        u = self.amplitude * np.exp(-xi ** 2)
+        return u, -2 * xi / self.width * u
+
+
+@dataclass(frozen=True)
+class Layer:
+    """A slab lo <= coordinate `axis` <= hi [m] made of `material` instead of the scene's base
+    material (later layers win where they overlap). Layers are how a material interface is set."""
+
+    axis: str
+    lo: float
+    hi: float
+    material: Material
+
+    def __post_init__(self):
+        if self.axis not in ("x", "z", "y"):
+            raise SceneError("layers.axis", f"got {self.axis!r}", "use \"x\", \"z\" or \"y\"")
+        if not self.hi > self.lo:
+            raise SceneError("layers.hi", f"must exceed lo ({self.lo}), got {self.hi}", "give lo < hi in m")
+
+
+@dataclass(frozen=True)
+class Line:
+    """n receivers evenly from start to end (reference coordinates, [m])."""
+
+    start: tuple[float, ...]
+    end: tuple[float, ...]
+    n: int
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class Receivers:
+    """Receiver points (x, z[, y]) and lines; traces are sampled every `interval` seconds."""
+
+    points: tuple[tuple[float, ...], ...] = ()
+    lines: tuple[Line, ...] = ()
+    interval: float = 0.0  # 0: every time step
+
+    def coordinates(self) -> list[tuple[float, ...]]:
+        pts = [tuple(p) for p in self.points]
+        for ln in self.lines:
+            for k in range(ln.n):
+                s = k / (ln.n - 1) if ln.n > 1 else 0.0
+                pts.append(tuple(a + s * (b - a) for a, b in zip(ln.start, ln.end)))
+        return pts
+
+
+@dataclass(frozen=True)
+class Output:
+    """What to keep: snapshots of `fields` at steps or times, energy every `energy_interval` s.
+
+    "curl" (2D) adds receiver traces of the local rotation (du_z/dx - du_x/dz)/2 computed by both
+    solvers with one operator from their node displacements (`mpsfdm.lattice.node_curl`)."""
+
+    snapshot_times: tuple[float, ...] = ()
+    snapshot_steps: tuple[int, ...] = ()
+    fields: tuple[str, ...] = ("ux", "uz")
+    energy: bool = False
+    energy_interval: float = 0.0  # 0: every time step
