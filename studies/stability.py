@@ -17,6 +17,8 @@ from compare import energy_drift
 from mpsfdm.timeloop import SolverDiverged
 from scene import Boundary, Layer, Output, Receivers, load_scene
 
+from .sweep import map_calls
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -27,13 +29,16 @@ BISECTIONS = {"quick": 4, "full": 9}   # the measured limit's bracket shrinks fr
 LONG = {"quick": 20000, "full": 100000}
 CASES = ("long_run_energy_drift", "drive_amplitude_l0", "plate_3_particles_thick", "interface_10x_stiffer")
 GROWTH_LIMIT = 1.0  # log10 growth of max|v| over the second half of a run above which it is unstable
+FIRST_HALF_ALLOWANCE = 2.0  # decades a transient may grow in the first half
 CRITERION = (f"unstable when max|v| grows more than 10^{GROWTH_LIMIT:g} over the second half of the run from seeded "
-             "random velocities (and angular velocities for MPS), or overflows; the first half lets transients pass")
+             f"random velocities (and angular velocities for MPS), or more than 10^{GROWTH_LIMIT + FIRST_HALF_ALLOWANCE:g} "
+             "over the first half (a blow-up that has saturated), or overflows; the first half lets transients pass")
 
 
 def _growth(solver: str, nu: float, factor: float, steps: int) -> float:
-    """log10(max|v| at the end / max|v| at mid-run) from the same seeded noise (inf on overflow)
-    in the free-edged paper plate at dt = factor x the documented limit."""
+    """The growth measure of CRITERION from the same seeded noise in the free-edged paper plate at
+    dt = factor x the documented limit: log10(max|v| at the end / at mid-run), or the first half's
+    log10 growth less FIRST_HALF_ALLOWANCE when larger; inf on overflow."""
     s = load_scene("uenishi2009")
     s = replace(s, material=replace(s.material, nu=nu), receivers=Receivers(), output=Output(),
                 boundaries=replace(s.boundaries, left=Boundary("free")))
@@ -53,6 +58,7 @@ def _growth(solver: str, nu: float, factor: float, steps: int) -> float:
         def advance(k):
             for _ in range(k):
                 run.step()
+    start = amp()
     with np.errstate(all="ignore"):
         advance(steps // 2)
         mid = amp()
@@ -60,7 +66,9 @@ def _growth(solver: str, nu: float, factor: float, steps: int) -> float:
         end = amp()
     if not (np.isfinite(mid) and np.isfinite(end)) or mid > 1e100 or end > 1e100:
         return np.inf
-    return float(np.log10(end / mid))
+    # a run that already grew 1000x in its first half has blown up and may have saturated (large
+    # rotations), so its second half alone would look stable
+    return float(max(np.log10(end / mid), np.log10(mid / start) - FIRST_HALF_ALLOWANCE))
 
 
 def measured_limit(solver: str, nu: float, steps: int, bisections: int) -> float:
@@ -121,8 +129,12 @@ def _hard_case(solver: str, case: str, mode: str):
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     nus, facs, steps = NUS[mode], FACTORS[mode], STEPS[mode]
-    growth = np.array([[[_growth(sv, nu, f, steps) for f in facs] for nu in nus] for sv in ("fdm", "mps")])
-    limit = np.array([[measured_limit(sv, nu, steps, BISECTIONS[mode]) for nu in nus] for sv in ("fdm", "mps")])
+    solvers = ("fdm", "mps")
+    # every probe is independent: the map of growth rates and the bisections run as one sweep
+    grid = [(sv, nu, f, steps) for sv in solvers for nu in nus for f in facs]
+    growth = np.array(map_calls(_growth, grid, scheduler)).reshape(len(solvers), len(nus), len(facs))
+    limit = np.array(map_calls(measured_limit, [(sv, nu, steps, BISECTIONS[mode]) for sv in solvers for nu in nus],
+                               scheduler)).reshape(len(solvers), len(nus))
     ds = xr.Dataset({"growth": (("solver", "nu", "dt_factor"), growth,
                                 {"units": "1", "long_name": "log10 growth of max|v| over the second half of the run",
                                  "method": CRITERION}),
@@ -135,15 +147,10 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds.stable.attrs.update(long_name="1: stable by the criterion", method=CRITERION)
     ds["unstable_below_limit"] = ((ds.stable == 0) & (ds.dt_factor < 1.0)).any("dt_factor").astype("int8")
     ds.unstable_below_limit.attrs["long_name"] = "1: some dt below the documented limit is unstable"
-    done = np.zeros((2, len(CASES)), "int8")
-    metric = np.full((2, len(CASES)), np.nan)
-    what = []
-    for s_, solver in enumerate(("fdm", "mps")):
-        for c, case in enumerate(CASES):
-            ok, value, desc = _hard_case(solver, case, mode)
-            done[s_, c], metric[s_, c] = ok, value
-            if s_ == 0:
-                what.append(desc)
+    cases = map_calls(_hard_case, [(sv, case, mode) for sv in solvers for case in CASES], scheduler)
+    done = np.array([c[0] for c in cases], "int8").reshape(len(solvers), len(CASES))
+    metric = np.array([c[1] for c in cases], float).reshape(len(solvers), len(CASES))
+    what = [c[2] for c in cases[:len(CASES)]]
     ds["case_completed"] = (("solver", "case"), done)
     ds["case_metric"] = (("solver", "case"), metric)
     ds = ds.assign_coords(case=list(CASES))

@@ -9,10 +9,12 @@ completed. A failing run is reported with its parameters and does not stop the o
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable, Iterator
 
 from .common import cached_path, cached_run_ok, run_cached
 
@@ -39,34 +41,56 @@ def scheduler_address(explicit: str | None = None) -> str | None:
     return explicit or os.environ.get("MPSFDM_SCHEDULER") or None
 
 
+@contextlib.contextmanager
+def cluster_client(scheduler: str | None, n_tasks: int) -> Iterator:
+    """A dask Client (an existing cluster at the scheduler address, else a LocalCluster of
+    single-threaded workers, one per core), or None to run in-process: scheduler "serial", or at
+    most one task."""
+    address = scheduler_address(scheduler)
+    if address == "serial" or n_tasks <= 1:
+        yield None
+        return
+    from dask.distributed import Client, LocalCluster
+    if address:
+        client, cluster = Client(address), None
+    else:
+        cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                               dashboard_address=None, env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
+        client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def map_calls(fn: Callable, calls: list[tuple], scheduler: str | None = None) -> list:
+    """[fn(*args) for args in calls], on the sweep's cluster (see cluster_client); fn must be a
+    module-level function so that workers can import it."""
+    with cluster_client(scheduler, len(calls)) as client:
+        if client is None:
+            return [fn(*args) for args in calls]
+        return client.gather([client.submit(fn, *args, pure=False) for args in calls])
+
+
 def run_jobs(outdir: Path, jobs: list[Job], scheduler: str | None = None) -> dict[Job, Path]:
     """Run every job (skipping finished ones); returns job -> file for the runs that succeeded and
     prints one line per failure."""
     outdir = Path(outdir)
     todo = [j for j in dict.fromkeys(jobs) if not cached_run_ok(cached_path(outdir, j.solver, j.scene, j.config, j.overrides))]
     results: dict[Job, tuple] = {}
-    address = scheduler_address(scheduler)
-    if todo and address != "serial" and len(todo) > 1:
-        from dask.distributed import Client, LocalCluster, as_completed
-        if address:
-            client, cluster = Client(address), None
+    with cluster_client(scheduler, len(todo)) as client:
+        if client is None:
+            for j in todo:
+                results[j] = _run(str(outdir), j)
         else:
-            cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
-            client = Client(cluster)
-        try:
+            from dask.distributed import as_completed
             futures = {client.submit(_run, str(outdir), j, pure=False): j for j in todo}
             for fut in as_completed(futures):
                 results[futures[fut]] = fut.result()
                 print(f"  run {len(results)}/{len(todo)} done: {futures[fut].solver} {futures[fut].scene} "
                       f"{futures[fut].config}", flush=True)
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
-    else:
-        for j in todo:
-            results[j] = _run(str(outdir), j)
     out = {}
     for j in dict.fromkeys(jobs):
         path, err = results.get(j, (str(cached_path(outdir, j.solver, j.scene, j.config, j.overrides)), None))

@@ -63,3 +63,10 @@ def test_reproducibility_compares_costs_and_verdicts(tmp_path):
     assert all(r["verdicts_equal"].values())
     assert main([str(tmp_path / "a"), str(tmp_path / "b")]) == 0
     assert main([str(tmp_path / "a"), str(tmp_path / "c")]) == 1
+
+
+def test_a_saturated_blow_up_is_not_read_as_stable():
+    """MPS at nu = 0.2 and 1.2 x its limit blows up within the first half of 800 steps and then
+    saturates (large rotations), so its second half alone grows < 10x; the criterion's first-half
+    term still marks it unstable (regression case: the quick stability map once read it stable)."""
+    assert stability._growth("mps", 0.2, 1.2, 800) > stability.GROWTH_LIMIT
