@@ -113,7 +113,8 @@ def _speed(ds, findings, sections, studies):
         if sc == "uenishi2009_smooth":
             x, flag = ds.time_to_target_s.sel(at).values, ds.time_to_target_extrapolated.sel(at).values
             findings.append(f"Cost to reach 10/3/1 % on the smooth-drive plate, {m}: "
-                            + " / ".join(("~" if f else "") + f"{v:.3g}" for v, f in zip(x, flag)) + " s CPU (~ extrapolated).")
+                            + " / ".join(("~" if f else "") + f"{v:.3g}" for v, f in zip(x, flag))
+                            + " s CPU (~: extrapolated beyond the finest run).")
     text = (f"Cost: {ds.attrs.get('cost_measure', '?')}; machine: {ds.attrs.get('machine', '?')}, "
             f"{ds.attrs.get('threads', '?')} thread. " + ds.time_to_target_s.attrs.get("method", ""))
     sections.append(dict(id="speed", title="Speed against error (Pareto)", text=text,
@@ -126,8 +127,9 @@ def _stability(ds, findings, sections, studies):
         lim = ds.measured_limit.sel(solver=sv).values
         findings.append(f"Stability ({sv}): measured limit / documented limit "
                         + ", ".join(f"{x:.3f} at nu = {nu:g}" for x, nu in zip(lim, ds.nu.values))
-                        + f" ({ds.measured_limit.attrs.get('method', '')}); unstable below the documented limit at nu = "
-                        + (", ".join(f"{nu:g}" for nu in ds.nu.values[ds.unstable_below_limit.sel(solver=sv).values == 1]) or "none")
+                        + f" ({ds.measured_limit.attrs.get('method', '')}); runs unstable below the documented limit: "
+                        + (", ".join(f"nu = {nu:g}" for nu in ds.nu.values[ds.unstable_below_limit.sel(solver=sv).values == 1])
+                           or "none")
                         + ".")
     rows = [[sv, c, "yes" if int(ds.case_completed.sel(solver=sv, case=c)) else "NO", float(ds.case_metric.sel(solver=sv, case=c))]
             for sv in ds.solver.values for c in ds.case.values]
