@@ -9,7 +9,7 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/$(BUILD)/numba-cache
 export MPLBACKEND := Agg
 
 STUDIES := paper convergence speed_error stability mps_variants
-STUDY_SRC := $(wildcard scene/*.py fdm/*.py mps/*.py compare/*.py mpsfdm/*.py)
+STUDY_SRC := $(wildcard scene/*.py fdm/*.py mps/*.py compare/*.py mpsfdm/*.py mpsfdm/shared/*.py)
 
 .PHONY: all setup lint test test-quick report paper bench clean $(STUDIES)
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from mpsfdm.schema import SchemaError
+from mpsfdm.shared.schema import SchemaError
 from scene import scene_from_json
 
 

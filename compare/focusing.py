@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from mpsfdm.schema import SchemaError
+from mpsfdm.shared.schema import SchemaError
 
 PAPER_TIME = 1.164    # s, the paper's example of late-time focusing
 RIGHT_PART_X = 0.7    # m, where the plate's right part (near the right edge) begins

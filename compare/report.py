@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mpsfdm.schema import open_run
+from mpsfdm.shared.schema import open_run
 
 from .norms import energy_norm_error, error_norms, trace_error, window_error
 from .picks import head_wave_picks

@@ -16,19 +16,20 @@ from __future__ import annotations
 import numba as nb
 from numba import prange
 
-from mpsfdm.jit import kernel
+from mpsfdm.shared.jit import kernel
 
 GHOSTS = 2  # ghost layers on every side (fdm.grid.G); a compile-time constant of the row kernels
 
 
 @nb.njit(inline="always")
-def velocity_row_2d(vx, vz, sxx, szz, sxz, s, c1, c2, Nz, Nx, kk):
-    """Row kk of velocity_2d (s = dt/(rho h)); also the row operation of the blocked stepper.
+def velocity_row_2d(vx, vz, sxx, szz, sxz, s, c1, c2, Nz, Nx, kk, order2):
+    """Row kk of velocity_2d (s = dt/(rho h); order2: c2 is zero, its loads are skipped); also the
+    row operation of the blocked stepper.
     Indices are offsets from the compile-time GHOSTS, so LLVM drops the negative-index checks and
     vectorises the row without building per-row views."""
     k = kk + GHOSTS
     o = GHOSTS
-    if c2 == 0.0:  # order 2: the second-neighbour terms are zero, skip their loads
+    if order2:
         for i in range(Nx - 1):
             vx[k, o + i] += s * (c1 * (sxx[k, o + 1 + i] - sxx[k, o + i]) + c1 * (sxz[k, o + i] - sxz[k - 1, o + i]))
     else:
@@ -36,7 +37,7 @@ def velocity_row_2d(vx, vz, sxx, szz, sxz, s, c1, c2, Nz, Nx, kk):
             vx[k, o + i] += s * (c1 * (sxx[k, o + 1 + i] - sxx[k, o + i]) + c2 * (sxx[k, o + 2 + i] - sxx[k, o - 1 + i])
                                  + c1 * (sxz[k, o + i] - sxz[k - 1, o + i]) + c2 * (sxz[k + 1, o + i] - sxz[k - 2, o + i]))
     if kk < Nz - 1:
-        if c2 == 0.0:
+        if order2:
             for i in range(Nx):
                 vz[k, o + i] += s * (c1 * (sxz[k, o + i] - sxz[k, o - 1 + i]) + c1 * (szz[k + 1, o + i] - szz[k, o + i]))
         else:
@@ -46,7 +47,7 @@ def velocity_row_2d(vx, vz, sxx, szz, sxz, s, c1, c2, Nz, Nx, kk):
 
 
 @kernel(parallel=True, fastmath=False)
-def velocity_2d(vx, vz, sxx, szz, sxz, bdt, inv_h, c1, c2, G, Nz, Nx):
+def velocity_2d(vx, vz, sxx, szz, sxz, bdt, inv_h, c1, c2, G, Nz, Nx, order2):
     """v += dt/rho div(sigma)  (Virieux 1986, eq. 5-6).
 
     vx[k, i+1/2] += dt/rho (D+_x sxx + D-_z sxz),  vz[k+1/2, i] += dt/rho (D-_x sxz + D+_z szz)
@@ -56,7 +57,7 @@ def velocity_2d(vx, vz, sxx, szz, sxz, bdt, inv_h, c1, c2, G, Nz, Nx):
         raise ValueError("the 2D kernels are compiled for GHOSTS ghost layers")
     s = bdt * inv_h
     for kk in prange(Nz):
-        velocity_row_2d(vx, vz, sxx, szz, sxz, s, c1, c2, Nz, Nx, kk)
+        velocity_row_2d(vx, vz, sxx, szz, sxz, s, c1, c2, Nz, Nx, kk, order2)
 
 
 @kernel(parallel=True, fastmath=False)
@@ -104,15 +105,15 @@ def stress_row_2d(vx, vz, sxx, szz, sxz, dt_lam, dt_mu, inv_h, ax1, ax2, az1, az
 
 @kernel(parallel=True, fastmath=False)
 def stress_2d(vx, vz, sxx, szz, sxz, dt_lam, dt_mu, inv_h, ax1, ax2, az1, az2, bx1, bx2, bz1, bz2,
-              G, Nz, Nx):
-    """sigma += dt C : grad v  (Virieux 1986, eqs. 7-9), per-index stencil coefficients.
+              G, Nz, Nx, order2):
+    """sigma += dt C : grad v  (Virieux 1986, eqs. 7-9), per-index stencil coefficients (order2:
+    every second-neighbour coefficient is zero).
 
     sxx += dt ((lam+2mu) exx + lam ezz), szz += dt (lam exx + (lam+2mu) ezz), exx = D-_x vx, ezz = D-_z vz
     sxz += dt mu (D+_z vx + D+_x vz); row by row (stress_row_2d).
     """
     if G != GHOSTS:
         raise ValueError("the 2D kernels are compiled for GHOSTS ghost layers")
-    order2 = not (ax2.any() or az2.any() or bx2.any() or bz2.any())
     for kk in prange(Nz):
         stress_row_2d(vx, vz, sxx, szz, sxz, dt_lam, dt_mu, inv_h, ax1, ax2, az1, az2, bx1, bx2, bz1, bz2,
                       Nz, Nx, kk, order2)

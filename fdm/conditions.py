@@ -1,17 +1,15 @@
-"""Per-step edge conditions of a scene (one definition for both steppers) and its sources' frequency."""
+"""Per-step edge condition codes of a scene (one definition for every stepper) and its sources' frequency."""
 from __future__ import annotations
 
 import numpy as np
 
-from scene import EDGES, Scene
+from scene import Scene
 
-from ._blocked import MIRROR, TRACTION
-from ._blocked import VELOCITY as VELOCITY_BC
-from .grid import EdgeState, Grid
+from ._edges import MIRROR, TRACTION, VELOCITY
 
-CONDITION_CODES = {"free": (TRACTION, TRACTION), "fixed": (VELOCITY_BC, VELOCITY_BC), "symmetry": (MIRROR, MIRROR),
-                   "absorbing": (VELOCITY_BC, VELOCITY_BC)}  # absorbing: the CPML closed by a rigid outer plane
-CONDITION_NAMES = {TRACTION: "traction", VELOCITY_BC: "velocity", MIRROR: "mirror"}
+# the scene's edge kinds as (normal, tangential) codes; absorbing: the CPML closed by a rigid outer plane
+CONDITION_CODES = {"free": (TRACTION, TRACTION), "fixed": (VELOCITY, VELOCITY), "symmetry": (MIRROR, MIRROR),
+                   "absorbing": (VELOCITY, VELOCITY)}
 
 
 def edge_conditions(scene: Scene, dt: float, n0: int, k: int) -> tuple[np.ndarray, np.ndarray]:
@@ -28,33 +26,20 @@ def edge_conditions(scene: Scene, dt: float, n0: int, k: int) -> tuple[np.ndarra
         if b.kind != "driven":
             modes[:, e] = CONDITION_CODES[b.kind]
             continue
-        other = TRACTION if b.others == "free" else VELOCITY_BC
+        other = TRACTION if b.others == "free" else VELOCITY
         u, _ = b.wavelet.evaluate(t_u, cp)
         _, v = b.wavelet.evaluate(t_v, cp)
         if b.direction == "normal":
-            modes[:, e] = (VELOCITY_BC, other)
+            modes[:, e] = (VELOCITY, other)
             vals[:, e, 0], vals[:, e, 1] = 2.0 * v, 2.0 * u
         else:
-            modes[:, e] = (other, VELOCITY_BC)
+            modes[:, e] = (other, VELOCITY)
             vals[:, e, 2], vals[:, e, 3] = v, u
         if b.after == "free":
             released = t_v > b.wavelet.end_time(cp)
             modes[released, e] = (TRACTION, TRACTION)
             vals[released, e] = 0.0
     return modes, vals
-
-
-def edge_states(scene: Scene, grid: Grid, dt: float, n: int) -> list[EdgeState]:
-    """The conditions of step n as the two-pass step's EdgeStates (see edge_conditions)."""
-    modes, vals = edge_conditions(scene, dt, n, 1)
-    states = []
-    for e, (name, _) in enumerate(scene.edges()):
-        axis, side = EDGES[name]
-        (vn2, un2, vt, ut), (normal, tangential) = vals[0, e], modes[0, e]
-        states.append(EdgeState(axis, side, CONDITION_NAMES[normal], CONDITION_NAMES[tangential],
-                                tuple(a for a in grid.axes if a != axis), vn=vn2 / 2, un=un2 / 2, vt=vt, ut=ut,
-                                drive_axis="z" if axis != "z" else "x"))
-    return states
 
 
 def source_frequency(scene: Scene) -> float:

@@ -20,7 +20,7 @@ class FDMConfig:
     dt : time step [s] (overrides courant)
     dtype : "float64" or "float32"
     check_stability : refuse a dt above `stable_dt`
-    force : skip the memory and step-count checks made before a run allocates (mpsfdm.timeloop.check_work)
+    force : skip the memory and step-count checks made before a run allocates (mpsfdm.shared.timeloop.check_work)
     pml_width : cells of CPML beyond each absorbing edge
     pml_reflection : the CPML's target normal-incidence reflection coefficient R
     time_block : steps each cache-resident tile advances per sweep (uniform 2D bodies without CPML)

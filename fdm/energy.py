@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .grid import VELOCITY
+from .grid import VELOCITY_NAME
 
 
 def kinetic_energy(run, v_old: dict) -> float:
@@ -13,7 +13,7 @@ def kinetic_energy(run, v_old: dict) -> float:
     g, F = run.grid, run.F
     ke = 0.0
     for a in g.axes:
-        name = VELOCITY[a]
+        name = VELOCITY_NAME[a]
         rho = 1.0 / g.valid(run.coef["b" + a], name) if run.layered else run.rho
         ke += 0.5 * float(np.sum(rho * g.quadrature_weights(name) * g.valid(v_old[name], name) * g.valid(F[name], name)))
     return ke

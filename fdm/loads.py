@@ -1,12 +1,12 @@
 """Point forces of a scene on the staggered grid: body forces on velocity nodes, and loads on a
-free face as normal tractions on its stress plane (fdm.grid applies them with the images)."""
+free face as normal tractions on its stress plane (fdm._edges applies them with the images)."""
 from __future__ import annotations
 
 import numpy as np
 
 from scene import EDGES, SceneError
 
-from .grid import VELOCITY, EdgeState, G
+from .grid import VELOCITY_NAME, G
 
 
 def free_face_of(run, f, i: int) -> tuple[str, int] | None:
@@ -48,7 +48,7 @@ def force_terms(run) -> tuple[list, list]:
         for a in run.grid.axes:
             if comps[a] == 0.0:
                 continue
-            name = VELOCITY[a]
+            name = VELOCITY_NAME[a]
             idx = []
             for b in run.grid.axes:
                 shift = 0.5 if b in run.grid.stagger[name] else 0.0
@@ -61,15 +61,17 @@ def force_terms(run) -> tuple[list, list]:
     return body, surface
 
 
-def surface_loads(run, edges: list[EdgeState]) -> None:
-    """Attach this step's surface tractions T(t^{n+1}) and rates (T^{n+1} - T^n)/dt to `edges`."""
+def surface_loads(run) -> None:
+    """This step's surface tractions T(t^{n+1}) and rates (T^{n+1} - T^n)/dt into the loaded edges'
+    plane arrays (fdm.edges.EdgeRules.plane[e, 2:4])."""
     cp = run.scene.material.cp(run.dim)
     t = np.array([run.n, run.n + 1]) * run.dt
+    rules = run.edge_rules
+    for e in {rules.edges.index((axis, side)) for axis, side, *_ in run.loads}:
+        rules.plane[e, 2:4] = 0.0
     for axis, side, plane, scale, wav in run.loads:
-        e = next(e for e in edges if (e.axis, e.side) == (axis, side))
-        shape = tuple(run.grid.shape[run.grid.axis_index[b]] for b in run.grid.axes if b != axis)
-        if e.traction is None:
-            e.traction, e.traction_rate = np.zeros(shape), np.zeros(shape)
+        e = rules.edges.index((axis, side))
+        j, k = rules.plane_index(e, plane)
         now, nxt = scale * wav.evaluate(t, cp)[0]
-        e.traction[plane] += nxt
-        e.traction_rate[plane] += (nxt - now) / run.dt if run.dt > 0 else 0.0  # dt = 0: warm_up
+        rules.plane[e, 2, j, k] += nxt
+        rules.plane[e, 3, j, k] += (nxt - now) / run.dt if run.dt > 0 else 0.0  # dt = 0: warm_up

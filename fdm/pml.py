@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .grid import VELOCITY, G, shear_name
+from .grid import VELOCITY_NAME, G, shear_name
 
 
 @dataclass
@@ -56,14 +56,14 @@ class CPML:
         for axis, side in absorbing:
             for a in axes:  # v_a += dt/rho D_b sigma_ab: forward for the normal stress, backward for shears
                 src = "s" + a + a if a == axis else shear_name(a, axis)
-                self._add("velocity", src, axis, side, a == axis, VELOCITY[a],
-                          [(VELOCITY[a], "bdt")], (c1v, c2v))
-            self._add("stress", VELOCITY[axis], axis, side, False, "s" + axis + axis,
+                self._add("velocity", src, axis, side, a == axis, VELOCITY_NAME[a],
+                          [(VELOCITY_NAME[a], "bdt")], (c1v, c2v))
+            self._add("stress", VELOCITY_NAME[axis], axis, side, False, "s" + axis + axis,
                       [("s" + c + c, "dt_lam" if c != axis else "dt_l2m") for c in axes], None)
             for a in axes:
                 if a != axis:
                     s = shear_name(a, axis)
-                    self._add("stress", VELOCITY[a], axis, side, True, s, [(s, "dt_mu")], None)
+                    self._add("stress", VELOCITY_NAME[a], axis, side, True, s, [(s, "dt_mu")], None)
 
     def _strip(self, target: str, axis: str, side: int):
         """Array index range along `axis` of the target's points beyond the body, and their depth s."""

@@ -7,14 +7,15 @@ import math
 import numba as nb
 import numpy as np
 
-from mpsfdm.lattice import lattice_interpolator, node_counts
-from mpsfdm.timeloop import check_work, output_bytes
+from mpsfdm.shared.lattice import lattice_interpolator, node_counts
+from mpsfdm.shared.timeloop import check_work, output_bytes
 from scene import EDGES, Scene, SceneError
 
 from . import _blocked, _kernels, _reference
-from .conditions import edge_conditions, edge_states, source_frequency
+from .conditions import edge_conditions, source_frequency
 from .config import STENCILS, FDMConfig, time_step
-from .grid import DISPLACEMENT, VELOCITY, G, Grid
+from .edges import EdgeRules
+from .grid import DISPLACEMENT_NAME, VELOCITY_NAME, G, Grid
 from .loads import force_terms, surface_loads
 from .pml import CPML, as_3d
 
@@ -85,6 +86,7 @@ class FDMRun:
         self.F = dict(zip(names, self.S))
         self.kern = _kernels if backend == "numba" else _reference
         self.c1, self.c2 = STENCILS[config.order]
+        self.order2 = config.order == 2
         self.layered = bool(scene.layers)
         if self.layered:
             if self.dim != 2:
@@ -93,6 +95,7 @@ class FDMRun:
                 raise SceneError("layers", "layered media with absorbing edges are not supported",
                                  "use free, fixed, driven or symmetry edges with layers")
             self._init_layers(dtype)
+        self.edge_rules = EdgeRules(scene, self.grid, self.S, names, self.lam, self.mu)
         self.pml = None
         if absorbing:
             self.pml = CPML(self.grid, self.origin, self.body_n, absorbing, config.pml_width, mat.cp(self.dim),
@@ -147,9 +150,9 @@ class FDMRun:
             f = lambda x, t: pw.profile(x, t, mat, self.dim)[0]
             df = lambda x, t: pw.profile(x, t, mat, self.dim)[1]
             comp = pw.component
-            if DISPLACEMENT[comp] in self.F:
-                self.F[DISPLACEMENT[comp]] += f(self._mesh(DISPLACEMENT[comp])["x"], 0.0)
-            self.F[VELOCITY[comp]] -= c * df(self._mesh(VELOCITY[comp])["x"], -0.5 * self.dt)
+            if DISPLACEMENT_NAME[comp] in self.F:
+                self.F[DISPLACEMENT_NAME[comp]] += f(self._mesh(DISPLACEMENT_NAME[comp])["x"], 0.0)
+            self.F[VELOCITY_NAME[comp]] -= c * df(self._mesh(VELOCITY_NAME[comp])["x"], -0.5 * self.dt)
             if comp == "x":
                 self.F["sxx"] += (self.lam + 2 * self.mu) * df(self._mesh("sxx")["x"], 0.0)
                 for a in self.grid.axes:
@@ -171,7 +174,8 @@ class FDMRun:
             c[2, :N - 1], c[3, :N - 1] = C[a]["half"]
         self._rp = np.array([r(dt / self.rho) * r(1.0 / self.h), self.c1, self.c2, dt * self.lam, dt * self.mu,
                              1.0 / self.h, dt], dtype=g.dtype)
-        self._fp = np.array([self.h, self.lam, self.mu, dt])
+        self._fp = np.array([self.h, dt])
+        assert self.edge_rules.edges == [("x", 0), ("x", 1), ("z", 0), ("z", 1)]  # the stepper's edge slots
         comp = {"vx": 0, "vz": 1}
         self._fcomp = np.array([comp[name] for name, *_ in self._forces], dtype=np.int64)
         self._frow = np.array([idx[0] for _, idx, *_ in self._forces], dtype=np.int64)
@@ -196,8 +200,9 @@ class FDMRun:
             famp[:, f] = self.dt * scale * wav.evaluate(times, self.scene.material.cp(self.dim))[0]
         famp = famp.astype(self.grid.dtype)
         g = self.grid
-        args = (modes, vals, self._fcomp, self._frow, self._fcol, famp, self._cx, self._cz, self._rp, self._fp,
-                G, g.n["z"], g.n["x"])
+        rules = self.edge_rules
+        args = (modes, vals, rules.layout, rules.plane, self._fcomp, self._frow, self._fcol, famp, self._cx, self._cz,
+                self._rp, self._fp, self.order2, G, g.n["z"], g.n["x"])
         has_u = "ux" in self.F
         if self.tiles is None:
             _blocked.advance_whole_2d(self.S, has_u, k, *args)
@@ -215,7 +220,7 @@ class FDMRun:
                               r(inv_h), r(self.c1), r(self.c2), G, g.n["z"], g.n["x"])
         elif self.dim == 2:
             k.velocity_2d(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], r(dt / self.rho), r(inv_h), r(self.c1),
-                          r(self.c2), G, g.n["z"], g.n["x"])
+                          r(self.c2), G, g.n["z"], g.n["x"], self.order2)
         else:
             k.velocity_3d(F["vx"], F["vy"], F["vz"], F["sxx"], F["syy"], F["szz"], F["sxy"], F["sxz"], F["syz"],
                           r(dt / self.rho), r(inv_h), r(self.c1), r(self.c2), G, g.n["z"], g.n["y"], g.n["x"])
@@ -228,16 +233,20 @@ class FDMRun:
             self.pml.apply("velocity", F, scales, inv_h, k)
         if "ux" in F:  # u^{n+1} = u^n + dt v^{n+1/2} on the valid points (ghosts follow the boundary images)
             for a in g.axes:
-                v, u = F[VELOCITY[a]], F[DISPLACEMENT[a]]
+                v, u = F[VELOCITY_NAME[a]], F[DISPLACEMENT_NAME[a]]
                 counts = [g.n[b] - (1 if b == a else 0) for b in g.axes]
                 if self.dim == 2:
                     k.integrate(as_3d(u), as_3d(v), r(dt), G, counts[0], 0, 1, G, counts[1])
                 else:
                     k.integrate(u, v, r(dt), G, counts[0], G, counts[1], G, counts[2])
-        edges = edge_states(self.scene, g, dt, self.n)
+        modes, vals = (c[0] for c in self._edge_codes(self.n, 1))
         if self.loads:
-            surface_loads(self, edges)
-        g.velocity_bc(F, edges, self.lam, self.mu, dt)
+            surface_loads(self)
+        if self.kern is _reference:
+            edges = _reference.edge_states(g, self.edge_rules.edges, modes, vals, self.edge_rules.plane)
+            _reference.velocity_bc(g, F, edges, self.lam, self.mu, dt)
+        else:
+            self.edge_rules.velocity(modes, vals, dt)
         C = g.coeffs
         dl, dm, inv_h = r(dl), r(dm), r(inv_h)
         if self.layered:
@@ -246,14 +255,17 @@ class FDMRun:
                             *C["z"]["half"], G, g.n["z"], g.n["x"])
         elif self.dim == 2:
             k.stress_2d(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], dl, dm, inv_h,
-                        *C["x"]["int"], *C["z"]["int"], *C["x"]["half"], *C["z"]["half"], G, g.n["z"], g.n["x"])
+                        *C["x"]["int"], *C["z"]["int"], *C["x"]["half"], *C["z"]["half"], G, g.n["z"], g.n["x"], self.order2)
         else:
             k.stress_3d(F["vx"], F["vy"], F["vz"], F["sxx"], F["syy"], F["szz"], F["sxy"], F["sxz"], F["syz"],
                         dl, dm, inv_h, *C["x"]["int"], *C["y"]["int"], *C["z"]["int"],
                         *C["x"]["half"], *C["y"]["half"], *C["z"]["half"], G, g.n["z"], g.n["y"], g.n["x"])
         if self.pml is not None:
             self.pml.apply("stress", F, scales, inv_h, k)
-        g.stress_bc(F, edges)
+        if self.kern is _reference:
+            _reference.stress_bc(g, F, edges)
+        else:
+            self.edge_rules.stress(modes)
         self.n += 1
 
     def warm_up(self) -> None:
@@ -276,7 +288,7 @@ class FDMRun:
 
     def receiver_operator(self, points) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """(flat indices, weights) so that sum(w * field.ravel()[idx], axis=1) interpolates node
-        values (multilinear in the reference coordinates, mpsfdm.lattice.lattice_interpolator) at
+        values (multilinear in the reference coordinates, mpsfdm.shared.lattice.lattice_interpolator) at
         the receivers, per displacement; a staggered field's node value is the mean of its two
         neighbours along the staggered axis."""
         g = self.grid
@@ -284,7 +296,7 @@ class FDMRun:
         nodes = [i + G + self.origin[a] for i, a in zip(np.unravel_index(idx, tuple(self.body_n[a] for a in g.axes)), g.axes)]
         ops = {}
         for a in g.axes:
-            name = DISPLACEMENT[a]
+            name = DISPLACEMENT_NAME[a]
             members = [nodes]
             if a in g.stagger[name]:
                 other = list(nodes)

@@ -8,14 +8,14 @@ import numba as nb
 import numpy as np
 import xarray as xr
 
-from mpsfdm.lattice import lattice_interpolator, node_curl, receiver_block
-from mpsfdm.schema import build_dataset
-from mpsfdm.timeloop import Schedule, drive
+from mpsfdm.shared.lattice import lattice_interpolator, node_curl, receiver_block
+from mpsfdm.shared.schema import build_dataset
+from mpsfdm.shared.timeloop import Schedule, drive
 from scene import Scene, to_json
 
 from .config import FDMConfig, stable_dt
 from .energy import kinetic_energy, strain_energy
-from .grid import DISPLACEMENT, VELOCITY
+from .grid import DISPLACEMENT_NAME, VELOCITY_NAME
 from .run import FDMRun
 
 
@@ -63,14 +63,14 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
         sample(n)
         if n in esteps and n < sched.n_steps:
             pending.update(time=n * run.dt, strain=strain_energy(run),
-                           v={VELOCITY[a]: run.F[VELOCITY[a]].copy() for a in run.grid.axes})
+                           v={VELOCITY_NAME[a]: run.F[VELOCITY_NAME[a]].copy() for a in run.grid.axes})
 
     run.warm_up()
     run.n = 0
     if "ux" in run.F:
-        guard = [run.F[DISPLACEMENT[a]] for a in run.grid.axes]
+        guard = [run.F[DISPLACEMENT_NAME[a]] for a in run.grid.axes]
     else:  # no displacement kept: guard the velocities (|v| ~ cp |u| / h at the grid scale)
-        guard = [run.F[VELOCITY[a]] for a in run.grid.axes]
+        guard = [run.F[VELOCITY_NAME[a]] for a in run.grid.axes]
         limit *= scene.material.cp(scene.dim) / run.h
     # one stepper call per stretch between outputs (samples, energy and the step after it, the guard)
     stops = set(sched.snapshot_steps) | esteps | {e + 1 for e in esteps}

@@ -20,7 +20,7 @@ import math
 import numba as nb
 from numba import prange
 
-from mpsfdm.jit import kernel
+from mpsfdm.shared.jit import kernel
 
 
 @kernel(parallel=True)

@@ -31,7 +31,7 @@ import math
 
 from numba import prange
 
-from mpsfdm.jit import kernel
+from mpsfdm.shared.jit import kernel
 
 from ._kernels import _relative_2d
 

@@ -23,7 +23,7 @@ class MPSConfig:
     n0 : "global" or "local" (each particle's own n0_i in eqs. 10 and 13)
     dtype : "float64" or "float32"
     check_stability : refuse a dt above `stable_dt`
-    force : skip the memory and step-count checks made before a run allocates (mpsfdm.timeloop.check_work)
+    force : skip the memory and step-count checks made before a run allocates (mpsfdm.shared.timeloop.check_work)
     scheme : "paper" (eqs. 1-21), "corrected" (renormalised pressure and pressure gradient) or
         "tlsph" (Ganzenmüller 2015); see `mps._schemes`. The remedies are 2D.
     hourglass : the hourglass-control coefficient alpha of "tlsph"

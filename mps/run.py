@@ -7,8 +7,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from mpsfdm.lattice import AXES, node_counts
-from mpsfdm.timeloop import check_work, output_bytes
+from mpsfdm.shared.lattice import AXES, node_counts
+from mpsfdm.shared.timeloop import check_work, output_bytes
 from scene import EDGES, Boundaries, Geometry, Scene, SceneError
 
 from . import _kernels

@@ -8,9 +8,9 @@ import numba as nb
 import numpy as np
 import xarray as xr
 
-from mpsfdm.lattice import lattice_interpolator, node_curl, receiver_block
-from mpsfdm.schema import build_dataset
-from mpsfdm.timeloop import Schedule, drive
+from mpsfdm.shared.lattice import lattice_interpolator, node_curl, receiver_block
+from mpsfdm.shared.schema import build_dataset
+from mpsfdm.shared.timeloop import Schedule, drive
 from scene import Scene, to_json
 
 from .bonds import interior_n0

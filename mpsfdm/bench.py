@@ -30,7 +30,7 @@ from fdm import FDMConfig, FDMRun
 from mps import MPSConfig, MPSRun
 from scene import Boundaries, Boundary, Geometry, Output, Receivers, Scene, load_scene
 
-from .jit import kernel
+from .shared.jit import kernel
 
 
 # ---- machine ------------------------------------------------------------------------------------

@@ -13,8 +13,8 @@ from scene import PRESETS, SceneError, load_scene, make_config, parse_value
 from studies.common import SOLVERS as SOLVER_MODULES
 
 from .bench import run_bench
-from .schema import SchemaError, check_output_path, write_atomic
-from .timeloop import SolverDiverged
+from .shared.schema import SchemaError, check_output_path, write_atomic
+from .shared.timeloop import SolverDiverged
 
 SOLVERS = tuple(SOLVER_MODULES)
 

@@ -13,7 +13,7 @@ import numpy as np
 import xarray as xr
 from jinja2 import Environment, FileSystemLoader
 
-from mpsfdm.schema import git_revision, write_atomic  # noqa: F401  (provenance helper)
+from mpsfdm.shared.schema import git_revision, write_atomic  # noqa: F401  (provenance helper)
 
 
 def _images(folder: Path):

@@ -226,7 +226,7 @@ class Output:
     """What to keep: snapshots of `fields` at steps or times, energy every `energy_interval` s.
 
     "curl" (2D) adds receiver traces of the local rotation (du_z/dx - du_x/dz)/2 computed by both
-    solvers with one operator from their node displacements (`mpsfdm.lattice.node_curl`)."""
+    solvers with one operator from their node displacements (`mpsfdm.shared.lattice.node_curl`)."""
 
     snapshot_times: tuple[float, ...] = ()
     snapshot_steps: tuple[int, ...] = ()

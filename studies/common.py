@@ -11,7 +11,7 @@ import xarray as xr
 
 import fdm
 import mps
-from mpsfdm.schema import write_atomic
+from mpsfdm.shared.schema import write_atomic
 from scene import load_scene, make_config
 
 MODES = ("quick", "full")
@@ -27,11 +27,11 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def code_tag(solver: str) -> str:
-    """A hash of the source a run depends on (scene/, the shared mpsfdm/ modules and the solver's
-    package): a run is recomputed when that code changes, never silently reused."""
+    """A hash of the source a run depends on (scene/, mpsfdm/shared/ and the solver's package): a
+    run is recomputed when that code changes, never silently reused."""
     h = hashlib.sha1()
     files = sorted((ROOT / "scene").glob("*.py")) + sorted((ROOT / solver).glob("*.py"))
-    files += [ROOT / "mpsfdm" / f for f in ("schema.py", "timeloop.py", "lattice.py")]
+    files += sorted((ROOT / "mpsfdm" / "shared").glob("*.py"))
     for f in files:
         h.update(f.read_bytes())
     return h.hexdigest()[:10]

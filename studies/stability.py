@@ -14,7 +14,7 @@ import xarray as xr
 import fdm
 import mps
 from compare import energy_drift
-from mpsfdm.timeloop import SolverDiverged
+from mpsfdm.shared.timeloop import SolverDiverged
 from scene import Boundary, Layer, Output, Receivers, load_scene
 
 from .sweep import map_calls

@@ -13,7 +13,7 @@ from compare.norms import energy_norm_error, trace_error, window_error
 from compare.picks import first_lobe_lag
 from compare.speeds import line_group_velocity, line_phase_velocity, rayleigh_lamb_symmetric, s0_dispersion, s0_group_velocity
 from compare.strain import boundary_deficit
-from mpsfdm.schema import SchemaError, build_dataset, write_atomic
+from mpsfdm.shared.schema import SchemaError, build_dataset, write_atomic
 from scene import load_scene, to_json
 
 SCENE = load_scene("uenishi2009")

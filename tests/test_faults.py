@@ -15,7 +15,7 @@ import pytest
 import xarray as xr
 
 from mpsfdm import cli
-from mpsfdm.schema import write_atomic
+from mpsfdm.shared.schema import write_atomic
 
 LONG_NAME = "a" * 300 + ".nc"
 # (arguments after "run SCENE --solver fdm --out OUT", text the one line must contain); OUT is

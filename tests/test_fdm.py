@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from fdm import FDMConfig, FDMRun, solve, stable_dt
+from fdm.grid import G
 from scene import Boundaries, Boundary, Output, PlaneWave, Receivers, load_scene
 
 
@@ -163,12 +164,16 @@ ABSORBING = Boundaries(left=Boundary("absorbing"), right=Boundary("absorbing"), 
 
 
 @pytest.mark.parametrize("dim,order,absorbing", [(2, 2, False), (2, 4, False), (3, 2, False), (3, 4, False),
-                                                 (2, 4, True), (3, 2, True), (2, 4, "layered")])
+                                                 (2, 4, True), (3, 2, True), (2, 4, "layered"), (2, 2, "loaded"),
+                                                 (2, 4, "loaded")])
 def test_numba_kernels_match_numpy_twin(dim, order, absorbing):
-    """One step of the numba kernels equals the numpy twin to round-off on random fields
-    (relative 1e-12), boundaries, bands, CPML strips (memory variables included) and the
-    per-point coefficients of a layered body."""
+    """Three steps of the numba kernels (updates and the edge rules of fdm/_edges.py) equal the
+    numpy twin (fdm/_reference.py) to round-off on random fields (relative 1e-12): boundaries,
+    bands, CPML strips (memory variables included), the per-point coefficients of a layered body,
+    and a surface load on a free face (Lamb's scene, loaded while its wavelet is large)."""
     s = load_scene("uenishi2009" if dim == 2 else "uenishi2009_3d")
+    if absorbing == "loaded":
+        s = load_scene("lamb")
     if dim == 3:
         s = replace(s, geometry=replace(s.geometry, Lx=0.12, Ly=0.06, Lz=0.08), receivers=Receivers(), output=Output())
     if absorbing == "layered":
@@ -178,8 +183,16 @@ def test_numba_kernels_match_numpy_twin(dim, order, absorbing):
         b = ABSORBING if dim == 3 else replace(ABSORBING, front=None, back=None)
         s = replace(s, boundaries=b)
     cfg = FDMConfig(spacing=0.01 if dim == 2 else 0.02, order=order, courant=0.3, pml_width=5)
+    if absorbing == "loaded":
+        cfg = replace(cfg, spacing=0.05)
     runs = [FDMRun(s, cfg, backend=b) for b in ("numba", "numpy")]
-    assert (runs[0].pml is not None) == (absorbing is True)
+    assert (runs[0].pml is not None) == (absorbing in (True, "loaded"))
+    if absorbing == "loaded":
+        f = s.forces[0]
+        peak = 1.5 * f.wavelet.resolved_period(s.material.cp(2))  # the Ricker's centre
+        for r in runs:
+            assert r.loads
+            r.n = int(round(peak / r.dt))
     rng = np.random.default_rng(2)
     for name in runs[0].F:
         a = rng.standard_normal(runs[0].F[name].shape)
@@ -300,7 +313,7 @@ def test_a_force_on_a_free_face_is_a_surface_traction():
     g = run.grid
     T, _ = f.wavelet.evaluate(run.n * run.dt, s.material.cp(2))
     col = round(f.x / 0.02) + run.origin["x"] + 2
-    assert run.F["szz"][g.plane("z", 1), col] == pytest.approx(f.fz * float(T) / 0.02, rel=1e-12)
+    assert run.F["szz"][G + g.n["z"] - 1, col] == pytest.approx(f.fz * float(T) / 0.02, rel=1e-12)
     buried = replace(s, forces=(replace(f, z=s.geometry.Lz - 0.1),))
     assert FDMRun(buried, FDMConfig(spacing=0.02, pml_width=5))._forces
     for bad in (replace(f, fx=0.5), replace(f, x=0.0, z=s.geometry.Lz)):

@@ -1,4 +1,4 @@
-"""The numba cache cannot go stale: it is keyed by every kernel source (mpsfdm/jit.py)."""
+"""The numba cache cannot go stale: it is keyed by every kernel source (mpsfdm/shared/jit.py)."""
 import ast
 import os
 import shutil
@@ -10,7 +10,7 @@ import pytest
 
 import fdm  # noqa: F401  (the kernels are decorated on import)
 import mps  # noqa: F401
-from mpsfdm import jit
+from mpsfdm.shared import jit
 
 ROOT = jit.ROOT
 PACKAGES = ("scene", "fdm", "mps", "mpsfdm", "compare", "studies", "report")
@@ -20,7 +20,7 @@ def _numba_files():
     """Project files (outside tests) that decorate a function with numba or with jit.kernel."""
     out = set()
     for pkg in PACKAGES:
-        for path in (ROOT / pkg).glob("*.py"):
+        for path in (ROOT / pkg).rglob("*.py"):
             for node in ast.walk(ast.parse(path.read_text())):
                 if isinstance(node, ast.FunctionDef):
                     for d in node.decorator_list:
@@ -36,7 +36,7 @@ def test_every_kernel_file_keys_the_cache():
     assert _numba_files() <= set(jit.KERNEL_SOURCES), _numba_files() - set(jit.KERNEL_SOURCES)
     for rel in jit.KERNEL_SOURCES:
         text = (ROOT / rel).read_text()
-        assert "cache=True" not in text or rel == "mpsfdm/jit.py", rel
+        assert "cache=True" not in text or rel == "mpsfdm/shared/jit.py", rel
     assert numba.config.CACHE_DIR == str(jit.cache_base() / jit.kernel_hash())
 
 

@@ -1,17 +1,15 @@
 """The layout's floors: every module imports only from its own floor or below, no import of the
 project hides inside a function, and no two modules import each other (directly or in a ring).
 
-Floors (README, "Layout"): 0 scene; 1 the shared Dataset contract (mpsfdm.jit, mpsfdm.schema,
-mpsfdm.lattice, mpsfdm.timeloop); 2 the solvers fdm, mps; 3 compare; 4 studies; 5 report; 6 the
-command line and the bench (mpsfdm.cli, mpsfdm.bench, mpsfdm.__main__)."""
+Floors (README, "Layout"): 0 scene; 1 mpsfdm.shared, the contract (keyed numba cache, Dataset
+schema, lattice, time loop); 2 the solvers fdm, mps; 3 compare; 4 studies; 5 report; 6 the command
+line and the bench (the mpsfdm package's own modules). Every package sits on one floor."""
 import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-PACKAGES = ("scene", "mpsfdm", "fdm", "mps", "compare", "studies", "report")
-FLOORS = {"scene": 0, "mpsfdm.jit": 1, "mpsfdm.schema": 1, "mpsfdm.lattice": 1, "mpsfdm.timeloop": 1, "mpsfdm": 1,
-          "fdm": 2, "mps": 2, "compare": 3, "studies": 4, "report": 5,
-          "mpsfdm.cli": 6, "mpsfdm.bench": 6, "mpsfdm.__main__": 6}
+PACKAGES = ("scene", "mpsfdm", "mpsfdm/shared", "fdm", "mps", "compare", "studies", "report")
+FLOORS = {"scene": 0, "mpsfdm.shared": 1, "fdm": 2, "mps": 2, "compare": 3, "studies": 4, "report": 5, "mpsfdm": 6}
 
 
 def floor(module: str) -> int:
@@ -26,8 +24,9 @@ def floor(module: str) -> int:
 def modules():
     """{dotted name: path} of every project module outside tests."""
     out = {}
-    for pkg in PACKAGES:
-        for path in sorted((ROOT / pkg).glob("*.py")):
+    for folder in PACKAGES:
+        pkg = folder.replace("/", ".")
+        for path in sorted((ROOT / folder).glob("*.py")):
             name = pkg if path.stem == "__init__" else f"{pkg}.{path.stem}"
             out[name] = path
     return out
@@ -107,6 +106,8 @@ def test_no_import_cycles():
 
 
 def test_the_floor_table_is_complete():
-    """Every project module has a floor (a new package must be placed in the table)."""
+    """Every project module has a floor (a new package must be placed in the table), and the table
+    gives floors to whole packages only, so every package sits on one floor."""
+    assert set(FLOORS) == {folder.replace("/", ".") for folder in PACKAGES}
     for name in MODULES:
         floor(name)

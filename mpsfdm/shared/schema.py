@@ -15,7 +15,7 @@ import xarray as xr
 
 from scene import SceneError, scene_from_json
 
-from . import __version__
+from . import __version__  # mpsfdm.shared holds the version (pyproject reads it)
 from .timeloop import available_memory
 
 VARIABLES = {

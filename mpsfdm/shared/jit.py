@@ -16,10 +16,10 @@ from typing import Callable
 
 import numba as nb
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 # every file that defines a numba function, relative to the project root
-KERNEL_SOURCES = ("mpsfdm/jit.py", "fdm/_kernels.py", "fdm/_blocked.py", "mps/_kernels.py", "mps/_schemes.py",
-                  "mpsfdm/bench.py")
+KERNEL_SOURCES = ("mpsfdm/shared/jit.py", "fdm/_kernels.py", "fdm/_blocked.py", "fdm/_edges.py", "mps/_kernels.py",
+                  "mps/_schemes.py", "mpsfdm/bench.py")
 
 
 def kernel_hash(root: Path = ROOT, sources: tuple[str, ...] = KERNEL_SOURCES) -> str:
