@@ -1,11 +1,13 @@
 """Pure functions of mpsfdm Datasets: error norms, head-wave picks, strain deficits, speeds, energy."""
+import xarray as xr
+
 from .norms import common_points, energy_norm_error, error_norms, same_scene, trace_error, window_error
 from .picks import envelope_pick, head_wave_picks, head_wave_time, rotation_traces
 from .speeds import guided_wave_speeds, line_group_velocity, line_phase_velocity, s0_dispersion, s0_group_velocity
 from .strain import boundary_deficit, strains
 
 
-def energy_drift(ds, after: float = 0.0) -> float:
+def energy_drift(ds: xr.Dataset, after: float = 0.0) -> float:
     """(E_last - E_first)/E_first of kinetic + strain energy for energy_time > `after`."""
     E = (ds.kinetic_energy + ds.strain_energy).where(ds.energy_time > after, drop=True).values
     return float((E[-1] - E[0]) / E[0])

@@ -23,12 +23,14 @@ t < (L - |x|) / cp) and the time wrap-around (damped by exp(-eps T)).
 from __future__ import annotations
 
 import numpy as np
+import xarray as xr
+from numpy.typing import ArrayLike
 
 from ._runs import run_scene
 
 
-def lamb_line_load(rho: float, lam: float, mu: float, force, x, depth, times, k_max: float | None = None,
-                   period_x: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+def lamb_line_load(rho: float, lam: float, mu: float, force: ArrayLike, x: ArrayLike, depth: float, times: ArrayLike,
+                   k_max: float | None = None, period_x: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Displacements (u_x, u_d) [m] at offsets `x` [m] and depths `depth` [m] (arrays of one shape)
     at `times` [s], due to the line force `force(t)` [N/m] at x = 0 on the surface, along +d (into
     the body). Returns two arrays of shape (len(x), len(times))."""
@@ -78,7 +80,7 @@ def lamb_line_load(rho: float, lam: float, mu: float, force, x, depth, times, k_
             np.array([np.interp(times, t, u) for u in ud_t]))
 
 
-def lamb_misfits(ds) -> np.ndarray:
+def lamb_misfits(ds: xr.Dataset) -> np.ndarray:
     """Relative L2 misfit ||d - d_exact|| / ||d_exact|| of every receiver trace of a run of a
     line-load scene (its first force, on the top face z = Lz) against `lamb_line_load`: the ux
     misfits of all receivers, then the uz ones (the scene's z points out of the half-space, so

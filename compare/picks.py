@@ -3,19 +3,20 @@ from __future__ import annotations
 
 import numpy as np
 import xarray as xr
+from numpy.typing import ArrayLike
 from scipy.signal import hilbert
 
 from ._runs import line_mask, run_scene
 
 
-def head_wave_time(x, d, cp: float, cs: float, x_source: float = 0.0) -> np.ndarray:
+def head_wave_time(x: ArrayLike, d: ArrayLike, cp: float, cs: float, x_source: float = 0.0) -> np.ndarray:
     """t = (x - x_s)/cp + d cos(theta_c)/cs, theta_c = asin(cs/cp): the von Schmidt wave launched
     by the P front grazing a free surface, seen at distance d from that surface."""
     theta_c = np.arcsin(cs / cp)
     return (np.asarray(x) - x_source) / cp + np.asarray(d) * np.cos(theta_c) / cs
 
 
-def envelope_pick(trace, t, fraction: float = 0.1) -> float:
+def envelope_pick(trace: np.ndarray, t: np.ndarray, fraction: float = 0.1) -> float:
     """First time the amplitude envelope exceeds `fraction` of its maximum, linearly interpolated
     between samples; NaN for a trace with no signal. The envelope is the Hilbert envelope
     (scipy.signal.hilbert) of the trace zero-padded to 4x its length and bounded below by |trace|;
@@ -68,7 +69,7 @@ def rotation_traces(ds: xr.Dataset, line: str) -> xr.DataArray:
                         attrs={"units": "rad", "method": "finite differences of displacement traces along the line"})
 
 
-def first_lobe_lag(trace, t, t_pick: float, t_end: float, level: float = 0.5) -> float:
+def first_lobe_lag(trace: np.ndarray, t: np.ndarray, t_pick: float, t_end: float, level: float = 0.5) -> float:
     """Rise time of an arrival: from `t_pick` to the first local extremum of the trace after it
     whose |value| is at least `level` of the trace's max |value| in [t_pick, t_end] (the first
     lobe's peak, parabolically refined between samples); NaN if there is none."""

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+import xarray as xr
 
 from mpsfdm.shared.schema import open_run
 
@@ -10,7 +11,7 @@ from .picks import head_wave_picks
 from .strain import boundary_deficit
 
 
-def head_wave_summary(ds, line="top_1", x_min=0.3, x_max=0.9) -> dict:
+def head_wave_summary(ds: xr.Dataset, line: str = "top_1", x_min: float = 0.3, x_max: float = 0.9) -> dict:
     """`picks.head_wave_picks` as plain numbers for JSON and text output."""
     hw = head_wave_picks(ds, line, x_min, x_max)
     out = {"x": hw.receiver_x.values.tolist(), "pick": hw.pick.values.tolist(), "theory": hw.theory.values.tolist(),

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 import xarray as xr
+from numpy.typing import ArrayLike
 from scipy.optimize import brentq
 
 from ._runs import line_mask, run_scene
@@ -37,7 +38,7 @@ def rayleigh_lamb_symmetric(c: float, freq: float, thickness: float, cp: float, 
     return ((q2 - k ** 2) / k ** 2) ** 2 * _sinc_b(q2, b) - 4 * pb / k ** 2 * np.tanh(pb * b) * _cos_b(q2, b)
 
 
-def s0_dispersion(freqs, thickness: float, cp: float, cs: float) -> np.ndarray:
+def s0_dispersion(freqs: ArrayLike, thickness: float, cp: float, cs: float) -> np.ndarray:
     """S0 phase velocity [m/s] at ascending `freqs` [Hz], followed continuously from the
     low-frequency plate speed c_plate = 2 cs sqrt(1 - cs^2/cp^2): at each frequency the root of
     `rayleigh_lamb_symmetric` is bracketed just below the previous one and refined by brentq, so the
@@ -66,7 +67,7 @@ def s0_dispersion(freqs, thickness: float, cp: float, cs: float) -> np.ndarray:
     return np.array([out[f] for f in freqs])
 
 
-def s0_group_velocity(freqs, thickness: float, cp: float, cs: float) -> np.ndarray:
+def s0_group_velocity(freqs: ArrayLike, thickness: float, cp: float, cs: float) -> np.ndarray:
     """S0 group velocity d omega / d k [m/s], by central differences of k(omega) = omega / c(omega)."""
     freqs = np.atleast_1d(np.asarray(freqs, float))
     df = 1e-4 * freqs
@@ -76,7 +77,7 @@ def s0_group_velocity(freqs, thickness: float, cp: float, cs: float) -> np.ndarr
     return 2 * np.pi * 2 * df / (k_hi - k_lo)
 
 
-def line_phase_velocity(traces, x, dt: float, freqs) -> np.ndarray:
+def line_phase_velocity(traces: np.ndarray, x: np.ndarray, dt: float, freqs: ArrayLike) -> np.ndarray:
     """Phase velocity [m/s] at `freqs` [Hz] along a receiver line: the phase of each trace's Fourier
     component at f, unwrapped along the line (receivers closer than half a wavelength, so each step
     is unambiguous) and fitted by least squares, phi(x) = phi0 - k x; c = 2 pi f / k. This avoids
@@ -93,7 +94,7 @@ def line_phase_velocity(traces, x, dt: float, freqs) -> np.ndarray:
     return np.array(out)
 
 
-def line_group_velocity(traces, x, dt: float, freq: float, rel_step: float = 0.05) -> float:
+def line_group_velocity(traces: np.ndarray, x: np.ndarray, dt: float, freq: float, rel_step: float = 0.05) -> float:
     """Group velocity d omega / d k [m/s] at `freq` along a receiver line: the wavenumbers
     k = 2 pi f / c of `line_phase_velocity` at f (1 -+ rel_step), centrally differenced. (An
     envelope-peak time fit was tried and rejected: on a 1 m line the band-pass it needs either
@@ -103,7 +104,7 @@ def line_group_velocity(traces, x, dt: float, freq: float, rel_step: float = 0.0
     return 2 * np.pi * (f_hi - f_lo) / (2 * np.pi * f_hi / c_hi - 2 * np.pi * f_lo / c_lo)
 
 
-def guided_wave_speeds(ds, line: str, freqs, thickness: float) -> xr.Dataset:
+def guided_wave_speeds(ds: xr.Dataset, line: str, freqs: ArrayLike, thickness: float) -> xr.Dataset:
     """Phase (`line_phase_velocity`) and group (`line_group_velocity`) velocity of ux along a
     receiver line of a run, beside the Rayleigh-Lamb S0 values for a plate of `thickness` made of
     the run's material (plane strain)."""

@@ -34,7 +34,8 @@ def edge_view(S4: np.ndarray, dim: int, axis: str) -> tuple[np.ndarray, tuple[st
 class EdgeRules:
     """The edge conditions of one run (see fdm.grid for the rules, fdm._edges for the kernels)."""
 
-    def __init__(self, scene: Scene, grid: Grid, S: np.ndarray, names: list[str], lam, mu):
+    def __init__(self, scene: Scene, grid: Grid, S: np.ndarray, names: list[str], lam: float | np.ndarray,
+                 mu: float | np.ndarray):
         """lam, mu: scalars, or per-point arrays shaped like a field (layered bodies)."""
         self.dim, self.grid, self.S = scene.dim, grid, S
         self.edges = [EDGES[name] for name, _ in scene.edges()]

@@ -2,12 +2,17 @@
 strain W(sigma^n), trapezoidal weights on each field's points [J, per unit thickness in 2D]."""
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .grid import VELOCITY_NAME
 
+if TYPE_CHECKING:  # annotations only: fdm.run imports this module
+    from .run import FDMRun
 
-def kinetic_energy(run, v_old: dict) -> float:
+
+def kinetic_energy(run: FDMRun, v_old: dict) -> float:
     """1/2 rho v^{n-1/2} . v^{n+1/2} with trapezoidal weights: with W(sigma^n) the energy that
     the leapfrog scheme conserves [J, per unit thickness in 2D]."""
     g, F = run.grid, run.F
@@ -18,7 +23,7 @@ def kinetic_energy(run, v_old: dict) -> float:
         ke += 0.5 * float(np.sum(rho * g.quadrature_weights(name) * g.valid(v_old[name], name) * g.valid(F[name], name)))
     return ke
 
-def strain_energy(run) -> float:
+def strain_energy(run: FDMRun) -> float:
     g, F, lam, mu = run.grid, run.F, run.lam, run.mu
     if run.dim == 2:
         mu_s = mu

@@ -25,8 +25,10 @@ order of the order-4 scheme locally.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing
 
 from mpsfdm.shared.lattice import AXES
+from scene import Scene
 
 from ._kernels import GHOSTS as G  # ghost layers on every side
 from .config import STENCILS
@@ -58,7 +60,7 @@ class Grid:
     fdm/_edges.py; fdm/_reference.py holds their numpy twin for the tests)."""
 
     def __init__(self, dim: int, n: dict[str, int], h: float, order: int, mirror: dict[tuple, bool],
-                 dtype=np.float64):
+                 dtype: np.typing.DTypeLike = np.float64):
         self.dim, self.n, self.h, self.order = dim, n, h, order
         self.dtype = np.dtype(dtype)
         self.axes = AXES[dim]
@@ -83,7 +85,7 @@ class Grid:
         return out
 
     # ---- outputs ------------------------------------------------------------------------------
-    def node_values(self, f, name: str) -> np.ndarray:
+    def node_values(self, f: np.ndarray, name: str) -> np.ndarray:
         """A field on the integer nodes (valid region). Half-staggered fields are interpolated with
         (1/2, 1/2) at order 2 and (-1/16, 9/16, 9/16, -1/16) at order 4, falling back to (1/2, 1/2)
         on non-mirror edge planes where the outer ghost is not a true image."""
@@ -119,5 +121,24 @@ class Grid:
             w = np.multiply.outer(w, wa)
         return w
 
-    def valid(self, f, name: str) -> np.ndarray:
+    def valid(self, f: np.ndarray, name: str) -> np.ndarray:
         return f[tuple(slice(G, G + self.n[a] - (1 if a in self.stagger[name] else 0)) for a in self.axes)]
+
+
+def layered_coefficients(scene: Scene, grid: Grid, dtype: np.typing.DTypeLike) -> dict[str, np.ndarray]:
+    """Per-point coefficients of a layered 2D body on the padded grid (Graves 1996): lam, mu at the
+    normal-stress nodes, the harmonic mean of the four surrounding nodes' mu at the shear nodes
+    ("mu_s"), and the buoyancy 1/rho of the arithmetic mean density of the two neighbouring nodes
+    at each velocity point ("bx", "bz"). Ghost nodes take the material of the nearest body node."""
+    L = {"x": scene.geometry.Lx, "z": scene.geometry.Lz}
+    c = {a: np.clip(np.arange(-G, grid.n[a] + G) * grid.h, 0.0, L[a]) for a in grid.axes}
+    Z, X = np.meshgrid(c["z"], c["x"], indexing="ij")
+    idx = scene.material_index({"x": X, "z": Z})
+    mats = scene.materials()
+    lam = np.array([m.lam(2) for m in mats])[idx]
+    mu = np.array([m.mu for m in mats])[idx]
+    rho = np.array([m.rho for m in mats])[idx]
+    nxt = lambda a, ax: np.concatenate([a[1:], a[-1:]], 0) if ax == 0 else np.concatenate([a[:, 1:], a[:, -1:]], 1)
+    mu_s = 4.0 / (1 / mu + 1 / nxt(mu, 0) + 1 / nxt(mu, 1) + 1 / nxt(nxt(mu, 0), 1))
+    coef = {"lam": lam, "mu_n": mu, "mu_s": mu_s, "bx": 2.0 / (rho + nxt(rho, 1)), "bz": 2.0 / (rho + nxt(rho, 0))}
+    return {k: np.ascontiguousarray(v, dtype=dtype) for k, v in coef.items()}

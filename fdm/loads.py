@@ -2,14 +2,19 @@
 free face as normal tractions on its stress plane (fdm._edges applies them with the images)."""
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from scene import EDGES, SceneError
+from scene import EDGES, PointForce, SceneError
 
 from .grid import VELOCITY_NAME, G
 
+if TYPE_CHECKING:  # annotations only: fdm.run imports this module
+    from .run import FDMRun
 
-def free_face_of(run, f, i: int) -> tuple[str, int] | None:
+
+def free_face_of(run: FDMRun, f: PointForce, i: int) -> tuple[str, int] | None:
     """(axis, side) of the free face a point force lies on, or None for a force inside the body
     (or on a face that is not free, where it stays a body force)."""
     L = {"x": run.scene.geometry.Lx, "z": run.scene.geometry.Lz, "y": run.scene.geometry.Ly}
@@ -30,7 +35,7 @@ def free_face_of(run, f, i: int) -> tuple[str, int] | None:
     return faces[0]
 
 
-def force_terms(run) -> tuple[list, list]:
+def force_terms(run: FDMRun) -> tuple[list, list]:
     """Body forces: (field, flat index, scale, wavelet) per point-force component, applied to the
     nearest velocity node as a force density. Surface loads (a point force on a free face):
     (axis, side, plane index, scale, wavelet), the normal traction s_nn = scale * wavelet on the
@@ -61,7 +66,7 @@ def force_terms(run) -> tuple[list, list]:
     return body, surface
 
 
-def surface_loads(run) -> None:
+def surface_loads(run: FDMRun) -> None:
     """This step's surface tractions T(t^{n+1}) and rates (T^{n+1} - T^n)/dt into the loaded edges'
     plane arrays (fdm.edges.EdgeRules.plane[e, 2:4])."""
     cp = run.scene.material.cp(run.dim)

@@ -17,10 +17,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 
-from .grid import VELOCITY_NAME, G, shear_name
+from .grid import VELOCITY_NAME, G, Grid, shear_name
 
 
 @dataclass
@@ -37,7 +38,7 @@ class _Term:
     targets: list      # [(field name, scale key)]
 
 
-def as_3d(f) -> np.ndarray:
+def as_3d(f: np.ndarray) -> np.ndarray:
     """A 2D (z, x) field as the (z, 1, x) view the 3D-shaped kernels take; 3D fields as they are."""
     return f.reshape(f.shape[0], 1, f.shape[1]) if f.ndim == 2 else f
 
@@ -45,8 +46,9 @@ def as_3d(f) -> np.ndarray:
 class CPML:
     """The memory variables and coefficients of every absorbing edge of a grid."""
 
-    def __init__(self, grid, origin: dict, body_n: dict, absorbing: list, width: int, cp: float, f0: float,
-                 dt: float, reflection: float, dtype, velocity_stencil):
+    def __init__(self, grid: Grid, origin: dict, body_n: dict, absorbing: list, width: int, cp: float, f0: float,
+                 dt: float, reflection: float, dtype: np.typing.DTypeLike,
+                 velocity_stencil: tuple[float, float]):
         self.grid, self.origin, self.body_n = grid, origin, body_n
         self.width, self.cp, self.f0, self.dt, self.R = width, cp, f0, dt, reflection
         self.dtype = dtype
@@ -108,7 +110,7 @@ class CPML:
         cast = [np.ascontiguousarray(x, dtype=self.dtype) for x in (b, a, c1, c2)]
         self.terms[phase].append(_Term(src, view_axis, forward, tuple(lo), *cast, np.zeros(shape, dtype=self.dtype), targets))
 
-    def apply(self, phase: str, F: dict, scales: dict, inv_h: float, kern) -> None:
+    def apply(self, phase: str, F: dict, scales: dict, inv_h: float, kern: ModuleType) -> None:
         """Update the memory variables of `phase` ("velocity" or "stress") and correct the fields."""
         for t in self.terms[phase]:
             kern.pml_memory(as_3d(F[t.src]), t.psi, t.b, t.a, t.c1, t.c2, t.psi.dtype.type(inv_h), t.forward, t.axis, *t.lo)

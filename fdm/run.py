@@ -15,7 +15,7 @@ from . import _blocked, _kernels, _reference
 from .conditions import edge_conditions, source_frequency
 from .config import STENCILS, FDMConfig, time_step
 from .edges import EdgeRules
-from .grid import DISPLACEMENT_NAME, VELOCITY_NAME, G, Grid
+from .grid import DISPLACEMENT_NAME, VELOCITY_NAME, G, Grid, layered_coefficients
 from .loads import force_terms, surface_loads
 from .pml import CPML, as_3d
 
@@ -94,7 +94,8 @@ class FDMRun:
             if absorbing:
                 raise SceneError("layers", "layered media with absorbing edges are not supported",
                                  "use free, fixed, driven or symmetry edges with layers")
-            self._init_layers(dtype)
+            self.coef = layered_coefficients(scene, self.grid, dtype)
+            self.lam, self.mu = self.coef["lam"], self.coef["mu_n"]  # the traction ghosts use them pointwise
         self.edge_rules = EdgeRules(scene, self.grid, self.S, names, self.lam, self.mu)
         self.pml = None
         if absorbing:
@@ -110,26 +111,6 @@ class FDMRun:
             self._init_blocked()
 
     # ---- set-up --------------------------------------------------------------------------------
-    def _init_layers(self, dtype):
-        """Per-point coefficients of a layered body (Graves 1996): lam, mu at the normal-stress
-        nodes, the harmonic mean of the four surrounding nodes' mu at the shear nodes, and the
-        buoyancy 1/rho of the arithmetic mean density of the two neighbouring nodes at each velocity
-        point. Ghost nodes take the material of the nearest body node."""
-        g = self.grid
-        L = {"x": self.scene.geometry.Lx, "z": self.scene.geometry.Lz}
-        c = {a: np.clip(np.arange(-G, g.n[a] + G) * self.h, 0.0, L[a]) for a in g.axes}
-        Z, X = np.meshgrid(c["z"], c["x"], indexing="ij")
-        idx = self.scene.material_index({"x": X, "z": Z})
-        mats = self.scene.materials()
-        lam = np.array([m.lam(2) for m in mats])[idx]
-        mu = np.array([m.mu for m in mats])[idx]
-        rho = np.array([m.rho for m in mats])[idx]
-        nxt = lambda a, ax: np.concatenate([a[1:], a[-1:]], 0) if ax == 0 else np.concatenate([a[:, 1:], a[:, -1:]], 1)
-        mu_s = 4.0 / (1 / mu + 1 / nxt(mu, 0) + 1 / nxt(mu, 1) + 1 / nxt(nxt(mu, 0), 1))
-        self.coef = {"lam": lam, "mu_n": mu, "mu_s": mu_s, "bx": 2.0 / (rho + nxt(rho, 1)), "bz": 2.0 / (rho + nxt(rho, 0))}
-        self.coef = {k: np.ascontiguousarray(v, dtype=dtype) for k, v in self.coef.items()}
-        self.lam, self.mu = self.coef["lam"], self.coef["mu_n"]  # the free-surface ghosts use them pointwise
-
     def coords(self, name: str | None = None) -> dict[str, np.ndarray]:
         """Node coordinates per axis; with `name`, that field's own (possibly staggered) points."""
         out = {}
@@ -286,7 +267,7 @@ class FDMRun:
         full = self.grid.node_values(self.F[name], name)
         return full[tuple(slice(self.origin[a], self.origin[a] + self.body_n[a]) for a in self.grid.axes)]
 
-    def receiver_operator(self, points) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    def receiver_operator(self, points: list[tuple[float, ...]]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """(flat indices, weights) so that sum(w * field.ravel()[idx], axis=1) interpolates node
         values (multilinear in the reference coordinates, mpsfdm.shared.lattice.lattice_interpolator) at
         the receivers, per displacement; a staggered field's node value is the mean of its two

@@ -4,10 +4,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 
-def weight(r, re) -> np.ndarray:
+def weight(r: ArrayLike, re: float) -> np.ndarray:
     """w(r) = re/r - 1 for r < re, else 0 (eq. 12)."""
     r = np.asarray(r, float)
     return np.where(r < re, re / np.maximum(r, 1e-300) - 1.0, 0.0)

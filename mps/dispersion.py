@@ -22,6 +22,7 @@ Symplectic Euler is stable while omega_max dt <= 2 (trace of its step map 2 - om
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
 def lattice_offsets(dim: int, re: float, l0: float = 1.0) -> np.ndarray:
@@ -39,7 +40,8 @@ def _cross_matrix(a):
     return np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]], dtype=complex)
 
 
-def dynamical_matrix(k, dim, re, l0, rho, lam, mu, literal_pj=False) -> np.ndarray:
+def dynamical_matrix(k: ArrayLike, dim: int, re: float, l0: float, rho: float, lam: float, mu: float,
+                     literal_pj: bool = False) -> np.ndarray:
     """M(k) with q'' = M q, q = (U, Theta); k [rad/m] of length dim (x, z) or (x, y, z)."""
     offs, r, w = lattice_offsets(dim, re, l0)
     n0 = w.sum()
@@ -71,7 +73,8 @@ def dynamical_matrix(k, dim, re, l0, rho, lam, mu, literal_pj=False) -> np.ndarr
     return M
 
 
-def phase_speeds(kappa, direction, dim, re, l0, rho, lam, mu, literal_pj=False) -> np.ndarray:
+def phase_speeds(kappa: float, direction: ArrayLike, dim: int, re: float, l0: float, rho: float, lam: float, mu: float,
+                 literal_pj: bool = False) -> np.ndarray:
     """(cP, cS) phase speeds [m/s] of the acoustic branches at wavenumber kappa [rad/m] along the
     unit vector `direction`; P is the branch polarised along k."""
     d = np.asarray(direction, float) / np.linalg.norm(direction)
@@ -85,7 +88,8 @@ def phase_speeds(kappa, direction, dim, re, l0, rho, lam, mu, literal_pj=False) 
     return om[p] / kappa, float(np.mean(om[s])) / kappa
 
 
-def max_frequency(dim, re, l0, rho, lam, mu, literal_pj=False, n=24) -> float:
+def max_frequency(dim: int, re: float, l0: float, rho: float, lam: float, mu: float, literal_pj: bool = False,
+                  n: int = 24) -> float:
     """Largest |omega| [rad/s] over the Brillouin zone [0, pi/l0]^d (sampled n per axis)."""
     ks = np.linspace(0, np.pi / l0, n)
     grids = np.meshgrid(*([ks] * dim), indexing="ij")

@@ -20,14 +20,15 @@ from dataclasses import asdict, replace
 
 import numpy as np
 import xarray as xr
+from numpy.typing import ArrayLike
 
-from scene import Boundaries, Boundary, Geometry, Scene
+from scene import Boundaries, Boundary, Geometry, Material, Scene
 
 from .config import MPSConfig
 from .run import MPSRun
 
 
-def uniform_strain_response(scene: Scene, config: MPSConfig, strain) -> xr.Dataset:
+def uniform_strain_response(scene: Scene, config: MPSConfig, strain: ArrayLike) -> xr.Dataset:
     """Response of every particle of `scene`'s lattice (all edges made free, no sources) to the
     uniform strain `strain` (d x d, symmetric, columns ordered as the particle coordinates:
     (x, z) in 2D, (x, y, z) in 3D)."""
@@ -76,7 +77,7 @@ def surface_ratios(patch: xr.Dataset) -> tuple[float, float]:
     return float(r.isel(z=-1, x=patch.sizes["x"] // 2)), float(r.isel(z=-1, x=-1))
 
 
-def measured_phase_speeds(material, config, wavelength: float, n_side: int = 24) -> tuple[float, float]:
+def measured_phase_speeds(material: Material, config: MPSConfig, wavelength: float, n_side: int = 24) -> tuple[float, float]:
     """P and S phase speeds along x of a rotation-free particle scheme (`config.scheme` "tlsph"),
     measured from its own force kernel: on a free n_side^2 block, u = A cos(k (x - x_c)) e_x (P) or
     e_z (S) with A = 1e-9 l0 gives a(x_c) = -omega^2 u(x_c) at the centre particle, whose

@@ -9,11 +9,16 @@ in `mps._kernels` (paper, eqs. 10-17) and `mps._schemes` (the remedies).
 """
 from __future__ import annotations
 
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import _kernels, _schemes
+from .bonds import Bonds
+
+if TYPE_CHECKING:  # annotations only: mps.run imports this module
+    from .run import MPSRun
 
 SCHEMES: dict[str, type["Scheme"]] = {}
 
@@ -34,10 +39,10 @@ class Scheme:
     layers = True          # per-particle moduli of scene layers
     lattice_bound = True   # stable_dt may use mps.dispersion's Brillouin-zone bound
 
-    def setup(self, run) -> None:
+    def setup(self, run: MPSRun) -> None:
         """Arrays this scheme needs beyond the paper's state."""
 
-    def pressures(self, run) -> None:
+    def pressures(self, run: MPSRun) -> None:
         """p_i of eq. 10 (3D: refreshes the rotation matrices first)."""
         b = run.bonds
         if run.dim == 2:
@@ -46,7 +51,7 @@ class Scheme:
             _kernels.rotation_matrices(run.quat, run.R)
             _kernels.pressure_3d(run.pos, run.R, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_p, run.p)
 
-    def forces(self, run) -> None:
+    def forces(self, run: MPSRun) -> None:
         """acc and alpha of eqs. 13-17 from the current state and pressures."""
         b, literal = run.bonds, run.config.pressure == "pj"
         kernel = _kernels.force_2d if run.dim == 2 else _kernels.force_3d
@@ -54,7 +59,7 @@ class Scheme:
         kernel(run.pos, frame, run.p, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_a, run.coef_r,
                run.real(2 * run.mu), run.kb, run.ks, literal, run.acc, run.alpha)
 
-    def strain_energy(self, run) -> float:
+    def strain_energy(self, run: MPSRun) -> float:
         """sum_pairs k_ij |u_ij|^2/2 + sum_i V p_i^2/(2 lam), k_ij = m 2 mu coef_a w/|r0|^2: the
         potential whose gradient gives the p_ij forces of the linearised model."""
         b = run.bonds
@@ -70,7 +75,7 @@ class Scheme:
         se = 0.25 * run.mass * 2 * run.mu * float(bond)
         return se + float(np.sum(run.l0 ** run.dim * run.p.astype(float) ** 2 / (2 * run.lam_i)))
 
-    def rotation(self, run) -> np.ndarray:
+    def rotation(self, run: MPSRun) -> np.ndarray:
         """The particle rotation angle (2D) or the rotation angle of the quaternion (3D)."""
         if run.dim == 2:
             return run.theta.astype(float)
@@ -87,15 +92,15 @@ class Corrected(Scheme):
 
     dims, layers, lattice_bound = (2,), False, False
 
-    def setup(self, run) -> None:
+    def setup(self, run: MPSRun) -> None:
         run.L = correction_matrices(run.bonds, len(run.x0)).astype(run.pos.dtype)
 
-    def pressures(self, run) -> None:
+    def pressures(self, run: MPSRun) -> None:
         b = run.bonds
         _schemes.corrected_pressure_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w,
                                        run.L, run.lam, run.p)
 
-    def forces(self, run) -> None:
+    def forces(self, run: MPSRun) -> None:
         b = run.bonds
         _schemes.corrected_force_2d(run.pos, run.half, run.p, b.indptr, b.indices, run.r0, run.dist, run.w,
                                     run.L, run.coef_a, run.coef_r, 2 * run.mu, 1.0 / run.rho, run.acc, run.alpha)
@@ -107,7 +112,7 @@ class TLSPH(Scheme):
 
     dims, layers, lattice_bound = (2,), False, False
 
-    def setup(self, run) -> None:
+    def setup(self, run: MPSRun) -> None:
         dtype, N = run.pos.dtype, len(run.x0)
         kern, g, MinvT, gt = tlsph_setup(run.bonds, N, run.l0, run.config.re)
         run.kern_w, run.g, run.MinvT, run.gt = (a.astype(dtype) for a in (kern, g, MinvT, gt))
@@ -115,21 +120,21 @@ class TLSPH(Scheme):
         run.P = np.zeros((N, 4), dtype)
         run.hg = run.config.hourglass * run.scene.material.E * run.l0 ** 2 / (2.0 * run.rho)
 
-    def pressures(self, run) -> None:
+    def pressures(self, run: MPSRun) -> None:
         """F_i, P_i and p_i = -lam tr(E_i), eq. 10's measure."""
         b = run.bonds
         _schemes.tlsph_stress_2d(run.pos, b.indptr, b.indices, run.gt, run.lam, run.mu, run.F, run.P, run.p)
 
-    def forces(self, run) -> None:
+    def forces(self, run: MPSRun) -> None:
         b = run.bonds
         _schemes.tlsph_force_2d(run.pos, run.F, run.P, b.indptr, b.indices, run.r0, run.dist, run.g,
                                 run.kern_w, run.MinvT, 1.0 / run.rho, run.hg, run.acc)
 
-    def strain_energy(self, run) -> float:
+    def strain_energy(self, run: MPSRun) -> float:
         """St Venant-Kirchhoff energy (the hourglass force's own small energy is not counted)."""
         return float(_schemes.tlsph_energy_2d(run.F, run.lam, run.mu)) * run.l0 ** 2
 
-    def rotation(self, run) -> np.ndarray:
+    def rotation(self, run: MPSRun) -> np.ndarray:
         """The rotation of F's polar decomposition."""
         return np.arctan2(run.F[:, 2] - run.F[:, 1], run.F[:, 0] + run.F[:, 3]).astype(float)
 
@@ -139,7 +144,7 @@ def _inv2(M):
     return np.linalg.inv(M).reshape(len(M), 4)
 
 
-def correction_matrices(bonds, n_particles: int) -> np.ndarray:
+def correction_matrices(bonds: Bonds, n_particles: int) -> np.ndarray:
     """L_i = (sum_j w r0 r0^T / |r0|^2)^-1 per particle (n, 4): the renormalisation that makes the
     bond sums of the pressure and its gradient exact for linear fields at every particle."""
     i = np.repeat(np.arange(n_particles), np.diff(bonds.indptr))
@@ -149,14 +154,14 @@ def correction_matrices(bonds, n_particles: int) -> np.ndarray:
     return _inv2(M)
 
 
-def wendland_c2(r, H) -> tuple[np.ndarray, np.ndarray]:
+def wendland_c2(r: ArrayLike, H: float) -> tuple[np.ndarray, np.ndarray]:
     """2D Wendland C2 kernel with support radius H and its derivative: W = 7/(pi H^2) (1-q)^4 (1+4q)."""
     q = np.clip(np.asarray(r, float) / H, 0.0, 1.0)
     c = 7.0 / (np.pi * H * H)
     return c * (1 - q) ** 4 * (1 + 4 * q), c * (-20.0 * q * (1 - q) ** 3) / H
 
 
-def tlsph_setup(bonds, n_particles: int, l0: float, re: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def tlsph_setup(bonds: Bonds, n_particles: int, l0: float, re: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Kernel values per bond, g_ij = V W'(|r0|) r0/|r0|, M_i^-T (n, 4) and gt_ij = M_i^-T g_ij."""
     V = l0 * l0
     W, dW = wendland_c2(bonds.dist, re * l0)

@@ -100,7 +100,7 @@ def fdm_bytes_per_point(dim: int, order: int, itemsize: int) -> int:
     return arrays * itemsize
 
 
-def fdm_blocked_bytes_per_point(run) -> float:
+def fdm_blocked_bytes_per_point(run: FDMRun) -> float:
     """Traffic per point and step of the blocked stepper (fdm/_blocked.py): per block of T steps
     every state array is read and written once by the tile sweep, and the rows within (2T + 1) L
     of each seam a second time by the seam sweep; divided by T."""
@@ -112,7 +112,7 @@ def fdm_blocked_bytes_per_point(run) -> float:
 
 
 def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order: int = 2, dim: int = 2,
-              two_pass: bool = False, repeats: int = 3, **config) -> dict:
+              two_pass: bool = False, repeats: int = 3, **config: object) -> dict:
     """The solver's stepper (2D: blocked; two_pass: the per-step sweeps instead), best of `repeats`."""
     nb.set_num_threads(threads)
     h = 0.01
@@ -270,7 +270,7 @@ def suite(out: Path, quick: bool = False) -> dict:
     return res
 
 
-def run_bench(args) -> dict:
+def run_bench(args: argparse.Namespace) -> dict:
     """One `mpsfdm bench` run from parsed CLI arguments."""
     if args.solver == "fdm":
         r = bench_fdm(args.size, args.steps, args.threads, args.dtype, args.order, args.dim,
@@ -282,7 +282,7 @@ def run_bench(args) -> dict:
     return r
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m mpsfdm.bench", description=__doc__.split("\n\n")[0])
     ap.add_argument("--suite", action="store_true", help="run the fixed suite")
     ap.add_argument("--quick", action="store_true", help="small sizes (a smoke run)")

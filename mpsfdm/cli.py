@@ -19,7 +19,7 @@ from .shared.timeloop import SolverDiverged
 SOLVERS = tuple(SOLVER_MODULES)
 
 
-def split_overrides(pairs: list[str], config_cls) -> tuple[dict, dict]:
+def split_overrides(pairs: list[str], config_cls: type) -> tuple[dict, dict]:
     """--set key=value pairs -> (scene overrides, config overrides). A key naming a field of the
     solver's config (optionally as config.<field>) goes to the config, any other to the scene."""
     names = {f.name for f in fields(config_cls)}
@@ -43,7 +43,7 @@ def warn(text: str) -> None:
     print(f"mpsfdm: warning: {text}", file=sys.stderr)
 
 
-def cmd_run(args) -> int:
+def cmd_run(args: argparse.Namespace) -> int:
     module = SOLVER_MODULES[args.solver]
     config_cls = module.Config
     scene_ov, config_ov = split_overrides(args.set or [], config_cls)
@@ -72,7 +72,7 @@ def cmd_run(args) -> int:
     return 0
 
 
-def cmd_scenes(args) -> int:
+def cmd_scenes(args: argparse.Namespace) -> int:
     for name in sorted(PRESETS):
         p = PRESETS[name]
         print(f"{name:22s} {p.summary}  [{', '.join(f'{k}={v}' for k, v in p.config.items())}]")
@@ -90,7 +90,7 @@ def _json_safe(obj):
     return obj
 
 
-def cmd_compare(args) -> int:
+def cmd_compare(args: argparse.Namespace) -> int:
     result = compare_files(args.a, args.b)
     if args.json:
         print(json.dumps(_json_safe(result), indent=2, sort_keys=True, allow_nan=False))
@@ -99,7 +99,7 @@ def cmd_compare(args) -> int:
     return 0
 
 
-def cmd_bench(args) -> int:
+def cmd_bench(args: argparse.Namespace) -> int:
     for name, low in (("size", 2), ("steps", 1), ("threads", 1)):
         if getattr(args, name) < low:
             raise SceneError(f"--{name}", f"must be >= {low}, got {getattr(args, name)}", f"give --{name} {low} or more")

@@ -232,7 +232,7 @@ def build(studies: Path, bench_file: Path | None = None) -> tuple[str, list, lis
     return mode, findings, sections
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m report")
     ap.add_argument("--studies", default="build/studies")
     ap.add_argument("--out", default="build/report/index.html")

@@ -8,7 +8,7 @@ from .scene import Scene
 from .wavelets import WAVELETS
 
 
-def make_config(scene_name: str, config_cls, overrides: dict) -> object:
+def make_config(scene_name: str, config_cls: type, overrides: dict) -> object:
     """A solver config for a run of `scene_name`: the preset's own settings that config_cls knows
     (none for a TOML scene), then the overrides, checked field by field."""
     import dataclasses

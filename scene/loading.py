@@ -87,11 +87,11 @@ def build(cls, data: dict, path: str = "") -> object:
         raise
 
 
-def to_dict(obj) -> dict:
+def to_dict(obj: object) -> dict:
     return dataclasses.asdict(obj)
 
 
-def to_json(obj) -> str:
+def to_json(obj: object) -> str:
     return json.dumps(to_dict(obj), sort_keys=True)
 
 

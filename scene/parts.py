@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import SceneError
 from .material import Material
@@ -52,7 +53,7 @@ class Wavelet:
     def resolved_period(self, cp: float) -> float:
         return self.period if self.period is not None else self.wavelength / cp
 
-    def evaluate(self, t, cp: float) -> tuple[np.ndarray, np.ndarray]:
+    def evaluate(self, t: ArrayLike, cp: float) -> tuple[np.ndarray, np.ndarray]:
         """(value, d/dt value) at times t [s]."""
         return WAVELETS[self.kind](t, amplitude=self.amplitude, period=self.resolved_period(cp),
                                    cycles=self.cycles, delay=self.delay)
@@ -170,7 +171,7 @@ class PlaneWave:
         """cp for a P wave (component "x"), cs for an S wave."""
         return material.cp(dim) if self.component == "x" else material.cs()
 
-    def profile(self, x, t, material: Material, dim: int) -> tuple[np.ndarray, np.ndarray]:
+    def profile(self, x: ArrayLike, t: float, material: Material, dim: int) -> tuple[np.ndarray, np.ndarray]:
         """The exact solution and its x-derivative at positions x [m] and time t [s]."""
         xi = (np.asarray(x, float) - self.x0 - self.speed(material, dim) * t) / self.width
         u = self.amplitude * np.exp(-xi ** 2)

@@ -21,7 +21,7 @@ class Preset:
 PRESETS: dict[str, Preset] = {}
 
 
-def preset(name: str, summary: str, **config) -> Callable:
+def preset(name: str, summary: str, **config: object) -> Callable:
     def deco(fn):
         PRESETS[name] = Preset(name, fn, config, summary)
         return fn

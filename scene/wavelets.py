@@ -4,6 +4,7 @@ from __future__ import annotations
 from typing import Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 WAVELETS: dict[str, Callable] = {}
 
@@ -16,7 +17,7 @@ def register(name: str) -> Callable[[Callable], Callable]:
 
 
 @register("sine")
-def sine(t, amplitude, period, cycles=1.0, **_) -> tuple[np.ndarray, np.ndarray]:
+def sine(t: ArrayLike, amplitude: float, period: float, cycles: float = 1.0, **_: object) -> tuple[np.ndarray, np.ndarray]:
     """A sin(2 pi t / T) for 0 <= t <= cycles T, zero after (the paper's drive).
 
     Its derivative jumps at t = 0 (a kink in the displacement), so any scheme driven by it
@@ -29,7 +30,7 @@ def sine(t, amplitude, period, cycles=1.0, **_) -> tuple[np.ndarray, np.ndarray]
 
 
 @register("sine_hann4")
-def sine_hann4(t, amplitude, period, cycles=1.0, **_) -> tuple[np.ndarray, np.ndarray]:
+def sine_hann4(t: ArrayLike, amplitude: float, period: float, cycles: float = 1.0, **_: object) -> tuple[np.ndarray, np.ndarray]:
     """A sin(2 pi t/T) sin^4(pi t/(cycles T)) on [0, cycles T]: value and first four derivatives vanish
     at both ends, a smooth stand-in for the paper's drive in order tests."""
     t = np.asarray(t, dtype=float)
@@ -44,7 +45,7 @@ def sine_hann4(t, amplitude, period, cycles=1.0, **_) -> tuple[np.ndarray, np.nd
 
 
 @register("ricker")
-def ricker(t, amplitude, period, delay=None, **_) -> tuple[np.ndarray, np.ndarray]:
+def ricker(t: ArrayLike, amplitude: float, period: float, delay: float | None = None, **_: object) -> tuple[np.ndarray, np.ndarray]:
     """Ricker wavelet A (1 - 2 a) exp(-a), a = (pi f0 (t - t0))^2, f0 = 1/period, t0 = 1.5/f0 by default."""
     t = np.asarray(t, dtype=float)
     f0 = 1.0 / period

@@ -9,7 +9,7 @@ from .common import MODES, save_result
 STUDIES = ("paper", "convergence", "speed_error", "stability", "mps_variants")
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m studies")
     p.add_argument("study", choices=STUDIES)
     p.add_argument("--mode", choices=MODES, default="full")

@@ -36,7 +36,7 @@ def compare_results(a: Path, b: Path) -> dict:
     return out
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m studies.reproducibility", description=__doc__.split("\n\n")[0])
     p.add_argument("a")
     p.add_argument("b")

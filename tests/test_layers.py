@@ -38,8 +38,13 @@ def project_imports(name: str, path: Path):
     package = name if path.stem == "__init__" else name.rsplit(".", 1)[0]
     functions = {id(n) for f in ast.walk(tree) if isinstance(f, (ast.FunctionDef, ast.AsyncFunctionDef))
                  for n in ast.walk(f)}
+    # `if TYPE_CHECKING:` imports serve annotations only and never run
+    typing_only = {id(n) for f in ast.walk(tree) if isinstance(f, ast.If) and ast.unparse(f.test) == "TYPE_CHECKING"
+                   for n in ast.walk(f)}
     out = []
     for node in ast.walk(tree):
+        if id(node) in typing_only:
+            continue
         targets = []
         if isinstance(node, ast.Import):
             targets = [a.name for a in node.names]
@@ -111,3 +116,45 @@ def test_the_floor_table_is_complete():
     assert set(FLOORS) == {folder.replace("/", ".") for folder in PACKAGES}
     for name in MODULES:
         floor(name)
+
+
+def _unannotated(path: Path) -> list[str]:
+    """Public functions and methods of a module with an argument or return type missing."""
+    out = []
+
+    def visit(body, owner=""):
+        for node in body:
+            if isinstance(node, ast.ClassDef) and not node.name.startswith("_"):
+                visit(node.body, node.name + ".")
+            elif isinstance(node, ast.FunctionDef) and (not node.name.startswith("_") or node.name == "__init__"):
+                a = node.args
+                missing = [x.arg for x in a.posonlyargs + a.args + a.kwonlyargs
+                           if x.annotation is None and x.arg not in ("self", "cls")]
+                missing += ["*" + x.arg for x in (a.vararg, a.kwarg) if x is not None and x.annotation is None]
+                if node.returns is None and node.name != "__init__":
+                    missing.append("return")
+                if missing:
+                    out.append(f"{path.relative_to(ROOT)}:{node.lineno} {owner}{node.name}: {', '.join(missing)}")
+
+    visit(ast.parse(path.read_text()).body)
+    return out
+
+
+def test_public_functions_have_type_hints():
+    """Every public function and method outside the kernel and twin modules (the underscore
+    modules: numba kernels and their numpy twins, array functions by design) annotates every
+    argument and its return."""
+    bad = [line for name, path in MODULES.items() if not path.stem.startswith("_") or path.stem in ("__init__", "__main__")
+           for line in _unannotated(path)]
+    assert not bad, "\n".join(bad)
+
+
+def test_modules_stay_short_or_say_why():
+    """No module is over 300 lines unless its docstring states why ("Over 300 lines: ...")."""
+    long = []
+    for path in MODULES.values():
+        text = path.read_text()
+        n = len(text.splitlines())
+        if n > 300 and "Over 300 lines:" not in (ast.get_docstring(ast.parse(text)) or ""):
+            long.append(f"{path.relative_to(ROOT)} ({n} lines)")
+    assert not long, long

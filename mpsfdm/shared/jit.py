@@ -51,6 +51,6 @@ def _configure() -> Path:
 CACHE_DIR = _configure()
 
 
-def kernel(**options) -> Callable:
+def kernel(**options: object) -> Callable:
     """`numba.njit(cache=True, **options)` with the keyed cache directory in force."""
     return nb.njit(cache=True, **options)

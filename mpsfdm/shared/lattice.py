@@ -25,7 +25,8 @@ def node_counts(scene: Scene, h: float) -> dict[str, int]:
     return n
 
 
-def lattice_interpolator(points, h: float, n: dict[str, int], axes: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+def lattice_interpolator(points: list[tuple[float, ...]], h: float, n: dict[str, int],
+                         axes: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
     """(indices, weights), each (n_points, 2^d): value = sum(w * f.ravel()[idx], 1) interpolates
     a node field (array order `axes`, last fastest) multilinearly at reference points (x, z[, y])."""
     rows_i, rows_w = [], []

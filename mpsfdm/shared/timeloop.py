@@ -4,11 +4,19 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Protocol
 
 import numpy as np
 
-from scene import SceneError
+from scene import Scene, SceneError
+
+
+class Stepper(Protocol):
+    """What `drive` needs of a solver's run: the step count and a k-step advance."""
+
+    n: int
+
+    def advance(self, k: int) -> None: ...
 
 MAX_STEPS = 100_000_000  # time steps of one run before it is refused (config.force lifts it)
 MEMORY_SHARE = 0.8       # share of the available memory one run may plan to use
@@ -41,7 +49,7 @@ def check_work(solver: str, need_bytes: float, n_steps: float, force: bool) -> N
         raise SceneError("work", f"the {solver} run takes {n_steps:.3g} time steps, more than {MAX_STEPS:.0e}", fix)
 
 
-def output_bytes(scene, dt: float, body_points: int, n_steps: float) -> float:
+def output_bytes(scene: Scene, dt: float, body_points: int, n_steps: float) -> float:
     """Snapshots and receiver traces kept in memory [bytes], twice (lists, then the Dataset)."""
     n_rec = len(scene.receivers.points) + sum(ln.n for ln in scene.receivers.lines)
     every = max(1, round(scene.receivers.interval / dt)) if scene.receivers.interval > 0 else 1
@@ -69,7 +77,7 @@ class Schedule:
     energy_every: int | None
 
     @classmethod
-    def from_scene(cls, scene, dt: float) -> "Schedule":
+    def from_scene(cls, scene: Scene, dt: float) -> "Schedule":
         n_steps = int(math.ceil(scene.duration / dt - 1e-6))
         late = [s for s in scene.output.snapshot_steps if s > n_steps]
         if late:
@@ -90,7 +98,7 @@ class Schedule:
         return np.arange(0, self.n_steps + 1, self.energy_every) if self.energy_every else np.array([], int)
 
 
-def check_finite(solver: str, arrays, step: int, dt: float, limit: float) -> None:
+def check_finite(solver: str, arrays: list[np.ndarray], step: int, dt: float, limit: float) -> None:
     """Raise SolverDiverged if any array holds a non-finite value or one above `limit`."""
     for a in arrays:
         m = float(np.max(np.abs(a)))
@@ -101,7 +109,7 @@ def check_finite(solver: str, arrays, step: int, dt: float, limit: float) -> Non
 GUARD_EVERY = 50  # steps between blow-up checks (and always at the last step)
 
 
-def drive(solver: str, run, n_steps: int, stops, on_stop: Callable[[int], None],
+def drive(solver: str, run: Stepper, n_steps: int, stops: set[int], on_stop: Callable[[int], None],
           guarded: Callable[[], list], limit: float, show_progress: bool) -> tuple[float, float]:
     """The time loop both solvers use: advance `run` (attributes n and dt, method advance(k)) from
     its step 0 to n_steps in stretches that end at every step in `stops` and every GUARD_EVERY
