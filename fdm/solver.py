@@ -8,9 +8,9 @@ import numba as nb
 import numpy as np
 import xarray as xr
 
-from mpsfdm.shared.lattice import lattice_interpolator, node_curl, receiver_block
+from mpsfdm.shared.lattice import lattice_interpolator, node_curl
 from mpsfdm.shared.schema import build_dataset
-from mpsfdm.shared.timeloop import Schedule, drive
+from mpsfdm.shared.timeloop import Recorder, Schedule, drive
 from scene import Scene, to_json
 
 from .config import FDMConfig, stable_dt
@@ -32,35 +32,25 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
     rec_op = run.receiver_operator(points) if points else None
     curl_op = (lattice_interpolator(points, run.h, run.body_n, run.grid.axes)
                if points and "curl" in scene.output.fields else None)
-    snaps = {f: [] for f in fields}
-    snap_times, traces, trace_times = [], {n: [] for n in (rec_op or {})}, []
-    energy = {"time": [], "kinetic_energy": [], "strain_energy": []}
+    trace_names = list(rec_op or {}) + (["curl"] if curl_op is not None else [])
+    record = Recorder(sched, fields, trace_names)
     esteps = set(sched.energy_steps().tolist())
     limit = 1e6 * scene.scale_displacement()
 
-    def sample(n):
-        if n in sched.snapshot_steps:
-            snap_times.append(n * run.dt)
-            for f in fields:
-                snaps[f].append(run.node_field(f))
-        if rec_op and n % sched.receiver_every == 0:
-            trace_times.append(n * run.dt)
-            for name, (idx, w) in rec_op.items():
-                traces[name].append(np.sum(w * run.F[name].ravel()[idx], axis=1))
-            if curl_op is not None:
-                idx, w = curl_op
-                curl = node_curl(run.node_field("ux"), run.node_field("uz"), run.h)
-                traces.setdefault("curl", []).append(np.sum(w * curl.ravel()[idx], axis=1))
+    def traces():
+        out = {name: np.sum(w * run.F[name].ravel()[idx], axis=1) for name, (idx, w) in rec_op.items()}
+        if curl_op is not None:
+            idx, w = curl_op
+            out["curl"] = np.sum(w * node_curl(run.node_field("ux"), run.node_field("uz"), run.h).ravel()[idx], axis=1)
+        return out
 
     pending = {}  # an energy sample begun at step n: strain energy of sigma^n and v^{n-1/2}
 
     def on_stop(n):
         if pending:  # kinetic energy 1/2 rho v^{n-1/2} . v^{n+1/2}, one step after it began
-            energy["time"].append(pending["time"])
-            energy["kinetic_energy"].append(kinetic_energy(run, pending["v"]))
-            energy["strain_energy"].append(pending["strain"])
+            record.add_energy(pending["time"], kinetic_energy(run, pending["v"]), pending["strain"])
             pending.clear()
-        sample(n)
+        record.sample(n, run.dt, run.node_field, traces)
         if n in esteps and n < sched.n_steps:
             pending.update(time=n * run.dt, strain=strain_energy(run),
                            v={VELOCITY_NAME[a]: run.F[VELOCITY_NAME[a]].copy() for a in run.grid.axes})
@@ -73,15 +63,11 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
         guard = [run.F[VELOCITY_NAME[a]] for a in run.grid.axes]
         limit *= scene.material.cp(scene.dim) / run.h
     # one stepper call per stretch between outputs (samples, energy and the step after it, the guard)
-    stops = set(sched.snapshot_steps) | esteps | {e + 1 for e in esteps}
-    if rec_op:
-        stops |= set(sched.receiver_steps().tolist())
+    stops = record.stops() | {e + 1 for e in esteps}
     wall, cpu = drive("fdm", run, sched.n_steps, stops, on_stop, lambda: guard, limit, show_progress)
     grid_coords = {a: np.arange(run.body_n[a]) * run.h for a in run.grid.axes}
-    receivers = receiver_block(scene, trace_times, traces)
     return build_dataset(
-        "fdm", to_json(scene), json.dumps(asdict(config), sort_keys=True), grid_coords, np.array(snap_times),
-        {f: np.array(v) for f, v in snaps.items() if v}, receivers, energy if energy["time"] else None,
+        "fdm", to_json(scene), json.dumps(asdict(config), sort_keys=True), grid_coords, *record.outputs(scene),
         {"n_steps": sched.n_steps, "dt": run.dt, "wall_time_s": wall, "cpu_time_s": cpu, "threads": nb.get_num_threads(),
          "spacing": run.h, "order": config.order,
          "stable_dt": stable_dt(scene, config), "backend": backend, "dtype": config.dtype,

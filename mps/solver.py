@@ -8,9 +8,9 @@ import numba as nb
 import numpy as np
 import xarray as xr
 
-from mpsfdm.shared.lattice import lattice_interpolator, node_curl, receiver_block
+from mpsfdm.shared.lattice import lattice_interpolator, node_curl
 from mpsfdm.shared.schema import build_dataset
-from mpsfdm.shared.timeloop import Schedule, drive
+from mpsfdm.shared.timeloop import Recorder, Schedule, drive
 from scene import Scene, to_json
 
 from .bonds import interior_n0
@@ -28,12 +28,10 @@ def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = F
     fields = [f for f in scene.output.fields if f in comp_names and comp_names[f] in run.axes or f == "rotation"]
     points = scene.receivers.coordinates()
     interp = lattice_interpolator(points, run.l0, run.body_n, run.axes) if points else None
-    snaps = {f: [] for f in fields}
-    snap_times, trace_times = [], []
-    traces = {f: [] for f in ("ux", "uz", "uy", "rotation") if f in comp_names and comp_names[f] in run.axes or f == "rotation"}
+    trace_names = [f for f in ("ux", "uz", "uy", "rotation") if f in comp_names and comp_names[f] in run.axes or f == "rotation"]
     if "curl" in scene.output.fields:
-        traces["curl"] = []
-    energy = {"time": [], "kinetic_energy": [], "strain_energy": []}
+        trace_names.append("curl")
+    record = Recorder(sched, fields, trace_names if interp is not None else [])
     esteps = set(sched.energy_steps().tolist())
     limit = 1e6 * scene.scale_displacement()
 
@@ -42,35 +40,23 @@ def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = F
             return node_curl(field("ux").reshape(shape), field("uz").reshape(shape), run.l0).ravel()
         return run.rotation() if name == "rotation" else run.displacement()[:, run.column(comp_names[name])].astype(float)
 
-    def sample(n):
-        if n in sched.snapshot_steps:
-            snap_times.append(n * run.dt)
-            for f in fields:
-                snaps[f].append(field(f).reshape(shape))
-        if interp is not None and n % sched.receiver_every == 0:
-            trace_times.append(n * run.dt)
-            idx, w = interp
-            for f in traces:
-                traces[f].append(np.sum(w * field(f)[idx], axis=1))
+    def traces():
+        idx, w = interp
+        return {f: np.sum(w * field(f)[idx], axis=1) for f in record.traces}
+
+    def on_stop(n):
+        record.sample(n, run.dt, lambda f: field(f).reshape(shape), traces)
         if n in esteps:
             run.pressures()  # of the current state, for the strain energy
-            ke, se = run.energy()
-            energy["time"].append(n * run.dt)
-            energy["kinetic_energy"].append(ke)
-            energy["strain_energy"].append(se)
+            record.add_energy(n * run.dt, *run.energy())
 
     run.accelerations()  # compile or load the kernels outside the timed loop
     run.update(0.0)
     run.apply_constraints(0.0)
-    stops = set(sched.snapshot_steps) | set(sched.energy_steps().tolist())
-    if interp is not None:
-        stops |= set(sched.receiver_steps().tolist())
-    wall, cpu = drive("mps", run, sched.n_steps, stops, sample, lambda: [run.displacement()], limit, show_progress)
+    wall, cpu = drive("mps", run, sched.n_steps, record.stops(), on_stop, lambda: [run.displacement()], limit, show_progress)
     grid_coords = {a: np.arange(run.body_n[a]) * run.l0 for a in run.axes}
-    receivers = receiver_block(scene, trace_times, traces)
     return build_dataset(
-        "mps", to_json(scene), json.dumps(asdict(config), sort_keys=True), grid_coords, np.array(snap_times),
-        {f: np.array(v) for f, v in snaps.items() if v}, receivers, energy if energy["time"] else None,
+        "mps", to_json(scene), json.dumps(asdict(config), sort_keys=True), grid_coords, *record.outputs(scene),
         {"n_steps": sched.n_steps, "dt": run.dt, "wall_time_s": wall, "cpu_time_s": cpu, "threads": nb.get_num_threads(),
          "spacing": run.l0,
          "stable_dt": stable_dt(scene, config), "n_particles": len(run.x0), "n_bonds": run.bonds.n_bonds,

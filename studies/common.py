@@ -1,6 +1,7 @@
 """What every study shares: cached solver runs named by their parameters, and figure helpers."""
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import time
@@ -26,9 +27,11 @@ COST_MEASURE = ("thread CPU time of the solver's time loop on one numba thread (
 ROOT = Path(__file__).resolve().parent.parent
 
 
+@functools.cache
 def code_tag(solver: str) -> str:
     """A hash of the source a run depends on (scene/, mpsfdm/shared/ and the solver's package): a
-    run is recomputed when that code changes, never silently reused."""
+    run is recomputed when that code changes, never silently reused. Taken once per process, so a
+    study keeps one key for each run from start to end even if the source is edited meanwhile."""
     h = hashlib.sha1()
     files = sorted((ROOT / "scene").glob("*.py")) + sorted((ROOT / solver).glob("*.py"))
     files += sorted((ROOT / "mpsfdm" / "shared").glob("*.py"))

@@ -10,6 +10,8 @@ import numpy as np
 
 from scene import Scene, SceneError
 
+from .lattice import receiver_block
+
 
 class Stepper(Protocol):
     """What `drive` needs of a solver's run: the step count and a k-step advance."""
@@ -96,6 +98,49 @@ class Schedule:
 
     def energy_steps(self) -> np.ndarray:
         return np.arange(0, self.n_steps + 1, self.energy_every) if self.energy_every else np.array([], int)
+
+
+class Recorder:
+    """What a run keeps at its stops, by its Schedule: field snapshots, receiver traces and energy
+    samples, handed to schema.build_dataset by `outputs`. Both solvers record through one."""
+
+    def __init__(self, sched: Schedule, fields: list[str], trace_names: list[str]):
+        self.sched = sched
+        self.snap_times: list[float] = []
+        self.snaps: dict[str, list] = {f: [] for f in fields}
+        self.trace_times: list[float] = []
+        self.traces: dict[str, list] = {f: [] for f in trace_names}
+        self.energy: dict[str, list] = {"time": [], "kinetic_energy": [], "strain_energy": []}
+
+    def stops(self) -> set[int]:
+        """The steps the time loop must stop at for this record."""
+        out = set(self.sched.snapshot_steps) | set(self.sched.energy_steps().tolist())
+        if self.traces:
+            out |= set(self.sched.receiver_steps().tolist())
+        return out
+
+    def sample(self, n: int, dt: float, field: Callable[[str], np.ndarray],
+               traces: Callable[[], dict[str, np.ndarray]]) -> None:
+        """At step n: the snapshot fields field(name) when a snapshot is due, the receiver values
+        traces() when a receiver sample is due."""
+        if n in self.sched.snapshot_steps:
+            self.snap_times.append(n * dt)
+            for f in self.snaps:
+                self.snaps[f].append(field(f))
+        if self.traces and n % self.sched.receiver_every == 0:
+            self.trace_times.append(n * dt)
+            for f, v in traces().items():
+                self.traces[f].append(v)
+
+    def add_energy(self, t: float, kinetic: float, strain: float) -> None:
+        self.energy["time"].append(t)
+        self.energy["kinetic_energy"].append(kinetic)
+        self.energy["strain_energy"].append(strain)
+
+    def outputs(self, scene: Scene) -> tuple[np.ndarray, dict, dict | None, dict | None]:
+        """(snapshot times, snapshots, receivers, energy) as schema.build_dataset takes them."""
+        return (np.array(self.snap_times), {f: np.array(v) for f, v in self.snaps.items() if v},
+                receiver_block(scene, self.trace_times, self.traces), self.energy if self.energy["time"] else None)
 
 
 def check_finite(solver: str, arrays: list[np.ndarray], step: int, dt: float, limit: float) -> None:
