@@ -8,7 +8,7 @@ REPORT  ?= full
 export NUMBA_CACHE_DIR ?= $(CURDIR)/$(BUILD)/numba-cache
 export MPLBACKEND := Agg
 
-STUDIES := paper convergence speed_error stability mps_variants
+STUDIES := paper convergence lamb speed_error stability mps_variants
 STUDY_SRC := $(wildcard scene/*.py fdm/*.py mps/*.py compare/*.py mpsfdm/*.py mpsfdm/shared/*.py)
 
 .PHONY: all setup lint test test-quick report paper bench clean $(STUDIES)
@@ -45,8 +45,9 @@ convergence: $(RESULTS)/convergence/result.nc
 speed_error: $(RESULTS)/speed_error/result.nc
 stability: $(RESULTS)/stability/result.nc
 mps_variants: $(RESULTS)/mps_variants/result.nc
+lamb: $(RESULTS)/lamb/result.nc
 
-$(RESULTS)/speed_error/result.nc: $(RESULTS)/convergence/result.nc
+$(RESULTS)/speed_error/result.nc: $(RESULTS)/convergence/result.nc $(RESULTS)/lamb/result.nc
 
 # build/report/index.html for the full mode, build/report/quick/index.html for REPORT=quick
 REPORT_HTML := $(BUILD)/report/$(if $(filter full,$(REPORT)),,$(REPORT)/)index.html

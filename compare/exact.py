@@ -80,16 +80,27 @@ def lamb_line_load(rho: float, lam: float, mu: float, force: ArrayLike, x: Array
             np.array([np.interp(times, t, u) for u in ud_t]))
 
 
-def lamb_misfits(ds: xr.Dataset) -> np.ndarray:
-    """Relative L2 misfit ||d - d_exact|| / ||d_exact|| of every receiver trace of a run of a
-    line-load scene (its first force, on the top face z = Lz) against `lamb_line_load`: the ux
-    misfits of all receivers, then the uz ones (the scene's z points out of the half-space, so
-    u_z = -u_depth)."""
+def lamb_reference(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:
+    """The exact (ux, uz) traces [receiver, trace_time] of a run of a line-load scene (its first
+    force, on the top face z = Lz), from `lamb_line_load`, in the scene's axes (z points out of
+    the half-space, so u_z = -u_depth)."""
     sc = run_scene(ds)
     m, f = sc.material, sc.forces[0]
     ux, ud = lamb_line_load(m.rho, m.lam(2), m.mu, lambda tt: -f.fz * f.wavelet.evaluate(tt, m.cp(2))[0],
                             ds.receiver_x.values - f.x, sc.geometry.Lz - ds.receiver_z.values, ds.trace_time.values)
+    return ux, -ud
 
-    def rel(a, b):
-        return np.linalg.norm(a - b, axis=1) / np.linalg.norm(b, axis=1)
-    return np.concatenate([rel(ds.trace_ux.values, ux), rel(-ds.trace_uz.values, ud)])
+
+def lamb_misfits(ds: xr.Dataset, norm: str = "l2") -> np.ndarray:
+    """Misfit of every receiver trace of a run of a line-load scene against `lamb_reference`: the
+    ux misfits of all receivers, then the uz ones. norm "l2": ||d - d_exact|| / ||d_exact||;
+    "peak": max |d - d_exact| / max |d_exact| (the peak-normalised misfit)."""
+    ux, uz = lamb_reference(ds)
+    if norm == "l2":
+        size = lambda a: np.linalg.norm(a, axis=1)
+    elif norm == "peak":
+        size = lambda a: np.abs(a).max(axis=1)
+    else:
+        raise ValueError(f"norm must be 'l2' or 'peak', not {norm!r}")
+    rel = lambda a, b: size(a - b) / size(b)
+    return np.concatenate([rel(ds.trace_ux.values, ux), rel(ds.trace_uz.values, uz)])

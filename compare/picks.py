@@ -1,4 +1,5 @@
-"""Head-wave (von Schmidt) arrival picks on rotation traces, and their theoretical times."""
+"""Arrival picks: head-wave (von Schmidt) picks on rotation traces and their theoretical times,
+the peak of a windowed pulse (the Rayleigh wave of Lamb's problem)."""
 from __future__ import annotations
 
 import numpy as np
@@ -154,3 +155,21 @@ def head_wave_picks(ds: xr.Dataset, line: str = "top_1", lo: float = 0.3, hi: fl
                      window=window,
                      theory="t = x/cp + d cos(asin(cs/cp))/cs (von Schmidt head wave, source at x = 0)")
     return out
+
+
+def peak_pick(trace: np.ndarray, t: np.ndarray, t_lo: float, t_hi: float) -> tuple[float, float]:
+    """(time, value) of the largest |trace| sample in [t_lo, t_hi], refined by the parabola through
+    it and its two neighbours (exact for a parabolic peak); NaNs when the window holds fewer than
+    three samples."""
+    x, t = np.asarray(trace, float), np.asarray(t, float)
+    inside = np.flatnonzero((t >= t_lo) & (t <= t_hi))
+    if inside.size < 3:
+        return np.nan, np.nan
+    k = int(inside[np.argmax(np.abs(x[inside]))])
+    if k == 0 or k == len(x) - 1:
+        return float(t[k]), float(x[k])
+    a, b, c = x[k - 1], x[k], x[k + 1]
+    curv = a - 2 * b + c
+    shift = 0.0 if curv == 0 else 0.5 * (a - c) / curv
+    dt = t[k + 1] - t[k]
+    return float(t[k] + shift * dt), float(b - 0.25 * (a - c) * shift)

@@ -105,6 +105,39 @@ def _convergence(ds, findings, sections, studies):
                          images=_images(studies / "convergence")))
 
 
+def _lamb(ds, findings, sections, studies):
+    rows = []
+    surface = ds.surface.values.astype(bool)
+    for m in ds.scheme.values:
+        for h, ppw in zip(ds.spacing.values, ds.points_per_wavelength.values):
+            at = {"scheme": m, "spacing": h}
+            worst = float(ds.worst_surface_misfit.sel(at))
+            if not np.isfinite(worst):
+                continue
+            dt = ds.rayleigh_time_error.sel(at).values[surface]
+            amp = ds.rayleigh_amplitude_ratio.sel(at).values[surface]
+            l2 = float(np.nanmax(ds.misfit_l2.sel(at).values[surface]))
+            buried = float(np.nanmax(ds.misfit_peak.sel(at).values[~surface])) if (~surface).any() else np.nan
+            rows.append([m, f"{ppw:.1f}", f"{worst:.2%}", f"{l2:.2%}", f"{buried:.2%}",
+                         f"{1e3 * np.nanmin(dt):+.1f} .. {1e3 * np.nanmax(dt):+.1f}",
+                         f"{np.nanmin(amp):.3f} .. {np.nanmax(amp):.3f}", _fmt(float(ds.cpu_time_s.sel(at)))])
+        order = float(ds.order.sel(scheme=m))
+        e = ds.worst_surface_misfit.sel(scheme=m).values
+        ok = np.isfinite(e)
+        if ok.any():
+            findings.append(f"Lamb's problem on a free block, {m}: worst surface misfit (peak-normalised) "
+                            + ", ".join(f"{x:.1%}" for x in e[ok]) + " at "
+                            + ", ".join(f"{p:.0f}" for p in ds.points_per_wavelength.values[ok])
+                            + f" points per wavelength (order {order:.2f}).")
+    text = (ds.attrs.get("method", "") + f" Rayleigh speed {float(ds.attrs.get('rayleigh_speed', np.nan)):.4f} m/s. "
+            f"The MPS is run up to h = {float(ds.attrs.get('mps_finest_spacing', np.nan)):g} m.")
+    sections.append(dict(id="lamb", title="Lamb's problem: near-surface waves in both solvers", text=text,
+                         tables=[_table(["method", "points/wavelength", "worst surface misfit (peak)", "worst surface L2",
+                                         "buried misfit (peak)", "Rayleigh peak time error [ms]", "Rayleigh amplitude ratio",
+                                         "CPU [s]"], rows)],
+                         images=_images(studies / "lamb")))
+
+
 def _speed(ds, findings, sections, studies):
     rows = [[sc, m] + [("~" + _fmt(x) + " (extrapolated)") if flag else _fmt(x)
                        for x, flag in zip(ds.time_to_target_s.sel(at).values, ds.time_to_target_extrapolated.sel(at).values)]
@@ -215,8 +248,8 @@ def _bench(bench_file: Path, findings, sections):
 
 def build(studies: Path, bench_file: Path | None = None) -> tuple[str, list, list]:
     findings, sections = [], []
-    steps = (("paper", _paper), ("convergence", _convergence), ("speed_error", _speed), ("stability", _stability),
-             ("mps_variants", _variants))
+    steps = (("paper", _paper), ("convergence", _convergence), ("lamb", _lamb), ("speed_error", _speed),
+             ("stability", _stability), ("mps_variants", _variants))
     results = {name: xr.load_dataset(studies / name / "result.nc") for name, _ in steps
                if (studies / name / "result.nc").exists()}
     modes = {name: ds.attrs.get("mode", "?") for name, ds in results.items()}

@@ -1,6 +1,7 @@
 """Registry of named scenes, each with the discretisation its source used."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
@@ -175,3 +176,31 @@ def lamb() -> Scene:
         forces=(PointForce(x=xs, z=Lz, wavelet=Wavelet("ricker", amplitude=1.0, period=0.5), fz=-1.0),),
         receivers=Receivers(points=((xs + 0.2, Lz), (xs + 0.4, Lz), (xs + 0.6, Lz), (xs + 0.4, Lz - 0.2))),
     )
+
+
+@preset("lamb_block", "Lamb's line load on a free block large enough that no edge reflection reaches a receiver "
+        "before the run ends: the scene both solvers run", spacing=0.0125, courant=0.5)
+def lamb_block() -> Scene:
+    # the lamb scene's load, receivers and duration; the block is sized by lamb_block_reflection_margin
+    mat = PAPER_MATERIAL
+    Lx, Lz, xs = 3.1, 1.55, 1.35
+    return Scene(
+        name="lamb_block", material=mat, geometry=Geometry(Lx=Lx, Lz=Lz), duration=2.6,
+        boundaries=Boundaries(left=Boundary("free"), right=Boundary("free"), bottom=Boundary("free"),
+                              top=Boundary("free")),
+        forces=(PointForce(x=xs, z=Lz, wavelet=Wavelet("ricker", amplitude=1.0, period=0.5), fz=-1.0),),
+        receivers=Receivers(points=((xs + 0.2, Lz), (xs + 0.4, Lz), (xs + 0.6, Lz), (xs + 0.4, Lz - 0.2))),
+    )
+
+
+def lamb_block_reflection_margin(scene: Scene) -> float:
+    """Time [s] from the end of the run to the first P wave reflected by the left, right or bottom
+    edge reaching any receiver (image sources mirrored in each edge; the Ricker load taken to start
+    1.2 periods before its centre, where it is below 2e-5 of its peak). Positive: no reflection
+    inside the run; double reflections travel farther."""
+    f, g = scene.forces[0], scene.geometry
+    onset = 1.5 * f.wavelet.period - 1.2 * f.wavelet.period
+    cp = scene.material.cp(2)
+    images = ((-f.x, f.z), (2 * g.Lx - f.x, f.z), (f.x, -f.z))
+    first = min(math.hypot(x - ix, z - iz) for x, z in scene.receivers.coordinates() for ix, iz in images)
+    return onset + first / cp - scene.duration

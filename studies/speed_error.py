@@ -34,8 +34,28 @@ def time_to_target(error: np.ndarray, cost: np.ndarray, target: float) -> tuple[
     return float("nan"), False
 
 
-def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
+def errors_and_costs(outdir: Path) -> xr.Dataset:
+    """error and cpu_time_s [scene, scheme, spacing] of every run the convergence study measured,
+    and of the Lamb study's runs (scene "lamb_block": the worst peak-normalised surface misfit),
+    on the union of their schemes and spacings (coarse to fine)."""
     conv = xr.load_dataset(Path(outdir) / "convergence" / "result.nc")
+    parts = [conv[["error", "cpu_time_s"]]]
+    solver = dict(zip(conv.scheme.values.tolist(), conv.solver.values.tolist()))
+    lamb_file = Path(outdir) / "lamb" / "result.nc"
+    if lamb_file.exists():
+        lamb = xr.load_dataset(lamb_file)
+        solver.update(zip(lamb.scheme.values.tolist(), lamb.solver.values.tolist()))
+        parts.append(xr.Dataset({"error": lamb.worst_surface_misfit, "cpu_time_s": lamb.cpu_time_s})
+                     .expand_dims(scene=[str(lamb.attrs.get("scene", "lamb_block"))]))
+    parts = [p.drop_vars([c for c in ("solver", "points_per_wavelength") if c in p.coords]) for p in parts]
+    merged = xr.concat(parts, dim="scene", join="outer")
+    schemes = list(dict.fromkeys(sum((p.scheme.values.tolist() for p in parts), [])))
+    merged = merged.reindex(scheme=schemes, spacing=sorted(merged.spacing.values.tolist(), reverse=True))
+    return merged.assign_coords(solver=("scheme", [solver[m] for m in schemes]))
+
+
+def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
+    conv = errors_and_costs(outdir)
     shape = (conv.sizes["scene"], conv.sizes["scheme"], len(TARGETS))
     need, extrapolated = np.full(shape, np.nan), np.zeros(shape, dtype="int8")
     for s in range(shape[0]):
@@ -58,14 +78,23 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
 
 def plot(ds: xr.Dataset) -> Figure:
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    for sc, mk in zip(ds.scene.values, ("o", "s", "^", "v", "D")):
+    fig, ax = plt.subplots(figsize=(8.4, 4.8))
+    markers = dict(zip(ds.scene.values, "osv^DPX*"))
+    colours = {m: f"C{i}" for i, m in enumerate(ds.scheme.values)}
+    for sc in ds.scene.values:
         for m in ds.scheme.values:
-            e = ds.error.sel({"scene": sc, "scheme": m})
-            if np.isfinite(e).sum():
-                ax.loglog(ds.cpu_time_s.sel({"scene": sc, "scheme": m}), e, mk + "-", label=f"{m}, {sc}")
+            e, c = ds.error.sel({"scene": sc, "scheme": m}).values, ds.cpu_time_s.sel({"scene": sc, "scheme": m}).values
+            ok = np.isfinite(e) & np.isfinite(c)
+            if ok.any():
+                ax.loglog(c[ok], e[ok], markers[sc] + "-", color=colours[m], ms=5, lw=1)
+    for t in ds.target.values:
+        ax.axhline(t, color="0.7", lw=0.6, ls=":")
+    handles = [plt.Line2D([], [], color=colours[m], lw=2, label=str(m)) for m in ds.scheme.values]
+    handles += [plt.Line2D([], [], color="0.3", marker=markers[sc], ls="", label=str(sc)) for sc in ds.scene.values]
+    ax.legend(handles=handles, fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5), title="colour: method; marker: scene",
+              title_fontsize=7)
     ax.set_xlabel("time loop CPU time on one thread [s]")
-    ax.set_ylabel("error (convergence study measure)")
-    ax.legend(fontsize=7)
+    ax.set_ylabel("error (each scene's measure; dotted: the 10/3/1 % targets)")
+    ax.set_title("Cost against error, every run of the convergence and Lamb studies", fontsize=9)
     fig.tight_layout()
     return fig

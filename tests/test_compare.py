@@ -10,7 +10,7 @@ import xarray as xr
 from compare import energy_drift, envelope_pick, error_norms, head_wave_picks, head_wave_time
 from compare.focusing import focusing
 from compare.norms import energy_norm_error, trace_error, window_error
-from compare.picks import first_lobe_lag
+from compare.picks import first_lobe_lag, peak_pick
 from compare.speeds import line_group_velocity, line_phase_velocity, rayleigh_lamb_symmetric, s0_dispersion, s0_group_velocity
 from compare.strain import boundary_deficit
 from mpsfdm.shared.schema import SchemaError, build_dataset, write_atomic
@@ -152,6 +152,21 @@ def test_first_lobe_lag_of_a_known_lobe():
     wiggle = x + np.where((t > t0) & (t < t0 + 0.02), 0.05 * np.sin(2 * np.pi * 200 * (t - t0)), 0.0)
     assert first_lobe_lag(wiggle, t, t0, t0 + 1 / f) == pytest.approx(1 / (4 * f), abs=0.02 * dt)
     assert np.isnan(first_lobe_lag(x, t, np.nan, 1.0))
+
+
+def test_peak_pick_of_known_pulses():
+    """peak_pick finds the largest |value| inside its window only, exactly for a parabolic peak
+    between samples, and to 2e-4 of a sample and 1e-5 in value for a Gaussian 20 samples wide
+    (the parabola's own error there is 7e-5 of a sample); a window with under three samples
+    gives NaN."""
+    t = np.arange(0.0, 1.0, 0.01)
+    parabola = np.where(np.abs(t - 0.4237) < 0.02, 2.0 - ((t - 0.4237) / 0.01) ** 2, 0.0)
+    tp, vp = peak_pick(parabola, t, 0.3, 0.5)
+    assert tp == pytest.approx(0.4237, abs=1e-12) and vp == pytest.approx(2.0, abs=1e-12)
+    gauss = -3.0 * np.exp(-((t - 0.6153) / 0.2) ** 2) + 5.0 * np.exp(-((t - 0.1) / 0.02) ** 2)
+    tg, vg = peak_pick(gauss, t, 0.4, 0.9)  # the larger pulse at 0.1 s lies outside the window
+    assert tg == pytest.approx(0.6153, abs=2e-6) and vg == pytest.approx(-3.0, rel=1e-5)
+    assert np.isnan(peak_pick(gauss, t, 0.5, 0.51)[0])
 
 
 def test_head_wave_amplitude_is_windowed_around_the_arrivals():
