@@ -138,6 +138,46 @@ def _lamb(ds, findings, sections, studies):
                          images=_images(studies / "lamb")))
 
 
+def _budget(ds, findings, sections, studies):
+    pct = lambda x: "n/a" if not np.isfinite(x) else f"{100 * x:+.3f} %"
+    orders = []
+    for v in ds.variant.values:
+        o_scene = ds.order_vs_scene_thickness.sel(variant=v).values
+        o_filled = ds.order_vs_filled_thickness.sel(variant=v).values
+        orders.append([v] + [f"{x:.2f}" for x in o_scene] + [f"{x:.2f}" for x in o_filled])
+    second = [str(v) for v in ds.variant.values if np.nanmin(ds.order_vs_filled_thickness.sel(variant=v).values) >= 1.8]
+    first = [str(v) for v in ds.variant.values
+             if 0.8 <= np.nanmin(ds.order_vs_filled_thickness.sel(variant=v).values) < 1.3]
+    if second:
+        findings.insert(0, f"Once the geometry matches (the strip's particles fill 0.19 m + l0), {', '.join(second)} "
+                           "converge(s) at second order in the S0 speed (strip eigenproblem); "
+                           f"{', '.join(first) or 'none of the others'} stay first order: their first-order term is the "
+                           "surface operator. Against the scene's 0.19 m every variant is first order (the geometry).")
+    else:
+        findings.insert(0, "No MPS variant converges at second order in the S0 speed even against the thickness its "
+                           "particles fill; the first-order term lives in the surface operator.")
+    rows = []
+    for v in ds.variant.values:
+        for f in ds.frequency.values:
+            b = ds.budget.sel(variant=v, frequency=f).values
+            total = float(ds.error_vs_scene_thickness.sel(variant=v, frequency=f, spacing=ds.attrs["paper_spacing"]))
+            rows.append([v, f"{f:g}", pct(total)] + [pct(x) for x in b] + [pct(float(ds.line_error.sel(variant=v, frequency=f)))])
+    paper = ds.budget.sel(variant=ds.variant.values[0])
+    findings.append(f"S0 error budget of the paper's scheme at l0 = {ds.attrs['paper_spacing']:g} m (1.6/1.8/2.0 Hz): geometry "
+                    + "/".join(pct(x) for x in paper.sel(part="geometry").values) + ", bulk operator "
+                    + "/".join(pct(x) for x in paper.sel(part="bulk_operator").values) + ", surface operator "
+                    + "/".join(pct(x) for x in paper.sel(part="surface_operator").values) + "; drive and estimator "
+                    + "/".join(pct(x) for x in paper.sel(part="drive_and_estimator").values) + ".")
+    f_hdr = [f"{f:g} Hz" for f in ds.frequency.values]
+    sections.append(dict(id="budget", title="Why MPS converges at first order: the S0 error budget", text=ds.attrs.get("method", ""),
+                         tables=[_table(["variant"] + [f"order vs 0.19 m, {h}" for h in f_hdr]
+                                        + [f"order vs 0.19 m + l0, {h}" for h in f_hdr], orders),
+                                 _table(["variant", "f [Hz]", "eigen error vs 0.19 m", "geometry", "bulk operator",
+                                         "surface operator", "drive and estimator", "line-measured error"], rows)],
+                         text_after=ds.budget.attrs.get("method", ""),
+                         images=_images(studies / "error_budget")))
+
+
 def _speed(ds, findings, sections, studies):
     rows = [[sc, m] + [("~" + _fmt(x) + " (extrapolated)") if flag else _fmt(x)
                        for x, flag in zip(ds.time_to_target_s.sel(at).values, ds.time_to_target_extrapolated.sel(at).values)]
@@ -249,7 +289,7 @@ def _bench(bench_file: Path, findings, sections):
 def build(studies: Path, bench_file: Path | None = None) -> tuple[str, list, list]:
     findings, sections = [], []
     steps = (("paper", _paper), ("convergence", _convergence), ("lamb", _lamb), ("speed_error", _speed),
-             ("stability", _stability), ("mps_variants", _variants))
+             ("stability", _stability), ("mps_variants", _variants), ("error_budget", _budget))
     results = {name: xr.load_dataset(studies / name / "result.nc") for name, _ in steps
                if (studies / name / "result.nc").exists()}
     modes = {name: ds.attrs.get("mode", "?") for name, ds in results.items()}
