@@ -211,3 +211,47 @@ def bond_energy_3d(pos, R, indptr, indices, r0, dist, w, coef_a, kb, ks):
             acc += kb[b * ks] * w[b] * (u0 * u0 + u1 * u1 + u2 * u2) / (dist[b] * dist[b])
         total += coef_a[i] * acc
     return total
+
+
+@kernel()
+def count_lattice_bonds(shape, offsets, counts):
+    """counts[i] = the offsets of lattice particle i (3D index shape, 2D as (1, nz, nx)) whose other
+    end lies on the lattice."""
+    n0, n1, n2 = shape[0], shape[1], shape[2]
+    for a in range(n0):
+        for b in range(n1):
+            for c in range(n2):
+                k = 0
+                for o in range(offsets.shape[0]):
+                    p, q, r = a + offsets[o, 0], b + offsets[o, 1], c + offsets[o, 2]
+                    if 0 <= p < n0 and 0 <= q < n1 and 0 <= r < n2:
+                        k += 1
+                counts[(a * n1 + b) * n2 + c] = k
+
+
+@kernel(parallel=True)
+def fill_lattice_bonds(shape, offsets, l0, re_abs, dim, indptr, indices, r0, dist, w):
+    """Bond b of particle i: j, r0 = x0_j - x0_i with x0 = index * l0 (columns x, z or x, y, z),
+    |r0| and w = re/|r0| - 1 (eq. 12), offsets taken in the order given (ascending flat offset)."""
+    n0, n1, n2 = shape[0], shape[1], shape[2]
+    for a in prange(n0):
+        for b in range(n1):
+            for c in range(n2):
+                i = (a * n1 + b) * n2 + c
+                k = indptr[i]
+                for o in range(offsets.shape[0]):
+                    p, q, r = a + offsets[o, 0], b + offsets[o, 1], c + offsets[o, 2]
+                    if 0 <= p < n0 and 0 <= q < n1 and 0 <= r < n2:
+                        indices[k] = (p * n1 + q) * n2 + r
+                        dx = r * l0 - c * l0
+                        if dim == 2:
+                            dz = q * l0 - b * l0
+                            r0[k, 0], r0[k, 1] = dx, dz
+                            d = math.sqrt(dx * dx + dz * dz)
+                        else:
+                            dy, dz = q * l0 - b * l0, p * l0 - a * l0
+                            r0[k, 0], r0[k, 1], r0[k, 2] = dx, dy, dz
+                            d = math.sqrt(dx * dx + dy * dy + dz * dz)
+                        dist[k] = d
+                        w[k] = re_abs / max(d, 1e-300) - 1.0
+                        k += 1

@@ -6,6 +6,9 @@ positions x0 and the radius re, from which each twin forms its own dense pair ma
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
+
+from .bonds import Bonds, weight
 
 
 def _pairs(x0, re):
@@ -102,3 +105,20 @@ def bond_energy_2d(pos, theta, x0, re, coef_a):
 def bond_energy_3d(pos, quat, x0, re, coef_a):
     u, _, d, w = relative_3d(pos, quat, x0, re)
     return float(np.sum(coef_a[:, None] * w * np.sum(u ** 2, -1) / d ** 2))
+
+
+def build_bonds(x0: np.ndarray, re_abs: float) -> Bonds:
+    """All pairs closer than re (both directions, sorted by i then j) by a cKDTree search: the
+    reference for `bonds.lattice_bonds`."""
+    tree = cKDTree(x0)
+    pairs = tree.query_pairs(re_abs * (1 - 1e-12), output_type="ndarray")
+    i = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    j = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    order = np.lexsort((j, i))
+    i, j = i[order], j[order]
+    indptr = np.zeros(len(x0) + 1, dtype=np.int64)
+    np.add.at(indptr, i + 1, 1)
+    indptr = np.cumsum(indptr)
+    r0 = x0[j] - x0[i]
+    dist = np.linalg.norm(r0, axis=1)
+    return Bonds(indptr, j.astype(np.int64), np.ascontiguousarray(r0), dist, weight(dist, re_abs))

@@ -1,11 +1,12 @@
-"""Particles on the reference lattice and their fixed bonds (built once, with scipy's cKDTree)."""
+"""Particles on the reference lattice and their fixed bonds (built once, from the lattice's index offsets)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.spatial import cKDTree
+
+from . import _kernels
 
 
 def weight(r: ArrayLike, re: float) -> np.ndarray:
@@ -44,20 +45,31 @@ def lattice(n: dict[str, int], l0: float, axes: tuple[str, ...]) -> np.ndarray:
     return np.stack([by_axis[a] for a in order], axis=1)
 
 
-def build_bonds(x0: np.ndarray, re_abs: float) -> Bonds:
-    """All pairs closer than re (both directions, sorted by i then j)."""
-    tree = cKDTree(x0)
-    pairs = tree.query_pairs(re_abs * (1 - 1e-12), output_type="ndarray")
-    i = np.concatenate([pairs[:, 0], pairs[:, 1]])
-    j = np.concatenate([pairs[:, 1], pairs[:, 0]])
-    order = np.lexsort((j, i))
-    i, j = i[order], j[order]
-    indptr = np.zeros(len(x0) + 1, dtype=np.int64)
-    np.add.at(indptr, i + 1, 1)
-    indptr = np.cumsum(indptr)
-    r0 = x0[j] - x0[i]
-    dist = np.linalg.norm(r0, axis=1)
-    return Bonds(indptr, j.astype(np.int64), np.ascontiguousarray(r0), dist, weight(dist, re_abs))
+def lattice_bonds(n: dict[str, int], l0: float, axes: tuple[str, ...], re: float) -> Bonds:
+    """All pairs of the lattice `lattice(n, l0, axes)` closer than re l0 (both directions, sorted by i
+    then j). On the regular lattice a particle's neighbours are fixed index offsets, so the list is
+    the offsets with |offset| < re kept where both ends lie inside, filled by a numba pass: no
+    search. Offsets are taken in ascending flat index, which sorts each particle's bonds by j; r0
+    and |r0| are computed from the positions as a search would (tests/test_mps.py checks equality
+    with scipy's cKDTree, mps._reference.build_bonds)."""
+    shape = tuple(n[a] for a in axes)
+    shape3 = np.array((1,) * (3 - len(shape)) + shape, dtype=np.int64)
+    m = int(np.ceil(re))
+    grid = np.stack(np.meshgrid(*([np.arange(-m, m + 1)] * len(axes)), indexing="ij"), -1).reshape(-1, len(axes))
+    r2 = (grid ** 2).sum(1)
+    offsets = grid[(r2 > 0) & (np.sqrt(r2) < re * (1 - 1e-12))]
+    offsets = np.hstack([np.zeros((len(offsets), 3 - len(axes)), np.int64), offsets]).astype(np.int64)
+    strides = np.array([shape3[1] * shape3[2], shape3[2], 1])
+    offsets = np.ascontiguousarray(offsets[np.argsort(offsets @ strides, kind="stable")])
+    N = int(np.prod(shape3))
+    counts = np.zeros(N, np.int64)
+    _kernels.count_lattice_bonds(shape3, offsets, counts)
+    indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    nb_ = int(indptr[-1])
+    indices, r0 = np.empty(nb_, np.int64), np.empty((nb_, len(axes)))
+    dist, w = np.empty(nb_), np.empty(nb_)
+    _kernels.fill_lattice_bonds(shape3, offsets, float(l0), float(re * l0), len(axes), indptr, indices, r0, dist, w)
+    return Bonds(indptr, indices, r0, dist, w)
 
 
 def interior_n0(dim: int, re: float) -> float:

@@ -12,7 +12,7 @@ from mpsfdm.shared.timeloop import check_work, output_bytes
 from scene import EDGES, Boundaries, Geometry, Scene, SceneError
 
 from . import _kernels
-from .bonds import build_bonds, interior_n0, lattice
+from .bonds import interior_n0, lattice, lattice_bonds
 from .config import MPSConfig
 from .dispersion import max_frequency
 from .schemes import SCHEMES
@@ -111,7 +111,7 @@ class MPSRun:
         dtype = np.dtype(config.dtype)
         self.real = dtype.type  # scalars passed to the kernels in the state's precision
         self.x0 = lattice(self.body_n, self.l0, self.axes)
-        self.bonds = build_bonds(self.x0, config.re * self.l0)
+        self.bonds = lattice_bonds(self.body_n, self.l0, self.axes, config.re)
         b = self.bonds
         self.r0, self.dist, self.w = b.r0.astype(dtype), b.dist.astype(dtype), b.w.astype(dtype)
         mat = scene.material

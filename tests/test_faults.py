@@ -211,8 +211,11 @@ def test_compare_json_is_valid_json_and_survives_a_closed_pipe(good_run, tmp_pat
 # ---- faults during the write -------------------------------------------------------------------
 def _writer(out: Path, pause: float):
     env = {**os.environ, "MPSFDM_TEST_WRITE_PAUSE": str(pause)}
+    # a shell's background job inherits SIGINT ignored, and Python then installs no Ctrl-C handler:
+    # give the child the default disposition, as a terminal would
     return subprocess.Popen([sys.executable, "-m", "mpsfdm", "run", "uenishi2009", "--solver", "fdm", "--out", str(out),
-                             "--quiet"], env=env, stderr=subprocess.PIPE, text=True)
+                             "--quiet"], env=env, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def _wait_for_temp(folder: Path, timeout: float = 60.0) -> list[Path]:

@@ -7,6 +7,8 @@ from scipy.spatial.transform import Rotation
 from stability_probe import noise_growth
 
 from mps import MPSConfig, MPSRun, _kernels, _reference, solve, stable_dt
+from mps._reference import build_bonds
+from mps.bonds import lattice, lattice_bonds
 from mps.dispersion import dynamical_matrix, phase_speeds
 from scene import Boundaries, Boundary, Geometry, Output, Receivers, Scene, load_scene
 
@@ -335,3 +337,15 @@ def test_layered_body_conserves_momentum_and_energy():
     assert (E.max() - E.min()) / E.mean() < 6e-2
     q = len(E) // 4
     assert abs(E[-q:].mean() - E[:q].mean()) / E.mean() < 5e-3
+
+
+@pytest.mark.parametrize("axes,n", [(("z", "x"), {"z": 7, "x": 13}), (("z", "y", "x"), {"z": 5, "y": 6, "x": 7})])
+@pytest.mark.parametrize("re", [1.5, 2.1, 3.0])
+def test_lattice_bonds_equal_a_kdtree_search(axes, n, re):
+    """The offset-based neighbour build (mps.bonds.lattice_bonds, numba) gives exactly the bonds of
+    scipy's cKDTree search (mps._reference.build_bonds): the same CSR rows in the same order, and
+    bitwise-equal r0, |r0| and weights; at re = 3 the pairs exactly 3 l0 apart stay out (r < re)."""
+    a = lattice_bonds(n, 0.01, axes, re)
+    b = build_bonds(lattice(n, 0.01, axes), re * 0.01)
+    for name in ("indptr", "indices", "r0", "dist", "w"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
