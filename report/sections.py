@@ -138,13 +138,19 @@ def budget_section(ds: xr.Dataset, findings: list[str], sections: list[dict], st
         o_scene = ds.order_vs_scene_thickness.sel(variant=v).values
         o_filled = ds.order_vs_filled_thickness.sel(variant=v).values
         orders.append([v] + [f"{x:.2f}" for x in o_scene] + [f"{x:.2f}" for x in o_filled])
-    second = [str(v) for v in ds.variant.values if np.nanmin(ds.order_vs_filled_thickness.sel(variant=v).values) >= 1.8]
+    fine = ds.spacing.values <= ds.attrs["paper_spacing"] * (1 + 1e-9)
+    worst_filled = lambda v: float(np.nanmax(np.abs(ds.error_vs_filled_thickness.sel(variant=v).values[fine])))
+    tiny = [str(v) for v in ds.variant.values if worst_filled(v) < 2e-4]
+    second = [str(v) for v in ds.variant.values
+              if str(v) not in tiny and np.nanmin(ds.order_vs_filled_thickness.sel(variant=v).values) >= 1.8]
     first = [str(v) for v in ds.variant.values
-             if 0.8 <= np.nanmin(ds.order_vs_filled_thickness.sel(variant=v).values) < 1.3]
-    if second:
-        findings.insert(0, f"Once the geometry matches (the strip's particles fill 0.19 m + l0), {', '.join(second)} "
-                           "converge(s) at second order in the S0 speed (strip eigenproblem); "
-                           f"{', '.join(first) or 'none of the others'} stay first order: their first-order term is the "
+             if str(v) not in tiny and 0.8 <= np.nanmin(ds.order_vs_filled_thickness.sel(variant=v).values) < 1.3]
+    if second or tiny:
+        findings.insert(0, "Once the geometry matches (the strip's particles fill 0.19 m + l0), "
+                           + (f"{', '.join(second)} converge(s) at second order in the S0 speed (strip eigenproblem); " if second else "")
+                           + (f"{', '.join(tiny)} stay(s) within {max(worst_filled(v) for v in tiny):.1e} of it at every "
+                              f"l0 <= {ds.attrs['paper_spacing']:g} m; " if tiny else "")
+                           + f"{', '.join(first) or 'none of the others'} stay first order: their first-order term is the "
                            "surface operator. Against the scene's 0.19 m every variant is first order (the geometry).")
     else:
         findings.insert(0, "No MPS variant converges at second order in the S0 speed even against the thickness its "
