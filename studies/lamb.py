@@ -159,10 +159,12 @@ def plot(ds: xr.Dataset) -> Figure:
             ax.loglog(ppw[ok], e[ok], "o-" if str(m).startswith("FDM") else "s--", color=f"C{i}",
                       label=f"{m} (order {float(ds.order.sel(scheme=m)):.2f})")
     x0 = ppw[0]
-    for p, ls in ((1, ":"), (2, "-.")):
-        y0 = 0.5
+    for p, ls in ((1, ":"), (2, "-.")):  # reference slopes, below the data
+        y0 = 0.02
         ax.loglog([x0, 4 * x0], [y0, y0 / 4 ** p], "k" + ls, lw=0.8)
         ax.annotate(f"slope {p}", (4 * x0, y0 / 4 ** p), fontsize=7, ha="left", va="center")
+    ax.xaxis.set_minor_formatter(plt.NullFormatter())
+    ax.set_xticks(ppw, [f"{p:.0f}" for p in ppw])
     ax.set_xlabel("points per minimum wavelength, cS / (2.5 f0) / h")
     ax.set_ylabel("worst surface misfit, peak-normalised")
     ax.set_title("Lamb's problem on a free block: misfit against the exact solution", fontsize=9)
