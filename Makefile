@@ -11,9 +11,19 @@ export MPLBACKEND := Agg
 STUDIES := paper convergence lamb speed_error stability mps_variants error_budget
 STUDY_SRC := $(wildcard scene/*.py fdm/*.py mps/*.py compare/*.py mpsfdm/*.py mpsfdm/shared/*.py)
 
-.PHONY: all setup lint test test-quick report paper bench clean $(STUDIES)
+.PHONY: all help setup lint test test-quick report paper bench clean $(STUDIES)
 
 all: test
+
+help:
+	@echo "make test          set up .venv (first run) and run ruff and the whole test suite"
+	@echo "make test-quick    the same without the tests marked slow"
+	@echo "make report        run every study and write the report (REPORT=full: build/report/index.html;"
+	@echo "                   REPORT=quick: build/report/quick/index.html; the modes never share results)"
+	@echo "make STUDY         one study into build/studies/REPORT/STUDY: $(STUDIES)"
+	@echo "make bench         FDM and MPS throughput (Devito when the bench extra is installed) -> build/bench/bench.json"
+	@echo "make setup | lint | clean"
+	@echo "variables: REPORT=full|quick  BUILD=$(BUILD)  VENV=$(VENV)  PY=$(PY)  NUMBA_CACHE_DIR=$(NUMBA_CACHE_DIR)"
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)

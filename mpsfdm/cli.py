@@ -13,6 +13,7 @@ from scene import PRESETS, SceneError, load_scene, make_config, parse_value
 from studies.common import SOLVERS as SOLVER_MODULES
 
 from .bench import run_bench
+from .shared import __version__
 from .shared.schema import SchemaError, check_output_path, write_atomic
 from .shared.timeloop import SolverDiverged
 
@@ -113,6 +114,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="mpsfdm", description=__doc__)
+    p.add_argument("--version", action="version", version=f"mpsfdm {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="run a scene (preset name or TOML file) with one solver")
     r.add_argument("scene", help="preset name (see 'mpsfdm scenes') or path to a .toml scene")

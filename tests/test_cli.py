@@ -5,6 +5,8 @@ import sys
 import pytest
 import xarray as xr
 
+from mpsfdm import __version__
+
 
 def _cli(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "mpsfdm", *args], capture_output=True, text=True, cwd=cwd)
@@ -101,3 +103,9 @@ def test_blow_up_stops_with_step_and_time(tmp_path):
     assert len(lines) == 2 and "exceeds the stable limit" in lines[0]
     assert "blew up at step" in lines[1] and "t = " in lines[1]
     assert not out.exists()
+
+
+def test_version():
+    """`mpsfdm --version` prints the package version and exits 0 (no subcommand needed)."""
+    r = _cli("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"mpsfdm {__version__}", (r.stdout, r.stderr)
