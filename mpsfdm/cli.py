@@ -13,7 +13,7 @@ from scene import PRESETS, SceneError, load_scene, make_config, parse_value
 from studies.common import SOLVERS as SOLVER_MODULES
 
 from .bench import run_bench
-from .shared import __version__
+from .shared import __version__, jit
 from .shared.schema import SchemaError, check_output_path, write_atomic
 from .shared.timeloop import SolverDiverged
 
@@ -56,6 +56,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         warn(f"{args.out} exists and will be replaced")
     for text in scene.warnings():
         warn(text)
+    if not args.quiet and not jit.cache_is_warm():
+        print(f"mpsfdm: compiling the numba kernels into {jit.CACHE_DIR} (first run of this code only, up to a minute)",
+              file=sys.stderr, flush=True)
     if not config.check_stability:
         dt, limit = module.time_step(scene, config), module.stable_dt(scene, config)
         if dt > limit:

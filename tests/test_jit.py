@@ -95,3 +95,13 @@ def test_an_edited_inlined_helper_is_compiled_afresh(tmp_path):
     kernels.write_text(edited)
     assert probe() != before
     assert len([p for p in (tmp_path / "cache").iterdir() if p.is_dir()]) == 2
+
+
+def test_cache_is_warm_sees_compiled_kernels(tmp_path):
+    """cache_is_warm: False for a missing or empty cache folder, True once numba's index file of a
+    compiled kernel is in it (the CLI's "compiling ... first run only" line keys on it)."""
+    assert not jit.cache_is_warm(tmp_path / "absent")
+    assert not jit.cache_is_warm(tmp_path)
+    (tmp_path / "fdm").mkdir()
+    (tmp_path / "fdm" / "_kernels.velocity_2d-50.py311.nbi").write_bytes(b"")
+    assert jit.cache_is_warm(tmp_path)

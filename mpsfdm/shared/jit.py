@@ -51,6 +51,13 @@ def _configure() -> Path:
 CACHE_DIR = _configure()
 
 
+def cache_is_warm(path: Path | None = None) -> bool:
+    """Whether the keyed cache (default: this code's) already holds compiled kernels (numba's .nbi
+    index files), so that a run starts without compiling."""
+    path = Path(path or CACHE_DIR)
+    return path.is_dir() and any(path.rglob("*.nbi"))
+
+
 def kernel(**options: object) -> Callable:
     """`numba.njit(cache=True, **options)` with the keyed cache directory in force."""
     return nb.njit(cache=True, **options)
