@@ -72,6 +72,10 @@ class EdgeRules:
                 else:
                     self.plane[e, q] = c
         self.lines = lines
+        col = {c: k for k, c in enumerate(LAYOUT_COLUMNS)}
+        # the body lines [j0, j1) x [k0, k1) of each edge's plane, where its traction ghosts are set
+        self.body_lines = [(r[col["oj"]], r[col["oj"]] + r[col["Mj"]], r[col["ok"]], r[col["ok"]] + r[col["Mk"]])
+                           for r in self.layout.tolist()]
 
     def _edge_index(self, axis: str, side: int) -> int:
         return self.edges.index((axis, side)) if (axis, side) in self.edges else -1
@@ -88,10 +92,9 @@ class EdgeRules:
             _edges.velocity_images(view, self.layout, e, modes, vals, G, 0, J, 0, K)
         for e, view in enumerate(self.views):
             if modes[e, 0] == _edges.TRACTION:
-                r = dict(zip(LAYOUT_COLUMNS, self.layout[e]))
                 cj, ck = self.coeffs[e]
                 _edges.traction_ghosts(view, self.layout, e, modes, self.plane, cj, ck, self.grid.h, dt,
-                                       r["oj"], r["oj"] + r["Mj"], r["ok"], r["ok"] + r["Mk"], G)
+                                       *self.body_lines[e], G)
 
     def stress(self, modes: np.ndarray) -> None:
         """After the stress update: the stress images of every edge."""
