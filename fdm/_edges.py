@@ -31,6 +31,9 @@ TRACTION, VELOCITY, MIRROR = 0, 1, 2
 # along j and k; Mj Mk: body lines along j and k; N: grid nodes along the normal; side: 0 low, 1 high
 LAYOUT_COLUMNS = ("vn", "un", "snn", "vtj", "utj", "stj", "vtk", "utk", "stk", "drive",
                   "across_jlo", "across_jhi", "across_klo", "across_khi", "oj", "ok", "Mj", "Mk", "N", "side")
+# the columns' indices, compile-time constants of the kernels
+(VN, UN, SNN, VTJ, UTJ, STJ, VTK, UTK, STK, DRIVE, ACROSS_JLO, ACROSS_JHI, ACROSS_KLO, ACROSS_KHI,
+ OJ, OK, MJ, MK, NODES, SIDE) = range(len(LAYOUT_COLUMNS))
 
 
 @kernel()
@@ -40,14 +43,14 @@ def velocity_images(A, layout, e, modes, vals, G, j0, j1, k0, k1):
     even at a mirror, odd about the prescribed value (set on the plane) at a velocity edge."""
     r = layout[e]
     nm, tm = modes[e, 0], modes[e, 1]
-    vn, un, N, side = r[0], r[1], r[18], r[19]
+    vn, un, N, side = r[VN], r[UN], r[NODES], r[SIDE]
     p = G if side == 0 else G + N - 1
     for t in range(2):
-        vt, ut = r[3 + 3 * t], r[4 + 3 * t]
+        vt, ut = r[VTJ + 3 * t], r[UTJ + 3 * t]  # t = 0: the j tangential, 1: the k one
         if vt < 0 or tm == TRACTION:
             continue
-        value_v = vals[e, 2] if t == r[9] else 0.0
-        value_u = vals[e, 3] if t == r[9] else 0.0
+        value_v = vals[e, 2] if t == r[DRIVE] else 0.0
+        value_u = vals[e, 3] if t == r[DRIVE] else 0.0
         if tm == VELOCITY:
             for j in range(j0, j1):
                 for k in range(k0, k1):
@@ -86,12 +89,12 @@ def traction_ghosts(A, layout, e, modes, plane, cj, ck, h, dt, j0, j1, k0, k1, G
     axes whose own free plane the node does not lie on, |F| the free planes through the node
     (Graves 1996, eq. 14). cj, ck: the stress update's (c1, c2) per body line along j and k."""
     r = layout[e]
-    vn, un, N, side = r[0], r[1], r[18], r[19]
-    vtj, vtk, oj, ok, Mj, Mk = r[3], r[6], r[14], r[15], r[16], r[17]
-    free_jlo = r[10] >= 0 and modes[r[10], 0] == TRACTION
-    free_jhi = r[11] >= 0 and modes[r[11], 0] == TRACTION
-    free_klo = r[12] >= 0 and modes[r[12], 0] == TRACTION
-    free_khi = r[13] >= 0 and modes[r[13], 0] == TRACTION
+    vn, un, N, side = r[VN], r[UN], r[NODES], r[SIDE]
+    vtj, vtk, oj, ok, Mj, Mk = r[VTJ], r[VTK], r[OJ], r[OK], r[MJ], r[MK]
+    free_jlo = r[ACROSS_JLO] >= 0 and modes[r[ACROSS_JLO], 0] == TRACTION
+    free_jhi = r[ACROSS_JHI] >= 0 and modes[r[ACROSS_JHI], 0] == TRACTION
+    free_klo = r[ACROSS_KLO] >= 0 and modes[r[ACROSS_KLO], 0] == TRACTION
+    free_khi = r[ACROSS_KHI] >= 0 and modes[r[ACROSS_KHI], 0] == TRACTION
     p = G if side == 0 else G + N - 1
     g1, s1, g2, s2 = (G - 1, G, G - 2, G + 1) if side == 0 else (p, p - 1, p + 1, p - 2)
     sign = -1.0 if side == 0 else 1.0
@@ -126,7 +129,7 @@ def stress_images(A, layout, e, modes, plane, G, j0, j1, k0, k1):
     stresses even beside a prescribed tangential velocity, odd (zero on the plane) otherwise."""
     r = layout[e]
     nm, tm = modes[e, 0], modes[e, 1]
-    snn, stj, stk, N, side = r[2], r[5], r[8], r[18], r[19]
+    snn, stj, stk, N, side = r[SNN], r[STJ], r[STK], r[NODES], r[SIDE]
     p = G if side == 0 else G + N - 1
     parity = 1.0 if tm == VELOCITY else -1.0
     load = plane[e, 2]

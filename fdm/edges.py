@@ -7,7 +7,7 @@ import numpy as np
 from scene import EDGES, Scene
 
 from . import _edges
-from ._edges import LAYOUT_COLUMNS
+from ._edges import LAYOUT_COLUMNS, MJ, MK, OJ, OK
 from .grid import DISPLACEMENT_NAME, VELOCITY_NAME, G, Grid, shear_name
 
 DUMMY = "-"  # the length-1 j axis of a 2D field seen as 3D
@@ -37,7 +37,7 @@ class EdgeRules:
     def __init__(self, scene: Scene, grid: Grid, S: np.ndarray, names: list[str], lam: float | np.ndarray,
                  mu: float | np.ndarray):
         """lam, mu: scalars, or per-point arrays shaped like a field (layered bodies)."""
-        self.dim, self.grid, self.S = scene.dim, grid, S
+        self.dim, self.grid = scene.dim, grid
         self.edges = [EDGES[name] for name, _ in scene.edges()]
         index = {name: i for i, name in enumerate(names)}
         at = lambda name: index.get(name, -1)
@@ -72,10 +72,8 @@ class EdgeRules:
                 else:
                     self.plane[e, q] = c
         self.lines = lines
-        col = {c: k for k, c in enumerate(LAYOUT_COLUMNS)}
         # the body lines [j0, j1) x [k0, k1) of each edge's plane, where its traction ghosts are set
-        self.body_lines = [(r[col["oj"]], r[col["oj"]] + r[col["Mj"]], r[col["ok"]], r[col["ok"]] + r[col["Mk"]])
-                           for r in self.layout.tolist()]
+        self.body_lines = [(r[OJ], r[OJ] + r[MJ], r[OK], r[OK] + r[MK]) for r in self.layout.tolist()]
 
     def _edge_index(self, axis: str, side: int) -> int:
         return self.edges.index((axis, side)) if (axis, side) in self.edges else -1

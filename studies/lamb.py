@@ -23,7 +23,7 @@ import xarray as xr
 
 from compare.exact import lamb_misfits, lamb_reference
 from compare.picks import peak_pick
-from scene import load_scene
+from scene import Scene, load_scene
 
 from .common import COST_MEASURE, open_result
 from .sweep import Job, run_jobs
@@ -44,9 +44,8 @@ METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}
 COMPONENTS = ("ux", "uz")
 
 
-def points_per_wavelength(h: float) -> float:
-    """cS / (CORNER f0) / h for the lamb_block scene."""
-    sc = load_scene(SCENE)
+def points_per_wavelength(sc: Scene, h: float) -> float:
+    """cS / (CORNER f0) / h for a line-load scene."""
     f0 = 1.0 / sc.forces[0].wavelet.period
     return sc.material.cs() / (CORNER * f0) / h
 
@@ -61,10 +60,9 @@ def jobs(mode: str) -> dict[tuple[str, float], Job]:
     return out
 
 
-def rayleigh_picks(ds: xr.Dataset, traces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def rayleigh_picks(sc: Scene, ds: xr.Dataset, traces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(time, value) of the Rayleigh pulse's peak on each receiver's uz trace (NaN for buried
-    receivers): the largest |uz| within one period of t0 + x/cR."""
-    sc = load_scene(SCENE)
+    receivers) of a run of the line-load scene sc: the largest |uz| within one period of t0 + x/cR."""
     f = sc.forces[0]
     m = sc.material
     cr = m.cR(2)
@@ -105,9 +103,9 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         traces[m, k] = [np.interp(t_plot, run.trace_time.values, u) for u in run.trace_uz.values]
         if exact_picks is None:
             exact_uz = lamb_reference(run)[1]
-            exact_picks = rayleigh_picks(run, exact_uz)
+            exact_picks = rayleigh_picks(sc, run, exact_uz)
             exact_trace[:] = [np.interp(t_plot, run.trace_time.values, u) for u in exact_uz]
-        times, values = rayleigh_picks(run, run.trace_uz.values)
+        times, values = rayleigh_picks(sc, run, run.trace_uz.values)
         t_err[m, k] = times - exact_picks[0]
         amp[m, k] = values / exact_picks[1]
         cost[m, k] = float(run.attrs["cpu_time_s"])
@@ -129,7 +127,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
          "order": (("scheme",), slope)},
         coords={"scheme": names, "spacing": hs, "receiver": np.arange(len(receivers)), "component": list(COMPONENTS),
                 "solver": ("scheme", [m[0] for m in METHODS]),
-                "points_per_wavelength": ("spacing", [points_per_wavelength(h) for h in hs]),
+                "points_per_wavelength": ("spacing", [points_per_wavelength(sc, h) for h in hs]),
                 "time": t_plot, "receiver_x": ("receiver", rc[:, 0]), "receiver_z": ("receiver", rc[:, 1]),
                 "surface": ("receiver", surface.astype("int8"))})
     ds.misfit_peak.attrs.update(units="1", long_name="peak-normalised misfit max|d - d_exact| / max|d_exact|")
