@@ -21,6 +21,8 @@ def kinetic_energy(run: FDMRun, v_old: dict) -> float:
         name = VELOCITY_NAME[a]
         rho = 1.0 / g.valid(run.coef["b" + a], name) if run.layered else run.rho
         ke += 0.5 * float(np.sum(rho * g.quadrature_weights(name) * g.valid(v_old[name], name) * g.valid(F[name], name)))
+    if run.cracks is not None:
+        ke += run.cracks.kinetic_share(v_old)
     return ke
 
 def strain_energy(run: FDMRun) -> float:
@@ -32,7 +34,8 @@ def strain_energy(run: FDMRun) -> float:
         sxx, szz = g.valid(F["sxx"], "sxx"), g.valid(F["szz"], "szz")
         wn = g.quadrature_weights("sxx")
         w = np.sum(wn * ((sxx + szz) ** 2 / (8 * (lam + mu)) + (sxx - szz) ** 2 / (8 * mu)))
-        return float(w + np.sum(g.quadrature_weights("sxz") * g.valid(F["sxz"], "sxz") ** 2 / (2 * mu_s)))
+        w += np.sum(g.quadrature_weights("sxz") * g.valid(F["sxz"], "sxz") ** 2 / (2 * mu_s))
+        return float(w) + (run.cracks.strain_share() if run.cracks is not None else 0.0)
     E = mu * (3 * lam + 2 * mu) / (lam + mu)
     nu = lam / (2 * (lam + mu))
     s = {n: g.valid(F[n], n) for n in ("sxx", "syy", "szz")}

@@ -13,6 +13,7 @@ from scene import EDGES, Scene, SceneError
 
 from . import _blocked, _kernels, _reference
 from .conditions import edge_conditions, source_frequency
+from .cracks import CrackFaces
 from .config import STENCILS, FDMConfig, time_step
 from .edges import EdgeRules
 from .grid import DISPLACEMENT_NAME, VELOCITY_NAME, G, Grid, layered_coefficients
@@ -97,6 +98,11 @@ class FDMRun:
             self.coef = layered_coefficients(scene, self.grid, dtype)
             self.lam, self.mu = self.coef["lam"], self.coef["mu_n"]  # the traction ghosts use them pointwise
         self.edge_rules = EdgeRules(scene, self.grid, self.S, names, self.lam, self.mu)
+        self.cracks = None
+        if scene.cracks:
+            if self.layered:
+                raise SceneError("cracks", "cracks in layered bodies are not modelled", "drop the layers or the cracks")
+            self.cracks = CrackFaces(scene, self.grid, self.F, self.origin, self.body_n, self.lam, self.mu, self.rho)
         self.pml = None
         if absorbing:
             self.pml = CPML(self.grid, self.origin, self.body_n, absorbing, config.pml_width, mat.cp(self.dim),
@@ -104,9 +110,10 @@ class FDMRun:
         self.n = 0
         self._init_plane_waves()
         self._forces, self.loads = force_terms(self)
-        # uniform 2D bodies without CPML or surface loads take the temporally blocked stepper: many steps per call
+        # uniform 2D bodies without CPML, surface loads or cracks take the temporally blocked stepper:
+        # many steps per call
         self.blocked = (self.dim == 2 and not self.layered and self.pml is None and not self.loads
-                        and backend == "numba")
+                        and self.cracks is None and backend == "numba")
         if self.blocked:
             self._init_blocked()
 
@@ -212,6 +219,8 @@ class FDMRun:
         if self.pml is not None:
             scales = {"bdt": dt / self.rho, "dt_lam": dl, "dt_mu": dm, "dt_l2m": dl + 2 * dm}
             self.pml.apply("velocity", F, scales, inv_h, k)
+        if self.cracks is not None:
+            self.cracks.velocity(dt)
         if "ux" in F:  # u^{n+1} = u^n + dt v^{n+1/2} on the valid points (ghosts follow the boundary images)
             for a in g.axes:
                 v, u = F[VELOCITY_NAME[a]], F[DISPLACEMENT_NAME[a]]
@@ -228,6 +237,9 @@ class FDMRun:
             _reference.velocity_bc(g, F, edges, self.lam, self.mu, dt)
         else:
             self.edge_rules.velocity(modes, vals, dt)
+        if self.cracks is not None:
+            self.cracks.end_ghosts(modes, vals, dt)
+            self.cracks.save()
         C = g.coeffs
         dl, dm, inv_h = r(dl), r(dm), r(inv_h)
         if self.layered:
@@ -243,6 +255,8 @@ class FDMRun:
                         *C["x"]["half"], *C["y"]["half"], *C["z"]["half"], G, g.n["z"], g.n["y"], g.n["x"])
         if self.pml is not None:
             self.pml.apply("stress", F, scales, inv_h, k)
+        if self.cracks is not None:
+            self.cracks.stress(modes, dt)
         if self.kern is _reference:
             _reference.stress_bc(g, F, edges)
         else:
@@ -265,6 +279,8 @@ class FDMRun:
     def node_field(self, name: str) -> np.ndarray:
         """A field on the body's nodes (the CPML cells cropped off)."""
         full = self.grid.node_values(self.F[name], name)
+        if self.cracks is not None:
+            full = self.cracks.node_mean(name, full, self.origin)
         return full[tuple(slice(self.origin[a], self.origin[a] + self.body_n[a]) for a in self.grid.axes)]
 
     def receiver_operator(self, points: list[tuple[float, ...]]) -> dict[str, tuple[np.ndarray, np.ndarray]]:

@@ -52,8 +52,10 @@ def solve(scene: Scene, config: FDMConfig | None = None, backend: str = "numba",
             pending.clear()
         record.sample(n, run.dt, run.node_field, traces)
         if n in esteps and n < sched.n_steps:
-            pending.update(time=n * run.dt, strain=strain_energy(run),
-                           v={VELOCITY_NAME[a]: run.F[VELOCITY_NAME[a]].copy() for a in run.grid.axes})
+            v = {VELOCITY_NAME[a]: run.F[VELOCITY_NAME[a]].copy() for a in run.grid.axes}
+            if run.cracks is not None:
+                v["crack_vt"] = run.cracks.old_velocities()
+            pending.update(time=n * run.dt, strain=strain_energy(run), v=v)
 
     run.warm_up()
     run.n = 0

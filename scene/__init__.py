@@ -2,7 +2,7 @@
 from .errors import SceneError
 from .loading import apply_overrides, build, parse_value, read_toml, to_dict, to_json
 from .material import Material
-from .parts import BOUNDARY_KINDS, EDGES, Boundaries, Boundary, Geometry, Layer, Line, Output, PlaneWave, PointForce, Receivers, Wavelet
+from .parts import BOUNDARY_KINDS, EDGES, Boundaries, Boundary, Crack, Geometry, Layer, Line, Output, PlaneWave, PointForce, Receivers, Wavelet
 from .presets import PRESETS, get_preset, paper_times
 from .scene import Scene
 from .wavelets import WAVELETS
@@ -39,6 +39,6 @@ def load_scene(source: str, overrides: dict | None = None) -> Scene:
 
 
 __all__ = ["make_config", "SceneError", "Material", "Geometry", "Boundary", "Boundaries", "Wavelet", "PointForce",
-           "PlaneWave", "Layer", "Line", "Receivers", "Output", "Scene", "PRESETS", "get_preset", "load_scene",
+           "PlaneWave", "Crack", "Layer", "Line", "Receivers", "Output", "Scene", "PRESETS", "get_preset", "load_scene",
            "scene_from_dict", "scene_from_json", "to_dict", "to_json", "build", "parse_value",
            "paper_times", "EDGES", "BOUNDARY_KINDS", "WAVELETS", "apply_overrides", "read_toml"]

@@ -9,7 +9,7 @@ import numpy as np
 
 from .errors import SceneError
 from .material import Material
-from .parts import MAX_RECEIVERS, Boundaries, Boundary, Geometry, Layer, Output, PlaneWave, PointForce, Receivers
+from .parts import MAX_RECEIVERS, Boundaries, Boundary, Crack, Geometry, Layer, Output, PlaneWave, PointForce, Receivers
 
 
 @dataclass(frozen=True)
@@ -26,9 +26,11 @@ class Scene:
     receivers: Receivers = field(default_factory=Receivers)
     output: Output = field(default_factory=Output)
     layers: tuple[Layer, ...] = ()
+    cracks: tuple[Crack, ...] = ()
 
     def __post_init__(self):
         _require_finite(self, "")
+        self._check_cracks()
         dim = self.geometry.dim
         n_receivers = len(self.receivers.points) + sum(ln.n for ln in self.receivers.lines)
         for k, ln in enumerate(self.receivers.lines):
@@ -74,6 +76,24 @@ class Scene:
         for t in self.output.snapshot_times:
             if not 0 <= t <= self.duration * (1 + 1e-9):
                 raise SceneError("output.snapshot_times", f"{t} s is outside [0, duration]", "drop it or extend duration")
+
+    def _check_cracks(self) -> None:
+        """Each crack lies inside the body with its line strictly inside; no two cracks touch."""
+        L = {"x": self.geometry.Lx, "z": self.geometry.Lz}
+        for k, c in enumerate(self.cracks):
+            if self.dim != 2:
+                raise SceneError(f"cracks[{k}]", "cracks are 2D only", "drop the cracks or use a 2D scene")
+            line, lo, hi = c.span()
+            if not 0 < line < L[c.normal]:
+                raise SceneError(f"cracks[{k}]", f"its line {c.normal} = {line} m is not strictly inside (0, {L[c.normal]})",
+                                 "an edge is already a free surface: move the crack inside the body")
+            if lo < 0 or hi > L[c.tangent]:
+                raise SceneError(f"cracks[{k}]", f"it runs from {c.tangent} = {lo} to {hi} m, outside [0, {L[c.tangent]}]",
+                                 "keep both ends inside the body")
+        for k, a in enumerate(self.cracks):
+            for m, b in enumerate(self.cracks[:k]):
+                if _segments_touch(a, b):
+                    raise SceneError(f"cracks[{k}]", f"touches cracks[{m}]", "keep cracks apart (branching is not modelled)")
 
     def warnings(self) -> list[str]:
         """Things that are allowed but probably not meant: one line each."""
@@ -122,6 +142,13 @@ class Scene:
         amps += [abs(p.amplitude) for p in self.plane_waves]
         amps += [abs(f.wavelet.amplitude) / self.material.E for f in self.forces]
         return max(amps, default=1.0)
+
+
+def _segments_touch(a: Crack, b: Crack) -> bool:
+    """Whether two axis-aligned crack segments share a point."""
+    ax = sorted((a.start[0], a.end[0])), sorted((a.start[1], a.end[1]))
+    bx = sorted((b.start[0], b.end[0])), sorted((b.start[1], b.end[1]))
+    return all(p[0] <= q[1] and q[0] <= p[1] for p, q in zip(ax, bx))
 
 
 def _require_finite(obj, path: str) -> None:
