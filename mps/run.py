@@ -7,6 +7,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from mpsfdm.shared.cracks import crack_nodes
 from mpsfdm.shared.lattice import AXES, node_counts
 from mpsfdm.shared.timeloop import check_work, output_bytes
 from scene import EDGES, Boundaries, Geometry, Scene, SceneError
@@ -14,6 +15,7 @@ from scene import EDGES, Boundaries, Geometry, Scene, SceneError
 from . import _kernels
 from .bonds import interior_n0, lattice, lattice_bonds
 from .config import MPSConfig
+from .cracks import cracked_bonds, face_copies
 from .dispersion import max_frequency
 from .schemes import SCHEMES
 
@@ -112,6 +114,12 @@ class MPSRun:
         self.real = dtype.type  # scalars passed to the kernels in the state's precision
         self.x0 = lattice(self.body_n, self.l0, self.axes)
         self.bonds = lattice_bonds(self.body_n, self.l0, self.axes, config.re)
+        self.n_lattice = len(self.x0)
+        self.face_copies = np.zeros(0, np.int64)  # lattice particles whose - face copy follows the lattice
+        if scene.cracks:
+            cracks = crack_nodes(scene, self.l0, self.body_n)
+            self.face_copies = face_copies(self.x0, cracks, self.l0)
+            self.x0, self.bonds = cracked_bonds(self.bonds, self.x0, self.face_copies, cracks, self.l0, config.re)
         b = self.bonds
         self.r0, self.dist, self.w = b.r0.astype(dtype), b.dist.astype(dtype), b.w.astype(dtype)
         mat = scene.material
@@ -267,6 +275,14 @@ class MPSRun:
             self.vel[idx, col] = v
 
     # ---- diagnostics ---------------------------------------------------------------------------
+    def node_values(self, values: np.ndarray) -> np.ndarray:
+        """Per-particle values on the lattice nodes: the lattice particles', with the mean of the two
+        faces on duplicated crack nodes."""
+        out = np.array(values[:self.n_lattice], dtype=float)
+        if len(self.face_copies):
+            out[self.face_copies] = 0.5 * (out[self.face_copies] + values[self.n_lattice:])
+        return out
+
     def displacement(self) -> np.ndarray:
         return self.pos - self.x0
 

@@ -38,7 +38,7 @@ def solve(scene: Scene, config: MPSConfig | None = None, show_progress: bool = F
     def field(name):
         if name == "curl":
             return node_curl(field("ux").reshape(shape), field("uz").reshape(shape), run.l0).ravel()
-        return run.rotation() if name == "rotation" else run.displacement()[:, run.column(comp_names[name])].astype(float)
+        return run.node_values(run.rotation() if name == "rotation" else run.displacement()[:, run.column(comp_names[name])])
 
     def traces():
         idx, w = interp
