@@ -13,8 +13,8 @@ from scene import EDGES, Scene, SceneError
 
 from . import _blocked, _kernels, _reference
 from .conditions import edge_conditions, source_frequency
-from .cracks import CrackFaces
 from .config import STENCILS, FDMConfig, time_step
+from .cracks import CrackFaces
 from .edges import EdgeRules
 from .grid import DISPLACEMENT_NAME, VELOCITY_NAME, G, Grid, layered_coefficients
 from .loads import force_terms, surface_loads

@@ -2,7 +2,21 @@
 from .errors import SceneError
 from .loading import apply_overrides, build, parse_value, read_toml, to_dict, to_json
 from .material import Material
-from .parts import BOUNDARY_KINDS, EDGES, Boundaries, Boundary, Crack, Geometry, Layer, Line, Output, PlaneWave, PointForce, Receivers, Wavelet
+from .parts import (
+    BOUNDARY_KINDS,
+    EDGES,
+    Boundaries,
+    Boundary,
+    Crack,
+    Geometry,
+    Layer,
+    Line,
+    Output,
+    PlaneWave,
+    PointForce,
+    Receivers,
+    Wavelet,
+)
 from .presets import PRESETS, get_preset, paper_times
 from .scene import Scene
 from .wavelets import WAVELETS

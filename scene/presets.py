@@ -7,7 +7,7 @@ from typing import Callable
 
 from .errors import SceneError
 from .material import Material
-from .parts import Boundaries, Boundary, Geometry, Line, Output, PlaneWave, PointForce, Receivers, Wavelet
+from .parts import Boundaries, Boundary, Crack, Geometry, Line, Output, PlaneWave, PointForce, Receivers, Wavelet
 from .scene import Scene
 
 
@@ -191,6 +191,41 @@ def lamb_block() -> Scene:
         forces=(PointForce(x=xs, z=Lz, wavelet=Wavelet("ricker", amplitude=1.0, period=0.5), fz=-1.0),),
         receivers=Receivers(points=((xs + 0.2, Lz), (xs + 0.4, Lz), (xs + 0.6, Lz), (xs + 0.4, Lz - 0.2))),
     )
+
+
+CRACK_X = 0.4  # m: the line of the cracked plates' cracks, across the incident P wave's path
+GAUGE = 0.01   # m: the strain gauges' half length and their distance beyond a crack tip
+
+
+def crack_receivers(tips: tuple[float, ...], gauge_side: tuple[int, ...]) -> Receivers:
+    """Receivers of the cracked plates: ahead of the crack (x = 0.2 m; back-scattered waves) and
+    behind it (x = 0.6 and 0.8 m), each on the top surface, the mid-plane and the bottom surface;
+    then a pair at x = CRACK_X -/+ GAUGE a distance GAUGE beyond each tip along the crack line
+    (gauge_side -1: below the tip, +1: above), whose ux difference / (2 GAUGE) is the tip gauge
+    strain exx."""
+    points = [(x, z) for x in (0.2, 0.6, 0.8) for z in (0.19, 0.095, 0.0)]
+    for zt, side in zip(tips, gauge_side):
+        points += [(CRACK_X - GAUGE, zt + side * GAUGE), (CRACK_X + GAUGE, zt + side * GAUGE)]
+    return Receivers(points=tuple(points), interval=0.002)
+
+
+def _cracked_plate(name: str, crack: Crack, tips: tuple[float, ...], gauge_side: tuple[int, ...]) -> Scene:
+    s = uenishi2009_smooth()
+    from dataclasses import replace
+    return replace(s, name=name, cracks=(crack,), receivers=crack_receivers(tips, gauge_side),
+                   output=Output(snapshot_times=paper_times(), fields=("ux", "uz")))
+
+
+@preset("crack_internal", "the paper's plate (smooth drive) with an internal crack across the P wave's path: "
+        "x = 0.4 m, z = 0.05-0.14 m", spacing=0.01, courant=0.5)
+def crack_internal() -> Scene:
+    return _cracked_plate("crack_internal", Crack((CRACK_X, 0.05), (CRACK_X, 0.14)), (0.05, 0.14), (-1, 1))
+
+
+@preset("crack_notch", "the paper's plate (smooth drive) with a surface-breaking notch across the P wave's path: "
+        "x = 0.4 m, from the top face down to z = 0.10 m", spacing=0.01, courant=0.5)
+def crack_notch() -> Scene:
+    return _cracked_plate("crack_notch", Crack((CRACK_X, 0.10), (CRACK_X, 0.19)), (0.10,), (-1,))
 
 
 def lamb_block_reflection_margin(scene: Scene) -> float:

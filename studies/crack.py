@@ -1,0 +1,196 @@
+"""The paper's plate with a crack across the incident P wave's path (presets crack_internal, an
+internal crack at x = 0.4 m over z = 0.05-0.14 m, and crack_notch, a notch from the top face down to
+z = 0.10 m), with the smooth drive; every MPS scheme against the converged FDM (order 2, the finest
+spacing of the mode, which is the reference).
+
+Measures per run: the displacement error, relative L2 over every shared snapshot
+(compare.norms.window_error) on the coarser run's nodes; the scattered wave, the ux trace of the
+cracked run minus that of the same method's uncracked run at the receivers behind the crack (x =
+0.6 and 0.8 m; top face, mid-plane, bottom face): its arrival (compare.picks.envelope_pick at 10 %
+of the envelope's peak) minus the reference's, and its peak |ux| over the reference's; the tip gauge
+strain, the ux difference across the crack line (x = 0.39 and 0.41 m) a gauge length of 0.01 m
+beyond each tip, over 0.02 m, and its peak over the reference's and over the same method's
+uncracked value (the tip's strain concentration); the cost (studies.common.COST_MEASURE); the
+order, the log-log slope of the L2 error against spacing.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import xarray as xr
+
+from compare.norms import window_error
+from compare.picks import envelope_pick
+from scene import load_scene
+from scene.presets import GAUGE
+
+from .common import COST_MEASURE, open_result
+from .sweep import Job, run_jobs
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+SCENES = ("crack_internal", "crack_notch")
+SPACINGS = {"quick": {"fdm": [0.01, 0.005, 0.0025], "mps": [0.01, 0.005]},
+            "full": {"fdm": [0.01, 0.005, 0.0025, 0.00125, 0.000625], "mps": [0.01, 0.005, 0.0025, 0.00125]}}
+METHODS = (("fdm", {"order": 2}, "FDM o2"), ("mps", {"scheme": "paper"}, "MPS paper"),
+           ("mps", {"scheme": "corrected"}, "MPS corrected"), ("mps", {"scheme": "tlsph"}, "MPS tlsph"))
+BEHIND = 3  # the first receiver behind the crack: three ahead (x = 0.2 m), then six behind
+N_BEHIND = 6
+PLOT_DT = 0.004  # s: the common time axis of the stored traces
+UNCRACKED = {"cracks": []}
+
+
+def jobs(mode: str) -> dict[tuple[str, str, float, bool], Job]:
+    out = {}
+    for scene in SCENES:
+        for solver, cfg, name in METHODS:
+            for h in SPACINGS[mode][solver]:
+                for cracked in (True, False):
+                    out[(scene, name, h, cracked)] = Job(solver, scene, {**cfg, "spacing": h},
+                                                         {} if cracked else UNCRACKED)
+    return out
+
+
+def gauge_strain(ds: xr.Dataset, n_tips: int) -> np.ndarray:
+    """exx traces [tip, time] of the gauge pairs after the ahead/behind receivers."""
+    ux = ds.trace_ux.values
+    first = BEHIND + N_BEHIND
+    return np.stack([(ux[first + 2 * k + 1] - ux[first + 2 * k]) / (2 * GAUGE) for k in range(n_tips)])
+
+
+def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
+    todo = jobs(mode)
+    files = run_jobs(outdir, list(todo.values()), scheduler)
+    names = [m[2] for m in METHODS]
+    hs = sorted({h for v in SPACINGS[mode].values() for h in v}, reverse=True)
+    h_ref = min(SPACINGS[mode]["fdm"])
+    n_tips = max(len(load_scene(s).cracks) * 2 for s in SCENES)
+    t_plot = np.arange(0.0, load_scene(SCENES[0]).duration + 1e-9, PLOT_DT)
+    shape = (len(SCENES), len(names), len(hs))
+    err, cost = np.full(shape, np.nan), np.full(shape, np.nan)
+    arrival, amp = np.full(shape + (N_BEHIND,), np.nan), np.full(shape + (N_BEHIND,), np.nan)
+    tip_ratio, tip_conc = np.full(shape + (n_tips,), np.nan), np.full(shape + (n_tips,), np.nan)
+    scattered = np.full(shape + (N_BEHIND, len(t_plot)), np.nan)
+    tip_trace = np.full(shape + (n_tips, len(t_plot)), np.nan)
+    opened = lambda key: open_result(files[todo[key]]) if todo[key] in files else None
+    for s, scene in enumerate(SCENES):
+        ref, ref_plain = opened((scene, "FDM o2", h_ref, True)), opened((scene, "FDM o2", h_ref, False))
+        if ref is None or ref_plain is None:
+            continue
+        tips = len(load_scene(scene).receivers.points) - BEHIND - N_BEHIND
+        tips //= 2
+        t_ref = ref.trace_time.values
+        ref_scat = ref.trace_ux.values[BEHIND:BEHIND + N_BEHIND] - ref_plain.trace_ux.values[BEHIND:BEHIND + N_BEHIND]
+        ref_pick = np.array([envelope_pick(x, t_ref) for x in ref_scat])
+        ref_peak = np.abs(ref_scat).max(axis=1)
+        ref_tip = np.abs(gauge_strain(ref, tips)).max(axis=1)
+        for m, name in enumerate(names):
+            for k, h in enumerate(hs):
+                key = (scene, name, h, True)
+                if key not in todo:
+                    continue
+                run, plain = opened(key), opened((scene, name, h, False))
+                if run is None or plain is None:
+                    continue
+                t = run.trace_time.values
+                scat = run.trace_ux.values[BEHIND:BEHIND + N_BEHIND] - plain.trace_ux.values[BEHIND:BEHIND + N_BEHIND]
+                arrival[s, m, k] = [envelope_pick(x, t) for x in scat] - ref_pick
+                amp[s, m, k] = np.abs(scat).max(axis=1) / ref_peak
+                scattered[s, m, k] = [np.interp(t_plot, t, x) for x in scat]
+                g, g_plain = gauge_strain(run, tips), gauge_strain(plain, tips)
+                tip_ratio[s, m, k, :tips] = np.abs(g).max(axis=1) / ref_tip
+                tip_conc[s, m, k, :tips] = np.abs(g).max(axis=1) / np.abs(g_plain).max(axis=1)
+                tip_trace[s, m, k, :tips] = [np.interp(t_plot, t, x) for x in g]
+                cost[s, m, k] = float(run.attrs["cpu_time_s"])
+                if not (name == "FDM o2" and h == h_ref):
+                    err[s, m, k] = window_error(run, ref)
+    order = np.full((len(SCENES), len(names)), np.nan)
+    for s in range(len(SCENES)):
+        for m in range(len(names)):
+            ok = np.isfinite(err[s, m]) & (err[s, m] > 0)
+            if ok.sum() >= 2:
+                order[s, m] = np.polyfit(np.log(np.array(hs)[ok]), np.log(err[s, m][ok]), 1)[0]
+    dims = ("scene", "scheme", "spacing")
+    ds = xr.Dataset(
+        {"error_l2": (dims, err), "cpu_time_s": (dims, cost), "order": (("scene", "scheme"), order),
+         "scattered_arrival_error": (dims + ("behind",), arrival), "scattered_amplitude_ratio": (dims + ("behind",), amp),
+         "tip_strain_ratio": (dims + ("tip",), tip_ratio), "tip_strain_concentration": (dims + ("tip",), tip_conc),
+         "scattered_ux": (dims + ("behind", "time"), scattered), "tip_strain": (dims + ("tip", "time"), tip_trace)},
+        coords={"scene": list(SCENES), "scheme": names, "spacing": hs, "behind": np.arange(N_BEHIND), "tip": np.arange(n_tips),
+                "time": t_plot, "solver": ("scheme", [m[0] for m in METHODS])})
+    pts = load_scene(SCENES[0]).receivers.points[BEHIND:BEHIND + N_BEHIND]
+    ds = ds.assign_coords(behind_x=("behind", [p[0] for p in pts]), behind_z=("behind", [p[1] for p in pts]))
+    ds.error_l2.attrs.update(units="1", long_name="relative L2 displacement error against the reference FDM, all snapshots")
+    ds.cpu_time_s.attrs.update(units="s", long_name="cost of the cracked run", method=COST_MEASURE)
+    ds.order.attrs.update(units="1", long_name="log-log slope of the L2 error against spacing")
+    ds.scattered_arrival_error.attrs.update(units="s", long_name="scattered wave's pick minus the reference's")
+    ds.scattered_amplitude_ratio.attrs.update(units="1", long_name="scattered wave's peak |ux| over the reference's")
+    ds.tip_strain_ratio.attrs.update(units="1", long_name="peak tip gauge strain over the reference's")
+    ds.tip_strain_concentration.attrs.update(units="1", long_name="peak tip gauge strain, cracked over uncracked plate")
+    ds.scattered_ux.attrs.update(units="m", long_name="ux of the cracked minus the uncracked run (interpolated to time)")
+    ds.tip_strain.attrs.update(units="1", long_name="tip gauge strain exx (interpolated to time)")
+    ds.time.attrs.update(units="s", long_name="time", standard_name="time")
+    ds.spacing.attrs.update(units="m", long_name="grid or particle spacing")
+    ds.behind_x.attrs.update(units="m", long_name="x of the receiver behind the crack")
+    ds.behind_z.attrs.update(units="m", long_name="z of the receiver behind the crack")
+    ds.attrs.update(mode=mode, reference_spacing=h_ref, gauge_length=2 * GAUGE,
+                    method=__doc__.split("\n\n")[1].replace("\n", " ").strip())
+    return ds
+
+
+def plot(ds: xr.Dataset) -> Figure:
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len(ds.scene), figsize=(9.0, 3.6), sharey=True)
+    hs = ds.spacing.values
+    for ax, scene in zip(np.atleast_1d(axes), ds.scene.values):
+        for i, m in enumerate(ds.scheme.values):
+            e = ds.error_l2.sel(scene=scene, scheme=m).values
+            ok = np.isfinite(e)
+            if ok.any():
+                ax.loglog(hs[ok], e[ok], "o-" if str(m).startswith("FDM") else "s--", color=f"C{i}",
+                          label=f"{m} (order {float(ds.order.sel(scene=scene, scheme=m)):.2f})")
+        x0, y0 = hs[0], 0.6 * float(np.nanmax(ds.error_l2.values))
+        for p, ls in ((1, ":"), (2, "-.")):  # reference slopes, above the data
+            ax.loglog([x0, x0 / 4], [y0 * 1.6, y0 * 1.6 / 4 ** p], "k" + ls, lw=0.8)
+            ax.annotate(f"slope {p}", (x0 / 4, y0 * 1.6 / 4 ** p), fontsize=7, ha="right", va="top")
+        ax.set_xlabel("spacing h [m]")
+        ax.set_title(str(scene).replace("_", " "), fontsize=9)
+        ax.xaxis.set_minor_formatter(plt.NullFormatter())
+        ax.set_xticks(hs, [f"{h:g}" for h in hs], fontsize=7, rotation=30)
+        ax.legend(fontsize=6.5, loc="lower right")
+    np.atleast_1d(axes)[0].set_ylabel("relative L2 error vs the finest FDM")
+    fig.suptitle("Cracked plate: displacement error against the converged FDM (all snapshots)", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def plot_scattered(ds: xr.Dataset) -> Figure:
+    import matplotlib.pyplot as plt
+    h = 0.01 if 0.01 in ds.spacing.values else float(ds.spacing.values[0])
+    h_ref = float(ds.attrs["reference_spacing"])
+    fig, axes = plt.subplots(len(ds.scene), 2, figsize=(9.5, 2.4 * len(ds.scene) + 0.6), sharex=True, squeeze=False)
+    t = ds.time.values
+    top_behind = 0  # x = 0.6 m on the top face
+    for row, scene in zip(axes, ds.scene.values):
+        sel = dict(scene=scene)
+        row[0].plot(t, 1e6 * ds.scattered_ux.sel(sel | dict(scheme="FDM o2", spacing=h_ref)).isel(behind=top_behind),
+                    "k", lw=2.2, label=f"FDM o2, h = {h_ref:g} m (reference)")
+        row[1].plot(t, 1e3 * ds.tip_strain.sel(sel | dict(scheme="FDM o2", spacing=h_ref)).isel(tip=0), "k", lw=2.2)
+        for i, m in enumerate(ds.scheme.values):
+            u = ds.scattered_ux.sel(sel | dict(scheme=m, spacing=h)).isel(behind=top_behind).values
+            if np.isfinite(u).any():
+                row[0].plot(t, 1e6 * u, color=f"C{i}", lw=1, label=f"{m}, h = {h:g} m")
+                row[1].plot(t, 1e3 * ds.tip_strain.sel(sel | dict(scheme=m, spacing=h)).isel(tip=0), color=f"C{i}", lw=1)
+        row[0].set_ylabel(f"{str(scene).replace('_', ' ')}\nscattered ux [um]", fontsize=8)
+        row[1].set_ylabel("tip gauge strain exx [1e-3]", fontsize=8)
+    axes[0, 0].set_title(f"Scattered wave behind the crack (x = {float(ds.behind_x[top_behind]):g} m, top face)", fontsize=9)
+    axes[0, 1].set_title("Strain 0.01 m beyond the (lower) crack tip", fontsize=9)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=7, loc="lower center", ncol=3, frameon=False)
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    fig.tight_layout(rect=(0, 0.1, 1, 1))
+    return fig
