@@ -5,6 +5,7 @@ from dataclasses import dataclass
 
 from scene import SceneError
 
+from .layout import LAYOUTS
 from .schemes import SCHEMES
 
 PRESSURE_FORMS = ("pij", "pj")   # eq. 13 with p_ij = (p_i + p_j)/2 (default) or the printed p_j
@@ -27,6 +28,8 @@ class MPSConfig:
     scheme : "paper" (eqs. 1-21), "corrected" (renormalised pressure and pressure gradient) or
         "tlsph" (Ganzenmüller 2015); see `mps._schemes`. The remedies are 2D.
     hourglass : the hourglass-control coefficient alpha of "tlsph"
+    layout : "node" (a particle on each FDM node, the paper's) or "cell" (a particle at each cell
+        centre, whose volumes tile the body exactly); see `mps.layout`
     """
 
     spacing: float = 0.01
@@ -40,6 +43,7 @@ class MPSConfig:
     force: bool = False
     scheme: str = "paper"
     hourglass: float = 1.0
+    layout: str = "node"
 
     def __post_init__(self):
         if not self.spacing > 0:
@@ -52,6 +56,8 @@ class MPSConfig:
             raise SceneError("config.n0", f"got {self.n0!r}", f"use one of {N0_FORMS}")
         if self.scheme not in SCHEMES:
             raise SceneError("config.scheme", f"got {self.scheme!r}", f"use one of {sorted(SCHEMES)}")
+        if self.layout not in LAYOUTS:
+            raise SceneError("config.layout", f"got {self.layout!r}", f"use one of {LAYOUTS}")
         if not self.hourglass >= 0:
             raise SceneError("config.hourglass", f"must be >= 0, got {self.hourglass}", "use e.g. 1.0")
         if self.dtype not in ("float64", "float32"):

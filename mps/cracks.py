@@ -29,8 +29,9 @@ def crossing(xi: np.ndarray, xj: np.ndarray, si: np.ndarray, sj: np.ndarray, c: 
     faces; s = +1 / -1 for the two faces of a duplicated node, 0 elsewhere, so that a face particle
     counts as lying just on its side of the line."""
     col = {"x": 0, "z": 1}
-    ni = np.rint(xi[:, col[c.normal]] / l0) - c.line
-    nj = np.rint(xj[:, col[c.normal]] / l0) - c.line
+    # offsets from the line in spacings: whole numbers in the node layout, halves in the cell layout
+    ni = np.round(xi[:, col[c.normal]] / l0 - c.line, 9)
+    nj = np.round(xj[:, col[c.normal]] / l0 - c.line, 9)
     ti, tj = xi[:, col[c.tangent]] / l0, xj[:, col[c.tangent]] / l0
     sign_i = np.where(ni != 0, np.sign(ni), si)
     sign_j = np.where(nj != 0, np.sign(nj), sj)

@@ -16,6 +16,7 @@ from . import _kernels
 from .bonds import interior_n0, lattice, lattice_bonds
 from .config import MPSConfig
 from .cracks import cracked_bonds, face_copies
+from .layout import cell_layout, image_components, to_nodes
 from .dispersion import max_frequency
 from .schemes import SCHEMES
 
@@ -112,8 +113,12 @@ class MPSRun:
                    math.ceil(scene.duration / self.dt), config.force)
         dtype = np.dtype(config.dtype)
         self.real = dtype.type  # scalars passed to the kernels in the state's precision
-        self.x0 = lattice(self.body_n, self.l0, self.axes)
-        self.bonds = lattice_bonds(self.body_n, self.l0, self.axes, config.re)
+        self.layout = cell_layout(scene, self.body_n, self.l0, self.axes) if config.layout == "cell" else None
+        counts = self.layout.counts if self.layout else self.body_n
+        self.x0 = lattice(counts, self.l0, self.axes)
+        if self.layout:  # the columns of x0 are (x, z) or (x, y, z)
+            self.x0 += np.array([self.layout.origin[c] for c in (("x", "z") if self.dim == 2 else ("x", "y", "z"))])
+        self.bonds = lattice_bonds(counts, self.l0, self.axes, config.re)
         self.n_lattice = len(self.x0)
         self.face_copies = np.zeros(0, np.int64)  # lattice particles whose - face copy follows the lattice
         if scene.cracks:
@@ -179,8 +184,11 @@ class MPSRun:
 
     def _constraints(self):
         """[(particles, component column, edge Boundary or None for fixed zero)] in the order
-        driven then fixed, so that a fixed edge wins at a shared corner."""
+        driven then fixed, so that a fixed edge wins at a shared corner (node layout; the cell
+        layout's edges act through their ghost rows, `apply_ghosts`)."""
         out = []
+        if self.layout is not None:
+            return out
         L = {"x": self.scene.geometry.Lx, "z": self.scene.geometry.Lz, "y": self.scene.geometry.Ly}
         for kind in ("driven", "fixed"):
             for name, b in self.scene.edges():
@@ -264,6 +272,8 @@ class MPSRun:
 
     def apply_constraints(self, t: float) -> None:
         cp = self.scene.material.cp(self.dim)
+        if self.layout is not None:
+            self.apply_ghosts(t, cp)
         for idx, col, b in self.constraints:
             if b is None:
                 g, v = 0.0, 0.0
@@ -274,10 +284,31 @@ class MPSRun:
             self.pos[idx, col] = self.x0[idx, col] + g
             self.vel[idx, col] = v
 
+    def apply_ghosts(self, t: float, cp: float) -> None:
+        """Each ghost row of the cell layout set to the images of its mirror row (mps.layout)."""
+        for g in self.layout.ghosts:
+            driven, odd, even = image_components(g.boundary, g.normal, self.dim)
+            value, rate = (0.0, 0.0) if g.boundary.kind == "fixed" else (float(a) for a in g.boundary.wavelet.evaluate(t, cp))
+            q = g.mirror
+            u_q = self.pos[q] - self.x0[q]
+            for c, (a, b) in ([(driven, (2 * value, 2 * rate))] if driven is not None else []) + [(c, (0.0, 0.0)) for c in odd]:
+                self.pos[g.index, c] = self.x0[g.index, c] + a - u_q[:, c]
+                self.vel[g.index, c] = b - self.vel[q, c]
+            for c in even:
+                self.pos[g.index, c] = self.x0[g.index, c] + u_q[:, c]
+                self.vel[g.index, c] = self.vel[q, c]
+            if self.dim == 2:
+                self.theta[g.index], self.omega[g.index] = self.theta[q], self.omega[q]
+            else:
+                self.quat[g.index], self.omega[g.index] = self.quat[q], self.omega[q]
+
     # ---- diagnostics ---------------------------------------------------------------------------
     def node_values(self, values: np.ndarray) -> np.ndarray:
         """Per-particle values on the lattice nodes: the lattice particles', with the mean of the two
-        faces on duplicated crack nodes."""
+        faces on duplicated crack nodes (node layout), or interpolated from the cell centres (cell
+        layout, mps.layout)."""
+        if self.layout is not None:
+            return to_nodes(values[:self.n_lattice], self.layout, self.axes)
         out = np.array(values[:self.n_lattice], dtype=float)
         if len(self.face_copies):
             out[self.face_copies] = 0.5 * (out[self.face_copies] + values[self.n_lattice:])

@@ -1,0 +1,110 @@
+"""Where the particles sit: on the nodes (the paper's layout, the default) or at the cell centres.
+
+"node": one particle per FDM node, so each particle's volume l0^d overhangs every face by l0/2 and
+the body carries the mass and stiffness of a body one spacing larger per axis; a driven or fixed
+edge prescribes its row of particles.
+
+"cell": one particle per cell of the FDM grid, so the particle volumes tile the scene's body
+exactly and each free surface lies l0/2 beyond the outer row. A driven or fixed edge gets a row of
+ghost particles l0/2 outside it, the regular lattice continued, each set every step to the image of
+its mirror particle inside: odd about the prescribed value for the prescribed components, even for
+the free ones, so that the mean of the two, the motion of the edge itself, is the prescribed
+motion as in the node layout and in the FDM's velocity images. Node outputs are the mean of the
+neighbouring particles along each axis (the ghost and its mirror on a ghost edge), extrapolated
+linearly, 3/2 c0 - 1/2 c1, onto a free edge's nodes.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from scene import EDGES, Boundary, Scene, SceneError
+
+LAYOUTS = ("node", "cell")
+
+
+@dataclass
+class Ghosts:
+    """The ghost row of one edge: ghost particle indices, their mirror particles, the edge's
+    Boundary, and the column of the edge's normal."""
+
+    index: np.ndarray
+    mirror: np.ndarray
+    boundary: Boundary
+    normal: int
+
+
+@dataclass
+class Layout:
+    """Particle counts per axis, the lattice's origin [m] per axis, the ghost rows, and per axis the
+    node operator (nodes x particles along that axis)."""
+
+    counts: dict[str, int]
+    origin: dict[str, float]
+    ghosts: list[Ghosts] = field(default_factory=list)
+    node_ops: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+def ghost_edges(scene: Scene) -> list[tuple[str, Boundary]]:
+    return [(n, b) for n, b in scene.edges() if b.kind in ("driven", "fixed")]
+
+
+def cell_layout(scene: Scene, body_n: dict[str, int], l0: float, axes: tuple[str, ...]) -> Layout:
+    """The cell-centred lattice of a scene with body_n nodes per axis (see the module docstring)."""
+    lo = {a: 0 for a in axes}
+    hi = {a: 0 for a in axes}
+    for name, b in ghost_edges(scene):
+        axis, side = EDGES[name]
+        if b.kind == "driven" and b.after == "free":
+            raise SceneError(f"boundaries.{name}.after", "the cell layout's driven edges hold their ghost row",
+                             "use after = \"hold\" or layout = \"node\"")
+        (hi if side else lo)[axis] = 1
+    if sum(1 for a in axes if lo[a] or hi[a]) > 1:
+        raise SceneError("config.layout", "driven or fixed edges meet at a corner: their ghost rows would overlap",
+                         "use layout = \"node\" for this scene")
+    counts = {a: body_n[a] - 1 + lo[a] + hi[a] for a in axes}
+    origin = {a: (0.5 - lo[a]) * l0 for a in axes}
+    out = Layout(counts, origin)
+    shape = tuple(counts[a] for a in axes)
+    cols = {"x": 0, "z": 1} if len(axes) == 2 else {"x": 0, "y": 1, "z": 2}
+    flat = np.arange(int(np.prod(shape))).reshape(shape)
+    for name, b in ghost_edges(scene):
+        axis, side = EDGES[name]
+        k = axes.index(axis)
+        take = lambda i: np.take(flat, i, axis=k).ravel()
+        ghost, mirror = (take(0), take(1)) if side == 0 else (take(counts[axis] - 1), take(counts[axis] - 2))
+        out.ghosts.append(Ghosts(ghost, mirror, b, cols[axis]))
+    for a in axes:
+        N, m = body_n[a], counts[a]
+        op = np.zeros((N, m))
+        for i in range(N):  # node i lies between particles i - 1 + lo and i + lo
+            left, right = i - 1 + lo[a], i + lo[a]
+            if left >= 0 and right < m:
+                op[i, left] = op[i, right] = 0.5
+            elif left < 0:
+                op[i, right], op[i, right + 1] = 1.5, -0.5
+            else:
+                op[i, left], op[i, left - 1] = 1.5, -0.5
+        out.node_ops[a] = op
+    return out
+
+
+def to_nodes(values: np.ndarray, layout: Layout, axes: tuple[str, ...]) -> np.ndarray:
+    """Per-particle values of a cell layout on the nodes (flat, array order `axes`)."""
+    v = np.asarray(values, float).reshape(tuple(layout.counts[a] for a in axes))
+    for k, a in enumerate(axes):
+        v = np.moveaxis(np.tensordot(layout.node_ops[a], v, axes=(1, k)), 0, k)
+    return v.ravel()
+
+
+def image_components(b: Boundary, normal: int, dim: int) -> tuple[int | None, list[int], list[int]]:
+    """(the prescribed component's column or None, the other columns held at zero by odd images,
+    the columns imaged even) of a ghost row's edge."""
+    comps = list(range(dim))
+    if b.kind == "fixed":
+        return None, comps, []
+    driven = normal if b.direction == "normal" else (1 if normal != 1 else 0) if dim == 2 else \
+        (2 if normal != 2 else 0)
+    others = [c for c in comps if c != driven]
+    return driven, (others if b.others == "fixed" else []), ([] if b.others == "fixed" else others)
