@@ -8,7 +8,7 @@ REPORT  ?= full
 export NUMBA_CACHE_DIR ?= $(CURDIR)/$(BUILD)/numba-cache
 export MPLBACKEND := Agg
 
-STUDIES := paper convergence lamb crack speed_error stability mps_variants error_budget
+STUDIES := paper convergence lamb crack layouts speed_error stability mps_variants error_budget
 STUDY_SRC := $(wildcard scene/*.py fdm/*.py mps/*.py compare/*.py mpsfdm/*.py mpsfdm/shared/*.py)
 
 .PHONY: all help setup lint test test-quick report paper bench clean $(STUDIES)
@@ -57,6 +57,7 @@ stability: $(RESULTS)/stability/result.nc
 mps_variants: $(RESULTS)/mps_variants/result.nc
 lamb: $(RESULTS)/lamb/result.nc
 crack: $(RESULTS)/crack/result.nc
+layouts: $(RESULTS)/layouts/result.nc
 error_budget: $(RESULTS)/error_budget/result.nc
 
 $(RESULTS)/speed_error/result.nc: $(RESULTS)/convergence/result.nc $(RESULTS)/lamb/result.nc

@@ -38,12 +38,7 @@ def crossing(xi: np.ndarray, xj: np.ndarray, si: np.ndarray, sj: np.ndarray, c: 
     across = sign_i * sign_j < 0
     with np.errstate(invalid="ignore", divide="ignore"):
         t_cross = np.where(ni != nj, ti + (tj - ti) * ni / (ni - nj), ti)
-    eps = 1e-9
-    if c.lo == c.hi:
-        return np.zeros(len(xi), bool)
-    inside = ((t_cross > c.lo + eps) | (c.open_lo & (t_cross >= c.lo - eps))) & \
-             ((t_cross < c.hi - eps) | (c.open_hi & (t_cross <= c.hi + eps)))
-    return across & inside
+    return across & c.is_open(t_cross)
 
 
 def cracked_bonds(bonds: Bonds, x0: np.ndarray, copies: np.ndarray, cracks: list[CrackNodes], l0: float,

@@ -16,8 +16,8 @@ from . import _kernels
 from .bonds import interior_n0, lattice, lattice_bonds
 from .config import MPSConfig
 from .cracks import cracked_bonds, face_copies
-from .layout import cell_layout, image_components, to_nodes
 from .dispersion import max_frequency
+from .layout import cell_layout, image_components, to_nodes
 from .schemes import SCHEMES
 
 # state, reference positions and bonds per particle [bytes]: the bonds measured 486 (2D) and

@@ -12,7 +12,7 @@ from jinja2 import Environment, FileSystemLoader
 
 from mpsfdm.shared.schema import git_revision, write_atomic  # noqa: F401  (provenance helper)
 
-from .cracks import crack_section
+from .mps_sections import crack_section, layouts_section
 from .sections import (
     bench_section,
     budget_section,
@@ -27,7 +27,8 @@ from .sections import (
 
 def build(studies: Path, bench_file: Path | None = None) -> tuple[str, list, list]:
     findings, sections = [], []
-    steps = (("paper", paper_section), ("convergence", convergence_section), ("lamb", lamb_section), ("crack", crack_section),
+    steps = (("paper", paper_section), ("convergence", convergence_section), ("lamb", lamb_section),
+             ("crack", crack_section), ("layouts", layouts_section),
              ("speed_error", speed_section),
              ("stability", stability_section), ("mps_variants", variants_section), ("error_budget", budget_section))
     results = {name: xr.load_dataset(studies / name / "result.nc") for name, _ in steps

@@ -15,6 +15,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+from numpy.typing import ArrayLike
+
 from scene import Scene, SceneError
 
 ALIGN_TOLERANCE = 1e-6  # in spacings
@@ -51,15 +54,14 @@ class CrackNodes:
         """Open segments k (between nodes k and k + 1 along the tangent)."""
         return range(self.lo, self.hi)
 
-    def is_open(self, t: float) -> bool:
-        """Whether tangential position t [in spacings] lies on the open crack (tips excluded,
-        surface-breaking ends included)."""
-        eps = 1e-9
+    def is_open(self, t: ArrayLike) -> np.ndarray:
+        """Whether tangential positions t [in spacings] lie on the open crack (tips excluded,
+        surface-breaking ends included, and beyond them, where a layout's ghost rows lie)."""
+        t = np.asarray(t, float)
         if self.lo == self.hi:
-            return False
-        above_lo = t > self.lo + eps or (self.open_lo and t >= self.lo - eps)
-        below_hi = t < self.hi - eps or (self.open_hi and t <= self.hi + eps)
-        return above_lo and below_hi
+            return np.zeros(t.shape, bool)
+        eps = 1e-9
+        return ((t > self.lo + eps) | self.open_lo) & ((t < self.hi - eps) | self.open_hi)
 
 
 def _whole(value: float, h: float, field: str) -> int:

@@ -1,0 +1,164 @@
+"""Every MPS variant in both particle layouts (mps.layout): on the nodes (the paper's, whose particle
+volumes overhang every face by l0/2) and at the cell centres (whose volumes tile the body exactly),
+to separate the geometric O(l0) error from the schemes' own.
+
+Measures, each against something that shares no code with the MPS:
+* the paper plate with the smooth drive (uenishi2009_smooth): relative L2 of u over all paper
+  snapshots against the convergence study's reference, the finest order-4 FDM run;
+* the S0 strip: the guided-wave speed of the particle strip from its Bloch-periodic eigenproblem
+  (mps.strip) against the Rayleigh-Lamb root for the scene's 0.19 m, at 1.6, 1.8 and 2.0 Hz. A free
+  strip has no driven edge, so the cell layout's strip is the node-layout strip with one row fewer
+  (0.19 m / l0 rows instead of 0.19 m / l0 + 1);
+* Lamb's problem on the free block (lamb_block, schemes paper, corrected and tlsph): the worst
+  peak-normalised surface misfit against compare.exact, as in the Lamb study (whose node-layout
+  runs this study shares).
+The order is the log-log slope of the error against spacing over the spacings run.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import xarray as xr
+
+from compare import window_error
+from compare.exact import lamb_misfits
+from compare.speeds import s0_dispersion
+from mps import MPSConfig
+from mps.strip import s0_phase_speed
+from scene import load_scene
+
+from .common import S0_FREQUENCIES, open_result
+from .convergence import REFERENCE
+from .lamb import SPACINGS as LAMB_SPACINGS
+from .lamb import points_per_wavelength
+from .mps_variants import VARIANTS
+from .sweep import Job, run_jobs
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+LAYOUTS = ("node", "cell")
+PLATE = "uenishi2009_smooth"
+SPACINGS = {"quick": [0.01, 0.005], "full": [0.01, 0.005, 0.0025, 0.00125]}
+STRIP_SPACINGS = {"quick": [0.01, 0.005, 0.0025], "full": [0.01, 0.005, 0.0025, 0.00125]}
+# as the Lamb study configures them, so that the node-layout runs are its runs
+LAMB_SCHEMES = {"paper p_ij, n0": {"scheme": "paper"}, "corrected": {"scheme": "corrected"}, "tlsph a=1": {"scheme": "tlsph"}}
+LAMB_MPS = {"quick": [0.0125], "full": [0.0125, 0.00625, 0.003125]}
+
+
+def _cfg(base: dict, layout: str, h: float) -> dict:
+    """A variant's config; the node layout is the default, so its runs are the other studies' runs."""
+    return {**base, "spacing": h, **({"layout": "cell"} if layout == "cell" else {})}
+
+
+def _order(hs, err) -> float:
+    hs, err = np.asarray(hs, float), np.abs(np.asarray(err, float))
+    ok = np.isfinite(err) & (err > 0)
+    return float(np.polyfit(np.log(hs[ok]), np.log(err[ok]), 1)[0]) if ok.sum() >= 2 else np.nan
+
+
+def jobs(mode: str) -> tuple[dict, Job]:
+    out = {}
+    for v in VARIANTS:
+        for lay in LAYOUTS:
+            for h in SPACINGS[mode]:
+                out[("plate", v, lay, h)] = Job("mps", PLATE, _cfg(VARIANTS[v], lay, h))
+    for v in LAMB_SCHEMES:
+        for lay in LAYOUTS:
+            for h in LAMB_MPS[mode]:
+                out[("lamb", v, lay, h)] = Job("mps", "lamb_block", _cfg(LAMB_SCHEMES[v], lay, h))
+    reference = Job("fdm", PLATE, {"order": 4, "courant": 0.4, "spacing": REFERENCE[mode]})
+    return out, reference
+
+
+def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
+    todo, reference = jobs(mode)
+    files = run_jobs(outdir, list(todo.values()) + [reference], scheduler)
+    names, hs, lamb_hs = list(VARIANTS), SPACINGS[mode], LAMB_MPS[mode]
+    plate_err = np.full((len(names), len(LAYOUTS), len(hs)), np.nan)
+    lamb_err = np.full((len(names), len(LAYOUTS), len(lamb_hs)), np.nan)
+    cost = np.full((len(names), len(LAYOUTS), len(hs)), np.nan)
+    ref = open_result(files[reference]) if reference in files else None
+    lamb_scene = load_scene("lamb_block")
+    surface = np.isclose([z for _, z in lamb_scene.receivers.coordinates()], lamb_scene.geometry.Lz)
+    for (kind, v, lay, h), job in todo.items():
+        if job not in files:
+            continue
+        run = open_result(files[job])
+        i, j = names.index(v), LAYOUTS.index(lay)
+        if kind == "plate" and ref is not None:
+            plate_err[i, j, hs.index(h)] = window_error(run, ref)
+            cost[i, j, hs.index(h)] = float(run.attrs["cpu_time_s"])
+        elif kind == "lamb":
+            lamb_err[i, j, lamb_hs.index(h)] = float(np.max(lamb_misfits(run, "peak")[np.r_[surface, surface]]))
+    sc = load_scene("plate_s0")
+    m, T = sc.material, sc.geometry.Lz
+    freqs = np.array(S0_FREQUENCIES)
+    strip_hs = STRIP_SPACINGS[mode]
+    exact = s0_dispersion(freqs, T, m.cp(2), m.cs())
+    s0_err = np.full((len(names), len(LAYOUTS), len(strip_hs), len(freqs)), np.nan)
+    for i, cfg in enumerate(VARIANTS.values()):
+        for k, h in enumerate(strip_hs):
+            cells = round(T / h)
+            for j, rows in enumerate((cells + 1, cells)):  # node layout, cell layout
+                s0_err[i, j, k] = s0_phase_speed(m, MPSConfig(spacing=h, **cfg), rows, freqs) / exact - 1
+    worst_s0 = np.max(np.abs(s0_err), axis=3)
+    orders = {"plate": (plate_err, hs), "s0": (worst_s0, strip_hs), "lamb": (lamb_err, lamb_hs)}
+    order = {k: np.array([[_order(x, e[i, j]) for j in range(len(LAYOUTS))] for i in range(len(names))])
+             for k, (e, x) in orders.items()}
+    dims = ("variant", "layout")
+    ds = xr.Dataset(
+        {"plate_error": (dims + ("spacing",), plate_err), "plate_cpu_time_s": (dims + ("spacing",), cost),
+         "s0_error": (dims + ("strip_spacing", "frequency"), s0_err), "s0_worst_error": (dims + ("strip_spacing",), worst_s0),
+         "lamb_misfit": (dims + ("lamb_spacing",), lamb_err),
+         **{f"order_{k}": (dims, o) for k, o in order.items()}},
+        coords={"variant": names, "layout": list(LAYOUTS), "spacing": hs, "strip_spacing": strip_hs,
+                "lamb_spacing": lamb_hs, "frequency": freqs,
+                "lamb_points_per_wavelength": ("lamb_spacing", [points_per_wavelength(lamb_scene, h) for h in lamb_hs])})
+    ds.plate_error.attrs.update(units="1", long_name="relative L2 error of u against the finest order-4 FDM, all snapshots")
+    ds.plate_cpu_time_s.attrs.update(units="s", long_name="cost of the plate run")
+    ds.s0_error.attrs.update(units="1", long_name="strip eigen S0 speed / Rayleigh-Lamb S0 at 0.19 m - 1")
+    ds.s0_worst_error.attrs.update(units="1", long_name="worst |S0 speed error| over the frequencies")
+    ds.lamb_misfit.attrs.update(units="1", long_name="worst peak-normalised surface misfit against the exact solution")
+    for k in orders:
+        ds[f"order_{k}"].attrs.update(units="1", long_name=f"log-log slope of the {k} error against spacing")
+    for c, long in (("spacing", "particle spacing (plate)"), ("strip_spacing", "particle spacing (strip)"),
+                    ("lamb_spacing", "particle spacing (Lamb block)")):
+        ds[c].attrs.update(units="m", long_name=long)
+    ds.frequency.attrs.update(units="Hz", long_name="frequency")
+    ds.attrs.update(mode=mode, method=" ".join(__doc__.split("\n\n")[:2]).replace("\n", " "),
+                    reference_spacing=REFERENCE[mode], lamb_node_spacings_shared=str(LAMB_SPACINGS[mode]))
+    return ds
+
+
+def plot(ds: xr.Dataset) -> Figure:
+    import matplotlib.pyplot as plt
+    panels = (("plate_error", "spacing", "paper plate (smooth drive): L2 error vs FDM"),
+              ("s0_worst_error", "strip_spacing", "S0 strip: worst |speed error| vs Rayleigh-Lamb"),
+              ("lamb_misfit", "lamb_spacing", "Lamb block: worst surface misfit"))
+    fig, axes = plt.subplots(1, 3, figsize=(12.5, 3.9))
+    for ax, (var, coord, title) in zip(axes, panels):
+        x = ds[coord].values
+        for i, v in enumerate(ds.variant.values):
+            for lay, style in (("node", "s--"), ("cell", "o-")):
+                e = ds[var].sel(variant=v, layout=lay).values
+                ok = np.isfinite(e) & (e > 0)
+                if ok.any():
+                    ax.loglog(x[ok], e[ok], style, color=f"C{i}", ms=4, lw=1,
+                              label=f"{v}" if lay == "cell" else None)
+        coarse = ds[var].values[..., 0]
+        x0, y0 = x[0], 0.4 * float(np.nanmin(np.where(coarse > 0, coarse, np.nan)))
+        for p, ls in ((1, ":"), (2, "-.")):  # reference slopes, below the data
+            ax.loglog([x0, x0 / 2], [y0, y0 / 2 ** p], "k" + ls, lw=0.8)
+            ax.annotate(f"slope {p}", (x0 / 2, y0 / 2 ** p), fontsize=7, ha="right", va="top")
+        ax.set_xticks(x, [f"{h:g}" for h in x], fontsize=7, rotation=30)
+        ax.xaxis.set_minor_formatter(plt.NullFormatter())
+        ax.set_xlabel("spacing l0 [m]")
+        ax.set_title(title, fontsize=8.5)
+    axes[0].set_ylabel("error (solid: cell layout, dashed: node layout)")
+    handles, labels = axes[0].get_legend_handles_labels()
+    axes[-1].legend(handles, labels, fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
+    fig.tight_layout()
+    return fig
