@@ -16,6 +16,8 @@ class CrackFaces:
 
     def __init__(self, scene: Scene, grid: Grid, F: dict[str, np.ndarray], origin: dict[str, int],
                  body_n: dict[str, int], lam: float, mu: float, rho: float):
+        if scene.layers:
+            raise SceneError("cracks", "cracks in layered bodies are not modelled", "drop the layers or the cracks")
         if grid.order != 2:
             raise SceneError("config.order", "cracks are modelled at order 2 only (a free face lowers the "
                              "stencil to order 2 anyway)", "use order = 2 for a scene with cracks")

@@ -98,11 +98,8 @@ class FDMRun:
             self.coef = layered_coefficients(scene, self.grid, dtype)
             self.lam, self.mu = self.coef["lam"], self.coef["mu_n"]  # the traction ghosts use them pointwise
         self.edge_rules = EdgeRules(scene, self.grid, self.S, names, self.lam, self.mu)
-        self.cracks = None
-        if scene.cracks:
-            if self.layered:
-                raise SceneError("cracks", "cracks in layered bodies are not modelled", "drop the layers or the cracks")
-            self.cracks = CrackFaces(scene, self.grid, self.F, self.origin, self.body_n, self.lam, self.mu, self.rho)
+        self.cracks = (CrackFaces(scene, self.grid, self.F, self.origin, self.body_n, self.lam, self.mu, self.rho)
+                       if scene.cracks else None)
         self.pml = None
         if absorbing:
             self.pml = CPML(self.grid, self.origin, self.body_n, absorbing, config.pml_width, mat.cp(self.dim),
@@ -110,8 +107,7 @@ class FDMRun:
         self.n = 0
         self._init_plane_waves()
         self._forces, self.loads = force_terms(self)
-        # uniform 2D bodies without CPML, surface loads or cracks take the temporally blocked stepper:
-        # many steps per call
+        # uniform 2D bodies without CPML, surface loads or cracks take the temporally blocked stepper
         self.blocked = (self.dim == 2 and not self.layered and self.pml is None and not self.loads
                         and self.cracks is None and backend == "numba")
         if self.blocked:

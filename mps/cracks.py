@@ -70,3 +70,12 @@ def cracked_bonds(bonds: Bonds, x0: np.ndarray, copies: np.ndarray, cracks: list
     counts = np.bincount(ij[:, 0], minlength=len(x))
     indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
     return x, Bonds(indptr, np.ascontiguousarray(ij[:, 1]), r0, dist, w)
+
+
+def face_mean(values: np.ndarray, n_lattice: int, copies: np.ndarray) -> np.ndarray:
+    """Per-particle values on the lattice nodes: the lattice particles', with the mean of the two
+    faces on duplicated crack nodes (their - face copies follow the lattice)."""
+    out = np.array(values[:n_lattice], dtype=float)
+    if len(copies):
+        out[copies] = 0.5 * (out[copies] + values[n_lattice:])
+    return out

@@ -16,10 +16,18 @@ linearly, 3/2 c0 - 1/2 c1, onto a free edge's nodes.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from mpsfdm.shared.cracks import crack_nodes
 from scene import EDGES, Boundary, Scene, SceneError
+
+from .bonds import Bonds, lattice, lattice_bonds
+from .cracks import cracked_bonds, face_copies
+
+if TYPE_CHECKING:  # annotations only: mps.run imports this module
+    from .run import MPSRun
 
 LAYOUTS = ("node", "cell")
 
@@ -90,6 +98,24 @@ def cell_layout(scene: Scene, body_n: dict[str, int], l0: float, axes: tuple[str
     return out
 
 
+def place_particles(scene: Scene, layout: str, re: float, body_n: dict[str, int], l0: float,
+              axes: tuple[str, ...]) -> tuple[Layout | None, np.ndarray, Bonds, np.ndarray]:
+    """(the cell layout or None for the node layout, reference positions, bonds, the lattice
+    particles whose - face copies follow the lattice on duplicated crack nodes)."""
+    cells = cell_layout(scene, body_n, l0, axes) if layout == "cell" else None
+    counts = cells.counts if cells else body_n
+    x0 = lattice(counts, l0, axes)
+    if cells:  # the columns of x0 are (x, z) or (x, y, z)
+        x0 += np.array([cells.origin[c] for c in (("x", "z") if len(axes) == 2 else ("x", "y", "z"))])
+    bonds = lattice_bonds(counts, l0, axes, re)
+    copies = np.zeros(0, np.int64)
+    if scene.cracks:
+        cracks = crack_nodes(scene, l0, body_n)
+        copies = face_copies(x0, cracks, l0)
+        x0, bonds = cracked_bonds(bonds, x0, copies, cracks, l0, re)
+    return cells, x0, bonds, copies
+
+
 def to_nodes(values: np.ndarray, layout: Layout, axes: tuple[str, ...]) -> np.ndarray:
     """Per-particle values of a cell layout on the nodes (flat, array order `axes`)."""
     v = np.asarray(values, float).reshape(tuple(layout.counts[a] for a in axes))
@@ -108,3 +134,23 @@ def image_components(b: Boundary, normal: int, dim: int) -> tuple[int | None, li
         (2 if normal != 2 else 0)
     others = [c for c in comps if c != driven]
     return driven, (others if b.others == "fixed" else []), ([] if b.others == "fixed" else others)
+
+
+def set_ghosts(run: MPSRun, t: float, cp: float) -> None:
+    """Each ghost row of a cell-layout run set to the images of its mirror row at time t: positions
+    and velocities odd about the prescribed (or zero) value or even, rotations even."""
+    for g in run.layout.ghosts:
+        driven, odd, even = image_components(g.boundary, g.normal, run.dim)
+        value, rate = (0.0, 0.0) if g.boundary.kind == "fixed" else (float(a) for a in g.boundary.wavelet.evaluate(t, cp))
+        q = g.mirror
+        u_q = run.pos[q] - run.x0[q]
+        for c, (a, b) in ([(driven, (2 * value, 2 * rate))] if driven is not None else []) + [(c, (0.0, 0.0)) for c in odd]:
+            run.pos[g.index, c] = run.x0[g.index, c] + a - u_q[:, c]
+            run.vel[g.index, c] = b - run.vel[q, c]
+        for c in even:
+            run.pos[g.index, c] = run.x0[g.index, c] + u_q[:, c]
+            run.vel[g.index, c] = run.vel[q, c]
+        if run.dim == 2:
+            run.theta[g.index], run.omega[g.index] = run.theta[q], run.omega[q]
+        else:
+            run.quat[g.index], run.omega[g.index] = run.quat[q], run.omega[q]

@@ -7,17 +7,16 @@ from functools import lru_cache
 
 import numpy as np
 
-from mpsfdm.shared.cracks import crack_nodes
 from mpsfdm.shared.lattice import AXES, node_counts
 from mpsfdm.shared.timeloop import check_work, output_bytes
 from scene import EDGES, Boundaries, Geometry, Scene, SceneError
 
 from . import _kernels
-from .bonds import interior_n0, lattice, lattice_bonds
+from .bonds import interior_n0
 from .config import MPSConfig
-from .cracks import cracked_bonds, face_copies
+from .cracks import face_mean
 from .dispersion import max_frequency
-from .layout import cell_layout, image_components, to_nodes
+from .layout import place_particles, set_ghosts, to_nodes
 from .schemes import SCHEMES
 
 # state, reference positions and bonds per particle [bytes]: the bonds measured 486 (2D) and
@@ -113,18 +112,9 @@ class MPSRun:
                    math.ceil(scene.duration / self.dt), config.force)
         dtype = np.dtype(config.dtype)
         self.real = dtype.type  # scalars passed to the kernels in the state's precision
-        self.layout = cell_layout(scene, self.body_n, self.l0, self.axes) if config.layout == "cell" else None
-        counts = self.layout.counts if self.layout else self.body_n
-        self.x0 = lattice(counts, self.l0, self.axes)
-        if self.layout:  # the columns of x0 are (x, z) or (x, y, z)
-            self.x0 += np.array([self.layout.origin[c] for c in (("x", "z") if self.dim == 2 else ("x", "y", "z"))])
-        self.bonds = lattice_bonds(counts, self.l0, self.axes, config.re)
-        self.n_lattice = len(self.x0)
-        self.face_copies = np.zeros(0, np.int64)  # lattice particles whose - face copy follows the lattice
-        if scene.cracks:
-            cracks = crack_nodes(scene, self.l0, self.body_n)
-            self.face_copies = face_copies(self.x0, cracks, self.l0)
-            self.x0, self.bonds = cracked_bonds(self.bonds, self.x0, self.face_copies, cracks, self.l0, config.re)
+        self.layout, self.x0, self.bonds, self.face_copies = place_particles(scene, config.layout, config.re, self.body_n,
+                                                                        self.l0, self.axes)
+        self.n_lattice = len(self.x0) - len(self.face_copies)  # the - face copies of crack nodes follow the lattice
         b = self.bonds
         self.r0, self.dist, self.w = b.r0.astype(dtype), b.dist.astype(dtype), b.w.astype(dtype)
         mat = scene.material
@@ -273,7 +263,7 @@ class MPSRun:
     def apply_constraints(self, t: float) -> None:
         cp = self.scene.material.cp(self.dim)
         if self.layout is not None:
-            self.apply_ghosts(t, cp)
+            set_ghosts(self, t, cp)
         for idx, col, b in self.constraints:
             if b is None:
                 g, v = 0.0, 0.0
@@ -284,24 +274,6 @@ class MPSRun:
             self.pos[idx, col] = self.x0[idx, col] + g
             self.vel[idx, col] = v
 
-    def apply_ghosts(self, t: float, cp: float) -> None:
-        """Each ghost row of the cell layout set to the images of its mirror row (mps.layout)."""
-        for g in self.layout.ghosts:
-            driven, odd, even = image_components(g.boundary, g.normal, self.dim)
-            value, rate = (0.0, 0.0) if g.boundary.kind == "fixed" else (float(a) for a in g.boundary.wavelet.evaluate(t, cp))
-            q = g.mirror
-            u_q = self.pos[q] - self.x0[q]
-            for c, (a, b) in ([(driven, (2 * value, 2 * rate))] if driven is not None else []) + [(c, (0.0, 0.0)) for c in odd]:
-                self.pos[g.index, c] = self.x0[g.index, c] + a - u_q[:, c]
-                self.vel[g.index, c] = b - self.vel[q, c]
-            for c in even:
-                self.pos[g.index, c] = self.x0[g.index, c] + u_q[:, c]
-                self.vel[g.index, c] = self.vel[q, c]
-            if self.dim == 2:
-                self.theta[g.index], self.omega[g.index] = self.theta[q], self.omega[q]
-            else:
-                self.quat[g.index], self.omega[g.index] = self.quat[q], self.omega[q]
-
     # ---- diagnostics ---------------------------------------------------------------------------
     def node_values(self, values: np.ndarray) -> np.ndarray:
         """Per-particle values on the lattice nodes: the lattice particles', with the mean of the two
@@ -309,10 +281,7 @@ class MPSRun:
         layout, mps.layout)."""
         if self.layout is not None:
             return to_nodes(values[:self.n_lattice], self.layout, self.axes)
-        out = np.array(values[:self.n_lattice], dtype=float)
-        if len(self.face_copies):
-            out[self.face_copies] = 0.5 * (out[self.face_copies] + values[self.n_lattice:])
-        return out
+        return face_mean(values, self.n_lattice, self.face_copies)
 
     def displacement(self) -> np.ndarray:
         return self.pos - self.x0
