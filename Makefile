@@ -28,7 +28,7 @@ help:
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,sweep]'
+	$(BIN)/python -m pip install --quiet -e '.[test,sweep,export]'
 	touch $(STAMP)
 
 setup: $(STAMP)

@@ -1,20 +1,26 @@
-"""The mpsfdm command line: run a scene with either solver, list presets, compare runs, benchmark."""
+"""The mpsfdm command line: run a scene with either solver, list or show presets, compare, export
+and plot runs, benchmark."""
 from __future__ import annotations
 
 import argparse
 import json
 import os
+import shutil
 import signal
 import sys
+import tempfile
 from dataclasses import fields
+from pathlib import Path
 
 from compare.report import compare_files, format_text
-from scene import PRESETS, SceneError, load_scene, make_config, parse_value
+from scene import PRESETS, SceneError, get_preset, load_scene, make_config, parse_value, scene_toml
 from studies.common import SOLVERS as SOLVER_MODULES
 
 from .bench import run_bench
+from .export import FORMATS, write_snapshots, write_traces
+from .plot import run_figure
 from .shared import __version__, jit
-from .shared.schema import SchemaError, check_output_path, write_atomic
+from .shared.schema import SchemaError, check_output_path, open_run, write_atomic
 from .shared.timeloop import SolverDiverged
 
 SOLVERS = tuple(SOLVER_MODULES)
@@ -77,6 +83,10 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_scenes(args: argparse.Namespace) -> int:
+    if args.show:
+        get_preset(args.show)  # the one-line error naming the presets
+        print(scene_toml(load_scene(args.show)), end="")
+        return 0
     for name in sorted(PRESETS):
         p = PRESETS[name]
         print(f"{name:22s} {p.summary}  [{', '.join(f'{k}={v}' for k, v in p.config.items())}]")
@@ -100,6 +110,59 @@ def cmd_compare(args: argparse.Namespace) -> int:
         print(json.dumps(_json_safe(result), indent=2, sort_keys=True, allow_nan=False))
     else:
         print(format_text(result))
+    return 0
+
+
+def _new_folder(out: str) -> Path:
+    """An output folder that does not exist yet, in a writable place (checked before any work)."""
+    p = Path(out)
+    if p.exists():
+        raise SchemaError(f"--out {out}: already exists; give a new folder name")
+    check_output_path(p)
+    return p
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    ds = open_run(args.run, need_snapshots=False)
+    if args.format == "mseed":
+        if check_output_path(args.out):
+            warn(f"{args.out} exists and will be replaced")
+        tmp = Path(args.out).with_name(f".{Path(args.out).name}.{os.getpid()}.tmp")
+        try:
+            write_traces(ds, "mseed", tmp)
+            os.replace(tmp, args.out)
+        finally:
+            tmp.unlink(missing_ok=True)
+        files = [args.out]
+    else:
+        out = _new_folder(args.out)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+        try:
+            files = (write_traces(ds, "sac", tmp) if args.format == "sac" else write_snapshots(ds, tmp))
+            os.replace(tmp, out)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+    if not args.quiet:
+        print(f"{args.format}: {len(files)} file{'s' * (len(files) != 1)} -> {args.out}")
+    return 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    ds = open_run(args.run, need_snapshots=False)
+    out = args.out or str(Path(args.run).with_suffix(".png"))
+    if check_output_path(out):
+        warn(f"{out} exists and will be replaced")
+    import matplotlib
+    matplotlib.use("Agg")
+    fig = run_figure(ds, args.time)
+    tmp = Path(out).with_name(f".{Path(out).name}.{os.getpid()}.tmp.png")
+    try:
+        fig.savefig(tmp, dpi=110)
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
+    if not args.quiet:
+        print(f"plot -> {out}")
     return 0
 
 
@@ -129,8 +192,21 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--force", action="store_true",
                    help="run even when the estimated memory or step count exceeds the machine's (config.force)")
     r.set_defaults(func=cmd_run)
-    s = sub.add_parser("scenes", help="list the preset scenes")
+    s = sub.add_parser("scenes", help="list the preset scenes, or print one as a TOML scene file")
+    s.add_argument("--show", metavar="NAME", help="print preset NAME as the TOML file that loads to it")
     s.set_defaults(func=cmd_scenes)
+    e = sub.add_parser("export", help="receiver traces to SAC or miniSEED (ObsPy), snapshots to VTU (ParaView)")
+    e.add_argument("run", help="a .nc file written by mpsfdm run")
+    e.add_argument("--format", choices=FORMATS, required=True)
+    e.add_argument("--out", required=True, help="mseed: a file; sac and vtu: a new folder")
+    e.add_argument("--quiet", action="store_true")
+    e.set_defaults(func=cmd_export)
+    g = sub.add_parser("plot", help="a figure of one run: a snapshot and the receiver traces")
+    g.add_argument("run", help="a .nc file written by mpsfdm run")
+    g.add_argument("--time", type=float, default=None, help="snapshot time [s] (default: the last snapshot)")
+    g.add_argument("--out", default=None, help="PNG file (default: the run's name with .png)")
+    g.add_argument("--quiet", action="store_true")
+    g.set_defaults(func=cmd_plot)
     c = sub.add_parser("compare", help="compare two runs of the same scene")
     c.add_argument("a")
     c.add_argument("b")

@@ -1,6 +1,6 @@
 """The problem definition shared by both solvers: material, geometry, boundaries, sources, outputs."""
 from .errors import SceneError
-from .loading import apply_overrides, build, parse_value, read_toml, to_dict, to_json
+from .loading import apply_overrides, build, parse_value, read_toml, to_dict, to_json, to_toml
 from .material import Material
 from .parts import (
     BOUNDARY_KINDS,
@@ -31,6 +31,15 @@ def make_config(scene_name: str, config_cls: type, overrides: dict) -> object:
     return build(config_cls, {**base, **overrides}, "config")
 
 
+def scene_toml(scene: Scene) -> str:
+    """The TOML scene file of a scene, headed by its preset's summary when it is one."""
+    summary = PRESETS[scene.name].summary if scene.name in PRESETS else ""
+    head = f"mpsfdm scene {scene.name!r}" + (f": {summary}" if summary else "")
+    if scene.name in PRESETS and PRESETS[scene.name].config:
+        head += "\nsuggested solver settings: " + ", ".join(f"{k} = {v}" for k, v in PRESETS[scene.name].config.items())
+    return to_toml(scene, head + "\nmpsfdm run THIS_FILE.toml --solver fdm|mps --out run.nc")
+
+
 def scene_from_dict(data: dict) -> Scene:
     return build(Scene, data)
 
@@ -54,5 +63,5 @@ def load_scene(source: str, overrides: dict | None = None) -> Scene:
 
 __all__ = ["make_config", "SceneError", "Material", "Geometry", "Boundary", "Boundaries", "Wavelet", "PointForce",
            "PlaneWave", "Crack", "Layer", "Line", "Receivers", "Output", "Scene", "PRESETS", "get_preset", "load_scene",
-           "scene_from_dict", "scene_from_json", "to_dict", "to_json", "build", "parse_value",
+           "scene_from_dict", "scene_from_json", "scene_toml", "to_dict", "to_json", "to_toml", "build", "parse_value",
            "paper_times", "EDGES", "BOUNDARY_KINDS", "WAVELETS", "apply_overrides", "read_toml"]

@@ -95,6 +95,23 @@ def to_json(obj: object) -> str:
     return json.dumps(to_dict(obj), sort_keys=True)
 
 
+def _drop_none(obj):
+    """TOML has no null: unset optional fields are left out (they load as their default, None)."""
+    if isinstance(obj, dict):
+        return {k: _drop_none(v) for k, v in obj.items() if v is not None}
+    if isinstance(obj, (list, tuple)):
+        return [_drop_none(v) for v in obj]
+    return obj
+
+
+def to_toml(obj: object, header: str = "") -> str:
+    """A scene (or any of its parts) as TOML text that `build` loads back to an equal object
+    (tomli_w; floats are written exactly). `header`: comment lines put first."""
+    import tomli_w
+    lines = "".join(f"# {line}\n" for line in header.splitlines())
+    return lines + tomli_w.dumps(_drop_none(to_dict(obj)))
+
+
 MAX_SCENE_BYTES = 1 << 20  # a scene file is a few kB; anything near this is not a scene
 
 

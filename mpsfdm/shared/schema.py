@@ -194,10 +194,11 @@ def _check_sizes(path: Path, ds: xr.Dataset, scene) -> None:
 MAX_VARIABLE_SHARE = 0.5  # of the available memory: a file whose data would need more is refused unread
 
 
-def open_run(path: str | Path) -> xr.Dataset:
+def open_run(path: str | Path, need_snapshots: bool = True) -> xr.Dataset:
     """Open an mpsfdm file, refusing anything that is not one: the attributes, the scene and the
     variables' sizes are checked lazily, before any data is read; then every value must be finite
-    (a NaN would otherwise be skipped by the norms and compare as zero error)."""
+    (a NaN would otherwise be skipped by the norms and compare as zero error). need_snapshots:
+    refuse a run without the displacement field ux (comparisons need it; exports do not)."""
     path = Path(path)
     if not path.is_file():
         raise SchemaError(f"{path}: file not found; give the path of a .nc file written by mpsfdm run")
@@ -216,7 +217,7 @@ def open_run(path: str | Path) -> xr.Dataset:
         except SceneError as err:
             raise SchemaError(f"{path}: its scene attribute is not a valid scene ({err})") from None
         grid = [d for d in ("z", "y", "x") if d in lazy.dims]
-        if "ux" not in lazy or len(grid) != scene.dim:
+        if (need_snapshots and "ux" not in lazy) or len(grid) != scene.dim:
             raise SchemaError(f"{path}: no {scene.dim}D displacement field ux; give a run with snapshots")
         _check_sizes(path, lazy, scene)
         lazy = lazy.drop_vars([v for v in lazy.variables if v not in VARIABLES and v not in COORDS])
