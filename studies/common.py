@@ -1,6 +1,7 @@
 """What every study shares: cached solver runs named by their parameters, and figure helpers."""
 from __future__ import annotations
 
+import datetime
 import functools
 import hashlib
 import json
@@ -12,7 +13,8 @@ import xarray as xr
 
 import fdm
 import mps
-from mpsfdm.shared.schema import write_atomic
+from mpsfdm.shared import __version__
+from mpsfdm.shared.schema import CONVENTIONS, COORD_CF, write_atomic
 from scene import load_scene, make_config
 
 MODES = ("quick", "full")
@@ -102,6 +104,27 @@ def open_result(path: Path) -> xr.Dataset:
     return xr.load_dataset(path)
 
 
+# the coordinates studies share, described once (a study's own variables carry their own attributes)
+STUDY_COORDS = {
+    "scene": ("1", "scene (preset name)"), "scheme": ("1", "method: solver and scheme"),
+    "solver": ("1", "solver"), "variant": ("1", "MPS variant (mps_variants.VARIANTS)"),
+    "layout": ("1", "MPS particle layout (mps.layout)"), "spacing": ("m", "grid or particle spacing"),
+    "frequency": ("Hz", "frequency"), "receiver": ("1", "receiver index"), "component": ("1", "displacement component"),
+    "part": ("1", "part of the error budget"), "target": ("1", "target relative error"),
+    "nu": ("1", "Poisson's ratio"), "dt_factor": ("1", "time step over the documented stable limit"),
+    "case": ("1", "hard case"), "run": ("1", "run"), "behind": ("1", "receiver behind the crack"), "tip": ("1", "crack tip"),
+}
+
+
 def save_result(ds: xr.Dataset, outdir: Path, study: str) -> Path:
-    ds.attrs["created_unix"] = time.time()
+    """Write a study's result.nc with the CF global attributes and the shared coordinates described."""
+    for name, (units, long_name) in STUDY_COORDS.items():
+        if name in ds.variables and "long_name" not in ds[name].attrs:
+            ds[name].attrs.update(long_name=long_name, **({"units": units} if ds[name].dtype.kind in "fiu" else {}))
+    for name, attrs in COORD_CF.items():
+        if name in ds.coords:
+            ds[name].attrs.update(attrs)
+    created = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    ds.attrs.update(Conventions=CONVENTIONS, title=f"mpsfdm study {study}", created_unix=time.time(),
+                    history=f"{created} mpsfdm {__version__}: python -m studies {study} --mode {ds.attrs.get('mode', '?')}")
     return write_atomic(ds, Path(outdir) / study / "result.nc")

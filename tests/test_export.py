@@ -109,3 +109,34 @@ def test_export_refusals(small_run, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 3 and all(line.startswith("mpsfdm: error:") for line in err)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bare.nc", "taken"]
+
+
+def test_run_files_are_cf_clean(small_run, tmp_path):
+    """FDM and MPS run files (2D with receivers, snapshots and energy; 3D) pass the CF-1.10 rules of
+    mpsfdm.shared.schema.cf_problems, read from the file with netCDF4; the check sees a removed
+    units attribute, a fill value on a coordinate and a missing history."""
+    import netCDF4
+
+    import mps
+    from mpsfdm.shared.cf import cf_problems
+    _, path = small_run
+    assert cf_problems(path) == []
+    plate = load_scene("uenishi2009")
+    short = lambda s, d: replace(s, duration=d, output=replace(s.output, snapshot_times=(d,)))
+    runs = {"mps": mps.solve(short(plate, 0.05), mps.MPSConfig(spacing=0.01)),
+            "fdm3d": fdm.solve(short(load_scene("uenishi2009_3d"), 0.02), fdm.FDMConfig(spacing=0.01))}
+    for name, ds in runs.items():
+        write_atomic(ds, tmp_path / f"{name}.nc")
+        assert cf_problems(tmp_path / f"{name}.nc") == [], name
+    with netCDF4.Dataset(tmp_path / "mps.nc", "a") as nc:
+        nc.variables["ux"].delncattr("units")
+        nc.delncattr("history")
+    write_atomic(runs["mps"], tmp_path / "filled.nc")
+    problems = cf_problems(tmp_path / "mps.nc")
+    assert "ux: no units" in problems and "global attribute history missing" in problems
+    import xarray as xr
+    ds = runs["mps"].copy()
+    ds.to_netcdf(tmp_path / "plain.nc")  # xarray's default encoding puts _FillValue on the float coordinates
+    assert any("_FillValue on a coordinate" in p for p in cf_problems(tmp_path / "plain.nc"))
+    back = xr.open_dataset(tmp_path / "filled.nc").receiver_line.values  # the char array decodes to the names
+    assert list(back) == list(runs["mps"].receiver_line.values) and isinstance(back[0], str)

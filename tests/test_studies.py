@@ -70,3 +70,21 @@ def test_a_saturated_blow_up_is_not_read_as_stable():
     saturates (large rotations), so its second half alone grows < 10x; the criterion's first-half
     term still marks it unstable (regression case: the quick stability map once read it stable)."""
     assert stability._growth("mps", 0.2, 1.2, 800) > stability.GROWTH_LIMIT
+
+
+def test_study_results_are_written_cf_clean(tmp_path):
+    """save_result gives a study's result.nc the CF-1.10 global attributes, describes the shared
+    coordinates (scheme, spacing, ...) and the time axis, and writes no fill value on coordinates;
+    a variable the study left undescribed is reported by the checker."""
+    import xarray as xr
+
+    from mpsfdm.shared.cf import cf_problems
+    from studies.common import save_result
+    ds = xr.Dataset({"error": (("scheme", "spacing"), np.ones((2, 3)), {"units": "1", "long_name": "relative error"}),
+                     "trace": (("time",), np.zeros(4), {"units": "m", "long_name": "a trace"})},
+                    coords={"scheme": ["a", "b"], "spacing": [0.01, 0.005, 0.0025], "time": np.arange(4.0)})
+    ds.time.attrs.update(units="s", long_name="time")
+    path = save_result(ds.copy(), tmp_path, "demo")
+    assert cf_problems(path) == []
+    ds["bare"] = ("scheme", [1.0, 2.0])
+    assert "bare: no units" in cf_problems(save_result(ds, tmp_path, "demo2"))

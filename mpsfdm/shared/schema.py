@@ -5,6 +5,7 @@ import datetime
 import glob
 import json
 import os
+import signal
 import subprocess
 import tempfile
 import time
@@ -45,7 +46,14 @@ COORDS = {
     "receiver_y": ("m", "receiver reference y coordinate"),
     "receiver_z": ("m", "receiver reference z coordinate"),
     "receiver_line": ("1", "name of the receiver line (empty for single points)"),
+    "receiver": ("1", "receiver index"),
 }
+# CF attributes of the coordinates beyond units and long_name (CF-1.10 sec. 4)
+COORD_CF = {"x": {"axis": "X"}, "y": {"axis": "Y"}, "z": {"axis": "Z", "positive": "up"},
+            "time": {"standard_name": "time", "axis": "T"}, "trace_time": {"standard_name": "time"},
+            "energy_time": {"standard_name": "time"}}
+CONVENTIONS = "CF-1.10"
+COMPRESS_FROM = 4096  # values: variables at least this large are written zlib-compressed
 REQUIRED_ATTRS = ("solver", "scene", "config", "dt", "n_steps")
 
 
@@ -80,7 +88,8 @@ def build_dataset(solver: str, scene_json: str, config_json: str, grid_coords: d
     if receivers:
         ds = ds.assign_coords({k: ("receiver", np.asarray(v, float)) for k, v in receivers["coords"].items()})
         ds = ds.assign_coords(receiver_line=("receiver", np.asarray(receivers["line"], dtype=str)),
-                              trace_time=("trace_time", np.asarray(receivers["time"], float)))
+                              trace_time=("trace_time", np.asarray(receivers["time"], float)),
+                              receiver=("receiver", np.arange(len(receivers["line"]), dtype=np.int32)))
         for name, arr in receivers["traces"].items():
             ds["trace_" + name] = (("receiver", "trace_time"), np.asarray(arr))
     if energy:
@@ -91,11 +100,13 @@ def build_dataset(solver: str, scene_json: str, config_json: str, grid_coords: d
         table = VARIABLES if name in VARIABLES else COORDS
         if name in table:
             units, long_name = table[name]
-            ds[name].attrs.update(units=units, long_name=long_name)
+            ds[name].attrs.update(units=units, long_name=long_name, **COORD_CF.get(name, {}))
+    created = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    scene_name = json.loads(scene_json).get("name", "?")
     ds.attrs.update(
-        Conventions="CF-1.8", title=f"mpsfdm {solver} run", solver=solver, scene=scene_json,
-        config=config_json, mpsfdm_version=__version__, git_revision=git_revision(),
-        created=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        Conventions=CONVENTIONS, title=f"mpsfdm {solver} run of scene {scene_name}", solver=solver, scene=scene_json,
+        config=config_json, mpsfdm_version=__version__, git_revision=git_revision(), created=created,
+        history=f"{created} mpsfdm {__version__}: {solver} run of scene {scene_name}",
         **{k: (json.dumps(v) if isinstance(v, (dict, list, tuple, bool)) or v is None else v) for k, v in attrs.items()})
     return ds
 
@@ -159,7 +170,13 @@ def write_atomic(ds: xr.Dataset, path: str | Path) -> Path:
     fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(path, os.getpid()), suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
-        ds.to_netcdf(tmp, format="NETCDF4", engine="netcdf4")
+        # SIGINT and SIGTERM wait until the library has closed the file: raised inside its write they
+        # would leave xarray's file lock held, and its own clean-up would then wait on it for ever
+        held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+        try:
+            ds.to_netcdf(tmp, format="NETCDF4", engine="netcdf4", encoding=cf_encoding(ds))
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
         pause = float(os.environ.get("MPSFDM_TEST_WRITE_PAUSE", "0"))  # tests: a window to signal the writer
         if pause > 0:
             time.sleep(pause)
@@ -171,6 +188,24 @@ def write_atomic(ds: xr.Dataset, path: str | Path) -> Path:
         if os.path.exists(tmp):
             os.unlink(tmp)
     return path
+
+
+def cf_encoding(ds: xr.Dataset) -> dict[str, dict]:
+    """netCDF encoding for CF-clean files: no _FillValue on coordinates, strings as fixed-length
+    character arrays (CF has no variable-length strings before 1.11 for most checkers), zlib on
+    the large variables."""
+    out = {}
+    for name, var in ds.variables.items():
+        enc = {}
+        if name in ds.coords:
+            enc["_FillValue"] = None
+        if var.dtype.kind in "US" or var.dtype == object:
+            enc["dtype"] = "S1"
+        elif var.size >= COMPRESS_FROM:
+            enc.update(zlib=True, complevel=4)
+        if enc:
+            out[name] = enc
+    return out
 
 
 def _check_sizes(path: Path, ds: xr.Dataset, scene) -> None:
