@@ -1,4 +1,5 @@
 """The problem definition shared by both solvers: material, geometry, boundaries, sources, outputs."""
+from .bodies import Crack, Layer
 from .errors import SceneError
 from .loading import apply_overrides, build, parse_value, read_toml, to_dict, to_json, to_toml
 from .material import Material
@@ -7,9 +8,7 @@ from .parts import (
     EDGES,
     Boundaries,
     Boundary,
-    Crack,
     Geometry,
-    Layer,
     Line,
     Output,
     PlaneWave,

@@ -69,6 +69,7 @@ class Boundary:
 
     kind : "free" (traction-free), "fixed" (u = 0), "driven" (prescribed displacement history),
            "absorbing" (CPML), "symmetry" (mirror plane: zero normal displacement and shear traction)
+    wavelet : the displacement history of a driven edge (its amplitude in m)
     direction : driven component, "normal" or "tangential" (2D) to the edge
     others : the components not driven, "free" (traction-free) or "fixed" (zero displacement)
     after : once the wavelet has ended, "hold" keeps the edge at the wavelet's final value (zero),
@@ -96,7 +97,15 @@ class Boundary:
 
 @dataclass(frozen=True)
 class Boundaries:
-    """One Boundary per edge; front/back (the y faces) only in 3D."""
+    """One Boundary per edge; front/back (the y faces) only in 3D.
+
+    left : the edge x = 0
+    right : the edge x = Lx
+    bottom : the edge z = 0
+    top : the edge z = Lz
+    front : the face y = 0 (3D only)
+    back : the face y = Ly (3D only)
+    """
 
     left: Boundary = field(default_factory=Boundary)
     right: Boundary = field(default_factory=Boundary)
@@ -112,7 +121,12 @@ class Boundaries:
 
 @dataclass(frozen=True)
 class Geometry:
-    """Rectangle [0, Lx] x [0, Lz] (2D) or box [0, Lx] x [0, Ly] x [0, Lz] (3D) [m]."""
+    """Rectangle [0, Lx] x [0, Lz] (2D) or box [0, Lx] x [0, Ly] x [0, Lz] (3D).
+
+    Lx : length along x [m]
+    Lz : height along z, the vertical axis [m]
+    Ly : depth along y [m]; set it for a 3D box, leave it out for a 2D scene
+    """
 
     Lx: float
     Lz: float
@@ -137,7 +151,16 @@ class Geometry:
 
 @dataclass(frozen=True)
 class PointForce:
-    """Point (2D: line) force at (x, z[, y]) [m] along the unit vector (fx, fz[, fy])."""
+    """Point (2D: line) force at (x, z[, y]) along the direction (fx, fz[, fy]).
+
+    x : position [m]
+    z : position [m]; on a free face the FDM applies it as a surface traction
+    wavelet : its time function; wavelet.amplitude is the force [N/m in 2D, N in 3D]
+    y : position [m] (3D only)
+    fx : x component of the direction (normalised by the solvers)
+    fz : z component of the direction
+    fy : y component of the direction (3D only)
+    """
 
     x: float
     z: float
@@ -154,6 +177,11 @@ class PlaneWave:
 
     component "x" makes a P wave (c = cp), "z" an S wave (c = cs); the exact solution is
     u_c(x, t) = A exp(-((x - x0 - c t)/width)^2) until the pulse meets an edge.
+
+    x0 : the pulse's centre at t = 0 [m]
+    width : the Gaussian's width [m]
+    amplitude : A, the displacement at the centre [m]
+    component : "x" (a P wave), "z" or "y" (S waves)
     """
 
     x0: float
@@ -179,65 +207,14 @@ class PlaneWave:
 
 
 @dataclass(frozen=True)
-class Layer:
-    """A slab lo <= coordinate `axis` <= hi [m] made of `material` instead of the scene's base
-    material (later layers win where they overlap). Layers are how a material interface is set."""
-
-    axis: str
-    lo: float
-    hi: float
-    material: Material
-
-    def __post_init__(self):
-        if self.axis not in ("x", "z", "y"):
-            raise SceneError("layers.axis", f"got {self.axis!r}", "use \"x\", \"z\" or \"y\"")
-        if not self.hi > self.lo:
-            raise SceneError("layers.hi", f"must exceed lo ({self.lo}), got {self.hi}", "give lo < hi in m")
-
-
-@dataclass(frozen=True)
-class Crack:
-    """A straight traction-free crack: a slit of zero width from `start` to `end` (x, z) [m], along x
-    (horizontal) or along z (vertical). Its line must lie strictly inside the body; an end on the
-    outer boundary breaks the surface there (the crack is open up to it), an end inside the body is
-    a tip where the material closes. In both solvers the line and its ends lie on the nodes (a
-    whole number of spacings from the origin); both faces are free surfaces (2D only)."""
-
-    start: tuple[float, float]
-    end: tuple[float, float]
-    name: str = ""
-
-    def __post_init__(self):
-        if len(self.start) != 2 or len(self.end) != 2:
-            raise SceneError("cracks.start", "a crack's ends are (x, z) points", "give start = [x, z], end = [x, z]")
-        if self.start[0] != self.end[0] and self.start[1] != self.end[1]:
-            raise SceneError("cracks.end", f"crack from {self.start} to {self.end} is neither along x nor along z",
-                             "give start and end the same z (horizontal) or the same x (vertical)")
-
-    @property
-    def normal(self) -> str:
-        """The axis normal to the crack's line ("z" for a horizontal crack; a zero-length one is horizontal)."""
-        return "z" if self.start[1] == self.end[1] else "x"
-
-    @property
-    def tangent(self) -> str:
-        return "x" if self.normal == "z" else "z"
-
-    def span(self) -> tuple[float, float, float]:
-        """(line coordinate along the normal, low end, high end along the tangent) [m]."""
-        n, t = ("xz".index(self.normal), "xz".index(self.tangent))
-        lo, hi = sorted((self.start[t], self.end[t]))
-        return self.start[n], lo, hi
-
-    @property
-    def length(self) -> float:
-        _, lo, hi = self.span()
-        return hi - lo
-
-
-@dataclass(frozen=True)
 class Line:
-    """n receivers evenly from start to end (reference coordinates, [m])."""
+    """n receivers evenly from start to end.
+
+    start : the first receiver (x, z[, y]) [m]
+    end : the last receiver (x, z[, y]) [m]
+    n : number of receivers (>= 1; 1 puts one at start)
+    name : the line's name, kept with each receiver (receiver_line in the run file)
+    """
 
     start: tuple[float, ...]
     end: tuple[float, ...]
@@ -247,7 +224,12 @@ class Line:
 
 @dataclass(frozen=True)
 class Receivers:
-    """Receiver points (x, z[, y]) and lines; traces are sampled every `interval` seconds."""
+    """Receiver points and lines whose displacement traces a run records.
+
+    points : single receivers (x, z[, y]) [m]
+    lines : evenly spaced receivers along straight lines
+    interval : sampling interval [s]; 0 samples every time step
+    """
 
     points: tuple[tuple[float, ...], ...] = ()
     lines: tuple[Line, ...] = ()
@@ -265,6 +247,13 @@ class Receivers:
 @dataclass(frozen=True)
 class Output:
     """What to keep: snapshots of `fields` at steps or times, energy every `energy_interval` s.
+
+    snapshot_times : times [s] of the field snapshots (each taken at the nearest step)
+    snapshot_steps : step numbers of further snapshots
+    fields : "ux", "uz", "uy" (displacements), "vx", "vz", "vy" (velocities, FDM), "rotation"
+        (MPS particle rotation), "curl" (receiver traces of the local rotation, 2D)
+    energy : record the kinetic and strain energy
+    energy_interval : energy sampling interval [s]; 0 samples every step
 
     "curl" (2D) adds receiver traces of the local rotation (du_z/dx - du_x/dz)/2 computed by both
     solvers with one operator from their node displacements (`mpsfdm.shared.lattice.node_curl`)."""

@@ -5,9 +5,10 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
+from .bodies import Crack
 from .errors import SceneError
 from .material import Material
-from .parts import Boundaries, Boundary, Crack, Geometry, Line, Output, PlaneWave, PointForce, Receivers, Wavelet
+from .parts import Boundaries, Boundary, Geometry, Line, Output, PlaneWave, PointForce, Receivers, Wavelet
 from .scene import Scene
 
 

@@ -1,5 +1,5 @@
 """The whole problem: the plate (or box), its boundaries, sources, receivers and output plan, validated
-together; one definition for both solvers. Its parts are in scene.parts."""
+together; one definition for both solvers. Its parts are in scene.parts and scene.bodies."""
 from __future__ import annotations
 
 import math
@@ -7,14 +7,28 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .bodies import Crack, Layer
 from .errors import SceneError
 from .material import Material
-from .parts import MAX_RECEIVERS, Boundaries, Boundary, Crack, Geometry, Layer, Output, PlaneWave, PointForce, Receivers
+from .parts import MAX_RECEIVERS, Boundaries, Boundary, Geometry, Output, PlaneWave, PointForce, Receivers
 
 
 @dataclass(frozen=True)
 class Scene:
-    """The whole problem; discretisation (spacing, order, radius, time step) lives in solver configs."""
+    """The whole problem; discretisation (spacing, order, radius, time step) lives in solver configs.
+
+    name : the scene's name (a preset's name, or any label)
+    material : the body's material (the base material where layers are set)
+    geometry : the body's size
+    duration : simulated time [s]
+    boundaries : the condition on each edge (2D) or face (3D)
+    forces : point (2D: line) forces
+    plane_waves : initial plane waves travelling in +x
+    receivers : where displacement traces are recorded
+    output : snapshots, fields and energy to keep
+    layers : slabs of other materials (material interfaces)
+    cracks : straight traction-free cracks (2D)
+    """
 
     name: str
     material: Material

@@ -140,3 +140,17 @@ def test_run_files_are_cf_clean(small_run, tmp_path):
     assert any("_FillValue on a coordinate" in p for p in cf_problems(tmp_path / "plain.nc"))
     back = xr.open_dataset(tmp_path / "filled.nc").receiver_line.values  # the char array decodes to the names
     assert list(back) == list(runs["mps"].receiver_line.values) and isinstance(back[0], str)
+
+
+def test_scene_reference_is_generated_and_complete():
+    """docs/scenes.md is what `python -m scene.reference` writes from the dataclasses, and every key
+    of every scene table has a meaning there (a new field without a docstring line fails)."""
+    import dataclasses
+
+    from scene.reference import field_docs, reference_markdown
+    assert (ROOT / "docs" / "scenes.md").read_text() == reference_markdown(), "regenerate: python -m scene.reference > docs/scenes.md"
+    import scene as sc
+    for cls in (sc.Scene, sc.Material, sc.Geometry, sc.Boundaries, sc.Boundary, sc.Wavelet, sc.PointForce, sc.PlaneWave,
+                sc.Receivers, sc.Line, sc.Output, sc.Layer, sc.Crack):
+        missing = [f.name for f in dataclasses.fields(cls) if not field_docs(cls).get(f.name)]
+        assert not missing, (cls.__name__, missing)
