@@ -46,23 +46,27 @@ def build(studies: Path, bench_file: Path | None = None) -> tuple[str, list, lis
     return mode, findings, sections
 
 
+def render(mode: str, findings: list[str], sections: list[dict]) -> str:
+    """The page: findings, sections (title, text, tables, captioned figures) and provenance."""
+    env = Environment(loader=FileSystemLoader(Path(__file__).parent / "templates"), autoescape=True)
+    prov = {"python": platform.python_version(), "machine": platform.platform(), "processor": platform.machine()}
+    for pkg in ("numpy", "numba", "scipy", "xarray", "netCDF4", "matplotlib", "dask", "distributed", "obspy", "meshio"):
+        try:
+            prov[pkg] = version(pkg)
+        except Exception:  # an optional peer that is not installed
+            prov[pkg] = "not installed"
+    return env.get_template("index.html").render(
+        mode=mode, created=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        git=git_revision(), findings=findings, sections=sections, provenance=prov)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m report")
     ap.add_argument("--studies", default="build/studies")
     ap.add_argument("--out", default="build/report/index.html")
     ap.add_argument("--bench", default="build/bench/bench.json", help="make bench's output, shown when present")
     args = ap.parse_args(argv)
-    mode, findings, sections = build(Path(args.studies), Path(args.bench))
-    env = Environment(loader=FileSystemLoader(Path(__file__).parent / "templates"), autoescape=True)
-    prov = {"python": platform.python_version(), "machine": platform.platform(), "processor": platform.machine()}
-    for pkg in ("numpy", "numba", "scipy", "xarray", "netCDF4", "matplotlib", "dask", "distributed"):
-        try:
-            prov[pkg] = version(pkg)
-        except Exception:  # an optional peer that is not installed
-            prov[pkg] = "not installed"
-    html = env.get_template("index.html").render(
-        mode=mode, created=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        git=git_revision(), findings=findings, sections=sections, provenance=prov)
+    html = render(*build(Path(args.studies), Path(args.bench)))
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(html)

@@ -5,7 +5,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .sections import _fmt, _images, _table
+from .figures import figures_of
+from .sections import _fmt, _table
 
 
 def _span(values: np.ndarray, scale: float = 1.0, fmt: str = "{:.3f}") -> str:
@@ -41,7 +42,7 @@ def crack_section(ds: xr.Dataset, findings: list[str], sections: list[dict], stu
                          tables=[_table(["scene", "method", "h [m]", "L2 error", "scattered amplitude ratio",
                                          "scattered arrival error [ms]", "tip strain ratio", "tip strain concentration",
                                          "CPU [s]"], rows)],
-                         images=_images(studies / "crack")))
+                         images=figures_of(studies / "crack")))
 
 
 def layouts_section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
@@ -71,4 +72,4 @@ def layouts_section(ds: xr.Dataset, findings: list[str], sections: list[dict], s
     sections.append(dict(id="layouts", title="Node or cell layout: how much of the MPS error is geometry", text=text,
                          tables=[_table(["variant", "layout", "plate L2 error", "order", "S0 worst |error|", "order",
                                          "Lamb surface misfit", "order"], rows)],
-                         images=_images(studies / "layouts")))
+                         images=figures_of(studies / "layouts")))

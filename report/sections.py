@@ -8,9 +8,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-
-def _images(folder: Path):
-    return [base64.b64encode(p.read_bytes()).decode() for p in sorted(folder.glob("*.png"))]
+from .figures import figures_of
 
 
 def _fmt(x):
@@ -68,7 +66,7 @@ def paper_section(ds: xr.Dataset, findings: list[str], sections: list[dict], stu
                                         zip(ds.time.values, ds.l2_ux.values, ds.l2_uz.values, ds.max_magnitude.values)),
                                  _table(["method", "error vs reference", "time loop CPU [s]"],
                                         zip(ds.run.values, ds.window_error_vs_reference.values, ds.cpu_time_s.values))],
-                         images=_images(studies / "paper")))
+                         images=figures_of(studies / "paper")))
 
 
 def _measured(ds):
@@ -95,7 +93,7 @@ def convergence_section(ds: xr.Dataset, findings: list[str], sections: list[dict
                             f"{e[np.isfinite(e)][-1]:.2%} at h = {h:g} m.")
     sections.append(dict(id="convergence", title="Convergence", text=ds.error.attrs.get("method", ""),
                          tables=[_table(["scene", "scheme"] + [f"h={h:g}" for h in ds.spacing.values] + ["slope"], rows)],
-                         images=_images(studies / "convergence")))
+                         images=figures_of(studies / "convergence")))
 
 
 def lamb_section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
@@ -128,7 +126,7 @@ def lamb_section(ds: xr.Dataset, findings: list[str], sections: list[dict], stud
                          tables=[_table(["method", "points/wavelength", "worst surface misfit (peak)", "worst surface L2",
                                          "buried misfit (peak)", "Rayleigh peak time error [ms]", "Rayleigh amplitude ratio",
                                          "CPU [s]"], rows)],
-                         images=_images(studies / "lamb")))
+                         images=figures_of(studies / "lamb")))
 
 
 def budget_section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
@@ -174,7 +172,7 @@ def budget_section(ds: xr.Dataset, findings: list[str], sections: list[dict], st
                                  _table(["variant", "f [Hz]", "eigen error vs 0.19 m", "geometry", "bulk operator",
                                          "surface operator", "drive and estimator", "line-measured error"], rows)],
                          text_after=ds.budget.attrs.get("method", ""),
-                         images=_images(studies / "error_budget")))
+                         images=figures_of(studies / "error_budget")))
 
 
 def speed_section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
@@ -191,7 +189,7 @@ def speed_section(ds: xr.Dataset, findings: list[str], sections: list[dict], stu
             f"{ds.attrs.get('threads', '?')} thread. " + ds.time_to_target_s.attrs.get("method", ""))
     sections.append(dict(id="speed", title="Speed against error (Pareto)", text=text,
                          tables=[[["scene", "scheme"] + [f"CPU time to {t:.0%} [s]" for t in ds.target.values]] + rows],
-                         images=_images(studies / "speed_error")))
+                         images=figures_of(studies / "speed_error")))
 
 
 def stability_section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
@@ -210,7 +208,7 @@ def stability_section(ds: xr.Dataset, findings: list[str], sections: list[dict],
                          text=ds.stable.attrs.get("method", "") + ". " + ds.case_metric.attrs.get("method", "")
                          + ("" if ds.attrs.get("not_run", "none") == "none" else ". Not run: " + ds.attrs["not_run"]),
                          tables=[_table(["solver", "nu", "measured limit / documented"], limits),
-                                 _table(["solver", "case", "completed", "metric"], rows)], images=_images(studies / "stability")))
+                                 _table(["solver", "case", "completed", "metric"], rows)], images=figures_of(studies / "stability")))
 
 
 def variants_section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
@@ -242,7 +240,7 @@ def variants_section(ds: xr.Dataset, findings: list[str], sections: list[dict], 
                          tables=[_table(["variant"] + cols, rows),
                                  _table(["variant"] + [f"S0 c/c-1 at {f:g} Hz" for f in ds.frequency.values] + ["worst |error|"],
                                         s0_rows)],
-                         images=_images(studies / "mps_variants")))
+                         images=figures_of(studies / "mps_variants")))
 
 
 def bench_section(bench_file: Path, findings: list[str], sections: list[dict]) -> None:
@@ -281,4 +279,5 @@ def bench_section(bench_file: Path, findings: list[str], sections: list[dict]) -
                               "fraction: achieved traffic (bytes per point and step stated in bench.json) over the triad bandwidth.",
                          tables=[_table(["solver", "dim", "order/scheme", "dtype", "size", "M/s", "bandwidth fraction",
                                          "JIT [s]", "peak RSS [MB]"], rows)],
-                         images=[base64.b64encode(buf.getvalue()).decode()]))
+                         images=[{"data": base64.b64encode(buf.getvalue()).decode(),
+                                          "caption": "Throughput of each kernel (make bench): higher is faster."}]))

@@ -33,7 +33,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 SCENES = ("crack_internal", "crack_notch")
-SPACINGS = {"quick": {"fdm": [0.01, 0.005, 0.0025], "mps": [0.01, 0.005]},
+SPACINGS = {"quick": {"fdm": [0.01, 0.005, 0.0025], "mps": [0.01]},
             "full": {"fdm": [0.01, 0.005, 0.0025, 0.00125, 0.000625], "mps": [0.01, 0.005, 0.0025, 0.00125]}}
 METHODS = (("fdm", {"order": 2}, "FDM o2"), ("mps", {"scheme": "paper"}, "MPS paper"),
            ("mps", {"scheme": "corrected"}, "MPS corrected"), ("mps", {"scheme": "tlsph"}, "MPS tlsph"))

@@ -46,6 +46,11 @@ STRIP_SPACINGS = {"quick": [0.01, 0.005, 0.0025], "full": [0.01, 0.005, 0.0025, 
 # as the Lamb study configures them, so that the node-layout runs are its runs
 LAMB_SCHEMES = {"paper p_ij, n0": {"scheme": "paper"}, "corrected": {"scheme": "corrected"}, "tlsph a=1": {"scheme": "tlsph"}}
 LAMB_MPS = {"quick": [0.0125], "full": [0.0125, 0.00625, 0.003125]}
+QUICK_VARIANTS = ("paper p_ij, n0", "corrected", "tlsph a=1")  # the quick mode's plate runs
+
+
+def variants(mode: str) -> list[str]:
+    return [v for v in VARIANTS if mode == "full" or v in QUICK_VARIANTS]
 
 
 def _cfg(base: dict, layout: str, h: float) -> dict:
@@ -61,7 +66,7 @@ def _order(hs, err) -> float:
 
 def jobs(mode: str) -> tuple[dict, Job]:
     out = {}
-    for v in VARIANTS:
+    for v in variants(mode):
         for lay in LAYOUTS:
             for h in SPACINGS[mode]:
                 out[("plate", v, lay, h)] = Job("mps", PLATE, _cfg(VARIANTS[v], lay, h))
@@ -76,7 +81,7 @@ def jobs(mode: str) -> tuple[dict, Job]:
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     todo, reference = jobs(mode)
     files = run_jobs(outdir, list(todo.values()) + [reference], scheduler)
-    names, hs, lamb_hs = list(VARIANTS), SPACINGS[mode], LAMB_MPS[mode]
+    names, hs, lamb_hs = variants(mode), SPACINGS[mode], LAMB_MPS[mode]
     plate_err = np.full((len(names), len(LAYOUTS), len(hs)), np.nan)
     lamb_err = np.full((len(names), len(LAYOUTS), len(lamb_hs)), np.nan)
     cost = np.full((len(names), len(LAYOUTS), len(hs)), np.nan)
@@ -99,7 +104,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     strip_hs = STRIP_SPACINGS[mode]
     exact = s0_dispersion(freqs, T, m.cp(2), m.cs())
     s0_err = np.full((len(names), len(LAYOUTS), len(strip_hs), len(freqs)), np.nan)
-    for i, cfg in enumerate(VARIANTS.values()):
+    for i, cfg in enumerate(VARIANTS[v] for v in names):
         for k, h in enumerate(strip_hs):
             cells = round(T / h)
             for j, rows in enumerate((cells + 1, cells)):  # node layout, cell layout

@@ -101,24 +101,42 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
 
 
 def plot(ds: xr.Dataset) -> Figure:
+    """The paper's snapshots (its figs. 3-4), MPS beside the FDM, and their difference on its own
+    symmetric scale, one colour bar per column, the plate at its true aspect ratio."""
     import matplotlib.pyplot as plt
     a, b = (xr.Dataset({c: ds[f"snapshot_{c}"].sel(shown=ds.attrs[f"role_{r}"]).rename(snapshot_time="time")
                         for c in ("ux", "uz")}) for r in ("mps", "paper_fdm"))
     nt = a.sizes["time"]
-    fig, axes = plt.subplots(nt, 6, figsize=(16, 1.2 * nt + 1), sharex=True, sharey=True)
+    fig, axes = plt.subplots(nt, 6, figsize=(17, 0.62 * nt + 1.6), sharex=True, sharey=True)
     lim = {c: float(max(np.abs(a[c]).max(), np.abs(b[c]).max())) for c in ("ux", "uz")}
-    for k in range(nt):
-        for col, (src, c) in enumerate([(a, "ux"), (b, "ux"), (None, "ux"), (a, "uz"), (b, "uz"), (None, "uz")]):
+    diff_lim = {c: float(np.abs(a[c] - b[c]).max()) or 1.0 for c in ("ux", "uz")}
+    columns = [(a, "ux", "MPS ux"), (b, "ux", "FDM ux"), (None, "ux", "MPS - FDM ux"),
+               (a, "uz", "MPS uz"), (b, "uz", "FDM uz"), (None, "uz", "MPS - FDM uz")]
+    bars = []
+    for col, (src, c, title) in enumerate(columns):
+        scale = diff_lim[c] if src is None else lim[c]
+        for k in range(nt):
             ax = axes[k, col]
             field = (a[c][k] - b[c][k]) if src is None else src[c][k]
-            ax.pcolormesh(a.x, a.z, field, cmap="RdBu_r", vmin=-lim[c], vmax=lim[c], shading="auto")
+            im = ax.pcolormesh(a.x, a.z, 1e6 * field, cmap="PuOr_r" if src is None else "RdBu_r",
+                               vmin=-1e6 * scale, vmax=1e6 * scale, shading="auto")
             ax.set_aspect("equal")
-            if k == 0:
-                ax.set_title({0: "MPS ux", 1: "FDM ux", 2: "MPS - FDM ux", 3: "MPS uz", 4: "FDM uz", 5: "MPS - FDM uz"}[col], fontsize=9)
+            ax.tick_params(labelsize=7)
             if col == 0:
-                ax.set_ylabel(f"{float(a.time[k]):.3f} s", fontsize=8)
-    fig.suptitle(f"Paper plate: both methods on one colour scale per component (|ux| <= {lim['ux']:.2e} m, |uz| <= {lim['uz']:.2e} m)")
-    fig.tight_layout()
+                ax.set_ylabel(f"t = {float(a.time[k]):.3f} s\nz [m]", fontsize=7)
+        axes[0, col].set_title(title, fontsize=9)
+        axes[-1, col].set_xlabel("x [m]", fontsize=8)
+        label = (f"{c} difference [um], own scale +/-{1e6 * scale:.3g}" if src is None
+                 else f"{c} [um], common MPS/FDM scale")
+        bars.append((im, col, label))
+    fig.subplots_adjust(left=0.05, right=0.99, top=0.95, bottom=0.13, wspace=0.12, hspace=0.1)
+    for im, col, label in bars:  # one bar under each column, placed once the panels are laid out
+        box = axes[-1, col].get_position()
+        cax = fig.add_axes([box.x0, 0.045, box.width, 0.012])
+        fig.colorbar(im, cax=cax, orientation="horizontal").set_label(label, fontsize=7)
+        cax.tick_params(labelsize=7)
+    fig.suptitle("Paper plate (Uenishi 2009, figs. 3-4): MPS and FDM displacement snapshots; the difference columns "
+                 "use their own symmetric scale", fontsize=10, y=0.995)
     return fig
 
 

@@ -10,7 +10,7 @@ from studies.__main__ import main as study_main
 
 @pytest.mark.slow
 def test_quick_report_has_every_section(tmp_path):
-    """Runs all five studies in quick mode (in-process; tests/test_sweep.py covers the dask path),
+    """Runs every study in quick mode (in-process; tests/test_sweep.py covers the dask path),
     builds the HTML, and checks that each section and at least one embedded figure per study is
     there, plus the convergence, head-wave, stability and scheme findings."""
     for s in STUDIES:
@@ -18,13 +18,14 @@ def test_quick_report_has_every_section(tmp_path):
     out = tmp_path / "index.html"
     assert report_main(["--studies", str(tmp_path), "--out", str(out)]) == 0
     html = out.read_text()
-    for sid in ("paper", "convergence", "speed", "stability", "variants", "provenance"):
+    for sid in ("paper", "convergence", "lamb", "crack", "layouts", "speed", "stability", "variants", "provenance"):
         assert f'id="{sid}"' in html
     assert len(re.findall(r"<img src=\"data:image/png;base64,", html)) >= 6
     assert "MPS converges at order" in html
     assert "shows head wave" in html and "measured limit / documented limit" in html
     assert "Wave focusing at 1.164 s" in html and "rise from the pick" in html and "Lamb&#39;s problem" in html
     assert "tlsph" in html and "corrected" in html
+    assert page_problems(html) == []
 
 
 def test_report_refuses_results_of_mixed_modes(tmp_path):
@@ -36,3 +37,76 @@ def test_report_refuses_results_of_mixed_modes(tmp_path):
     with pytest.raises(SystemExit, match="mix modes"):
         report_main(["--studies", str(tmp_path), "--out", str(tmp_path / "index.html")])
     assert not (tmp_path / "index.html").exists()
+
+
+def page_problems(html: str) -> list[str]:
+    """Structure rules of the report page: every figure is an embedded PNG (no network request:
+    no http(s) or protocol-relative address anywhere) with alt text and a caption; every table row
+    has as many cells as its header; section ids are unique."""
+    import base64
+    from html.parser import HTMLParser
+
+    class Page(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.problems, self.ids, self.rows, self.figures, self.captions = [], [], [], 0, 0
+            self.cells = None
+
+        def handle_starttag(self, tag, attrs):
+            a = dict(attrs)
+            for k, v in attrs:
+                if v and (v.startswith(("http://", "https://", "//"))):
+                    self.problems.append(f"<{tag} {k}={v[:40]}>: an external address")
+            if tag == "img":
+                src = a.get("src", "")
+                if not src.startswith("data:image/png;base64,"):
+                    self.problems.append("an image that is not an embedded PNG")
+                elif base64.b64decode(src.split(",", 1)[1])[:8] != b"\x89PNG\r\n\x1a\n":
+                    self.problems.append("an embedded image that is not a PNG")
+                if not a.get("alt", "").strip():
+                    self.problems.append("an image without alt text")
+            if tag == "figure":
+                self.figures += 1
+            if tag == "figcaption":
+                self.captions += 1
+            if tag == "table":
+                self.rows.append([])
+            if tag == "tr":
+                self.cells = 0
+            if tag in ("td", "th") and self.cells is not None:
+                self.cells += 1
+            if "id" in a:
+                self.ids.append(a["id"])
+
+        def handle_endtag(self, tag):
+            if tag == "tr" and self.rows:
+                self.rows[-1].append(self.cells)
+                self.cells = None
+
+    p = Page()
+    p.feed(html)
+    out = list(p.problems)
+    out += [f"table {k}: rows of {sorted(set(r))} cells" for k, r in enumerate(p.rows) if len(set(r)) > 1]
+    out += ["figures without captions"] * (p.figures != p.captions)
+    out += [f"duplicate id {i}" for i in {i for i in p.ids if p.ids.count(i) > 1}]
+    return out
+
+
+def test_page_structure_rules_see_what_they_check():
+    """The page rules pass on a rendered page with a table and a captioned figure, and each rule
+    fails on a page that breaks it (an external image, a missing alt, a short row)."""
+    import base64
+    import io
+
+    import matplotlib.pyplot as plt
+
+    from report.__main__ import render
+    buf = io.BytesIO()
+    plt.figure(figsize=(1, 1)).savefig(buf, format="png")
+    png = base64.b64encode(buf.getvalue()).decode()
+    section = dict(id="s", title="S", text="t", tables=[[["a", "b"], ["1", "2"]]], images=[{"data": png, "caption": "look"}])
+    html = render("quick", ["f"], [section])
+    assert page_problems(html) == []
+    assert page_problems(html.replace(f"data:image/png;base64,{png}", "https://example.org/x.png"))
+    assert page_problems(html.replace('alt="look"', 'alt=""'))
+    assert page_problems(html.replace("<td>2</td>", ""))
