@@ -8,7 +8,7 @@ REPORT  ?= full
 export NUMBA_CACHE_DIR ?= $(CURDIR)/$(BUILD)/numba-cache
 export MPLBACKEND := Agg
 
-STUDIES := paper convergence lamb crack layouts speed_error stability mps_variants error_budget
+STUDIES := paper pickers convergence lamb crack layouts speed_error stability mps_variants error_budget
 STUDY_SRC := $(wildcard scene/*.py fdm/*.py mps/*.py compare/*.py mpsfdm/*.py mpsfdm/shared/*.py)
 
 .PHONY: all help setup lint test test-quick report paper bench clean $(STUDIES)
@@ -51,6 +51,7 @@ $(RESULTS)/%/result.nc: $(STAMP) studies/%.py studies/common.py studies/sweep.py
 	$(BIN)/python -m studies $* --mode $(REPORT) --out $(RESULTS)
 
 paper: $(RESULTS)/paper/result.nc
+pickers: $(RESULTS)/pickers/result.nc
 convergence: $(RESULTS)/convergence/result.nc
 speed_error: $(RESULTS)/speed_error/result.nc
 stability: $(RESULTS)/stability/result.nc

@@ -13,6 +13,7 @@ from jinja2 import Environment, FileSystemLoader
 from mpsfdm.shared.schema import git_revision, write_atomic  # noqa: F401  (provenance helper)
 
 from .mps_sections import crack_section, layouts_section
+from .pickers import pickers_section
 from .sections import (
     bench_section,
     budget_section,
@@ -27,7 +28,7 @@ from .sections import (
 
 def build(studies: Path, bench_file: Path | None = None) -> tuple[str, list, list]:
     findings, sections = [], []
-    steps = (("paper", paper_section), ("convergence", convergence_section), ("lamb", lamb_section),
+    steps = (("paper", paper_section), ("pickers", pickers_section), ("convergence", convergence_section), ("lamb", lamb_section),
              ("crack", crack_section), ("layouts", layouts_section),
              ("speed_error", speed_section),
              ("stability", stability_section), ("mps_variants", variants_section), ("error_budget", budget_section))

@@ -8,6 +8,8 @@ CAPTIONS = {
                   "error grows from the free surfaces and the driven corner and spreads with the head-wave cones.",
     "paper/plot_picks": "Head-wave picks on the curl traces against x/cp + d cos(theta_c)/cs: the FDM follows the "
                         "theory line, the MPS picks fall on the direct P line or are missing.",
+    "pickers/plot": "Pick minus the head-wave time along the line five rows below the top face: the envelope "
+                    "threshold sits near zero, AIC and STA/LTA pick early on the precursor the schemes carry.",
     "convergence/plot": "Error against spacing with slope-1 and slope-2 guides: the FDM lines run along slope 2, the "
                         "MPS along slope 1.",
     "lamb/plot": "Lamb's problem: worst surface misfit against the exact solution; the FDM converges at second order, "

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from .common import MODES, save_result
 
-STUDIES = ("paper", "convergence", "lamb", "crack", "layouts", "speed_error", "stability", "mps_variants", "error_budget")
+STUDIES = ("paper", "pickers", "convergence", "lamb", "crack", "layouts", "speed_error", "stability", "mps_variants", "error_budget")
 
 
 def main(argv: list[str] | None = None) -> int:

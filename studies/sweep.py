@@ -10,6 +10,7 @@ completed. A failing run is reported with its parameters and does not stop the o
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import os
 import sys
 from dataclasses import dataclass, field
@@ -54,9 +55,14 @@ def cluster_client(scheduler: str | None, n_tasks: int) -> Iterator:
     if address:
         client, cluster = Client(address), None
     else:
+        # the dashboard needs bokeh; without it the cluster runs without one
+        dashboard = ":0" if importlib.util.find_spec("bokeh") else None
         cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=None, env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
+                               dashboard_address=dashboard, env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
         client = Client(cluster)
+    link = getattr(client, "dashboard_link", None) if (address or importlib.util.find_spec("bokeh")) else None
+    print(f"  {n_tasks} runs on {len(client.scheduler_info()['workers'])} dask workers"
+          + (f", dashboard {link}" if link else ""), flush=True)
     try:
         yield client
     finally:
@@ -82,8 +88,9 @@ def run_jobs(outdir: Path, jobs: list[Job], scheduler: str | None = None) -> dic
     results: dict[Job, tuple] = {}
     with cluster_client(scheduler, len(todo)) as client:
         if client is None:
-            for j in todo:
+            for k, j in enumerate(todo):
                 results[j] = _run(str(outdir), j)
+                print(f"  run {k + 1}/{len(todo)} done: {j.solver} {j.scene} {j.config}", flush=True)
         else:
             from dask.distributed import as_completed
             futures = {client.submit(_run, str(outdir), j, pure=False): j for j in todo}
