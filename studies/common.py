@@ -116,6 +116,17 @@ STUDY_COORDS = {
 }
 
 
+def describe(ds: xr.Dataset, table: dict[str, tuple[str | None, str]]) -> xr.Dataset:
+    """Give the variables named in `table` their (units, long_name); units None: a label or flag
+    that has none. Attributes a variable already has are kept."""
+    for name, (units, long_name) in table.items():
+        if name in ds.variables:
+            ds[name].attrs.setdefault("long_name", long_name)
+            if units is not None:
+                ds[name].attrs.setdefault("units", units)
+    return ds
+
+
 def save_result(ds: xr.Dataset, outdir: Path, study: str) -> Path:
     """Write a study's result.nc with the CF global attributes and the shared coordinates described."""
     for name, (units, long_name) in STUDY_COORDS.items():

@@ -23,7 +23,7 @@ from compare import guided_wave_speeds, window_error
 from compare.exact import lamb_misfits
 from scene import load_scene
 
-from .common import COST_MEASURE, S0_FREQUENCIES, open_result
+from .common import COST_MEASURE, S0_FREQUENCIES, describe, open_result
 from .sweep import Job, run_jobs
 
 if TYPE_CHECKING:
@@ -81,6 +81,13 @@ def _exact_error(scene: str, ds: xr.Dataset) -> float:
     return float(np.abs(ds.ux.isel(time=-1).values - exact).max() / pw.amplitude)
 
 
+ATTRS = {  # what each result variable is (units, long_name)
+    "error": ("1", "error against the reference (see method)"),
+    "reference_self_error": ("1", "the reference's own error, from its run at twice the spacing"),
+    "slope": ("1", "log-log slope of the error against spacing"),
+}
+
+
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     jobs, refs = _jobs(mode)
     files = run_jobs(outdir, list(jobs.values()) + list(refs.values()), scheduler)
@@ -121,7 +128,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds.reference_self_error.attrs["method"] = "the plate norm between the reference and its run at twice the spacing"
     ds.cpu_time_s.attrs.update(units="s", long_name="cost of the run", method=COST_MEASURE)
     ds.attrs["mode"] = mode
-    return ds
+    return describe(ds, ATTRS)
 
 
 def plot(ds: xr.Dataset) -> Figure:

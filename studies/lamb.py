@@ -141,6 +141,9 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds.time.attrs.update(units="s", long_name="time", standard_name="time")
     ds.order.attrs.update(units="1", long_name="log-log slope of the worst surface misfit against spacing")
     ds.points_per_wavelength.attrs.update(units="1", long_name=f"cS / ({CORNER:g} f0) / spacing")
+    ds.receiver_x.attrs.update(units="m", long_name="receiver x")
+    ds.receiver_z.attrs.update(units="m", long_name="receiver z")
+    ds.surface.attrs.update(units="1", long_name="1: the receiver is on the free surface")
     ds.attrs.update(mode=mode, scene=SCENE, source_x=sc.forces[0].x, method=__doc__.split("\n\n")[1].replace("\n", " ").strip(),
                     mps_finest_spacing=MPS_FINEST, rayleigh_speed=sc.material.cR(2))
     return ds

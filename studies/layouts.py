@@ -133,6 +133,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
                     ("lamb_spacing", "particle spacing (Lamb block)")):
         ds[c].attrs.update(units="m", long_name=long)
     ds.frequency.attrs.update(units="Hz", long_name="frequency")
+    ds.lamb_points_per_wavelength.attrs.update(units="1", long_name="cS / (2.5 f0) / spacing on the Lamb block")
     ds.attrs.update(mode=mode, method=" ".join(__doc__.split("\n\n")[:2]).replace("\n", " "),
                     reference_spacing=REFERENCE[mode], lamb_node_spacings_shared=str(LAMB_SPACINGS[mode]))
     return ds

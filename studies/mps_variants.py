@@ -16,7 +16,7 @@ from mps import MPSConfig, stable_dt
 from mps.patch import surface_ratios, uniform_strain_response
 from scene import load_scene
 
-from .common import S0_FREQUENCIES, open_result
+from .common import S0_FREQUENCIES, describe, open_result
 from .sweep import Job, run_jobs
 
 if TYPE_CHECKING:
@@ -36,6 +36,26 @@ REFERENCE = Job("fdm", "uenishi2009", {"order": 4, "courant": 0.4, "spacing": 0.
 COLUMNS = ("error", "energy_error_top", "pick_error_top_5", "amplitude_top_5", "rise_lag_top_5", "focus_ratio",
            "focus_shortfall", "top_deficit", "top_1_deficit", "interior_deficit", "s0_worst_error",
            "static_edge_ratio", "static_corner_ratio", "stable_courant", "ns_per_particle_step")
+
+
+ATTRS = {  # what each result variable is (units, long_name)
+    "error": ("1", "relative L2 of u over the paper snapshots against the reference FDM"),
+    "energy_error_top": ("1", "strain-energy-norm error against the reference, mean over snapshots"),
+    "pick_error_top_5": ("s", "mean |curl pick - head-wave time|, five rows below the top face"),
+    "amplitude_top_5": ("1", "head wave's size over the direct P wave's, five rows in"),
+    "rise_lag_top_5": ("s", "median time from the curl pick to the head wave's first lobe peak"),
+    "focus_ratio": ("1", "peak |u| on the mid-plane over that on the faces at 1.164 s"),
+    "focus_shortfall": ("1", "1 - focus_ratio / the reference FDM's"),
+    "top_deficit": ("1", "1 - |eps_MPS| / |eps_FDM| on the top face row"),
+    "top_1_deficit": ("1", "the same one row below the top face"),
+    "interior_deficit": ("1", "the same inside the plate"),
+    "s0_worst_error": ("1", "worst |c / c_S0 - 1| over the frequencies"),
+    "s0_error": ("1", "c / c_S0 - 1 per frequency"),
+    "static_edge_ratio": ("1", "volumetric strain seen / imposed on the top edge (mps.patch)"),
+    "static_corner_ratio": ("1", "the same at a corner"),
+    "stable_courant": ("1", "stable time step as cp dt / l0"),
+    "ns_per_particle_step": ("ns", "thread CPU time per particle and step"),
+}
 
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
@@ -91,7 +111,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds.stable_courant.attrs["method"] = "stable_dt cp / l0"
     ds.ns_per_particle_step.attrs["method"] = "thread CPU time of the paper run's time loop on one thread per particle and step"
     ds.attrs.update(mode=mode, paper_variant=PAPER_VARIANT, printed_variant=PRINTED_VARIANT)
-    return ds
+    return describe(ds, ATTRS)
 
 
 def plot(ds: xr.Dataset) -> Figure:

@@ -14,7 +14,7 @@ from mps import MPSConfig
 from mps.patch import surface_ratios, uniform_strain_response
 from scene import load_scene
 
-from .common import COST_MEASURE, open_result
+from .common import COST_MEASURE, describe, open_result
 from .sweep import Job, run_jobs
 
 if TYPE_CHECKING:
@@ -35,6 +35,30 @@ FOCUS_SHORTFALL = 0.15  # a method's mid/surface ratio this far below the refere
 FOCUS_RULE = (f"focusing at t = {PAPER_TIME} s for x >= {RIGHT_PART_X} m: ratio of the peak |u| on the mid-plane row to "
               f"that on the faces (compare.focusing); too little when the ratio falls more than "
               f"{FOCUS_SHORTFALL:.0%} below the reference FDM's")
+
+
+ATTRS = {  # what each result variable is (units, long_name)
+    "strain_deficit": ("1", "1 - |eps_MPS| / |eps_FDM| in a row next to a face"),
+    "interior_deficit": ("1", "the same deficit inside the plate"),
+    "corner_deficit": ("1", "the same deficit at the corners"),
+    "pick_error": ("s", "mean |curl pick - head-wave time| on the line"),
+    "amplitude_ratio": ("1", "head wave's size over the direct P wave's on the line"),
+    "shows_head_wave": ("1", "1: the run shows the head wave on the line (see method)"),
+    "first_pick": ("s", "curl pick at the line's first receiver"),
+    "head_rise_lag": ("s", "median time from the curl pick to the first lobe's peak"),
+    "too_little_focusing": ("1", "1: the run focuses too little (see method)"),
+    "window_error_vs_reference": ("1", "relative L2 of u over all snapshots against the reference FDM"),
+    "cpu_time_s": ("s", "cost of the run"),
+    "static_edge_ratio": ("1", "MPS volumetric strain seen / imposed on the top edge, uniform strain (mps.patch)"),
+    "static_corner_ratio": ("1", "the same at a corner"),
+    "head_wave_pick_mps": ("s", "MPS curl pick on the line top_5"),
+    "head_wave_pick_fdm": ("s", "FDM o2 curl pick on the line top_5"),
+    "head_wave_theory": ("s", "head-wave time x/cp + d cos(theta_c)/cs on the line top_5"),
+    "hw_x": ("m", "x of the head-wave receivers"),
+    "face": (None, "face of the plate"), "row": ("1", "row counted from the face"), "corner": (None, "corner of the plate"),
+    "run": (None, "run"), "line": (None, "receiver line"), "shown": (None, "run shown in the paper figures"),
+    "snapshot_time": ("s", "snapshot time"), "x": ("m", "reference x coordinate"), "z": ("m", "reference z coordinate"),
+}
 
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
@@ -97,7 +121,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds = ds.assign_coords(shown=shown, snapshot_time=("snapshot_time", mps_run.time.values, {"units": "s"}),
                           x=mps_run.x, z=mps_run.z)
     ds.attrs.update({f"role_{r}": name for r, name in ROLES.items()}, mode=mode)
-    return ds
+    return describe(ds, ATTRS)
 
 
 def plot(ds: xr.Dataset) -> Figure:

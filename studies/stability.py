@@ -144,15 +144,15 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
                                                    f"(resolution {0.8 / 2 ** BISECTIONS[mode]:.4f}), {steps} steps each"})},
                     coords={"solver": ["fdm", "mps"], "nu": nus, "dt_factor": facs})
     ds["stable"] = (ds.growth <= GROWTH_LIMIT).astype("int8")
-    ds.stable.attrs.update(long_name="1: stable by the criterion", method=CRITERION)
+    ds.stable.attrs.update(units="1", long_name="1: stable by the criterion", method=CRITERION)
     ds["unstable_below_limit"] = ((ds.stable == 0) & (ds.dt_factor < 1.0)).any("dt_factor").astype("int8")
-    ds.unstable_below_limit.attrs["long_name"] = "1: some dt below the documented limit is unstable"
+    ds.unstable_below_limit.attrs.update(units="1", long_name="1: some dt below the documented limit is unstable")
     cases = map_calls(_hard_case, [(sv, case, mode) for sv in solvers for case in CASES], scheduler)
     done = np.array([c[0] for c in cases], "int8").reshape(len(solvers), len(CASES))
     metric = np.array([c[1] for c in cases], float).reshape(len(solvers), len(CASES))
     what = [c[2] for c in cases[:len(CASES)]]
-    ds["case_completed"] = (("solver", "case"), done)
-    ds["case_metric"] = (("solver", "case"), metric)
+    ds["case_completed"] = (("solver", "case"), done, {"units": "1", "long_name": "1: the hard case ran to its end"})
+    ds["case_metric"] = (("solver", "case"), metric, {"units": "1", "long_name": "the hard case's own measure (see method)"})
     ds = ds.assign_coords(case=list(CASES))
     ds.case_metric.attrs["method"] = " | ".join(f"{c}: {w}" for c, w in zip(CASES, what))
     ds.attrs["not_run"] = "none"

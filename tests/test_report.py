@@ -12,9 +12,12 @@ from studies.__main__ import main as study_main
 def test_quick_report_has_every_section(tmp_path):
     """Runs every study in quick mode (in-process; tests/test_sweep.py covers the dask path),
     builds the HTML, and checks that each section and at least one embedded figure per study is
-    there, plus the convergence, head-wave, stability and scheme findings."""
+    there, plus the convergence, head-wave, stability and scheme findings; every result file keeps
+    the CF rules (mpsfdm.shared.cf) and the page its structure rules (page_problems)."""
+    from mpsfdm.shared.cf import cf_problems
     for s in STUDIES:
         assert study_main([s, "--mode", "quick", "--out", str(tmp_path), "--scheduler", "serial"]) == 0
+        assert cf_problems(tmp_path / s / "result.nc") == [], s
     out = tmp_path / "index.html"
     assert report_main(["--studies", str(tmp_path), "--out", str(out)]) == 0
     html = out.read_text()
