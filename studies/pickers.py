@@ -97,7 +97,8 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     dims = ("run", "line", "picker")
     ds = xr.Dataset({"pick_error": (dims + ("receiver",), err), "median_abs_error": (dims, med),
                      "worst_abs_error": (dims, worst), "missing_picks": (dims, missing.astype(np.int32))},
-                    coords={"run": names, "line": list(LINES), "picker": list(PICKERS), "receiver_x": ("receiver", x0)})
+                    coords={"run": names, "line": list(LINES), "picker": list(PICKERS), "receiver": np.arange(len(x0)),
+                            "receiver_x": ("receiver", x0)})
     ds.pick_error.attrs.update(units="s", long_name="pick minus the theoretical head-wave time")
     ds.median_abs_error.attrs.update(units="s", long_name="median |pick - theory| over the receivers")
     ds.worst_abs_error.attrs.update(units="s", long_name="largest |pick - theory| over the receivers")
