@@ -4,6 +4,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing
 from numpy.typing import ArrayLike
 
 from . import _kernels
@@ -80,3 +81,31 @@ def interior_n0(dim: int, re: float) -> float:
     r = np.linalg.norm(offs, axis=1)
     r = r[(r > 0) & (r < re)]
     return float(np.sum(re / r - 1.0))
+
+
+@dataclass
+class Stencil:
+    """The lattice's bonds as index offsets, for the stencil kernels (mps._stencil): counts along
+    (z, x), offsets (dz, dx) in ascending flat index, r0 = (dx, dz) l0, w/|r0| and w/|r0|^2."""
+
+    nz: int
+    nx: int
+    off: np.ndarray
+    r0: np.ndarray
+    w_d: np.ndarray
+    w_d2: np.ndarray
+
+
+def lattice_stencil(n: dict[str, int], l0: float, re: float, dtype: np.typing.DTypeLike) -> Stencil:
+    """The 2D lattice `lattice(n, l0, ("z", "x"))`'s bonds as offsets (the order lattice_bonds uses)."""
+    m = int(np.ceil(re))
+    dz, dx = (a.ravel() for a in np.meshgrid(np.arange(-m, m + 1), np.arange(-m, m + 1), indexing="ij"))
+    r = np.hypot(dz, dx)
+    keep = (r > 0) & (r < re * (1 - 1e-12))
+    dz, dx, r = dz[keep], dx[keep], r[keep]
+    order = np.argsort(dz * n["x"] + dx, kind="stable")
+    dz, dx, r = dz[order], dx[order], r[order] * l0
+    w = re * l0 / r - 1.0
+    cast = lambda a: np.ascontiguousarray(a, dtype=dtype)
+    return Stencil(n["z"], n["x"], np.ascontiguousarray(np.stack([dz, dx], 1), dtype=np.int64),
+                   cast(np.stack([dx * l0, dz * l0], 1)), cast(w / r), cast(w / r ** 2))

@@ -12,7 +12,7 @@ from mpsfdm.shared.timeloop import check_work, output_bytes
 from scene import EDGES, Boundaries, Geometry, Scene, SceneError
 
 from . import _kernels
-from .bonds import interior_n0
+from .bonds import interior_n0, lattice_stencil
 from .config import MPSConfig
 from .cracks import face_mean
 from .dispersion import max_frequency
@@ -115,6 +115,10 @@ class MPSRun:
         self.layout, self.x0, self.bonds, self.face_copies = place_particles(scene, config.layout, config.re, self.body_n,
                                                                         self.l0, self.axes)
         self.n_lattice = len(self.x0) - len(self.face_copies)  # the - face copies of crack nodes follow the lattice
+        # the full lattice's bonds as offsets, for the paper scheme's stencil passes (no crack cuts a bond)
+        counts = self.layout.counts if self.layout else self.body_n
+        self.stencil = (lattice_stencil(counts, self.l0, config.re, dtype)
+                        if self.dim == 2 and not scene.cracks and not scene.layers else None)
         b = self.bonds
         self.r0, self.dist, self.w = b.r0.astype(dtype), b.dist.astype(dtype), b.w.astype(dtype)
         mat = scene.material

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _kernels, _schemes
+from . import _kernels, _schemes, _stencil
 from .bonds import Bonds
 
 if TYPE_CHECKING:  # annotations only: mps.run imports this module
@@ -44,8 +44,10 @@ class Scheme:
 
     def pressures(self, run: MPSRun) -> None:
         """p_i of eq. 10 (3D: refreshes the rotation matrices first)."""
-        b = run.bonds
-        if run.dim == 2:
+        b, st = run.bonds, run.stencil
+        if st is not None:
+            _stencil.lattice_pressure_2d(run.pos, run.half, st.nz, st.nx, st.off, st.r0, st.w_d, run.coef_p, run.p)
+        elif run.dim == 2:
             _kernels.pressure_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_p, run.p)
         else:
             _kernels.rotation_matrices(run.quat, run.R)
@@ -53,7 +55,11 @@ class Scheme:
 
     def forces(self, run: MPSRun) -> None:
         """acc and alpha of eqs. 13-17 from the current state and pressures."""
-        b, literal = run.bonds, run.config.pressure == "pj"
+        b, literal, st = run.bonds, run.config.pressure == "pj", run.stencil
+        if st is not None:
+            _stencil.lattice_force_2d(run.pos, run.half, run.p, st.nz, st.nx, st.off, st.r0, st.w_d, st.w_d2, run.coef_a,
+                                      run.coef_r, run.real(2 * run.mu), literal, run.acc, run.alpha)
+            return
         kernel = _kernels.force_2d if run.dim == 2 else _kernels.force_3d
         frame = run.half if run.dim == 2 else run.R
         kernel(run.pos, frame, run.p, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_a, run.coef_r,

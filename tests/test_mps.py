@@ -204,13 +204,17 @@ def _paper_coefficients(dim, l0, re, E, nu, rho, n_particles):
     return -lam * dim / n0 * ones, coef_a * ones, coef_a * mu * m / (m * l0 ** 2 / 6) * ones, mu
 
 
-@pytest.mark.parametrize("dim", [2, 3])
-def test_kernels_match_all_pairs_numpy_twin(dim):
-    """Pressure, acceleration, angular acceleration and bond energy of the CSR numba kernels equal
-    the dense all-pairs numpy twin to round-off on a randomly deformed and rotated block. The
-    twin's coefficients (n0, lam, mu, rho, the inertia) come from the paper's formulas
-    (`_paper_coefficients`), not from the solver, so a wrong coefficient fails here."""
+@pytest.mark.parametrize("dim, path", [(2, "stencil"), (2, "csr"), (3, "csr")])
+def test_kernels_match_all_pairs_numpy_twin(dim, path):
+    """Pressure, acceleration, angular acceleration and bond energy of the numba kernels (2D: the
+    lattice-stencil passes, mps._stencil, and the CSR ones) equal the dense all-pairs numpy twin to
+    round-off on a randomly deformed and rotated block. The twin's coefficients (n0, lam, mu, rho,
+    the inertia) come from the paper's formulas (`_paper_coefficients`), not from the solver, so a
+    wrong coefficient fails here."""
     run = MPSRun(free_block(dim, Lx=0.06, Lz=0.05, Ly=0.04), MPSConfig(spacing=0.01))
+    assert (run.stencil is not None) == (dim == 2)
+    if path == "csr":
+        run.stencil = None
     rng = np.random.default_rng(6)
     run.pos += 1e-3 * rng.standard_normal(run.pos.shape)
     if dim == 2:
