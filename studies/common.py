@@ -9,7 +9,9 @@ import time
 from pathlib import Path
 
 import numba as nb
+import numpy as np
 import xarray as xr
+from numpy.typing import ArrayLike
 
 import fdm
 import mps
@@ -114,6 +116,14 @@ STUDY_COORDS = {
     "nu": ("1", "Poisson's ratio"), "dt_factor": ("1", "time step over the documented stable limit"),
     "case": ("1", "hard case"), "run": ("1", "run"), "behind": ("1", "receiver behind the crack"), "tip": ("1", "crack tip"),
 }
+
+
+def loglog_order(spacings: ArrayLike, errors: ArrayLike) -> float:
+    """The order of convergence: the least-squares slope of log |error| against log spacing over the
+    finite, nonzero errors; NaN with fewer than two."""
+    hs, err = np.asarray(spacings, float), np.abs(np.asarray(errors, float))
+    ok = np.isfinite(err) & (err > 0)
+    return float(np.polyfit(np.log(hs[ok]), np.log(err[ok]), 1)[0]) if ok.sum() >= 2 else np.nan
 
 
 def describe(ds: xr.Dataset, table: dict[str, tuple[str | None, str]]) -> xr.Dataset:

@@ -23,7 +23,7 @@ from compare import guided_wave_speeds, window_error
 from compare.exact import lamb_misfits
 from scene import load_scene
 
-from .common import COST_MEASURE, S0_FREQUENCIES, describe, open_result
+from .common import COST_MEASURE, S0_FREQUENCIES, describe, loglog_order, open_result
 from .sweep import Job, run_jobs
 
 if TYPE_CHECKING:
@@ -117,12 +117,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
                      "reference_self_error": (("scene",), ref_err)},
                     coords={"scene": list(SCENES), "scheme": names, "spacing": hs,
                             "solver": ("scheme", [m[0] for m in METHODS])})
-    slope = np.full((len(SCENES), len(names)), np.nan)
-    for s in range(len(SCENES)):
-        for m in range(len(names)):
-            ok = np.isfinite(err[s, m]) & (err[s, m] > 0)
-            if ok.sum() >= 2:
-                slope[s, m] = np.polyfit(np.log(np.array(hs)[ok]), np.log(err[s, m][ok]), 1)[0]
+    slope = np.array([[loglog_order(hs, err[s, m]) for m in range(len(names))] for s in range(len(SCENES))])
     ds["slope"] = (("scene", "scheme"), slope)
     ds.error.attrs["method"] = __doc__.split("\n\n")[1].strip()
     ds.reference_self_error.attrs["method"] = "the plate norm between the reference and its run at twice the spacing"

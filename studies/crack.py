@@ -26,7 +26,7 @@ from compare.picks import envelope_pick
 from scene import load_scene
 from scene.presets import GAUGE
 
-from .common import COST_MEASURE, open_result
+from .common import COST_MEASURE, loglog_order, open_result
 from .sweep import Job, run_jobs
 
 if TYPE_CHECKING:
@@ -107,12 +107,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
                 cost[s, m, k] = float(run.attrs["cpu_time_s"])
                 if not (name == "FDM o2" and h == h_ref):
                     err[s, m, k] = window_error(run, ref)
-    order = np.full((len(SCENES), len(names)), np.nan)
-    for s in range(len(SCENES)):
-        for m in range(len(names)):
-            ok = np.isfinite(err[s, m]) & (err[s, m] > 0)
-            if ok.sum() >= 2:
-                order[s, m] = np.polyfit(np.log(np.array(hs)[ok]), np.log(err[s, m][ok]), 1)[0]
+    order = np.array([[loglog_order(hs, err[s, m]) for m in range(len(names))] for s in range(len(SCENES))])
     dims = ("scene", "scheme", "spacing")
     ds = xr.Dataset(
         {"error_l2": (dims, err), "cpu_time_s": (dims, cost), "order": (("scene", "scheme"), order),

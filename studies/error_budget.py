@@ -32,7 +32,7 @@ from mps.dispersion import phase_speeds
 from mps.strip import s0_phase_speed
 from scene import load_scene
 
-from .common import S0_FREQUENCIES, open_result
+from .common import S0_FREQUENCIES, loglog_order, open_result
 from .mps_variants import VARIANTS
 from .sweep import Job, run_jobs
 
@@ -47,8 +47,8 @@ PARTS = ("geometry", "bulk_operator", "surface_operator", "drive_and_estimator")
 
 
 def _order(hs: np.ndarray, err: np.ndarray) -> float:
-    ok = (hs <= ORDER_FROM * (1 + 1e-9)) & np.isfinite(err) & (np.abs(err) > 0)
-    return float(np.polyfit(np.log(hs[ok]), np.log(np.abs(err[ok])), 1)[0]) if ok.sum() >= 2 else np.nan
+    fine = hs <= ORDER_FROM * (1 + 1e-9)
+    return loglog_order(hs[fine], err[fine])
 
 
 def _bulk_speeds(cfg: dict, material, k: float, l0: float) -> tuple[float, float]:

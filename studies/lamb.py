@@ -25,7 +25,7 @@ from compare.exact import lamb_misfits, lamb_reference
 from compare.picks import peak_pick
 from scene import Scene, load_scene
 
-from .common import COST_MEASURE, open_result
+from .common import COST_MEASURE, loglog_order, open_result
 from .sweep import Job, run_jobs
 
 if TYPE_CHECKING:
@@ -112,11 +112,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     surface = np.isclose(np.array(receivers)[:, 1], sc.geometry.Lz)
     worst = np.nanmax(np.where(surface[None, None, :, None], peak, np.nan), axis=(2, 3)) if np.isfinite(peak).any() \
         else np.full(shape[:2], np.nan)
-    slope = np.full(len(names), np.nan)
-    for m in range(len(names)):
-        ok = np.isfinite(worst[m]) & (worst[m] > 0)
-        if ok.sum() >= 2:
-            slope[m] = np.polyfit(np.log(np.array(hs)[ok]), np.log(worst[m][ok]), 1)[0]
+    slope = np.array([loglog_order(hs, worst[m]) for m in range(len(names))])
     rc = np.array(receivers)
     dims = ("scheme", "spacing", "receiver")
     ds = xr.Dataset(

@@ -29,7 +29,7 @@ from mps import MPSConfig
 from mps.strip import s0_phase_speed
 from scene import load_scene
 
-from .common import S0_FREQUENCIES, open_result
+from .common import S0_FREQUENCIES, loglog_order, open_result
 from .convergence import REFERENCE
 from .lamb import SPACINGS as LAMB_SPACINGS
 from .lamb import points_per_wavelength
@@ -56,12 +56,6 @@ def variants(mode: str) -> list[str]:
 def _cfg(base: dict, layout: str, h: float) -> dict:
     """A variant's config; the node layout is the default, so its runs are the other studies' runs."""
     return {**base, "spacing": h, **({"layout": "cell"} if layout == "cell" else {})}
-
-
-def _order(hs, err) -> float:
-    hs, err = np.asarray(hs, float), np.abs(np.asarray(err, float))
-    ok = np.isfinite(err) & (err > 0)
-    return float(np.polyfit(np.log(hs[ok]), np.log(err[ok]), 1)[0]) if ok.sum() >= 2 else np.nan
 
 
 def jobs(mode: str) -> tuple[dict, Job]:
@@ -111,7 +105,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
                 s0_err[i, j, k] = s0_phase_speed(m, MPSConfig(spacing=h, **cfg), rows, freqs) / exact - 1
     worst_s0 = np.max(np.abs(s0_err), axis=3)
     orders = {"plate": (plate_err, hs), "s0": (worst_s0, strip_hs), "lamb": (lamb_err, lamb_hs)}
-    order = {k: np.array([[_order(x, e[i, j]) for j in range(len(LAYOUTS))] for i in range(len(names))])
+    order = {k: np.array([[loglog_order(x, e[i, j]) for j in range(len(LAYOUTS))] for i in range(len(names))])
              for k, (e, x) in orders.items()}
     dims = ("variant", "layout")
     ds = xr.Dataset(
