@@ -41,6 +41,7 @@ def build(studies: Path, bench_file: Path | None = None) -> tuple[str, list, lis
     for name, fn in steps:
         if name in results:
             fn(results[name], findings, sections, studies)
+    findings.sort(key=lambda f: not f.startswith("Headline:"))  # the headline first, the rest in section order
     mode = next(iter(modes.values()), "?")
     if bench_file is not None and bench_file.exists():
         bench_section(bench_file, findings, sections)
