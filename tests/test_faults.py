@@ -287,3 +287,35 @@ def test_a_failed_write_is_one_line_and_leaves_nothing(tmp_path, capsys, monkeyp
     code, err = _main(["run", "uenishi2009", "--solver", "fdm", "--out", str(tmp_path / "run.nc"), "--quiet"], capsys)
     assert code == 2 and len(err) == 1 and "No space left on device" in err[0], err
     assert _left_files(tmp_path) == []
+
+
+def test_a_signal_inside_the_library_write_waits_until_it_has_finished(tmp_path, monkeypatch):
+    """SIGTERM arriving inside the netCDF write (here sent by the write itself) is held until the
+    write has returned and then raised as the process's handler says: the library never sees the
+    exception (raised inside it, xarray's clean-up deadlocked on its own file lock), and no
+    temporary file is left."""
+    from mpsfdm.shared import schema
+
+    class Stop(Exception):
+        pass
+
+    finished = []
+    real = xr.Dataset.to_netcdf
+
+    def write_and_signal(self, path, *args, **kwargs):
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.2)  # the handler would run here if it were not deferred
+        real(self, path, *args, **kwargs)
+        finished.append(path)
+
+    def stop(signum, frame):
+        raise Stop()
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", write_and_signal)
+    old = signal.signal(signal.SIGTERM, stop)
+    try:
+        with pytest.raises(Stop):
+            schema.write_atomic(xr.Dataset({"a": ("x", np.arange(3.0))}), tmp_path / "out.nc")
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    assert finished and sorted(p.name for p in tmp_path.iterdir()) == []

@@ -1,6 +1,7 @@
 """The one Dataset schema both solvers write (CF-style units and long names), and atomic netCDF I/O."""
 from __future__ import annotations
 
+import contextlib
 import datetime
 import glob
 import json
@@ -8,8 +9,10 @@ import os
 import signal
 import subprocess
 import tempfile
+import threading
 import time
 from pathlib import Path
+from typing import Iterator
 
 import numpy as np
 import xarray as xr
@@ -158,6 +161,30 @@ def _remove_stale_temps(path: Path) -> None:
             pass
 
 
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """SIGINT and SIGTERM wait until the block is done, then act as they would have: raised inside
+    the netCDF library's write they would leave xarray's file lock held, and its own clean-up would
+    wait on it for ever. (Blocking the signals would not do: numba's threads would take them.)
+    Only the main thread can set handlers; elsewhere the block runs as it is."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    saved = {s: signal.signal(s, lambda signum, frame: caught.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in saved.items():
+            signal.signal(s, handler)
+    if caught:
+        handler = saved[caught[0]]
+        if callable(handler):
+            handler(caught[0], None)
+        elif handler != signal.SIG_IGN:
+            os.kill(os.getpid(), caught[0])
+
+
 def write_atomic(ds: xr.Dataset, path: str | Path) -> Path:
     """Write netCDF4 to a temporary file beside `path`, then rename: no partial file survives a
     failure or an interrupt (SIGINT, and SIGTERM where the caller turns it into an exception, as
@@ -170,13 +197,8 @@ def write_atomic(ds: xr.Dataset, path: str | Path) -> Path:
     fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(path, os.getpid()), suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
-        # SIGINT and SIGTERM wait until the library has closed the file: raised inside its write they
-        # would leave xarray's file lock held, and its own clean-up would then wait on it for ever
-        held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
-        try:
+        with _signals_deferred():
             ds.to_netcdf(tmp, format="NETCDF4", engine="netcdf4", encoding=cf_encoding(ds))
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, held)
         pause = float(os.environ.get("MPSFDM_TEST_WRITE_PAUSE", "0"))  # tests: a window to signal the writer
         if pause > 0:
             time.sleep(pause)
