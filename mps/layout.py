@@ -99,21 +99,22 @@ def cell_layout(scene: Scene, body_n: dict[str, int], l0: float, axes: tuple[str
 
 
 def place_particles(scene: Scene, layout: str, re: float, body_n: dict[str, int], l0: float,
-              axes: tuple[str, ...]) -> tuple[Layout | None, np.ndarray, Bonds, np.ndarray]:
+                    axes: tuple[str, ...]) -> tuple[Layout | None, np.ndarray, Bonds, np.ndarray, bool]:
     """(the cell layout or None for the node layout, reference positions, bonds, the lattice
-    particles whose - face copies follow the lattice on duplicated crack nodes)."""
+    particles whose - face copies follow the lattice on duplicated crack nodes, whether the bonds
+    are the full lattice's: no crack cut one and none added a particle)."""
     cells = cell_layout(scene, body_n, l0, axes) if layout == "cell" else None
     counts = cells.counts if cells else body_n
     x0 = lattice(counts, l0, axes)
     if cells:  # the columns of x0 are (x, z) or (x, y, z)
         x0 += np.array([cells.origin[c] for c in (("x", "z") if len(axes) == 2 else ("x", "y", "z"))])
     bonds = lattice_bonds(counts, l0, axes, re)
-    copies = np.zeros(0, np.int64)
+    full, copies = bonds.n_bonds, np.zeros(0, np.int64)
     if scene.cracks:
         cracks = crack_nodes(scene, l0, body_n)
         copies = face_copies(x0, cracks, l0)
         x0, bonds = cracked_bonds(bonds, x0, copies, cracks, l0, re)
-    return cells, x0, bonds, copies
+    return cells, x0, bonds, copies, bonds.n_bonds == full and not len(copies)
 
 
 def to_nodes(values: np.ndarray, layout: Layout, axes: tuple[str, ...]) -> np.ndarray:

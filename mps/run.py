@@ -112,13 +112,11 @@ class MPSRun:
                    math.ceil(scene.duration / self.dt), config.force)
         dtype = np.dtype(config.dtype)
         self.real = dtype.type  # scalars passed to the kernels in the state's precision
-        self.layout, self.x0, self.bonds, self.face_copies = place_particles(scene, config.layout, config.re, self.body_n,
-                                                                        self.l0, self.axes)
+        self.layout, self.x0, self.bonds, self.face_copies, full = place_particles(
+            scene, config.layout, config.re, self.body_n, self.l0, self.axes)
         self.n_lattice = len(self.x0) - len(self.face_copies)  # the - face copies of crack nodes follow the lattice
-        # the full lattice's bonds as offsets, for the paper scheme's stencil passes (no crack cuts a bond)
-        counts = self.layout.counts if self.layout else self.body_n
-        self.stencil = (lattice_stencil(counts, self.l0, config.re, dtype)
-                        if self.dim == 2 and not scene.cracks and not scene.layers else None)
+        self.stencil = (lattice_stencil(self.layout.counts if self.layout else self.body_n, self.l0, config.re, dtype)
+                        if self.dim == 2 and full and not scene.layers else None)
         b = self.bonds
         self.r0, self.dist, self.w = b.r0.astype(dtype), b.dist.astype(dtype), b.w.astype(dtype)
         mat = scene.material
@@ -254,8 +252,7 @@ class MPSRun:
 
     def advance(self, k: int) -> None:
         """k steps."""
-        for _ in range(k):
-            self.step()
+        [self.step() for _ in range(k)]
 
     def update(self, dt: float) -> None:
         """The symplectic Euler update with the current accelerations (dt = 0 changes nothing)."""
