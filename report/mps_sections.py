@@ -64,18 +64,22 @@ def layouts_section(ds: xr.Dataset, findings: list[str], sections: list[dict], s
                             + ", cell layout " + ", ".join(f"{x:.1%}" for x in cell)
                             + f" (order {float(ds.order_plate.sel(variant=v, layout='cell')):.2f}) at l0 = "
                             + ", ".join(f"{h:g}" for h in ds.spacing.values) + " m.")
-    order = lambda v, lay: float(ds.order_plate.sel(variant=v, layout=lay))
-    second = [v for v in ds.variant.values if order(v, "cell") >= 1.7]
+    s0 = lambda v, lay: float(ds.order_s0.sel(variant=v, layout=lay))
+    pairwise = lambda v: ", ".join(f"{x:.2f}" for x in np.log2(ds.plate_error.sel(variant=v, layout="cell").values[:-1]
+                                                                / ds.plate_error.sel(variant=v, layout="cell").values[1:]))
+    second = [v for v in ds.variant.values if s0(v, "cell") >= 1.7]
     paper = ds.variant.values[0]
     if second:
         findings.insert(0, "Headline: once the particle volumes tile the body (cell layout), "
-                        + ", ".join(f"{v} converges at order {order(v, 'cell'):.2f} (node layout {order(v, 'node'):.2f})"
-                                    for v in second)
-                        + f" on the paper plate; the paper's scheme stays first order ({order(paper, 'cell'):.2f}): "
-                          "its first-order term is the surface operator.")
+                        + "; ".join(f"{v} converges at order {s0(v, 'cell'):.2f} in the S0 speed against Rayleigh-Lamb "
+                                    f"(node layout {s0(v, 'node'):.2f}) and at {pairwise(v)} between successive spacings "
+                                    "on the paper plate" for v in second)
+                        + f". The paper's scheme stays first order in both layouts (S0 {s0(paper, 'cell'):.2f}, plate "
+                          f"{float(ds.order_plate.sel(variant=paper, layout='cell')):.2f}): its first-order term is the "
+                          "surface operator.")
     else:
         findings.insert(0, "Headline: no MPS variant converges at second order even when the particle volumes tile the "
-                        f"body (best cell-layout order {max(order(v, 'cell') for v in ds.variant.values):.2f}).")
+                        f"body (best cell-layout S0 order {max(s0(v, 'cell') for v in ds.variant.values):.2f}).")
     hs = lambda c: ", ".join(f"{h:g}" for h in ds[c].values)
     text = (ds.attrs.get("method", "") + f" Plate spacings {hs('spacing')} m (reference: order-4 FDM at "
             f"{float(ds.attrs['reference_spacing']):g} m); strip spacings {hs('strip_spacing')} m; Lamb block spacings "
