@@ -92,6 +92,7 @@ def _mirror_error(ds):
     return worst
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("solver", ["fdm"] + list(SCHEMES))
 def test_crack_on_the_mid_plane_keeps_the_symmetry(solver):
     """A horizontal crack on the mid-plane z = 0.095 m from x = 0.2 to 0.5 m (interior tips) in the
