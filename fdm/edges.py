@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from scene import EDGES, Scene
+from scene import EDGES, Boundary, Scene
 
 from . import _edges
 from ._edges import LAYOUT_COLUMNS, MJ, MK, OJ, OK
@@ -47,7 +47,7 @@ class EdgeRules:
         for e, (a, side) in enumerate(self.edges):
             view, (j, k) = edge_view(S4, self.dim, a)
             self.views.append(view)
-            drive_axis = "z" if a != "z" else "x"  # a tangential drive moves along z, or along x on a z edge
+            drive_axis = Boundary(direction="tangential").driven_axis(a)  # where a tangential drive moves
             row = {"vn": at(VELOCITY_NAME[a]), "un": at(DISPLACEMENT_NAME[a]), "snn": at("s" + a + a),
                    "drive": 0 if j == drive_axis else 1, "N": grid.n[a], "side": side}
             for tag, b in (("j", j), ("k", k)):

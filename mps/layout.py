@@ -40,7 +40,7 @@ class Ghosts:
     index: np.ndarray
     mirror: np.ndarray
     boundary: Boundary
-    normal: int
+    normal: str
 
 
 @dataclass
@@ -75,14 +75,13 @@ def cell_layout(scene: Scene, body_n: dict[str, int], l0: float, axes: tuple[str
     origin = {a: (0.5 - lo[a]) * l0 for a in axes}
     out = Layout(counts, origin)
     shape = tuple(counts[a] for a in axes)
-    cols = {"x": 0, "z": 1} if len(axes) == 2 else {"x": 0, "y": 1, "z": 2}
     flat = np.arange(int(np.prod(shape))).reshape(shape)
     for name, b in ghost_edges(scene):
         axis, side = EDGES[name]
         k = axes.index(axis)
         take = lambda i: np.take(flat, i, axis=k).ravel()
         ghost, mirror = (take(0), take(1)) if side == 0 else (take(counts[axis] - 1), take(counts[axis] - 2))
-        out.ghosts.append(Ghosts(ghost, mirror, b, cols[axis]))
+        out.ghosts.append(Ghosts(ghost, mirror, b, axis))
     for a in axes:
         N, m = body_n[a], counts[a]
         op = np.zeros((N, m))
@@ -125,14 +124,13 @@ def to_nodes(values: np.ndarray, layout: Layout, axes: tuple[str, ...]) -> np.nd
     return v.ravel()
 
 
-def image_components(b: Boundary, normal: int, dim: int) -> tuple[int | None, list[int], list[int]]:
+def image_components(b: Boundary, normal: str, dim: int) -> tuple[int | None, list[int], list[int]]:
     """(the prescribed component's column or None, the other columns held at zero by odd images,
-    the columns imaged even) of a ghost row's edge."""
+    the columns imaged even) of a ghost row's edge normal to axis `normal`."""
     comps = list(range(dim))
     if b.kind == "fixed":
         return None, comps, []
-    driven = normal if b.direction == "normal" else (1 if normal != 1 else 0) if dim == 2 else \
-        (2 if normal != 2 else 0)
+    driven = (("x", "z") if dim == 2 else ("x", "y", "z")).index(b.driven_axis(normal))
     others = [c for c in comps if c != driven]
     return driven, (others if b.others == "fixed" else []), ([] if b.others == "fixed" else others)
 

@@ -193,7 +193,7 @@ class MPSRun:
                 if kind == "fixed":
                     out += [(idx, self.column(c), None) for c in comps]
                     continue
-                drive_axis = axis if b.direction == "normal" else ("z" if axis != "z" else "x")
+                drive_axis = b.driven_axis(axis)
                 out.append((idx, self.column(drive_axis), b))
                 if b.others == "fixed":
                     out += [(idx, self.column(c), None) for c in comps if c != drive_axis]
@@ -250,9 +250,9 @@ class MPSRun:
         self.n += 1
         self.apply_constraints(self.n * dt)
 
-    def advance(self, k: int) -> None:
-        """k steps."""
-        [self.step() for _ in range(k)]
+    def advance(self, k: int) -> None:  # k steps (mpsfdm.shared.timeloop.Stepper)
+        for _ in range(k):
+            self.step()
 
     def update(self, dt: float) -> None:
         """The symplectic Euler update with the current accelerations (dt = 0 changes nothing)."""

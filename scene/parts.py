@@ -94,6 +94,13 @@ class Boundary:
         if self.after not in ("hold", "free"):
             raise SceneError("boundary.after", f"got {self.after!r}", "use \"hold\" or \"free\"")
 
+    def driven_axis(self, edge_axis: str) -> str:
+        """The axis the drive moves along on an edge normal to `edge_axis`: the normal itself, or for
+        a tangential drive z (x on a z edge)."""
+        if self.direction == "normal":
+            return edge_axis
+        return "z" if edge_axis != "z" else "x"
+
 
 @dataclass(frozen=True)
 class Boundaries:
