@@ -1,59 +1,111 @@
-"""The paper scheme's 2D passes on a regular particle lattice, as stencils: particle i = iz nx + ix
-and its neighbours are fixed index offsets (dz, dx), so the bond arrays of the CSR kernels
-(mps._kernels: indices, r0, dist, w, 40 bytes per bond and pass) reduce to one entry per offset,
-and a thread's rows stay in cache. Same equations and the same summation order as
-pressure_2d / force_2d (offsets in ascending flat index, as mps.bonds.lattice_bonds sorts the
-bonds), so the results agree to rounding (r0 = offset l0 here, x0_j - x0_i there).
+"""The paper scheme's 2D passes on a regular particle lattice, as SIMD row stencils.
 
-Per offset k: off[k] = (dz, dx), r0o[k] = (dx, dz) l0, w_d[k] = w / |r0|, w_d2[k] = w / |r0|^2.
+Particle i = iz nx + ix and its neighbours are fixed index offsets (dz, dx), so the bond arrays of
+the CSR kernels (mps._kernels: indices, r0, dist, w, 40 bytes per bond and pass) reduce to one
+entry per offset. The state is read from a structure-of-arrays frame (4, n) = (x, z, cos theta/2,
+sin theta/2), written once per step by `lattice_frame_2d`; the bond loops then run over unit-stride
+row slices with no index arithmetic in the loop, which LLVM vectorises (4 float64 or 8 float32
+lanes with AVX2); numba's "numpy" error model drops the zero-division branch that would stop it.
+Accumulators have the state's dtype.
+
+Same equations and, in float64, the same summation order as pressure_2d / force_2d (offsets in
+ascending flat index, as mps.bonds.lattice_bonds sorts the bonds), so the results agree to rounding
+(r0 = offset l0 here, x0_j - x0_i there); the averaged pressure p_ij = (p_i + p_j)/2 enters as
+(p_i + p_j) times the halved weight w_p, which is exact in binary arithmetic.
+
+Per offset k: off[k] = (dz, dx), r0o[k] = (dx, dz) l0, w_d[k] = w / |r0|, w_d2[k] = w / |r0|^2,
+w_p[k] = w_d[k] (literal p_j) or w_d[k] / 2 (averaged).
 """
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import prange
 
 from mpsfdm.shared.jit import kernel
 
-from ._kernels import _relative_2d
+FAST = {"parallel": True, "error_model": "numpy"}
 
 
-@kernel(parallel=True)
-def lattice_pressure_2d(pos, half, nz, nx, off, r0o, w_d, coef_p, p):
-    """p_i = -lam d/n0 sum_j eps^n_ij w_ij (eq. 10) over the lattice neighbours inside the body."""
-    K = off.shape[0]
+@kernel(**FAST)
+def lattice_frame_2d(pos, theta, frame):
+    """frame[:, i] = (x_i, z_i, cos(theta_i/2), sin(theta_i/2)); the mean rotation of eq. 3 is then
+    formed per bond by the angle-sum rule."""
+    for i in prange(pos.shape[0]):
+        frame[0, i] = pos[i, 0]
+        frame[1, i] = pos[i, 1]
+        frame[2, i] = math.cos(0.5 * theta[i])
+        frame[3, i] = math.sin(0.5 * theta[i])
+
+
+@kernel(**FAST)
+def lattice_pressure_2d(frame, nz, nx, off, r0o, w_d, coef_p, p):
+    """p_i = -lam d/n0 sum_j eps^n_ij w_ij (eq. 10), eps^n_ij = u_ij . r_ij/|r_ij| / |r0_ij| (eq. 9),
+    u_ij = r_ij - R((theta_i + theta_j)/2) r0_ij (eqs. 2-3), over the neighbours inside the body."""
+    X, Z, C, S = frame[0], frame[1], frame[2], frame[3]
     for iz in prange(nz):
+        acc = np.zeros(nx, frame.dtype)
+        for k in range(off.shape[0]):
+            jz = iz + off[k, 0]
+            if jz < 0 or jz >= nz:
+                continue
+            lo = max(0, -off[k, 1])
+            m = min(nx, nx - off[k, 1]) - lo
+            i0, j0 = iz * nx + lo, jz * nx + off[k, 1] + lo
+            xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
+            ci, cj, si, sj = C[i0:i0 + m], C[j0:j0 + m], S[i0:i0 + m], S[j0:j0 + m]
+            a = acc[lo:lo + m]
+            r0x, r0z, wk = r0o[k, 0], r0o[k, 1], w_d[k]
+            for t in range(m):
+                rx = xj[t] - xi[t]
+                rz = zj[t] - zi[t]
+                c = ci[t] * cj[t] - si[t] * sj[t]
+                s = si[t] * cj[t] + ci[t] * sj[t]
+                ux = rx - (c * r0x - s * r0z)
+                uz = rz - (s * r0x + c * r0z)
+                a[t] += (ux * rx + uz * rz) / math.sqrt(rx * rx + rz * rz) * wk
+        row = iz * nx
         for ix in range(nx):
-            i = iz * nx + ix
-            acc = 0.0
-            for k in range(K):
-                jz, jx = iz + off[k, 0], ix + off[k, 1]
-                if 0 <= jz < nz and 0 <= jx < nx:
-                    ux, uz, rx, rz, _, _ = _relative_2d(pos, half, i, jz * nx + jx, r0o, k)
-                    acc += (ux * rx + uz * rz) / math.sqrt(rx * rx + rz * rz) * w_d[k]
-            p[i] = coef_p[i] * acc
+            p[row + ix] = coef_p[row + ix] * acc[ix]
 
 
-@kernel(parallel=True)
-def lattice_force_2d(pos, half, p, nz, nx, off, r0o, w_d, w_d2, coef_a, coef_r, two_mu, literal_pj, acc, alpha):
-    """Acceleration (eq. 13) and angular acceleration (eqs. 15-17) as in mps._kernels.force_2d."""
-    K = off.shape[0]
+@kernel(**FAST)
+def lattice_force_2d(frame, p, nz, nx, off, r0o, w_p, w_d2, coef_a, coef_r, two_mu, literal_pj, acc, alpha):
+    """Acceleration (eq. 13) and angular acceleration (eqs. 15-17), as mps._kernels.force_2d:
+    a_i = coef_a [sum_j 2 mu u_ij w/|r0|^2 - sum_j p_ij r_ij w/(|r0||r|)],
+    alpha_i = -coef_r sum_j (u_ij x r_ij) w/|r0|^2."""
+    X, Z, C, S = frame[0], frame[1], frame[2], frame[3]
     for iz in prange(nz):
+        ax = np.zeros(nx, frame.dtype)
+        az = np.zeros(nx, frame.dtype)
+        tq = np.zeros(nx, frame.dtype)
+        for k in range(off.shape[0]):
+            jz = iz + off[k, 0]
+            if jz < 0 or jz >= nz:
+                continue
+            lo = max(0, -off[k, 1])
+            m = min(nx, nx - off[k, 1]) - lo
+            i0, j0 = iz * nx + lo, jz * nx + off[k, 1] + lo
+            xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
+            ci, cj, si, sj = C[i0:i0 + m], C[j0:j0 + m], S[i0:i0 + m], S[j0:j0 + m]
+            pi, pj = p[i0:i0 + m], p[j0:j0 + m]
+            axs, azs, tqs = ax[lo:lo + m], az[lo:lo + m], tq[lo:lo + m]
+            r0x, r0z, wp, wd2 = r0o[k, 0], r0o[k, 1], w_p[k], w_d2[k]
+            for t in range(m):
+                rx = xj[t] - xi[t]
+                rz = zj[t] - zi[t]
+                c = ci[t] * cj[t] - si[t] * sj[t]
+                s = si[t] * cj[t] + ci[t] * sj[t]
+                ux = rx - (c * r0x - s * r0z)
+                uz = rz - (s * r0x + c * r0z)
+                pij = pj[t] if literal_pj else pi[t] + pj[t]
+                pf = pij * wp / math.sqrt(rx * rx + rz * rz)
+                axs[t] += two_mu * ux * wd2 - pf * rx
+                azs[t] += two_mu * uz * wd2 - pf * rz
+                tqs[t] += (ux * rz - uz * rx) * wd2
+        row = iz * nx
         for ix in range(nx):
-            i = iz * nx + ix
-            ax = 0.0
-            az = 0.0
-            tq = 0.0
-            for k in range(K):
-                jz, jx = iz + off[k, 0], ix + off[k, 1]
-                if 0 <= jz < nz and 0 <= jx < nx:
-                    j = jz * nx + jx
-                    ux, uz, rx, rz, _, _ = _relative_2d(pos, half, i, j, r0o, k)
-                    pij = p[j] if literal_pj else 0.5 * (p[i] + p[j])
-                    pf = pij * w_d[k] / math.sqrt(rx * rx + rz * rz)
-                    ax += two_mu * ux * w_d2[k] - pf * rx
-                    az += two_mu * uz * w_d2[k] - pf * rz
-                    tq += (ux * rz - uz * rx) * w_d2[k]
-            acc[i, 0] = coef_a[i] * ax
-            acc[i, 1] = coef_a[i] * az
-            alpha[i] = -coef_r[i] * tq
+            acc[row + ix, 0] = coef_a[row + ix] * ax[ix]
+            acc[row + ix, 1] = coef_a[row + ix] * az[ix]
+            alpha[row + ix] = -coef_r[row + ix] * tq[ix]

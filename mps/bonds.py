@@ -86,7 +86,8 @@ def interior_n0(dim: int, re: float) -> float:
 @dataclass
 class Stencil:
     """The lattice's bonds as index offsets, for the stencil kernels (mps._stencil): counts along
-    (z, x), offsets (dz, dx) in ascending flat index, r0 = (dx, dz) l0, w/|r0| and w/|r0|^2."""
+    (z, x), offsets (dz, dx) in ascending flat index, r0 = (dx, dz) l0, w/|r0|, w/|r0|^2 and
+    w/(2|r0|) (the averaged pressure's weight)."""
 
     nz: int
     nx: int
@@ -94,6 +95,7 @@ class Stencil:
     r0: np.ndarray
     w_d: np.ndarray
     w_d2: np.ndarray
+    w_dh: np.ndarray
 
 
 def lattice_stencil(n: dict[str, int], l0: float, re: float, dtype: np.typing.DTypeLike) -> Stencil:
@@ -108,4 +110,4 @@ def lattice_stencil(n: dict[str, int], l0: float, re: float, dtype: np.typing.DT
     w = re * l0 / r - 1.0
     cast = lambda a: np.ascontiguousarray(a, dtype=dtype)
     return Stencil(n["z"], n["x"], np.ascontiguousarray(np.stack([dz, dx], 1), dtype=np.int64),
-                   cast(np.stack([dx * l0, dz * l0], 1)), cast(w / r), cast(w / r ** 2))
+                   cast(np.stack([dx * l0, dz * l0], 1)), cast(w / r), cast(w / r ** 2), cast(0.5 * (w / r)))

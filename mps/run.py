@@ -156,6 +156,7 @@ class MPSRun:
         if self.dim == 2:
             self.theta = np.zeros(N, dtype)
             self.half = np.zeros((N, 2), dtype)
+            self.frame = np.zeros((4, N), dtype) if self.stencil is not None else None  # mps._stencil
             self.omega = np.zeros(N, dtype)
             self.alpha = np.zeros(N, dtype)
         else:
@@ -222,9 +223,7 @@ class MPSRun:
 
     # ---- time stepping -----------------------------------------------------------------------
     def pressures(self) -> None:
-        """The scheme's pressure pass on the current state (mps.schemes); 2D: the half angles first."""
-        if self.dim == 2:
-            _kernels.half_angles(self.theta, self.half)
+        """The scheme's pressure pass on the current state (mps.schemes)."""
         self.scheme.pressures(self)
 
     def accelerations(self) -> None:

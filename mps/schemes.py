@@ -43,11 +43,13 @@ class Scheme:
         """Arrays this scheme needs beyond the paper's state."""
 
     def pressures(self, run: MPSRun) -> None:
-        """p_i of eq. 10 (3D: refreshes the rotation matrices first)."""
+        """p_i of eq. 10 (the half angles or the rotation matrices refreshed first)."""
         b, st = run.bonds, run.stencil
         if st is not None:
-            _stencil.lattice_pressure_2d(run.pos, run.half, st.nz, st.nx, st.off, st.r0, st.w_d, run.coef_p, run.p)
+            _stencil.lattice_frame_2d(run.pos, run.theta, run.frame)
+            _stencil.lattice_pressure_2d(run.frame, st.nz, st.nx, st.off, st.r0, st.w_d, run.coef_p, run.p)
         elif run.dim == 2:
+            _kernels.half_angles(run.theta, run.half)
             _kernels.pressure_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_p, run.p)
         else:
             _kernels.rotation_matrices(run.quat, run.R)
@@ -57,8 +59,8 @@ class Scheme:
         """acc and alpha of eqs. 13-17 from the current state and pressures."""
         b, literal, st = run.bonds, run.config.pressure == "pj", run.stencil
         if st is not None:
-            _stencil.lattice_force_2d(run.pos, run.half, run.p, st.nz, st.nx, st.off, st.r0, st.w_d, st.w_d2, run.coef_a,
-                                      run.coef_r, run.real(2 * run.mu), literal, run.acc, run.alpha)
+            _stencil.lattice_force_2d(run.frame, run.p, st.nz, st.nx, st.off, st.r0, st.w_d if literal else st.w_dh,
+                                      st.w_d2, run.coef_a, run.coef_r, run.real(2 * run.mu), literal, run.acc, run.alpha)
             return
         kernel = _kernels.force_2d if run.dim == 2 else _kernels.force_3d
         frame = run.half if run.dim == 2 else run.R
@@ -103,6 +105,7 @@ class Corrected(Scheme):
 
     def pressures(self, run: MPSRun) -> None:
         b = run.bonds
+        _kernels.half_angles(run.theta, run.half)
         _schemes.corrected_pressure_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w,
                                        run.L, run.lam, run.p)
 

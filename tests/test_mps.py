@@ -234,6 +234,7 @@ def test_kernels_match_all_pairs_numpy_twin(dim, path):
     np.testing.assert_allclose(run.alpha, alpha, rtol=1e-10, atol=1e-12 * np.abs(alpha).max())
     b = run.bonds
     if dim == 2:
+        _kernels.half_angles(run.theta, run.half)  # the stencil path keeps its own frame, not these
         bond = _kernels.bond_energy_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_a,
                                        run.kb, run.ks)
     else:
