@@ -156,7 +156,6 @@ class MPSRun:
         if self.dim == 2:
             self.theta = np.zeros(N, dtype)
             self.half = np.zeros((N, 2), dtype)
-            self.frame = np.zeros((4, N), dtype) if self.stencil is not None else None  # mps._stencil
             self.omega = np.zeros(N, dtype)
             self.alpha = np.zeros(N, dtype)
         else:

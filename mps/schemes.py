@@ -40,7 +40,9 @@ class Scheme:
     lattice_bound = True   # stable_dt may use mps.dispersion's Brillouin-zone bound
 
     def setup(self, run: MPSRun) -> None:
-        """Arrays this scheme needs beyond the paper's state."""
+        """Arrays this scheme needs beyond the paper's state (the lattice passes' frame rows)."""
+        if run.stencil is not None:
+            run.frame = np.zeros((4, len(run.x0)), run.pos.dtype)
 
     def pressures(self, run: MPSRun) -> None:
         """p_i of eq. 10 (the half angles or the rotation matrices refreshed first)."""
@@ -101,16 +103,28 @@ class Corrected(Scheme):
     dims, layers, lattice_bound = (2,), False, False
 
     def setup(self, run: MPSRun) -> None:
+        super().setup(run)
         run.L = correction_matrices(run.bonds, len(run.x0)).astype(run.pos.dtype)
+        run.L_rows = np.ascontiguousarray(run.L.T)  # (4, n), for the lattice passes
 
     def pressures(self, run: MPSRun) -> None:
-        b = run.bonds
+        b, st = run.bonds, run.stencil
+        if st is not None:
+            _stencil.lattice_frame_2d(run.pos, run.theta, run.frame)
+            _stencil.corrected_lattice_pressure_2d(run.frame, st.nz, st.nx, st.off, st.r0, st.w_d2, run.L_rows,
+                                                   run.real(run.lam), run.p)
+            return
         _kernels.half_angles(run.theta, run.half)
         _schemes.corrected_pressure_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w,
                                        run.L, run.lam, run.p)
 
     def forces(self, run: MPSRun) -> None:
-        b = run.bonds
+        b, st, real = run.bonds, run.stencil, run.real
+        if st is not None:
+            _stencil.corrected_lattice_force_2d(run.frame, run.p, st.nz, st.nx, st.off, st.r0, st.w_d2, run.L_rows,
+                                                run.coef_a, run.coef_r, real(2 * run.mu), real(1.0 / run.rho),
+                                                run.acc, run.alpha)
+            return
         _schemes.corrected_force_2d(run.pos, run.half, run.p, b.indptr, b.indices, run.r0, run.dist, run.w,
                                     run.L, run.coef_a, run.coef_r, 2 * run.mu, 1.0 / run.rho, run.acc, run.alpha)
 
@@ -125,17 +139,36 @@ class TLSPH(Scheme):
         dtype, N = run.pos.dtype, len(run.x0)
         kern, g, MinvT, gt = tlsph_setup(run.bonds, N, run.l0, run.config.re)
         run.kern_w, run.g, run.MinvT, run.gt = (a.astype(dtype) for a in (kern, g, MinvT, gt))
-        run.F = np.zeros((N, 4), dtype)
+        run.F_rows = np.zeros((4, N), dtype)  # F as (4, n) rows for the lattice passes; run.F is its (n, 4) view
+        run.F = run.F_rows.T
         run.P = np.zeros((N, 4), dtype)
         run.hg = run.config.hourglass * run.scene.material.E * run.l0 ** 2 / (2.0 * run.rho)
+        if run.stencil is not None:  # the offsets' g_k and W/|r0|^2, and A = P M^-T rows (mps._stencil)
+            st = run.stencil
+            r0 = st.off[:, ::-1] * run.l0
+            d = np.hypot(r0[:, 0], r0[:, 1])
+            W, dW = wendland_c2(d, run.config.re * run.l0)
+            run.g_k = np.ascontiguousarray(run.l0 ** 2 * dW[:, None] * r0 / d[:, None], dtype)
+            run.hk = np.ascontiguousarray(W / d ** 2, dtype)
+            run.A_rows = np.zeros((4, N), dtype)
+            run.frame = np.zeros((2, N), dtype)
 
     def pressures(self, run: MPSRun) -> None:
-        """F_i, P_i and p_i = -lam tr(E_i), eq. 10's measure."""
-        b = run.bonds
+        """F_i, P_i (lattice: A_i = P_i M_i^-T) and p_i = -lam tr(E_i), eq. 10's measure."""
+        b, st, real = run.bonds, run.stencil, run.real
+        if st is not None:
+            _stencil.lattice_positions_2d(run.pos, run.frame)
+            _stencil.tlsph_lattice_stress_2d(run.frame, st.nz, st.nx, st.off, run.g_k, run.MinvT, real(run.lam),
+                                             real(run.mu), run.F_rows, run.A_rows, run.p)
+            return
         _schemes.tlsph_stress_2d(run.pos, b.indptr, b.indices, run.gt, run.lam, run.mu, run.F, run.P, run.p)
 
     def forces(self, run: MPSRun) -> None:
-        b = run.bonds
+        b, st, real = run.bonds, run.stencil, run.real
+        if st is not None:
+            _stencil.tlsph_lattice_force_2d(run.frame, run.F_rows, run.A_rows, st.nz, st.nx, st.off, st.r0, run.g_k,
+                                            run.hk, real(1.0 / run.rho), real(run.hg), run.acc)
+            return
         _schemes.tlsph_force_2d(run.pos, run.F, run.P, b.indptr, b.indices, run.r0, run.dist, run.g,
                                 run.kern_w, run.MinvT, 1.0 / run.rho, run.hg, run.acc)
 

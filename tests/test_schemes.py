@@ -131,3 +131,28 @@ def test_energy_stays_bounded(scheme):
     assert (E.max() - E.min()) / E.mean() < 8e-2, (E.max() - E.min()) / E.mean()
     q = len(E) // 4
     assert abs(E[-q:].mean() - E[:q].mean()) / E.mean() < 1e-2
+
+
+@pytest.mark.parametrize("scheme", ("paper",) + REMEDIES)
+@pytest.mark.parametrize("dtype, rtol", [("float64", 1e-11), ("float32", 2e-4)])
+def test_lattice_passes_equal_the_bond_list_passes(scheme, dtype, rtol):
+    """The lattice passes of mps._stencil (row stencils over (4, n) frames, used whenever the bonds
+    are the full lattice's) give the same pressures and accelerations as the CSR bond-list kernels
+    that preceded them, on a randomly deformed and rotated free block with edges and corners
+    (float64 to rounding; float32 to its own rounding, the error of F = I + grad u near 1 carried
+    into the 1e-3 strains)."""
+    scene = replace(PLATE, geometry=replace(PLATE.geometry, Lx=0.08, Lz=0.06),
+                    boundaries=replace(PLATE.boundaries, left=Boundary("free")), receivers=Receivers(), output=Output())
+    out = []
+    for lattice in (True, False):
+        run = MPSRun(scene, MPSConfig(spacing=0.01, scheme=scheme, dtype=dtype))
+        assert run.stencil is not None
+        if not lattice:
+            run.stencil = None
+        rng = np.random.default_rng(3)
+        run.pos += (1e-5 * rng.standard_normal(run.pos.shape)).astype(dtype)
+        run.theta[:] = 1e-3 * rng.standard_normal(len(run.theta))
+        run.accelerations()
+        out.append([run.p.astype(float), run.acc.astype(float)] + ([run.alpha.astype(float)] if scheme != "tlsph" else []))
+    for a, b in zip(*out):
+        np.testing.assert_allclose(a, b, rtol=rtol, atol=rtol * np.abs(b).max())

@@ -59,5 +59,8 @@ def cache_is_warm(path: Path | None = None) -> bool:
 
 
 def kernel(**options: object) -> Callable:
-    """`numba.njit(cache=True, **options)` with the keyed cache directory in force."""
-    return nb.njit(cache=True, **options)
+    """`numba.njit(cache=True, error_model="numpy", **options)` with the keyed cache directory in
+    force. The "numpy" error model (x/0 gives inf or nan, as in numpy) drops the zero-division test
+    that numba's default puts before every division, which would otherwise keep LLVM from
+    vectorising a loop that divides."""
+    return nb.njit(cache=True, **{"error_model": "numpy", **options})
