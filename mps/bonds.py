@@ -86,10 +86,12 @@ def interior_n0(dim: int, re: float) -> float:
 @dataclass
 class Stencil:
     """The lattice's bonds as index offsets, for the stencil kernels (mps._stencil): counts along
-    (z, x), offsets (dz, dx) in ascending flat index, r0 = (dx, dz) l0, w/|r0|, w/|r0|^2 and
+    the array axes (z, x) or (z, y, x) (ny = 1 in 2D), offsets in the array axes' order in ascending
+    flat index, r0 = offset l0 in the position columns (x, z) or (x, y, z), w/|r0|, w/|r0|^2 and
     w/(2|r0|) (the averaged pressure's weight)."""
 
     nz: int
+    ny: int
     nx: int
     off: np.ndarray
     r0: np.ndarray
@@ -99,15 +101,19 @@ class Stencil:
 
 
 def lattice_stencil(n: dict[str, int], l0: float, re: float, dtype: np.typing.DTypeLike) -> Stencil:
-    """The 2D lattice `lattice(n, l0, ("z", "x"))`'s bonds as offsets (the order lattice_bonds uses)."""
+    """The lattice `lattice(n, l0, axes)`'s bonds as offsets (the order lattice_bonds uses); 2D when
+    n has no "y"."""
+    axes = ("z", "y", "x") if "y" in n else ("z", "x")
     m = int(np.ceil(re))
-    dz, dx = (a.ravel() for a in np.meshgrid(np.arange(-m, m + 1), np.arange(-m, m + 1), indexing="ij"))
-    r = np.hypot(dz, dx)
+    off = np.stack(np.meshgrid(*([np.arange(-m, m + 1)] * len(axes)), indexing="ij"), -1).reshape(-1, len(axes))
+    r = np.sqrt((off ** 2).sum(1))
     keep = (r > 0) & (r < re * (1 - 1e-12))
-    dz, dx, r = dz[keep], dx[keep], r[keep]
-    order = np.argsort(dz * n["x"] + dx, kind="stable")
-    dz, dx, r = dz[order], dx[order], r[order] * l0
+    off, r = off[keep], r[keep]
+    strides = np.cumprod([1] + [n[a] for a in axes[:0:-1]])[::-1]
+    order = np.argsort(off @ strides, kind="stable")
+    off, r = off[order], r[order] * l0
     w = re * l0 / r - 1.0
+    columns = off[:, ::-1] if len(axes) == 2 else off[:, [2, 1, 0]]  # (x, z) or (x, y, z)
     cast = lambda a: np.ascontiguousarray(a, dtype=dtype)
-    return Stencil(n["z"], n["x"], np.ascontiguousarray(np.stack([dz, dx], 1), dtype=np.int64),
-                   cast(np.stack([dx * l0, dz * l0], 1)), cast(w / r), cast(w / r ** 2), cast(0.5 * (w / r)))
+    return Stencil(n["z"], n.get("y", 1), n["x"], np.ascontiguousarray(off, dtype=np.int64), cast(columns * l0),
+                   cast(w / r), cast(w / r ** 2), cast(0.5 * (w / r)))

@@ -116,7 +116,7 @@ class MPSRun:
             scene, config.layout, config.re, self.body_n, self.l0, self.axes)
         self.n_lattice = len(self.x0) - len(self.face_copies)  # the - face copies of crack nodes follow the lattice
         self.stencil = (lattice_stencil(self.layout.counts if self.layout else self.body_n, self.l0, config.re, dtype)
-                        if self.dim == 2 and full and not scene.layers else None)
+                        if full and not scene.layers else None)
         b = self.bonds
         self.r0, self.dist, self.w = b.r0.astype(dtype), b.dist.astype(dtype), b.w.astype(dtype)
         mat = scene.material

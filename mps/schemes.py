@@ -42,14 +42,17 @@ class Scheme:
     def setup(self, run: MPSRun) -> None:
         """Arrays this scheme needs beyond the paper's state (the lattice passes' frame rows)."""
         if run.stencil is not None:
-            run.frame = np.zeros((4, len(run.x0)), run.pos.dtype)
+            run.frame = np.zeros((4 if run.dim == 2 else 12, len(run.x0)), run.pos.dtype)
 
     def pressures(self, run: MPSRun) -> None:
         """p_i of eq. 10 (the half angles or the rotation matrices refreshed first)."""
         b, st = run.bonds, run.stencil
-        if st is not None:
+        if st is not None and run.dim == 2:
             _stencil.lattice_frame_2d(run.pos, run.theta, run.frame)
             _stencil.lattice_pressure_2d(run.frame, st.nz, st.nx, st.off, st.r0, st.w_d, run.coef_p, run.p)
+        elif st is not None:
+            _stencil.lattice_frame_3d(run.pos, run.quat, run.frame)
+            _stencil.lattice_pressure_3d(run.frame, st.nz, st.ny, st.nx, st.off, st.r0, st.w_d, run.coef_p, run.p)
         elif run.dim == 2:
             _kernels.half_angles(run.theta, run.half)
             _kernels.pressure_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_p, run.p)
@@ -61,8 +64,13 @@ class Scheme:
         """acc and alpha of eqs. 13-17 from the current state and pressures."""
         b, literal, st = run.bonds, run.config.pressure == "pj", run.stencil
         if st is not None:
-            _stencil.lattice_force_2d(run.frame, run.p, st.nz, st.nx, st.off, st.r0, st.w_d if literal else st.w_dh,
-                                      st.w_d2, run.coef_a, run.coef_r, run.real(2 * run.mu), literal, run.acc, run.alpha)
+            w_p = st.w_d if literal else st.w_dh
+            if run.dim == 2:
+                _stencil.lattice_force_2d(run.frame, run.p, st.nz, st.nx, st.off, st.r0, w_p, st.w_d2, run.coef_a,
+                                          run.coef_r, run.real(2 * run.mu), literal, run.acc, run.alpha)
+            else:
+                _stencil.lattice_force_3d(run.frame, run.p, st.nz, st.ny, st.nx, st.off, st.r0, w_p, st.w_d2, run.coef_a,
+                                          run.coef_r, run.real(2 * run.mu), literal, run.acc, run.alpha)
             return
         kernel = _kernels.force_2d if run.dim == 2 else _kernels.force_3d
         frame = run.half if run.dim == 2 else run.R

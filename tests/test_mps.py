@@ -204,15 +204,15 @@ def _paper_coefficients(dim, l0, re, E, nu, rho, n_particles):
     return -lam * dim / n0 * ones, coef_a * ones, coef_a * mu * m / (m * l0 ** 2 / 6) * ones, mu
 
 
-@pytest.mark.parametrize("dim, path", [(2, "stencil"), (2, "csr"), (3, "csr")])
+@pytest.mark.parametrize("dim, path", [(2, "stencil"), (2, "csr"), (3, "stencil"), (3, "csr")])
 def test_kernels_match_all_pairs_numpy_twin(dim, path):
     """Pressure, acceleration, angular acceleration and bond energy of the numba kernels (2D: the
-    lattice-stencil passes, mps._stencil, and the CSR ones) equal the dense all-pairs numpy twin to
+    lattice-stencil passes, mps._stencil, and the CSR ones, in 2D and 3D) equal the dense all-pairs numpy twin to
     round-off on a randomly deformed and rotated block. The twin's coefficients (n0, lam, mu, rho,
     the inertia) come from the paper's formulas (`_paper_coefficients`), not from the solver, so a
     wrong coefficient fails here."""
     run = MPSRun(free_block(dim, Lx=0.06, Lz=0.05, Ly=0.04), MPSConfig(spacing=0.01))
-    assert (run.stencil is not None) == (dim == 2)
+    assert run.stencil is not None
     if path == "csr":
         run.stencil = None
     rng = np.random.default_rng(6)
@@ -238,6 +238,7 @@ def test_kernels_match_all_pairs_numpy_twin(dim, path):
         bond = _kernels.bond_energy_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_a,
                                        run.kb, run.ks)
     else:
+        _kernels.rotation_matrices(run.quat, run.R)
         bond = _kernels.bond_energy_3d(run.pos, run.R, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_a,
                                        run.kb, run.ks)
     twin = getattr(_reference, f"bond_energy_{dim}d")(run.pos, state, run.x0, re, coef_a)
