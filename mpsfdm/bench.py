@@ -21,14 +21,18 @@ import os
 import resource
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numba as nb
 import numpy as np
 
 from fdm import FDMConfig, FDMRun
+from fdm import solve as fdm_solve
 from mps import MPSConfig, MPSRun
-from scene import Boundaries, Boundary, Geometry, Output, Receivers, Scene, load_scene
+from mps import solve as mps_solve
+from mps.bonds import lattice_bonds
+from scene import Boundaries, Boundary, Geometry, Layer, Output, Receivers, Scene, load_scene
 
 from .shared.jit import kernel
 
@@ -132,6 +136,7 @@ def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order
     return {"solver": "fdm", "stepper": "blocked" if run.blocked else "two-pass", "dim": dim, "order": order,
             "dtype": dtype, "threads": threads, "points": points, "steps": steps, "wall_s": wall,
             "mpts_per_s": points * steps / wall / 1e6, "mpts_per_s_median": points * steps / float(np.median(walls)) / 1e6,
+            "mpts_per_s_range": [points * steps / max(walls) / 1e6, points * steps / wall / 1e6],
             "jit_s": jit, "setup_s": setup, "bytes_per_point_step": per_point,
             "time_block": run.time_block if run.blocked else 1,
             "tiles": 0 if not run.blocked or run.tiles is None else len(run.tiles) - 1,
@@ -139,37 +144,106 @@ def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order
 
 
 # ---- MPS ------------------------------------------------------------------------------------------
-def bench_mps(size: int, steps: int, threads: int, dtype: str = "float64", dim: int = 2, scheme: str = "paper") -> dict:
-    """size = particles per side; times the neighbour build and each pass separately."""
+def bench_mps(size: int, steps: int, threads: int, dtype: str = "float64", dim: int = 2, scheme: str = "paper",
+              repeats: int = 3) -> dict:
+    """size = particles per side; best of `repeats` runs of `steps` steps (and their range), each pass
+    timed apart, and the neighbour build (mps.bonds.lattice_bonds, best of three) apart from the rest
+    of the set-up."""
     nb.set_num_threads(threads)
     l0 = 0.01
     t0 = time.perf_counter()
     run = MPSRun(_square_scene(size, dim, l0), MPSConfig(spacing=l0, dtype=dtype, scheme=scheme))
-    build = time.perf_counter() - t0
-    jit, (wall,) = _timed_steps(run, steps)
+    setup = time.perf_counter() - t0
+    counts = {a: size for a in run.axes}
+    builds = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        lattice_bonds(counts, l0, run.axes, run.config.re)
+        builds.append(time.perf_counter() - t0)
+    jit, walls = _timed_steps(run, steps, repeats)
+    wall = min(walls)
     parts = {}
     for name, fn in (("pressure", run.pressures), ("force", run.force_pass), ("update", lambda: run.update(0.0))):
         fn()  # where the time goes, pass by pass (update with dt = 0 leaves the state as it is)
-        t1 = time.perf_counter()
-        for _ in range(steps):
-            fn()
-        parts[name + "_s_per_step"] = (time.perf_counter() - t1) / steps
+        best = math.inf
+        for _ in range(repeats):
+            t1 = time.perf_counter()
+            for _ in range(steps):
+                fn()
+            best = min(best, (time.perf_counter() - t1) / steps)
+        parts[name + "_s_per_step"] = best
     n, nbonds = len(run.x0), run.bonds.n_bonds
     itemsize = np.dtype(dtype).itemsize
-    # per bond and pass: index (8 B) + r0 (d items) + dist + w; per particle: pos, vel, theta/omega...
-    per_bond = 8 + (dim + 2) * itemsize
-    per_particle = (4 * dim + 6) * itemsize
-    bytes_step = 2 * nbonds * per_bond + n * per_particle
+    if run.stencil is not None:  # lattice passes: the frame rows and p read, acc/alpha (and p) written
+        frame = run.frame.shape[0]
+        per_particle = (2 * frame + 2 * dim + 2 + (2 * dim + 2 if dim == 3 else 4)) * itemsize
+        bytes_step = n * per_particle
+    else:  # per bond and pass: index (8 B) + r0 (d items) + dist + w; per particle: pos, vel, theta/omega...
+        bytes_step = 2 * nbonds * (8 + (dim + 2) * itemsize) + n * (4 * dim + 6) * itemsize
     return {"solver": "mps", "dim": dim, "scheme": scheme, "dtype": dtype, "threads": threads, "particles": n,
             "bonds": nbonds, "steps": steps, "wall_s": wall, "mparticle_steps_per_s": n * steps / wall / 1e6,
-            "bond_evals_per_s": 2 * nbonds * steps / wall, "jit_s": jit, "neighbour_build_s": build,
-            "bytes_per_particle_step": bytes_step / n, "bond_bytes_per_particle": run.bonds.nbytes() / n,
-            "peak_rss_mb": peak_rss_mb(), **parts}
+            "mparticle_steps_per_s_range": [n * steps / max(walls) / 1e6, n * steps / wall / 1e6],
+            "passes": "lattice" if run.stencil is not None else "bond list",
+            "bond_evals_per_s": 2 * nbonds * steps / wall, "jit_s": jit, "neighbour_build_s": min(builds),
+            "setup_s": setup, "bytes_per_particle_step": bytes_step / n,
+            "bond_bytes_per_particle": run.bonds.nbytes() / n, "peak_rss_mb": peak_rss_mb(), **parts}
+
+
+def python_calls_per_step(run: FDMRun, steps: int) -> float:
+    """Python-level function calls per step while `run.advance(steps)` runs (sys.setprofile's call
+    events: the time loop's own Python, not the numba kernels it enters)."""
+    run.advance(1)
+    calls = 0
+
+    def count(frame, event, arg):
+        nonlocal calls
+        calls += event == "call"
+    sys.setprofile(count)
+    try:
+        run.advance(steps)
+    finally:
+        sys.setprofile(None)
+    return calls / steps
+
+
+def loop_calls(steps: int = 20) -> list[dict]:
+    """Python calls per step for the FDM's scene kinds: uniform 2D (the blocked stepper), CPML 2D,
+    layered 2D and 3D."""
+    base = _square_scene(101, 2, 0.01)
+    cases = {"2D uniform": base,
+             "2D CPML": replace(base, boundaries=replace(base.boundaries, right=Boundary("absorbing"))),
+             "2D layered": replace(base, layers=(Layer("z", 0.0, 0.5, replace(base.material, E=2 * base.material.E)),)),
+             "3D": _square_scene(31, 3, 0.01)}
+    rows = []
+    for name, scene in cases.items():
+        run = FDMRun(scene, FDMConfig(spacing=0.01, courant=0.3), displacement=False)
+        rows.append({"case": name, "stepper": "blocked" if run.blocked else "per step",
+                     "python_calls_per_step": python_calls_per_step(run, steps)})
+    return rows
+
+
+def float32_cost(scene_name: str = "uenishi2009_smooth", spacing: float = 0.005) -> list[dict]:
+    """Relative L2 difference of the float32 run's displacement snapshots from the float64 run's,
+    for each solver on the same scene and spacing, and each run's wall time."""
+    scene = load_scene(scene_name)
+    rows = []
+    for solver, solve, config in (("fdm", fdm_solve, FDMConfig), ("mps", mps_solve, MPSConfig)):
+        out, wall = {}, {}
+        for dtype in ("float64", "float32"):
+            solve(scene, config(spacing=spacing, dtype=dtype))  # compile or load first
+            t0 = time.perf_counter()
+            out[dtype] = solve(scene, config(spacing=spacing, dtype=dtype))
+            wall[dtype] = time.perf_counter() - t0
+        diff = {v: float(np.linalg.norm(out["float32"][v].values - out["float64"][v].values)
+                         / np.linalg.norm(out["float64"][v].values)) for v in ("ux", "uz")}
+        rows.append({"solver": solver, "scene": scene_name, "spacing": spacing, "rel_l2_diff": diff,
+                     "wall_s": wall})
+    return rows
 
 
 # ---- Devito -----------------------------------------------------------------------------------------
 def bench_devito(size: int, steps: int, threads: int, dtype: str = "float64", order: int = 2,
-                 autotune: bool = False, repeats: int = 3) -> dict:
+                 autotune: bool = False, repeats: int = 3, dim: int = 2) -> dict:
     """Devito's elastic velocity-stress operator (staggered grid, the form of its elastic tutorial)
     on the same grid, order, dtype and thread count; OpenMP, default optimisation ('advanced'),
     best of `repeats`; autotune: one aggressive autotuning apply first (not timed)."""
@@ -181,16 +255,15 @@ def bench_devito(size: int, steps: int, threads: int, dtype: str = "float64", or
     from devito import Eq, Grid, Operator, TensorTimeFunction, VectorTimeFunction, diag, div, grad, solve
     mat = load_scene("uenishi2009").material
     h = 0.01
-    extent = ((size - 1) * h, (size - 1) * h)
-    grid = Grid(shape=(size, size), extent=extent, dtype=np.dtype(dtype).type)
+    grid = Grid(shape=(size,) * dim, extent=((size - 1) * h,) * dim, dtype=np.dtype(dtype).type)
     v = VectorTimeFunction(name="v", grid=grid, space_order=order, time_order=1)
     tau = TensorTimeFunction(name="t", grid=grid, space_order=order, time_order=1)
-    lam, mu, b = mat.lam(2), mat.mu, 1.0 / mat.rho
+    lam, mu, b = mat.lam(dim), mat.mu, 1.0 / mat.rho
     u_v = Eq(v.forward, solve(v.dt - b * div(tau), v.forward))
     u_t = Eq(tau.forward, solve(tau.dt - lam * diag(div(v.forward)) - mu * (grad(v.forward) + grad(v.forward).transpose(inner=False)),
                                 tau.forward))
     op = Operator([u_v, u_t])
-    dt = 0.3 * h / mat.cp(2)
+    dt = 0.3 * h / mat.cp(dim)
     t0 = time.perf_counter()
     op.apply(time_m=0, time_M=1, dt=dt)  # JIT compile
     jit = time.perf_counter() - t0
@@ -207,15 +280,38 @@ def bench_devito(size: int, steps: int, threads: int, dtype: str = "float64", or
         gpts = float(summary.globals["fdlike"].gpointss)
     except (KeyError, AttributeError, TypeError):
         pass
-    return {"solver": "devito", "stepper": "autotuned" if autotune else "default", "order": order, "dtype": dtype,
-            "threads": threads, "points": size * size,
-            "steps": steps, "wall_s": wall, "mpts_per_s": size * size * steps / wall / 1e6, "jit_s": jit,
+    points = size ** dim
+    return {"solver": "devito", "stepper": "autotuned" if autotune else "default", "dim": dim, "order": order,
+            "dtype": dtype, "threads": threads, "points": points, "steps": steps, "wall_s": wall,
+            "mpts_per_s": points * steps / wall / 1e6,
+            "mpts_per_s_range": [points * steps / max(walls) / 1e6, points * steps / wall / 1e6], "jit_s": jit,
             "devito_gpts_per_s": gpts}
 
 
 # ---- suite -----------------------------------------------------------------------------------------
+def _devito_pair(res: dict, add, size: int, steps: int, threads: int, dtype: str, order: int, dim: int) -> dict | None:
+    """Devito's default and autotuned runs on this case; the faster one, or None without Devito."""
+    runs = []
+    for autotune in (False, True):
+        try:
+            runs.append(add(bench_devito(size, steps, threads, dtype, order, autotune=autotune, dim=dim)))
+        except ImportError as err:
+            res.setdefault("skipped", []).append(f"devito: {err} (pip install -e '.[bench]')")
+            return None
+    return max(runs, key=lambda r: r["mpts_per_s"])
+
+
+def _ratio(ours: dict, theirs: dict) -> dict:
+    """Our best rate over Devito's best, and the range from the two runs' repeat ranges (worst
+    against best, best against worst)."""
+    lo, hi = ours["mpts_per_s_range"]
+    dlo, dhi = theirs["mpts_per_s_range"]
+    return {"ratio": ours["mpts_per_s"] / theirs["mpts_per_s"], "range": [lo / dhi, hi / dlo]}
+
+
 def suite(out: Path, quick: bool = False) -> dict:
-    """The fixed `make bench` suite (quick: small sizes, for a smoke check)."""
+    """The fixed `make bench` suite (quick: small sizes, for a smoke check), with the performance
+    issue's target table in res["targets"]."""
     T = 2
     n_triad = 1 << (22 if quick else 25)
     res = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0], "numba": nb.__version__,
@@ -237,34 +333,70 @@ def suite(out: Path, quick: bool = False) -> dict:
             r["bandwidth_fraction"] = r["mparticle_steps_per_s"] * 1e6 * r["bytes_per_particle_step"] / bw
         res["runs"].append(r)
         print(json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()}), flush=True)
+        return r
+
+    targets = res["targets"] = []
+
+    def target(figure, measured, goal, met):
+        targets.append({"figure": figure, "measured": measured, "target": goal, "met": bool(met)})
 
     steps2d = 24 if quick else 96  # a multiple of the default time_block
     for dtype in ("float32", "float64"):
-        ours = bench_fdm(big, steps2d, T, dtype, 2, 2)
-        add(ours)
+        ours = add(bench_fdm(big, steps2d, T, dtype, 2, 2))
         add(bench_fdm(big, steps2d, T, dtype, 2, 2, two_pass=True))
-        for autotune in (False, True):
-            try:
-                add(bench_devito(big, steps2d, T, dtype, 2, autotune=autotune))
-            except ImportError as err:
-                res.setdefault("skipped", []).append(f"devito: {err} (pip install -e '.[bench]')")
-                break
-        devito = [r for r in res["runs"] if r["solver"] == "devito" and r["dtype"] == dtype]
-        if devito:  # against Devito's faster setting
-            res.setdefault("devito_ratio", {})[dtype] = ours["mpts_per_s"] / max(r["mpts_per_s"] for r in devito)
+        devito = _devito_pair(res, add, big, steps2d, T, dtype, 2, 2)
+        if devito:
+            res.setdefault("devito_ratio", {})[dtype] = _ratio(ours, devito)["ratio"]
+            r = _ratio(ours, devito)
+            target(f"FDM 2D {big}^2 order 2 {dtype} / Devito", f"{r['ratio']:.2f}x ({r['range'][0]:.2f}-{r['range'][1]:.2f})",
+                   "ahead", r["ratio"] > 1)
     add(bench_fdm(big, steps2d, T, "float64", 4, 2))
-    add(bench_fdm(64 if quick else 200, 10 if quick else 50, T, "float64", 2, 3))
-    add(bench_fdm(64 if quick else 200, 10 if quick else 50, T, "float64", 4, 3))
-    add(bench_mps(100 if quick else 448, 20 if quick else 100, T, "float64", 2))  # 448^2 = 200,704 particles
-    add(bench_mps(100 if quick else 448, 20 if quick else 100, T, "float32", 2))
-    add(bench_mps(22 if quick else 47, 10 if quick else 50, T, "float64", 3))     # 47^3 = 103,823 particles
+    n3, steps3 = (64, 10) if quick else (200, 50)
+    for order, dtypes in ((2, ("float32", "float64")), (4, ("float32", "float64"))):
+        for dtype in dtypes:
+            ours = add(bench_fdm(n3, steps3, T, dtype, order, 3))
+            devito = _devito_pair(res, add, n3, steps3, T, dtype, order, 3)
+            if devito:
+                r = _ratio(ours, devito)
+                target(f"FDM 3D {n3}^3 order {order} {dtype} / Devito", f"{r['ratio']:.2f}x ({r['range'][0]:.2f}-{r['range'][1]:.2f})",
+                       ">= 2.5x", r["ratio"] >= 2.5)
+    res["loop_calls"] = loop_calls()
+    for row in res["loop_calls"]:
+        target(f"FDM {row['case']}: Python calls per step in the time loop", f"{row['python_calls_per_step']:.1f} ({row['stepper']})",
+               "one per output stretch", row["stepper"] == "blocked")
+    n2, s2 = (100, 20) if quick else (448, 100)  # 448^2 = 200,704 particles
+    mps2 = {dtype: add(bench_mps(n2, s2, T, dtype, 2)) for dtype in ("float32", "float64")}
+    best = max(mps2.values(), key=lambda r: r["mparticle_steps_per_s"])
+    rng = best["mparticle_steps_per_s_range"]
+    target(f"MPS 2D {best['particles']:,} particles, paper scheme, best of float32/float64",
+           f"{best['mparticle_steps_per_s']:.1f} M ({rng[0]:.1f}-{rng[1]:.1f}, {best['dtype']})", ">= 30 M",
+           best["mparticle_steps_per_s"] >= 30)
+    f32, f64 = mps2["float32"]["mparticle_steps_per_s"], mps2["float64"]["mparticle_steps_per_s"]
+    target("MPS float32 against float64 (2D paper scheme)", f"{f32 / f64:.2f}x", "faster", f32 > f64)
+    n3m, s3m = (22, 10) if quick else (47, 30)  # 47^3 = 103,823 particles
+    mps3 = [add(bench_mps(n3m, s3m, T, dtype, 3)) for dtype in ("float32", "float64")]
+    b3 = max(mps3, key=lambda r: r["mparticle_steps_per_s"])
+    target(f"MPS 3D {b3['particles']:,} particles", f"{b3['mparticle_steps_per_s']:.1f} M ({b3['dtype']})", ">= 8 M",
+           b3["mparticle_steps_per_s"] >= 8)
     for scheme in ("corrected", "tlsph"):
-        add(bench_mps(100 if quick else 448, 20 if quick else 100, T, "float64", 2, scheme))
+        rs = [add(bench_mps(n2, s2, T, dtype, 2, scheme)) for dtype in ("float32", "float64")]
+        b = max(rs, key=lambda r: r["mparticle_steps_per_s"])
+        target(f"MPS {scheme} 2D, best of float32/float64", f"{b['mparticle_steps_per_s']:.1f} M ({b['dtype']})", ">= 20 M",
+               b["mparticle_steps_per_s"] >= 20)
+    target(f"neighbour build 2D {mps2['float64']['particles']:,} particles", f"{mps2['float64']['neighbour_build_s']:.3f} s",
+           "<= 0.2 s", mps2["float64"]["neighbour_build_s"] <= 0.2)
+    target(f"neighbour build 3D {mps3[1]['particles']:,} particles", f"{mps3[1]['neighbour_build_s']:.3f} s", "<= 1 s",
+           mps3[1]["neighbour_build_s"] <= 1.0)
+    res["float32_cost"] = float32_cost(spacing=0.01 if quick else 0.005)
+    for row in res["float32_cost"]:
+        d = max(row["rel_l2_diff"].values())
+        target(f"{row['solver'].upper()} float32 accuracy cost ({row['scene']}, h = {row['spacing']:g} m)",
+               f"{100 * d:.3g} % of the float64 field (L2)", "measured", True)
     # scaling: cost per step against size, 1e3 ... 1e7 points (FDM) and 1e3 ... 1e6 particles (MPS)
     for n in ((32, 100, 316) if quick else (32, 100, 316, 1000, 3162)):
         add({**bench_fdm(n, max(16, int(2e7 / n ** 2)) if not quick else 16, T), "scaling": True})
     for n in ((32, 100) if quick else (32, 100, 316, 1000)):
-        add({**bench_mps(n, max(5, int(2e6 / n ** 2)) if not quick else 10, T), "scaling": True})
+        add({**bench_mps(n, max(5, int(2e6 / n ** 2)) if not quick else 10, T, repeats=1), "scaling": True})
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(res, indent=2))
     return res
@@ -277,7 +409,7 @@ def run_bench(args: argparse.Namespace) -> dict:
                       two_pass=getattr(args, "two_pass", False))
         r["bandwidth_fraction"] = r["mpts_per_s"] * 1e6 * r["bytes_per_point_step"] / (stream_triad() * 1e9)
     else:
-        r = bench_mps(args.size, args.steps, args.threads, args.dtype, args.dim)
+        r = bench_mps(args.size, args.steps, args.threads, args.dtype, args.dim, getattr(args, "scheme", "paper"))
         r["bandwidth_fraction"] = r["mparticle_steps_per_s"] * 1e6 * r["bytes_per_particle_step"] / (stream_triad() * 1e9)
     return r
 
