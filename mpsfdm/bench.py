@@ -17,10 +17,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import multiprocessing
 import os
 import resource
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from pathlib import Path
 
@@ -251,7 +253,7 @@ def bench_devito(size: int, steps: int, threads: int, dtype: str = "float64", or
     os.environ["OMP_NUM_THREADS"] = str(threads)
     os.environ.setdefault("DEVITO_LOGGING", "ERROR")
     import warnings
-    warnings.simplefilter("ignore", DeprecationWarning)  # Devito's own use of deprecated sympy forms
+    warnings.simplefilter("ignore")  # Devito's own use of deprecated sympy forms
     from devito import Eq, Grid, Operator, TensorTimeFunction, VectorTimeFunction, diag, div, grad, solve
     mat = load_scene("uenishi2009").material
     h = 0.01
@@ -294,7 +296,11 @@ def _devito_pair(res: dict, add, size: int, steps: int, threads: int, dtype: str
     runs = []
     for autotune in (False, True):
         try:
-            runs.append(add(bench_devito(size, steps, threads, dtype, order, autotune=autotune, dim=dim)))
+            # in a child process: OpenMP's worker threads keep spinning after a parallel region and
+            # would slow the numba runs that follow in this process
+            with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+                r = pool.submit(bench_devito, size, steps, threads, dtype, order, autotune=autotune, dim=dim).result()
+            runs.append(add(r))
         except ImportError as err:
             res.setdefault("skipped", []).append(f"devito: {err} (pip install -e '.[bench]')")
             return None

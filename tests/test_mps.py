@@ -355,3 +355,17 @@ def test_lattice_bonds_equal_a_kdtree_search(axes, n, re):
     b = build_bonds(lattice(n, 0.01, axes), re * 0.01)
     for name in ("indptr", "indices", "r0", "dist", "w"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+def test_float32_costs_a_small_part_of_the_discretisation_error():
+    """The smooth-drive paper plate at l0 = 0.01 m in float32 and float64 (the lattice passes
+    accumulate in the state's dtype): the displacement fields differ by 0.1-1 % (L2, all
+    snapshots), where the float64 run's own discretisation error at this spacing is 27 % (layouts
+    study, node layout), so float32 costs under 4 % of the error budget. Regression pin: the band is
+    the measured 0.57 % with margin; the lower bound shows that float32 really ran."""
+    scene = load_scene("uenishi2009_smooth")
+    a, b = (solve(scene, MPSConfig(spacing=0.01, dtype=d)) for d in ("float64", "float32"))
+    assert b.attrs["dtype"] == "float32"
+    for v in ("ux", "uz"):
+        diff = float(np.linalg.norm(b[v].values - a[v].values) / np.linalg.norm(a[v].values))
+        assert 1e-3 < diff < 1e-2, (v, diff)

@@ -113,3 +113,28 @@ def test_page_structure_rules_see_what_they_check():
     assert page_problems(html.replace(f"data:image/png;base64,{png}", "https://example.org/x.png"))
     assert page_problems(html.replace('alt="look"', 'alt=""'))
     assert page_problems(html.replace("<td>2</td>", ""))
+
+
+def test_performance_section_shows_every_target_and_each_miss(tmp_path):
+    """The performance section reads make bench's JSON: one table row per target with its measured
+    value and whether it is met, the runs with their repeat ranges, and a finding that names every
+    missed target (a met one is not named)."""
+    import json
+
+    from report.sections import bench_section
+    runs = [{"solver": "fdm", "dim": 3, "order": 2, "stepper": "two-pass", "dtype": "float64", "points": 8000000,
+             "mpts_per_s": 85.0, "mpts_per_s_range": [80.0, 85.0], "jit_s": 0.1, "wall_s": 1.0, "steps": 10},
+            {"solver": "mps", "dim": 2, "scheme": "paper", "passes": "lattice", "dtype": "float32", "particles": 200704,
+             "mparticle_steps_per_s": 40.0, "mparticle_steps_per_s_range": [35.0, 40.0], "jit_s": 0.1}]
+    targets = [{"figure": "FDM 3D 200^3 order 2 float64 / Devito", "measured": "1.04x (1.0-1.1)", "target": ">= 2.5x",
+                "met": False},
+               {"figure": "MPS 2D, best of float32/float64", "measured": "40.0 M", "target": ">= 30 M", "met": True}]
+    f = tmp_path / "bench.json"
+    f.write_text(json.dumps({"machine": {"stream_triad_gb_s": 20.0}, "runs": runs, "targets": targets}))
+    findings, sections = [], []
+    bench_section(f, findings, sections)
+    tables = sections[0]["tables"]
+    assert [r[0] for r in tables[0][1:]] == [t["figure"] for t in targets]
+    assert [r[3] for r in tables[0][1:]] == ["no", "yes"]
+    assert tables[1][2][6] == "35-40"
+    assert "1 of 2 targets met" in findings[0] and "FDM 3D 200^3" in findings[0] and "MPS 2D" not in findings[0]
