@@ -344,7 +344,8 @@ def suite(out: Path, quick: bool = False) -> dict:
     targets = res["targets"] = []
 
     def target(figure, measured, goal, met):
-        targets.append({"figure": figure, "measured": measured, "target": goal, "met": bool(met)})
+        """met: None for a figure that is measured, not aimed at."""
+        targets.append({"figure": figure, "measured": measured, "target": goal, "met": None if met is None else bool(met)})
 
     steps2d = 24 if quick else 96  # a multiple of the default time_block
     for dtype in ("float32", "float64"):
@@ -397,7 +398,7 @@ def suite(out: Path, quick: bool = False) -> dict:
     for row in res["float32_cost"]:
         d = max(row["rel_l2_diff"].values())
         target(f"{row['solver'].upper()} float32 accuracy cost ({row['scene']}, h = {row['spacing']:g} m)",
-               f"{100 * d:.3g} % of the float64 field (L2)", "measured", True)
+               f"{100 * d:.3g} % of the float64 field (L2)", "measured", None)
     # scaling: cost per step against size, 1e3 ... 1e7 points (FDM) and 1e3 ... 1e6 particles (MPS)
     for n in ((32, 100, 316) if quick else (32, 100, 316, 1000, 3162)):
         add({**bench_fdm(n, max(16, int(2e7 / n ** 2)) if not quick else 16, T), "scaling": True})

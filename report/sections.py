@@ -257,7 +257,8 @@ def bench_section(bench_file: Path, findings: list[str], sections: list[dict]) -
     import matplotlib.pyplot as plt
     res = json.loads(bench_file.read_text())
     targets = res.get("targets", [])
-    target_rows = [[t["figure"], t["measured"], t["target"], "yes" if t["met"] else "no"] for t in targets]
+    target_rows = [[t["figure"], t["measured"], t["target"], {True: "yes", False: "no", None: "-"}[t["met"]]]
+                   for t in targets]
     rows = []
     for r in (r for r in res["runs"] if not r.get("scaling")):
         rate, rng = _rate(r)
@@ -280,9 +281,10 @@ def bench_section(bench_file: Path, findings: list[str], sections: list[dict]) -
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=100)
     plt.close(fig)
-    missed = [t for t in targets if not t["met"]]
+    aimed = [t for t in targets if t["met"] is not None]
+    missed = [t for t in aimed if not t["met"]]
     findings.append(f"Performance (make bench, 2 threads, STREAM triad {res['machine']['stream_triad_gb_s']:.1f} GB/s): "
-                    f"{len(targets) - len(missed)} of {len(targets)} targets met"
+                    f"{len(aimed) - len(missed)} of {len(aimed)} targets met"
                     + (": missed " + "; ".join(f"{t['figure']} {t['measured']} (target {t['target']})" for t in missed)
                        if missed else "") + ".")
     sections.append(dict(id="performance", title="Performance (make bench)",

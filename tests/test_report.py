@@ -2,6 +2,7 @@
 import re
 
 import pytest
+from browser import browser_problems, require_browser
 
 from report.__main__ import main as report_main
 from studies.__main__ import STUDIES
@@ -13,7 +14,9 @@ def test_quick_report_has_every_section(tmp_path):
     """Runs every study in quick mode (in-process; tests/test_sweep.py covers the dask path),
     builds the HTML, and checks that each section and at least one embedded figure per study is
     there, plus the convergence, head-wave, stability and scheme findings; every result file keeps
-    the CF rules (mpsfdm.shared.cf) and the page its structure rules (page_problems)."""
+    the CF rules (mpsfdm.shared.cf), and the page its structure rules (page_problems) and renders
+    in headless Chromium with every image loaded, no network request and nothing wider than the
+    window (tests/browser.py)."""
     from mpsfdm.shared.cf import cf_problems
     for s in STUDIES:
         assert study_main([s, "--mode", "quick", "--out", str(tmp_path), "--scheduler", "serial"]) == 0
@@ -29,6 +32,8 @@ def test_quick_report_has_every_section(tmp_path):
     assert "Wave focusing at 1.164 s" in html and "rise from the pick" in html and "Lamb&#39;s problem" in html
     assert "tlsph" in html and "corrected" in html
     assert page_problems(html) == []
+    require_browser()
+    assert browser_problems(out, screenshot=tmp_path / "page.png") == []
 
 
 def test_report_refuses_results_of_mixed_modes(tmp_path):
@@ -118,7 +123,7 @@ def test_page_structure_rules_see_what_they_check():
 def test_performance_section_shows_every_target_and_each_miss(tmp_path):
     """The performance section reads make bench's JSON: one table row per target with its measured
     value and whether it is met, the runs with their repeat ranges, and a finding that names every
-    missed target (a met one is not named)."""
+    missed target (a met one, or a figure measured without a target, is not named)."""
     import json
 
     from report.sections import bench_section
@@ -128,13 +133,50 @@ def test_performance_section_shows_every_target_and_each_miss(tmp_path):
              "mparticle_steps_per_s": 40.0, "mparticle_steps_per_s_range": [35.0, 40.0], "jit_s": 0.1}]
     targets = [{"figure": "FDM 3D 200^3 order 2 float64 / Devito", "measured": "1.04x (1.0-1.1)", "target": ">= 2.5x",
                 "met": False},
-               {"figure": "MPS 2D, best of float32/float64", "measured": "40.0 M", "target": ">= 30 M", "met": True}]
+               {"figure": "MPS 2D, best of float32/float64", "measured": "40.0 M", "target": ">= 30 M", "met": True},
+               {"figure": "MPS float32 accuracy cost", "measured": "0.7 %", "target": "measured", "met": None}]
     f = tmp_path / "bench.json"
     f.write_text(json.dumps({"machine": {"stream_triad_gb_s": 20.0}, "runs": runs, "targets": targets}))
     findings, sections = [], []
     bench_section(f, findings, sections)
     tables = sections[0]["tables"]
     assert [r[0] for r in tables[0][1:]] == [t["figure"] for t in targets]
-    assert [r[3] for r in tables[0][1:]] == ["no", "yes"]
+    assert [r[3] for r in tables[0][1:]] == ["no", "yes", "-"]
     assert tables[1][2][6] == "35-40"
     assert "1 of 2 targets met" in findings[0] and "FDM 3D 200^3" in findings[0] and "MPS 2D" not in findings[0]
+    assert "accuracy" not in findings[0]
+
+
+def _tiny_page(tmp_path, edit=lambda html, png: html):
+    import base64
+    import io
+
+    import matplotlib.pyplot as plt
+
+    from report.__main__ import render
+    buf = io.BytesIO()
+    plt.figure(figsize=(2, 1)).savefig(buf, format="png")
+    png = base64.b64encode(buf.getvalue()).decode()
+    section = dict(id="s", title="S", text="some text to read", tables=[[["a", "b"], ["1", "2"]]],
+                   images=[{"data": png, "caption": "look"}])
+    f = tmp_path / "page.html"
+    f.write_text(edit(render("quick", ["a finding"], [section]), png))
+    return f
+
+
+def test_browser_check_sees_what_a_reader_would():
+    """Headless Chromium (tests/browser.py) passes a rendered page with a table and a captioned
+    figure, and flags each planted fault: an image fetched from the network, an embedded image
+    that does not decode, and a line wider than the window (tables scroll in their own box)."""
+    require_browser()
+    import tempfile
+    with tempfile.TemporaryDirectory() as d:
+        tmp = __import__("pathlib").Path(d)
+        assert browser_problems(_tiny_page(tmp)) == []
+        net = browser_problems(_tiny_page(tmp, lambda h, png: h.replace(f"data:image/png;base64,{png}",
+                                                                        "http://example.invalid/x.png")))
+        assert any(p.startswith("network request") for p in net) and any(p.startswith("image does not") for p in net)
+        bad = browser_problems(_tiny_page(tmp, lambda h, png: h.replace(png, png[:40] + "AAAA" + png[-40:])))
+        assert any(p.startswith("image does not load") for p in bad)
+        wide = browser_problems(_tiny_page(tmp, lambda h, png: h.replace("some text to read", "x" * 3000)))
+        assert any(p.startswith("content") for p in wide), wide
