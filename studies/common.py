@@ -126,6 +126,15 @@ def loglog_order(spacings: ArrayLike, errors: ArrayLike) -> float:
     return float(np.polyfit(np.log(hs[ok]), np.log(err[ok]), 1)[0]) if ok.sum() >= 2 else np.nan
 
 
+def slope_guides(ax, x0: float, x1: float, y0: float, orders: tuple[int, ...] = (1, 2), falling: bool = False) -> None:
+    """Reference slopes on a log-log axis: for each order p a line from (x0, y0) to x1 with
+    y proportional to x^p (x^-p when `falling`, as against points per wavelength), labelled at its end."""
+    for p, ls in zip(orders, (":", "-.", "--")):
+        y1 = y0 * (x1 / x0) ** (-p if falling else p)
+        ax.loglog([x0, x1], [y0, y1], "k" + ls, lw=0.8)
+        ax.annotate(f"slope {p}", (x1, y1), fontsize=7, ha="right" if x1 < x0 else "left", va="top")
+
+
 def describe(ds: xr.Dataset, table: dict[str, tuple[str | None, str]]) -> xr.Dataset:
     """Give the variables named in `table` their (units, long_name); units None: a label or flag
     that has none. Attributes a variable already has are kept."""

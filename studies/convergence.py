@@ -23,7 +23,7 @@ from compare import guided_wave_speeds, window_error
 from compare.exact import lamb_misfits
 from scene import load_scene
 
-from .common import COST_MEASURE, S0_FREQUENCIES, describe, loglog_order, open_result
+from .common import COST_MEASURE, S0_FREQUENCIES, describe, loglog_order, open_result, slope_guides
 from .sweep import Job, run_jobs
 
 if TYPE_CHECKING:
@@ -129,16 +129,25 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
 def plot(ds: xr.Dataset) -> Figure:
     import matplotlib.pyplot as plt
     n = ds.sizes["scene"]
-    fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 3.8))
+    fig, axes = plt.subplots(1, n, figsize=(3.3 * n, 4.2))
     for ax, sc in zip(axes, ds.scene.values):
         for m in ds.scheme.values:
             e = ds.error.sel({"scene": sc, "scheme": m})
             if np.isfinite(e).sum() < 1:
                 continue
-            ax.loglog(ds.spacing, e, "o-", label=f"{m} ({float(ds.slope.sel({'scene': sc, 'scheme': m})):.2f})")
-        ax.set_title(sc, fontsize=9)
-        ax.set_xlabel("spacing [m]")
-        ax.legend(fontsize=7, title="slope", title_fontsize=7)
-    axes[0].set_ylabel("error (see report for the measure)")
+            ax.loglog(ds.spacing, e, "o-", ms=4, label=f"{m} ({float(ds.slope.sel({'scene': sc, 'scheme': m})):.2f})")
+        hs = ds.spacing.values
+        E = ds.error.sel(scene=sc).values
+        measured = hs[np.isfinite(E).any(axis=0)]
+        if measured.size >= 2:  # below the data: slope 1 ends at half the smallest error
+            x0, x1 = measured[0], measured[-1]
+            slope_guides(ax, x0, x1, 0.5 * float(np.nanmin(E)) * x0 / x1, (1, 2, 4))
+        ax.set_title(str(sc).replace("_", " "), fontsize=9)
+        ax.set_xlabel("spacing h [m]")
+        ax.xaxis.set_minor_formatter(plt.NullFormatter())
+        ax.set_xticks(hs, [f"{h:g}" for h in hs], fontsize=7, rotation=30)
+        ax.legend(fontsize=6.5, title="method (fitted order)", title_fontsize=6.5, loc="upper center",
+                  bbox_to_anchor=(0.5, -0.32), ncol=2)
+    axes[0].set_ylabel("error (each scene's own measure)")
     fig.tight_layout()
     return fig

@@ -26,7 +26,7 @@ from compare.picks import envelope_pick
 from scene import load_scene
 from scene.presets import GAUGE
 
-from .common import COST_MEASURE, loglog_order, open_result
+from .common import COST_MEASURE, loglog_order, open_result, slope_guides
 from .sweep import Job, run_jobs
 
 if TYPE_CHECKING:
@@ -147,10 +147,7 @@ def plot(ds: xr.Dataset) -> Figure:
             if ok.any():
                 ax.loglog(hs[ok], e[ok], "o-" if str(m).startswith("FDM") else "s--", color=f"C{i}",
                           label=f"{m} (order {float(ds.order.sel(scene=scene, scheme=m)):.2f})")
-        x0, y0 = hs[0], 0.6 * float(np.nanmax(ds.error_l2.values))
-        for p, ls in ((1, ":"), (2, "-.")):  # reference slopes, above the data
-            ax.loglog([x0, x0 / 4], [y0 * 1.6, y0 * 1.6 / 4 ** p], "k" + ls, lw=0.8)
-            ax.annotate(f"slope {p}", (x0 / 4, y0 * 1.6 / 4 ** p), fontsize=7, ha="right", va="top")
+        slope_guides(ax, hs[0], hs[0] / 4, float(np.nanmax(ds.error_l2.values)))  # above the data
         ax.set_xlabel("spacing h [m]")
         ax.set_title(str(scene).replace("_", " "), fontsize=9)
         ax.xaxis.set_minor_formatter(plt.NullFormatter())

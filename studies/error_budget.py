@@ -32,7 +32,7 @@ from mps.dispersion import phase_speeds
 from mps.strip import s0_phase_speed
 from scene import load_scene
 
-from .common import S0_FREQUENCIES, loglog_order, open_result
+from .common import S0_FREQUENCIES, loglog_order, open_result, slope_guides
 from .mps_variants import VARIANTS
 from .sweep import Job, run_jobs
 
@@ -128,9 +128,7 @@ def plot(ds: xr.Dataset) -> Figure:
         for i, v in enumerate(ds.variant.values):
             e = np.abs(ds[var].sel(variant=v, frequency=f).values)
             ax.loglog(hs, np.where(e > 0, e, np.nan), "o-", color=f"C{i}", ms=4, label=str(v))
-        for p, ls in ((1, ":"), (2, "-.")):
-            ax.loglog([hs[1], hs[-1]], [2e-2, 2e-2 * (hs[-1] / hs[1]) ** p], "k" + ls, lw=0.8)
-            ax.annotate(f"slope {p}", (hs[1], 2e-2), xytext=(4, 6 - 12 * (p - 1)), textcoords="offset points", fontsize=7)
+        slope_guides(ax, hs[1], hs[-1], 2e-2)
         ax.set_title(f"|S0 speed error| at {f:g} Hz, {title}", fontsize=8)
         ax.set_xlabel("particle spacing l0 [m]")
         ax.xaxis.set_minor_formatter(plt.NullFormatter())

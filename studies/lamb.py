@@ -25,7 +25,7 @@ from compare.exact import lamb_misfits, lamb_reference
 from compare.picks import peak_pick
 from scene import Scene, load_scene
 
-from .common import COST_MEASURE, loglog_order, open_result
+from .common import COST_MEASURE, loglog_order, open_result, slope_guides
 from .sweep import Job, run_jobs
 
 if TYPE_CHECKING:
@@ -155,11 +155,7 @@ def plot(ds: xr.Dataset) -> Figure:
         if ok.any():
             ax.loglog(ppw[ok], e[ok], "o-" if str(m).startswith("FDM") else "s--", color=f"C{i}",
                       label=f"{m} (order {float(ds.order.sel(scheme=m)):.2f})")
-    x0 = ppw[0]
-    for p, ls in ((1, ":"), (2, "-.")):  # reference slopes, below the data
-        y0 = 0.02
-        ax.loglog([x0, 4 * x0], [y0, y0 / 4 ** p], "k" + ls, lw=0.8)
-        ax.annotate(f"slope {p}", (4 * x0, y0 / 4 ** p), fontsize=7, ha="left", va="center")
+    slope_guides(ax, ppw[0], 4 * ppw[0], 0.02, falling=True)  # below the data
     ax.xaxis.set_minor_formatter(plt.NullFormatter())
     ax.set_xticks(ppw, [f"{p:.0f}" for p in ppw])
     ax.set_xlabel("points per minimum wavelength, cS / (2.5 f0) / h")

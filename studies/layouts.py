@@ -29,7 +29,7 @@ from mps import MPSConfig
 from mps.strip import s0_phase_speed
 from scene import load_scene
 
-from .common import S0_FREQUENCIES, loglog_order, open_result
+from .common import S0_FREQUENCIES, loglog_order, open_result, slope_guides
 from .convergence import REFERENCE
 from .lamb import SPACINGS as LAMB_SPACINGS
 from .lamb import points_per_wavelength
@@ -149,10 +149,7 @@ def plot(ds: xr.Dataset) -> Figure:
                     ax.loglog(x[ok], e[ok], style, color=f"C{i}", ms=4, lw=1,
                               label=f"{v}" if lay == "cell" else None)
         coarse = ds[var].values[..., 0]
-        x0, y0 = x[0], 0.4 * float(np.nanmin(np.where(coarse > 0, coarse, np.nan)))
-        for p, ls in ((1, ":"), (2, "-.")):  # reference slopes, below the data
-            ax.loglog([x0, x0 / 2], [y0, y0 / 2 ** p], "k" + ls, lw=0.8)
-            ax.annotate(f"slope {p}", (x0 / 2, y0 / 2 ** p), fontsize=7, ha="right", va="top")
+        slope_guides(ax, x[0], x[0] / 2, 0.4 * float(np.nanmin(np.where(coarse > 0, coarse, np.nan))))  # below the data
         ax.set_xticks(x, [f"{h:g}" for h in x], fontsize=7, rotation=30)
         ax.xaxis.set_minor_formatter(plt.NullFormatter())
         ax.set_xlabel("spacing l0 [m]")
