@@ -309,19 +309,22 @@ def lattice_frame_3d(pos, quat, frame):
 
 
 @kernel(parallel=True)
-def lattice_pressure_3d(frame, nz, ny, nx, off, r0o, w_d, coef_p, p):
-    """3D eq. 10 with u_ij = r_ij - (R(q_i) + R(q_j)) r0_ij / 2 (eq. 8), as mps._kernels.pressure_3d."""
+def lattice_pressure_3d(frame, nz, ny, nx, off, r0o, w_d, column_mask, lo_dx, coef_p, p):
+    """3D eq. 10 with u_ij = r_ij - (R(q_i) + R(q_j)) r0_ij / 2 (eq. 8), as mps._kernels.pressure_3d.
+    A (y, x) plane is one flat loop per offset (rows of 47 particles are too short for SIMD to pay
+    for its set-up); column_mask[dx - lo_dx, t] = 0 drops the pairs that wrap around a row end."""
     half = frame.dtype.type(0.5)
-    for col in prange(nz * ny):
-        iz, iy = col // ny, col % ny
-        acc = np.zeros(nx, frame.dtype)
+    plane = ny * nx
+    for iz in prange(nz):
+        acc = np.zeros(plane, frame.dtype)
         for k in range(off.shape[0]):
-            jz, jy = iz + off[k, 0], iy + off[k, 1]
-            if jz < 0 or jz >= nz or jy < 0 or jy >= ny:
+            jz = iz + off[k, 0]
+            if jz < 0 or jz >= nz:
                 continue
-            lo = max(0, -off[k, 2])
-            m = min(nx, nx - off[k, 2]) - lo
-            i0, j0 = col * nx + lo, (jz * ny + jy) * nx + off[k, 2] + lo
+            d = off[k, 1] * nx + off[k, 2]
+            t0 = max(max(0, -off[k, 1]) * nx, -d)
+            m = min(min(ny, ny - off[k, 1]) * nx, plane - d) - t0
+            i0, j0 = iz * plane + t0, jz * plane + t0 + d
             xi, yi, zi = frame[0, i0:i0 + m], frame[1, i0:i0 + m], frame[2, i0:i0 + m]
             R0i, R1i, R2i = frame[3, i0:i0 + m], frame[4, i0:i0 + m], frame[5, i0:i0 + m]
             R3i, R4i, R5i = frame[6, i0:i0 + m], frame[7, i0:i0 + m], frame[8, i0:i0 + m]
@@ -330,7 +333,8 @@ def lattice_pressure_3d(frame, nz, ny, nx, off, r0o, w_d, coef_p, p):
             R0j, R1j, R2j = frame[3, j0:j0 + m], frame[4, j0:j0 + m], frame[5, j0:j0 + m]
             R3j, R4j, R5j = frame[6, j0:j0 + m], frame[7, j0:j0 + m], frame[8, j0:j0 + m]
             R6j, R7j, R8j = frame[9, j0:j0 + m], frame[10, j0:j0 + m], frame[11, j0:j0 + m]
-            a = acc[lo:lo + m]
+            mk = column_mask[off[k, 2] - lo_dx, t0:t0 + m]
+            a = acc[t0:t0 + m]
             ra, rb, rc, wk = r0o[k, 0], r0o[k, 1], r0o[k, 2], w_d[k]
             for t in range(m):
                 rx = xj[t] - xi[t]
@@ -339,31 +343,34 @@ def lattice_pressure_3d(frame, nz, ny, nx, off, r0o, w_d, coef_p, p):
                 u0 = rx - half * ((R0i[t] + R0j[t]) * ra + (R1i[t] + R1j[t]) * rb + (R2i[t] + R2j[t]) * rc)
                 u1 = ry - half * ((R3i[t] + R3j[t]) * ra + (R4i[t] + R4j[t]) * rb + (R5i[t] + R5j[t]) * rc)
                 u2 = rz - half * ((R6i[t] + R6j[t]) * ra + (R7i[t] + R7j[t]) * rb + (R8i[t] + R8j[t]) * rc)
-                a[t] += (u0 * rx + u1 * ry + u2 * rz) / math.sqrt(rx * rx + ry * ry + rz * rz) * wk
-        row = col * nx
-        for ix in range(nx):
-            p[row + ix] = coef_p[row + ix] * acc[ix]
+                a[t] += (u0 * rx + u1 * ry + u2 * rz) / math.sqrt(rx * rx + ry * ry + rz * rz) * wk * mk[t]
+        row = iz * plane
+        for t in range(plane):
+            p[row + t] = coef_p[row + t] * acc[t]
 
 
 @kernel(parallel=True)
-def lattice_force_3d(frame, p, nz, ny, nx, off, r0o, w_p, w_d2, coef_a, coef_r, two_mu, literal_pj, acc, alpha):
-    """3D eq. 13 and eqs. 15-17, as mps._kernels.force_3d: alpha_i = -coef_r sum_j (u_ij x r_ij) w/|r0|^2."""
+def lattice_force_3d(frame, p, nz, ny, nx, off, r0o, w_p, w_d2, column_mask, lo_dx, coef_a, coef_r, two_mu, literal_pj,
+                     acc, alpha):
+    """3D eq. 13 and eqs. 15-17, as mps._kernels.force_3d: alpha_i = -coef_r sum_j (u_ij x r_ij) w/|r0|^2;
+    planes as in lattice_pressure_3d."""
     half = frame.dtype.type(0.5)
-    for col in prange(nz * ny):
-        iz, iy = col // ny, col % ny
-        a0 = np.zeros(nx, frame.dtype)
-        a1 = np.zeros(nx, frame.dtype)
-        a2 = np.zeros(nx, frame.dtype)
-        t0 = np.zeros(nx, frame.dtype)
-        t1 = np.zeros(nx, frame.dtype)
-        t2 = np.zeros(nx, frame.dtype)
+    plane = ny * nx
+    for iz in prange(nz):
+        a0 = np.zeros(plane, frame.dtype)
+        a1 = np.zeros(plane, frame.dtype)
+        a2 = np.zeros(plane, frame.dtype)
+        g0 = np.zeros(plane, frame.dtype)
+        g1 = np.zeros(plane, frame.dtype)
+        g2 = np.zeros(plane, frame.dtype)
         for k in range(off.shape[0]):
-            jz, jy = iz + off[k, 0], iy + off[k, 1]
-            if jz < 0 or jz >= nz or jy < 0 or jy >= ny:
+            jz = iz + off[k, 0]
+            if jz < 0 or jz >= nz:
                 continue
-            lo = max(0, -off[k, 2])
-            m = min(nx, nx - off[k, 2]) - lo
-            i0, j0 = col * nx + lo, (jz * ny + jy) * nx + off[k, 2] + lo
+            d = off[k, 1] * nx + off[k, 2]
+            t0 = max(max(0, -off[k, 1]) * nx, -d)
+            m = min(min(ny, ny - off[k, 1]) * nx, plane - d) - t0
+            i0, j0 = iz * plane + t0, jz * plane + t0 + d
             xi, yi, zi = frame[0, i0:i0 + m], frame[1, i0:i0 + m], frame[2, i0:i0 + m]
             R0i, R1i, R2i = frame[3, i0:i0 + m], frame[4, i0:i0 + m], frame[5, i0:i0 + m]
             R3i, R4i, R5i = frame[6, i0:i0 + m], frame[7, i0:i0 + m], frame[8, i0:i0 + m]
@@ -372,9 +379,10 @@ def lattice_force_3d(frame, p, nz, ny, nx, off, r0o, w_p, w_d2, coef_a, coef_r, 
             R0j, R1j, R2j = frame[3, j0:j0 + m], frame[4, j0:j0 + m], frame[5, j0:j0 + m]
             R3j, R4j, R5j = frame[6, j0:j0 + m], frame[7, j0:j0 + m], frame[8, j0:j0 + m]
             R6j, R7j, R8j = frame[9, j0:j0 + m], frame[10, j0:j0 + m], frame[11, j0:j0 + m]
+            mk = column_mask[off[k, 2] - lo_dx, t0:t0 + m]
             pi, pj = p[i0:i0 + m], p[j0:j0 + m]
-            b0, b1, b2 = a0[lo:lo + m], a1[lo:lo + m], a2[lo:lo + m]
-            c0, c1, c2 = t0[lo:lo + m], t1[lo:lo + m], t2[lo:lo + m]
+            b0, b1, b2 = a0[t0:t0 + m], a1[t0:t0 + m], a2[t0:t0 + m]
+            c0, c1, c2 = g0[t0:t0 + m], g1[t0:t0 + m], g2[t0:t0 + m]
             ra, rb, rc, wp, wd2 = r0o[k, 0], r0o[k, 1], r0o[k, 2], w_p[k], w_d2[k]
             # two loops (forces, torques), each within LLVM's budget of runtime alias checks
             for t in range(m):
@@ -386,9 +394,9 @@ def lattice_force_3d(frame, p, nz, ny, nx, off, r0o, w_p, w_d2, coef_a, coef_r, 
                 u2 = rz - half * ((R6i[t] + R6j[t]) * ra + (R7i[t] + R7j[t]) * rb + (R8i[t] + R8j[t]) * rc)
                 pij = pj[t] if literal_pj else pi[t] + pj[t]
                 pf = pij * wp / math.sqrt(rx * rx + ry * ry + rz * rz)
-                b0[t] += two_mu * u0 * wd2 - pf * rx
-                b1[t] += two_mu * u1 * wd2 - pf * ry
-                b2[t] += two_mu * u2 * wd2 - pf * rz
+                b0[t] += (two_mu * u0 * wd2 - pf * rx) * mk[t]
+                b1[t] += (two_mu * u1 * wd2 - pf * ry) * mk[t]
+                b2[t] += (two_mu * u2 * wd2 - pf * rz) * mk[t]
             for t in range(m):
                 rx = xj[t] - xi[t]
                 ry = yj[t] - yi[t]
@@ -396,15 +404,15 @@ def lattice_force_3d(frame, p, nz, ny, nx, off, r0o, w_p, w_d2, coef_a, coef_r, 
                 u0 = rx - half * ((R0i[t] + R0j[t]) * ra + (R1i[t] + R1j[t]) * rb + (R2i[t] + R2j[t]) * rc)
                 u1 = ry - half * ((R3i[t] + R3j[t]) * ra + (R4i[t] + R4j[t]) * rb + (R5i[t] + R5j[t]) * rc)
                 u2 = rz - half * ((R6i[t] + R6j[t]) * ra + (R7i[t] + R7j[t]) * rb + (R8i[t] + R8j[t]) * rc)
-                c0[t] += (u1 * rz - u2 * ry) * wd2
-                c1[t] += (u2 * rx - u0 * rz) * wd2
-                c2[t] += (u0 * ry - u1 * rx) * wd2
-        row = col * nx
-        for ix in range(nx):
-            i = row + ix
-            acc[i, 0] = coef_a[i] * a0[ix]
-            acc[i, 1] = coef_a[i] * a1[ix]
-            acc[i, 2] = coef_a[i] * a2[ix]
-            alpha[i, 0] = -coef_r[i] * t0[ix]
-            alpha[i, 1] = -coef_r[i] * t1[ix]
-            alpha[i, 2] = -coef_r[i] * t2[ix]
+                c0[t] += (u1 * rz - u2 * ry) * wd2 * mk[t]
+                c1[t] += (u2 * rx - u0 * rz) * wd2 * mk[t]
+                c2[t] += (u0 * ry - u1 * rx) * wd2 * mk[t]
+        row = iz * plane
+        for t in range(plane):
+            i = row + t
+            acc[i, 0] = coef_a[i] * a0[t]
+            acc[i, 1] = coef_a[i] * a1[t]
+            acc[i, 2] = coef_a[i] * a2[t]
+            alpha[i, 0] = -coef_r[i] * g0[t]
+            alpha[i, 1] = -coef_r[i] * g1[t]
+            alpha[i, 2] = -coef_r[i] * g2[t]

@@ -88,7 +88,8 @@ class Stencil:
     """The lattice's bonds as index offsets, for the stencil kernels (mps._stencil): counts along
     the array axes (z, x) or (z, y, x) (ny = 1 in 2D), offsets in the array axes' order in ascending
     flat index, r0 = offset l0 in the position columns (x, z) or (x, y, z), w/|r0|, w/|r0|^2 and
-    w/(2|r0|) (the averaged pressure's weight)."""
+    w/(2|r0|) (the averaged pressure's weight), and column_mask[dx - lo_dx, t] (one (y, x) plane, t =
+    iy nx + ix): 1 where ix + dx stays in the row (the 3D passes loop over whole planes)."""
 
     nz: int
     ny: int
@@ -98,6 +99,8 @@ class Stencil:
     w_d: np.ndarray
     w_d2: np.ndarray
     w_dh: np.ndarray
+    column_mask: np.ndarray
+    lo_dx: int
 
 
 def lattice_stencil(n: dict[str, int], l0: float, re: float, dtype: np.typing.DTypeLike) -> Stencil:
@@ -115,5 +118,7 @@ def lattice_stencil(n: dict[str, int], l0: float, re: float, dtype: np.typing.DT
     w = re * l0 / r - 1.0
     columns = off[:, ::-1] if len(axes) == 2 else off[:, [2, 1, 0]]  # (x, z) or (x, y, z)
     cast = lambda a: np.ascontiguousarray(a, dtype=dtype)
+    ix = np.tile(np.arange(n["x"]), n.get("y", 1))
+    mask = np.stack([(ix + dx >= 0) & (ix + dx < n["x"]) for dx in range(-m, m + 1)])
     return Stencil(n["z"], n.get("y", 1), n["x"], np.ascontiguousarray(off, dtype=np.int64), cast(columns * l0),
-                   cast(w / r), cast(w / r ** 2), cast(0.5 * (w / r)))
+                   cast(w / r), cast(w / r ** 2), cast(0.5 * (w / r)), cast(mask), -m)

@@ -52,7 +52,8 @@ class Scheme:
             _stencil.lattice_pressure_2d(run.frame, st.nz, st.nx, st.off, st.r0, st.w_d, run.coef_p, run.p)
         elif st is not None:
             _stencil.lattice_frame_3d(run.pos, run.quat, run.frame)
-            _stencil.lattice_pressure_3d(run.frame, st.nz, st.ny, st.nx, st.off, st.r0, st.w_d, run.coef_p, run.p)
+            _stencil.lattice_pressure_3d(run.frame, st.nz, st.ny, st.nx, st.off, st.r0, st.w_d, st.column_mask, st.lo_dx,
+                                         run.coef_p, run.p)
         elif run.dim == 2:
             _kernels.half_angles(run.theta, run.half)
             _kernels.pressure_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_p, run.p)
@@ -69,8 +70,9 @@ class Scheme:
                 _stencil.lattice_force_2d(run.frame, run.p, st.nz, st.nx, st.off, st.r0, w_p, st.w_d2, run.coef_a,
                                           run.coef_r, run.real(2 * run.mu), literal, run.acc, run.alpha)
             else:
-                _stencil.lattice_force_3d(run.frame, run.p, st.nz, st.ny, st.nx, st.off, st.r0, w_p, st.w_d2, run.coef_a,
-                                          run.coef_r, run.real(2 * run.mu), literal, run.acc, run.alpha)
+                _stencil.lattice_force_3d(run.frame, run.p, st.nz, st.ny, st.nx, st.off, st.r0, w_p, st.w_d2,
+                                          st.column_mask, st.lo_dx, run.coef_a, run.coef_r, run.real(2 * run.mu), literal,
+                                          run.acc, run.alpha)
             return
         kernel = _kernels.force_2d if run.dim == 2 else _kernels.force_3d
         frame = run.half if run.dim == 2 else run.R
