@@ -20,10 +20,41 @@ from __future__ import annotations
 
 import math
 
+import numba as nb
 import numpy as np
 from numba import prange
 
 from mpsfdm.shared.jit import kernel
+
+
+@nb.njit(inline="always")
+def _row_span(off, k, iz, nz, nx):
+    """(first column lo, length m, flat index of i and of j at lo) of offset k's pairs from row iz;
+    m <= 0: the offset leaves the body."""
+    jz = iz + off[k, 0]
+    lo = max(0, -off[k, 1])
+    m = min(nx, nx - off[k, 1]) - lo if 0 <= jz < nz else 0
+    return lo, m, iz * nx + lo, jz * nx + off[k, 1] + lo
+
+
+@nb.njit(inline="always")
+def _plane_span(off, k, iz, nz, ny, nx):
+    """As _row_span for the flat (y, x) plane iz: (first plane index t0, length m, flat i and j at
+    t0); pairs that wrap around a row end are inside the span and dropped by the column mask."""
+    plane = ny * nx
+    jz = iz + off[k, 0]
+    d = off[k, 1] * nx + off[k, 2]
+    t0 = max(max(0, -off[k, 1]) * nx, -d)
+    m = min(min(ny, ny - off[k, 1]) * nx, plane - d) - t0 if 0 <= jz < nz else 0
+    return t0, m, iz * plane + t0, jz * plane + t0 + d
+
+
+@nb.njit(inline="always")
+def _rows_3d(frame, i0, m):
+    """The twelve 3D frame rows (x, y, z, R row-major) from particle i0 on, m long."""
+    return (frame[0, i0:i0 + m], frame[1, i0:i0 + m], frame[2, i0:i0 + m], frame[3, i0:i0 + m], frame[4, i0:i0 + m],
+            frame[5, i0:i0 + m], frame[6, i0:i0 + m], frame[7, i0:i0 + m], frame[8, i0:i0 + m], frame[9, i0:i0 + m],
+            frame[10, i0:i0 + m], frame[11, i0:i0 + m])
 
 
 @kernel(parallel=True)
@@ -45,12 +76,9 @@ def lattice_pressure_2d(frame, nz, nx, off, r0o, w_d, coef_p, p):
     for iz in prange(nz):
         acc = np.zeros(nx, frame.dtype)
         for k in range(off.shape[0]):
-            jz = iz + off[k, 0]
-            if jz < 0 or jz >= nz:
+            lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
+            if m <= 0:
                 continue
-            lo = max(0, -off[k, 1])
-            m = min(nx, nx - off[k, 1]) - lo
-            i0, j0 = iz * nx + lo, jz * nx + off[k, 1] + lo
             xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
             ci, cj, si, sj = C[i0:i0 + m], C[j0:j0 + m], S[i0:i0 + m], S[j0:j0 + m]
             a = acc[lo:lo + m]
@@ -79,12 +107,9 @@ def lattice_force_2d(frame, p, nz, nx, off, r0o, w_p, w_d2, coef_a, coef_r, two_
         az = np.zeros(nx, frame.dtype)
         tq = np.zeros(nx, frame.dtype)
         for k in range(off.shape[0]):
-            jz = iz + off[k, 0]
-            if jz < 0 or jz >= nz:
+            lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
+            if m <= 0:
                 continue
-            lo = max(0, -off[k, 1])
-            m = min(nx, nx - off[k, 1]) - lo
-            i0, j0 = iz * nx + lo, jz * nx + off[k, 1] + lo
             xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
             ci, cj, si, sj = C[i0:i0 + m], C[j0:j0 + m], S[i0:i0 + m], S[j0:j0 + m]
             pi, pj = p[i0:i0 + m], p[j0:j0 + m]
@@ -134,12 +159,9 @@ def tlsph_lattice_stress_2d(frame, nz, nx, off, g, MinvT, lam, mu, F, A, p):
         G10 = np.zeros(nx, frame.dtype)
         G11 = np.zeros(nx, frame.dtype)
         for k in range(off.shape[0]):
-            jz = iz + off[k, 0]
-            if jz < 0 or jz >= nz:
+            lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
+            if m <= 0:
                 continue
-            lo = max(0, -off[k, 1])
-            m = min(nx, nx - off[k, 1]) - lo
-            i0, j0 = iz * nx + lo, jz * nx + off[k, 1] + lo
             xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
             a00, a01, a10, a11 = G00[lo:lo + m], G01[lo:lo + m], G10[lo:lo + m], G11[lo:lo + m]
             g0, g1 = g[k, 0], g[k, 1]
@@ -185,12 +207,9 @@ def tlsph_lattice_force_2d(frame, F, A, nz, nx, off, r0o, g, hk, inv_rho, hg, ac
         ax = np.zeros(nx, frame.dtype)
         az = np.zeros(nx, frame.dtype)
         for k in range(off.shape[0]):
-            jz = iz + off[k, 0]
-            if jz < 0 or jz >= nz:
+            lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
+            if m <= 0:
                 continue
-            lo = max(0, -off[k, 1])
-            m = min(nx, nx - off[k, 1]) - lo
-            i0, j0 = iz * nx + lo, jz * nx + off[k, 1] + lo
             xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
             A0i, A0j, A1i, A1j = A[0, i0:i0 + m], A[0, j0:j0 + m], A[1, i0:i0 + m], A[1, j0:j0 + m]
             A2i, A2j, A3i, A3j = A[2, i0:i0 + m], A[2, j0:j0 + m], A[3, i0:i0 + m], A[3, j0:j0 + m]
@@ -222,12 +241,9 @@ def corrected_lattice_pressure_2d(frame, nz, nx, off, r0o, w_d2, L, lam, p):
     for iz in prange(nz):
         acc = np.zeros(nx, frame.dtype)
         for k in range(off.shape[0]):
-            jz = iz + off[k, 0]
-            if jz < 0 or jz >= nz:
+            lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
+            if m <= 0:
                 continue
-            lo = max(0, -off[k, 1])
-            m = min(nx, nx - off[k, 1]) - lo
-            i0, j0 = iz * nx + lo, jz * nx + off[k, 1] + lo
             xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
             ci, cj, si, sj = C[i0:i0 + m], C[j0:j0 + m], S[i0:i0 + m], S[j0:j0 + m]
             L0, L1, L2, L3 = L[0, i0:i0 + m], L[1, i0:i0 + m], L[2, i0:i0 + m], L[3, i0:i0 + m]
@@ -256,12 +272,9 @@ def corrected_lattice_force_2d(frame, p, nz, nx, off, r0o, w_d2, L, coef_a, coef
         az = np.zeros(nx, frame.dtype)
         tq = np.zeros(nx, frame.dtype)
         for k in range(off.shape[0]):
-            jz = iz + off[k, 0]
-            if jz < 0 or jz >= nz:
+            lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
+            if m <= 0:
                 continue
-            lo = max(0, -off[k, 1])
-            m = min(nx, nx - off[k, 1]) - lo
-            i0, j0 = iz * nx + lo, jz * nx + off[k, 1] + lo
             xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
             ci, cj, si, sj = C[i0:i0 + m], C[j0:j0 + m], S[i0:i0 + m], S[j0:j0 + m]
             pi, pj = p[i0:i0 + m], p[j0:j0 + m]
@@ -318,21 +331,11 @@ def lattice_pressure_3d(frame, nz, ny, nx, off, r0o, w_d, column_mask, lo_dx, co
     for iz in prange(nz):
         acc = np.zeros(plane, frame.dtype)
         for k in range(off.shape[0]):
-            jz = iz + off[k, 0]
-            if jz < 0 or jz >= nz:
+            t0, m, i0, j0 = _plane_span(off, k, iz, nz, ny, nx)
+            if m <= 0:
                 continue
-            d = off[k, 1] * nx + off[k, 2]
-            t0 = max(max(0, -off[k, 1]) * nx, -d)
-            m = min(min(ny, ny - off[k, 1]) * nx, plane - d) - t0
-            i0, j0 = iz * plane + t0, jz * plane + t0 + d
-            xi, yi, zi = frame[0, i0:i0 + m], frame[1, i0:i0 + m], frame[2, i0:i0 + m]
-            R0i, R1i, R2i = frame[3, i0:i0 + m], frame[4, i0:i0 + m], frame[5, i0:i0 + m]
-            R3i, R4i, R5i = frame[6, i0:i0 + m], frame[7, i0:i0 + m], frame[8, i0:i0 + m]
-            R6i, R7i, R8i = frame[9, i0:i0 + m], frame[10, i0:i0 + m], frame[11, i0:i0 + m]
-            xj, yj, zj = frame[0, j0:j0 + m], frame[1, j0:j0 + m], frame[2, j0:j0 + m]
-            R0j, R1j, R2j = frame[3, j0:j0 + m], frame[4, j0:j0 + m], frame[5, j0:j0 + m]
-            R3j, R4j, R5j = frame[6, j0:j0 + m], frame[7, j0:j0 + m], frame[8, j0:j0 + m]
-            R6j, R7j, R8j = frame[9, j0:j0 + m], frame[10, j0:j0 + m], frame[11, j0:j0 + m]
+            xi, yi, zi, R0i, R1i, R2i, R3i, R4i, R5i, R6i, R7i, R8i = _rows_3d(frame, i0, m)
+            xj, yj, zj, R0j, R1j, R2j, R3j, R4j, R5j, R6j, R7j, R8j = _rows_3d(frame, j0, m)
             mk = column_mask[off[k, 2] - lo_dx, t0:t0 + m]
             a = acc[t0:t0 + m]
             ra, rb, rc, wk = r0o[k, 0], r0o[k, 1], r0o[k, 2], w_d[k]
@@ -364,21 +367,11 @@ def lattice_force_3d(frame, p, nz, ny, nx, off, r0o, w_p, w_d2, column_mask, lo_
         g1 = np.zeros(plane, frame.dtype)
         g2 = np.zeros(plane, frame.dtype)
         for k in range(off.shape[0]):
-            jz = iz + off[k, 0]
-            if jz < 0 or jz >= nz:
+            t0, m, i0, j0 = _plane_span(off, k, iz, nz, ny, nx)
+            if m <= 0:
                 continue
-            d = off[k, 1] * nx + off[k, 2]
-            t0 = max(max(0, -off[k, 1]) * nx, -d)
-            m = min(min(ny, ny - off[k, 1]) * nx, plane - d) - t0
-            i0, j0 = iz * plane + t0, jz * plane + t0 + d
-            xi, yi, zi = frame[0, i0:i0 + m], frame[1, i0:i0 + m], frame[2, i0:i0 + m]
-            R0i, R1i, R2i = frame[3, i0:i0 + m], frame[4, i0:i0 + m], frame[5, i0:i0 + m]
-            R3i, R4i, R5i = frame[6, i0:i0 + m], frame[7, i0:i0 + m], frame[8, i0:i0 + m]
-            R6i, R7i, R8i = frame[9, i0:i0 + m], frame[10, i0:i0 + m], frame[11, i0:i0 + m]
-            xj, yj, zj = frame[0, j0:j0 + m], frame[1, j0:j0 + m], frame[2, j0:j0 + m]
-            R0j, R1j, R2j = frame[3, j0:j0 + m], frame[4, j0:j0 + m], frame[5, j0:j0 + m]
-            R3j, R4j, R5j = frame[6, j0:j0 + m], frame[7, j0:j0 + m], frame[8, j0:j0 + m]
-            R6j, R7j, R8j = frame[9, j0:j0 + m], frame[10, j0:j0 + m], frame[11, j0:j0 + m]
+            xi, yi, zi, R0i, R1i, R2i, R3i, R4i, R5i, R6i, R7i, R8i = _rows_3d(frame, i0, m)
+            xj, yj, zj, R0j, R1j, R2j, R3j, R4j, R5j, R6j, R7j, R8j = _rows_3d(frame, j0, m)
             mk = column_mask[off[k, 2] - lo_dx, t0:t0 + m]
             pi, pj = p[i0:i0 + m], p[j0:j0 + m]
             b0, b1, b2 = a0[t0:t0 + m], a1[t0:t0 + m], a2[t0:t0 + m]
