@@ -73,7 +73,7 @@ report: $(foreach s,$(STUDIES),$(RESULTS)/$(s)/result.nc)
 	$(BIN)/python -m report --studies $(RESULTS) --out $(REPORT_HTML)
 
 bench: $(STAMP)
-	$(BIN)/python -m mpsfdm.bench --suite --out $(BUILD)/bench/bench.json
+	$(BIN)/python -m mpsfdm.suite --out $(BUILD)/bench/bench.json
 
 clean:
 	rm -rf $(BUILD) .pytest_cache

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _kernels, _schemes, _stencil
+from . import _kernels, _schemes, _stencil, _stencil_3d, _stencil_remedies
 from .bonds import Bonds
 
 if TYPE_CHECKING:  # annotations only: mps.run imports this module
@@ -51,8 +51,8 @@ class Scheme:
             _stencil.lattice_frame_2d(run.pos, run.theta, run.frame)
             _stencil.lattice_pressure_2d(run.frame, st.nz, st.nx, st.off, st.r0, st.w_d, run.coef_p, run.p)
         elif st is not None:
-            _stencil.lattice_frame_3d(run.pos, run.quat, run.frame)
-            _stencil.lattice_pressure_3d(run.frame, st.nz, st.ny, st.nx, st.off, st.r0, st.w_d, st.column_mask, st.lo_dx,
+            _stencil_3d.lattice_frame_3d(run.pos, run.quat, run.frame)
+            _stencil_3d.lattice_pressure_3d(run.frame, st.nz, st.ny, st.nx, st.off, st.r0, st.w_d, st.column_mask, st.lo_dx,
                                          run.coef_p, run.p)
         elif run.dim == 2:
             _kernels.half_angles(run.theta, run.half)
@@ -70,7 +70,7 @@ class Scheme:
                 _stencil.lattice_force_2d(run.frame, run.p, st.nz, st.nx, st.off, st.r0, w_p, st.w_d2, run.coef_a,
                                           run.coef_r, run.real(2 * run.mu), literal, run.acc, run.alpha)
             else:
-                _stencil.lattice_force_3d(run.frame, run.p, st.nz, st.ny, st.nx, st.off, st.r0, w_p, st.w_d2,
+                _stencil_3d.lattice_force_3d(run.frame, run.p, st.nz, st.ny, st.nx, st.off, st.r0, w_p, st.w_d2,
                                           st.column_mask, st.lo_dx, run.coef_a, run.coef_r, run.real(2 * run.mu), literal,
                                           run.acc, run.alpha)
             return
@@ -121,7 +121,7 @@ class Corrected(Scheme):
         b, st = run.bonds, run.stencil
         if st is not None:
             _stencil.lattice_frame_2d(run.pos, run.theta, run.frame)
-            _stencil.corrected_lattice_pressure_2d(run.frame, st.nz, st.nx, st.off, st.r0, st.w_d2, run.L_rows,
+            _stencil_remedies.corrected_lattice_pressure_2d(run.frame, st.nz, st.nx, st.off, st.r0, st.w_d2, run.L_rows,
                                                    run.real(run.lam), run.p)
             return
         _kernels.half_angles(run.theta, run.half)
@@ -131,7 +131,7 @@ class Corrected(Scheme):
     def forces(self, run: MPSRun) -> None:
         b, st, real = run.bonds, run.stencil, run.real
         if st is not None:
-            _stencil.corrected_lattice_force_2d(run.frame, run.p, st.nz, st.nx, st.off, st.r0, st.w_d2, run.L_rows,
+            _stencil_remedies.corrected_lattice_force_2d(run.frame, run.p, st.nz, st.nx, st.off, st.r0, st.w_d2, run.L_rows,
                                                 run.coef_a, run.coef_r, real(2 * run.mu), real(1.0 / run.rho),
                                                 run.acc, run.alpha)
             return
@@ -167,8 +167,8 @@ class TLSPH(Scheme):
         """F_i, P_i (lattice: A_i = P_i M_i^-T) and p_i = -lam tr(E_i), eq. 10's measure."""
         b, st, real = run.bonds, run.stencil, run.real
         if st is not None:
-            _stencil.lattice_positions_2d(run.pos, run.frame)
-            _stencil.tlsph_lattice_stress_2d(run.frame, st.nz, st.nx, st.off, run.g_k, run.MinvT, real(run.lam),
+            _stencil_remedies.lattice_positions_2d(run.pos, run.frame)
+            _stencil_remedies.tlsph_lattice_stress_2d(run.frame, st.nz, st.nx, st.off, run.g_k, run.MinvT, real(run.lam),
                                              real(run.mu), run.F_rows, run.A_rows, run.p)
             return
         _schemes.tlsph_stress_2d(run.pos, b.indptr, b.indices, run.gt, run.lam, run.mu, run.F, run.P, run.p)
@@ -176,7 +176,7 @@ class TLSPH(Scheme):
     def forces(self, run: MPSRun) -> None:
         b, st, real = run.bonds, run.stencil, run.real
         if st is not None:
-            _stencil.tlsph_lattice_force_2d(run.frame, run.F_rows, run.A_rows, st.nz, st.nx, st.off, st.r0, run.g_k,
+            _stencil_remedies.tlsph_lattice_force_2d(run.frame, run.F_rows, run.A_rows, st.nz, st.nx, st.off, st.r0, run.g_k,
                                             run.hk, real(1.0 / run.rho), real(run.hg), run.acc)
             return
         _schemes.tlsph_force_2d(run.pos, run.F, run.P, b.indptr, b.indices, run.r0, run.dist, run.g,

@@ -1,6 +1,6 @@
 """Benchmarks (not tests): solver throughput against the machine's memory bandwidth and Devito.
 
-    python -m mpsfdm.bench --suite --out build/bench/bench.json      (make bench)
+    python -m mpsfdm.suite --out build/bench/bench.json      (make bench; mpsfdm/suite.py)
     mpsfdm bench fdm|mps --size N --steps K --threads T --dtype D [--order O] [--dim 2|3] --json
 
 FDM figure: million grid-point updates per second (one full time step at one grid point, the
@@ -15,16 +15,12 @@ bandwidth / (bytes moved per point per step), with the byte count stated.
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import multiprocessing
 import os
 import resource
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
-from pathlib import Path
 
 import numba as nb
 import numpy as np
@@ -290,125 +286,6 @@ def bench_devito(size: int, steps: int, threads: int, dtype: str = "float64", or
             "devito_gpts_per_s": gpts}
 
 
-# ---- suite -----------------------------------------------------------------------------------------
-def _devito_pair(res: dict, add, size: int, steps: int, threads: int, dtype: str, order: int, dim: int) -> dict | None:
-    """Devito's default and autotuned runs on this case; the faster one, or None without Devito."""
-    runs = []
-    for autotune in (False, True):
-        try:
-            # in a child process: OpenMP's worker threads keep spinning after a parallel region and
-            # would slow the numba runs that follow in this process
-            with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
-                r = pool.submit(bench_devito, size, steps, threads, dtype, order, autotune=autotune, dim=dim).result()
-            runs.append(add(r))
-        except ImportError as err:
-            res.setdefault("skipped", []).append(f"devito: {err} (pip install -e '.[bench]')")
-            return None
-    return max(runs, key=lambda r: r["mpts_per_s"])
-
-
-def _ratio(ours: dict, theirs: dict) -> dict:
-    """Our best rate over Devito's best, and the range from the two runs' repeat ranges (worst
-    against best, best against worst)."""
-    lo, hi = ours["mpts_per_s_range"]
-    dlo, dhi = theirs["mpts_per_s_range"]
-    return {"ratio": ours["mpts_per_s"] / theirs["mpts_per_s"], "range": [lo / dhi, hi / dlo]}
-
-
-def suite(out: Path, quick: bool = False) -> dict:
-    """The fixed `make bench` suite (quick: small sizes, for a smoke check), with the performance
-    issue's target table in res["targets"]."""
-    T = 2
-    n_triad = 1 << (22 if quick else 25)
-    res = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0], "numba": nb.__version__,
-                       "stream_triad_gb_s": stream_triad(n_triad),
-                       "stream_triad_gb_s_mccalpin_24B": stream_triad(n_triad, write_allocate=False)}, "runs": []}
-    bw = res["machine"]["stream_triad_gb_s"] * 1e9
-    big = 400 if quick else 2000
-    # the same triad over three arrays as large as the 2D float64 state (5 fields of big^2): where the
-    # host's last-level cache holds that much, this is the bound the 2D kernels actually face
-    res["machine"]["stream_triad_gb_s_at_2d_state_size"] = stream_triad(5 * (big + 4) ** 2 // 3)
-    bw_state = res["machine"]["stream_triad_gb_s_at_2d_state_size"] * 1e9
-
-    def add(r):
-        if "mpts_per_s" in r and r["solver"] == "fdm":
-            r["bandwidth_fraction"] = r["mpts_per_s"] * 1e6 * r["bytes_per_point_step"] / bw
-            if r["dim"] == 2 and r["points"] == big ** 2:
-                r["bandwidth_fraction_at_state_size"] = r["mpts_per_s"] * 1e6 * r["bytes_per_point_step"] / bw_state
-        if r["solver"] == "mps":
-            r["bandwidth_fraction"] = r["mparticle_steps_per_s"] * 1e6 * r["bytes_per_particle_step"] / bw
-        res["runs"].append(r)
-        print(json.dumps({k: (round(v, 4) if isinstance(v, float) else v) for k, v in r.items()}), flush=True)
-        return r
-
-    targets = res["targets"] = []
-
-    def target(figure, measured, goal, met):
-        """met: None for a figure that is measured, not aimed at."""
-        targets.append({"figure": figure, "measured": measured, "target": goal, "met": None if met is None else bool(met)})
-
-    steps2d = 24 if quick else 96  # a multiple of the default time_block
-    for dtype in ("float32", "float64"):
-        ours = add(bench_fdm(big, steps2d, T, dtype, 2, 2))
-        add(bench_fdm(big, steps2d, T, dtype, 2, 2, two_pass=True))
-        devito = _devito_pair(res, add, big, steps2d, T, dtype, 2, 2)
-        if devito:
-            res.setdefault("devito_ratio", {})[dtype] = _ratio(ours, devito)["ratio"]
-            r = _ratio(ours, devito)
-            target(f"FDM 2D {big}^2 order 2 {dtype} / Devito", f"{r['ratio']:.2f}x ({r['range'][0]:.2f}-{r['range'][1]:.2f})",
-                   "ahead", r["ratio"] > 1)
-    add(bench_fdm(big, steps2d, T, "float64", 4, 2))
-    n3, steps3 = (64, 10) if quick else (200, 50)
-    for order, dtypes in ((2, ("float32", "float64")), (4, ("float32", "float64"))):
-        for dtype in dtypes:
-            ours = add(bench_fdm(n3, steps3, T, dtype, order, 3))
-            devito = _devito_pair(res, add, n3, steps3, T, dtype, order, 3)
-            if devito:
-                r = _ratio(ours, devito)
-                target(f"FDM 3D {n3}^3 order {order} {dtype} / Devito", f"{r['ratio']:.2f}x ({r['range'][0]:.2f}-{r['range'][1]:.2f})",
-                       ">= 2.5x", r["ratio"] >= 2.5)
-    res["loop_calls"] = loop_calls()
-    for row in res["loop_calls"]:
-        target(f"FDM {row['case']}: Python calls per step in the time loop", f"{row['python_calls_per_step']:.1f} ({row['stepper']})",
-               "one per output stretch", row["stepper"] == "blocked")
-    n2, s2 = (100, 20) if quick else (448, 100)  # 448^2 = 200,704 particles
-    mps2 = {dtype: add(bench_mps(n2, s2, T, dtype, 2)) for dtype in ("float32", "float64")}
-    best = max(mps2.values(), key=lambda r: r["mparticle_steps_per_s"])
-    rng = best["mparticle_steps_per_s_range"]
-    target(f"MPS 2D {best['particles']:,} particles, paper scheme, best of float32/float64",
-           f"{best['mparticle_steps_per_s']:.1f} M ({rng[0]:.1f}-{rng[1]:.1f}, {best['dtype']})", ">= 30 M",
-           best["mparticle_steps_per_s"] >= 30)
-    f32, f64 = mps2["float32"]["mparticle_steps_per_s"], mps2["float64"]["mparticle_steps_per_s"]
-    target("MPS float32 against float64 (2D paper scheme)", f"{f32 / f64:.2f}x", "faster", f32 > f64)
-    n3m, s3m = (22, 10) if quick else (47, 30)  # 47^3 = 103,823 particles
-    mps3 = [add(bench_mps(n3m, s3m, T, dtype, 3)) for dtype in ("float32", "float64")]
-    b3 = max(mps3, key=lambda r: r["mparticle_steps_per_s"])
-    target(f"MPS 3D {b3['particles']:,} particles", f"{b3['mparticle_steps_per_s']:.1f} M ({b3['dtype']})", ">= 8 M",
-           b3["mparticle_steps_per_s"] >= 8)
-    for scheme in ("corrected", "tlsph"):
-        rs = [add(bench_mps(n2, s2, T, dtype, 2, scheme)) for dtype in ("float32", "float64")]
-        b = max(rs, key=lambda r: r["mparticle_steps_per_s"])
-        target(f"MPS {scheme} 2D, best of float32/float64", f"{b['mparticle_steps_per_s']:.1f} M ({b['dtype']})", ">= 20 M",
-               b["mparticle_steps_per_s"] >= 20)
-    target(f"neighbour build 2D {mps2['float64']['particles']:,} particles", f"{mps2['float64']['neighbour_build_s']:.3f} s",
-           "<= 0.2 s", mps2["float64"]["neighbour_build_s"] <= 0.2)
-    target(f"neighbour build 3D {mps3[1]['particles']:,} particles", f"{mps3[1]['neighbour_build_s']:.3f} s", "<= 1 s",
-           mps3[1]["neighbour_build_s"] <= 1.0)
-    res["float32_cost"] = float32_cost(spacing=0.01 if quick else 0.005)
-    for row in res["float32_cost"]:
-        d = max(row["rel_l2_diff"].values())
-        target(f"{row['solver'].upper()} float32 accuracy cost ({row['scene']}, h = {row['spacing']:g} m)",
-               f"{100 * d:.3g} % of the float64 field (L2)", "measured", None)
-    # scaling: cost per step against size, 1e3 ... 1e7 points (FDM) and 1e3 ... 1e6 particles (MPS)
-    for n in ((32, 100, 316) if quick else (32, 100, 316, 1000, 3162)):
-        add({**bench_fdm(n, max(16, int(2e7 / n ** 2)) if not quick else 16, T), "scaling": True})
-    for n in ((32, 100) if quick else (32, 100, 316, 1000)):
-        add({**bench_mps(n, max(5, int(2e6 / n ** 2)) if not quick else 10, T, repeats=1), "scaling": True})
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(res, indent=2))
-    return res
-
-
 def run_bench(args: argparse.Namespace) -> dict:
     """One `mpsfdm bench` run from parsed CLI arguments."""
     if args.solver == "fdm":
@@ -419,18 +296,3 @@ def run_bench(args: argparse.Namespace) -> dict:
         r = bench_mps(args.size, args.steps, args.threads, args.dtype, args.dim, getattr(args, "scheme", "paper"))
         r["bandwidth_fraction"] = r["mparticle_steps_per_s"] * 1e6 * r["bytes_per_particle_step"] / (stream_triad() * 1e9)
     return r
-
-
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m mpsfdm.bench", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--suite", action="store_true", help="run the fixed suite")
-    ap.add_argument("--quick", action="store_true", help="small sizes (a smoke run)")
-    ap.add_argument("--out", default="build/bench/bench.json")
-    args = ap.parse_args(argv)
-    suite(Path(args.out), quick=args.quick)
-    print(f"bench -> {args.out}")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

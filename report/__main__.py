@@ -13,9 +13,9 @@ from jinja2 import Environment, FileSystemLoader
 from mpsfdm.shared.schema import git_revision, write_atomic  # noqa: F401  (provenance helper)
 
 from .mps_sections import crack_section, layouts_section
+from .performance import bench_section
 from .pickers import pickers_section
 from .sections import (
-    bench_section,
     budget_section,
     convergence_section,
     lamb_section,

@@ -7,6 +7,7 @@ import hashlib
 import json
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numba as nb
 import numpy as np
@@ -18,6 +19,9 @@ import mps
 from mpsfdm.shared import __version__
 from mpsfdm.shared.schema import CONVENTIONS, COORD_CF, write_atomic
 from scene import load_scene, make_config
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 MODES = ("quick", "full")
 SOLVERS = {"fdm": fdm, "mps": mps}  # each has solve(scene, config) and its Config class
@@ -126,7 +130,7 @@ def loglog_order(spacings: ArrayLike, errors: ArrayLike) -> float:
     return float(np.polyfit(np.log(hs[ok]), np.log(err[ok]), 1)[0]) if ok.sum() >= 2 else np.nan
 
 
-def slope_guides(ax, x0: float, x1: float, y0: float, orders: tuple[int, ...] = (1, 2), falling: bool = False) -> None:
+def slope_guides(ax: Axes, x0: float, x1: float, y0: float, orders: tuple[int, ...] = (1, 2), falling: bool = False) -> None:
     """Reference slopes on a log-log axis: for each order p a line from (x0, y0) to x1 with
     y proportional to x^p (x^-p when `falling`, as against points per wavelength), labelled at its end."""
     for p, ls in zip(orders, (":", "-.", "--")):

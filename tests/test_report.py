@@ -126,7 +126,7 @@ def test_performance_section_shows_every_target_and_each_miss(tmp_path):
     missed target (a met one, or a figure measured without a target, is not named)."""
     import json
 
-    from report.sections import bench_section
+    from report.performance import bench_section
     runs = [{"solver": "fdm", "dim": 3, "order": 2, "stepper": "two-pass", "dtype": "float64", "points": 8000000,
              "mpts_per_s": 85.0, "mpts_per_s_range": [80.0, 85.0], "jit_s": 0.1, "wall_s": 1.0, "steps": 10},
             {"solver": "mps", "dim": 2, "scheme": "paper", "passes": "lattice", "dtype": "float32", "particles": 200704,

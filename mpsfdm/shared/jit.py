@@ -19,7 +19,7 @@ import numba as nb
 ROOT = Path(__file__).resolve().parents[2]
 # every file that defines a numba function, relative to the project root
 KERNEL_SOURCES = ("mpsfdm/shared/jit.py", "fdm/_kernels.py", "fdm/_blocked.py", "fdm/_edges.py", "fdm/_cracks.py", "mps/_kernels.py",
-                  "mps/_stencil.py", "mps/_schemes.py", "mpsfdm/bench.py")
+                  "mps/_stencil.py", "mps/_stencil_3d.py", "mps/_stencil_remedies.py", "mps/_schemes.py", "mpsfdm/bench.py")
 
 
 def kernel_hash(root: Path = ROOT, sources: tuple[str, ...] = KERNEL_SOURCES) -> str:

@@ -1,0 +1,178 @@
+"""The remedy schemes' 2D passes (mps._schemes: "corrected", "tlsph") on the lattice, as row
+stencils in the form of mps._stencil (unit-stride row slices that LLVM vectorises, accumulators in
+the state's dtype)."""
+from __future__ import annotations
+
+import numpy as np
+from numba import prange
+
+from mpsfdm.shared.jit import kernel
+
+from ._stencil import _row_span
+
+# ---- TLSPH (mps._schemes, Ganzenmueller 2015) on the lattice ---------------------------------------
+# g_ij = V W'(|r0|) r0/|r0| and W(|r0|)/|r0|^2 depend on the offset only (g[k], hk[k]); M_i^-T is
+# per particle (MinvT, row-major), so F_i = sum_j r_ij (x) (M_i^-T g_ij) = G_i M_i^-1 with
+# G_i = sum_k r_ij (x) g_k. The stress pass leaves F and A = P M^-T as (4, n) rows for the force pass.
+
+@kernel(parallel=True)
+def lattice_positions_2d(pos, frame):
+    """frame[:2, i] = (x_i, z_i)."""
+    for i in prange(pos.shape[0]):
+        frame[0, i] = pos[i, 0]
+        frame[1, i] = pos[i, 1]
+
+
+@kernel(parallel=True)
+def tlsph_lattice_stress_2d(frame, nz, nx, off, g, MinvT, lam, mu, F, A, p):
+    """F_i, p_i = -lam tr(E_i) and A_i = P_i M_i^-T, P = F S, S = lam tr(E) I + 2 mu E (St Venant-Kirchhoff);
+    F, A: (4, n) rows (a00, a01, a10, a11)."""
+    X, Z = frame[0], frame[1]
+    one, two = frame.dtype.type(1.0), frame.dtype.type(2.0)
+    for iz in prange(nz):
+        G00 = np.zeros(nx, frame.dtype)
+        G01 = np.zeros(nx, frame.dtype)
+        G10 = np.zeros(nx, frame.dtype)
+        G11 = np.zeros(nx, frame.dtype)
+        for k in range(off.shape[0]):
+            lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
+            if m <= 0:
+                continue
+            xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
+            a00, a01, a10, a11 = G00[lo:lo + m], G01[lo:lo + m], G10[lo:lo + m], G11[lo:lo + m]
+            g0, g1 = g[k, 0], g[k, 1]
+            for t in range(m):
+                rx = xj[t] - xi[t]
+                rz = zj[t] - zi[t]
+                a00[t] += rx * g0
+                a01[t] += rx * g1
+                a10[t] += rz * g0
+                a11[t] += rz * g1
+        row = iz * nx
+        for ix in range(nx):
+            i = row + ix
+            m0, m1, m2, m3 = MinvT[i, 0], MinvT[i, 1], MinvT[i, 2], MinvT[i, 3]
+            f00 = G00[ix] * m0 + G01[ix] * m1
+            f01 = G00[ix] * m2 + G01[ix] * m3
+            f10 = G10[ix] * m0 + G11[ix] * m1
+            f11 = G10[ix] * m2 + G11[ix] * m3
+            e00 = (f00 * f00 + f10 * f10 - one) / two
+            e01 = (f00 * f01 + f10 * f11) / two
+            e11 = (f01 * f01 + f11 * f11 - one) / two
+            tr = e00 + e11
+            p[i] = -lam * tr
+            s00 = lam * tr + two * mu * e00
+            s01 = two * mu * e01
+            s11 = lam * tr + two * mu * e11
+            p00, p01 = f00 * s00 + f01 * s01, f00 * s01 + f01 * s11
+            p10, p11 = f10 * s00 + f11 * s01, f10 * s01 + f11 * s11
+            F[0, i], F[1, i], F[2, i], F[3, i] = f00, f01, f10, f11
+            A[0, i] = p00 * m0 + p01 * m2
+            A[1, i] = p00 * m1 + p01 * m3
+            A[2, i] = p10 * m0 + p11 * m2
+            A[3, i] = p10 * m1 + p11 * m3
+
+
+@kernel(parallel=True)
+def tlsph_lattice_force_2d(frame, F, A, nz, nx, off, r0o, g, hk, inv_rho, hg, acc):
+    """a_i = (1/rho) sum_j (A_i + A_j) g_ij - hg W/|r0|^2 [((F_i + F_j) r0_ij - 2 r_ij) . r^_ij] r^_ij
+    (mps._schemes.tlsph_force_2d); hk[k] = W(|r0_k|)/|r0_k|^2."""
+    X, Z = frame[0], frame[1]
+    two = frame.dtype.type(2.0)
+    for iz in prange(nz):
+        ax = np.zeros(nx, frame.dtype)
+        az = np.zeros(nx, frame.dtype)
+        for k in range(off.shape[0]):
+            lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
+            if m <= 0:
+                continue
+            xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
+            A0i, A0j, A1i, A1j = A[0, i0:i0 + m], A[0, j0:j0 + m], A[1, i0:i0 + m], A[1, j0:j0 + m]
+            A2i, A2j, A3i, A3j = A[2, i0:i0 + m], A[2, j0:j0 + m], A[3, i0:i0 + m], A[3, j0:j0 + m]
+            F0i, F0j, F1i, F1j = F[0, i0:i0 + m], F[0, j0:j0 + m], F[1, i0:i0 + m], F[1, j0:j0 + m]
+            F2i, F2j, F3i, F3j = F[2, i0:i0 + m], F[2, j0:j0 + m], F[3, i0:i0 + m], F[3, j0:j0 + m]
+            axs, azs = ax[lo:lo + m], az[lo:lo + m]
+            g0, g1, r0x, r0z, c = g[k, 0], g[k, 1], r0o[k, 0], r0o[k, 1], hg * hk[k]
+            for t in range(m):
+                rx = xj[t] - xi[t]
+                rz = zj[t] - zi[t]
+                rl2 = rx * rx + rz * rz
+                ex = (F0i[t] + F0j[t]) * r0x + (F1i[t] + F1j[t]) * r0z - two * rx
+                ez = (F2i[t] + F2j[t]) * r0x + (F3i[t] + F3j[t]) * r0z - two * rz
+                hgf = c * (ex * rx + ez * rz) / rl2
+                axs[t] += inv_rho * ((A0i[t] + A0j[t]) * g0 + (A1i[t] + A1j[t]) * g1) - hgf * rx
+                azs[t] += inv_rho * ((A2i[t] + A2j[t]) * g0 + (A3i[t] + A3j[t]) * g1) - hgf * rz
+        row = iz * nx
+        for ix in range(nx):
+            acc[row + ix, 0] = ax[ix]
+            acc[row + ix, 1] = az[ix]
+
+
+# ---- the corrected scheme (mps._schemes) on the lattice: L_i as (4, n) rows ------------------------
+
+@kernel(parallel=True)
+def corrected_lattice_pressure_2d(frame, nz, nx, off, r0o, w_d2, L, lam, p):
+    """p_i = -lam sum_j w_ij u_ij . (R_ij L_i r0_ij) / |r0_ij|^2 (mps._schemes.corrected_pressure_2d)."""
+    X, Z, C, S = frame[0], frame[1], frame[2], frame[3]
+    for iz in prange(nz):
+        acc = np.zeros(nx, frame.dtype)
+        for k in range(off.shape[0]):
+            lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
+            if m <= 0:
+                continue
+            xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
+            ci, cj, si, sj = C[i0:i0 + m], C[j0:j0 + m], S[i0:i0 + m], S[j0:j0 + m]
+            L0, L1, L2, L3 = L[0, i0:i0 + m], L[1, i0:i0 + m], L[2, i0:i0 + m], L[3, i0:i0 + m]
+            a = acc[lo:lo + m]
+            r0x, r0z, wk = r0o[k, 0], r0o[k, 1], w_d2[k]
+            for t in range(m):
+                c = ci[t] * cj[t] - si[t] * sj[t]
+                s = si[t] * cj[t] + ci[t] * sj[t]
+                ux = xj[t] - xi[t] - (c * r0x - s * r0z)
+                uz = zj[t] - zi[t] - (s * r0x + c * r0z)
+                lx = L0[t] * r0x + L1[t] * r0z
+                lz = L2[t] * r0x + L3[t] * r0z
+                a[t] += wk * (ux * (c * lx - s * lz) + uz * (s * lx + c * lz))
+        row = iz * nx
+        for ix in range(nx):
+            p[row + ix] = -lam * acc[ix]
+
+
+@kernel(parallel=True)
+def corrected_lattice_force_2d(frame, p, nz, nx, off, r0o, w_d2, L, coef_a, coef_r, two_mu, inv_rho, acc, alpha):
+    """a_i = coef_a 2 mu sum_j w u_ij/|r0|^2 - (1/rho) sum_j w R_ij (p_i L_i + p_j L_j) r0_ij/|r0|^2 and
+    the paper's torques (mps._schemes.corrected_force_2d)."""
+    X, Z, C, S = frame[0], frame[1], frame[2], frame[3]
+    for iz in prange(nz):
+        ax = np.zeros(nx, frame.dtype)
+        az = np.zeros(nx, frame.dtype)
+        tq = np.zeros(nx, frame.dtype)
+        for k in range(off.shape[0]):
+            lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
+            if m <= 0:
+                continue
+            xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
+            ci, cj, si, sj = C[i0:i0 + m], C[j0:j0 + m], S[i0:i0 + m], S[j0:j0 + m]
+            pi, pj = p[i0:i0 + m], p[j0:j0 + m]
+            L0i, L0j, L1i, L1j = L[0, i0:i0 + m], L[0, j0:j0 + m], L[1, i0:i0 + m], L[1, j0:j0 + m]
+            L2i, L2j, L3i, L3j = L[2, i0:i0 + m], L[2, j0:j0 + m], L[3, i0:i0 + m], L[3, j0:j0 + m]
+            cai = coef_a[i0:i0 + m]
+            axs, azs, tqs = ax[lo:lo + m], az[lo:lo + m], tq[lo:lo + m]
+            r0x, r0z, wk = r0o[k, 0], r0o[k, 1], w_d2[k]
+            for t in range(m):
+                rx = xj[t] - xi[t]
+                rz = zj[t] - zi[t]
+                c = ci[t] * cj[t] - si[t] * sj[t]
+                s = si[t] * cj[t] + ci[t] * sj[t]
+                ux = rx - (c * r0x - s * r0z)
+                uz = rz - (s * r0x + c * r0z)
+                mx = (pi[t] * L0i[t] + pj[t] * L0j[t]) * r0x + (pi[t] * L1i[t] + pj[t] * L1j[t]) * r0z
+                mz = (pi[t] * L2i[t] + pj[t] * L2j[t]) * r0x + (pi[t] * L3i[t] + pj[t] * L3j[t]) * r0z
+                axs[t] += cai[t] * two_mu * ux * wk - inv_rho * wk * (c * mx - s * mz)
+                azs[t] += cai[t] * two_mu * uz * wk - inv_rho * wk * (s * mx + c * mz)
+                tqs[t] += (ux * rz - uz * rx) * wk
+        row = iz * nx
+        for ix in range(nx):
+            acc[row + ix, 0] = ax[ix]
+            acc[row + ix, 1] = az[ix]
+            alpha[row + ix] = -coef_r[row + ix] * tq[ix]
