@@ -251,6 +251,7 @@ def bench_devito(size: int, steps: int, threads: int, dtype: str = "float64", or
     import warnings
     warnings.simplefilter("ignore")  # Devito's own use of deprecated sympy forms
     from devito import Eq, Grid, Operator, TensorTimeFunction, VectorTimeFunction, diag, div, grad, solve
+    warnings.simplefilter("ignore")  # again: importing Devito re-adds sympy's deprecation filters
     mat = load_scene("uenishi2009").material
     h = 0.01
     grid = Grid(shape=(size,) * dim, extent=((size - 1) * h,) * dim, dtype=np.dtype(dtype).type)
