@@ -52,8 +52,8 @@ class Scheme:
             _stencil.lattice_pressure_2d(run.frame, st.nz, st.nx, st.off, st.r0, st.w_d, run.coef_p, run.p)
         elif st is not None:
             _stencil_3d.lattice_frame_3d(run.pos, run.quat, run.frame)
-            _stencil_3d.lattice_pressure_3d(run.frame, st.nz, st.ny, st.nx, st.off, st.r0, st.w_d, st.column_mask, st.lo_dx,
-                                         run.coef_p, run.p)
+            _stencil_3d.lattice_pressure_3d(run.frame, st.nz, st.ny, st.nx, st.off, st.r0, st.w_d, st.column_mask,
+                                            st.lo_dx, run.coef_p, run.p)
         elif run.dim == 2:
             _kernels.half_angles(run.theta, run.half)
             _kernels.pressure_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_p, run.p)
@@ -71,8 +71,8 @@ class Scheme:
                                           run.coef_r, run.real(2 * run.mu), literal, run.acc, run.alpha)
             else:
                 _stencil_3d.lattice_force_3d(run.frame, run.p, st.nz, st.ny, st.nx, st.off, st.r0, w_p, st.w_d2,
-                                          st.column_mask, st.lo_dx, run.coef_a, run.coef_r, run.real(2 * run.mu), literal,
-                                          run.acc, run.alpha)
+                                             st.column_mask, st.lo_dx, run.coef_a, run.coef_r, run.real(2 * run.mu),
+                                             literal, run.acc, run.alpha)
             return
         kernel = _kernels.force_2d if run.dim == 2 else _kernels.force_3d
         frame = run.half if run.dim == 2 else run.R
@@ -121,8 +121,8 @@ class Corrected(Scheme):
         b, st = run.bonds, run.stencil
         if st is not None:
             _stencil.lattice_frame_2d(run.pos, run.theta, run.frame)
-            _stencil_remedies.corrected_lattice_pressure_2d(run.frame, st.nz, st.nx, st.off, st.r0, st.w_d2, run.L_rows,
-                                                   run.real(run.lam), run.p)
+            _stencil_remedies.corrected_lattice_pressure_2d(run.frame, st.nz, st.nx, st.off, st.r0, st.w_d2,
+                                                            run.L_rows, run.real(run.lam), run.p)
             return
         _kernels.half_angles(run.theta, run.half)
         _schemes.corrected_pressure_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w,
@@ -131,9 +131,9 @@ class Corrected(Scheme):
     def forces(self, run: MPSRun) -> None:
         b, st, real = run.bonds, run.stencil, run.real
         if st is not None:
-            _stencil_remedies.corrected_lattice_force_2d(run.frame, run.p, st.nz, st.nx, st.off, st.r0, st.w_d2, run.L_rows,
-                                                run.coef_a, run.coef_r, real(2 * run.mu), real(1.0 / run.rho),
-                                                run.acc, run.alpha)
+            _stencil_remedies.corrected_lattice_force_2d(run.frame, run.p, st.nz, st.nx, st.off, st.r0, st.w_d2,
+                                                         run.L_rows, run.coef_a, run.coef_r, real(2 * run.mu),
+                                                         real(1.0 / run.rho), run.acc, run.alpha)
             return
         _schemes.corrected_force_2d(run.pos, run.half, run.p, b.indptr, b.indices, run.r0, run.dist, run.w,
                                     run.L, run.coef_a, run.coef_r, 2 * run.mu, 1.0 / run.rho, run.acc, run.alpha)
@@ -153,13 +153,11 @@ class TLSPH(Scheme):
         run.F = run.F_rows.T
         run.P = np.zeros((N, 4), dtype)
         run.hg = run.config.hourglass * run.scene.material.E * run.l0 ** 2 / (2.0 * run.rho)
-        if run.stencil is not None:  # the offsets' g_k and W/|r0|^2, and A = P M^-T rows (mps._stencil)
-            st = run.stencil
-            r0 = st.off[:, ::-1] * run.l0
+        if run.stencil is not None:  # the offsets' g_k and W/|r0|^2, and A = P M^-T rows (mps._stencil_remedies)
+            r0 = run.stencil.off[:, ::-1] * run.l0
             d = np.hypot(r0[:, 0], r0[:, 1])
-            W, dW = wendland_c2(d, run.config.re * run.l0)
-            run.g_k = np.ascontiguousarray(run.l0 ** 2 * dW[:, None] * r0 / d[:, None], dtype)
-            run.hk = np.ascontiguousarray(W / d ** 2, dtype)
+            W, g = kernel_gradients(r0, d, run.l0, run.config.re)
+            run.g_k, run.hk = np.ascontiguousarray(g, dtype), np.ascontiguousarray(W / d ** 2, dtype)
             run.A_rows = np.zeros((4, N), dtype)
             run.frame = np.zeros((2, N), dtype)
 
@@ -168,16 +166,16 @@ class TLSPH(Scheme):
         b, st, real = run.bonds, run.stencil, run.real
         if st is not None:
             _stencil_remedies.lattice_positions_2d(run.pos, run.frame)
-            _stencil_remedies.tlsph_lattice_stress_2d(run.frame, st.nz, st.nx, st.off, run.g_k, run.MinvT, real(run.lam),
-                                             real(run.mu), run.F_rows, run.A_rows, run.p)
+            _stencil_remedies.tlsph_lattice_stress_2d(run.frame, st.nz, st.nx, st.off, run.g_k, run.MinvT,
+                                                      real(run.lam), real(run.mu), run.F_rows, run.A_rows, run.p)
             return
         _schemes.tlsph_stress_2d(run.pos, b.indptr, b.indices, run.gt, run.lam, run.mu, run.F, run.P, run.p)
 
     def forces(self, run: MPSRun) -> None:
         b, st, real = run.bonds, run.stencil, run.real
         if st is not None:
-            _stencil_remedies.tlsph_lattice_force_2d(run.frame, run.F_rows, run.A_rows, st.nz, st.nx, st.off, st.r0, run.g_k,
-                                            run.hk, real(1.0 / run.rho), real(run.hg), run.acc)
+            _stencil_remedies.tlsph_lattice_force_2d(run.frame, run.F_rows, run.A_rows, st.nz, st.nx, st.off, st.r0,
+                                                     run.g_k, run.hk, real(1.0 / run.rho), real(run.hg), run.acc)
             return
         _schemes.tlsph_force_2d(run.pos, run.F, run.P, b.indptr, b.indices, run.r0, run.dist, run.g,
                                 run.kern_w, run.MinvT, 1.0 / run.rho, run.hg, run.acc)
@@ -213,11 +211,15 @@ def wendland_c2(r: ArrayLike, H: float) -> tuple[np.ndarray, np.ndarray]:
     return c * (1 - q) ** 4 * (1 + 4 * q), c * (-20.0 * q * (1 - q) ** 3) / H
 
 
+def kernel_gradients(r0: np.ndarray, dist: np.ndarray, l0: float, re: float) -> tuple[np.ndarray, np.ndarray]:
+    """(W(|r0|), g = V W'(|r0|) r0/|r0|) per bond or lattice offset, V = l0^2 (2D)."""
+    W, dW = wendland_c2(dist, re * l0)
+    return W, l0 * l0 * dW[:, None] * r0 / dist[:, None]
+
+
 def tlsph_setup(bonds: Bonds, n_particles: int, l0: float, re: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Kernel values per bond, g_ij = V W'(|r0|) r0/|r0|, M_i^-T (n, 4) and gt_ij = M_i^-T g_ij."""
-    V = l0 * l0
-    W, dW = wendland_c2(bonds.dist, re * l0)
-    g = V * dW[:, None] * bonds.r0 / bonds.dist[:, None]
+    W, g = kernel_gradients(bonds.r0, bonds.dist, l0, re)
     i = np.repeat(np.arange(n_particles), np.diff(bonds.indptr))
     M = np.zeros((n_particles, 2, 2))
     np.add.at(M, i, bonds.r0[:, :, None] * g[:, None, :])

@@ -20,6 +20,7 @@ import os
 import resource
 import sys
 import time
+import warnings
 from dataclasses import replace
 
 import numba as nb
@@ -248,10 +249,8 @@ def bench_devito(size: int, steps: int, threads: int, dtype: str = "float64", or
     os.environ.setdefault("DEVITO_LANGUAGE", "openmp")
     os.environ["OMP_NUM_THREADS"] = str(threads)
     os.environ.setdefault("DEVITO_LOGGING", "ERROR")
-    import warnings
-    warnings.simplefilter("ignore")  # Devito's own use of deprecated sympy forms
     from devito import Eq, Grid, Operator, TensorTimeFunction, VectorTimeFunction, diag, div, grad, solve
-    warnings.simplefilter("ignore")  # again: importing Devito re-adds sympy's deprecation filters
+    warnings.simplefilter("ignore")  # after the import, which adds sympy's deprecation filters
     mat = load_scene("uenishi2009").material
     h = 0.01
     grid = Grid(shape=(size,) * dim, extent=((size - 1) * h,) * dim, dtype=np.dtype(dtype).type)
