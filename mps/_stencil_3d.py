@@ -1,5 +1,8 @@
-"""The paper scheme's 3D passes on the lattice (the 3D form of mps._stencil): the frame has twelve
-rows (x, y, z, R(q) row-major) and each task is one (y, x) plane, looped over flat."""
+"""The paper scheme's 3D passes on the lattice (the 3D form of mps._stencil): the frame has seven
+rows (x, y, z and the unit quaternion qx, qy, qz, s) and each task is one (y, x) plane, looped over
+flat. A bond rotates r0 by both ends' quaternions, R(q) r0 = r0 + 2 s (v x r0) + 2 v x (v x r0)
+with v = (qx, qy, qz) (eq. 7's matrix applied without forming it): fourteen rows read per bond
+instead of the matrices' twenty-four."""
 from __future__ import annotations
 
 import math
@@ -25,29 +28,24 @@ def _plane_span(off, k, iz, nz, ny, nx):
 
 @nb.njit(inline="always")
 def _rows_3d(frame, i0, m):
-    """The twelve 3D frame rows (x, y, z, R row-major) from particle i0 on, m long."""
+    """The seven 3D frame rows (x, y, z, qx, qy, qz, s) from particle i0 on, m long."""
     return (frame[0, i0:i0 + m], frame[1, i0:i0 + m], frame[2, i0:i0 + m], frame[3, i0:i0 + m], frame[4, i0:i0 + m],
-            frame[5, i0:i0 + m], frame[6, i0:i0 + m], frame[7, i0:i0 + m], frame[8, i0:i0 + m], frame[9, i0:i0 + m],
-            frame[10, i0:i0 + m], frame[11, i0:i0 + m])
+            frame[5, i0:i0 + m], frame[6, i0:i0 + m])
 
 
-# ---- the paper scheme in 3D: rows along x of a (z, y) column; frame (12, n) = x, y, z, R(q) ---------
+@nb.njit(inline="always")
+def _half_rotated(qx, qy, qz, s, a, b, c):
+    """(R(q) r0 - r0) / 2 for r0 = (a, b, c): s (v x r0) + v x (v x r0)."""
+    w0, w1, w2 = qy * c - qz * b, qz * a - qx * c, qx * b - qy * a
+    return (s * w0 + qy * w2 - qz * w1, s * w1 + qz * w0 - qx * w2, s * w2 + qx * w1 - qy * w0)
+
 
 @kernel(parallel=True)
 def lattice_frame_3d(pos, quat, frame):
-    """frame[:, i] = (x, y, z, R(q_i) row-major): eq. 7's rotation matrix of each particle."""
+    """frame[:, i] = (x, y, z, qx, qy, qz, s) of particle i."""
     for i in prange(pos.shape[0]):
-        qx, qy, qz, s = quat[i, 0], quat[i, 1], quat[i, 2], quat[i, 3]
         frame[0, i], frame[1, i], frame[2, i] = pos[i, 0], pos[i, 1], pos[i, 2]
-        frame[3, i] = 1 - 2 * qy * qy - 2 * qz * qz
-        frame[4, i] = 2 * qx * qy - 2 * s * qz
-        frame[5, i] = 2 * qx * qz + 2 * s * qy
-        frame[6, i] = 2 * qx * qy + 2 * s * qz
-        frame[7, i] = 1 - 2 * qx * qx - 2 * qz * qz
-        frame[8, i] = 2 * qy * qz - 2 * s * qx
-        frame[9, i] = 2 * qx * qz - 2 * s * qy
-        frame[10, i] = 2 * qy * qz + 2 * s * qx
-        frame[11, i] = 1 - 2 * qx * qx - 2 * qy * qy
+        frame[3, i], frame[4, i], frame[5, i], frame[6, i] = quat[i, 0], quat[i, 1], quat[i, 2], quat[i, 3]
 
 
 @kernel(parallel=True)
@@ -55,7 +53,6 @@ def lattice_pressure_3d(frame, nz, ny, nx, off, r0o, w_d, column_mask, lo_dx, co
     """3D eq. 10 with u_ij = r_ij - (R(q_i) + R(q_j)) r0_ij / 2 (eq. 8), as mps._kernels.pressure_3d.
     A (y, x) plane is one flat loop per offset (rows of 47 particles are too short for SIMD to pay
     for its set-up); column_mask[dx - lo_dx, t] = 0 drops the pairs that wrap around a row end."""
-    half = frame.dtype.type(0.5)
     plane = ny * nx
     for iz in prange(nz):
         acc = np.zeros(plane, frame.dtype)
@@ -63,19 +60,21 @@ def lattice_pressure_3d(frame, nz, ny, nx, off, r0o, w_d, column_mask, lo_dx, co
             t0, m, i0, j0 = _plane_span(off, k, iz, nz, ny, nx)
             if m <= 0:
                 continue
-            xi, yi, zi, R0i, R1i, R2i, R3i, R4i, R5i, R6i, R7i, R8i = _rows_3d(frame, i0, m)
-            xj, yj, zj, R0j, R1j, R2j, R3j, R4j, R5j, R6j, R7j, R8j = _rows_3d(frame, j0, m)
+            xi, yi, zi, ai, bi, ci, si = _rows_3d(frame, i0, m)
+            xj, yj, zj, aj, bj, cj, sj = _rows_3d(frame, j0, m)
             mk = column_mask[off[k, 2] - lo_dx, t0:t0 + m]
-            a = acc[t0:t0 + m]
+            acc_k = acc[t0:t0 + m]
             ra, rb, rc, wk = r0o[k, 0], r0o[k, 1], r0o[k, 2], w_d[k]
             for t in range(m):
                 rx = xj[t] - xi[t]
                 ry = yj[t] - yi[t]
                 rz = zj[t] - zi[t]
-                u0 = rx - half * ((R0i[t] + R0j[t]) * ra + (R1i[t] + R1j[t]) * rb + (R2i[t] + R2j[t]) * rc)
-                u1 = ry - half * ((R3i[t] + R3j[t]) * ra + (R4i[t] + R4j[t]) * rb + (R5i[t] + R5j[t]) * rc)
-                u2 = rz - half * ((R6i[t] + R6j[t]) * ra + (R7i[t] + R7j[t]) * rb + (R8i[t] + R8j[t]) * rc)
-                a[t] += (u0 * rx + u1 * ry + u2 * rz) / math.sqrt(rx * rx + ry * ry + rz * rz) * wk * mk[t]
+                h0, h1, h2 = _half_rotated(ai[t], bi[t], ci[t], si[t], ra, rb, rc)
+                g0, g1, g2 = _half_rotated(aj[t], bj[t], cj[t], sj[t], ra, rb, rc)
+                u0 = rx - ra - (h0 + g0)
+                u1 = ry - rb - (h1 + g1)
+                u2 = rz - rc - (h2 + g2)
+                acc_k[t] += (u0 * rx + u1 * ry + u2 * rz) / math.sqrt(rx * rx + ry * ry + rz * rz) * wk * mk[t]
         row = iz * plane
         for t in range(plane):
             p[row + t] = coef_p[row + t] * acc[t]
@@ -86,46 +85,39 @@ def lattice_force_3d(frame, p, nz, ny, nx, off, r0o, w_p, w_d2, column_mask, lo_
                      acc, alpha):
     """3D eq. 13 and eqs. 15-17, as mps._kernels.force_3d: alpha_i = -coef_r sum_j (u_ij x r_ij) w/|r0|^2;
     planes as in lattice_pressure_3d."""
-    half = frame.dtype.type(0.5)
     plane = ny * nx
     for iz in prange(nz):
         a0 = np.zeros(plane, frame.dtype)
         a1 = np.zeros(plane, frame.dtype)
         a2 = np.zeros(plane, frame.dtype)
-        g0 = np.zeros(plane, frame.dtype)
-        g1 = np.zeros(plane, frame.dtype)
-        g2 = np.zeros(plane, frame.dtype)
+        e0 = np.zeros(plane, frame.dtype)
+        e1 = np.zeros(plane, frame.dtype)
+        e2 = np.zeros(plane, frame.dtype)
         for k in range(off.shape[0]):
             t0, m, i0, j0 = _plane_span(off, k, iz, nz, ny, nx)
             if m <= 0:
                 continue
-            xi, yi, zi, R0i, R1i, R2i, R3i, R4i, R5i, R6i, R7i, R8i = _rows_3d(frame, i0, m)
-            xj, yj, zj, R0j, R1j, R2j, R3j, R4j, R5j, R6j, R7j, R8j = _rows_3d(frame, j0, m)
+            xi, yi, zi, ai, bi, ci, si = _rows_3d(frame, i0, m)
+            xj, yj, zj, aj, bj, cj, sj = _rows_3d(frame, j0, m)
             mk = column_mask[off[k, 2] - lo_dx, t0:t0 + m]
             pi, pj = p[i0:i0 + m], p[j0:j0 + m]
             b0, b1, b2 = a0[t0:t0 + m], a1[t0:t0 + m], a2[t0:t0 + m]
-            c0, c1, c2 = g0[t0:t0 + m], g1[t0:t0 + m], g2[t0:t0 + m]
+            c0, c1, c2 = e0[t0:t0 + m], e1[t0:t0 + m], e2[t0:t0 + m]
             ra, rb, rc, wp, wd2 = r0o[k, 0], r0o[k, 1], r0o[k, 2], w_p[k], w_d2[k]
-            # two loops (forces, torques), each within LLVM's budget of runtime alias checks
             for t in range(m):
                 rx = xj[t] - xi[t]
                 ry = yj[t] - yi[t]
                 rz = zj[t] - zi[t]
-                u0 = rx - half * ((R0i[t] + R0j[t]) * ra + (R1i[t] + R1j[t]) * rb + (R2i[t] + R2j[t]) * rc)
-                u1 = ry - half * ((R3i[t] + R3j[t]) * ra + (R4i[t] + R4j[t]) * rb + (R5i[t] + R5j[t]) * rc)
-                u2 = rz - half * ((R6i[t] + R6j[t]) * ra + (R7i[t] + R7j[t]) * rb + (R8i[t] + R8j[t]) * rc)
+                h0, h1, h2 = _half_rotated(ai[t], bi[t], ci[t], si[t], ra, rb, rc)
+                g0, g1, g2 = _half_rotated(aj[t], bj[t], cj[t], sj[t], ra, rb, rc)
+                u0 = rx - ra - (h0 + g0)
+                u1 = ry - rb - (h1 + g1)
+                u2 = rz - rc - (h2 + g2)
                 pij = pj[t] if literal_pj else pi[t] + pj[t]
                 pf = pij * wp / math.sqrt(rx * rx + ry * ry + rz * rz)
                 b0[t] += (two_mu * u0 * wd2 - pf * rx) * mk[t]
                 b1[t] += (two_mu * u1 * wd2 - pf * ry) * mk[t]
                 b2[t] += (two_mu * u2 * wd2 - pf * rz) * mk[t]
-            for t in range(m):
-                rx = xj[t] - xi[t]
-                ry = yj[t] - yi[t]
-                rz = zj[t] - zi[t]
-                u0 = rx - half * ((R0i[t] + R0j[t]) * ra + (R1i[t] + R1j[t]) * rb + (R2i[t] + R2j[t]) * rc)
-                u1 = ry - half * ((R3i[t] + R3j[t]) * ra + (R4i[t] + R4j[t]) * rb + (R5i[t] + R5j[t]) * rc)
-                u2 = rz - half * ((R6i[t] + R6j[t]) * ra + (R7i[t] + R7j[t]) * rb + (R8i[t] + R8j[t]) * rc)
                 c0[t] += (u1 * rz - u2 * ry) * wd2 * mk[t]
                 c1[t] += (u2 * rx - u0 * rz) * wd2 * mk[t]
                 c2[t] += (u0 * ry - u1 * rx) * wd2 * mk[t]
@@ -135,6 +127,6 @@ def lattice_force_3d(frame, p, nz, ny, nx, off, r0o, w_p, w_d2, column_mask, lo_
             acc[i, 0] = coef_a[i] * a0[t]
             acc[i, 1] = coef_a[i] * a1[t]
             acc[i, 2] = coef_a[i] * a2[t]
-            alpha[i, 0] = -coef_r[i] * g0[t]
-            alpha[i, 1] = -coef_r[i] * g1[t]
-            alpha[i, 2] = -coef_r[i] * g2[t]
+            alpha[i, 0] = -coef_r[i] * e0[t]
+            alpha[i, 1] = -coef_r[i] * e1[t]
+            alpha[i, 2] = -coef_r[i] * e2[t]

@@ -42,7 +42,7 @@ class Scheme:
     def setup(self, run: MPSRun) -> None:
         """Arrays this scheme needs beyond the paper's state (the lattice passes' frame rows)."""
         if run.stencil is not None:
-            run.frame = np.zeros((4 if run.dim == 2 else 12, len(run.x0)), run.pos.dtype)
+            run.frame = np.zeros((4 if run.dim == 2 else 7, len(run.x0)), run.pos.dtype)
 
     def pressures(self, run: MPSRun) -> None:
         """p_i of eq. 10 (the half angles or the rotation matrices refreshed first)."""
