@@ -16,7 +16,7 @@ def _rate(r: dict) -> tuple[float, list[float] | None]:
 
 
 def bench_section(bench_file: Path, findings: list[str], sections: list[dict]) -> None:
-    """The performance issue's target table (mpsfdm.bench's res["targets"]), every timed run with
+    """The performance issue's target table (mpsfdm.suite's res["targets"]), every timed run with
     the range over its repeats, and the cost per step against size."""
     import matplotlib
     matplotlib.use("Agg")
