@@ -37,6 +37,17 @@ def _row_span(off, k, iz, nz, nx):
     return lo, m, iz * nx + lo, jz * nx + off[k, 1] + lo
 
 
+@nb.njit(inline="always")
+def _bond_2d(xi, xj, zi, zj, ci, cj, si, sj, t, r0x, r0z):
+    """u_ij = r_ij - R((theta_i + theta_j)/2) r0_ij (eqs. 2-3) of pair t of a row span, with r_ij and
+    the mean rotation's cos and sin (angle-sum rule on the half angles)."""
+    rx = xj[t] - xi[t]
+    rz = zj[t] - zi[t]
+    c = ci[t] * cj[t] - si[t] * sj[t]
+    s = si[t] * cj[t] + ci[t] * sj[t]
+    return rx - (c * r0x - s * r0z), rz - (s * r0x + c * r0z), rx, rz, c, s
+
+
 @kernel(parallel=True)
 def lattice_frame_2d(pos, theta, frame):
     """frame[:, i] = (x_i, z_i, cos(theta_i/2), sin(theta_i/2)); the mean rotation of eq. 3 is then
@@ -64,12 +75,7 @@ def lattice_pressure_2d(frame, nz, nx, off, r0o, w_d, coef_p, p):
             a = acc[lo:lo + m]
             r0x, r0z, wk = r0o[k, 0], r0o[k, 1], w_d[k]
             for t in range(m):
-                rx = xj[t] - xi[t]
-                rz = zj[t] - zi[t]
-                c = ci[t] * cj[t] - si[t] * sj[t]
-                s = si[t] * cj[t] + ci[t] * sj[t]
-                ux = rx - (c * r0x - s * r0z)
-                uz = rz - (s * r0x + c * r0z)
+                ux, uz, rx, rz, _, _ = _bond_2d(xi, xj, zi, zj, ci, cj, si, sj, t, r0x, r0z)
                 a[t] += (ux * rx + uz * rz) / math.sqrt(rx * rx + rz * rz) * wk
         row = iz * nx
         for ix in range(nx):
@@ -96,12 +102,7 @@ def lattice_force_2d(frame, p, nz, nx, off, r0o, w_p, w_d2, coef_a, coef_r, two_
             axs, azs, tqs = ax[lo:lo + m], az[lo:lo + m], tq[lo:lo + m]
             r0x, r0z, wp, wd2 = r0o[k, 0], r0o[k, 1], w_p[k], w_d2[k]
             for t in range(m):
-                rx = xj[t] - xi[t]
-                rz = zj[t] - zi[t]
-                c = ci[t] * cj[t] - si[t] * sj[t]
-                s = si[t] * cj[t] + ci[t] * sj[t]
-                ux = rx - (c * r0x - s * r0z)
-                uz = rz - (s * r0x + c * r0z)
+                ux, uz, rx, rz, _, _ = _bond_2d(xi, xj, zi, zj, ci, cj, si, sj, t, r0x, r0z)
                 pij = pj[t] if literal_pj else pi[t] + pj[t]
                 pf = pij * wp / math.sqrt(rx * rx + rz * rz)
                 axs[t] += two_mu * ux * wd2 - pf * rx

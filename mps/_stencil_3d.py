@@ -66,14 +66,10 @@ def lattice_pressure_3d(frame, nz, ny, nx, off, r0o, w_d, column_mask, lo_dx, co
             acc_k = acc[t0:t0 + m]
             ra, rb, rc, wk = r0o[k, 0], r0o[k, 1], r0o[k, 2], w_d[k]
             for t in range(m):
-                rx = xj[t] - xi[t]
-                ry = yj[t] - yi[t]
-                rz = zj[t] - zi[t]
+                rx, ry, rz = xj[t] - xi[t], yj[t] - yi[t], zj[t] - zi[t]
                 h0, h1, h2 = _half_rotated(ai[t], bi[t], ci[t], si[t], ra, rb, rc)
                 g0, g1, g2 = _half_rotated(aj[t], bj[t], cj[t], sj[t], ra, rb, rc)
-                u0 = rx - ra - (h0 + g0)
-                u1 = ry - rb - (h1 + g1)
-                u2 = rz - rc - (h2 + g2)
+                u0, u1, u2 = rx - ra - (h0 + g0), ry - rb - (h1 + g1), rz - rc - (h2 + g2)
                 acc_k[t] += (u0 * rx + u1 * ry + u2 * rz) / math.sqrt(rx * rx + ry * ry + rz * rz) * wk * mk[t]
         row = iz * plane
         for t in range(plane):
@@ -105,14 +101,10 @@ def lattice_force_3d(frame, p, nz, ny, nx, off, r0o, w_p, w_d2, column_mask, lo_
             c0, c1, c2 = e0[t0:t0 + m], e1[t0:t0 + m], e2[t0:t0 + m]
             ra, rb, rc, wp, wd2 = r0o[k, 0], r0o[k, 1], r0o[k, 2], w_p[k], w_d2[k]
             for t in range(m):
-                rx = xj[t] - xi[t]
-                ry = yj[t] - yi[t]
-                rz = zj[t] - zi[t]
+                rx, ry, rz = xj[t] - xi[t], yj[t] - yi[t], zj[t] - zi[t]
                 h0, h1, h2 = _half_rotated(ai[t], bi[t], ci[t], si[t], ra, rb, rc)
                 g0, g1, g2 = _half_rotated(aj[t], bj[t], cj[t], sj[t], ra, rb, rc)
-                u0 = rx - ra - (h0 + g0)
-                u1 = ry - rb - (h1 + g1)
-                u2 = rz - rc - (h2 + g2)
+                u0, u1, u2 = rx - ra - (h0 + g0), ry - rb - (h1 + g1), rz - rc - (h2 + g2)
                 pij = pj[t] if literal_pj else pi[t] + pj[t]
                 pf = pij * wp / math.sqrt(rx * rx + ry * ry + rz * rz)
                 b0[t] += (two_mu * u0 * wd2 - pf * rx) * mk[t]

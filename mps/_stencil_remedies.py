@@ -8,7 +8,7 @@ from numba import prange
 
 from mpsfdm.shared.jit import kernel
 
-from ._stencil import _row_span
+from ._stencil import _bond_2d, _row_span
 
 # ---- TLSPH (mps._schemes, Ganzenmueller 2015) on the lattice ---------------------------------------
 # g_ij = V W'(|r0|) r0/|r0| and W(|r0|)/|r0|^2 depend on the offset only (g[k], hk[k]); M_i^-T is
@@ -126,10 +126,7 @@ def corrected_lattice_pressure_2d(frame, nz, nx, off, r0o, w_d2, L, lam, p):
             a = acc[lo:lo + m]
             r0x, r0z, wk = r0o[k, 0], r0o[k, 1], w_d2[k]
             for t in range(m):
-                c = ci[t] * cj[t] - si[t] * sj[t]
-                s = si[t] * cj[t] + ci[t] * sj[t]
-                ux = xj[t] - xi[t] - (c * r0x - s * r0z)
-                uz = zj[t] - zi[t] - (s * r0x + c * r0z)
+                ux, uz, _, _, c, s = _bond_2d(xi, xj, zi, zj, ci, cj, si, sj, t, r0x, r0z)
                 lx = L0[t] * r0x + L1[t] * r0z
                 lz = L2[t] * r0x + L3[t] * r0z
                 a[t] += wk * (ux * (c * lx - s * lz) + uz * (s * lx + c * lz))
@@ -160,12 +157,7 @@ def corrected_lattice_force_2d(frame, p, nz, nx, off, r0o, w_d2, L, coef_a, coef
             axs, azs, tqs = ax[lo:lo + m], az[lo:lo + m], tq[lo:lo + m]
             r0x, r0z, wk = r0o[k, 0], r0o[k, 1], w_d2[k]
             for t in range(m):
-                rx = xj[t] - xi[t]
-                rz = zj[t] - zi[t]
-                c = ci[t] * cj[t] - si[t] * sj[t]
-                s = si[t] * cj[t] + ci[t] * sj[t]
-                ux = rx - (c * r0x - s * r0z)
-                uz = rz - (s * r0x + c * r0z)
+                ux, uz, rx, rz, c, s = _bond_2d(xi, xj, zi, zj, ci, cj, si, sj, t, r0x, r0z)
                 mx = (pi[t] * L0i[t] + pj[t] * L0j[t]) * r0x + (pi[t] * L1i[t] + pj[t] * L1j[t]) * r0z
                 mz = (pi[t] * L2i[t] + pj[t] * L2j[t]) * r0x + (pi[t] * L3i[t] + pj[t] * L3j[t]) * r0z
                 axs[t] += cai[t] * two_mu * ux * wk - inv_rho * wk * (c * mx - s * mz)
