@@ -38,6 +38,14 @@ def _row_span(off, k, iz, nz, nx):
 
 
 @nb.njit(inline="always")
+def _pair_rows_2d(frame, i0, j0, m):
+    """The 2D frame rows (x, z, cos, sin of the half angle) of a span's i and j ends, m long:
+    (xi, xj, zi, zj, ci, cj, si, sj)."""
+    return (frame[0, i0:i0 + m], frame[0, j0:j0 + m], frame[1, i0:i0 + m], frame[1, j0:j0 + m],
+            frame[2, i0:i0 + m], frame[2, j0:j0 + m], frame[3, i0:i0 + m], frame[3, j0:j0 + m])
+
+
+@nb.njit(inline="always")
 def _bond_2d(xi, xj, zi, zj, ci, cj, si, sj, t, r0x, r0z):
     """u_ij = r_ij - R((theta_i + theta_j)/2) r0_ij (eqs. 2-3) of pair t of a row span, with r_ij and
     the mean rotation's cos and sin (angle-sum rule on the half angles)."""
@@ -63,15 +71,13 @@ def lattice_frame_2d(pos, theta, frame):
 def lattice_pressure_2d(frame, nz, nx, off, r0o, w_d, coef_p, p):
     """p_i = -lam d/n0 sum_j eps^n_ij w_ij (eq. 10), eps^n_ij = u_ij . r_ij/|r_ij| / |r0_ij| (eq. 9),
     u_ij = r_ij - R((theta_i + theta_j)/2) r0_ij (eqs. 2-3), over the neighbours inside the body."""
-    X, Z, C, S = frame[0], frame[1], frame[2], frame[3]
     for iz in prange(nz):
         acc = np.zeros(nx, frame.dtype)
         for k in range(off.shape[0]):
             lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
             if m <= 0:
                 continue
-            xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
-            ci, cj, si, sj = C[i0:i0 + m], C[j0:j0 + m], S[i0:i0 + m], S[j0:j0 + m]
+            xi, xj, zi, zj, ci, cj, si, sj = _pair_rows_2d(frame, i0, j0, m)
             a = acc[lo:lo + m]
             r0x, r0z, wk = r0o[k, 0], r0o[k, 1], w_d[k]
             for t in range(m):
@@ -87,7 +93,6 @@ def lattice_force_2d(frame, p, nz, nx, off, r0o, w_p, w_d2, coef_a, coef_r, two_
     """Acceleration (eq. 13) and angular acceleration (eqs. 15-17), as mps._kernels.force_2d:
     a_i = coef_a [sum_j 2 mu u_ij w/|r0|^2 - sum_j p_ij r_ij w/(|r0||r|)],
     alpha_i = -coef_r sum_j (u_ij x r_ij) w/|r0|^2."""
-    X, Z, C, S = frame[0], frame[1], frame[2], frame[3]
     for iz in prange(nz):
         ax = np.zeros(nx, frame.dtype)
         az = np.zeros(nx, frame.dtype)
@@ -96,8 +101,7 @@ def lattice_force_2d(frame, p, nz, nx, off, r0o, w_p, w_d2, coef_a, coef_r, two_
             lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
             if m <= 0:
                 continue
-            xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
-            ci, cj, si, sj = C[i0:i0 + m], C[j0:j0 + m], S[i0:i0 + m], S[j0:j0 + m]
+            xi, xj, zi, zj, ci, cj, si, sj = _pair_rows_2d(frame, i0, j0, m)
             pi, pj = p[i0:i0 + m], p[j0:j0 + m]
             axs, azs, tqs = ax[lo:lo + m], az[lo:lo + m], tq[lo:lo + m]
             r0x, r0z, wp, wd2 = r0o[k, 0], r0o[k, 1], w_p[k], w_d2[k]

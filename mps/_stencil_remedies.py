@@ -8,7 +8,7 @@ from numba import prange
 
 from mpsfdm.shared.jit import kernel
 
-from ._stencil import _bond_2d, _row_span
+from ._stencil import _bond_2d, _pair_rows_2d, _row_span
 
 # ---- TLSPH (mps._schemes, Ganzenmueller 2015) on the lattice ---------------------------------------
 # g_ij = V W'(|r0|) r0/|r0| and W(|r0|)/|r0|^2 depend on the offset only (g[k], hk[k]); M_i^-T is
@@ -113,15 +113,13 @@ def tlsph_lattice_force_2d(frame, F, A, nz, nx, off, r0o, g, hk, inv_rho, hg, ac
 @kernel(parallel=True)
 def corrected_lattice_pressure_2d(frame, nz, nx, off, r0o, w_d2, L, lam, p):
     """p_i = -lam sum_j w_ij u_ij . (R_ij L_i r0_ij) / |r0_ij|^2 (mps._schemes.corrected_pressure_2d)."""
-    X, Z, C, S = frame[0], frame[1], frame[2], frame[3]
     for iz in prange(nz):
         acc = np.zeros(nx, frame.dtype)
         for k in range(off.shape[0]):
             lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
             if m <= 0:
                 continue
-            xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
-            ci, cj, si, sj = C[i0:i0 + m], C[j0:j0 + m], S[i0:i0 + m], S[j0:j0 + m]
+            xi, xj, zi, zj, ci, cj, si, sj = _pair_rows_2d(frame, i0, j0, m)
             L0, L1, L2, L3 = L[0, i0:i0 + m], L[1, i0:i0 + m], L[2, i0:i0 + m], L[3, i0:i0 + m]
             a = acc[lo:lo + m]
             r0x, r0z, wk = r0o[k, 0], r0o[k, 1], w_d2[k]
@@ -139,7 +137,6 @@ def corrected_lattice_pressure_2d(frame, nz, nx, off, r0o, w_d2, L, lam, p):
 def corrected_lattice_force_2d(frame, p, nz, nx, off, r0o, w_d2, L, coef_a, coef_r, two_mu, inv_rho, acc, alpha):
     """a_i = coef_a 2 mu sum_j w u_ij/|r0|^2 - (1/rho) sum_j w R_ij (p_i L_i + p_j L_j) r0_ij/|r0|^2 and
     the paper's torques (mps._schemes.corrected_force_2d)."""
-    X, Z, C, S = frame[0], frame[1], frame[2], frame[3]
     for iz in prange(nz):
         ax = np.zeros(nx, frame.dtype)
         az = np.zeros(nx, frame.dtype)
@@ -148,8 +145,7 @@ def corrected_lattice_force_2d(frame, p, nz, nx, off, r0o, w_d2, L, coef_a, coef
             lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
             if m <= 0:
                 continue
-            xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
-            ci, cj, si, sj = C[i0:i0 + m], C[j0:j0 + m], S[i0:i0 + m], S[j0:j0 + m]
+            xi, xj, zi, zj, ci, cj, si, sj = _pair_rows_2d(frame, i0, j0, m)
             pi, pj = p[i0:i0 + m], p[j0:j0 + m]
             L0i, L0j, L1i, L1j = L[0, i0:i0 + m], L[0, j0:j0 + m], L[1, i0:i0 + m], L[1, j0:j0 + m]
             L2i, L2j, L3i, L3j = L[2, i0:i0 + m], L[2, j0:j0 + m], L[3, i0:i0 + m], L[3, j0:j0 + m]
