@@ -120,94 +120,104 @@ def stress_2d(vx, vz, sxx, szz, sxz, dt_lam, dt_mu, inv_h, ax1, ax2, az1, az2, b
 
 
 @nb.njit(inline="always")
-def _d(c1, c2, a1, a0, a2, am, i):
-    """c1 (a1 - a0) + c2 (a2 - am) at i: one staggered difference from four shifted row views."""
+def _d(c1, c2, a1, a0, a2, am, i, order2):
+    """c1 (a1 - a0) + c2 (a2 - am) at i: one staggered difference from four shifted row views;
+    order2: c2 is zero and the outer pair is not read (half the loads of the 3D sweeps)."""
+    if order2:
+        return c1 * (a1[i] - a0[i])
     return c1 * (a1[i] - a0[i]) + c2 * (a2[i] - am[i])
+
+
+@nb.njit(inline="always")
+def _diff(f, k, j, i, dk, dj, di, c1, c2, order2):
+    """c1 (f[p + d] - f[p]) + c2 (f[p + 2d] - f[p - d]) at p = (k, j, i), d = (dk, dj, di): D+ at p,
+    or D- at p + d (order2: c2 is zero and the outer pair is not read). The steps are literals at
+    every call, so after inlining the row loops index with constant offsets and vectorise."""
+    if order2:
+        return c1 * (f[k + dk, j + dj, i + di] - f[k, j, i])
+    return c1 * (f[k + dk, j + dj, i + di] - f[k, j, i]) + c2 * (f[k + 2 * dk, j + 2 * dj, i + 2 * di] - f[k - dk, j - dj, i - di])
+
+
+@nb.njit(inline="always")
+def velocity_row_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, s, c1, c2, Nz, Ny, Nx, kk, jj, order2):
+    """Row (kk, jj) of velocity_3d; also the row operation of the 3D wavefront stepper. Indices are
+    offsets from the compile-time GHOSTS (as in velocity_row_2d)."""
+    k, j, o = kk + GHOSTS, jj + GHOSTS, GHOSTS
+    for i in range(Nx - 1):
+        vx[k, j, o + i] += s * (_diff(sxx, k, j, o + i, 0, 0, 1, c1, c2, order2) + _diff(sxy, k, j - 1, o + i, 0, 1, 0, c1, c2, order2)
+                                + _diff(sxz, k - 1, j, o + i, 1, 0, 0, c1, c2, order2))
+    if jj < Ny - 1:
+        for i in range(Nx):
+            vy[k, j, o + i] += s * (_diff(sxy, k, j, o + i - 1, 0, 0, 1, c1, c2, order2)
+                                    + _diff(syy, k, j, o + i, 0, 1, 0, c1, c2, order2)
+                                    + _diff(syz, k - 1, j, o + i, 1, 0, 0, c1, c2, order2))
+    if kk < Nz - 1:
+        for i in range(Nx):
+            vz[k, j, o + i] += s * (_diff(sxz, k, j, o + i - 1, 0, 0, 1, c1, c2, order2)
+                                    + _diff(syz, k, j - 1, o + i, 0, 1, 0, c1, c2, order2)
+                                    + _diff(szz, k, j, o + i, 1, 0, 0, c1, c2, order2))
 
 
 @kernel(parallel=True, fastmath=False)
 def velocity_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, bdt, inv_h, c1, c2,
-                G, Nz, Ny, Nx):
-    """3D v += dt/rho div(sigma) (Graves 1996 layout).
+                G, Nz, Ny, Nx, order2):
+    """3D v += dt/rho div(sigma) (Graves 1996 layout), row by row (velocity_row_3d):
 
     vx[k, j, i+1/2]: D+_x sxx + D-_y sxy + D-_z sxz;  vy[k, j+1/2, i]: D-_x sxy + D+_y syy + D-_z syz;
-    vz[k+1/2, j, i]: D-_x sxz + D-_y syz + D+_z szz. Each row's shifted neighbours are taken as 1D
-    views indexed from 0, so the inner loops carry no negative offsets and LLVM vectorises them.
+    vz[k+1/2, j, i]: D-_x sxz + D-_y syz + D+_z szz.
     """
+    if G != GHOSTS:
+        raise ValueError("the 3D kernels are compiled for GHOSTS ghost layers")
     s = bdt * inv_h
-    n = Nx - 1
     for kk in prange(Nz):
-        k = kk + G
         for jj in range(Ny):
-            j = jj + G
-            v = vx[k, j, G:G + n]
-            a0, a1, a2, am = sxx[k, j, G:G + n], sxx[k, j, G + 1:G + 1 + n], sxx[k, j, G + 2:G + 2 + n], sxx[k, j, G - 1:G - 1 + n]
-            b0, bm, bp, bmm = sxy[k, j, G:G + n], sxy[k, j - 1, G:G + n], sxy[k, j + 1, G:G + n], sxy[k, j - 2, G:G + n]
-            e0, em, ep, emm = sxz[k, j, G:G + n], sxz[k - 1, j, G:G + n], sxz[k + 1, j, G:G + n], sxz[k - 2, j, G:G + n]
-            for i in range(n):
-                v[i] += s * (_d(c1, c2, a1, a0, a2, am, i) + _d(c1, c2, b0, bm, bp, bmm, i) + _d(c1, c2, e0, em, ep, emm, i))
-            if jj < Ny - 1:
-                v = vy[k, j, G:G + Nx]
-                a0, am, ap, amm = sxy[k, j, G:G + Nx], sxy[k, j, G - 1:G - 1 + Nx], sxy[k, j, G + 1:G + 1 + Nx], sxy[k, j, G - 2:G - 2 + Nx]
-                b0, b1, b2, bm = syy[k, j, G:G + Nx], syy[k, j + 1, G:G + Nx], syy[k, j + 2, G:G + Nx], syy[k, j - 1, G:G + Nx]
-                e0, em, ep, emm = syz[k, j, G:G + Nx], syz[k - 1, j, G:G + Nx], syz[k + 1, j, G:G + Nx], syz[k - 2, j, G:G + Nx]
-                for i in range(Nx):
-                    v[i] += s * (_d(c1, c2, a0, am, ap, amm, i) + _d(c1, c2, b1, b0, b2, bm, i) + _d(c1, c2, e0, em, ep, emm, i))
-            if kk < Nz - 1:
-                v = vz[k, j, G:G + Nx]
-                a0, am, ap, amm = sxz[k, j, G:G + Nx], sxz[k, j, G - 1:G - 1 + Nx], sxz[k, j, G + 1:G + 1 + Nx], sxz[k, j, G - 2:G - 2 + Nx]
-                b0, bm, bp, bmm = syz[k, j, G:G + Nx], syz[k, j - 1, G:G + Nx], syz[k, j + 1, G:G + Nx], syz[k, j - 2, G:G + Nx]
-                e0, e1, e2, em = szz[k, j, G:G + Nx], szz[k + 1, j, G:G + Nx], szz[k + 2, j, G:G + Nx], szz[k - 1, j, G:G + Nx]
-                for i in range(Nx):
-                    v[i] += s * (_d(c1, c2, a0, am, ap, amm, i) + _d(c1, c2, b0, bm, bp, bmm, i) + _d(c1, c2, e1, e0, e2, em, i))
+            velocity_row_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, s, c1, c2, Nz, Ny, Nx, kk, jj, order2)
+
+
+@nb.njit(inline="always")
+def stress_row_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h,
+                  ax1, ax2, ay1, ay2, az1, az2, bx1, bx2, by1, by2, bz1, bz2, Nz, Ny, Nx, kk, jj, order2):
+    """Row (kk, jj) of stress_3d; also the row operation of the 3D wavefront stepper."""
+    l, m2 = dt_lam * inv_h, (dt_mu + dt_mu) * inv_h  # no float64 literal: float32 fields stay float32
+    s = dt_mu * inv_h
+    k, j, o = kk + GHOSTS, jj + GHOSTS, GHOSTS
+    cy1, cy2, cz1, cz2 = ay1[jj], ay2[jj], az1[kk], az2[kk]
+    for i in range(Nx):
+        exx = _diff(vx, k, j, o + i - 1, 0, 0, 1, ax1[i], ax2[i], order2)
+        eyy = _diff(vy, k, j - 1, o + i, 0, 1, 0, cy1, cy2, order2)
+        ezz = _diff(vz, k - 1, j, o + i, 1, 0, 0, cz1, cz2, order2)
+        tr = l * (exx + eyy + ezz)
+        sxx[k, j, o + i] += tr + m2 * exx
+        syy[k, j, o + i] += tr + m2 * eyy
+        szz[k, j, o + i] += tr + m2 * ezz
+    if jj < Ny - 1:
+        d1, d2 = by1[jj], by2[jj]
+        for i in range(Nx - 1):
+            sxy[k, j, o + i] += s * (_diff(vx, k, j, o + i, 0, 1, 0, d1, d2, order2)
+                                     + _diff(vy, k, j, o + i, 0, 0, 1, bx1[i], bx2[i], order2))
+    if kk < Nz - 1:
+        d1, d2 = bz1[kk], bz2[kk]
+        for i in range(Nx - 1):
+            sxz[k, j, o + i] += s * (_diff(vx, k, j, o + i, 1, 0, 0, d1, d2, order2)
+                                     + _diff(vz, k, j, o + i, 0, 0, 1, bx1[i], bx2[i], order2))
+    if jj < Ny - 1 and kk < Nz - 1:
+        d1, d2, e1, e2 = bz1[kk], bz2[kk], by1[jj], by2[jj]
+        for i in range(Nx):
+            syz[k, j, o + i] += s * (_diff(vy, k, j, o + i, 1, 0, 0, d1, d2, order2)
+                                     + _diff(vz, k, j, o + i, 0, 1, 0, e1, e2, order2))
 
 
 @kernel(parallel=True, fastmath=False)
 def stress_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h,
-              ax1, ax2, ay1, ay2, az1, az2, bx1, bx2, by1, by2, bz1, bz2, G, Nz, Ny, Nx):
-    """3D sigma += dt C : grad v; a* coefficients at integer nodes, b* at half nodes, per axis;
-    rows as zero-based 1D views (see velocity_3d)."""
-    l, m2 = dt_lam * inv_h, 2.0 * dt_mu * inv_h
-    s = dt_mu * inv_h
-    n = Nx - 1
+              ax1, ax2, ay1, ay2, az1, az2, bx1, bx2, by1, by2, bz1, bz2, G, Nz, Ny, Nx, order2):
+    """3D sigma += dt C : grad v; a* coefficients at integer nodes, b* at half nodes, per axis; row
+    by row (stress_row_3d)."""
+    if G != GHOSTS:
+        raise ValueError("the 3D kernels are compiled for GHOSTS ghost layers")
     for kk in prange(Nz):
-        k = kk + G
         for jj in range(Ny):
-            j = jj + G
-            p, q, r = sxx[k, j, G:G + Nx], syy[k, j, G:G + Nx], szz[k, j, G:G + Nx]
-            x0, xm, xp, xmm = vx[k, j, G:G + Nx], vx[k, j, G - 1:G - 1 + Nx], vx[k, j, G + 1:G + 1 + Nx], vx[k, j, G - 2:G - 2 + Nx]
-            y0, ym, yp, ymm = vy[k, j, G:G + Nx], vy[k, j - 1, G:G + Nx], vy[k, j + 1, G:G + Nx], vy[k, j - 2, G:G + Nx]
-            z0, zm, zp, zmm = vz[k, j, G:G + Nx], vz[k - 1, j, G:G + Nx], vz[k + 1, j, G:G + Nx], vz[k - 2, j, G:G + Nx]
-            cy1, cy2, cz1, cz2 = ay1[jj], ay2[jj], az1[kk], az2[kk]
-            for i in range(Nx):
-                exx = ax1[i] * (x0[i] - xm[i]) + ax2[i] * (xp[i] - xmm[i])
-                eyy = _d(cy1, cy2, y0, ym, yp, ymm, i)
-                ezz = _d(cz1, cz2, z0, zm, zp, zmm, i)
-                tr = l * (exx + eyy + ezz)
-                p[i] += tr + m2 * exx
-                q[i] += tr + m2 * eyy
-                r[i] += tr + m2 * ezz
-            if jj < Ny - 1:
-                t = sxy[k, j, G:G + n]
-                u0, u1, u2, um = vx[k, j, G:G + n], vx[k, j + 1, G:G + n], vx[k, j + 2, G:G + n], vx[k, j - 1, G:G + n]
-                w0, w1, w2, wm = vy[k, j, G:G + n], vy[k, j, G + 1:G + 1 + n], vy[k, j, G + 2:G + 2 + n], vy[k, j, G - 1:G - 1 + n]
-                d1, d2 = by1[jj], by2[jj]
-                for i in range(n):
-                    t[i] += s * (_d(d1, d2, u1, u0, u2, um, i) + bx1[i] * (w1[i] - w0[i]) + bx2[i] * (w2[i] - wm[i]))
-            if kk < Nz - 1:
-                t = sxz[k, j, G:G + n]
-                u0, u1, u2, um = vx[k, j, G:G + n], vx[k + 1, j, G:G + n], vx[k + 2, j, G:G + n], vx[k - 1, j, G:G + n]
-                w0, w1, w2, wm = vz[k, j, G:G + n], vz[k, j, G + 1:G + 1 + n], vz[k, j, G + 2:G + 2 + n], vz[k, j, G - 1:G - 1 + n]
-                d1, d2 = bz1[kk], bz2[kk]
-                for i in range(n):
-                    t[i] += s * (_d(d1, d2, u1, u0, u2, um, i) + bx1[i] * (w1[i] - w0[i]) + bx2[i] * (w2[i] - wm[i]))
-            if jj < Ny - 1 and kk < Nz - 1:
-                t = syz[k, j, G:G + Nx]
-                u0, u1, u2, um = vy[k, j, G:G + Nx], vy[k + 1, j, G:G + Nx], vy[k + 2, j, G:G + Nx], vy[k - 1, j, G:G + Nx]
-                w0, w1, w2, wm = vz[k, j, G:G + Nx], vz[k, j + 1, G:G + Nx], vz[k, j + 2, G:G + Nx], vz[k, j - 1, G:G + Nx]
-                d1, d2, e1, e2 = bz1[kk], bz2[kk], by1[jj], by2[jj]
-                for i in range(Nx):
-                    t[i] += s * (_d(d1, d2, u1, u0, u2, um, i) + _d(e1, e2, w1, w0, w2, wm, i))
+            stress_row_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h, ax1, ax2, ay1, ay2, az1, az2,
+                          bx1, bx2, by1, by2, bz1, bz2, Nz, Ny, Nx, kk, jj, order2)
 
 
 @kernel(parallel=True, fastmath=False)
@@ -261,13 +271,13 @@ def velocity_2d_var(vx, vz, sxx, szz, sxz, bx, bz, dt, inv_h, c1, c2, G, Nz, Nx)
         a0, a1, a2, am = sxx[k, G:G + n], sxx[k, G + 1:G + 1 + n], sxx[k, G + 2:G + 2 + n], sxx[k, G - 1:G - 1 + n]
         b0, bm, bp, bmm = sxz[k, G:G + n], sxz[k - 1, G:G + n], sxz[k + 1, G:G + n], sxz[k - 2, G:G + n]
         for i in range(n):
-            v[i] += s * bb[i] * (_d(c1, c2, a1, a0, a2, am, i) + _d(c1, c2, b0, bm, bp, bmm, i))
+            v[i] += s * bb[i] * (_d(c1, c2, a1, a0, a2, am, i, False) + _d(c1, c2, b0, bm, bp, bmm, i, False))
         if kk < Nz - 1:
             w, bb = vz[k, G:G + Nx], bz[k, G:G + Nx]
             d0, dm, dp, dmm = sxz[k, G:G + Nx], sxz[k, G - 1:G - 1 + Nx], sxz[k, G + 1:G + 1 + Nx], sxz[k, G - 2:G - 2 + Nx]
             e0, e1, e2, em = szz[k, G:G + Nx], szz[k + 1, G:G + Nx], szz[k + 2, G:G + Nx], szz[k - 1, G:G + Nx]
             for i in range(Nx):
-                w[i] += s * bb[i] * (_d(c1, c2, d0, dm, dp, dmm, i) + _d(c1, c2, e1, e0, e2, em, i))
+                w[i] += s * bb[i] * (_d(c1, c2, d0, dm, dp, dmm, i, False) + _d(c1, c2, e1, e0, e2, em, i, False))
 
 
 @kernel(parallel=True, fastmath=False)
@@ -284,7 +294,7 @@ def stress_2d_var(vx, vz, sxx, szz, sxz, lam, mu_n, mu_s, dt, inv_h, ax1, ax2, a
         z0, zm, zp, zmm = vz[k, G:G + Nx], vz[k - 1, G:G + Nx], vz[k + 1, G:G + Nx], vz[k - 2, G:G + Nx]
         for i in range(Nx):
             exx = inv_h * (ax1[i] * (x0[i] - xm[i]) + ax2[i] * (xp[i] - xmm[i]))
-            ezz = _d(a1z, a2z, z0, zm, zp, zmm, i)
+            ezz = _d(a1z, a2z, z0, zm, zp, zmm, i, False)
             dl, d2m = dt * lk[i], 2.0 * dt * mk[i]
             p[i] += (dl + d2m) * exx + dl * ezz
             q[i] += dl * exx + (dl + d2m) * ezz
@@ -294,4 +304,4 @@ def stress_2d_var(vx, vz, sxx, szz, sxz, lam, mu_n, mu_s, dt, inv_h, ax1, ax2, a
             u0, u1, u2, um = vx[k, G:G + n], vx[k + 1, G:G + n], vx[k + 2, G:G + n], vx[k - 1, G:G + n]
             w0, w1, w2, wm = vz[k, G:G + n], vz[k, G + 1:G + 1 + n], vz[k, G + 2:G + 2 + n], vz[k, G - 1:G - 1 + n]
             for i in range(n):
-                r[i] += dt * ms[i] * inv_h * (_d(b1z, b2z, u1, u0, u2, um, i) + bx1[i] * (w1[i] - w0[i]) + bx2[i] * (w2[i] - wm[i]))
+                r[i] += dt * ms[i] * inv_h * (_d(b1z, b2z, u1, u0, u2, um, i, False) + bx1[i] * (w1[i] - w0[i]) + bx2[i] * (w2[i] - wm[i]))

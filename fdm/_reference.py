@@ -52,7 +52,7 @@ def stress_2d(vx, vz, sxx, szz, sxz, dt_lam, dt_mu, inv_h, ax1, ax2, az1, az2, b
     _view(sxz, G, rs, (0, 0))[...] += dt_mu * inv_h * (_diff(vx, G, rs, 0, True, bz1, bz2) + _diff(vz, G, rs, 1, True, bx1, bx2))
 
 
-def velocity_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, bdt, inv_h, c1, c2, G, Nz, Ny, Nx):
+def velocity_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, bdt, inv_h, c1, c2, G, Nz, Ny, Nx, order2=False):
     Z, Y, X = 0, 1, 2
     r = {"x": ((0, Nz), (0, Ny), (0, Nx - 1)), "y": ((0, Nz), (0, Ny - 1), (0, Nx)), "z": ((0, Nz - 1), (0, Ny), (0, Nx))}
     d = {
@@ -65,7 +65,7 @@ def velocity_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, bdt, inv_h, c1, c2, G,
 
 
 def stress_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h,
-              ax1, ax2, ay1, ay2, az1, az2, bx1, bx2, by1, by2, bz1, bz2, G, Nz, Ny, Nx):
+              ax1, ax2, ay1, ay2, az1, az2, bx1, bx2, by1, by2, bz1, bz2, G, Nz, Ny, Nx, order2=False):
     Z, Y, X = 0, 1, 2
     rn = ((0, Nz), (0, Ny), (0, Nx))
     exx = inv_h * _diff(vx, G, rn, X, False, ax1, ax2)

@@ -23,12 +23,18 @@ def as_4d(S: np.ndarray, dim: int) -> np.ndarray:
     return S.reshape((S.shape[0], 1) + S.shape[1:]) if dim == 2 else S
 
 
-def edge_view(S4: np.ndarray, dim: int, axis: str) -> tuple[np.ndarray, tuple[str, str]]:
-    """A view of S4 whose last axis is the normal of an edge along `axis`, and its (j, k) axes."""
+def edge_axes(dim: int, axis: str) -> tuple[tuple[int, ...], tuple[str, str]]:
+    """The axis order of S4's view whose last axis is the normal of an edge along `axis`, and the
+    view's (j, k) axes."""
     axes = spatial_axes(dim)
     others = [b for b in axes if b != axis]
-    perm = (0,) + tuple(1 + axes.index(b) for b in others + [axis])
-    return S4.transpose(perm), (others[0], others[1])
+    return (0,) + tuple(1 + axes.index(b) for b in others + [axis]), (others[0], others[1])
+
+
+def edge_view(S4: np.ndarray, dim: int, axis: str) -> tuple[np.ndarray, tuple[str, str]]:
+    """A view of S4 whose last axis is the normal of an edge along `axis`, and its (j, k) axes."""
+    perm, tangential = edge_axes(dim, axis)
+    return S4.transpose(perm), tangential
 
 
 class EdgeRules:

@@ -21,6 +21,7 @@ from types import ModuleType
 
 import numpy as np
 
+from ._sweeps import PML_COLUMNS, SCALES
 from .grid import VELOCITY_NAME, G, Grid, shear_name
 
 
@@ -109,6 +110,28 @@ class CPML:
         view_axis = {"z": 0, "y": 1, "x": 2}[axis]
         cast = [np.ascontiguousarray(x, dtype=self.dtype) for x in (b, a, c1, c2)]
         self.terms[phase].append(_Term(src, view_axis, forward, tuple(lo), *cast, np.zeros(shape, dtype=self.dtype), targets))
+
+    def pack(self, index: dict[str, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The terms as the arrays fdm/_sweeps.py takes: (terms table, coefficients (4, total), every
+        psi in one flat buffer, targets (field index, scale index)); index maps a field name onto the
+        stacked fields' first axis. From here on each term's psi is a view into the flat buffer, so
+        `apply` and the numba loop share one state."""
+        terms = [(p, t) for p, phase in enumerate(("velocity", "stress")) for t in self.terms[phase]]
+        table = np.zeros((len(terms), PML_COLUMNS), dtype=np.int64)
+        psi = np.zeros(sum(t.psi.size for _, t in terms), dtype=self.dtype)
+        coef = np.zeros((4, sum(t.b.size for _, t in terms)), dtype=self.dtype)
+        targets, c_off, p_off = [], 0, 0
+        for row, (phase, t) in enumerate(terms):
+            m = t.b.size
+            coef[:, c_off:c_off + m] = (t.b, t.a, t.c1, t.c2)
+            view = psi[p_off:p_off + t.psi.size].reshape(t.psi.shape)
+            view[...] = t.psi
+            t.psi = view
+            table[row] = (phase, index[t.src], t.axis, t.forward, *t.lo, *t.psi.shape, c_off, p_off, len(targets),
+                          len(t.targets))
+            targets += [(index[name], SCALES.index(key)) for name, key in t.targets]
+            c_off, p_off = c_off + m, p_off + t.psi.size
+        return table, coef, psi, np.array(targets, dtype=np.int64).reshape(-1, 2)
 
     def apply(self, phase: str, F: dict, scales: dict, inv_h: float, kern: ModuleType) -> None:
         """Update the memory variables of `phase` ("velocity" or "stress") and correct the fields."""

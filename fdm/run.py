@@ -11,11 +11,11 @@ from mpsfdm.shared.lattice import lattice_interpolator, node_counts
 from mpsfdm.shared.timeloop import check_work, output_bytes
 from scene import EDGES, Scene, SceneError
 
-from . import _blocked, _kernels, _reference
+from . import _blocked, _kernels, _reference, _sweeps
 from .conditions import edge_conditions, source_frequency
 from .config import STENCILS, FDMConfig, time_step
 from .cracks import CrackFaces
-from .edges import EdgeRules
+from .edges import EdgeRules, edge_axes
 from .grid import DISPLACEMENT_NAME, VELOCITY_NAME, G, Grid, layered_coefficients
 from .loads import force_terms, surface_loads
 from .pml import CPML, as_3d
@@ -110,8 +110,12 @@ class FDMRun:
         # uniform 2D bodies without CPML, surface loads or cracks take the temporally blocked stepper
         self.blocked = (self.dim == 2 and not self.layered and self.pml is None and not self.loads
                         and self.cracks is None and backend == "numba")
+        # every other scene without cracks or surface loads steps in numba too (fdm/_sweeps.py)
+        self.sweeps = not self.blocked and not self.loads and self.cracks is None and backend == "numba"
         if self.blocked:
             self._init_blocked()
+        elif self.sweeps:
+            self._init_sweeps()
 
     # ---- set-up --------------------------------------------------------------------------------
     def coords(self, name: str | None = None) -> dict[str, np.ndarray]:
@@ -166,6 +170,47 @@ class FDMRun:
         self._fcol = np.array([idx[1] for _, idx, *_ in self._forces], dtype=np.int64)
         self.time_block, self.tiles = tiling(Nz, self.S[0].nbytes // g.shape[0] * len(self.S), self.config)
 
+    def _init_sweeps(self):
+        """Constant arguments of the two-pass loop in numba (fdm/_sweeps.py)."""
+        g, r, dt, rules = self.grid, self.real, self.dt, self.edge_rules
+        index = {name: i for i, name in enumerate(self.F)}
+        self._fidx = np.array([index.get(name, -1) for name in _sweeps.ROLES], dtype=np.int64)
+        self._perms = np.array([edge_axes(self.dim, a)[0] for a, _ in rules.edges], dtype=np.int64)
+        self._lines = np.array(rules.lines, dtype=np.int64)
+        self._body = np.array(rules.body_lines, dtype=np.int64)
+        longest = max(c.shape[1] for pair in rules.coeffs for c in pair)
+        self._cjk = np.zeros((len(rules.edges), 2, 2, longest), dtype=g.dtype)
+        for e, pair in enumerate(rules.coeffs):
+            for t, c in enumerate(pair):
+                self._cjk[e, t, :, :c.shape[1]] = c
+        C = g.coeffs
+        self._coef = np.zeros((self.dim, 4, max(g.n.values())), dtype=g.dtype)
+        for c, a in zip(self._coef, [a for a in "xyz" if a in g.axes]):
+            N = g.n[a]
+            c[0, :N], c[1, :N] = C[a]["int"]
+            c[2, :N - 1], c[3, :N - 1] = C[a]["half"]
+        names = ("bx", "bz", "lam", "mu_n", "mu_s")
+        self._media = (tuple(self.coef[k] for k in names) if self.layered
+                       else tuple(np.zeros((1, 1), dtype=g.dtype) for _ in names))
+        dl, dm = (0.0, 0.0) if self.layered else (dt * self.lam, dt * self.mu)
+        self._real = np.array([r(dt / self.rho), r(dl), r(dm), r(dl + 2 * dm), r(self.c1), r(self.c2), r(1.0 / self.h),
+                               r(dt)], dtype=g.dtype)
+        self._pml = (self.pml.pack(index) if self.pml is not None else
+                     (np.zeros((0, _sweeps.PML_COLUMNS), np.int64), np.zeros((4, 0), g.dtype), np.zeros(0, g.dtype),
+                      np.zeros((0, 2), np.int64)))
+        self._fp = np.array([self.h, dt])
+        self._fflat = np.array([index[name] * math.prod(g.shape) + np.ravel_multi_index(idx, g.shape) for name, idx, *_ in self._forces],
+                               dtype=np.int64)
+
+    def _force_increments(self, k: int) -> np.ndarray:
+        """Per step n ... n+k-1 and point force, the velocity increment dt f(t^n) / (rho h^d), in the
+        fields' precision."""
+        times = (self.n + np.arange(k)) * self.dt
+        famp = np.zeros((k, len(self._forces)))
+        for f, (_, _, scale, wav) in enumerate(self._forces):
+            famp[:, f] = self.dt * scale * wav.evaluate(times, self.scene.material.cp(self.dim))[0]
+        return famp.astype(self.grid.dtype)
+
     def _edge_codes(self, n0: int, k: int):
         """edge_conditions of steps n0 ... n0+k-1, the offsets in the fields' precision."""
         modes, vals = edge_conditions(self.scene, self.dt, n0, k)
@@ -173,18 +218,23 @@ class FDMRun:
 
     def advance(self, k: int) -> None:
         """k steps in one call of the blocked stepper (or k calls of `step` where it does not apply)."""
-        if not self.blocked:
+        if not (self.blocked or self.sweeps):
             for _ in range(k):
                 self.step()
             return
         modes, vals = self._edge_codes(self.n, k)
-        times = (self.n + np.arange(k)) * self.dt
-        famp = np.zeros((k, len(self._forces)))
-        for f, (_, _, scale, wav) in enumerate(self._forces):
-            famp[:, f] = self.dt * scale * wav.evaluate(times, self.scene.material.cp(self.dim))[0]
-        famp = famp.astype(self.grid.dtype)
+        famp = self._force_increments(k)
         g = self.grid
         rules = self.edge_rules
+        if self.sweeps:
+            args = (self.S, k, self._fidx, modes, vals, rules.layout, rules.plane, self._perms, self._lines, self._body,
+                    self._cjk, famp, self._fflat, *self._pml, self._coef)
+            if self.dim == 2:
+                _sweeps.advance_sweeps_2d(*args, self._media, self.layered, self._real, self._fp, self.order2, G)
+            else:
+                _sweeps.advance_sweeps_3d(*args, self._real, self._fp, self.order2, G)
+            self.n += k
+            return
         args = (modes, vals, rules.layout, rules.plane, self._fcomp, self._frow, self._fcol, famp, self._cx, self._cz,
                 self._rp, self._fp, self.order2, G, g.n["z"], g.n["x"])
         has_u = "ux" in self.F
@@ -207,7 +257,7 @@ class FDMRun:
                           r(self.c2), G, g.n["z"], g.n["x"], self.order2)
         else:
             k.velocity_3d(F["vx"], F["vy"], F["vz"], F["sxx"], F["syy"], F["szz"], F["sxy"], F["sxz"], F["syz"],
-                          r(dt / self.rho), r(inv_h), r(self.c1), r(self.c2), G, g.n["z"], g.n["y"], g.n["x"])
+                          r(dt / self.rho), r(inv_h), r(self.c1), r(self.c2), G, g.n["z"], g.n["y"], g.n["x"], self.order2)
         for name, idx, scale, wav in self._forces:
             val, _ = wav.evaluate(self.n * dt, self.scene.material.cp(self.dim))
             F[name][idx] += dt * scale * float(val)
@@ -248,7 +298,7 @@ class FDMRun:
         else:
             k.stress_3d(F["vx"], F["vy"], F["vz"], F["sxx"], F["syy"], F["szz"], F["sxy"], F["sxz"], F["syz"],
                         dl, dm, inv_h, *C["x"]["int"], *C["y"]["int"], *C["z"]["int"],
-                        *C["x"]["half"], *C["y"]["half"], *C["z"]["half"], G, g.n["z"], g.n["y"], g.n["x"])
+                        *C["x"]["half"], *C["y"]["half"], *C["z"]["half"], G, g.n["z"], g.n["y"], g.n["x"], self.order2)
         if self.pml is not None:
             self.pml.apply("stress", F, scales, inv_h, k)
         if self.cracks is not None:
@@ -261,7 +311,7 @@ class FDMRun:
 
     def warm_up(self) -> None:
         """Compile (or load) the kernels on the real arrays with dt = 0, which changes nothing."""
-        if self.blocked:  # zero steps: compiles (or loads) the stepper, touches nothing
+        if self.blocked or self.sweeps:  # zero steps: compiles (or loads) the stepper, touches nothing
             saved = self.n
             self.advance(0)
             self.n = saved

@@ -6,7 +6,7 @@ import pytest
 
 from fdm import FDMConfig, FDMRun, solve, stable_dt
 from fdm.grid import G
-from scene import Boundaries, Boundary, Output, PlaneWave, Receivers, load_scene
+from scene import Boundaries, Boundary, Layer, Material, Output, PlaneWave, PointForce, Receivers, load_scene
 
 
 def _plane_wave_error(scene, h, order, courant, dtype="float64"):
@@ -177,7 +177,6 @@ def test_numba_kernels_match_numpy_twin(dim, order, absorbing):
     if dim == 3:
         s = replace(s, geometry=replace(s.geometry, Lx=0.12, Ly=0.06, Lz=0.08), receivers=Receivers(), output=Output())
     if absorbing == "layered":
-        from scene import Layer, Material
         s = replace(s, layers=(Layer("z", 0.0, 0.09, Material(2000.0, 1e4, 0.25)),))
     elif absorbing:
         b = ABSORBING if dim == 3 else replace(ABSORBING, front=None, back=None)
@@ -213,7 +212,6 @@ def test_numba_kernels_match_numpy_twin(dim, order, absorbing):
 def _blocked_scenes():
     """Plates tall enough for several tiles, with every edge condition, a tangential drive, a
     drive released to free and a point force."""
-    from scene import PointForce
     base = load_scene("uenishi2009")
     wav = base.boundaries.left.wavelet
     base = replace(base, geometry=replace(base.geometry, Lx=0.3, Lz=0.6), receivers=Receivers(), output=Output())
@@ -249,6 +247,44 @@ def test_blocked_stepper_equals_the_two_pass_step(order, time_block):
         for name in blocked.F:
             body = blocked.grid.valid(blocked.F[name], name)
             np.testing.assert_allclose(body, two_pass.grid.valid(two_pass.F[name], name), rtol=1e-13, atol=1e-13)
+
+
+def _sweep_scenes():
+    """A 2D plate with CPML on three sides and a point force, a layered 2D plate, and 3D boxes with
+    and without CPML, every one with displacement kept."""
+    s2 = load_scene("uenishi2009")
+    wav = s2.boundaries.left.wavelet
+    s2 = replace(s2, geometry=replace(s2.geometry, Lx=0.12, Lz=0.2), receivers=Receivers(), output=Output())
+    s3 = load_scene("uenishi2009_3d")
+    s3 = replace(s3, geometry=replace(s3.geometry, Lx=0.12, Ly=0.06, Lz=0.08), receivers=Receivers(), output=Output())
+    return [(replace(s2, boundaries=replace(ABSORBING, front=None, back=None),
+                     forces=(PointForce(0.05, 0.1, wav, fx=0.6, fz=0.8),)), 0.01),
+            (replace(s2, layers=(Layer("z", 0.0, 0.09, Material(2000.0, 1e4, 0.25)),)), 0.01),
+            (replace(s3, boundaries=ABSORBING, forces=(PointForce(0.05, 0.04, wav, y=0.03, fy=1.0),)), 0.02), (s3, 0.02)]
+
+
+@pytest.mark.parametrize("order", [2, 4])
+def test_numba_time_loop_equals_the_python_step(order):
+    """The two-pass loop in numba (fdm/_sweeps.py: many steps per call, CPML memory variables and
+    point forces packed into arrays) equals k calls of the Python-orchestrated `step` bit for bit
+    after 7 steps from random fields: CPML strips, a layered body, 3D boxes, point forces."""
+    for scene, h in _sweep_scenes():
+        cfg = FDMConfig(spacing=h, order=order, courant=0.3, pml_width=5)
+        loop, stepped = FDMRun(scene, cfg), FDMRun(scene, cfg)
+        assert loop.sweeps and not loop.blocked
+        stepped.sweeps = False
+        rng = np.random.default_rng(3)
+        for name in loop.F:
+            a = rng.standard_normal(loop.F[name].shape)
+            loop.F[name][:], stepped.F[name][:] = a, a
+        loop.advance(7)
+        stepped.advance(7)
+        for name in loop.F:
+            np.testing.assert_array_equal(loop.F[name], stepped.F[name], err_msg=name)
+        if loop.pml is not None:
+            for phase in ("velocity", "stress"):
+                for t0, t1 in zip(loop.pml.terms[phase], stepped.pml.terms[phase]):
+                    np.testing.assert_array_equal(t0.psi, t1.psi)
 
 
 def test_3d_plane_wave_matches_exact_solution():
