@@ -140,8 +140,18 @@ def _diff(f, k, j, i, dk, dj, di, c1, c2, order2):
 
 @nb.njit(inline="always")
 def velocity_row_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, s, c1, c2, Nz, Ny, Nx, kk, jj, order2):
-    """Row (kk, jj) of velocity_3d; also the row operation of the 3D wavefront stepper. Indices are
-    offsets from the compile-time GHOSTS (as in velocity_row_2d)."""
+    """Row (kk, jj) of velocity_3d; also the row operation of the 3D wavefront stepper. The order is
+    passed on as a literal, so that each form's loops carry no branch on it."""
+    if order2:
+        _velocity_row_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, s, c1, c2, Nz, Ny, Nx, kk, jj, True)
+    else:
+        _velocity_row_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, s, c1, c2, Nz, Ny, Nx, kk, jj, False)
+
+
+@nb.njit(inline="always")
+def _velocity_row_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, s, c1, c2, Nz, Ny, Nx, kk, jj, order2):
+    """velocity_row_3d for one order. Indices are offsets from the compile-time GHOSTS (as in
+    velocity_row_2d)."""
     k, j, o = kk + GHOSTS, jj + GHOSTS, GHOSTS
     for i in range(Nx - 1):
         vx[k, j, o + i] += s * (_diff(sxx, k, j, o + i, 0, 0, 1, c1, c2, order2) + _diff(sxy, k, j - 1, o + i, 0, 1, 0, c1, c2, order2)
@@ -177,7 +187,20 @@ def velocity_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, bdt, inv_h, c1, c2,
 @nb.njit(inline="always")
 def stress_row_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h,
                   ax1, ax2, ay1, ay2, az1, az2, bx1, bx2, by1, by2, bz1, bz2, Nz, Ny, Nx, kk, jj, order2):
-    """Row (kk, jj) of stress_3d; also the row operation of the 3D wavefront stepper."""
+    """Row (kk, jj) of stress_3d; also the row operation of the 3D wavefront stepper (the order
+    passed on as a literal, as in velocity_row_3d)."""
+    if order2:
+        _stress_row_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h, ax1, ax2, ay1, ay2, az1, az2,
+                       bx1, bx2, by1, by2, bz1, bz2, Nz, Ny, Nx, kk, jj, True)
+    else:
+        _stress_row_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h, ax1, ax2, ay1, ay2, az1, az2,
+                       bx1, bx2, by1, by2, bz1, bz2, Nz, Ny, Nx, kk, jj, False)
+
+
+@nb.njit(inline="always")
+def _stress_row_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h,
+                   ax1, ax2, ay1, ay2, az1, az2, bx1, bx2, by1, by2, bz1, bz2, Nz, Ny, Nx, kk, jj, order2):
+    """stress_row_3d for one order."""
     l, m2 = dt_lam * inv_h, (dt_mu + dt_mu) * inv_h  # no float64 literal: float32 fields stay float32
     s = dt_mu * inv_h
     k, j, o = kk + GHOSTS, jj + GHOSTS, GHOSTS

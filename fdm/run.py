@@ -11,7 +11,7 @@ from mpsfdm.shared.lattice import lattice_interpolator, node_counts
 from mpsfdm.shared.timeloop import check_work, output_bytes
 from scene import EDGES, Scene, SceneError
 
-from . import _blocked, _kernels, _reference, _sweeps
+from . import _blocked, _kernels, _reference, _sweeps, _wavefront
 from .conditions import edge_conditions, source_frequency
 from .config import STENCILS, FDMConfig, time_step
 from .cracks import CrackFaces
@@ -21,6 +21,8 @@ from .loads import force_terms, surface_loads
 from .pml import CPML, as_3d
 
 BLOCK_ORDER = ("vx", "vz", "sxx", "szz", "sxz", "ux", "uz")
+# the state the 3D wavefront may keep in the shared cache (32 MiB of L3 on the machine it was tuned on)
+WAVEFRONT_CACHE_BYTES = 24 << 20
 
 
 def tiling(Nz: int, row_bytes: int, config: FDMConfig) -> tuple[int, np.ndarray | None]:
@@ -112,6 +114,9 @@ class FDMRun:
                         and self.cracks is None and backend == "numba")
         # every other scene without cracks or surface loads steps in numba too (fdm/_sweeps.py)
         self.sweeps = not self.blocked and not self.loads and self.cracks is None and backend == "numba"
+        # uniform 3D bodies without CPML take the temporally blocked wavefront (fdm/_wavefront.py)
+        self.wavefront = (self.sweeps and self.dim == 3 and self.pml is None and self.grid.n["z"] >= 6
+                          and self.grid.n["y"] >= 3 * nb.get_num_threads())
         if self.blocked:
             self._init_blocked()
         elif self.sweeps:
@@ -202,6 +207,35 @@ class FDMRun:
         self._fflat = np.array([index[name] * math.prod(g.shape) + np.ravel_multi_index(idx, g.shape) for name, idx, *_ in self._forces],
                                dtype=np.int64)
 
+        if self.wavefront:
+            self._axes = np.array(["xyz".index(a) for a, _ in rules.edges], dtype=np.int64)
+            # per force: velocity component, data plane, row, column
+            self._force_at = tuple(np.array(c, dtype=np.int64).reshape(-1) for c in zip(
+                *[("xyz".index(name[1]), *(i - G for i in idx)) for name, idx, *_ in self._forces])) \
+                if self._forces else tuple(np.zeros(0, np.int64) for _ in range(4))
+            no_field = np.zeros((0, 0, 0), dtype=g.dtype)  # u where no displacement is kept
+            self._fields = tuple(self.F.get(name, no_field) for name in _sweeps.ROLES)
+            # as many steps per sweep as keep the planes between the wavefront's ends in cache
+            planes = lambda T: _wavefront.LAG * (2 * T - 1) + 5
+            plane_bytes = self.S[:, 0].nbytes
+            self.time_block = max([1] + [T for T in range(1, self.config.time_block + 1)
+                                         if planes(T) * plane_bytes <= WAVEFRONT_CACHE_BYTES])
+
+    @property
+    def stepper(self) -> str:
+        """Which time loop `advance` runs: "blocked" (2D, fdm/_blocked.py), "wavefront" (3D,
+        fdm/_wavefront.py), "two-pass" (fdm/_sweeps.py) or "per step" (Python calls `step`)."""
+        return ("blocked" if self.blocked else "wavefront" if self.wavefront else "two-pass" if self.sweeps
+                else "per step")
+
+    def use_two_pass(self) -> None:
+        """Step with the two-pass loop in numba instead of a temporally blocked stepper (benchmarks
+        and tests compare the two)."""
+        if self.blocked or self.wavefront:
+            self.blocked = self.wavefront = False
+            self.sweeps = True
+            self._init_sweeps()
+
     def _force_increments(self, k: int) -> np.ndarray:
         """Per step n ... n+k-1 and point force, the velocity increment dt f(t^n) / (rho h^d), in the
         fields' precision."""
@@ -226,6 +260,13 @@ class FDMRun:
         famp = self._force_increments(k)
         g = self.grid
         rules = self.edge_rules
+        if self.wavefront:
+            _wavefront.advance_wavefront_3d(self.S, *self._fields, k, self.time_block,
+                                            nb.get_num_threads(), modes, vals, rules.layout, rules.plane, self._perms,
+                                            self._lines, self._body, self._cjk, self._axes, famp, *self._force_at,
+                                            self._coef, self._real, self._fp, self.order2, G)
+            self.n += k
+            return
         if self.sweeps:
             args = (self.S, k, self._fidx, modes, vals, rules.layout, rules.plane, self._perms, self._lines, self._body,
                     self._cjk, famp, self._fflat, *self._pml, self._coef)

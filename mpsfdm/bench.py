@@ -116,7 +116,9 @@ def fdm_blocked_bytes_per_point(run: FDMRun) -> float:
 
 def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order: int = 2, dim: int = 2,
               two_pass: bool = False, repeats: int = 3, **config: object) -> dict:
-    """The solver's stepper (2D: blocked; two_pass: the per-step sweeps instead), best of `repeats`."""
+    """The solver's stepper (2D: blocked; 3D: the wavefront; two_pass: the two-pass loop instead),
+    best of `repeats`. The wavefront's traffic is each state array read and written once per block
+    of time_block steps."""
     nb.set_num_threads(threads)
     h = 0.01
     t0 = time.perf_counter()
@@ -124,20 +126,21 @@ def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order
     run = FDMRun(_square_scene(size, dim, h), FDMConfig(spacing=h, order=order, dtype=dtype, courant=0.3, **config),
                  displacement=False)
     if two_pass:
-        run.blocked = False
+        run.use_two_pass()
     setup = time.perf_counter() - t0
     jit, walls = _timed_steps(run, steps, repeats)
     wall = min(walls)
     points = size ** dim
     itemsize = np.dtype(dtype).itemsize
     fields = sum(a.nbytes for a in run.F.values())
-    per_point = fdm_blocked_bytes_per_point(run) if run.blocked else fdm_bytes_per_point(dim, order, itemsize)
-    return {"solver": "fdm", "stepper": "blocked" if run.blocked else "two-pass", "dim": dim, "order": order,
+    per_point = (fdm_blocked_bytes_per_point(run) if run.blocked else
+                 2 * len(run.S) * itemsize / run.time_block if run.wavefront else fdm_bytes_per_point(dim, order, itemsize))
+    return {"solver": "fdm", "stepper": run.stepper, "dim": dim, "order": order,
             "dtype": dtype, "threads": threads, "points": points, "steps": steps, "wall_s": wall,
             "mpts_per_s": points * steps / wall / 1e6, "mpts_per_s_median": points * steps / float(np.median(walls)) / 1e6,
             "mpts_per_s_range": [points * steps / max(walls) / 1e6, points * steps / wall / 1e6],
             "jit_s": jit, "setup_s": setup, "bytes_per_point_step": per_point,
-            "time_block": run.time_block if run.blocked else 1,
+            "time_block": run.time_block if run.blocked or run.wavefront else 1,
             "tiles": 0 if not run.blocked or run.tiles is None else len(run.tiles) - 1,
             "field_bytes": fields, "peak_rss_mb": peak_rss_mb()}
 
@@ -206,8 +209,8 @@ def python_calls_per_step(run: FDMRun, steps: int) -> float:
 
 
 def loop_calls(steps: int = 20) -> list[dict]:
-    """Python calls per step for the FDM's scene kinds: uniform 2D (the blocked stepper), CPML 2D,
-    layered 2D and 3D."""
+    """Python calls per step for the FDM's scene kinds: uniform 2D (the blocked stepper), CPML 2D
+    and layered 2D (the two-pass loop in numba) and 3D (the wavefront)."""
     base = _square_scene(101, 2, 0.01)
     cases = {"2D uniform": base,
              "2D CPML": replace(base, boundaries=replace(base.boundaries, right=Boundary("absorbing"))),
@@ -216,7 +219,7 @@ def loop_calls(steps: int = 20) -> list[dict]:
     rows = []
     for name, scene in cases.items():
         run = FDMRun(scene, FDMConfig(spacing=0.01, courant=0.3), displacement=False)
-        rows.append({"case": name, "stepper": "blocked" if run.blocked else "per step",
+        rows.append({"case": name, "stepper": run.stepper,
                      "python_calls_per_step": python_calls_per_step(run, steps)})
     return rows
 

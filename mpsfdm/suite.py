@@ -90,6 +90,8 @@ def suite(out: Path, quick: bool = False) -> dict:
     for order, dtypes in ((2, ("float32", "float64")), (4, ("float32", "float64"))):
         for dtype in dtypes:
             ours = add(bench_fdm(n3, steps3, T, dtype, order, 3))
+            if order == 2:  # what the wavefront gains over the two-pass loop
+                add(bench_fdm(n3, steps3, T, dtype, order, 3, two_pass=True))
             devito = _devito_pair(res, add, n3, steps3, T, dtype, order, 3)
             if devito:
                 r = _ratio(ours, devito)
@@ -98,7 +100,7 @@ def suite(out: Path, quick: bool = False) -> dict:
     res["loop_calls"] = loop_calls()
     for row in res["loop_calls"]:
         target(f"FDM {row['case']}: Python calls per step in the time loop", f"{row['python_calls_per_step']:.1f} ({row['stepper']})",
-               "one per output stretch", row["stepper"] == "blocked")
+               "one per output stretch", row["stepper"] != "per step")
     n2, s2 = (100, 20) if quick else (448, 100)  # 448^2 = 200,704 particles
     mps2 = {dtype: add(bench_mps(n2, s2, T, dtype, 2)) for dtype in ("float32", "float64")}
     best = max(mps2.values(), key=lambda r: r["mparticle_steps_per_s"])

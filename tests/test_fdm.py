@@ -287,6 +287,47 @@ def test_numba_time_loop_equals_the_python_step(order):
                     np.testing.assert_array_equal(t0.psi, t1.psi)
 
 
+def _wavefront_boxes():
+    """3D boxes (Nz = 17, Ny = 11) with a point force and displacement kept: the embedded scene's
+    edges, every kind of edge at once (mirror, fixed, free, a drive released to free), and each x
+    or y edge fixed beside free z edges (the corners where the edges' rules meet)."""
+    s3 = load_scene("uenishi2009_3d")
+    wav = s3.boundaries.left.wavelet
+    s3 = replace(s3, geometry=replace(s3.geometry, Lx=0.12, Ly=0.1, Lz=0.16), receivers=Receivers(), output=Output(),
+                 forces=(PointForce(0.05, 0.04, wav, y=0.03, fy=1.0, fx=0.5),))
+    mixed = Boundaries(left=Boundary("symmetry"), right=Boundary("fixed"), bottom=Boundary("free"),
+                       top=Boundary("driven", wav, after="free"), front=Boundary("free"), back=Boundary("symmetry"))
+    free = dict(left=Boundary("free"), right=Boundary("free"), bottom=Boundary("free"), top=Boundary("free"),
+                front=Boundary("free"), back=Boundary("free"))
+    fixed_one = [replace(s3, boundaries=Boundaries(**{**free, edge: Boundary("fixed")})) for edge in ("left", "back")]
+    return [s3, replace(s3, boundaries=mixed)] + fixed_one
+
+
+@pytest.mark.parametrize("order", [2, 4])
+def test_3d_wavefront_equals_the_two_pass_step(order):
+    """The 3D wavefront stepper (fdm/_wavefront.py: 2T half-steps moving through the z planes
+    together, rows cut into one chunk per thread) gives the two-pass result on every body point
+    bit for bit after 7 steps (several blocks, one partial) from random fields, for T = 1, 2, 3."""
+    for scene in _wavefront_boxes():
+        for T in (1, 2, 3):
+            cfg = FDMConfig(spacing=0.01, order=order, courant=0.3, time_block=T)
+            wave, two_pass = FDMRun(scene, cfg), FDMRun(scene, cfg)
+            assert wave.wavefront and wave.time_block == T
+            two_pass.wavefront = False
+            rng = np.random.default_rng(5)
+            for name in wave.F:
+                a = rng.standard_normal(wave.F[name].shape)
+                wave.F[name][:], two_pass.F[name][:] = a, a
+            end = round(scene.boundaries.top.wavelet.end_time(scene.material.cp(3)) / wave.dt) \
+                if scene.boundaries.top.kind == "driven" else 0
+            wave.n = two_pass.n = max(0, end - 3)  # the drive's last steps, then its release to free
+            wave.advance(7)
+            two_pass.advance(7)
+            for name in wave.F:
+                np.testing.assert_array_equal(wave.grid.valid(wave.F[name], name),
+                                              two_pass.grid.valid(two_pass.F[name], name), err_msg=f"{name}, T={T}")
+
+
 def test_3d_plane_wave_matches_exact_solution():
     """The 3D solver carries the exact plane P pulse between four mirror faces: order-2 max error
     at h = 0.02 m within 1.5x the 2D error (the solution is 1D, so both must agree). Regression
