@@ -10,6 +10,9 @@ velocity v_a half a cell along a, shear s_ab half a cell along a and b:
 with (c1, c2) = (1, 0) at order 2 and (9/8, -1/24) at order 4. Velocity updates use one (c1, c2)
 everywhere (stress ghosts are imaged); stress updates take per-index coefficient arrays so that
 nodes next to a non-mirror boundary fall back to the order-2 stencil.
+
+Over 300 lines: every stencil update of the FDM, 2D and 3D, lives in this one file, so that the
+two-pass kernels and the blocked steppers inline the same row operations.
 """
 from __future__ import annotations
 

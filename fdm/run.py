@@ -11,33 +11,17 @@ from mpsfdm.shared.lattice import lattice_interpolator, node_counts
 from mpsfdm.shared.timeloop import check_work, output_bytes
 from scene import EDGES, Scene, SceneError
 
-from . import _blocked, _kernels, _reference, _sweeps, _wavefront
+from . import _kernels, _reference
 from .conditions import edge_conditions, source_frequency
 from .config import STENCILS, FDMConfig, time_step
 from .cracks import CrackFaces
-from .edges import EdgeRules, edge_axes
+from .edges import EdgeRules
 from .grid import DISPLACEMENT_NAME, VELOCITY_NAME, G, Grid, layered_coefficients
 from .loads import force_terms, surface_loads
 from .pml import CPML, as_3d
+from .steppers import BlockedStepper, TwoPassStepper, WavefrontStepper
 
 BLOCK_ORDER = ("vx", "vz", "sxx", "szz", "sxz", "ux", "uz")
-# the state the 3D wavefront may keep in the shared cache (32 MiB of L3 on the machine it was tuned on)
-WAVEFRONT_CACHE_BYTES = 24 << 20
-
-
-def tiling(Nz: int, row_bytes: int, config: FDMConfig) -> tuple[int, np.ndarray | None]:
-    """(steps per block T, tile seams) for the blocked stepper; seams None: one tile, one thread.
-
-    A tile holds at most about config.tile_bytes of rows; it must outlast 2T half-steps of shrinking by
-    L = order/2 rows per side with the seam trapezoids disjoint: inner tiles >= (4T + 3) L rows,
-    edge tiles >= (2T + 2) L + G + 2 (the z edges' images reach G rows in)."""
-    T, L = max(1, config.time_block), config.order // 2
-    shortest = max((4 * T + 3) * L, (2 * T + 2) * L + G + 2)
-    # as many tiles as the cache budget asks, and at least two per thread where they fit
-    n_tiles = max(Nz // max(shortest, config.tile_bytes // row_bytes), min(Nz // shortest, 2 * nb.get_num_threads()))
-    if n_tiles < 2:
-        return T, None
-    return T, np.linspace(0, Nz, n_tiles + 1).round().astype(np.int64)
 
 
 def work_bytes(scene: Scene, config: FDMConfig, n: dict, absorbing: list, displacement: bool, dt: float) -> float:
@@ -108,7 +92,7 @@ class FDMRun:
                             source_frequency(scene), self.dt, config.pml_reflection, dtype, (self.c1, self.c2))
         self.n = 0
         self._init_plane_waves()
-        self._forces, self.loads = force_terms(self)
+        self.forces, self.loads = force_terms(self)
         # uniform 2D bodies without CPML, surface loads or cracks take the temporally blocked stepper
         self.blocked = (self.dim == 2 and not self.layered and self.pml is None and not self.loads
                         and self.cracks is None and backend == "numba")
@@ -117,10 +101,8 @@ class FDMRun:
         # uniform 3D bodies without CPML take the temporally blocked wavefront (fdm/_wavefront.py)
         self.wavefront = (self.sweeps and self.dim == 3 and self.pml is None and self.grid.n["z"] >= 6
                           and self.grid.n["y"] >= 3 * nb.get_num_threads())
-        if self.blocked:
-            self._init_blocked()
-        elif self.sweeps:
-            self._init_sweeps()
+        self.loop = (BlockedStepper(self) if self.blocked else WavefrontStepper(self) if self.wavefront
+                     else TwoPassStepper(self) if self.sweeps else None)
 
     # ---- set-up --------------------------------------------------------------------------------
     def coords(self, name: str | None = None) -> dict[str, np.ndarray]:
@@ -155,72 +137,6 @@ class FDMRun:
                 s = "s" + "".join(sorted(("x", comp), key="xyz".index))
                 self.F[s] += self.mu * df(self._mesh(s)["x"], 0.0)
 
-    def _init_blocked(self):
-        """Constant arguments of the blocked stepper and its tiling (fdm/_blocked.py)."""
-        g, r, dt = self.grid, self.real, self.dt
-        C = g.coeffs
-        Nx, Nz = g.n["x"], g.n["z"]
-        self._cx = np.zeros((4, Nx), dtype=g.dtype)
-        self._cz = np.zeros((4, Nz), dtype=g.dtype)
-        for c, a, N in ((self._cx, "x", Nx), (self._cz, "z", Nz)):
-            c[0], c[1] = C[a]["int"]
-            c[2, :N - 1], c[3, :N - 1] = C[a]["half"]
-        self._rp = np.array([r(dt / self.rho) * r(1.0 / self.h), self.c1, self.c2, dt * self.lam, dt * self.mu,
-                             1.0 / self.h, dt], dtype=g.dtype)
-        self._fp = np.array([self.h, dt])
-        assert self.edge_rules.edges == [("x", 0), ("x", 1), ("z", 0), ("z", 1)]  # the stepper's edge slots
-        comp = {"vx": 0, "vz": 1}
-        self._fcomp = np.array([comp[name] for name, *_ in self._forces], dtype=np.int64)
-        self._frow = np.array([idx[0] for _, idx, *_ in self._forces], dtype=np.int64)
-        self._fcol = np.array([idx[1] for _, idx, *_ in self._forces], dtype=np.int64)
-        self.time_block, self.tiles = tiling(Nz, self.S[0].nbytes // g.shape[0] * len(self.S), self.config)
-
-    def _init_sweeps(self):
-        """Constant arguments of the two-pass loop in numba (fdm/_sweeps.py)."""
-        g, r, dt, rules = self.grid, self.real, self.dt, self.edge_rules
-        index = {name: i for i, name in enumerate(self.F)}
-        self._fidx = np.array([index.get(name, -1) for name in _sweeps.ROLES], dtype=np.int64)
-        self._perms = np.array([edge_axes(self.dim, a)[0] for a, _ in rules.edges], dtype=np.int64)
-        self._lines = np.array(rules.lines, dtype=np.int64)
-        self._body = np.array(rules.body_lines, dtype=np.int64)
-        longest = max(c.shape[1] for pair in rules.coeffs for c in pair)
-        self._cjk = np.zeros((len(rules.edges), 2, 2, longest), dtype=g.dtype)
-        for e, pair in enumerate(rules.coeffs):
-            for t, c in enumerate(pair):
-                self._cjk[e, t, :, :c.shape[1]] = c
-        C = g.coeffs
-        self._coef = np.zeros((self.dim, 4, max(g.n.values())), dtype=g.dtype)
-        for c, a in zip(self._coef, [a for a in "xyz" if a in g.axes]):
-            N = g.n[a]
-            c[0, :N], c[1, :N] = C[a]["int"]
-            c[2, :N - 1], c[3, :N - 1] = C[a]["half"]
-        names = ("bx", "bz", "lam", "mu_n", "mu_s")
-        self._media = (tuple(self.coef[k] for k in names) if self.layered
-                       else tuple(np.zeros((1, 1), dtype=g.dtype) for _ in names))
-        dl, dm = (0.0, 0.0) if self.layered else (dt * self.lam, dt * self.mu)
-        self._real = np.array([r(dt / self.rho), r(dl), r(dm), r(dl + 2 * dm), r(self.c1), r(self.c2), r(1.0 / self.h),
-                               r(dt)], dtype=g.dtype)
-        self._pml = (self.pml.pack(index) if self.pml is not None else
-                     (np.zeros((0, _sweeps.PML_COLUMNS), np.int64), np.zeros((4, 0), g.dtype), np.zeros(0, g.dtype),
-                      np.zeros((0, 2), np.int64)))
-        self._fp = np.array([self.h, dt])
-        self._fflat = np.array([index[name] * math.prod(g.shape) + np.ravel_multi_index(idx, g.shape) for name, idx, *_ in self._forces],
-                               dtype=np.int64)
-
-        if self.wavefront:
-            self._axes = np.array(["xyz".index(a) for a, _ in rules.edges], dtype=np.int64)
-            # per force: velocity component, data plane, row, column
-            self._force_at = tuple(np.array(c, dtype=np.int64).reshape(-1) for c in zip(
-                *[("xyz".index(name[1]), *(i - G for i in idx)) for name, idx, *_ in self._forces])) \
-                if self._forces else tuple(np.zeros(0, np.int64) for _ in range(4))
-            no_field = np.zeros((0, 0, 0), dtype=g.dtype)  # u where no displacement is kept
-            self._fields = tuple(self.F.get(name, no_field) for name in _sweeps.ROLES)
-            # as many steps per sweep as keep the planes between the wavefront's ends in cache
-            planes = lambda T: _wavefront.LAG * (2 * T - 1) + 5
-            plane_bytes = self.S[:, 0].nbytes
-            self.time_block = max([1] + [T for T in range(1, self.config.time_block + 1)
-                                         if planes(T) * plane_bytes <= WAVEFRONT_CACHE_BYTES])
-
     @property
     def stepper(self) -> str:
         """Which time loop `advance` runs: "blocked" (2D, fdm/_blocked.py), "wavefront" (3D,
@@ -228,20 +144,30 @@ class FDMRun:
         return ("blocked" if self.blocked else "wavefront" if self.wavefront else "two-pass" if self.sweeps
                 else "per step")
 
+    @property
+    def time_block(self) -> int:
+        """Steps per block of a temporally blocked stepper (1 otherwise)."""
+        return self.loop.time_block if self.loop is not None else 1
+
+    @property
+    def tiles(self) -> np.ndarray | None:
+        """The blocked 2D stepper's tile seams (None: one tile, or another stepper)."""
+        return self.loop.tiles if self.loop is not None else None
+
     def use_two_pass(self) -> None:
         """Step with the two-pass loop in numba instead of a temporally blocked stepper (benchmarks
         and tests compare the two)."""
         if self.blocked or self.wavefront:
             self.blocked = self.wavefront = False
             self.sweeps = True
-            self._init_sweeps()
+            self.loop = TwoPassStepper(self)
 
     def _force_increments(self, k: int) -> np.ndarray:
         """Per step n ... n+k-1 and point force, the velocity increment dt f(t^n) / (rho h^d), in the
         fields' precision."""
         times = (self.n + np.arange(k)) * self.dt
-        famp = np.zeros((k, len(self._forces)))
-        for f, (_, _, scale, wav) in enumerate(self._forces):
+        famp = np.zeros((k, len(self.forces)))
+        for f, (_, _, scale, wav) in enumerate(self.forces):
             famp[:, f] = self.dt * scale * wav.evaluate(times, self.scene.material.cp(self.dim))[0]
         return famp.astype(self.grid.dtype)
 
@@ -251,38 +177,13 @@ class FDMRun:
         return modes, vals.astype(self.grid.dtype)
 
     def advance(self, k: int) -> None:
-        """k steps in one call of the blocked stepper (or k calls of `step` where it does not apply)."""
-        if not (self.blocked or self.sweeps):
+        """k steps in one call of the run's numba time loop (or k calls of `step` where none applies)."""
+        if self.loop is None:
             for _ in range(k):
                 self.step()
             return
         modes, vals = self._edge_codes(self.n, k)
-        famp = self._force_increments(k)
-        g = self.grid
-        rules = self.edge_rules
-        if self.wavefront:
-            _wavefront.advance_wavefront_3d(self.S, *self._fields, k, self.time_block,
-                                            nb.get_num_threads(), modes, vals, rules.layout, rules.plane, self._perms,
-                                            self._lines, self._body, self._cjk, self._axes, famp, *self._force_at,
-                                            self._coef, self._real, self._fp, self.order2, G)
-            self.n += k
-            return
-        if self.sweeps:
-            args = (self.S, k, self._fidx, modes, vals, rules.layout, rules.plane, self._perms, self._lines, self._body,
-                    self._cjk, famp, self._fflat, *self._pml, self._coef)
-            if self.dim == 2:
-                _sweeps.advance_sweeps_2d(*args, self._media, self.layered, self._real, self._fp, self.order2, G)
-            else:
-                _sweeps.advance_sweeps_3d(*args, self._real, self._fp, self.order2, G)
-            self.n += k
-            return
-        args = (modes, vals, rules.layout, rules.plane, self._fcomp, self._frow, self._fcol, famp, self._cx, self._cz,
-                self._rp, self._fp, self.order2, G, g.n["z"], g.n["x"])
-        has_u = "ux" in self.F
-        if self.tiles is None:
-            _blocked.advance_whole_2d(self.S, has_u, k, *args)
-        else:
-            _blocked.advance_tiles_2d(self.S, has_u, k, self.time_block, self.tiles, self.config.order // 2, *args)
+        self.loop.advance(self, k, modes, vals, self._force_increments(k))
         self.n += k
 
     # ---- time stepping ------------------------------------------------------------------------
@@ -299,7 +200,7 @@ class FDMRun:
         else:
             k.velocity_3d(F["vx"], F["vy"], F["vz"], F["sxx"], F["syy"], F["szz"], F["sxy"], F["sxz"], F["syz"],
                           r(dt / self.rho), r(inv_h), r(self.c1), r(self.c2), G, g.n["z"], g.n["y"], g.n["x"], self.order2)
-        for name, idx, scale, wav in self._forces:
+        for name, idx, scale, wav in self.forces:
             val, _ = wav.evaluate(self.n * dt, self.scene.material.cp(self.dim))
             F[name][idx] += dt * scale * float(val)
         dl, dm = (0.0, 0.0) if self.layered else (dt * self.lam, dt * self.mu)
@@ -352,7 +253,7 @@ class FDMRun:
 
     def warm_up(self) -> None:
         """Compile (or load) the kernels on the real arrays with dt = 0, which changes nothing."""
-        if self.blocked or self.sweeps:  # zero steps: compiles (or loads) the stepper, touches nothing
+        if self.loop is not None:  # zero steps: compiles (or loads) the stepper, touches nothing
             saved = self.n
             self.advance(0)
             self.n = saved

@@ -4,9 +4,9 @@
     mpsfdm bench fdm|mps --size N --steps K --threads T --dtype D [--order O] [--dim 2|3] --json
 
 FDM figure: million grid-point updates per second (one full time step at one grid point, the
-boundary images included), for the solver's own stepper (2D: temporally blocked, fdm/_blocked.py)
-and the two-pass sweeps beside it; best of three repeats. MPS: million particle-steps per second and bond evaluations per
-second (two per bond per step: the pressure and the force pass). Each run reports the JIT
+boundary images included), for the solver's own stepper (2D: fdm/_blocked.py, 3D: fdm/_wavefront.py)
+and the two-pass loop beside it; best of three repeats. MPS: million particle-steps per second and
+bond evaluations per second (two per bond per step: pressure and force pass). Each run reports the JIT
 (compile or cache-load) time apart from the timed steps, the peak resident memory, the STREAM
 triad bandwidth measured in the same process (32 bytes per element, write-allocate counted; the
 24-byte McCalpin figure beside it), and the throughput as a fraction of the bandwidth bound
@@ -117,8 +117,7 @@ def fdm_blocked_bytes_per_point(run: FDMRun) -> float:
 def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order: int = 2, dim: int = 2,
               two_pass: bool = False, repeats: int = 3, **config: object) -> dict:
     """The solver's stepper (2D: blocked; 3D: the wavefront; two_pass: the two-pass loop instead),
-    best of `repeats`. The wavefront's traffic is each state array read and written once per block
-    of time_block steps."""
+    best of `repeats`. Wavefront traffic: each state array read and written once per block."""
     nb.set_num_threads(threads)
     h = 0.01
     t0 = time.perf_counter()

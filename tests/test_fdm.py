@@ -384,7 +384,7 @@ def test_a_force_on_a_free_face_is_a_surface_traction():
     from scene import SceneError
     s = load_scene("lamb")
     run = FDMRun(s, FDMConfig(spacing=0.02, pml_width=5))
-    assert run.loads and not run._forces and not run.blocked
+    assert run.loads and not run.forces and not run.blocked
     run.advance(400)
     f = s.forces[0]
     g = run.grid
@@ -392,7 +392,7 @@ def test_a_force_on_a_free_face_is_a_surface_traction():
     col = round(f.x / 0.02) + run.origin["x"] + 2
     assert run.F["szz"][G + g.n["z"] - 1, col] == pytest.approx(f.fz * float(T) / 0.02, rel=1e-12)
     buried = replace(s, forces=(replace(f, z=s.geometry.Lz - 0.1),))
-    assert FDMRun(buried, FDMConfig(spacing=0.02, pml_width=5))._forces
+    assert FDMRun(buried, FDMConfig(spacing=0.02, pml_width=5)).forces
     for bad in (replace(f, fx=0.5), replace(f, x=0.0, z=s.geometry.Lz)):
         free_box = replace(s, forces=(bad,), boundaries=Boundaries(left=Boundary("free"), right=Boundary("free"),
                                                                   bottom=Boundary("free"), top=Boundary("free")))
