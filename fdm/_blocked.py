@@ -26,7 +26,7 @@ from numba import prange
 from mpsfdm.shared.jit import kernel
 
 from ._edges import TRACTION, stress_images, traction_ghosts, velocity_images
-from ._kernels import stress_row_2d, velocity_row_2d
+from ._kernels import integrate_row, stress_row_2d, velocity_row_2d
 
 
 @kernel()
@@ -49,11 +49,9 @@ def _half_step(S, has_u, half, n, lo, hi, glo, ghi, bottom, top, modes, vals, la
             dt = rp[6]
             for kk in range(lo, hi):
                 k = kk + G
-                for i in range(G, G + Nx - 1):
-                    S[5, k, i] += dt * S[0, k, i]
+                integrate_row(S[5, k], S[0, k], dt, G, Nx - 1)
                 if kk < Nz - 1:
-                    for i in range(G, G + Nx):
-                        S[6, k, i] += dt * S[1, k, i]
+                    integrate_row(S[6, k], S[1, k], dt, G, Nx)
         for side in range(2):  # images on every edge, then the traction ghosts (the two-pass order)
             velocity_images(S4, layout, side, m, v, G, 0, 1, lo + G, hi + G)
         for side in range(2):

@@ -63,14 +63,21 @@ def velocity_2d(vx, vz, sxx, szz, sxz, bdt, inv_h, c1, c2, G, Nz, Nx, order2):
         velocity_row_2d(vx, vz, sxx, szz, sxz, s, c1, c2, Nz, Nx, kk, order2)
 
 
+@nb.njit(inline="always")
+def integrate_row(u, v, dt, lo, n):
+    """u[lo:lo+n] += dt v[lo:lo+n] on one row (1D views): the displacement's one update rule, used by
+    `integrate` and by the blocked steppers row by row."""
+    for i in range(lo, lo + n):
+        u[i] += dt * v[i]
+
+
 @kernel(parallel=True, fastmath=False)
 def integrate(u, v, dt, lo0, n0, lo1, n1, lo2, n2):
     """u += dt v on the block lo + [0, n) of 3D views (2D fields as (Nz, 1, Nx)): the displacement,
     kept only when a scene asks for it (snapshots or receivers)."""
     for a in prange(n0):
         for b in range(n1):
-            for c in range(n2):
-                u[lo0 + a, lo1 + b, lo2 + c] += dt * v[lo0 + a, lo1 + b, lo2 + c]
+            integrate_row(u[lo0 + a, lo1 + b], v[lo0 + a, lo1 + b], dt, lo2, n2)
 
 
 @nb.njit(inline="always")

@@ -6,7 +6,7 @@ Each step is `fdm.run.FDMRun.step` in the same order and arithmetic, calling the
 displacement, velocity edge rules (images on every edge, then the traction ghosts), stress
 sweep, CPML stress corrections, stress images. tests/test_fdm.py checks the two agree.
 
-Packed arguments (built by fdm.run.FDMRun._init_sweeps):
+Packed arguments (built by fdm.steppers.TwoPassStepper):
   S       the stacked fields; fidx maps the roles ROLES onto S's first axis (-1 where absent)
   modes, vals     per step and edge, as in fdm/_edges.py; perms: per edge, the axis order of the
           4D view whose last axis is the edge normal (fdm.edges.edge_view); lines: its (J, K);

@@ -12,12 +12,13 @@ without races; a plane's update reads planes within 2 of its own.
 Every plane is updated with the row kernels of the two-pass sweeps (`velocity_row_3d`,
 `stress_row_3d`) and the edge kernels of fdm/_edges.py, in the two-pass order where it matters:
 
-  phase A (parallel, per plane and row chunk): the bulk rows, point forces, u += dt v, then the
-          images of the x and y edges, which act within the plane;
-  phase B (serial, after the plane a half-step has just reached): the z edges' images once
-          planes 0-2 (or the last plane) are done, and the traction ghosts of the plane before,
-          x edges then y edges, with the z edges' ghosts between them on the end planes (the
-          two-pass order: images on every edge, then ghosts on x, z, y edges).
+  phase A (parallel, per half-step and row chunk): the plane's rows, point forces and u += dt v;
+          then, in a second parallel loop, the images of the x and y edges, which act within
+          the plane, and the traction ghosts (x edges, then y edges) of the plane two behind,
+          whose neighbours are done;
+  phase B (serial): once a half-step has reached plane 2 or the last plane, the z edge's images
+          and, for a velocity half-step, the traction ghosts of the two end planes in the
+          two-pass order (images on every edge, then ghosts on the x, z and y edges).
 
 Why LAG = 3: the z edges' images need planes 0-2 of a half-step before the next half-step may
 read its ghost planes, and a stress plane needs the velocity two planes above it (order 4) and the
@@ -36,7 +37,7 @@ from numba import prange
 from mpsfdm.shared.jit import kernel
 
 from ._edges import SIDE, TRACTION, stress_images, traction_ghosts, velocity_images
-from ._kernels import stress_row_3d, velocity_row_3d
+from ._kernels import integrate_row, stress_row_3d, velocity_row_3d
 
 LAG = 3  # planes between consecutive half-steps of the wavefront
 X_EDGE, Y_EDGE, Z_EDGE = 0, 1, 2
@@ -167,18 +168,15 @@ def advance_wavefront_3d(S, vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, ux, uy, uz
                         if fplane[f] == q and r0 <= frow[f] < r1:
                             v = vx if fcomp[f] == 0 else (vy if fcomp[f] == 1 else vz)
                             v[q + G, frow[f] + G, fcol[f] + G] += famp[n, f]
-                    if has_u:  # u += dt v on the valid points (fdm._kernels.integrate's rule, row by row)
+                    if has_u:  # u += dt v on the valid points
                         k = q + G
                         for jj in range(r0, r1):
-                            for i in range(G, G + Nx - 1):
-                                ux[k, jj + G, i] += dt * vx[k, jj + G, i]
-                        for jj in range(r0, min(r1, Ny - 1)):
-                            for i in range(G, G + Nx):
-                                uy[k, jj + G, i] += dt * vy[k, jj + G, i]
-                        if q < Nz - 1:
-                            for jj in range(r0, r1):
-                                for i in range(G, G + Nx):
-                                    uz[k, jj + G, i] += dt * vz[k, jj + G, i]
+                            j = jj + G
+                            integrate_row(ux[k, j], vx[k, j], dt, G, Nx - 1)
+                            if jj < Ny - 1:
+                                integrate_row(uy[k, j], vy[k, j], dt, G, Nx)
+                            if q < Nz - 1:
+                                integrate_row(uz[k, j], vz[k, j], dt, G, Nx)
                 else:
                     for jj in range(r0, r1):
                         stress_row_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h, ax1, ax2, ay1, ay2,
