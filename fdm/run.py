@@ -93,16 +93,18 @@ class FDMRun:
         self.n = 0
         self._init_plane_waves()
         self.forces, self.loads = force_terms(self)
-        # uniform 2D bodies without CPML, surface loads or cracks take the temporally blocked stepper
-        self.blocked = (self.dim == 2 and not self.layered and self.pml is None and not self.loads
-                        and self.cracks is None and backend == "numba")
-        # every other scene without cracks or surface loads steps in numba too (fdm/_sweeps.py)
-        self.sweeps = not self.blocked and not self.loads and self.cracks is None and backend == "numba"
-        # uniform 3D bodies without CPML take the temporally blocked wavefront (fdm/_wavefront.py)
-        self.wavefront = (self.sweeps and self.dim == 3 and self.pml is None and self.grid.n["z"] >= 6
-                          and self.grid.n["y"] >= 3 * nb.get_num_threads())
-        self.loop = (BlockedStepper(self) if self.blocked else WavefrontStepper(self) if self.wavefront
-                     else TwoPassStepper(self) if self.sweeps else None)
+        # every scene without cracks or surface loads steps in numba; uniform bodies without CPML take
+        # a temporally blocked stepper (2D: fdm/_blocked.py, 3D: fdm/_wavefront.py), the others the
+        # two-pass loop (fdm/_sweeps.py)
+        in_numba = not self.loads and self.cracks is None and backend == "numba"
+        uniform = in_numba and not self.layered and self.pml is None
+        self.loop = None
+        if uniform and self.dim == 2:
+            self.loop = BlockedStepper(self)
+        elif uniform and self.grid.n["z"] >= 6 and self.grid.n["y"] >= 3 * nb.get_num_threads():
+            self.loop = WavefrontStepper(self)
+        elif in_numba:
+            self.loop = TwoPassStepper(self)
 
     # ---- set-up --------------------------------------------------------------------------------
     def coords(self, name: str | None = None) -> dict[str, np.ndarray]:
@@ -141,8 +143,18 @@ class FDMRun:
     def stepper(self) -> str:
         """Which time loop `advance` runs: "blocked" (2D, fdm/_blocked.py), "wavefront" (3D,
         fdm/_wavefront.py), "two-pass" (fdm/_sweeps.py) or "per step" (Python calls `step`)."""
-        return ("blocked" if self.blocked else "wavefront" if self.wavefront else "two-pass" if self.sweeps
-                else "per step")
+        return {BlockedStepper: "blocked", WavefrontStepper: "wavefront", TwoPassStepper: "two-pass",
+                type(None): "per step"}[type(self.loop)]
+
+    @property
+    def blocked(self) -> bool:
+        """Whether `advance` runs the temporally blocked 2D stepper."""
+        return isinstance(self.loop, BlockedStepper)
+
+    @property
+    def wavefront(self) -> bool:
+        """Whether `advance` runs the 3D wavefront stepper."""
+        return isinstance(self.loop, WavefrontStepper)
 
     @property
     def time_block(self) -> int:
@@ -154,13 +166,15 @@ class FDMRun:
         """The blocked 2D stepper's tile seams (None: one tile, or another stepper)."""
         return self.loop.tiles if self.loop is not None else None
 
-    def use_two_pass(self) -> None:
-        """Step with the two-pass loop in numba instead of a temporally blocked stepper (benchmarks
-        and tests compare the two)."""
-        if self.blocked or self.wavefront:
-            self.blocked = self.wavefront = False
-            self.sweeps = True
+    def use_stepper(self, name: str) -> None:
+        """Step with the two-pass loop in numba ("two-pass") or with Python calls of `step` ("per
+        step") instead of the run's own stepper; benchmarks and tests compare them."""
+        if name == "per step":
+            self.loop = None
+        elif name == "two-pass" and self.loop is not None:
             self.loop = TwoPassStepper(self)
+        else:
+            raise ValueError(f"stepper {name!r} is not available for this run (use \"two-pass\" or \"per step\")")
 
     def _force_increments(self, k: int) -> np.ndarray:
         """Per step n ... n+k-1 and point force, the velocity increment dt f(t^n) / (rho h^d), in the

@@ -125,7 +125,7 @@ def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order
     run = FDMRun(_square_scene(size, dim, h), FDMConfig(spacing=h, order=order, dtype=dtype, courant=0.3, **config),
                  displacement=False)
     if two_pass:
-        run.use_two_pass()
+        run.use_stepper("two-pass")
     setup = time.perf_counter() - t0
     jit, walls = _timed_steps(run, steps, repeats)
     wall = min(walls)

@@ -233,7 +233,7 @@ def test_blocked_stepper_equals_the_two_pass_step(order, time_block):
         cfg = FDMConfig(spacing=0.005, order=order, courant=0.3, time_block=time_block, tile_bytes=20000)
         blocked, two_pass = FDMRun(scene, cfg), FDMRun(scene, cfg)
         assert blocked.blocked and blocked.tiles is not None and len(blocked.tiles) > 3
-        two_pass.blocked = False
+        two_pass.use_stepper("per step")
         rng = np.random.default_rng(4)
         for name in blocked.F:
             a = rng.standard_normal(blocked.F[name].shape)
@@ -271,8 +271,8 @@ def test_numba_time_loop_equals_the_python_step(order):
     for scene, h in _sweep_scenes():
         cfg = FDMConfig(spacing=h, order=order, courant=0.3, pml_width=5)
         loop, stepped = FDMRun(scene, cfg), FDMRun(scene, cfg)
-        assert loop.sweeps and not loop.blocked
-        stepped.sweeps = False
+        assert loop.stepper == "two-pass"
+        stepped.use_stepper("per step")
         rng = np.random.default_rng(3)
         for name in loop.F:
             a = rng.standard_normal(loop.F[name].shape)
@@ -313,7 +313,7 @@ def test_3d_wavefront_equals_the_two_pass_step(order):
             cfg = FDMConfig(spacing=0.01, order=order, courant=0.3, time_block=T)
             wave, two_pass = FDMRun(scene, cfg), FDMRun(scene, cfg)
             assert wave.wavefront and wave.time_block == T
-            two_pass.wavefront = False
+            two_pass.use_stepper("two-pass")
             rng = np.random.default_rng(5)
             for name in wave.F:
                 a = rng.standard_normal(wave.F[name].shape)
