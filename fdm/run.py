@@ -93,9 +93,8 @@ class FDMRun:
         self.n = 0
         self._init_plane_waves()
         self.forces, self.loads = force_terms(self)
-        # every scene without cracks or surface loads steps in numba; uniform bodies without CPML take
-        # a temporally blocked stepper (2D: fdm/_blocked.py, 3D: fdm/_wavefront.py), the others the
-        # two-pass loop (fdm/_sweeps.py)
+        # scenes without cracks or surface loads step in numba (fdm/steppers.py): uniform bodies without
+        # CPML temporally blocked, the others in the two-pass loop
         in_numba = not self.loads and self.cracks is None and backend == "numba"
         uniform = in_numba and not self.layered and self.pml is None
         self.loop = None
@@ -150,11 +149,6 @@ class FDMRun:
     def blocked(self) -> bool:
         """Whether `advance` runs the temporally blocked 2D stepper."""
         return isinstance(self.loop, BlockedStepper)
-
-    @property
-    def wavefront(self) -> bool:
-        """Whether `advance` runs the 3D wavefront stepper."""
-        return isinstance(self.loop, WavefrontStepper)
 
     @property
     def time_block(self) -> int:

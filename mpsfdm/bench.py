@@ -133,13 +133,13 @@ def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order
     itemsize = np.dtype(dtype).itemsize
     fields = sum(a.nbytes for a in run.F.values())
     per_point = (fdm_blocked_bytes_per_point(run) if run.blocked else
-                 2 * len(run.S) * itemsize / run.time_block if run.wavefront else fdm_bytes_per_point(dim, order, itemsize))
+                 2 * len(run.S) * itemsize / run.time_block if run.stepper == "wavefront" else fdm_bytes_per_point(dim, order, itemsize))
     return {"solver": "fdm", "stepper": run.stepper, "dim": dim, "order": order,
             "dtype": dtype, "threads": threads, "points": points, "steps": steps, "wall_s": wall,
             "mpts_per_s": points * steps / wall / 1e6, "mpts_per_s_median": points * steps / float(np.median(walls)) / 1e6,
             "mpts_per_s_range": [points * steps / max(walls) / 1e6, points * steps / wall / 1e6],
             "jit_s": jit, "setup_s": setup, "bytes_per_point_step": per_point,
-            "time_block": run.time_block if run.blocked or run.wavefront else 1,
+            "time_block": run.time_block if run.blocked or run.stepper == "wavefront" else 1,
             "tiles": 0 if not run.blocked or run.tiles is None else len(run.tiles) - 1,
             "field_bytes": fields, "peak_rss_mb": peak_rss_mb()}
 

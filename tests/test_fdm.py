@@ -312,7 +312,7 @@ def test_3d_wavefront_equals_the_two_pass_step(order):
         for T in (1, 2, 3):
             cfg = FDMConfig(spacing=0.01, order=order, courant=0.3, time_block=T)
             wave, two_pass = FDMRun(scene, cfg), FDMRun(scene, cfg)
-            assert wave.wavefront and wave.time_block == T
+            assert wave.stepper == "wavefront" and wave.time_block == T
             two_pass.use_stepper("two-pass")
             rng = np.random.default_rng(5)
             for name in wave.F:
