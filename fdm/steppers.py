@@ -14,7 +14,7 @@ import numpy as np
 from . import _blocked, _sweeps, _wavefront
 from .config import FDMConfig
 from .edges import edge_axes
-from .grid import G
+from .grid import G, Grid
 
 if TYPE_CHECKING:  # annotations only: fdm.run imports this module
     from .run import FDMRun
@@ -38,18 +38,25 @@ def tiling(Nz: int, row_bytes: int, config: FDMConfig) -> tuple[int, np.ndarray 
     return T, np.linspace(0, Nz, n_tiles + 1).round().astype(np.int64)
 
 
+def stencil_bands(g: Grid) -> np.ndarray:
+    """The stress update's (c1, c2) per axis (x[, y], z), at integer nodes (rows 0-1) and half nodes
+    (rows 2-3, one shorter), shaped (axis, 4, longest axis) (fdm.grid.Grid.coeffs)."""
+    bands = np.zeros((g.dim, 4, max(g.n.values())), dtype=g.dtype)
+    for c, a in zip(bands, [a for a in "xyz" if a in g.axes]):
+        N = g.n[a]
+        c[0, :N], c[1, :N] = g.coeffs[a]["int"]
+        c[2, :N - 1], c[3, :N - 1] = g.coeffs[a]["half"]
+    return bands
+
+
 class BlockedStepper:
     """Uniform 2D bodies without CPML, surface loads or cracks: cache tiles advanced T steps."""
 
     def __init__(self, run: FDMRun):
         g, r, dt = run.grid, run.real, run.dt
-        C = g.coeffs
         Nx, Nz = g.n["x"], g.n["z"]
-        self.cx = np.zeros((4, Nx), dtype=g.dtype)
-        self.cz = np.zeros((4, Nz), dtype=g.dtype)
-        for c, a, N in ((self.cx, "x", Nx), (self.cz, "z", Nz)):
-            c[0], c[1] = C[a]["int"]
-            c[2, :N - 1], c[3, :N - 1] = C[a]["half"]
+        bands = stencil_bands(g)
+        self.cx, self.cz = bands[0, :, :Nx].copy(), bands[1, :, :Nz].copy()
         self.rp = np.array([r(dt / run.rho) * r(1.0 / run.h), run.c1, run.c2, dt * run.lam, dt * run.mu,
                             1.0 / run.h, dt], dtype=g.dtype)
         self.fp = np.array([run.h, dt])
@@ -87,12 +94,7 @@ class TwoPassStepper:
         for e, pair in enumerate(rules.coeffs):
             for t, c in enumerate(pair):
                 self.cjk[e, t, :, :c.shape[1]] = c
-        C = g.coeffs
-        self.coef = np.zeros((run.dim, 4, max(g.n.values())), dtype=g.dtype)
-        for c, a in zip(self.coef, [a for a in "xyz" if a in g.axes]):
-            N = g.n[a]
-            c[0, :N], c[1, :N] = C[a]["int"]
-            c[2, :N - 1], c[3, :N - 1] = C[a]["half"]
+        self.coef = stencil_bands(g)
         names = ("bx", "bz", "lam", "mu_n", "mu_s")
         self.media = (tuple(run.coef[k] for k in names) if run.layered
                       else tuple(np.zeros((1, 1), dtype=g.dtype) for _ in names))
