@@ -13,7 +13,7 @@ The edge rules are the kernels of fdm/_edges.py, applied row range by row range 
 and on whole rows at the z edges (only the first and last tile touch them), in the order the
 two-pass step uses: images on every edge, then the traction ghosts.
 
-Edge slots 0..3 are left, right, bottom, top (fdm.edges.EdgeRules' layout and plane arrays); per
+Edge slots 0..3 are left, right, bottom, top (fdm.edges.EdgeRules' edge table and plane arrays); per
 step and edge `modes` holds the (normal, tangential) condition codes and `vals` the offsets
 (2 vn, 2 un, vt, ut) in the fields' precision. State S stacks vx, vz, sxx, szz, sxz[, ux, uz] on
 its first axis; rp = (dt/(rho h), c1, c2, dt lam, dt mu, 1/h, dt) in the fields' precision,
@@ -30,7 +30,7 @@ from ._kernels import integrate_row, stress_row_2d, velocity_row_2d
 
 
 @kernel()
-def _half_step(S, has_u, half, n, lo, hi, glo, ghi, bottom, top, modes, vals, layout, plane, fcomp, frow, fcol, famp,
+def _half_step(S, has_u, half, n, lo, hi, glo, ghi, bottom, top, modes, vals, table, plane, fcomp, frow, fcol, famp,
                cx, cz, rp, fp, order2, G, Nz, Nx):
     """Half-step `half` (1-based within the block; odd: velocity of step n, even: stress) on rows
     [lo, hi), traction-free ghosts on rows [glo, ghi), the z edges' conditions if bottom / top."""
@@ -53,29 +53,29 @@ def _half_step(S, has_u, half, n, lo, hi, glo, ghi, bottom, top, modes, vals, la
                 if kk < Nz - 1:
                     integrate_row(S[6, k], S[1, k], dt, G, Nx)
         for side in range(2):  # images on every edge, then the traction ghosts (the two-pass order)
-            velocity_images(S4, layout, side, m, v, G, 0, 1, lo + G, hi + G)
+            velocity_images(S4, table, side, m, v, G, 0, 1, lo + G, hi + G)
         for side in range(2):
             if (bottom, top)[side]:
-                velocity_images(Z4, layout, 2 + side, m, v, G, 0, 1, 0, width)
+                velocity_images(Z4, table, 2 + side, m, v, G, 0, 1, 0, width)
         for side in range(2):
             if m[side, 0] == TRACTION:
-                traction_ghosts(S4, layout, side, m, plane, cz, cz, fp[0], fp[1], 0, 1, glo + G, ghi + G, G)
+                traction_ghosts(S4, table, side, m, plane, cz, cz, fp[0], fp[1], 0, 1, glo + G, ghi + G, G)
         for side in range(2):
             if (bottom, top)[side] and m[2 + side, 0] == TRACTION:
-                traction_ghosts(Z4, layout, 2 + side, m, plane, cx, cx, fp[0], fp[1], 0, 1, G, G + Nx, G)
+                traction_ghosts(Z4, table, 2 + side, m, plane, cx, cx, fp[0], fp[1], 0, 1, G, G + Nx, G)
     else:
         for kk in range(lo, hi):
             stress_row_2d(S[0], S[1], S[2], S[3], S[4], rp[3], rp[4], rp[5], cx[0], cx[1], cz[0], cz[1],
                           cx[2], cx[3], cz[2], cz[3], Nz, Nx, kk, order2)
         for side in range(2):
-            stress_images(S4, layout, side, m, plane, G, 0, 1, lo + G, hi + G)
+            stress_images(S4, table, side, m, plane, G, 0, 1, lo + G, hi + G)
         for side in range(2):
             if (bottom, top)[side]:
-                stress_images(Z4, layout, 2 + side, m, plane, G, 0, 1, 0, width)
+                stress_images(Z4, table, 2 + side, m, plane, G, 0, 1, 0, width)
 
 
 @kernel()
-def _tile(S, has_u, a, b, first, last, n0, T, L, modes, vals, layout, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp, order2, G, Nz, Nx):
+def _tile(S, has_u, a, b, first, last, n0, T, L, modes, vals, table, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp, order2, G, Nz, Nx):
     """Tile rows [a, b) through T steps: half-step h on [a + hL, b - hL) (no shrink at the body's edges)."""
     for half in range(1, 2 * T + 1):
         lo = a if first else a + half * L
@@ -83,19 +83,19 @@ def _tile(S, has_u, a, b, first, last, n0, T, L, modes, vals, layout, plane, fco
         glo = lo if first else lo + L
         ghi = hi if last else hi - L
         _half_step(S, has_u, half, n0 + (half - 1) // 2, lo, hi, glo, ghi, first, last, modes, vals,
-                   layout, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp, order2, G, Nz, Nx)
+                   table, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp, order2, G, Nz, Nx)
 
 
 @kernel()
-def _seam(S, has_u, b, n0, T, L, modes, vals, layout, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp, order2, G, Nz, Nx):
+def _seam(S, has_u, b, n0, T, L, modes, vals, table, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp, order2, G, Nz, Nx):
     """The inverted trapezoid around the seam row b: half-step h on [b - hL, b + hL)."""
     for half in range(1, 2 * T + 1):
         _half_step(S, has_u, half, n0 + (half - 1) // 2, b - half * L, b + half * L, b - (half + 1) * L,
-                   b + (half + 1) * L, False, False, modes, vals, layout, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp, order2, G, Nz, Nx)
+                   b + (half + 1) * L, False, False, modes, vals, table, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp, order2, G, Nz, Nx)
 
 
 @kernel(parallel=True)
-def advance_tiles_2d(S, has_u, n_steps, T, tiles, L, modes, vals, layout, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp,
+def advance_tiles_2d(S, has_u, n_steps, T, tiles, L, modes, vals, table, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp,
                      order2, G, Nz, Nx):
     """n_steps leapfrog steps in blocks of T: the tiles (rows tiles[t] ... tiles[t+1]) in parallel,
     then the seams in parallel."""
@@ -106,14 +106,14 @@ def advance_tiles_2d(S, has_u, n_steps, T, tiles, L, modes, vals, layout, plane,
         tb = min(T, n_steps - n0)
         for t in prange(n_tiles):
             _tile(S, has_u, tiles[t], tiles[t + 1], t == 0, t == n_tiles - 1, n0, tb, L, modes, vals,
-                  layout, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp, order2, G, Nz, Nx)
+                  table, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp, order2, G, Nz, Nx)
         for j in prange(n_tiles - 1):
-            _seam(S, has_u, tiles[j + 1], n0, tb, L, modes, vals, layout, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp, order2, G, Nz, Nx)
+            _seam(S, has_u, tiles[j + 1], n0, tb, L, modes, vals, table, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp, order2, G, Nz, Nx)
 
 
 @kernel()
-def advance_whole_2d(S, has_u, n_steps, modes, vals, layout, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp, order2, G, Nz, Nx):
+def advance_whole_2d(S, has_u, n_steps, modes, vals, table, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp, order2, G, Nz, Nx):
     """n_steps leapfrog steps of a grid small enough to stay in cache: one tile, one thread, no
     parallel start-up cost."""
-    _tile(S, has_u, 0, Nz, True, True, 0, n_steps, 1, modes, vals, layout, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp,
+    _tile(S, has_u, 0, Nz, True, True, 0, n_steps, 1, modes, vals, table, plane, fcomp, frow, fcol, famp, cx, cz, rp, fp,
           order2, G, Nz, Nx)

@@ -22,6 +22,15 @@ from mpsfdm.shared.jit import kernel
 
 from ._edges import TRACTION
 
+# one row per crack for the numba time loop (fdm.cracks.CrackFaces.pack): whether its fields are
+# seen transposed (a vertical crack), the indices into S of vt, stt, snn, snt and ut (-1: no
+# displacement kept), P, t0, the open segments [lo, hi), the duplicated nodes first..last, whether
+# each end is open, the outer edge each open end lies on (-1: none) and its tangent-node array index
+META_COLUMNS = ("transposed", "vt", "stt", "snn", "snt", "ut", "P", "t0", "lo", "hi", "first", "last",
+                "open_lo", "open_hi", "end_lo", "end_hi", "p_lo", "p_hi")
+(C_TRANSPOSED, C_VT, C_STT, C_SNN, C_SNT, C_UT, C_P, C_T0, C_LO, C_HI, C_FIRST, C_LAST, C_OPEN_LO, C_OPEN_HI,
+ C_END_LO, C_END_HI, C_P_LO, C_P_HI) = range(len(META_COLUMNS))
+
 
 @kernel()
 def crack_velocity(vt, snt, stt, vt_m, stt_m, ut_m, has_u, P, t0, lo, hi, first, last, b_inv_h, dt):
@@ -93,3 +102,53 @@ def crack_stress(stt, snn, snt, vt, vt_m, stt_m, saved, P, t0, lo, hi, first, la
     for k in range(lo, hi):
         t = t0 + k
         snt[P - 1, t] += dt_mu_inv_h * (vt_m[t] - vt[P, t])
+
+
+@kernel()
+def _seen(S, i, transposed):
+    """Field i of the stacked 2D fields S as a crack's kernels see it (normal first, tangent second)."""
+    return S[i].T if transposed else S[i]
+
+
+@kernel()
+def cracks_velocity(S, meta, minus, scalars, has_u):
+    """CrackFaces.velocity for every crack, from the packed rows (minus[c] = (vt, ut, stt) of the - face)."""
+    for c in range(meta.shape[0]):
+        m = meta[c]
+        tr = m[C_TRANSPOSED] == 1
+        crack_velocity(_seen(S, m[C_VT], tr), _seen(S, m[C_SNT], tr), _seen(S, m[C_STT], tr), minus[c, 0], minus[c, 2],
+                       minus[c, 1], has_u, m[C_P], m[C_T0], m[C_LO], m[C_HI], m[C_FIRST], m[C_LAST], scalars[0], scalars[1])
+
+
+@kernel()
+def cracks_end_ghosts_and_save(S, meta, minus, saved, modes, vals, has_u, G, dt):
+    """CrackFaces.end_ghosts, then CrackFaces.save, for every crack (one step's modes and vals)."""
+    for c in range(meta.shape[0]):
+        m = meta[c]
+        tr = m[C_TRANSPOSED] == 1
+        vt = _seen(S, m[C_VT], tr)
+        ut = _seen(S, m[C_UT], tr) if m[C_UT] >= 0 else vt
+        for side in range(2):
+            e = m[C_END_LO + side]
+            if e >= 0:
+                crack_end_ghosts(vt, ut, minus[c, 0], minus[c, 1], has_u, m[C_P], m[C_P_LO + side], side, modes[e, 0],
+                                 vals[e, 0], vals[e, 1], G, dt)
+    for c in range(meta.shape[0]):
+        m = meta[c]
+        stt = _seen(S, m[C_STT], m[C_TRANSPOSED] == 1)
+        for i in range(m[C_LAST] - m[C_FIRST] + 1):
+            saved[c, i] = stt[m[C_P], m[C_T0] + m[C_FIRST] + i]
+
+
+@kernel()
+def cracks_stress(S, meta, minus, saved, modes, scalars):
+    """CrackFaces.stress for every crack."""
+    for c in range(meta.shape[0]):
+        m = meta[c]
+        tr = m[C_TRANSPOSED] == 1
+        free_lo = m[C_END_LO] >= 0 and modes[m[C_END_LO], 0] == TRACTION
+        free_hi = m[C_END_HI] >= 0 and modes[m[C_END_HI], 0] == TRACTION
+        crack_stress(_seen(S, m[C_STT], tr), _seen(S, m[C_SNN], tr), _seen(S, m[C_SNT], tr), _seen(S, m[C_VT], tr),
+                     minus[c, 0], minus[c, 2], saved[c], m[C_P], m[C_T0], m[C_LO], m[C_HI], m[C_FIRST], m[C_LAST],
+                     free_lo, free_hi, m[C_OPEN_LO] == 1, m[C_OPEN_HI] == 1, scalars[2], scalars[3], scalars[4],
+                     scalars[5])

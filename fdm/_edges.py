@@ -13,7 +13,7 @@ edge kinds onto them):
     VELOCITY  the velocity is prescribed (fixed or driven edges, the CPML's rigid outer plane)
     MIRROR    a symmetry plane: exact even/odd images
 
-`layout` holds one row of LAYOUT_COLUMNS per edge (fields as indices into S, -1 where absent);
+The edge table `table` holds one row of TABLE_COLUMNS per edge (fields as indices into S, -1 where absent);
 `modes[e]` = (normal, tangential) codes, `vals[e]` = (2 vn, 2 un, vt, ut) of the current step
 (vn, vt at t^{n+1/2}, un, ut at t^{n+1}); `plane[e]` = (lam, mu, s_nn load, its rate) on the
 edge's plane nodes, shaped (4, J, K).
@@ -29,19 +29,19 @@ TRACTION, VELOCITY, MIRROR = 0, 1, 2
 # tangential carries a tangential drive, 1 if the k one; across*: the edges whose planes cut
 # this one along j (low, high) and k (low, high); oj ok: the array index of the first body line
 # along j and k; Mj Mk: body lines along j and k; N: grid nodes along the normal; side: 0 low, 1 high
-LAYOUT_COLUMNS = ("vn", "un", "snn", "vtj", "utj", "stj", "vtk", "utk", "stk", "drive",
+TABLE_COLUMNS = ("vn", "un", "snn", "vtj", "utj", "stj", "vtk", "utk", "stk", "drive",
                   "across_jlo", "across_jhi", "across_klo", "across_khi", "oj", "ok", "Mj", "Mk", "N", "side")
 # the columns' indices, compile-time constants of the kernels
 (VN, UN, SNN, VTJ, UTJ, STJ, VTK, UTK, STK, DRIVE, ACROSS_JLO, ACROSS_JHI, ACROSS_KLO, ACROSS_KHI,
- OJ, OK, MJ, MK, NODES, SIDE) = range(len(LAYOUT_COLUMNS))
+ OJ, OK, MJ, MK, NODES, SIDE) = range(len(TABLE_COLUMNS))
 
 
 @kernel()
-def velocity_images(A, layout, e, modes, vals, G, j0, j1, k0, k1):
+def velocity_images(A, table, e, modes, vals, G, j0, j1, k0, k1):
     """Velocity (and displacement) images about edge e on the lines [j0, j1) x [k0, k1): odd about
     the prescribed normal value unless the normal traction is prescribed; tangential components
     even at a mirror, odd about the prescribed value (set on the plane) at a velocity edge."""
-    r = layout[e]
+    r = table[e]
     nm, tm = modes[e, 0], modes[e, 1]
     vn, un, N, side = r[VN], r[UN], r[NODES], r[SIDE]
     p = G if side == 0 else G + N - 1
@@ -82,13 +82,13 @@ def velocity_images(A, layout, e, modes, vals, G, j0, j1, k0, k1):
 
 
 @kernel()
-def traction_ghosts(A, layout, e, modes, plane, cj, ck, h, dt, j0, j1, k0, k1, G):
+def traction_ghosts(A, table, e, modes, plane, cj, ck, h, dt, j0, j1, k0, k1, G):
     """Ghost normal velocity beyond edge e (normal traction prescribed) on the body lines
     [j0, j1) x [k0, k1): chosen so that the order-2 update of s_nn on the plane equals the load's
     rate, D_n v_n = (dT/dt - lam K) / (2 mu + |F| lam), K the divergence along the tangential
     axes whose own free plane the node does not lie on, |F| the free planes through the node
     (Graves 1996, eq. 14). cj, ck: the stress update's (c1, c2) per body line along j and k."""
-    r = layout[e]
+    r = table[e]
     vn, un, N, side = r[VN], r[UN], r[NODES], r[SIDE]
     vtj, vtk, oj, ok, Mj, Mk = r[VTJ], r[VTK], r[OJ], r[OK], r[MJ], r[MK]
     free_jlo = r[ACROSS_JLO] >= 0 and modes[r[ACROSS_JLO], 0] == TRACTION
@@ -123,11 +123,11 @@ def traction_ghosts(A, layout, e, modes, plane, cj, ck, h, dt, j0, j1, k0, k1, G
 
 
 @kernel()
-def stress_images(A, layout, e, modes, plane, G, j0, j1, k0, k1):
+def stress_images(A, table, e, modes, plane, G, j0, j1, k0, k1):
     """Stress images about edge e on the lines [j0, j1) x [k0, k1): s_nn set to the load T on the
     plane and imaged odd about it where the normal traction is prescribed, even elsewhere; shear
     stresses even beside a prescribed tangential velocity, odd (zero on the plane) otherwise."""
-    r = layout[e]
+    r = table[e]
     nm, tm = modes[e, 0], modes[e, 1]
     snn, stj, stk, N, side = r[SNN], r[STJ], r[STK], r[NODES], r[SIDE]
     p = G if side == 0 else G + N - 1
@@ -150,3 +150,16 @@ def stress_images(A, layout, e, modes, plane, G, j0, j1, k0, k1):
                     A[stj, j, k, gh] = parity * A[stj, j, k, sh]
                 if stk >= 0:
                     A[stk, j, k, gh] = parity * A[stk, j, k, sh]
+
+
+@kernel()
+def surface_loads(plane, n, slots, T, dt):
+    """Step n's surface tractions into the loaded edges' planes: plane[e, 2] = T^{n+1} and
+    plane[e, 3] = (T^{n+1} - T^n) / dt (0 at dt = 0) summed over the loads on each node; slots
+    [load] = (edge, j, k), T [step, load] the normal tractions at t^n ... (fdm.loads)."""
+    for q in range(slots.shape[0]):
+        plane[slots[q, 0], 2:4] = 0.0
+    for q in range(slots.shape[0]):
+        e, j, k = slots[q, 0], slots[q, 1], slots[q, 2]
+        plane[e, 2, j, k] += T[n + 1, q]
+        plane[e, 3, j, k] += (T[n + 1, q] - T[n, q]) / dt if dt > 0 else 0.0

@@ -44,14 +44,14 @@ X_EDGE, Y_EDGE, Z_EDGE = 0, 1, 2
 
 
 @kernel()
-def _plane_images(S, velocity, q, r0, r1, Ny, m, v, layout, plane, perms, lines, axes, G):
+def _plane_images(S, velocity, q, r0, r1, Ny, m, v, table, plane, perms, lines, axes, G):
     """The x edges' images on the rows [r0, r1) of plane q, and on the y ghost rows beside them (a
     prescribed tangential velocity there is read by the z edges' traction ghosts), then the y edges'
     on the plane where the chunk holds that edge."""
     for e in range(perms.shape[0]):
         if axes[e] == Z_EDGE:
             continue
-        side = layout[e, SIDE]
+        side = table[e, SIDE]
         if axes[e] == X_EDGE:
             k0 = 0 if r0 == 0 else G + r0
             k1 = lines[e, 1] if r1 == Ny else G + r1
@@ -62,13 +62,13 @@ def _plane_images(S, velocity, q, r0, r1, Ny, m, v, layout, plane, perms, lines,
         p = perms[e]
         A = S.transpose((p[0], p[1], p[2], p[3]))
         if velocity:
-            velocity_images(A, layout, e, m, v, G, q + G, q + G + 1, k0, k1)
+            velocity_images(A, table, e, m, v, G, q + G, q + G + 1, k0, k1)
         else:
-            stress_images(A, layout, e, m, plane, G, q + G, q + G + 1, k0, k1)
+            stress_images(A, table, e, m, plane, G, q + G, q + G + 1, k0, k1)
 
 
 @kernel()
-def _ghosts(S, g, axis, r0, r1, Ny, m, layout, plane, perms, body, cjk, fp, axes, G):
+def _ghosts(S, g, axis, r0, r1, Ny, m, table, plane, perms, body, cjk, fp, axes, G):
     """The traction ghosts of the edges along `axis` on plane g's body lines: the x edges' on the
     rows [r0, r1), the y edges' where those rows hold that edge."""
     for e in range(perms.shape[0]):
@@ -77,16 +77,16 @@ def _ghosts(S, g, axis, r0, r1, Ny, m, layout, plane, perms, body, cjk, fp, axes
         k0, k1 = body[e, 2], body[e, 3]
         if axis == X_EDGE:
             k0, k1 = max(k0, G + r0), min(k1, G + r1)
-        elif not ((layout[e, SIDE] == 0 and r0 == 0) or (layout[e, SIDE] == 1 and r1 == Ny)):
+        elif not ((table[e, SIDE] == 0 and r0 == 0) or (table[e, SIDE] == 1 and r1 == Ny)):
             continue
         p = perms[e]
         A = S.transpose((p[0], p[1], p[2], p[3]))
         j0, j1 = max(body[e, 0], g + G), min(body[e, 1], g + G + 1)
-        traction_ghosts(A, layout, e, m, plane, cjk[e, 0], cjk[e, 1], fp[0], fp[1], j0, j1, k0, k1, G)
+        traction_ghosts(A, table, e, m, plane, cjk[e, 0], cjk[e, 1], fp[0], fp[1], j0, j1, k0, k1, G)
 
 
 @kernel()
-def _z_images(S, side, velocity, m, v, layout, plane, perms, lines, axes, G):
+def _z_images(S, side, velocity, m, v, table, plane, perms, lines, axes, G):
     """The images on the ghost planes beyond z edge `side`, in the two-pass order: the x edges'
     images there, the z edge's, then the y edges' (the x and y edges' prescribed tangential
     velocity on those planes is read by the traction ghosts of the end planes)."""
@@ -94,47 +94,47 @@ def _z_images(S, side, velocity, m, v, layout, plane, perms, lines, axes, G):
     g0 = 0 if side == 0 else G + Nz
     for axis in (X_EDGE, Z_EDGE, Y_EDGE):
         for e in range(perms.shape[0]):
-            if axes[e] != axis or (axis == Z_EDGE and layout[e, SIDE] != side):
+            if axes[e] != axis or (axis == Z_EDGE and table[e, SIDE] != side):
                 continue
             p = perms[e]
             A = S.transpose((p[0], p[1], p[2], p[3]))
             j0, j1 = (0, lines[e, 0]) if axis == Z_EDGE else (g0, g0 + G)
             if velocity:
-                velocity_images(A, layout, e, m, v, G, j0, j1, 0, lines[e, 1])
+                velocity_images(A, table, e, m, v, G, j0, j1, 0, lines[e, 1])
             else:
-                stress_images(A, layout, e, m, plane, G, j0, j1, 0, lines[e, 1])
+                stress_images(A, table, e, m, plane, G, j0, j1, 0, lines[e, 1])
 
 
 @kernel()
-def _z_ghosts(S, side, m, layout, plane, perms, body, cjk, fp, axes, G):
+def _z_ghosts(S, side, m, table, plane, perms, body, cjk, fp, axes, G):
     """The traction ghosts of z edge `side` (where its normal traction is prescribed)."""
     for e in range(perms.shape[0]):
-        if axes[e] == Z_EDGE and layout[e, SIDE] == side and m[e, 0] == TRACTION:
+        if axes[e] == Z_EDGE and table[e, SIDE] == side and m[e, 0] == TRACTION:
             p = perms[e]
             A = S.transpose((p[0], p[1], p[2], p[3]))
-            traction_ghosts(A, layout, e, m, plane, cjk[e, 0], cjk[e, 1], fp[0], fp[1], body[e, 0], body[e, 1],
+            traction_ghosts(A, table, e, m, plane, cjk[e, 0], cjk[e, 1], fp[0], fp[1], body[e, 0], body[e, 1],
                             body[e, 2], body[e, 3], G)
 
 
 @kernel()
-def _end_planes(S, q, m, v, layout, plane, perms, lines, body, cjk, fp, axes, G):
+def _end_planes(S, q, m, v, table, plane, perms, lines, body, cjk, fp, axes, G):
     """Phase B of a velocity half-step that has just updated plane q = 2 or the last plane: the
     z edge's images, then the traction ghosts of the two end planes in the two-pass order (x
     edges, the z edge, y edges)."""
     Nz, Ny = S.shape[1] - 2 * G, S.shape[2] - 2 * G
     side = 0 if q == 2 else 1
-    _z_images(S, side, True, m, v, layout, plane, perms, lines, axes, G)
+    _z_images(S, side, True, m, v, table, plane, perms, lines, axes, G)
     g0 = 0 if side == 0 else Nz - 2
     for g in (g0, g0 + 1):
-        _ghosts(S, g, X_EDGE, 0, Ny, Ny, m, layout, plane, perms, body, cjk, fp, axes, G)
-    _z_ghosts(S, side, m, layout, plane, perms, body, cjk, fp, axes, G)
+        _ghosts(S, g, X_EDGE, 0, Ny, Ny, m, table, plane, perms, body, cjk, fp, axes, G)
+    _z_ghosts(S, side, m, table, plane, perms, body, cjk, fp, axes, G)
     for g in (g0, g0 + 1):
-        _ghosts(S, g, Y_EDGE, 0, Ny, Ny, m, layout, plane, perms, body, cjk, fp, axes, G)
+        _ghosts(S, g, Y_EDGE, 0, Ny, Ny, m, table, plane, perms, body, cjk, fp, axes, G)
 
 
 @kernel(parallel=True)
 def advance_wavefront_3d(S, vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, ux, uy, uz, n_steps, T, chunks, modes, vals,
-                         layout, plane, perms, lines, body, cjk, axes, famp, fcomp, fplane, frow, fcol, coef, real, fp,
+                         table, plane, perms, lines, body, cjk, axes, famp, fcomp, fplane, frow, fcol, coef, real, fp,
                          order2, G):
     """n_steps leapfrog steps of a 3D run in blocks of T (S: [field, z, y, x], Nz >= 6).
 
@@ -185,15 +185,15 @@ def advance_wavefront_3d(S, vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, ux, uy, uz
                 c, h = t // nh, h_lo + t % nh
                 q, n = p - LAG * (h - 1), n0 + (h - 1) // 2
                 r0, r1 = c * Ny // chunks, (c + 1) * Ny // chunks
-                _plane_images(S, h % 2 == 1, q, r0, r1, Ny, modes[n], vals[n], layout, plane, perms, lines, axes, G)
+                _plane_images(S, h % 2 == 1, q, r0, r1, Ny, modes[n], vals[n], table, plane, perms, lines, axes, G)
                 g = q - 2  # its traction ghosts: planes g-2 ... g+1 are done (the end planes wait for phase B)
                 if h % 2 == 1 and 2 <= g <= Nz - 3:
                     for axis in (X_EDGE, Y_EDGE):
-                        _ghosts(S, g, axis, r0, r1, Ny, modes[n], layout, plane, perms, body, cjk, fp, axes, G)
+                        _ghosts(S, g, axis, r0, r1, Ny, modes[n], table, plane, perms, body, cjk, fp, axes, G)
             for h in range(h_lo, h_hi + 1):  # phase B: the z edges
                 q, n = p - LAG * (h - 1), n0 + (h - 1) // 2
                 if q == 2 or q == Nz - 1:
                     if h % 2 == 1:
-                        _end_planes(S, q, modes[n], vals[n], layout, plane, perms, lines, body, cjk, fp, axes, G)
+                        _end_planes(S, q, modes[n], vals[n], table, plane, perms, lines, body, cjk, fp, axes, G)
                     else:
-                        _z_images(S, 0 if q == 2 else 1, False, modes[n], vals[n], layout, plane, perms, lines, axes, G)
+                        _z_images(S, 0 if q == 2 else 1, False, modes[n], vals[n], table, plane, perms, lines, axes, G)

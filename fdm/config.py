@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from scene import Scene, SceneError
+from scene import ConfigError, Scene
 
 # Staggered first-derivative weights: order 2 (Virieux 1986), order 4 (Levander 1988, eq. 3)
 STENCILS = {2: (1.0, 0.0), 4: (9.0 / 8.0, -1.0 / 24.0)}
@@ -41,23 +41,23 @@ class FDMConfig:
 
     def __post_init__(self):
         if not self.spacing > 0:
-            raise SceneError("config.spacing", f"must be > 0, got {self.spacing}", "give the grid spacing in m")
+            raise ConfigError("config.spacing", f"must be > 0, got {self.spacing}", "give the grid spacing in m")
         if self.order not in STENCILS:
-            raise SceneError("config.order", f"must be 2 or 4, got {self.order}", "set order = 2 or 4")
+            raise ConfigError("config.order", f"must be 2 or 4, got {self.order}", "set order = 2 or 4")
         if self.dtype not in ("float64", "float32"):
-            raise SceneError("config.dtype", f"got {self.dtype!r}", "use \"float64\" or \"float32\"")
+            raise ConfigError("config.dtype", f"got {self.dtype!r}", "use \"float64\" or \"float32\"")
         if self.dt is not None and not self.dt > 0:
-            raise SceneError("config.dt", f"must be > 0, got {self.dt}", "give a positive time step")
+            raise ConfigError("config.dt", f"must be > 0, got {self.dt}", "give a positive time step")
         if self.pml_width < 4:
-            raise SceneError("config.pml_width", f"must be >= 4 cells, got {self.pml_width}", "use 10 to 30 cells")
+            raise ConfigError("config.pml_width", f"must be >= 4 cells, got {self.pml_width}", "use 10 to 30 cells")
         if not 0 < self.pml_reflection < 1:
-            raise SceneError("config.pml_reflection", f"must be in (0, 1), got {self.pml_reflection}", "use 1e-3 to 1e-6")
+            raise ConfigError("config.pml_reflection", f"must be in (0, 1), got {self.pml_reflection}", "use 1e-3 to 1e-6")
         if self.time_block < 1:
-            raise SceneError("config.time_block", f"must be >= 1, got {self.time_block}", "use 1 to 8 steps")
+            raise ConfigError("config.time_block", f"must be >= 1, got {self.time_block}", "use 1 to 8 steps")
         if self.tile_bytes < 1:
-            raise SceneError("config.tile_bytes", f"must be > 0, got {self.tile_bytes}", "use about 1 MB")
+            raise ConfigError("config.tile_bytes", f"must be > 0, got {self.tile_bytes}", "use about 1 MB")
         if not self.courant > 0:
-            raise SceneError("config.courant", f"must be > 0, got {self.courant}", "give a positive Courant number")
+            raise ConfigError("config.courant", f"must be > 0, got {self.courant}", "give a positive Courant number")
 
 
 def stable_dt(scene: Scene, config: FDMConfig) -> float:
@@ -71,11 +71,12 @@ def stable_dt(scene: Scene, config: FDMConfig) -> float:
     return config.spacing / (cp * math.sqrt(scene.dim) * (abs(c1) + abs(c2)))
 
 
-def time_step(scene: Scene, config: FDMConfig) -> float:
-    """The run's dt: config.dt or courant h / cp (cp of the fastest material), checked against `stable_dt`."""
+def time_step(scene: Scene, config: FDMConfig, limit: float | None = None) -> float:
+    """The run's dt: config.dt or courant h / cp (cp of the fastest material), checked against
+    `stable_dt` (limit: that bound, where the caller has it already)."""
     dt = config.dt if config.dt is not None else config.courant * config.spacing / scene.fastest_cp()
-    limit = stable_dt(scene, config)
+    limit = stable_dt(scene, config) if limit is None else limit
     if config.check_stability and dt > limit:
-        raise SceneError("config.dt", f"dt = {dt:.6g} s exceeds the stable limit {limit:.6g} s of the order-{config.order} "
+        raise ConfigError("config.dt", f"dt = {dt:.6g} s exceeds the stable limit {limit:.6g} s of the order-{config.order} "
                          f"FDM", f"use courant <= {limit * scene.fastest_cp() / config.spacing:.4f} or a smaller dt")
     return dt

@@ -2,24 +2,30 @@
 per two-pass step, and the faces' share of node outputs and energy."""
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 
 from mpsfdm.shared.cracks import CrackNodes, crack_nodes
-from scene import EDGES, Scene, SceneError
+from scene import EDGES, ConfigError, Scene, SceneError
 
 from . import _cracks
+from ._cracks import META_COLUMNS
 from .grid import DISPLACEMENT_NAME, VELOCITY_NAME, G, Grid, shear_name
+
+MINUS_ROWS = ("vt", "ut", "stt")  # the rows of CrackFaces.minus_all, as fdm/_cracks.py indexes them
 
 
 class CrackFaces:
     """The cracks of one order-2 2D run (see fdm._cracks for the rules)."""
 
     def __init__(self, scene: Scene, grid: Grid, F: dict[str, np.ndarray], origin: dict[str, int],
-                 body_n: dict[str, int], lam: float, mu: float, rho: float):
+                 body_n: dict[str, int], lam: float, mu: float, rho: float, backend: str = "numba"):
+        """backend "numpy": the crack rules run as plain Python over numpy arrays (the reference)."""
         if scene.layers:
             raise SceneError("cracks", "cracks in layered bodies are not modelled", "drop the layers or the cracks")
         if grid.order != 2:
-            raise SceneError("config.order", "cracks are modelled at order 2 only (a free face lowers the "
+            raise ConfigError("config.order", "cracks are modelled at order 2 only (a free face lowers the "
                              "stencil to order 2 anyway)", "use order = 2 for a scene with cracks")
         self.grid, self.F, self.h = grid, F, grid.h
         self.lam, self.mu, self.rho = lam, mu, rho
@@ -27,7 +33,7 @@ class CrackFaces:
         kinds = {EDGES[name]: b.kind for name, b in scene.edges()}
         self.edge_index = {EDGES[name]: e for e, (name, _) in enumerate(scene.edges())}
         self.cracks: list[CrackNodes] = crack_nodes(scene, grid.h, body_n)
-        self.views, self.minus, self.meta = [], [], []
+        self.names, self.views, self.meta = [], [], []
         for k, c in enumerate(self.cracks):
             for side, is_open in ((0, c.open_lo), (1, c.open_hi)):
                 if is_open and kinds[(c.tangent, side)] == "absorbing":
@@ -37,21 +43,51 @@ class CrackFaces:
                      "snn": "s" + 2 * c.normal, "snt": shear_name("x", "z")}
             if self.has_u:
                 names["ut"] = DISPLACEMENT_NAME[c.tangent]
+            self.names.append(names)
             self.views.append({key: turn(F[name]) for key, name in names.items()})
-            length = grid.n[c.tangent] + 2 * G
-            self.minus.append({key: np.zeros(length, grid.dtype) for key in ("vt", "ut", "stt")})
             t0 = G + origin[c.tangent]
             self.meta.append({"P": G + origin[c.normal] + c.line, "t0": t0, "p": (t0, t0 + body_n[c.tangent] - 1),
                               "ends": [self.edge_index[(c.tangent, s)] if o else -1
                                        for s, o in ((0, c.open_lo), (1, c.open_hi))]})
-        self.saved = [np.zeros(max(c.last - c.first + 1, 0), grid.dtype) for c in self.cracks]
+        # the - faces' (vt, ut, stt) along the padded tangent, and the + faces' saved s_tt, each in one
+        # buffer shared by these methods and the numba loop (fdm/_sweeps.py); one row per crack
+        lengths = [grid.n[c.tangent] + 2 * G for c in self.cracks]
+        self.minus_all = np.zeros((len(self.cracks), 3, max(lengths, default=0)), grid.dtype)
+        self.minus = [{key: self.minus_all[k, q, :n] for q, key in enumerate(MINUS_ROWS)} for k, n in enumerate(lengths)]
+        spans = [max(c.last - c.first + 1, 0) for c in self.cracks]
+        self.saved_all = np.zeros((len(self.cracks), max(spans, default=0)), grid.dtype)
+        self.saved = [self.saved_all[k, :n] for k, n in enumerate(spans)]
+        self.kern = _cracks if backend == "numba" else SimpleNamespace(
+            **{name: getattr(_cracks, name).py_func for name in ("crack_velocity", "crack_end_ghosts", "crack_stress")})
+
+    def scalars(self, dt: float) -> np.ndarray:
+        """The crack kernels' step scalars in the fields' precision, as the methods below round them:
+        (dt/rho 1/h, dt, dt plate/h, dt (lam + 2 mu)/h, dt lam/h, dt mu/h), plate = 4 mu (lam + mu)/(lam + 2 mu)."""
+        r, inv_h, lam, mu = self.grid.dtype.type, 1.0 / self.h, self.lam, self.mu
+        plate = 4.0 * mu * (lam + mu) / (lam + 2.0 * mu)
+        return np.array([r(dt / self.rho) * r(inv_h), r(dt), r(dt * plate * inv_h), r(dt * (lam + 2 * mu) * inv_h),
+                         r(dt * lam * inv_h), r(dt * mu * inv_h)], dtype=self.grid.dtype)
+
+    def pack(self, index: dict[str, int]) -> np.ndarray:
+        """One row of fdm._cracks.META_COLUMNS per crack for the numba loop; index maps a field name
+        onto the stacked fields' first axis."""
+        rows = []
+        for c, names, meta in zip(self.cracks, self.names, self.meta):
+            row = {"transposed": int(c.normal != "z"), "vt": index[names["vt"]], "stt": index[names["stt"]],
+                   "snn": index[names["snn"]], "snt": index[names["snt"]],
+                   "ut": index[names["ut"]] if "ut" in names else -1, "P": meta["P"], "t0": meta["t0"],
+                   "lo": c.lo, "hi": c.hi, "first": c.first, "last": c.last, "open_lo": int(c.open_lo),
+                   "open_hi": int(c.open_hi), "end_lo": meta["ends"][0], "end_hi": meta["ends"][1],
+                   "p_lo": meta["p"][0], "p_hi": meta["p"][1]}
+            rows.append([row[k] for k in META_COLUMNS])
+        return np.array(rows, dtype=np.int64).reshape(-1, len(META_COLUMNS))
 
     def velocity(self, dt: float) -> None:
         """After the velocity update (before the displacements are integrated)."""
-        r = self.grid.dtype.type
+        b_inv_h, dt_r = self.scalars(dt)[:2]
         for c, v, m, meta in zip(self.cracks, self.views, self.minus, self.meta):
-            _cracks.crack_velocity(v["vt"], v["snt"], v["stt"], m["vt"], m["stt"], m["ut"], self.has_u, meta["P"],
-                                   meta["t0"], c.lo, c.hi, c.first, c.last, r(dt / self.rho) * r(1.0 / self.h), r(dt))
+            self.kern.crack_velocity(v["vt"], v["snt"], v["stt"], m["vt"], m["stt"], m["ut"], self.has_u, meta["P"],
+                                     meta["t0"], c.lo, c.hi, c.first, c.last, b_inv_h, dt_r)
 
     def end_ghosts(self, modes: np.ndarray, vals: np.ndarray, dt: float) -> None:
         """After the outer edges' velocity rules: the ghosts beyond ends that break the surface."""
@@ -59,7 +95,7 @@ class CrackFaces:
             ut = v.get("ut", v["vt"])
             for side, e in enumerate(meta["ends"]):
                 if e >= 0:
-                    _cracks.crack_end_ghosts(v["vt"], ut, m["vt"], m["ut"], self.has_u, meta["P"], meta["p"][side], side,
+                    self.kern.crack_end_ghosts(v["vt"], ut, m["vt"], m["ut"], self.has_u, meta["P"], meta["p"][side], side,
                                              modes[e, 0], vals[e, 0], vals[e, 1], G, self.grid.dtype.type(dt))
 
     def save(self) -> None:
@@ -69,14 +105,11 @@ class CrackFaces:
 
     def stress(self, modes: np.ndarray, dt: float) -> None:
         """After the stress update, before the outer edges' stress images."""
-        r = self.grid.dtype.type
-        inv_h, lam, mu = 1.0 / self.h, self.lam, self.mu
-        plate = 4.0 * mu * (lam + mu) / (lam + 2.0 * mu)
+        plate, l2m, lam, mu = self.scalars(dt)[2:]
         for c, v, m, meta, s in zip(self.cracks, self.views, self.minus, self.meta, self.saved):
             free = [e >= 0 and modes[e, 0] == _cracks.TRACTION for e in meta["ends"]]
-            _cracks.crack_stress(v["stt"], v["snn"], v["snt"], v["vt"], m["vt"], m["stt"], s, meta["P"], meta["t0"], c.lo,
-                                 c.hi, c.first, c.last, free[0], free[1], c.open_lo, c.open_hi, r(dt * plate * inv_h),
-                                 r(dt * (lam + 2 * mu) * inv_h), r(dt * lam * inv_h), r(dt * mu * inv_h))
+            self.kern.crack_stress(v["stt"], v["snn"], v["snt"], v["vt"], m["vt"], m["stt"], s, meta["P"], meta["t0"],
+                                   c.lo, c.hi, c.first, c.last, free[0], free[1], c.open_lo, c.open_hi, plate, l2m, lam, mu)
 
     # ---- outputs -------------------------------------------------------------------------------
     def node_mean(self, name: str, nodes: np.ndarray, origin: dict[str, int]) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""A run's edges on its stacked fields: the layout table, the edge views and plane coefficients
+"""A run's edges on its stacked fields: the edge table, the edge views and plane coefficients
 the edge kernels take (fdm/_edges.py), and the two calls per two-pass step."""
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import numpy as np
 from scene import EDGES, Boundary, Scene
 
 from . import _edges
-from ._edges import LAYOUT_COLUMNS, MJ, MK, OJ, OK
+from ._edges import MJ, MK, OJ, OK, TABLE_COLUMNS
 from .grid import DISPLACEMENT_NAME, VELOCITY_NAME, G, Grid, shear_name
 
 DUMMY = "-"  # the length-1 j axis of a 2D field seen as 3D
@@ -49,7 +49,7 @@ class EdgeRules:
         at = lambda name: index.get(name, -1)
         S4 = as_4d(S, self.dim)
         self.views, self.coeffs, lines = [], [], []
-        self.layout = np.full((len(self.edges), len(LAYOUT_COLUMNS)), -1, dtype=np.int64)
+        self.table = np.full((len(self.edges), len(TABLE_COLUMNS)), -1, dtype=np.int64)
         for e, (a, side) in enumerate(self.edges):
             view, (j, k) = edge_view(S4, self.dim, a)
             self.views.append(view)
@@ -63,7 +63,7 @@ class EdgeRules:
                             "st" + tag: at(shear_name(a, b)) if real else -1,
                             "across_" + tag + "lo": self._edge_index(b, 0), "across_" + tag + "hi": self._edge_index(b, 1),
                             "o" + tag: G if real else 0, "M" + tag: grid.n[b] if real else 1})
-            self.layout[e] = [row[c] for c in LAYOUT_COLUMNS]
+            self.table[e] = [row[c] for c in TABLE_COLUMNS]
             self.coeffs.append(tuple(np.stack(grid.coeffs[b]["int"]) if b != DUMMY else np.zeros((2, 1), grid.dtype)
                                      for b in (j, k)))
             lines.append(view.shape[1:3])
@@ -79,7 +79,7 @@ class EdgeRules:
                     self.plane[e, q] = c
         self.lines = lines
         # the body lines [j0, j1) x [k0, k1) of each edge's plane, where its traction ghosts are set
-        self.body_lines = [(r[OJ], r[OJ] + r[MJ], r[OK], r[OK] + r[MK]) for r in self.layout.tolist()]
+        self.body_lines = [(r[OJ], r[OJ] + r[MJ], r[OK], r[OK] + r[MK]) for r in self.table.tolist()]
 
     def _edge_index(self, axis: str, side: int) -> int:
         return self.edges.index((axis, side)) if (axis, side) in self.edges else -1
@@ -93,15 +93,15 @@ class EdgeRules:
         modes [edges, 2] and vals [edges, 4], vals in the fields' precision)."""
         for e, view in enumerate(self.views):
             J, K = self.lines[e]
-            _edges.velocity_images(view, self.layout, e, modes, vals, G, 0, J, 0, K)
+            _edges.velocity_images(view, self.table, e, modes, vals, G, 0, J, 0, K)
         for e, view in enumerate(self.views):
             if modes[e, 0] == _edges.TRACTION:
                 cj, ck = self.coeffs[e]
-                _edges.traction_ghosts(view, self.layout, e, modes, self.plane, cj, ck, self.grid.h, dt,
+                _edges.traction_ghosts(view, self.table, e, modes, self.plane, cj, ck, self.grid.h, dt,
                                        *self.body_lines[e], G)
 
     def stress(self, modes: np.ndarray) -> None:
         """After the stress update: the stress images of every edge."""
         for e, view in enumerate(self.views):
             J, K = self.lines[e]
-            _edges.stress_images(view, self.layout, e, modes, self.plane, G, 0, J, 0, K)
+            _edges.stress_images(view, self.table, e, modes, self.plane, G, 0, J, 0, K)

@@ -3,23 +3,25 @@ CPML, and `advance(k)` through the temporally blocked stepper or the two-pass sw
 from __future__ import annotations
 
 import math
+from typing import Callable
 
-import numba as nb
 import numpy as np
 
-from mpsfdm.shared.lattice import lattice_interpolator, node_counts
+from mpsfdm.shared.lattice import lattice_interpolator, node_counts, node_curl
 from mpsfdm.shared.timeloop import check_work, output_bytes
 from scene import EDGES, Scene, SceneError
 
-from . import _kernels, _reference
-from .conditions import edge_conditions, source_frequency
-from .config import STENCILS, FDMConfig, time_step
+from . import _kernels, _reference, reference
+from .conditions import source_frequency
+from .config import STENCILS, FDMConfig, stable_dt, time_step
 from .cracks import CrackFaces
 from .edges import EdgeRules
+from .energy import kinetic_energy, strain_energy
 from .grid import DISPLACEMENT_NAME, VELOCITY_NAME, G, Grid, layered_coefficients
-from .loads import force_terms, surface_loads
-from .pml import CPML, as_3d
-from .steppers import BlockedStepper, TwoPassStepper, WavefrontStepper
+from .loads import force_terms
+from .model import Fields, Medium, Model
+from .pml import CPML
+from .steppers import STEPPERS, choose
 
 BLOCK_ORDER = ("vx", "vz", "sxx", "szz", "sxz", "ux", "uz")
 
@@ -37,73 +39,82 @@ def work_bytes(scene: Scene, config: FDMConfig, n: dict, absorbing: list, displa
 
 
 class FDMRun:
-    """State of one FDM run: grid, fields, coefficients; `advance(k)` takes k steps in one call of
-    the blocked stepper (uniform 2D bodies without CPML) or of `step`, the two-pass sweeps."""
+    """One FDM run: the scene's discretisation (`model`, fdm.model.Model) and the numba time loop
+    that steps it (`loop`, fdm.steppers). `advance(k)` takes k steps in one call of the loop; the
+    numpy backend steps with `step`, the numpy reference the tests compare every loop with."""
+
+    solver = "fdm"
 
     def __init__(self, scene: Scene, config: FDMConfig, backend: str = "numba", displacement: bool = True):
         """displacement: keep u (needed for displacement snapshots and receiver traces); without it
         only v and sigma are stored and stepped."""
-        self.scene, self.config = scene, config
+        self.scene, self.config, self.backend = scene, config, backend
         self.dim = scene.dim
         self.h = config.spacing
-        self.dt = time_step(scene, config)
+        self.stable_dt = stable_dt(scene, config)
+        self.dt = time_step(scene, config, self.stable_dt)
         mat = scene.material
-        self.lam, self.mu, self.rho = mat.lam(self.dim), mat.mu, mat.rho
+        self.cp = mat.cp(self.dim)
         mirror, absorbing = {}, []
         for name, b in scene.edges():
             axis, side = EDGES[name]
             mirror[(axis, side)] = b.kind == "symmetry"
             if b.kind == "absorbing":
                 absorbing.append((axis, side))
-        self.body_n = node_counts(scene, self.h)  # the MPS lattice's points too
+        body_n = node_counts(scene, self.h)  # the MPS lattice's points too
         # the grid is the body plus config.pml_width cells beyond every absorbing edge;
         # origin[a] is the array node (before ghosts) of the body's first node
-        self.origin = {a: config.pml_width * ((a, 0) in absorbing) for a in self.body_n}
-        n = {a: self.body_n[a] + config.pml_width * (((a, 0) in absorbing) + ((a, 1) in absorbing))
-             for a in self.body_n}
+        origin = {a: config.pml_width * ((a, 0) in absorbing) for a in body_n}
+        n = {a: body_n[a] + config.pml_width * (((a, 0) in absorbing) + ((a, 1) in absorbing)) for a in body_n}
         dtype = np.dtype(config.dtype)
         check_work("fdm", work_bytes(scene, config, n, absorbing, displacement, self.dt),
                    math.ceil(scene.duration / self.dt), config.force)
-        self.real = dtype.type  # scalars passed to the kernels in the fields' precision
-        self.grid = Grid(self.dim, n, self.h, config.order, mirror, dtype)
-        names = [name for name in self.grid.stagger if displacement or not name.startswith("u")]
+        grid = Grid(self.dim, n, self.h, config.order, mirror, dtype)
+        names = [name for name in grid.stagger if displacement or not name.startswith("u")]
         if self.dim == 2:  # one block, in the order the blocked stepper indexes it (fdm/_blocked.py)
             names = [n for n in BLOCK_ORDER if n in names]
-        self.S = np.zeros((len(names),) + self.grid.shape, dtype=dtype)
-        self.F = dict(zip(names, self.S))
-        self.kern = _kernels if backend == "numba" else _reference
-        self.c1, self.c2 = STENCILS[config.order]
-        self.order2 = config.order == 2
-        self.layered = bool(scene.layers)
-        if self.layered:
+        S = np.zeros((len(names),) + grid.shape, dtype=dtype)
+        fields = Fields(grid, S, dict(zip(names, S)), origin, body_n)
+        medium = Medium(mat.lam(self.dim), mat.mu, mat.rho)
+        if scene.layers:
             if self.dim != 2:
                 raise SceneError("layers", "layered media are 2D only in the FDM", "use a 2D scene or drop the layers")
             if absorbing:
                 raise SceneError("layers", "layered media with absorbing edges are not supported",
                                  "use free, fixed, driven or symmetry edges with layers")
-            self.coef = layered_coefficients(scene, self.grid, dtype)
-            self.lam, self.mu = self.coef["lam"], self.coef["mu_n"]  # the traction ghosts use them pointwise
-        self.edge_rules = EdgeRules(scene, self.grid, self.S, names, self.lam, self.mu)
-        self.cracks = (CrackFaces(scene, self.grid, self.F, self.origin, self.body_n, self.lam, self.mu, self.rho)
-                       if scene.cracks else None)
-        self.pml = None
+            coef = layered_coefficients(scene, grid, dtype)
+            medium = Medium(coef["lam"], coef["mu_n"], mat.rho, coef)  # the traction ghosts use them pointwise
+        edges = EdgeRules(scene, grid, S, names, medium.lam, medium.mu)
+        cracks = (CrackFaces(scene, grid, fields.F, origin, body_n, medium.lam, medium.mu, medium.rho, backend)
+                  if scene.cracks else None)
+        pml = None
         if absorbing:
-            self.pml = CPML(self.grid, self.origin, self.body_n, absorbing, config.pml_width, mat.cp(self.dim),
-                            source_frequency(scene), self.dt, config.pml_reflection, dtype, (self.c1, self.c2))
+            pml = CPML(grid, origin, body_n, absorbing, config.pml_width, self.cp, source_frequency(scene), self.dt,
+                       config.pml_reflection, dtype, STENCILS[config.order])
+        self.model = Model(scene, fields, medium, self.dt, config.order, self.cp, edges, pml, cracks)
         self.n = 0
         self._init_plane_waves()
-        self.forces, self.loads = force_terms(self)
-        # scenes without cracks or surface loads step in numba (fdm/steppers.py): uniform bodies without
-        # CPML temporally blocked, the others in the two-pass loop
-        in_numba = not self.loads and self.cracks is None and backend == "numba"
-        uniform = in_numba and not self.layered and self.pml is None
-        self.loop = None
-        if uniform and self.dim == 2:
-            self.loop = BlockedStepper(self)
-        elif uniform and self.grid.n["z"] >= 6 and self.grid.n["y"] >= 3 * nb.get_num_threads():
-            self.loop = WavefrontStepper(self)
-        elif in_numba:
-            self.loop = TwoPassStepper(self)
+        self.model.forces, self.model.loads = force_terms(scene, fields, medium, edges)
+        self.kern = _kernels if backend == "numba" else _reference
+        # the numpy backend is the reference: Python calls of `step` with the numpy kernels
+        self.loop = choose(self.model, config) if backend == "numba" else None
+
+    # the model's parts under the names the diagnostics, studies and tests read
+    grid = property(lambda self: self.model.fields.grid)
+    S = property(lambda self: self.model.fields.S)
+    F = property(lambda self: self.model.fields.F)
+    origin = property(lambda self: self.model.fields.origin)
+    body_n = property(lambda self: self.model.fields.body_n)
+    lam = property(lambda self: self.model.medium.lam)
+    mu = property(lambda self: self.model.medium.mu)
+    rho = property(lambda self: self.model.medium.rho)
+    coef = property(lambda self: self.model.medium.coef)
+    layered = property(lambda self: self.model.medium.layered)
+    edge_rules = property(lambda self: self.model.edges)
+    pml = property(lambda self: self.model.pml)
+    cracks = property(lambda self: self.model.cracks)
+    forces = property(lambda self: self.model.forces)
+    loads = property(lambda self: self.model.loads)
 
     # ---- set-up --------------------------------------------------------------------------------
     def coords(self, name: str | None = None) -> dict[str, np.ndarray]:
@@ -140,15 +151,14 @@ class FDMRun:
 
     @property
     def stepper(self) -> str:
-        """Which time loop `advance` runs: "blocked" (2D, fdm/_blocked.py), "wavefront" (3D,
-        fdm/_wavefront.py), "two-pass" (fdm/_sweeps.py) or "per step" (Python calls `step`)."""
-        return {BlockedStepper: "blocked", WavefrontStepper: "wavefront", TwoPassStepper: "two-pass",
-                type(None): "per step"}[type(self.loop)]
+        """Which time loop `advance` runs: a registered stepper's name (fdm.steppers.STEPPERS), or
+        "per step" (Python calls of `step`)."""
+        return self.loop.name if self.loop is not None else "per step"
 
     @property
     def blocked(self) -> bool:
         """Whether `advance` runs the temporally blocked 2D stepper."""
-        return isinstance(self.loop, BlockedStepper)
+        return self.stepper == "blocked"
 
     @property
     def time_block(self) -> int:
@@ -161,115 +171,96 @@ class FDMRun:
         return self.loop.tiles if self.loop is not None else None
 
     def use_stepper(self, name: str) -> None:
-        """Step with the two-pass loop in numba ("two-pass") or with Python calls of `step` ("per
-        step") instead of the run's own stepper; benchmarks and tests compare them."""
+        """Step with the registered stepper `name` (fdm.steppers.STEPPERS) where it applies, or with
+        Python calls of `step` ("per step"), instead of the run's own; benchmarks and tests compare them."""
         if name == "per step":
             self.loop = None
-        elif name == "two-pass" and self.loop is not None:
-            self.loop = TwoPassStepper(self)
+        elif name in STEPPERS and STEPPERS[name].applies(self.model, self.config):
+            self.loop = STEPPERS[name](self.model, self.config)
         else:
-            raise ValueError(f"stepper {name!r} is not available for this run (use \"two-pass\" or \"per step\")")
-
-    def _force_increments(self, k: int) -> np.ndarray:
-        """Per step n ... n+k-1 and point force, the velocity increment dt f(t^n) / (rho h^d), in the
-        fields' precision."""
-        times = (self.n + np.arange(k)) * self.dt
-        famp = np.zeros((k, len(self.forces)))
-        for f, (_, _, scale, wav) in enumerate(self.forces):
-            famp[:, f] = self.dt * scale * wav.evaluate(times, self.scene.material.cp(self.dim))[0]
-        return famp.astype(self.grid.dtype)
-
-    def _edge_codes(self, n0: int, k: int):
-        """edge_conditions of steps n0 ... n0+k-1, the offsets in the fields' precision."""
-        modes, vals = edge_conditions(self.scene, self.dt, n0, k)
-        return modes, vals.astype(self.grid.dtype)
+            usable = [k for k, cls in STEPPERS.items() if cls.applies(self.model, self.config)]
+            raise ValueError(f"stepper {name!r} is not available for this run (use one of {usable + ['per step']})")
 
     def advance(self, k: int) -> None:
-        """k steps in one call of the run's numba time loop (or k calls of `step` where none applies)."""
+        """k steps in one call of the run's numba time loop (k calls of `step` on the numpy backend)."""
         if self.loop is None:
             for _ in range(k):
                 self.step()
             return
-        modes, vals = self._edge_codes(self.n, k)
-        self.loop.advance(self, k, modes, vals, self._force_increments(k))
+        self.loop.advance(self.model, k, self.n)
         self.n += k
 
     # ---- time stepping ------------------------------------------------------------------------
     def step(self) -> None:
-        """One leapfrog step n -> n+1: velocities to n+1/2, displacements and stresses to n+1."""
-        F, g, dt, k, r = self.F, self.grid, self.dt, self.kern, self.real
-        inv_h = 1.0 / self.h
-        if self.layered:
-            k.velocity_2d_var(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], self.coef["bx"], self.coef["bz"], r(dt),
-                              r(inv_h), r(self.c1), r(self.c2), G, g.n["z"], g.n["x"])
-        elif self.dim == 2:
-            k.velocity_2d(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], r(dt / self.rho), r(inv_h), r(self.c1),
-                          r(self.c2), G, g.n["z"], g.n["x"], self.order2)
-        else:
-            k.velocity_3d(F["vx"], F["vy"], F["vz"], F["sxx"], F["syy"], F["szz"], F["sxy"], F["sxz"], F["syz"],
-                          r(dt / self.rho), r(inv_h), r(self.c1), r(self.c2), G, g.n["z"], g.n["y"], g.n["x"], self.order2)
-        for name, idx, scale, wav in self.forces:
-            val, _ = wav.evaluate(self.n * dt, self.scene.material.cp(self.dim))
-            F[name][idx] += dt * scale * float(val)
-        dl, dm = (0.0, 0.0) if self.layered else (dt * self.lam, dt * self.mu)
-        if self.pml is not None:
-            scales = {"bdt": dt / self.rho, "dt_lam": dl, "dt_mu": dm, "dt_l2m": dl + 2 * dm}
-            self.pml.apply("velocity", F, scales, inv_h, k)
-        if self.cracks is not None:
-            self.cracks.velocity(dt)
-        if "ux" in F:  # u^{n+1} = u^n + dt v^{n+1/2} on the valid points (ghosts follow the boundary images)
-            for a in g.axes:
-                v, u = F[VELOCITY_NAME[a]], F[DISPLACEMENT_NAME[a]]
-                counts = [g.n[b] - (1 if b == a else 0) for b in g.axes]
-                if self.dim == 2:
-                    k.integrate(as_3d(u), as_3d(v), r(dt), G, counts[0], 0, 1, G, counts[1])
-                else:
-                    k.integrate(u, v, r(dt), G, counts[0], G, counts[1], G, counts[2])
-        modes, vals = (c[0] for c in self._edge_codes(self.n, 1))
-        if self.loads:
-            surface_loads(self)
-        if self.kern is _reference:
-            edges = _reference.edge_states(g, self.edge_rules.edges, modes, vals, self.edge_rules.plane)
-            _reference.velocity_bc(g, F, edges, self.lam, self.mu, dt)
-        else:
-            self.edge_rules.velocity(modes, vals, dt)
-        if self.cracks is not None:
-            self.cracks.end_ghosts(modes, vals, dt)
-            self.cracks.save()
-        C = g.coeffs
-        dl, dm, inv_h = r(dl), r(dm), r(inv_h)
-        if self.layered:
-            k.stress_2d_var(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], self.coef["lam"], self.coef["mu_n"],
-                            self.coef["mu_s"], r(dt), inv_h, *C["x"]["int"], *C["z"]["int"], *C["x"]["half"],
-                            *C["z"]["half"], G, g.n["z"], g.n["x"])
-        elif self.dim == 2:
-            k.stress_2d(F["vx"], F["vz"], F["sxx"], F["szz"], F["sxz"], dl, dm, inv_h,
-                        *C["x"]["int"], *C["z"]["int"], *C["x"]["half"], *C["z"]["half"], G, g.n["z"], g.n["x"], self.order2)
-        else:
-            k.stress_3d(F["vx"], F["vy"], F["vz"], F["sxx"], F["syy"], F["szz"], F["sxy"], F["sxz"], F["syz"],
-                        dl, dm, inv_h, *C["x"]["int"], *C["y"]["int"], *C["z"]["int"],
-                        *C["x"]["half"], *C["y"]["half"], *C["z"]["half"], G, g.n["z"], g.n["y"], g.n["x"], self.order2)
-        if self.pml is not None:
-            self.pml.apply("stress", F, scales, inv_h, k)
-        if self.cracks is not None:
-            self.cracks.stress(modes, dt)
-        if self.kern is _reference:
-            _reference.stress_bc(g, F, edges)
-        else:
-            self.edge_rules.stress(modes)
+        """One leapfrog step n -> n+1 through Python calls of the run's kernels (fdm.reference)."""
+        reference.step(self.model, self.n, self.kern)
         self.n += 1
 
     def warm_up(self) -> None:
-        """Compile (or load) the kernels on the real arrays with dt = 0, which changes nothing."""
+        """Compile (or load) the kernels on the real arrays, changing nothing but the ghosts. A surface
+        load's traction at t = 0 enters the stress images before the first step (a step with dt = 0
+        applies it; the only edge condition whose images of a state at rest are not zero)."""
+        if self.loop is None or self.model.loads:
+            reference.step(self.model, self.n, self.kern, dt=0.0)
         if self.loop is not None:  # zero steps: compiles (or loads) the stepper, touches nothing
-            saved = self.n
-            self.advance(0)
-            self.n = saved
-            return
-        saved = self.dt, self.n
-        self.dt = 0.0
-        self.step()  # the boundary images it applies are re-applied by the first real step
-        self.dt, self.n = saved
+            self.loop.advance(self.model, 0, self.n)
+
+    # ---- the run protocol (mpsfdm.shared.simulate.Run) ------------------------------------------
+    energy_lag = 1  # kinetic energy 1/2 rho v^{n-1/2} . v^{n+1/2}: one step after the sample begins
+
+    def node_coords(self) -> dict[str, np.ndarray]:
+        return {a: np.arange(self.body_n[a]) * self.h for a in self.grid.axes}
+
+    def snapshot_fields(self) -> list[str]:
+        return [f for f in self.scene.output.fields if f in self.F]  # u only when kept, v when asked
+
+    def receiver_traces(self, points: list[tuple[float, ...]]) -> tuple[list[str], Callable[[], dict]]:
+        rec_op = self.receiver_operator(points)
+        curl_op = (lattice_interpolator(points, self.h, self.body_n, self.grid.axes)
+                   if "curl" in self.scene.output.fields else None)
+
+        def traces():
+            out = {name: np.sum(w * self.F[name].ravel()[idx], axis=1) for name, (idx, w) in rec_op.items()}
+            if curl_op is not None:
+                idx, w = curl_op
+                curl = node_curl(self.node_field("ux"), self.node_field("uz"), self.h)
+                out["curl"] = np.sum(w * curl.ravel()[idx], axis=1)
+            return out
+        return list(rec_op) + (["curl"] if curl_op is not None else []), traces
+
+    def energy_start(self) -> tuple[float, dict]:
+        """The strain energy of sigma^n and a copy of v^{n-1/2}."""
+        v = {VELOCITY_NAME[a]: self.F[VELOCITY_NAME[a]].copy() for a in self.grid.axes}
+        if self.cracks is not None:
+            v["crack_vt"] = self.cracks.old_velocities()
+        return strain_energy(self.model), v
+
+    def energy_finish(self, started: tuple[float, dict]) -> tuple[float, float]:
+        strain, v_old = started
+        return kinetic_energy(self.model, v_old), strain
+
+    def guarded(self) -> list[np.ndarray]:
+        axes, F = self.grid.axes, self.F
+        return [F[DISPLACEMENT_NAME[a]] for a in axes] if "ux" in F else [F[VELOCITY_NAME[a]] for a in axes]
+
+    def guard_limit(self) -> float:
+        """10^6 times the scene's displacement scale; without displacement kept the velocities are
+        guarded, |v| ~ cp |u| / h at the grid scale."""
+        limit = 1e6 * self.scene.scale_displacement()
+        return limit if "ux" in self.F else limit * self.cp / self.h
+
+    def seed_noise(self, rng: np.random.Generator) -> None:
+        for name in ("vx", "vy", "vz"):
+            if name in self.F:
+                self.F[name][:] = 1e-6 * rng.standard_normal(self.F[name].shape)
+
+    def max_speed(self) -> float:
+        return max(float(np.abs(self.F[VELOCITY_NAME[a]]).max()) for a in "xyz" if VELOCITY_NAME[a] in self.F)
+
+    def attributes(self) -> dict:
+        return {"spacing": self.h, "order": self.config.order, "stable_dt": self.stable_dt, "backend": self.backend,
+                "dtype": self.config.dtype, "grid_points": int(np.prod([self.grid.n[a] for a in self.grid.axes])),
+                "pml_bytes": self.pml.nbytes() if self.pml is not None else 0}
 
     # ---- diagnostics --------------------------------------------------------------------------
     def node_field(self, name: str) -> np.ndarray:

@@ -1,23 +1,25 @@
-"""The time loops that take many steps per call, and the constant arguments each packs once per run:
-the temporally blocked 2D stepper (fdm/_blocked.py), the 3D wavefront (fdm/_wavefront.py) and the
-two-pass loop of every other scene without cracks or surface loads (fdm/_sweeps.py). Each
-`advance(run, k, modes, vals, famp)` takes the k steps' edge codes and force increments from
-`fdm.run.FDMRun.advance`."""
+"""The FDM's time loops, registered by name, each taking many steps per call, and the constant
+arguments each packs once per run: the temporally blocked 2D stepper (fdm/_blocked.py), the 3D
+wavefront (fdm/_wavefront.py) and the two-pass loop (fdm/_sweeps.py) that takes every scene.
+A stepper is built on a `fdm.model.Model`; `applies(model, config)` says whether it can step it,
+and `advance(model, k, n0)` takes k steps from step n0. `choose` picks the first registered
+stepper that applies (the registry's order is the order of preference); the tests run every
+registered stepper against the numpy reference step (tests/fdm/test_steppers.py)."""
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import Callable
 
 import numba as nb
 import numpy as np
 
 from . import _blocked, _sweeps, _wavefront
+from ._cracks import META_COLUMNS
 from .config import FDMConfig
 from .edges import edge_axes
 from .grid import G, Grid
-
-if TYPE_CHECKING:  # annotations only: fdm.run imports this module
-    from .run import FDMRun
+from .loads import force_increments, load_slots, load_tractions
+from .model import Model
 
 # the state the 3D wavefront may keep in the shared cache (32 MiB of L3 on the machine it was tuned on)
 WAVEFRONT_CACHE_BYTES = 24 << 20
@@ -49,44 +51,96 @@ def stencil_bands(g: Grid) -> np.ndarray:
     return bands
 
 
-class BlockedStepper:
+STEPPERS: dict[str, type["Stepper"]] = {}
+
+
+def register(name: str) -> Callable[[type], type]:
+    def deco(cls):
+        cls.name = name
+        STEPPERS[name] = cls
+        return cls
+    return deco
+
+
+def choose(model: Model, config: FDMConfig) -> "Stepper":
+    """The first registered stepper that applies to the model."""
+    return next(cls for cls in STEPPERS.values() if cls.applies(model, config))(model, config)
+
+
+class Stepper:
+    """A numba time loop over a Model: `advance(model, k, n0)` takes steps n0 ... n0+k-1."""
+
+    name = ""
+    time_block, tiles = 1, None
+
+    @staticmethod
+    def applies(model: Model, config: FDMConfig) -> bool:
+        raise NotImplementedError
+
+    def __init__(self, model: Model, config: FDMConfig):
+        self.config = config
+
+    def advance(self, model: Model, k: int, n0: int) -> None:
+        modes, vals = model.conditions(n0, k)
+        famp = force_increments(model.forces, model.cp, model.dt, n0, k, model.grid.dtype)
+        self._advance(model, k, n0, modes, vals, famp)
+
+    def _advance(self, model: Model, k: int, n0: int, modes: np.ndarray, vals: np.ndarray, famp: np.ndarray) -> None:
+        raise NotImplementedError
+
+
+@register("blocked")
+class BlockedStepper(Stepper):
     """Uniform 2D bodies without CPML, surface loads or cracks: cache tiles advanced T steps."""
 
-    def __init__(self, run: FDMRun):
-        g, r, dt = run.grid, run.real, run.dt
+    @staticmethod
+    def applies(model: Model, config: FDMConfig) -> bool:
+        return model.dim == 2 and model.uniform
+
+    def __init__(self, model: Model, config: FDMConfig):
+        super().__init__(model, config)
+        g, r, dt, med = model.grid, model.real, model.dt, model.medium
+        c1, c2 = model.stencil
         Nx, Nz = g.n["x"], g.n["z"]
         bands = stencil_bands(g)
         self.cx, self.cz = bands[0, :, :Nx].copy(), bands[1, :, :Nz].copy()
-        self.rp = np.array([r(dt / run.rho) * r(1.0 / run.h), run.c1, run.c2, dt * run.lam, dt * run.mu,
-                            1.0 / run.h, dt], dtype=g.dtype)
-        self.fp = np.array([run.h, dt])
-        assert run.edge_rules.edges == [("x", 0), ("x", 1), ("z", 0), ("z", 1)]  # the stepper's edge slots
+        self.rp = np.array([r(dt / med.rho) * r(1.0 / model.h), c1, c2, dt * med.lam, dt * med.mu,
+                            1.0 / model.h, dt], dtype=g.dtype)
+        self.fp = np.array([model.h, dt])
+        assert model.edges.edges == [("x", 0), ("x", 1), ("z", 0), ("z", 1)]  # the stepper's edge slots
         comp = {"vx": 0, "vz": 1}
-        self.fcomp = np.array([comp[name] for name, *_ in run.forces], dtype=np.int64)
-        self.frow = np.array([idx[0] for _, idx, *_ in run.forces], dtype=np.int64)
-        self.fcol = np.array([idx[1] for _, idx, *_ in run.forces], dtype=np.int64)
-        self.time_block, self.tiles = tiling(Nz, run.S[0].nbytes // g.shape[0] * len(run.S), run.config)
+        self.fcomp = np.array([comp[name] for name, *_ in model.forces], dtype=np.int64)
+        self.frow = np.array([idx[0] for _, idx, *_ in model.forces], dtype=np.int64)
+        self.fcol = np.array([idx[1] for _, idx, *_ in model.forces], dtype=np.int64)
+        S = model.fields.S
+        self.time_block, self.tiles = tiling(Nz, S[0].nbytes // g.shape[0] * len(S), config)
 
-    def advance(self, run: FDMRun, k: int, modes: np.ndarray, vals: np.ndarray, famp: np.ndarray) -> None:
-        g, rules = run.grid, run.edge_rules
-        args = (modes, vals, rules.layout, rules.plane, self.fcomp, self.frow, self.fcol, famp, self.cx, self.cz,
-                self.rp, self.fp, run.order2, G, g.n["z"], g.n["x"])
-        has_u = "ux" in run.F
+    def _advance(self, model: Model, k: int, n0: int, modes: np.ndarray, vals: np.ndarray, famp: np.ndarray) -> None:
+        g, rules = model.grid, model.edges
+        args = (modes, vals, rules.table, rules.plane, self.fcomp, self.frow, self.fcol, famp, self.cx, self.cz,
+                self.rp, self.fp, model.order == 2, G, g.n["z"], g.n["x"])
+        S, has_u = model.fields.S, model.fields.has_displacement
         if self.tiles is None:
-            _blocked.advance_whole_2d(run.S, has_u, k, *args)
+            _blocked.advance_whole_2d(S, has_u, k, *args)
         else:
-            _blocked.advance_tiles_2d(run.S, has_u, k, self.time_block, self.tiles, run.config.order // 2, *args)
+            _blocked.advance_tiles_2d(S, has_u, k, self.time_block, self.tiles, model.order // 2, *args)
 
 
-class TwoPassStepper:
-    """The two-pass step in numba, k steps per call: CPML, layered 2D bodies, 3D."""
-    time_block, tiles = 1, None
+class TwoPassStepper(Stepper):
+    """The two-pass step in numba, k steps per call: every scene (CPML, layered 2D bodies, cracks,
+    surface loads, 3D)."""
 
-    def __init__(self, run: FDMRun):
-        g, r, dt, rules = run.grid, run.real, run.dt, run.edge_rules
-        index = {name: i for i, name in enumerate(run.F)}
+    @staticmethod
+    def applies(model: Model, config: FDMConfig) -> bool:
+        return True
+
+    def __init__(self, model: Model, config: FDMConfig):
+        super().__init__(model, config)
+        g, r, dt, rules, med = model.grid, model.real, model.dt, model.edges, model.medium
+        c1, c2 = model.stencil
+        index = model.fields.index()
         self.fidx = np.array([index.get(name, -1) for name in _sweeps.ROLES], dtype=np.int64)
-        self.perms = np.array([edge_axes(run.dim, a)[0] for a, _ in rules.edges], dtype=np.int64)
+        self.perms = np.array([edge_axes(model.dim, a)[0] for a, _ in rules.edges], dtype=np.int64)
         self.lines = np.array(rules.lines, dtype=np.int64)
         self.body = np.array(rules.body_lines, dtype=np.int64)
         longest = max(c.shape[1] for pair in rules.coeffs for c in pair)
@@ -96,48 +150,65 @@ class TwoPassStepper:
                 self.cjk[e, t, :, :c.shape[1]] = c
         self.coef = stencil_bands(g)
         names = ("bx", "bz", "lam", "mu_n", "mu_s")
-        self.media = (tuple(run.coef[k] for k in names) if run.layered
+        self.media = (tuple(med.coef[k] for k in names) if med.layered
                       else tuple(np.zeros((1, 1), dtype=g.dtype) for _ in names))
-        dl, dm = (0.0, 0.0) if run.layered else (dt * run.lam, dt * run.mu)
-        self.real = np.array([r(dt / run.rho), r(dl), r(dm), r(dl + 2 * dm), r(run.c1), r(run.c2), r(1.0 / run.h),
+        dl, dm = (0.0, 0.0) if med.layered else (dt * med.lam, dt * med.mu)
+        self.real = np.array([r(dt / med.rho), r(dl), r(dm), r(dl + 2 * dm), r(c1), r(c2), r(1.0 / model.h),
                               r(dt)], dtype=g.dtype)
-        self.pml = (run.pml.pack(index) if run.pml is not None else
+        self.pml = (model.pml.pack(index) if model.pml is not None else
                     (np.zeros((0, _sweeps.PML_COLUMNS), np.int64), np.zeros((4, 0), g.dtype), np.zeros(0, g.dtype),
                      np.zeros((0, 2), np.int64)))
-        self.fp = np.array([run.h, dt])
+        self.fp = np.array([model.h, dt])
         self.fflat = np.array([index[name] * math.prod(g.shape) + np.ravel_multi_index(idx, g.shape)
-                               for name, idx, *_ in run.forces], dtype=np.int64)
+                               for name, idx, *_ in model.forces], dtype=np.int64)
+        self.load_slots = load_slots(model.loads)
+        cr = model.cracks
+        self.cracks = ((cr.pack(index), cr.minus_all, cr.saved_all, cr.scalars(dt)) if cr is not None else
+                       (np.zeros((0, len(META_COLUMNS)), np.int64), np.zeros((0, 3, 1), g.dtype), np.zeros((0, 1), g.dtype),
+                        np.zeros(6, g.dtype)))
 
-    def advance(self, run: FDMRun, k: int, modes: np.ndarray, vals: np.ndarray, famp: np.ndarray) -> None:
-        rules = run.edge_rules
-        args = (run.S, k, self.fidx, modes, vals, rules.layout, rules.plane, self.perms, self.lines, self.body,
-                self.cjk, famp, self.fflat, *self.pml, self.coef)
-        if run.dim == 2:
-            _sweeps.advance_sweeps_2d(*args, self.media, run.layered, self.real, self.fp, run.order2, G)
+    def _advance(self, model: Model, k: int, n0: int, modes: np.ndarray, vals: np.ndarray, famp: np.ndarray) -> None:
+        rules = model.edges
+        T = load_tractions(model.loads, model.cp, model.dt, n0, k)
+        args = (model.fields.S, k, self.fidx, modes, vals, rules.table, rules.plane, self.perms, self.lines, self.body,
+                self.cjk, famp, self.fflat, *self.pml, self.coef, self.load_slots, T)
+        if model.dim == 2:
+            _sweeps.advance_sweeps_2d(*args, *self.cracks, self.media, model.medium.layered, self.real, self.fp,
+                                      model.order == 2, G)
         else:
-            _sweeps.advance_sweeps_3d(*args, self.real, self.fp, run.order2, G)
+            _sweeps.advance_sweeps_3d(*args, self.real, self.fp, model.order == 2, G)
 
 
+@register("wavefront")
 class WavefrontStepper(TwoPassStepper):
     """Uniform 3D bodies without CPML, surface loads or cracks: T steps per sweep through the planes."""
 
-    def __init__(self, run: FDMRun):
-        super().__init__(run)
-        g = run.grid
-        self.axes = np.array(["xyz".index(a) for a, _ in run.edge_rules.edges], dtype=np.int64)
+    @staticmethod
+    def applies(model: Model, config: FDMConfig) -> bool:
+        g = model.grid
+        return model.dim == 3 and model.uniform and g.n["z"] >= 6 and g.n["y"] >= 3 * nb.get_num_threads()
+
+    def __init__(self, model: Model, config: FDMConfig):
+        super().__init__(model, config)
+        g, F = model.grid, model.fields.F
+        self.axes = np.array(["xyz".index(a) for a, _ in model.edges.edges], dtype=np.int64)
         # per force: velocity component, data plane, row, column
-        at = [("xyz".index(name[1]), *(i - G for i in idx)) for name, idx, *_ in run.forces]
+        at = [("xyz".index(name[1]), *(i - G for i in idx)) for name, idx, *_ in model.forces]
         self.force_at = tuple(np.array(c, dtype=np.int64).reshape(-1) for c in (zip(*at) if at else [(), (), (), ()]))
         no_field = np.zeros((0, 0, 0), dtype=g.dtype)  # u where no displacement is kept
-        self.fields = tuple(run.F.get(name, no_field) for name in _sweeps.ROLES)
+        self.fields = tuple(F.get(name, no_field) for name in _sweeps.ROLES)
         # as many steps per sweep as keep the planes between the wavefront's ends in cache
         planes = lambda T: _wavefront.LAG * (2 * T - 1) + 5
-        plane_bytes = run.S[:, 0].nbytes
-        self.time_block = max([1] + [T for T in range(1, run.config.time_block + 1)
+        plane_bytes = model.fields.S[:, 0].nbytes
+        self.time_block = max([1] + [T for T in range(1, config.time_block + 1)
                                      if planes(T) * plane_bytes <= WAVEFRONT_CACHE_BYTES])
 
-    def advance(self, run: FDMRun, k: int, modes: np.ndarray, vals: np.ndarray, famp: np.ndarray) -> None:
-        rules = run.edge_rules
-        _wavefront.advance_wavefront_3d(run.S, *self.fields, k, self.time_block, nb.get_num_threads(), modes, vals,
-                                        rules.layout, rules.plane, self.perms, self.lines, self.body, self.cjk,
-                                        self.axes, famp, *self.force_at, self.coef, self.real, self.fp, run.order2, G)
+    def _advance(self, model: Model, k: int, n0: int, modes: np.ndarray, vals: np.ndarray, famp: np.ndarray) -> None:
+        rules = model.edges
+        _wavefront.advance_wavefront_3d(model.fields.S, *self.fields, k, self.time_block, nb.get_num_threads(), modes,
+                                        vals, rules.table, rules.plane, self.perms, self.lines, self.body, self.cjk,
+                                        self.axes, famp, *self.force_at, self.coef, self.real, self.fp,
+                                        model.order == 2, G)
+
+
+register("two-pass")(TwoPassStepper)  # last: the loop that takes every scene

@@ -1,8 +1,9 @@
 """The explicit MPS elastic-solid model of Uenishi (2009) eqs. 1-21 (Koshizuka, Chikazawa & Oka 1999)."""
 from .config import MPSConfig
-from .run import MPSRun, stable_dt, time_step
-from .solver import solve
+from .run import MPSRun
+from .solver import make_run, solve
+from .timestep import stable_dt, time_step
 
-Config = MPSConfig  # the solver's config class, for code that handles either solver
+Config, Run = MPSConfig, MPSRun  # the solver's config and run classes, for code that handles either solver
 
-__all__ = ["Config", "MPSConfig", "MPSRun", "solve", "stable_dt", "time_step"]
+__all__ = ["Config", "MPSConfig", "MPSRun", "Run", "make_run", "solve", "stable_dt", "time_step"]

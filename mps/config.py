@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from scene import SceneError
+from scene import ConfigError
 
 from .layout import LAYOUTS
 from .schemes import SCHEMES
@@ -47,22 +47,22 @@ class MPSConfig:
 
     def __post_init__(self):
         if not self.spacing > 0:
-            raise SceneError("config.spacing", f"must be > 0, got {self.spacing}", "give the particle spacing in m")
+            raise ConfigError("config.spacing", f"must be > 0, got {self.spacing}", "give the particle spacing in m")
         if not 1.0 < self.re < 6.0:
-            raise SceneError("config.re", f"must lie in (1, 6) spacings, got {self.re}", "the paper uses re = 2.1")
+            raise ConfigError("config.re", f"must lie in (1, 6) spacings, got {self.re}", "the paper uses re = 2.1")
         if self.pressure not in PRESSURE_FORMS:
-            raise SceneError("config.pressure", f"got {self.pressure!r}", f"use one of {PRESSURE_FORMS}")
+            raise ConfigError("config.pressure", f"got {self.pressure!r}", f"use one of {PRESSURE_FORMS}")
         if self.n0 not in N0_FORMS:
-            raise SceneError("config.n0", f"got {self.n0!r}", f"use one of {N0_FORMS}")
+            raise ConfigError("config.n0", f"got {self.n0!r}", f"use one of {N0_FORMS}")
         if self.scheme not in SCHEMES:
-            raise SceneError("config.scheme", f"got {self.scheme!r}", f"use one of {sorted(SCHEMES)}")
+            raise ConfigError("config.scheme", f"got {self.scheme!r}", f"use one of {sorted(SCHEMES)}")
         if self.layout not in LAYOUTS:
-            raise SceneError("config.layout", f"got {self.layout!r}", f"use one of {LAYOUTS}")
+            raise ConfigError("config.layout", f"got {self.layout!r}", f"use one of {LAYOUTS}")
         if not self.hourglass >= 0:
-            raise SceneError("config.hourglass", f"must be >= 0, got {self.hourglass}", "use e.g. 1.0")
+            raise ConfigError("config.hourglass", f"must be >= 0, got {self.hourglass}", "use e.g. 1.0")
         if self.dtype not in ("float64", "float32"):
-            raise SceneError("config.dtype", f"got {self.dtype!r}", "use \"float64\" or \"float32\"")
+            raise ConfigError("config.dtype", f"got {self.dtype!r}", "use \"float64\" or \"float32\"")
         if self.dt is not None and not self.dt > 0:
-            raise SceneError("config.dt", f"must be > 0, got {self.dt}", "give a positive time step")
+            raise ConfigError("config.dt", f"must be > 0, got {self.dt}", "give a positive time step")
         if not self.courant > 0:
-            raise SceneError("config.courant", f"must be > 0, got {self.courant}", "give a positive Courant number")
+            raise ConfigError("config.courant", f"must be > 0, got {self.courant}", "give a positive Courant number")

@@ -16,18 +16,15 @@ linearly, 3/2 c0 - 1/2 c1, onto a free edge's nodes.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from mpsfdm.shared.cracks import crack_nodes
-from scene import EDGES, Boundary, Scene, SceneError
+from scene import EDGES, Boundary, ConfigError, Scene, SceneError
 
 from .bonds import Bonds, lattice, lattice_bonds
 from .cracks import cracked_bonds, face_copies
-
-if TYPE_CHECKING:  # annotations only: mps.run imports this module
-    from .run import MPSRun
+from .state import Particles
 
 LAYOUTS = ("node", "cell")
 
@@ -69,7 +66,7 @@ def cell_layout(scene: Scene, body_n: dict[str, int], l0: float, axes: tuple[str
                              "use after = \"hold\" or layout = \"node\"")
         (hi if side else lo)[axis] = 1
     if sum(1 for a in axes if lo[a] or hi[a]) > 1:
-        raise SceneError("config.layout", "driven or fixed edges meet at a corner: their ghost rows would overlap",
+        raise ConfigError("config.layout", "driven or fixed edges meet at a corner: their ghost rows would overlap",
                          "use layout = \"node\" for this scene")
     counts = {a: body_n[a] - 1 + lo[a] + hi[a] for a in axes}
     origin = {a: (0.5 - lo[a]) * l0 for a in axes}
@@ -135,10 +132,10 @@ def image_components(b: Boundary, normal: str, dim: int) -> tuple[int | None, li
     return driven, (others if b.others == "fixed" else []), ([] if b.others == "fixed" else others)
 
 
-def set_ghosts(run: MPSRun, t: float, cp: float) -> None:
-    """Each ghost row of a cell-layout run set to the images of its mirror row at time t: positions
+def set_ghosts(layout: Layout, run: Particles, t: float, cp: float) -> None:
+    """Each ghost row of a cell layout set to the images of its mirror row at time t: positions
     and velocities odd about the prescribed (or zero) value or even, rotations even."""
-    for g in run.layout.ghosts:
+    for g in layout.ghosts:
         driven, odd, even = image_components(g.boundary, g.normal, run.dim)
         value, rate = (0.0, 0.0) if g.boundary.kind == "fixed" else (float(a) for a in g.boundary.wavelet.evaluate(t, cp))
         q = g.mirror

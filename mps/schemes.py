@@ -1,24 +1,24 @@
 """The MPS schemes as registered objects, and the reference-configuration set-up of the remedies.
 
-A scheme owns its set-up on a run (`setup`), its pressure pass (`pressures`), its force pass
-(`forces`), its strain energy and rotation measure, and what bounds its stable time step
-(`lattice_bound`: the paper's linearised lattice analysis applies; otherwise the numerical
-block operator alone). `MPSRun` holds no scheme tests: it calls these. A new scheme is a class
-with `@register("name")` (here or in a module imported by `mps/__init__.py`). The equations are
-in `mps._kernels` (paper, eqs. 10-17) and `mps._schemes` (the remedies).
+A scheme is built on the particles it will act on (mps.state.Particles) and owns the arrays it
+needs beyond their state (the lattice passes' frame rows, the remedies' correction matrices); its
+pressure pass (`pressures`), force pass (`forces`), strain energy and rotation measure each take
+the particles, and `lattice_bound` says what bounds its stable time step (the paper's linearised
+lattice analysis applies; otherwise the numerical block operator alone). `MPSRun` holds no scheme
+tests: it calls these. A new scheme is a class with `@register("name")` (here or in a module
+imported by `mps/__init__.py`). The equations are in `mps._kernels` (paper, eqs. 10-17) and
+`mps._schemes` (the remedies).
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Callable
+from typing import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _kernels, _schemes, _stencil, _stencil_3d, _stencil_remedies
 from .bonds import Bonds
-
-if TYPE_CHECKING:  # annotations only: mps.run imports this module
-    from .run import MPSRun
+from .state import Particles
 
 SCHEMES: dict[str, type["Scheme"]] = {}
 
@@ -39,20 +39,23 @@ class Scheme:
     layers = True          # per-particle moduli of scene layers
     lattice_bound = True   # stable_dt may use mps.dispersion's Brillouin-zone bound
 
-    def setup(self, run: MPSRun) -> None:
-        """Arrays this scheme needs beyond the paper's state (the lattice passes' frame rows)."""
-        if run.stencil is not None:
-            run.frame = np.zeros((4 if run.dim == 2 else 7, len(run.x0)), run.pos.dtype)
+    def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool):
+        """re: the influence radius [l0]; hourglass: the hourglass coefficient (TLSPH);
+        literal_pressure: eq. 13 with the printed p_j instead of p_ij (the paper's scheme)."""
+        self.re, self.hourglass, self.literal = re, hourglass, literal_pressure
+        # the lattice passes' frame rows (x, z, cos, sin of the half angle; 3D: x, y, z, quaternion)
+        self.frame = (np.zeros((4 if run.dim == 2 else 7, len(run.x0)), run.pos.dtype)
+                      if run.stencil is not None else None)
 
-    def pressures(self, run: MPSRun) -> None:
+    def pressures(self, run: Particles) -> None:
         """p_i of eq. 10 (the half angles or the rotation matrices refreshed first)."""
         b, st = run.bonds, run.stencil
         if st is not None and run.dim == 2:
-            _stencil.lattice_frame_2d(run.pos, run.theta, run.frame)
-            _stencil.lattice_pressure_2d(run.frame, st.nz, st.nx, st.off, st.r0, st.w_d, run.coef_p, run.p)
+            _stencil.lattice_frame_2d(run.pos, run.theta, self.frame)
+            _stencil.lattice_pressure_2d(self.frame, st.nz, st.nx, st.off, st.r0, st.w_d, run.coef_p, run.p)
         elif st is not None:
-            _stencil_3d.lattice_frame_3d(run.pos, run.quat, run.frame)
-            _stencil_3d.lattice_pressure_3d(run.frame, st.nz, st.ny, st.nx, st.off, st.r0, st.w_d, st.column_mask,
+            _stencil_3d.lattice_frame_3d(run.pos, run.quat, self.frame)
+            _stencil_3d.lattice_pressure_3d(self.frame, st.nz, st.ny, st.nx, st.off, st.r0, st.w_d, st.column_mask,
                                             st.lo_dx, run.coef_p, run.p)
         elif run.dim == 2:
             _kernels.half_angles(run.theta, run.half)
@@ -61,16 +64,16 @@ class Scheme:
             _kernels.rotation_matrices(run.quat, run.R)
             _kernels.pressure_3d(run.pos, run.R, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_p, run.p)
 
-    def forces(self, run: MPSRun) -> None:
+    def forces(self, run: Particles) -> None:
         """acc and alpha of eqs. 13-17 from the current state and pressures."""
-        b, literal, st = run.bonds, run.config.pressure == "pj", run.stencil
+        b, literal, st = run.bonds, self.literal, run.stencil
         if st is not None:
             w_p = st.w_d if literal else st.w_dh
             if run.dim == 2:
-                _stencil.lattice_force_2d(run.frame, run.p, st.nz, st.nx, st.off, st.r0, w_p, st.w_d2, run.coef_a,
+                _stencil.lattice_force_2d(self.frame, run.p, st.nz, st.nx, st.off, st.r0, w_p, st.w_d2, run.coef_a,
                                           run.coef_r, run.real(2 * run.mu), literal, run.acc, run.alpha)
             else:
-                _stencil_3d.lattice_force_3d(run.frame, run.p, st.nz, st.ny, st.nx, st.off, st.r0, w_p, st.w_d2,
+                _stencil_3d.lattice_force_3d(self.frame, run.p, st.nz, st.ny, st.nx, st.off, st.r0, w_p, st.w_d2,
                                              st.column_mask, st.lo_dx, run.coef_a, run.coef_r, run.real(2 * run.mu),
                                              literal, run.acc, run.alpha)
             return
@@ -79,7 +82,7 @@ class Scheme:
         kernel(run.pos, frame, run.p, b.indptr, b.indices, run.r0, run.dist, run.w, run.coef_a, run.coef_r,
                run.real(2 * run.mu), run.kb, run.ks, literal, run.acc, run.alpha)
 
-    def strain_energy(self, run: MPSRun) -> float:
+    def strain_energy(self, run: Particles) -> float:
         """sum_pairs k_ij |u_ij|^2/2 + sum_i V p_i^2/(2 lam), k_ij = m 2 mu coef_a w/|r0|^2: the
         potential whose gradient gives the p_ij forces of the linearised model."""
         b = run.bonds
@@ -95,7 +98,7 @@ class Scheme:
         se = 0.25 * run.mass * 2 * run.mu * float(bond)
         return se + float(np.sum(run.l0 ** run.dim * run.p.astype(float) ** 2 / (2 * run.lam_i)))
 
-    def rotation(self, run: MPSRun) -> np.ndarray:
+    def rotation(self, run: Particles) -> np.ndarray:
         """The particle rotation angle (2D) or the rotation angle of the quaternion (3D)."""
         if run.dim == 2:
             return run.theta.astype(float)
@@ -112,31 +115,31 @@ class Corrected(Scheme):
 
     dims, layers, lattice_bound = (2,), False, False
 
-    def setup(self, run: MPSRun) -> None:
-        super().setup(run)
-        run.L = correction_matrices(run.bonds, len(run.x0)).astype(run.pos.dtype)
-        run.L_rows = np.ascontiguousarray(run.L.T)  # (4, n), for the lattice passes
+    def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool):
+        super().__init__(run, re, hourglass, literal_pressure)
+        self.L = correction_matrices(run.bonds, len(run.x0)).astype(run.pos.dtype)
+        self.L_rows = np.ascontiguousarray(self.L.T)  # (4, n), for the lattice passes
 
-    def pressures(self, run: MPSRun) -> None:
+    def pressures(self, run: Particles) -> None:
         b, st = run.bonds, run.stencil
         if st is not None:
-            _stencil.lattice_frame_2d(run.pos, run.theta, run.frame)
-            _stencil_remedies.corrected_lattice_pressure_2d(run.frame, st.nz, st.nx, st.off, st.r0, st.w_d2,
-                                                            run.L_rows, run.real(run.lam), run.p)
+            _stencil.lattice_frame_2d(run.pos, run.theta, self.frame)
+            _stencil_remedies.corrected_lattice_pressure_2d(self.frame, st.nz, st.nx, st.off, st.r0, st.w_d2,
+                                                            self.L_rows, run.real(run.lam), run.p)
             return
         _kernels.half_angles(run.theta, run.half)
         _schemes.corrected_pressure_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w,
-                                       run.L, run.lam, run.p)
+                                       self.L, run.lam, run.p)
 
-    def forces(self, run: MPSRun) -> None:
+    def forces(self, run: Particles) -> None:
         b, st, real = run.bonds, run.stencil, run.real
         if st is not None:
-            _stencil_remedies.corrected_lattice_force_2d(run.frame, run.p, st.nz, st.nx, st.off, st.r0, st.w_d2,
-                                                         run.L_rows, run.coef_a, run.coef_r, real(2 * run.mu),
+            _stencil_remedies.corrected_lattice_force_2d(self.frame, run.p, st.nz, st.nx, st.off, st.r0, st.w_d2,
+                                                         self.L_rows, run.coef_a, run.coef_r, real(2 * run.mu),
                                                          real(1.0 / run.rho), run.acc, run.alpha)
             return
         _schemes.corrected_force_2d(run.pos, run.half, run.p, b.indptr, b.indices, run.r0, run.dist, run.w,
-                                    run.L, run.coef_a, run.coef_r, 2 * run.mu, 1.0 / run.rho, run.acc, run.alpha)
+                                    self.L, run.coef_a, run.coef_r, 2 * run.mu, 1.0 / run.rho, run.acc, run.alpha)
 
 
 @register("tlsph")
@@ -145,48 +148,50 @@ class TLSPH(Scheme):
 
     dims, layers, lattice_bound = (2,), False, False
 
-    def setup(self, run: MPSRun) -> None:
+    def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool):
+        super().__init__(run, re, hourglass, literal_pressure)
         dtype, N = run.pos.dtype, len(run.x0)
-        kern, g, MinvT, gt = tlsph_setup(run.bonds, N, run.l0, run.config.re)
-        run.kern_w, run.g, run.MinvT, run.gt = (a.astype(dtype) for a in (kern, g, MinvT, gt))
-        run.F_rows = np.zeros((4, N), dtype)  # F as (4, n) rows for the lattice passes; run.F is its (n, 4) view
-        run.F = run.F_rows.T
-        run.P = np.zeros((N, 4), dtype)
-        run.hg = run.config.hourglass * run.scene.material.E * run.l0 ** 2 / (2.0 * run.rho)
+        kern, g, MinvT, gt = tlsph_setup(run.bonds, N, run.l0, re)
+        self.kern_w, self.g, self.MinvT, self.gt = (a.astype(dtype) for a in (kern, g, MinvT, gt))
+        self.F_rows = np.zeros((4, N), dtype)  # F as (4, n) rows for the lattice passes; self.F is its (n, 4) view
+        self.F = self.F_rows.T
+        self.P = np.zeros((N, 4), dtype)
+        self.hg = hourglass * run.E * run.l0 ** 2 / (2.0 * run.rho)
+        self.frame = None
         if run.stencil is not None:  # the offsets' g_k and W/|r0|^2, and A = P M^-T rows (mps._stencil_remedies)
             r0 = run.stencil.off[:, ::-1] * run.l0
             d = np.hypot(r0[:, 0], r0[:, 1])
-            W, g = kernel_gradients(r0, d, run.l0, run.config.re)
-            run.g_k, run.hk = np.ascontiguousarray(g, dtype), np.ascontiguousarray(W / d ** 2, dtype)
-            run.A_rows = np.zeros((4, N), dtype)
-            run.frame = np.zeros((2, N), dtype)
+            W, g = kernel_gradients(r0, d, run.l0, re)
+            self.g_k, self.hk = np.ascontiguousarray(g, dtype), np.ascontiguousarray(W / d ** 2, dtype)
+            self.A_rows = np.zeros((4, N), dtype)
+            self.frame = np.zeros((2, N), dtype)
 
-    def pressures(self, run: MPSRun) -> None:
+    def pressures(self, run: Particles) -> None:
         """F_i, P_i (lattice: A_i = P_i M_i^-T) and p_i = -lam tr(E_i), eq. 10's measure."""
         b, st, real = run.bonds, run.stencil, run.real
         if st is not None:
-            _stencil_remedies.lattice_positions_2d(run.pos, run.frame)
-            _stencil_remedies.tlsph_lattice_stress_2d(run.frame, st.nz, st.nx, st.off, run.g_k, run.MinvT,
-                                                      real(run.lam), real(run.mu), run.F_rows, run.A_rows, run.p)
+            _stencil_remedies.lattice_positions_2d(run.pos, self.frame)
+            _stencil_remedies.tlsph_lattice_stress_2d(self.frame, st.nz, st.nx, st.off, self.g_k, self.MinvT,
+                                                      real(run.lam), real(run.mu), self.F_rows, self.A_rows, run.p)
             return
-        _schemes.tlsph_stress_2d(run.pos, b.indptr, b.indices, run.gt, run.lam, run.mu, run.F, run.P, run.p)
+        _schemes.tlsph_stress_2d(run.pos, b.indptr, b.indices, self.gt, run.lam, run.mu, self.F, self.P, run.p)
 
-    def forces(self, run: MPSRun) -> None:
+    def forces(self, run: Particles) -> None:
         b, st, real = run.bonds, run.stencil, run.real
         if st is not None:
-            _stencil_remedies.tlsph_lattice_force_2d(run.frame, run.F_rows, run.A_rows, st.nz, st.nx, st.off, st.r0,
-                                                     run.g_k, run.hk, real(1.0 / run.rho), real(run.hg), run.acc)
+            _stencil_remedies.tlsph_lattice_force_2d(self.frame, self.F_rows, self.A_rows, st.nz, st.nx, st.off, st.r0,
+                                                     self.g_k, self.hk, real(1.0 / run.rho), real(self.hg), run.acc)
             return
-        _schemes.tlsph_force_2d(run.pos, run.F, run.P, b.indptr, b.indices, run.r0, run.dist, run.g,
-                                run.kern_w, run.MinvT, 1.0 / run.rho, run.hg, run.acc)
+        _schemes.tlsph_force_2d(run.pos, self.F, self.P, b.indptr, b.indices, run.r0, run.dist, self.g,
+                                self.kern_w, self.MinvT, 1.0 / run.rho, self.hg, run.acc)
 
-    def strain_energy(self, run: MPSRun) -> float:
+    def strain_energy(self, run: Particles) -> float:
         """St Venant-Kirchhoff energy (the hourglass force's own small energy is not counted)."""
-        return float(_schemes.tlsph_energy_2d(run.F, run.lam, run.mu)) * run.l0 ** 2
+        return float(_schemes.tlsph_energy_2d(self.F, run.lam, run.mu)) * run.l0 ** 2
 
-    def rotation(self, run: MPSRun) -> np.ndarray:
+    def rotation(self, run: Particles) -> np.ndarray:
         """The rotation of F's polar decomposition."""
-        return np.arctan2(run.F[:, 2] - run.F[:, 1], run.F[:, 0] + run.F[:, 3]).astype(float)
+        return np.arctan2(self.F[:, 2] - self.F[:, 1], self.F[:, 0] + self.F[:, 3]).astype(float)
 
 
 def _inv2(M):

@@ -12,8 +12,8 @@ import tempfile
 from dataclasses import fields
 from pathlib import Path
 
-from compare.report import compare_files, format_text
-from scene import PRESETS, SceneError, get_preset, load_scene, make_config, parse_value, scene_toml
+from compare.files import compare_files
+from scene import PRESETS, ConfigError, InputError, SceneError, get_preset, load_scene, make_config, parse_value, scene_toml
 from studies.common import SOLVERS as SOLVER_MODULES
 
 from .bench import run_bench
@@ -21,7 +21,9 @@ from .export import FORMATS, write_snapshots, write_traces
 from .plot import run_figure
 from .shared import __version__, jit
 from .shared.schema import SchemaError, check_output_path, open_run, write_atomic
+from .shared.simulate import simulate
 from .shared.timeloop import SolverDiverged
+from .text import format_text
 
 SOLVERS = tuple(SOLVER_MODULES)
 
@@ -65,12 +67,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     if not args.quiet and not jit.cache_is_warm():
         print(f"mpsfdm: compiling the numba kernels into {jit.CACHE_DIR} (first run of this code only, up to a minute)",
               file=sys.stderr, flush=True)
-    if not config.check_stability:
-        dt, limit = module.time_step(scene, config), module.stable_dt(scene, config)
-        if dt > limit:
-            warn(f"dt = {dt:.6g} s exceeds the stable limit {limit:.6g} s (check_stability = false): "
-                 "expect a blow-up or meaningless output")
-    ds = module.solve(scene, config, show_progress=not args.quiet)
+    run = module.make_run(scene, config)
+    if not config.check_stability and run.dt > run.stable_dt:
+        warn(f"dt = {run.dt:.6g} s exceeds the stable limit {run.stable_dt:.6g} s (check_stability = false): "
+             "expect a blow-up or meaningless output")
+    ds = simulate(run, show_progress=not args.quiet)
     try:
         write_atomic(ds, args.out)
     except OSError as err:  # the disk filled up or the folder changed after the checks
@@ -169,9 +170,9 @@ def cmd_plot(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     for name, low in (("size", 2), ("steps", 1), ("threads", 1)):
         if getattr(args, name) < low:
-            raise SceneError(f"--{name}", f"must be >= {low}, got {getattr(args, name)}", f"give --{name} {low} or more")
+            raise ConfigError(f"--{name}", f"must be >= {low}, got {getattr(args, name)}", f"give --{name} {low} or more")
     if args.threads > (os.cpu_count() or 1):
-        raise SceneError("--threads", f"{args.threads} is more than the {os.cpu_count()} cores here",
+        raise ConfigError("--threads", f"{args.threads} is more than the {os.cpu_count()} cores here",
                          f"give --threads {os.cpu_count()} or fewer")
     result = run_bench(args)
     print(json.dumps(result, indent=2) if args.json else "\n".join(f"{k}: {v}" for k, v in result.items()))
@@ -240,7 +241,7 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, _terminate)
     try:
         return args.func(args)
-    except (SceneError, SchemaError, SolverDiverged) as err:
+    except (InputError, SchemaError, SolverDiverged) as err:
         print(f"mpsfdm: error: {err}", file=sys.stderr)
         return 2
     except OSError as err:  # a write that failed after the checks (disk full, permissions changed)

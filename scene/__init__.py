@@ -1,6 +1,6 @@
 """The problem definition shared by both solvers: material, geometry, boundaries, sources, outputs."""
 from .bodies import Crack, Layer
-from .errors import SceneError
+from .errors import ConfigError, InputError, SceneError
 from .loading import apply_overrides, build, parse_value, read_toml, to_dict, to_json, to_toml
 from .material import Material
 from .parts import (
@@ -60,7 +60,8 @@ def load_scene(source: str, overrides: dict | None = None) -> Scene:
     return scene_from_dict(apply_overrides(data, overrides or {}))
 
 
-__all__ = ["make_config", "SceneError", "Material", "Geometry", "Boundary", "Boundaries", "Wavelet", "PointForce",
+__all__ = ["make_config", "SceneError", "ConfigError", "InputError",
+           "Material", "Geometry", "Boundary", "Boundaries", "Wavelet", "PointForce",
            "PlaneWave", "Crack", "Layer", "Line", "Receivers", "Output", "Scene", "PRESETS", "get_preset", "load_scene",
            "scene_from_dict", "scene_from_json", "scene_toml", "to_dict", "to_json", "to_toml", "build", "parse_value",
            "paper_times", "EDGES", "BOUNDARY_KINDS", "WAVELETS", "apply_overrides", "read_toml"]

@@ -1,9 +1,18 @@
-"""The one error type for bad scene or configuration input."""
+"""The error types for bad input: a scene's (SceneError) and a solver setting's (ConfigError), both
+InputError, which names the field, what is wrong and how to fix it, on one line."""
 
 
-class SceneError(ValueError):
+class InputError(ValueError):
     """Bad input: names the field, what is wrong and how to fix it, on one line."""
 
     def __init__(self, field: str, problem: str, fix: str):
         self.field, self.problem, self.fix = field, problem, fix
         super().__init__(f"{field}: {problem}; {fix}")
+
+
+class SceneError(InputError):
+    """Bad scene input: geometry, material, edges, loads, receivers, outputs."""
+
+
+class ConfigError(InputError):
+    """A solver setting that is invalid, or that does not apply to the scene (config.*, --options)."""

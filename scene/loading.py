@@ -10,7 +10,7 @@ import types
 import typing
 from pathlib import Path
 
-from .errors import SceneError
+from .errors import InputError, SceneError
 
 
 def _strip_optional(tp):
@@ -81,9 +81,9 @@ def build(cls, data: dict, path: str = "") -> object:
             raise SceneError(where, "is missing", f"add {f.name} = ...")
     try:
         return cls(**kwargs)
-    except SceneError as err:
+    except InputError as err:
         if path and not err.field.startswith(path):
-            raise SceneError(f"{path}.{err.field.split('.')[-1]}", err.problem, err.fix) from None
+            raise type(err)(f"{path}.{err.field.split('.')[-1]}", err.problem, err.fix) from None
         raise
 
 

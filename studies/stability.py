@@ -11,12 +11,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 import xarray as xr
 
-import fdm
-import mps
 from compare import energy_drift
 from mpsfdm.shared.timeloop import SolverDiverged
 from scene import Boundary, Layer, Output, Receivers, load_scene
 
+from .common import SOLVERS
 from .sweep import map_calls
 
 if TYPE_CHECKING:
@@ -42,28 +41,16 @@ def _growth(solver: str, nu: float, factor: float, steps: int) -> float:
     s = load_scene("uenishi2009")
     s = replace(s, material=replace(s.material, nu=nu), receivers=Receivers(), output=Output(),
                 boundaries=replace(s.boundaries, left=Boundary("free")))
-    mod, cfg = (fdm, fdm.FDMConfig(check_stability=False)) if solver == "fdm" else (mps, mps.MPSConfig(check_stability=False))
-    run = (fdm.FDMRun if solver == "fdm" else mps.MPSRun)(s, replace(cfg, dt=factor * mod.stable_dt(s, cfg)))
-    rng = np.random.default_rng(0)
-    if solver == "fdm":
-        for k in ("vx", "vz"):
-            run.F[k][:] = 1e-6 * rng.standard_normal(run.F[k].shape)
-        amp = lambda: max(float(np.abs(run.F[k]).max()) for k in ("vx", "vz"))
-        advance = run.advance
-    else:
-        run.vel[:] = 1e-6 * rng.standard_normal(run.vel.shape)
-        run.omega[:] = 1e-4 * rng.standard_normal(run.omega.shape)
-        amp = lambda: float(np.abs(run.vel).max())
-
-        def advance(k):
-            for _ in range(k):
-                run.step()
-    start = amp()
+    module = SOLVERS[solver]
+    cfg = module.Config(check_stability=False)
+    run = module.Run(s, replace(cfg, dt=factor * module.stable_dt(s, cfg)))
+    run.seed_noise(np.random.default_rng(0))
+    start = run.max_speed()
     with np.errstate(all="ignore"):
-        advance(steps // 2)
-        mid = amp()
-        advance(steps - steps // 2)
-        end = amp()
+        run.advance(steps // 2)
+        mid = run.max_speed()
+        run.advance(steps - steps // 2)
+        end = run.max_speed()
     if not (np.isfinite(mid) and np.isfinite(end)) or mid > 1e100 or end > 1e100:
         return np.inf
     # a run that already grew 1000x in its first half has blown up and may have saturated (large
@@ -91,8 +78,7 @@ def measured_limit(solver: str, nu: float, steps: int, bisections: int) -> float
 
 def _hard_case(solver: str, case: str, mode: str):
     """(completed without blow-up, metric, what the metric is) for one hard case."""
-    solve = fdm.solve if solver == "fdm" else mps.solve
-    cfg = fdm.FDMConfig() if solver == "fdm" else mps.MPSConfig()
+    solve, cfg = SOLVERS[solver].solve, SOLVERS[solver].Config()
     if case == "long_run_energy_drift":
         s = load_scene("closed_plate")
         dt = 0.5 * 0.01 / s.material.cp(2)

@@ -12,7 +12,7 @@ import fdm
 import mps
 from fdm.run import FDMRun
 from mps.run import MPSRun
-from scene import Boundaries, Boundary, Crack, Geometry, Output, Receivers, SceneError, load_scene, read_toml, scene_from_dict
+from scene import Boundaries, Boundary, Crack, Geometry, InputError, Output, Receivers, SceneError, load_scene, read_toml, scene_from_dict
 
 PLATE = load_scene("uenishi2009_smooth")
 SCHEMES = ("paper", "n0_i", "corrected", "tlsph")
@@ -173,7 +173,7 @@ def test_solver_level_crack_checks():
     cases.append((replace(lamb, cracks=(Crack((0.0, 0.3), (0.5, 0.3)),), receivers=Receivers()),
                   fdm.FDMConfig(spacing=0.05), "cracks[0]"))
     for scene, cfg, field in cases:
-        with pytest.raises(SceneError) as err:
+        with pytest.raises(InputError) as err:
             (FDMRun if isinstance(cfg, fdm.FDMConfig) else MPSRun)(scene, cfg)
         assert err.value.field.startswith(field), (err.value.field, field)
 

@@ -6,7 +6,7 @@ import pytest
 
 from fdm import FDMConfig, FDMRun, solve, stable_dt
 from fdm.grid import G
-from scene import Boundaries, Boundary, Layer, Material, Output, PlaneWave, PointForce, Receivers, load_scene
+from scene import Boundaries, Boundary, ConfigError, Layer, Material, Output, PlaneWave, PointForce, Receivers, load_scene
 
 
 def _plane_wave_error(scene, h, order, courant, dtype="float64"):
@@ -154,8 +154,7 @@ def test_stability_limit_3d(order):
 
 def test_unstable_dt_is_refused():
     """The solver refuses a dt above the limit unless told otherwise."""
-    from scene import SceneError
-    with pytest.raises(SceneError, match="config.dt"):
+    with pytest.raises(ConfigError, match="config.dt"):
         solve(load_scene("uenishi2009"), FDMConfig(courant=0.75))
 
 
@@ -241,7 +240,7 @@ def test_blocked_stepper_equals_the_two_pass_step(order, time_block):
         end = round(load_scene("uenishi2009").boundaries.left.wavelet.end_time(scene.material.cp(2)) / blocked.dt)
         blocked.n = two_pass.n = end - 10  # the drive's last steps, then (mixed) its release to free
         if scene.boundaries.top.kind == "driven":
-            assert len(np.unique(blocked._edge_codes(blocked.n, 23)[0][:, 3, 0])) == 2
+            assert len(np.unique(blocked.model.conditions(blocked.n, 23)[0][:, 3, 0])) == 2
         blocked.advance(23)
         two_pass.advance(23)
         for name in blocked.F:

@@ -9,7 +9,7 @@ import mps
 from compare import window_error
 from mps.layout import cell_layout, to_nodes
 from mps.run import MPSRun
-from scene import Boundary, Crack, Geometry, Output, Receivers, SceneError, load_scene
+from scene import Boundary, ConfigError, Crack, Geometry, InputError, Output, Receivers, load_scene
 
 PLATE = load_scene("uenishi2009_smooth")
 
@@ -81,10 +81,10 @@ def test_cell_layout_refusals():
     released = replace(PLATE, boundaries=replace(PLATE.boundaries, left=replace(PLATE.boundaries.left, after="free")))
     cornered = replace(PLATE, boundaries=replace(PLATE.boundaries, bottom=Boundary("fixed")))
     for scene, field in ((released, "boundaries.left.after"), (cornered, "config.layout")):
-        with pytest.raises(SceneError) as err:
+        with pytest.raises(InputError) as err:
             cell_layout(scene, {"x": 101, "z": 20}, 0.01, ("z", "x"))
         assert err.value.field == field
-    with pytest.raises(SceneError):
+    with pytest.raises(ConfigError):
         mps.MPSConfig(layout="staggered")
 
 

@@ -38,7 +38,7 @@ def test_tlsph_deformation_gradient_is_exact_under_uniform_strain():
     run = MPSRun(replace(PLATE, boundaries=replace(PLATE.boundaries, left=Boundary("free"))), MPSConfig(scheme="tlsph"))
     run.pos[:] = run.x0 + run.x0 @ eps.T
     run.accelerations()
-    np.testing.assert_allclose(run.F, np.tile((np.eye(2) + eps).ravel(), (len(run.x0), 1)), atol=1e-12)
+    np.testing.assert_allclose(run.scheme.F, np.tile((np.eye(2) + eps).ravel(), (len(run.x0), 1)), atol=1e-12)
 
 
 @pytest.mark.parametrize("scheme", REMEDIES)

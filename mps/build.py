@@ -1,0 +1,65 @@
+"""The particles of a scene: the lattice (mps.layout), its bonds and the per-particle coefficients
+of eqs. 10-17, as one mps.state.Particles at rest."""
+from __future__ import annotations
+
+import numpy as np
+
+from mpsfdm.shared.lattice import AXES
+from scene import ConfigError, Scene
+
+from .bonds import interior_n0, lattice_stencil
+from .config import MPSConfig
+from .layout import Layout, place_particles
+from .schemes import SCHEMES
+from .state import Particles
+
+
+def build_particles(scene: Scene, config: MPSConfig, body_n: dict[str, int]) -> tuple[Layout | None, Particles, np.ndarray]:
+    """(the cell layout or None, the particles at rest, the lattice particles whose - face copies
+    follow the lattice on duplicated crack nodes) of a scene with body_n nodes per axis."""
+    dim, l0 = scene.dim, config.spacing
+    dtype = np.dtype(config.dtype)
+    layout, x0, bonds, face_copies, full = place_particles(scene, config.layout, config.re, body_n, l0, AXES[dim])
+    stencil = (lattice_stencil(layout.counts if layout else body_n, l0, config.re, dtype)
+               if full and not scene.layers else None)
+    mat = scene.material
+    lam, mu, rho = mat.lam(dim), mat.mu, mat.rho
+    mass = rho * l0 ** dim
+    inertia = mass * l0 ** 2 / 6.0
+    # one material: scalars and a unit bond factor; layers: per-particle lam, rho and the
+    # harmonic-mean shear modulus per bond (equal and opposite pair forces across an interface)
+    lam_i, rho_i = lam, rho
+    mass_i, kb, ks = np.full(len(x0), mass), np.ones(1, dtype), 0
+    if scene.layers:
+        if not SCHEMES[config.scheme].layers:
+            raise ConfigError("config.scheme", f"layered bodies do not run with the {config.scheme!r} scheme",
+                              f"use one of {sorted(k for k, v in SCHEMES.items() if v.layers)} or drop the layers")
+        cols = ("x", "z") if dim == 2 else ("x", "y", "z")
+        idx = scene.material_index({c: x0[:, k] for k, c in enumerate(cols)})
+        mats = scene.materials()
+        lam_i = np.array([m.lam(dim) for m in mats])[idx]
+        rho_i = np.array([m.rho for m in mats])[idx]
+        mu_i = np.array([m.mu for m in mats])[idx]
+        i_of_b = np.repeat(np.arange(len(x0)), np.diff(bonds.indptr))
+        kb = (2.0 / (1.0 / mu_i[i_of_b] + 1.0 / mu_i[bonds.indices]) / mu).astype(dtype)
+        ks = 1
+        mass_i = rho_i * l0 ** dim
+    n0_own = np.add.reduceat(bonds.w, bonds.indptr[:-1]) if bonds.n_bonds else np.zeros(len(x0))
+    n0 = np.full(len(x0), interior_n0(dim, config.re)) if config.n0 == "global" else n0_own
+    coef_a = (2 * dim / (rho_i * n0)).astype(dtype)
+    N = len(x0)
+    zeros = lambda *shape: np.zeros(shape, dtype)
+    rotations = (dict(theta=zeros(N), half=zeros(N, 2)) if dim == 2 else
+                 dict(quat=np.tile(np.array([0.0, 0.0, 0.0, 1.0], dtype), (N, 1)), R=zeros(N, 9)))
+    omega = zeros(N) if dim == 2 else zeros(N, 3)
+    particles = Particles(
+        dim, l0, x0, x0.astype(dtype).copy(), zeros(N, dim), zeros(N, dim), zeros(N), omega, np.zeros_like(omega),
+        bonds, bonds.r0.astype(dtype), bonds.dist.astype(dtype), bonds.w.astype(dtype), stencil, lam, mu, rho, mat.E,
+        mass, mass_i, lam_i, kb, ks, (-lam_i * dim / n0).astype(dtype), coef_a,
+        (coef_a * mu * mass / inertia).astype(dtype), **rotations)
+    return layout, particles, face_copies
+
+
+def scheme_of(particles: Particles, config: MPSConfig) -> object:
+    """The config's scheme (mps.schemes) built on the particles."""
+    return SCHEMES[config.scheme](particles, config.re, config.hourglass, config.pressure == "pj")

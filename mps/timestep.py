@@ -1,0 +1,86 @@
+"""The stable time step of the MPS particle lattice and the run's dt."""
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+
+from mpsfdm.shared.lattice import node_counts
+from scene import Boundaries, ConfigError, Geometry, Scene
+
+from .build import build_particles, scheme_of
+from .config import MPSConfig
+from .dispersion import max_frequency
+from .schemes import SCHEMES
+
+
+@lru_cache(maxsize=64)
+def _omega_max(dim, re, l0, rho, lam, mu, literal_pj):
+    return max_frequency(dim, re, l0, rho, lam, mu, literal_pj)
+
+
+def stable_dt(scene: Scene, config: MPSConfig) -> float:
+    """Largest stable dt of symplectic Euler for the particle lattice: 2 / omega_max.
+
+    Paper scheme: omega_max is the larger of the highest frequency of the linearised equations
+    over the Brillouin zone (`mps.dispersion`) and that of a free 16 x 16 block's operator by power
+    iteration (`_omega_max_numeric`), since free surfaces can carry faster modes than the interior.
+    With re = 2.1 and nu <= 0.45 it is the rotational (optical) mode at k = 0, omega^2 = 24 mu/(rho
+    l0^2) in 2D and 3D, so dt_max = 0.408 l0/cs (0.764 l0/cp at nu = 0.3), tighter than any P-wave
+    bound; at nu = 0.49 the block's surface modes are 5.4 % faster than the interior and set it.
+    Remedy schemes: the block's omega_max. Layered bodies: the stiffest material's limit."""
+    limits = []
+    for m in scene.materials():
+        w = 0.0
+        if SCHEMES[config.scheme].lattice_bound:
+            w = _omega_max(scene.dim, config.re, config.spacing, m.rho, m.lam(scene.dim), m.mu, config.pressure == "pj")
+        if scene.dim == 2:
+            w = max(w, _omega_max_numeric(m, config.spacing, config.re, config.scheme, config.n0, config.hourglass,
+                                          pressure=config.pressure))
+        limits.append(2.0 / w)
+    return min(limits)
+
+
+@lru_cache(maxsize=64)
+def _omega_max_numeric(material, l0, re, scheme, n0, hourglass, n_side=16, iterations=400, pressure="pij"):
+    """Largest |eigenvalue|^(1/2) of the linearised map y -> -(acc, alpha)(x0 + y) (translations
+    and rotations; the mass and inertia are inside the accelerations), by power iteration on a
+    free n_side x n_side block at amplitude 1e-7 l0."""
+    block = Scene(name="omega_max_block", material=material, duration=1.0, boundaries=Boundaries(),
+                  geometry=Geometry(Lx=(n_side - 1) * l0, Lz=(n_side - 1) * l0))
+    cfg = MPSConfig(spacing=l0, re=re, scheme=scheme, n0=n0, hourglass=hourglass, pressure=pressure,
+                    check_stability=False, dt=1.0)
+    _, run, _ = build_particles(block, cfg, node_counts(block, l0))
+    scheme = scheme_of(run, cfg)
+    rng = np.random.default_rng(0)
+    y = rng.standard_normal((len(run.x0), 3))
+    amp = 1e-7 * l0
+    lam_est = 0.0
+    for _ in range(iterations):
+        y /= np.linalg.norm(y)
+        run.pos[:] = run.x0 + amp * y[:, :2]
+        run.theta[:] = amp / l0 * y[:, 2]
+        scheme.pressures(run)
+        scheme.forces(run)
+        Ay = -np.concatenate([run.acc, (run.alpha * l0)[:, None]], 1) / amp
+        lam_est = float(np.dot(Ay.ravel(), y.ravel()))
+        y = Ay
+    return math.sqrt(abs(lam_est))
+
+
+def time_step(scene: Scene, config: MPSConfig, limit: float | None = None) -> float:
+    """The run's dt: config.dt or courant l0 / cp (cp of the fastest material), checked against
+    `stable_dt` when config.check_stability (limit: that bound, where the caller has it already)."""
+    cp = scene.fastest_cp()
+    dt = config.dt if config.dt is not None else config.courant * config.spacing / cp
+    if not config.check_stability:
+        return dt
+    limit = stable_dt(scene, config) if limit is None else limit
+    if dt > limit:
+        raise ConfigError("config.dt", f"dt = {dt:.6g} s exceeds the stable limit {limit:.6g} s of the "
+                         f"{config.scheme} particle scheme",
+                         f"use courant <= {limit * cp / config.spacing:.4f} or a smaller dt")
+    return dt
+
+
