@@ -7,7 +7,7 @@ rows per half-step on each inner side (the stencil radius); a second sweep fills
 trapezoids around the tile seams (trapezoidal time skewing; Frigo & Strumpen 2005, Wonnacott
 2000). Both sweeps run in parallel over tiles (seams) without races: tiles and seams touch
 disjoint rows. Every row is updated once per half-step, in the same arithmetic as the two-pass
-kernels (`velocity_row_2d`, `stress_row_2d`), so results are unchanged (tests/test_fdm.py).
+kernels (`velocity_row_2d`, `stress_row_2d`), so results are unchanged (tests/fdm/test_steppers.py).
 
 The edge rules are the kernels of fdm/_edges.py, applied row range by row range on the x edges
 and on whole rows at the z edges (only the first and last tile touch them), in the order the

@@ -268,3 +268,12 @@ def stress_bc(grid, F: dict, edges: list) -> None:
         for t in e.tangential_axes:
             parity = 1.0 if e.tangential == VELOCITY else -1.0
             _image(grid, F[shear_name(e.axis, t)], e.axis, e.side, True, parity)
+
+
+def surface_loads(plane: np.ndarray, slots: np.ndarray, T: np.ndarray, dt: float) -> None:
+    """numpy twin of fdm._edges.surface_loads for one step: T [2, load] = the tractions at t^n and
+    t^{n+1}; the loaded edges' planes take T^{n+1} and its rate (T^{n+1} - T^n)/dt (0 at dt = 0)."""
+    plane[np.unique(slots[:, 0]), 2:4] = 0.0
+    rate = (T[1] - T[0]) / dt if dt > 0 else np.zeros_like(T[1])
+    np.add.at(plane, (slots[:, 0], 2, slots[:, 1], slots[:, 2]), T[1])
+    np.add.at(plane, (slots[:, 0], 3, slots[:, 1], slots[:, 2]), rate)

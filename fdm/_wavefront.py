@@ -23,7 +23,7 @@ Every plane is updated with the row kernels of the two-pass sweeps (`velocity_ro
 Why LAG = 3: the z edges' images need planes 0-2 of a half-step before the next half-step may
 read its ghost planes, and a stress plane needs the velocity two planes above it (order 4) and the
 traction ghosts of its own plane. Values on lines that are ghosts along two axes at once (the
-box's edges) differ from the two-pass step's; no stencil reads them, and tests/test_fdm.py checks
+box's edges) differ from the two-pass step's; no stencil reads them, and tests/fdm/test_steppers.py checks
 that every body point equals the two-pass result.
 
 Arguments as in fdm/_sweeps.py, plus: T steps per block, chunks (row chunks per plane), axes

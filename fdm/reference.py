@@ -50,8 +50,11 @@ def step(model: Model, n: int, kern: ModuleType, dt: float | None = None) -> Non
     modes, vals = (c[0] for c in model.conditions(n, 1))
     rules = model.edges
     if model.loads:
-        loads = _edges.surface_loads if kern is not _reference else _edges.surface_loads.py_func
-        loads(rules.plane, 0, load_slots(model.loads), load_tractions(model.loads, model.cp, model.dt, n, 1), dt)
+        T = load_tractions(model.loads, model.cp, model.dt, n, 1)
+        if kern is _reference:
+            _reference.surface_loads(rules.plane, load_slots(model.loads), T, dt)
+        else:
+            _edges.surface_loads(rules.plane, 0, load_slots(model.loads), T, dt)
     if kern is _reference:
         edges = _reference.edge_states(g, rules.edges, modes, vals, rules.plane)
         _reference.velocity_bc(g, F, edges, med.lam, med.mu, dt)

@@ -51,7 +51,7 @@ def lattice_bonds(n: dict[str, int], l0: float, axes: tuple[str, ...], re: float
     then j). On the regular lattice a particle's neighbours are fixed index offsets, so the list is
     the offsets with |offset| < re kept where both ends lie inside, filled by a numba pass: no
     search. Offsets are taken in ascending flat index, which sorts each particle's bonds by j; r0
-    and |r0| are computed from the positions as a search would (tests/test_mps.py checks equality
+    and |r0| are computed from the positions as a search would (tests/mps/test_mps.py checks equality
     with scipy's cKDTree, mps._reference.build_bonds)."""
     shape = tuple(n[a] for a in axes)
     shape3 = np.array((1,) * (3 - len(shape)) + shape, dtype=np.int64)

@@ -1,6 +1,6 @@
 """The scene file reference, generated from the scene dataclasses themselves (their fields, types,
 defaults and docstring lines "name : description"), so that the documentation cannot drift from
-the code: `python -m scene.reference > docs/scenes.md` (tests/test_export.py checks the file)."""
+the code: `python -m scene.reference > docs/scenes.md` (tests/scene/test_scene_files.py checks the file)."""
 from __future__ import annotations
 
 import dataclasses

@@ -4,7 +4,7 @@ numba's `cache=True` checks only the source file that defines a function: a kern
 helper from another file (the blocked FDM stepper inlines the row kernels of fdm/_kernels.py) keeps
 its old machine code after an edit of that helper. Here the cache directory is keyed by a hash of
 every file that defines a kernel (KERNEL_SOURCES), so any edit in any of them starts a fresh cache;
-tests/test_jit.py checks that every numba file is listed and that an edited inlined helper is seen.
+tests/shared/test_jit.py checks that every numba file is listed and that an edited inlined helper is seen.
 Import this module (kernel files do, through `kernel`) before any kernel is decorated.
 """
 from __future__ import annotations

@@ -32,7 +32,7 @@ def test_bisected_limit_brackets_a_known_threshold(monkeypatch):
 
 
 def test_growth_criterion_separates_the_fdm_limit():
-    """The study's criterion on the FDM plate, whose limit is sharp (tests/test_fdm.py): at 0.99 of
+    """The study's criterion on the FDM plate, whose limit is sharp (tests/fdm/test_fdm.py): at 0.99 of
     the documented dt the growth over the second half of 400 steps is below the mark, at 1.01 it
     is far above it, the same seeded noise in both."""
     assert stability._growth("fdm", 0.3, 0.99, 400) < stability.GROWTH_LIMIT

@@ -1,13 +1,15 @@
-"""The layout's floors: every module imports only from its own floor or below, no import of the
-project hides inside a function, and no two modules import each other (directly or in a ring).
+"""The floors of the architecture: every module imports only from its own floor or below, no
+import of the project hides inside a function, and no two modules import each other (directly or
+in a ring). Imports under `if TYPE_CHECKING:` count like any other: an annotation that needs a
+module above, or one that closes a ring, is the same coupling.
 
-Floors (README, "Layout"): 0 scene; 1 mpsfdm.shared, the contract (keyed numba cache, Dataset
+Floors (docs/architecture.md): 0 scene; 1 mpsfdm.shared, the contract (keyed numba cache, Dataset
 schema, lattice, time loop); 2 the solvers fdm, mps; 3 compare; 4 studies; 5 report; 6 the command
 line and the bench (the mpsfdm package's own modules). Every package sits on one floor."""
 import ast
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("scene", "mpsfdm", "mpsfdm/shared", "fdm", "mps", "compare", "studies", "report")
 FLOORS = {"scene": 0, "mpsfdm.shared": 1, "fdm": 2, "mps": 2, "compare": 3, "studies": 4, "report": 5, "mpsfdm": 6}
 
@@ -38,13 +40,8 @@ def project_imports(name: str, path: Path):
     package = name if path.stem == "__init__" else name.rsplit(".", 1)[0]
     functions = {id(n) for f in ast.walk(tree) if isinstance(f, (ast.FunctionDef, ast.AsyncFunctionDef))
                  for n in ast.walk(f)}
-    # `if TYPE_CHECKING:` imports serve annotations only and never run
-    typing_only = {id(n) for f in ast.walk(tree) if isinstance(f, ast.If) and ast.unparse(f.test) == "TYPE_CHECKING"
-                   for n in ast.walk(f)}
     out = []
     for node in ast.walk(tree):
-        if id(node) in typing_only:
-            continue
         targets = []
         if isinstance(node, ast.Import):
             targets = [a.name for a in node.names]

@@ -6,7 +6,7 @@ import pytest
 
 from fdm import FDMConfig, FDMRun, solve, stable_dt
 from fdm.grid import G
-from scene import Boundaries, Boundary, ConfigError, Layer, Material, Output, PlaneWave, PointForce, Receivers, load_scene
+from scene import Boundaries, Boundary, ConfigError, Layer, Material, Output, PlaneWave, Receivers, load_scene
 
 
 def _plane_wave_error(scene, h, order, courant, dtype="float64"):
@@ -206,125 +206,6 @@ def test_numba_kernels_match_numpy_twin(dim, order, absorbing):
             for t0, t1 in zip(runs[0].pml.terms[phase], runs[1].pml.terms[phase]):
                 assert np.abs(t0.psi).max() > 0
                 np.testing.assert_allclose(t0.psi, t1.psi, rtol=1e-12, atol=1e-12)
-
-
-def _blocked_scenes():
-    """Plates tall enough for several tiles, with every edge condition, a tangential drive, a
-    drive released to free and a point force."""
-    base = load_scene("uenishi2009")
-    wav = base.boundaries.left.wavelet
-    base = replace(base, geometry=replace(base.geometry, Lx=0.3, Lz=0.6), receivers=Receivers(), output=Output())
-    mixed = Boundaries(left=Boundary("symmetry"), right=Boundary("fixed"), bottom=Boundary("free"),
-                       top=Boundary("driven", wav, after="free"))
-    shear = Boundaries(left=Boundary("driven", wav, direction="tangential", others="fixed"), right=Boundary("symmetry"),
-                       bottom=Boundary("fixed"), top=Boundary("free"))
-    return [base, replace(base, boundaries=mixed),
-            replace(base, boundaries=shear, forces=(PointForce(0.13, 0.31, wav, fx=0.6, fz=0.8),))]
-
-
-@pytest.mark.parametrize("order,time_block", [(2, 1), (2, 3), (4, 2), (4, 4)])
-def test_blocked_stepper_equals_the_two_pass_step(order, time_block):
-    """The temporally blocked stepper (fdm/_blocked.py: cache tiles advanced time_block steps,
-    then the seam trapezoids) gives the two-pass `step` result on every body point to round-off
-    (relative 1e-13) after 23 steps from random fields with displacement kept: all edge
-    conditions, corners, drives switching mode, point forces, several tiles, a partial block."""
-    for scene in _blocked_scenes():
-        cfg = FDMConfig(spacing=0.005, order=order, courant=0.3, time_block=time_block, tile_bytes=20000)
-        blocked, two_pass = FDMRun(scene, cfg), FDMRun(scene, cfg)
-        assert blocked.blocked and blocked.tiles is not None and len(blocked.tiles) > 3
-        two_pass.use_stepper("per step")
-        rng = np.random.default_rng(4)
-        for name in blocked.F:
-            a = rng.standard_normal(blocked.F[name].shape)
-            blocked.F[name][:], two_pass.F[name][:] = a, a
-        end = round(load_scene("uenishi2009").boundaries.left.wavelet.end_time(scene.material.cp(2)) / blocked.dt)
-        blocked.n = two_pass.n = end - 10  # the drive's last steps, then (mixed) its release to free
-        if scene.boundaries.top.kind == "driven":
-            assert len(np.unique(blocked.model.conditions(blocked.n, 23)[0][:, 3, 0])) == 2
-        blocked.advance(23)
-        two_pass.advance(23)
-        for name in blocked.F:
-            body = blocked.grid.valid(blocked.F[name], name)
-            np.testing.assert_allclose(body, two_pass.grid.valid(two_pass.F[name], name), rtol=1e-13, atol=1e-13)
-
-
-def _sweep_scenes():
-    """A 2D plate with CPML on three sides and a point force, a layered 2D plate, and 3D boxes with
-    and without CPML, every one with displacement kept."""
-    s2 = load_scene("uenishi2009")
-    wav = s2.boundaries.left.wavelet
-    s2 = replace(s2, geometry=replace(s2.geometry, Lx=0.12, Lz=0.2), receivers=Receivers(), output=Output())
-    s3 = load_scene("uenishi2009_3d")
-    s3 = replace(s3, geometry=replace(s3.geometry, Lx=0.12, Ly=0.06, Lz=0.08), receivers=Receivers(), output=Output())
-    return [(replace(s2, boundaries=replace(ABSORBING, front=None, back=None),
-                     forces=(PointForce(0.05, 0.1, wav, fx=0.6, fz=0.8),)), 0.01),
-            (replace(s2, layers=(Layer("z", 0.0, 0.09, Material(2000.0, 1e4, 0.25)),)), 0.01),
-            (replace(s3, boundaries=ABSORBING, forces=(PointForce(0.05, 0.04, wav, y=0.03, fy=1.0),)), 0.02), (s3, 0.02)]
-
-
-@pytest.mark.parametrize("order", [2, 4])
-def test_numba_time_loop_equals_the_python_step(order):
-    """The two-pass loop in numba (fdm/_sweeps.py: many steps per call, CPML memory variables and
-    point forces packed into arrays) equals k calls of the Python-orchestrated `step` bit for bit
-    after 7 steps from random fields: CPML strips, a layered body, 3D boxes, point forces."""
-    for scene, h in _sweep_scenes():
-        cfg = FDMConfig(spacing=h, order=order, courant=0.3, pml_width=5)
-        loop, stepped = FDMRun(scene, cfg), FDMRun(scene, cfg)
-        assert loop.stepper == "two-pass"
-        stepped.use_stepper("per step")
-        rng = np.random.default_rng(3)
-        for name in loop.F:
-            a = rng.standard_normal(loop.F[name].shape)
-            loop.F[name][:], stepped.F[name][:] = a, a
-        loop.advance(7)
-        stepped.advance(7)
-        for name in loop.F:
-            np.testing.assert_array_equal(loop.F[name], stepped.F[name], err_msg=name)
-        if loop.pml is not None:
-            for phase in ("velocity", "stress"):
-                for t0, t1 in zip(loop.pml.terms[phase], stepped.pml.terms[phase]):
-                    np.testing.assert_array_equal(t0.psi, t1.psi)
-
-
-def _wavefront_boxes():
-    """3D boxes (Nz = 17, Ny = 11) with a point force and displacement kept: the embedded scene's
-    edges, every kind of edge at once (mirror, fixed, free, a drive released to free), and each x
-    or y edge fixed beside free z edges (the corners where the edges' rules meet)."""
-    s3 = load_scene("uenishi2009_3d")
-    wav = s3.boundaries.left.wavelet
-    s3 = replace(s3, geometry=replace(s3.geometry, Lx=0.12, Ly=0.1, Lz=0.16), receivers=Receivers(), output=Output(),
-                 forces=(PointForce(0.05, 0.04, wav, y=0.03, fy=1.0, fx=0.5),))
-    mixed = Boundaries(left=Boundary("symmetry"), right=Boundary("fixed"), bottom=Boundary("free"),
-                       top=Boundary("driven", wav, after="free"), front=Boundary("free"), back=Boundary("symmetry"))
-    free = dict(left=Boundary("free"), right=Boundary("free"), bottom=Boundary("free"), top=Boundary("free"),
-                front=Boundary("free"), back=Boundary("free"))
-    fixed_one = [replace(s3, boundaries=Boundaries(**{**free, edge: Boundary("fixed")})) for edge in ("left", "back")]
-    return [s3, replace(s3, boundaries=mixed)] + fixed_one
-
-
-@pytest.mark.parametrize("order", [2, 4])
-def test_3d_wavefront_equals_the_two_pass_step(order):
-    """The 3D wavefront stepper (fdm/_wavefront.py: 2T half-steps moving through the z planes
-    together, rows cut into one chunk per thread) gives the two-pass result on every body point
-    bit for bit after 7 steps (several blocks, one partial) from random fields, for T = 1, 2, 3."""
-    for scene in _wavefront_boxes():
-        for T in (1, 2, 3):
-            cfg = FDMConfig(spacing=0.01, order=order, courant=0.3, time_block=T)
-            wave, two_pass = FDMRun(scene, cfg), FDMRun(scene, cfg)
-            assert wave.stepper == "wavefront" and wave.time_block == T
-            two_pass.use_stepper("two-pass")
-            rng = np.random.default_rng(5)
-            for name in wave.F:
-                a = rng.standard_normal(wave.F[name].shape)
-                wave.F[name][:], two_pass.F[name][:] = a, a
-            end = round(scene.boundaries.top.wavelet.end_time(scene.material.cp(3)) / wave.dt) \
-                if scene.boundaries.top.kind == "driven" else 0
-            wave.n = two_pass.n = max(0, end - 3)  # the drive's last steps, then its release to free
-            wave.advance(7)
-            two_pass.advance(7)
-            for name in wave.F:
-                np.testing.assert_array_equal(wave.grid.valid(wave.F[name], name),
-                                              two_pass.grid.valid(two_pass.F[name], name), err_msg=f"{name}, T={T}")
 
 
 def test_3d_plane_wave_matches_exact_solution():

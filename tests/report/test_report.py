@@ -11,12 +11,12 @@ from studies.__main__ import main as study_main
 
 @pytest.mark.slow
 def test_quick_report_has_every_section(tmp_path):
-    """Runs every study in quick mode (in-process; tests/test_sweep.py covers the dask path),
+    """Runs every study in quick mode (in-process; tests/studies/test_sweep.py covers the dask path),
     builds the HTML, and checks that each section and at least one embedded figure per study is
     there, plus the convergence, head-wave, stability and scheme findings; every result file keeps
     the CF rules (mpsfdm.shared.cf), and the page its structure rules (page_problems) and renders
     in headless Chromium with every image loaded, no network request and nothing wider than the
-    window (tests/browser.py)."""
+    window (tests/helpers/browser.py)."""
     from mpsfdm.shared.cf import cf_problems
     for s in STUDIES:
         assert study_main([s, "--mode", "quick", "--out", str(tmp_path), "--scheduler", "serial"]) == 0
@@ -165,7 +165,7 @@ def _tiny_page(tmp_path, edit=lambda html, png: html):
 
 
 def test_browser_check_sees_what_a_reader_would():
-    """Headless Chromium (tests/browser.py) passes a rendered page with a table and a captioned
+    """Headless Chromium (tests/helpers/browser.py) passes a rendered page with a table and a captioned
     figure, and flags each planted fault: an image fetched from the network, an embedded image
     that does not decode, and a line wider than the window (tables scroll in their own box)."""
     require_browser()

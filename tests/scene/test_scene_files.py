@@ -1,0 +1,34 @@
+"""The shipped scene files: each loads to its preset, and the scene reference (docs/scenes.md) is
+generated from the schema and complete."""
+from pathlib import Path
+
+import pytest
+
+from scene import PRESETS, load_scene, read_toml, scene_from_dict, scene_toml
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.parametrize("name", sorted(PRESETS))
+def test_shipped_scene_files_load_to_their_presets(name):
+    """scenes/NAME.toml is what `mpsfdm scenes --show NAME` prints, and loads to the preset's scene
+    exactly (every float written exactly), so the files and the presets cannot drift apart."""
+    path = ROOT / "scenes" / f"{name}.toml"
+    scene = load_scene(name)
+    assert path.read_text() == scene_toml(scene), f"regenerate with: mpsfdm scenes --show {name} > {path}"
+    assert scene_from_dict(read_toml(path)) == scene
+    assert load_scene(str(path)) == scene
+
+
+def test_scene_reference_is_generated_and_complete():
+    """docs/scenes.md is what `python -m scene.reference` writes from the dataclasses, and every key
+    of every scene table has a meaning there (a new field without a docstring line fails)."""
+    import dataclasses
+
+    from scene.reference import field_docs, reference_markdown
+    assert (ROOT / "docs" / "scenes.md").read_text() == reference_markdown(), "regenerate: python -m scene.reference > docs/scenes.md"
+    import scene as sc
+    for cls in (sc.Scene, sc.Material, sc.Geometry, sc.Boundaries, sc.Boundary, sc.Wavelet, sc.PointForce, sc.PlaneWave,
+                sc.Receivers, sc.Line, sc.Output, sc.Layer, sc.Crack):
+        missing = [f.name for f in dataclasses.fields(cls) if not field_docs(cls).get(f.name)]
+        assert not missing, (cls.__name__, missing)
