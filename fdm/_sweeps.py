@@ -78,7 +78,7 @@ def _velocity_edges(S4, n, modes, vals, table, plane, perms, lines, body, cjk, h
 
 
 @kernel()
-def _stress_edges(S4, n, modes, table, plane, perms, lines, G):
+def stress_edges(S4, n, modes, table, plane, perms, lines, G):
     """The stress images of every edge (fdm.edges.EdgeRules.stress)."""
     for e in range(perms.shape[0]):
         p = perms[e]
@@ -138,7 +138,7 @@ def advance_sweeps_2d(S, n_steps, fidx, modes, vals, table, plane, perms, lines,
                         cx[2, :Nx - 1], cx[3, :Nx - 1], cz[2, :Nz - 1], cz[3, :Nz - 1], G, Nz, Nx, order2)
         _cpml(S3, 1, pml_terms, pml_coef, pml_psi, pml_targets, real, inv_h)
         cracks_stress(S, crack_meta, crack_minus, crack_saved, modes[n], crack_scalars)
-        _stress_edges(S4, n, modes, table, plane, perms, lines, G)
+        stress_edges(S4, n, modes, table, plane, perms, lines, G)
 
 
 @kernel()
@@ -162,4 +162,4 @@ def advance_sweeps_3d(S, n_steps, fidx, modes, vals, table, plane, perms, lines,
                     cx[2, :Nx - 1], cx[3, :Nx - 1], cy[2, :Ny - 1], cy[3, :Ny - 1], cz[2, :Nz - 1], cz[3, :Nz - 1],
                     G, Nz, Ny, Nx, order2)
         _cpml(S, 1, pml_terms, pml_coef, pml_psi, pml_targets, real, inv_h)
-        _stress_edges(S, n, modes, table, plane, perms, lines, G)
+        stress_edges(S, n, modes, table, plane, perms, lines, G)

@@ -50,7 +50,7 @@ def step(model: Model, n: int, kern: ModuleType, dt: float | None = None) -> Non
     modes, vals = (c[0] for c in model.conditions(n, 1))
     rules = model.edges
     if model.loads:
-        T = load_tractions(model.loads, model.cp, model.dt, n, 1)
+        T = load_tractions(model.loads, model.cp, dt, n, 1)
         if kern is _reference:
             _reference.surface_loads(rules.plane, load_slots(model.loads), T, dt)
         else:

@@ -197,13 +197,16 @@ class FDMRun:
         self.n += 1
 
     def warm_up(self) -> None:
-        """Compile (or load) the kernels on the real arrays, changing nothing but the ghosts. A surface
-        load's traction at t = 0 enters the stress images before the first step (a step with dt = 0
-        applies it; the only edge condition whose images of a state at rest are not zero)."""
-        if self.loop is None or self.model.loads:
+        """Compile (or load) the kernels on the real arrays, changing nothing but the ghosts: zero steps
+        of the loop, and a surface load's traction at t = 0 into the stress images (the only edge
+        condition whose images of a state at rest are not zero). The numpy reference takes one step
+        with dt = 0, which does both."""
+        if self.loop is None:
             reference.step(self.model, self.n, self.kern, dt=0.0)
-        if self.loop is not None:  # zero steps: compiles (or loads) the stepper, touches nothing
-            self.loop.advance(self.model, 0, self.n)
+            return
+        self.loop.advance(self.model, 0, self.n)
+        if self.model.loads:
+            self.loop.impose_loads(self.model)
 
     # ---- the run protocol (mpsfdm.shared.simulate.Run) ------------------------------------------
     energy_lag = 1  # kinetic energy 1/2 rho v^{n-1/2} . v^{n+1/2}: one step after the sample begins

@@ -8,15 +8,17 @@ registered stepper against the numpy reference step (tests/fdm/test_steppers.py)
 from __future__ import annotations
 
 import math
-from typing import Callable
 
 import numba as nb
 import numpy as np
 
-from . import _blocked, _sweeps, _wavefront
+from mpsfdm.shared.registry import registrar
+
+from . import _blocked, _edges, _sweeps, _wavefront
 from ._cracks import META_COLUMNS
+from .conditions import edge_conditions
 from .config import FDMConfig
-from .edges import edge_axes
+from .edges import as_4d, edge_axes
 from .grid import G, Grid
 from .loads import force_increments, load_slots, load_tractions
 from .model import Model
@@ -54,12 +56,7 @@ def stencil_bands(g: Grid) -> np.ndarray:
 STEPPERS: dict[str, type["Stepper"]] = {}
 
 
-def register(name: str) -> Callable[[type], type]:
-    def deco(cls):
-        cls.name = name
-        STEPPERS[name] = cls
-        return cls
-    return deco
+register = registrar(STEPPERS)
 
 
 def choose(model: Model, config: FDMConfig) -> "Stepper":
@@ -166,6 +163,14 @@ class TwoPassStepper(Stepper):
         self.cracks = ((cr.pack(index), cr.minus_all, cr.saved_all, cr.scalars(dt)) if cr is not None else
                        (np.zeros((0, len(META_COLUMNS)), np.int64), np.zeros((0, 3, 1), g.dtype), np.zeros((0, 1), g.dtype),
                         np.zeros(6, g.dtype)))
+
+    def impose_loads(self, model: Model) -> None:
+        """The surface loads' tractions at t = 0 on the edge planes (rates zero) and the stress images
+        they set, as a step with dt = 0 leaves them before the first step."""
+        rules, S = model.edges, model.fields.S
+        _edges.surface_loads(rules.plane, 0, self.load_slots, load_tractions(model.loads, model.cp, 0.0, 0, 1), 0.0)
+        modes, _ = edge_conditions(model.scene, 0.0, 0, 1)
+        _sweeps.stress_edges(as_4d(S, model.dim), 0, modes, rules.table, rules.plane, self.perms, self.lines, G)
 
     def _advance(self, model: Model, k: int, n0: int, modes: np.ndarray, vals: np.ndarray, famp: np.ndarray) -> None:
         rules = model.edges

@@ -11,10 +11,10 @@ imported by `mps/__init__.py`). The equations are in `mps._kernels` (paper, eqs.
 """
 from __future__ import annotations
 
-from typing import Callable
-
 import numpy as np
 from numpy.typing import ArrayLike
+
+from mpsfdm.shared.registry import registrar
 
 from . import _kernels, _schemes, _stencil, _stencil_3d, _stencil_remedies
 from .bonds import Bonds
@@ -23,12 +23,7 @@ from .state import Particles
 SCHEMES: dict[str, type["Scheme"]] = {}
 
 
-def register(name: str) -> Callable[[type], type]:
-    def deco(cls):
-        cls.name = name
-        SCHEMES[name] = cls
-        return cls
-    return deco
+register = registrar(SCHEMES)
 
 
 class Scheme:

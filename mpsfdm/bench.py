@@ -31,7 +31,7 @@ from fdm import solve as fdm_solve
 from mps import MPSConfig, MPSRun
 from mps import solve as mps_solve
 from mps.bonds import lattice_bonds
-from scene import Boundaries, Boundary, Geometry, Layer, Output, Receivers, Scene, load_scene
+from scene import Boundaries, Boundary, Crack, Geometry, Layer, Output, PointForce, Receivers, Scene, load_scene
 
 from .shared.jit import kernel
 
@@ -176,7 +176,7 @@ def bench_mps(size: int, steps: int, threads: int, dtype: str = "float64", dim: 
     n, nbonds = len(run.x0), run.bonds.n_bonds
     itemsize = np.dtype(dtype).itemsize
     if run.stencil is not None:  # lattice passes: the frame rows and p read, acc/alpha (and p) written
-        frame = run.frame.shape[0]
+        frame = run.scheme.frame.shape[0]
         per_particle = (2 * frame + 2 * dim + 2 + (2 * dim + 2 if dim == 3 else 4)) * itemsize
         bytes_step = n * per_particle
     else:  # per bond and pass: index (8 B) + r0 (d items) + dist + w; per particle: pos, vel, theta/omega...
@@ -208,12 +208,14 @@ def python_calls_per_step(run: FDMRun, steps: int) -> float:
 
 
 def loop_calls(steps: int = 20) -> list[dict]:
-    """Python calls per step for the FDM's scene kinds: uniform 2D (the blocked stepper), CPML 2D
-    and layered 2D (the two-pass loop in numba) and 3D (the wavefront)."""
+    """Python calls per step for the FDM's scene kinds: uniform 2D (the blocked stepper), CPML 2D,
+    layered 2D, a cracked 2D plate and a surface load (the two-pass loop in numba) and 3D (the wavefront)."""
     base = _square_scene(101, 2, 0.01)
     cases = {"2D uniform": base,
              "2D CPML": replace(base, boundaries=replace(base.boundaries, right=Boundary("absorbing"))),
              "2D layered": replace(base, layers=(Layer("z", 0.0, 0.5, replace(base.material, E=2 * base.material.E)),)),
+             "2D cracked": replace(base, cracks=(Crack((0.3, 0.2), (0.3, 0.8)),)),
+             "2D surface load": replace(base, forces=(PointForce(0.5, 1.0, load_scene("lamb").forces[0].wavelet, fz=-1.0),)),
              "3D": _square_scene(31, 3, 0.01)}
     rows = []
     for name, scene in cases.items():
