@@ -7,10 +7,9 @@ FDM figure: million grid-point updates per second (one full time step at one gri
 boundary images included), for the solver's own stepper (2D: fdm/_blocked.py, 3D: fdm/_wavefront.py)
 and the two-pass loop beside it; best of three repeats. MPS: million particle-steps per second and
 bond evaluations per second (two per bond per step: pressure and force pass). Each run reports the JIT
-(compile or cache-load) time apart from the timed steps, the peak resident memory, the STREAM
-triad bandwidth measured in the same process (32 bytes per element, write-allocate counted; the
-24-byte McCalpin figure beside it), and the throughput as a fraction of the bandwidth bound
-bandwidth / (bytes moved per point per step), with the byte count stated.
+time apart from the timed steps, the peak resident memory, the STREAM triad bandwidth of the same
+process (32 bytes per element, write-allocate counted; the 24-byte McCalpin figure beside it), and
+the throughput as a fraction of the bound bandwidth / (bytes moved per point per step).
 """
 from __future__ import annotations
 
@@ -208,14 +207,13 @@ def python_calls_per_step(run: FDMRun, steps: int) -> float:
 
 
 def loop_calls(steps: int = 20) -> list[dict]:
-    """Python calls per step for the FDM's scene kinds: uniform 2D (the blocked stepper), CPML 2D,
-    layered 2D, a cracked 2D plate and a surface load (the two-pass loop in numba) and 3D (the wavefront)."""
+    """Python calls per step for the FDM's kinds of scene: each takes one numba call per stretch."""
     base = _square_scene(101, 2, 0.01)
     cases = {"2D uniform": base,
              "2D CPML": replace(base, boundaries=replace(base.boundaries, right=Boundary("absorbing"))),
              "2D layered": replace(base, layers=(Layer("z", 0.0, 0.5, replace(base.material, E=2 * base.material.E)),)),
-             "2D cracked": replace(base, cracks=(Crack((0.3, 0.2), (0.3, 0.8)),)),
-             "2D surface load": replace(base, forces=(PointForce(0.5, 1.0, load_scene("lamb").forces[0].wavelet, fz=-1.0),)),
+             "2D cracked": replace(base, cracks=(Crack((0.3, 0.2), (0.3, 0.8)),)), "2D surface load": replace(
+                 base, forces=(PointForce(0.5, 1.0, load_scene("lamb").forces[0].wavelet, fz=-1.0),)),
              "3D": _square_scene(31, 3, 0.01)}
     rows = []
     for name, scene in cases.items():
