@@ -144,3 +144,27 @@ def tlsph_energy_2d(F, lam, mu):
         tr = e00 + e11
         total += 0.5 * lam * tr * tr + mu * (e00 * e00 + 2.0 * e01 * e01 + e11 * e11)
     return total
+
+
+@kernel(parallel=True)
+def lsmps_operator_2d(y, indptr, indices, B, out):
+    """out_i = sum_j B_ij (y_j - y_i): the LSMPS operator (mps.lsmps) on a field y (n, 2), with the
+    2 x 2 blocks B (bonds, 2, 2) of the bonds in CSR order."""
+    for i in prange(indptr.shape[0] - 1):
+        yx, yz = y[i, 0], y[i, 1]
+        ax = yx * 0.0
+        az = yx * 0.0
+        for b in range(indptr[i], indptr[i + 1]):
+            j = indices[b]
+            dx, dz = y[j, 0] - yx, y[j, 1] - yz
+            ax += B[b, 0, 0] * dx + B[b, 0, 1] * dz
+            az += B[b, 1, 0] * dx + B[b, 1, 1] * dz
+        out[i, 0], out[i, 1] = ax, az
+
+
+@kernel(parallel=True)
+def lsmps_damped_displacement_2d(pos, x0, w, zeta, y):
+    """y = (pos - x0) - zeta w: the displacement the hyperviscous step applies the operator to."""
+    for i in prange(pos.shape[0]):
+        for c in range(2):
+            y[i, c] = (pos[i, c] - x0[i, c]) - zeta * w[i, c]

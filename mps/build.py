@@ -10,6 +10,7 @@ from scene import ConfigError, Scene
 from .bonds import interior_n0, lattice_stencil
 from .config import MPSConfig
 from .layout import Layout, place_particles
+from .lsmps import free_faces
 from .schemes import SCHEMES
 from .state import Particles
 
@@ -57,9 +58,11 @@ def build_particles(scene: Scene, config: MPSConfig, body_n: dict[str, int]) -> 
         bonds, bonds.r0.astype(dtype), bonds.dist.astype(dtype), bonds.w.astype(dtype), stencil, lam, mu, rho, mat.E,
         mass, mass_i, lam_i, kb, ks, (-lam_i * dim / n0).astype(dtype), coef_a,
         (coef_a * mu * mass / inertia).astype(dtype), **rotations)
+    if SCHEMES[config.scheme].faces:
+        particles.faces = free_faces(scene, x0, l0)
     return layout, particles, face_copies
 
 
 def scheme_of(particles: Particles, config: MPSConfig) -> object:
     """The config's scheme (mps.schemes) built on the particles."""
-    return SCHEMES[config.scheme](particles, config.re, config.hourglass, config.pressure == "pj")
+    return SCHEMES[config.scheme](particles, config.re, config.hourglass, config.pressure == "pj", config.hyperviscosity)

@@ -25,11 +25,14 @@ class MPSConfig:
     dtype : "float64" or "float32"
     check_stability : refuse a dt above `stable_dt`
     force : skip the memory and step-count checks made before a run allocates (mpsfdm.shared.timeloop.check_work)
-    scheme : "paper" (eqs. 1-21), "corrected" (renormalised pressure and pressure gradient) or
-        "tlsph" (Ganzenmüller 2015); see `mps._schemes`. The remedies are 2D.
+    scheme : "paper" (eqs. 1-21), "corrected" (renormalised pressure and pressure gradient),
+        "tlsph" (Ganzenmüller 2015); see `mps._schemes`; or "lsmps" (least squares MPS, second
+        order at free faces, node layout; see `mps.lsmps`). The remedies and lsmps are 2D.
     hourglass : the hourglass-control coefficient alpha of "tlsph"
     layout : "node" (a particle on each FDM node, the paper's) or "cell" (a particle at each cell
         centre, whose volumes tile the body exactly); see `mps.layout`
+    hyperviscosity : the "lsmps" scheme's stabilisation zeta in -zeta (l0/cp)^3 K^2 v, in [0, 0.2]
+        (mps.lsmps: 0.05 removes the corner modes' growth up to nu = 0.45)
     """
 
     spacing: float = 0.01
@@ -44,6 +47,7 @@ class MPSConfig:
     scheme: str = "paper"
     hourglass: float = 1.0
     layout: str = "node"
+    hyperviscosity: float = 0.05
 
     def __post_init__(self):
         if not self.spacing > 0:
@@ -58,6 +62,9 @@ class MPSConfig:
             raise ConfigError("config.scheme", f"got {self.scheme!r}", f"use one of {sorted(SCHEMES)}")
         if self.layout not in LAYOUTS:
             raise ConfigError("config.layout", f"got {self.layout!r}", f"use one of {LAYOUTS}")
+        if not 0.0 <= self.hyperviscosity <= 0.2:
+            raise ConfigError("config.hyperviscosity", f"must lie in [0, 0.2], got {self.hyperviscosity}",
+                              "use 0.05 (above 0.2 it bounds the time step before the elastic operator does)")
         if not self.hourglass >= 0:
             raise ConfigError("config.hourglass", f"must be >= 0, got {self.hourglass}", "use e.g. 1.0")
         if self.dtype not in ("float64", "float32"):

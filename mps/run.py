@@ -46,6 +46,12 @@ class MPSRun:
         if scene.dim not in scheme.dims:
             raise ConfigError("config.scheme", f"the {config.scheme!r} scheme is {'/'.join(map(str, scheme.dims))}D only",
                               f"use one of {sorted(k for k, v in SCHEMES.items() if scene.dim in v.dims)} for this scene")
+        if config.layout not in scheme.layouts:
+            raise ConfigError("config.layout", f"the {config.scheme!r} scheme runs on the {' or '.join(scheme.layouts)} "
+                              "layout", f"use layout = \"{scheme.layouts[0]}\" or another scheme")
+        if scene.cracks and not scheme.cracks:
+            raise ConfigError("config.scheme", f"the {config.scheme!r} scheme does not model cracks",
+                              f"use one of {sorted(k for k, v in SCHEMES.items() if v.cracks)} for a cracked scene")
         for name, b in scene.edges():
             if b.kind in ("absorbing", "symmetry"):
                 raise SceneError(f"boundaries.{name}.kind", f"{b.kind} edges are not available in the MPS solver",
@@ -111,7 +117,7 @@ class MPSRun:
             pos = np.array([f.x, f.z] if self.dim == 2 else [f.x, f.y, f.z])
             i = int(np.argmin(np.linalg.norm(self.x0 - pos, axis=1)))
             direction = np.array([f.fx, f.fz] if self.dim == 2 else [f.fx, f.fy, f.fz])
-            out.append((i, direction / self.mass_i[i], f.wavelet))
+            out.append((i, self.scheme.force_response(i, direction, self.mass_i[i]), f.wavelet))
         return out
 
     def _init_plane_waves(self):

@@ -34,9 +34,14 @@ class Scheme:
     layers = True          # per-particle moduli of scene layers
     lattice_bound = True   # stable_dt may use mps.dispersion's Brillouin-zone bound
 
-    def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool):
+    faces = False          # reads the particles' box faces (mps.lsmps.free_faces)
+    layouts = ("node", "cell")  # the particle layouts it runs on (mps.layout)
+    cracks = True          # models cracks (mps.cracks)
+
+    def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         """re: the influence radius [l0]; hourglass: the hourglass coefficient (TLSPH);
-        literal_pressure: eq. 13 with the printed p_j instead of p_ij (the paper's scheme)."""
+        literal_pressure: eq. 13 with the printed p_j instead of p_ij (the paper's scheme);
+        hyperviscosity: the LSMPS stabilisation zeta."""
         self.re, self.hourglass, self.literal = re, hourglass, literal_pressure
         # the lattice passes' frame rows (x, z, cos, sin of the half angle; 3D: x, y, z, quaternion)
         self.frame = (np.zeros((4 if run.dim == 2 else 7, len(run.x0)), run.pos.dtype)
@@ -93,6 +98,11 @@ class Scheme:
         se = 0.25 * run.mass * 2 * run.mu * float(bond)
         return se + float(np.sum(run.l0 ** run.dim * run.p.astype(float) ** 2 / (2 * run.lam_i)))
 
+    def force_response(self, i: int, direction: np.ndarray, mass: float) -> np.ndarray:
+        """The acceleration of particle i per unit amplitude of a point force along `direction`
+        on it: a body force F / m."""
+        return direction / mass
+
     def rotation(self, run: Particles) -> np.ndarray:
         """The particle rotation angle (2D) or the rotation angle of the quaternion (3D)."""
         if run.dim == 2:
@@ -110,8 +120,8 @@ class Corrected(Scheme):
 
     dims, layers, lattice_bound = (2,), False, False
 
-    def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool):
-        super().__init__(run, re, hourglass, literal_pressure)
+    def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
+        super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)
         self.L = correction_matrices(run.bonds, len(run.x0)).astype(run.pos.dtype)
         self.L_rows = np.ascontiguousarray(self.L.T)  # (4, n), for the lattice passes
 
@@ -143,8 +153,8 @@ class TLSPH(Scheme):
 
     dims, layers, lattice_bound = (2,), False, False
 
-    def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool):
-        super().__init__(run, re, hourglass, literal_pressure)
+    def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
+        super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)
         dtype, N = run.pos.dtype, len(run.x0)
         kern, g, MinvT, gt = tlsph_setup(run.bonds, N, run.l0, re)
         self.kern_w, self.g, self.MinvT, self.gt = (a.astype(dtype) for a in (kern, g, MinvT, gt))

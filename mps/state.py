@@ -48,6 +48,7 @@ class Particles:
     half: np.ndarray | None = None    # 2D, refreshed from theta by the passes that read it
     quat: np.ndarray | None = None    # 3D
     R: np.ndarray | None = None       # 3D, refreshed from quat by the passes that read it
+    faces: list | None = None         # per particle its box edges, for the schemes that read them (mps.lsmps.free_faces)
 
     @property
     def real(self) -> type:

@@ -1,0 +1,229 @@
+"""LSMPS for small-strain elastodynamics (Tamai and Koshizuka 2014, Comp. Part. Mech. 1:277): the
+particle operator of the Navier equations by weighted least squares on a second-order Taylor
+expansion, with the traction condition of a free face imposed inside that face's particles' fit.
+
+Per particle i and displacement component c, the neighbours' differences are fitted,
+
+    u_c(x_j) - u_c(x_i) ~ g_c . r_ij + 1/2 r_ij^T H_c r_ij,      r_ij = x_j - x_i,
+
+minimising sum_j w_ij (residual)^2 with the MPS weight w = (re l0 / |r| - 1)^2 (eq. 3 of the paper,
+here only a least-squares weight). On a particle of a free face with outward normal n the fit is
+constrained to the face's traction, sigma(g) n = T (zero, or a surface load), sigma(g) = lam tr(g)
+I + mu (g + g^T): a Lagrange-multiplier (KKT) system per particle, two rows per free face (one,
+the shear, on a face whose normal motion is prescribed), dependent rows of a corner dropped. The
+fit is exact for quadratic fields (that satisfy the constraint) on every particle, so the Hessian
+is first-order accurate on one-sided neighbourhoods and second-order inside, and the scheme is
+second order overall (a boundary closure one order below the interior keeps the global order).
+The acceleration is Navier's,
+
+    rho a = (lam + 2 mu) grad div u - mu curl curl u
+          = ((lam + 2 mu) H_x,xx + mu H_x,zz + (lam + mu) H_z,xz,  (lam + 2 mu) H_z,zz + mu H_z,xx + (lam + mu) H_x,xz),
+
+linear in the neighbours' differences: a_i = sum_j B_ij (u_j - u_i) + sum_loads g_i T, the 2 x 2
+blocks B_ij assembled once (`assemble`).
+
+The operator K (a = K u) is not symmetric. On a lattice strip its spectrum is real; at corners a
+few surface modes are weakly unstable (Im omega up to 2e-3 cp/l0), so the scheme adds the
+hyperviscosity -zeta (l0/cp)^3 K^2 v, an O(h^3) damping of a wave's amplitude per period that
+removes them (zeta >= 0.005 at nu = 0.3, 0.05 at nu = 0.45, by the eigenvalues of K).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from scene import EDGES, Scene
+
+from . import _schemes
+from .schemes import Scheme, register
+from .state import Particles
+
+N_TAYLOR = 5  # (r_x, r_z, r_x^2/2, r_x r_z, r_z^2/2), each in units of l0
+
+
+def taylor_basis(r: np.ndarray, l0: float) -> np.ndarray:
+    """The second-order Taylor basis of each offset r [m] (n, 2) in units of l0, (n, 5)."""
+    rx, rz = r[:, 0] / l0, r[:, 1] / l0
+    return np.column_stack([rx, rz, 0.5 * rx * rx, rx * rz, 0.5 * rz * rz])
+
+
+def traction_rows(normal: tuple[float, float], components: str, lam: float, mu: float) -> np.ndarray:
+    """Rows c with c . a = (sigma(g) n) l0 / mu for the fit's unknowns a = (x fit, z fit) (10): the
+    traction's components along the normal ("n") and the tangent ("t") that a face prescribes."""
+    nx, nz = normal
+    lam_, l2m = lam / mu, (lam + 2 * mu) / mu
+    tx, tz = np.zeros(10), np.zeros(10)  # a[0] = l0 du_x/dx, a[1] = l0 du_x/dz, a[5] = l0 du_z/dx, a[6] = l0 du_z/dz
+    tx[[0, 6, 1, 5]] = (l2m * nx, lam_ * nx, nz, nz)
+    tz[[1, 5, 0, 6]] = (nx, nx, lam_ * nz, l2m * nz)
+    rows = []
+    if "n" in components:
+        rows.append(nx * tx + nz * tz)
+    if "t" in components:
+        rows.append(-nz * tx + nx * tz)
+    return np.array(rows).reshape(-1, 10)
+
+
+def assemble(indptr: np.ndarray, indices: np.ndarray, r0: np.ndarray, w: np.ndarray, l0: float, lam: float,
+             mu: float, rho: float, faces: list[list[tuple[tuple[float, float], str]]]) -> dict[str, np.ndarray]:
+    """The operator's blocks B (bonds, 2, 2) [1/s^2], the gradient blocks D (bonds, 2, 2, 2) with
+    grad u_i[c, d] = sum_j D[c, d, e] (u_j - u_i)_e, and per particle the acceleration per unit
+    traction on its face, S (particles, 2, 2) [m^2/kg] (zero off the faces); faces[i] lists the
+    (outward normal, prescribed traction components "nt", "t" or "n") of particle i's faces."""
+    n = len(indptr) - 1
+    i_of = np.repeat(np.arange(n), np.diff(indptr))
+    P = taylor_basis(r0, l0) * w[:, None]                        # w p per bond
+    A = np.zeros((n, N_TAYLOR, N_TAYLOR))
+    np.add.at(A, i_of, P[:, :, None] * taylor_basis(r0, l0)[:, None, :])
+    # joint unknowns (x fit, z fit); one KKT system per particle with its traction rows
+    rows = [np.concatenate([traction_rows(nrm, comp, lam, mu) for nrm, comp in f] + [np.zeros((0, 10))])
+            for f in faces]
+    rows = [_independent(c) for c in rows]
+    kmax = max((len(c) for c in rows), default=0)
+    size = 2 * N_TAYLOR + kmax
+    KKT = np.zeros((n, size, size))
+    KKT[:, :N_TAYLOR, :N_TAYLOR] = A
+    KKT[:, N_TAYLOR:2 * N_TAYLOR, N_TAYLOR:2 * N_TAYLOR] = A
+    for i, c in enumerate(rows):
+        k = len(c)
+        KKT[i, 10:10 + k, :10], KKT[i, :10, 10:10 + k] = c, c.T
+        KKT[i, 10 + k:, 10 + k:] = np.eye(kmax - k)  # unused multipliers: 1 * lambda = 0
+    inv = np.linalg.inv(KKT)
+    M = inv[:, :10, :10]                                          # a = M b
+    Mt = inv[:, :10, 10:]                                         # a = Mt d, d = the constraints' right sides
+    # per bond: a = M_i (b_x, b_z), b_c = sum_j w p_j du_c  ->  da/d(du_x) = M_i[:, :5] w p, da/d(du_z) = M_i[:, 5:] w p
+    cx = np.einsum("bkl,bl->bk", M[i_of, :, :N_TAYLOR], P)
+    cz = np.einsum("bkl,bl->bk", M[i_of, :, N_TAYLOR:], P)
+    L = navier_rows(lam, mu) / (rho * l0 * l0)                   # acceleration from a (2, 10)
+    B = np.stack([np.stack([cx @ L[0], cz @ L[0]], -1), np.stack([cx @ L[1], cz @ L[1]], -1)], 1)
+    G = np.array([[0, 1], [5, 6]])                                # grad u [c, d] = a[G[c, d]] / l0
+    D = np.stack([cx[:, G], cz[:, G]], -1) / l0
+    S = np.zeros((n, 2, 2))
+    for i, f in enumerate(faces):  # a unit traction component on the face: d = t l0 / mu on its rows
+        if any(comp == "nt" for _, comp in f):
+            k = len(rows[i])
+            T = _traction_to_rhs(f, rows[i], lam, mu) * l0 / mu   # (k, 2): d per unit traction component
+            S[i] = L @ (Mt[i, :, :k] @ T)
+    return {"B": B, "D": D, "S": S}
+
+
+def navier_rows(lam: float, mu: float) -> np.ndarray:
+    """rho l0^2 a = L . a_fit: the Navier acceleration from the fit's unknowns (Hessian entries a[2:5], a[7:10])."""
+    L = np.zeros((2, 10))
+    L[0, [2, 4, 8]] = (lam + 2 * mu, mu, lam + mu)
+    L[1, [9, 7, 3]] = (lam + 2 * mu, mu, lam + mu)
+    return L
+
+
+def _independent(c: np.ndarray) -> np.ndarray:
+    """Orthonormal rows spanning the constraint rows c (a corner's rows are dependent)."""
+    if not len(c):
+        return c
+    _, s, vt = np.linalg.svd(c, full_matrices=False)
+    return vt[s > 1e-10 * s[0]]
+
+
+def _traction_to_rhs(faces: list, basis_rows: np.ndarray, lam: float, mu: float) -> np.ndarray:
+    """(k, 2): the right sides of the orthonormalised constraint rows per unit traction component
+    (x, z) of a load on the particle's first free face (both traction components prescribed)."""
+    raw, per = [], []
+    loaded = next((k for k, (_, comp) in enumerate(faces) if comp == "nt"), None)
+    for k, (nrm, comp) in enumerate(faces):
+        for c, row in zip(comp, traction_rows(nrm, comp, lam, mu)):
+            raw.append(row)
+            nx, nz = nrm
+            per.append(([nx, nz] if c == "n" else [-nz, nx]) if k == loaded else [0.0, 0.0])
+    coef, *_ = np.linalg.lstsq(np.array(raw).T, basis_rows.T, rcond=None)  # basis_rows = coef.T @ raw
+    return coef.T @ np.array(per)
+
+
+def free_faces(scene: Scene, x0: np.ndarray, l0: float) -> list[list[tuple[tuple[float, float], str]]]:
+    """Per particle of the node layout, the box edges it lies on: (outward normal, the traction
+    components the edge prescribes: "nt" free, "t" or "n" the free component of a driven edge,
+    "" where every component is prescribed)."""
+    L = {"x": scene.geometry.Lx, "z": scene.geometry.Lz}
+    col = {"x": 0, "z": 1}
+    out = [[] for _ in range(len(x0))]
+    for name, b in scene.edges():
+        axis, side = EDGES[name]
+        normal = tuple(float((2 * side - 1) * (a == axis)) for a in ("x", "z"))
+        if b.kind == "free":
+            comps = "nt"
+        elif b.kind == "driven" and b.others == "free":
+            comps = "t" if b.driven_axis(axis) == axis else "n"
+        else:
+            comps = ""
+        for i in np.flatnonzero(np.isclose(x0[:, col[axis]], side * L[axis], atol=1e-9 * l0)):
+            out[i].append((normal, comps))
+    return out
+
+
+def node_volumes(faces: list, l0: float) -> np.ndarray:
+    """The nodes' trapezoidal volumes l0^2 / 2^(edges through the node) [m^2 per unit thickness]."""
+    return l0 * l0 * 0.5 ** np.array([len(f) for f in faces], float)
+
+
+@register("lsmps")
+class LSMPS(Scheme):
+    """Least-squares MPS for small-strain elastodynamics (Tamai and Koshizuka 2014; mps.lsmps): the
+    Navier operator from a second-order least-squares fit per particle, the free faces' traction in
+    their particles' fits, and the hyperviscosity -zeta (l0/cp)^3 K^2 v (config.hyperviscosity).
+    A linear operator on the displacement, assembled once; the particles carry no rotation."""
+
+    dims, layers, lattice_bound, faces, layouts, cracks = (2,), False, False, True, ("node",), False
+
+    def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
+        super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)
+        self.frame, self.l0 = None, run.l0
+        b = run.bonds
+        # the weight is the square of the paper's eq. 12 (its first power leaves corner modes 6x
+        # more unstable: Im omega 1.0e-2 against 1.7e-3 cp/l0 on a free 24 x 10 plate)
+        w = (re * run.l0 / b.dist - 1.0) ** 2
+        op = assemble(b.indptr, b.indices, b.r0, w, run.l0, run.lam, run.mu, run.rho, run.faces)
+        dtype = run.pos.dtype
+        self.B, self.D, self.S = (op[k].astype(dtype) for k in ("B", "D", "S"))
+        cp = np.sqrt((run.lam + 2 * run.mu) / run.rho)
+        self.zeta = run.real(hyperviscosity * (run.l0 / cp) ** 3)
+        self.w = np.zeros_like(run.pos)      # K v
+        self.y = np.zeros_like(run.pos)      # u - zeta' K v
+        self.volume = node_volumes(run.faces, run.l0)
+
+    def pressures(self, run: Particles) -> None:
+        """w = K v, the hyperviscosity's operand, and p = -lam div u (eq. 10's measure)."""
+        b = run.bonds
+        _schemes.lsmps_operator_2d(run.vel, b.indptr, b.indices, self.B, self.w)
+        g = self.gradient(run)
+        run.p[:] = -run.lam * (g[:, 0, 0] + g[:, 1, 1])
+
+    def forces(self, run: Particles) -> None:
+        """a = K (u - zeta' K v); alpha stays zero."""
+        b = run.bonds
+        _schemes.lsmps_damped_displacement_2d(run.pos, run.x0, self.w, self.zeta, self.y)
+        _schemes.lsmps_operator_2d(self.y, b.indptr, b.indices, self.B, run.acc)
+
+    def gradient(self, run: Particles) -> np.ndarray:
+        """grad u per particle (n, 2, 2), [c, d] = d u_c / d x_d, from the same fits."""
+        b = run.bonds
+        u = (run.pos - run.x0).astype(float)
+        i_of = np.repeat(np.arange(len(u)), np.diff(b.indptr))
+        g = np.zeros((len(u), 2, 2))
+        np.add.at(g, i_of, np.einsum("bcde,be->bcd", self.D, u[b.indices] - u[i_of]))
+        return g
+
+    def strain_energy(self, run: Particles) -> float:
+        """sum_i V_i sigma_i : eps_i / 2 with the nodes' trapezoidal volumes."""
+        g = self.gradient(run)
+        eps = 0.5 * (g + g.transpose(0, 2, 1))
+        tr = eps[:, 0, 0] + eps[:, 1, 1]
+        w = 0.5 * run.lam * tr ** 2 + run.mu * np.einsum("icd,icd->i", eps, eps)
+        return float(np.sum(self.volume * w))
+
+    def rotation(self, run: Particles) -> np.ndarray:
+        """(d u_z/dx - d u_x/dz) / 2."""
+        g = self.gradient(run)
+        return 0.5 * (g[:, 1, 0] - g[:, 0, 1])
+
+    def force_response(self, i: int, direction: np.ndarray, mass: float) -> np.ndarray:
+        """A point force on a free face acts as the traction F / l0 on that face (through the face
+        particle's constrained fit); elsewhere as a body force F / m."""
+        if np.any(self.S[i]):
+            return self.S[i].astype(float) @ direction / self.l0
+        return direction / mass

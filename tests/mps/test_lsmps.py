@@ -1,0 +1,184 @@
+"""The LSMPS scheme (mps.lsmps): its least-squares fits against exact polynomial fields, its
+free-face constraint, its S0 guided wave against the Rayleigh-Lamb root, the stability of its
+spectrum with the hyperviscosity, and the settings it refuses."""
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import mps
+from compare.speeds import s0_dispersion
+from mps.bonds import lattice_bonds
+from mps.lsmps import assemble, free_faces
+from mps.strip import s0_phase_speed
+from mpsfdm.shared.lattice import AXES
+from scene import Boundaries, Boundary, ConfigError, Crack, Geometry, Layer, Material, Scene, load_scene
+
+MAT = Material(1000.0, 1000.0, 0.3)
+LAM, MU, RHO = MAT.lam(2), MAT.mu, MAT.rho
+
+
+def _plate(nx, nz, l0=0.01, material=MAT, **edges):
+    """The operator of a plate nx x nz particles with the given edges (default free), and its particles."""
+    scene = Scene(name="lsmps_plate", material=material, duration=1.0, boundaries=Boundaries(**edges),
+                  geometry=Geometry(Lx=(nx - 1) * l0, Lz=(nz - 1) * l0))
+    b = lattice_bonds({"z": nz, "x": nx}, l0, AXES[2], 2.1)
+    x0 = np.stack(np.meshgrid(np.arange(nx) * l0, np.arange(nz) * l0), -1).reshape(-1, 2)
+    faces = free_faces(scene, x0, l0)
+    op = assemble(b.indptr, b.indices, b.r0, (2.1 * l0 / b.dist - 1.0) ** 2, l0, material.lam(2), material.mu,
+                  material.rho, faces)
+    return scene, b, x0, faces, op
+
+
+def _apply(b, blocks, u):
+    """sum_j blocks_ij (u_j - u_i) per particle."""
+    i_of = np.repeat(np.arange(len(u)), np.diff(b.indptr))
+    du = u[b.indices] - u[i_of]
+    out = np.zeros((len(u),) + blocks.shape[1:-1])
+    np.add.at(out, i_of, np.einsum("b...e,be->b...", blocks, du))
+    return out
+
+
+def _navier(Hx, Hz):
+    """rho a of Navier's equations for constant Hessians (xx, xz, zz) of u_x and u_z."""
+    return np.array([(LAM + 2 * MU) * Hx[0] + MU * Hx[2] + (LAM + MU) * Hz[1],
+                     (LAM + 2 * MU) * Hz[2] + MU * Hz[0] + (LAM + MU) * Hx[1]]) / RHO
+
+
+def test_unconstrained_fits_are_exact_for_quadratic_fields_on_every_particle():
+    """With every edge prescribed (no traction rows), a linear field gives the exact gradient and
+    zero acceleration, and a quadratic field the exact gradient and Navier acceleration, on every
+    particle: inside, on the edges and at the corners, whose neighbourhoods are one-sided."""
+    fixed = {e: Boundary("fixed") for e in ("left", "right", "bottom", "top")}
+    _, b, x0, _, op = _plate(12, 9, **fixed)
+    X, Z = x0[:, 0], x0[:, 1]
+    lin = np.column_stack([0.1 * X - 0.3 * Z + 0.2, 0.4 * X + 0.05 * Z])
+    np.testing.assert_allclose(_apply(b, op["D"], lin), np.tile([[0.1, -0.3], [0.4, 0.05]], (len(X), 1, 1)), atol=1e-12)
+    np.testing.assert_allclose(_apply(b, op["B"], lin), 0.0, atol=1e-9)
+    quad = np.column_stack([0.3 * X ** 2 - 0.2 * X * Z + 0.5 * Z ** 2 + 0.1 * X, -0.4 * X ** 2 + 0.7 * X * Z + 0.2 * Z ** 2])
+    grad = np.stack([np.stack([0.6 * X - 0.2 * Z + 0.1, -0.2 * X + 1.0 * Z], -1),
+                     np.stack([-0.8 * X + 0.7 * Z, 0.7 * X + 0.4 * Z], -1)], 1)
+    np.testing.assert_allclose(_apply(b, op["D"], quad), grad, atol=1e-12)
+    a = _navier((0.6, -0.2, 1.0), (-0.8, 0.7, 0.4))
+    np.testing.assert_allclose(_apply(b, op["B"], quad), np.tile(a, (len(X), 1)), rtol=1e-10, atol=1e-10 * np.abs(a).max())
+
+
+@pytest.mark.parametrize("face", ["top", "left"])
+def test_constrained_fits_are_exact_for_quadratic_fields_that_free_the_face(face):
+    """With one free face (the others prescribed), a quadratic field whose traction vanishes on that
+    face gives the exact gradient and Navier acceleration on every particle, the face's own and its
+    two corners included (the constraint rows are consistent with the field)."""
+    fixed = {e: Boundary("fixed") for e in ("left", "right", "bottom", "top") if e != face}
+    _, b, x0, faces, op = _plate(12, 9, **fixed)
+    assert sum(any(c == "nt" for _, c in f) for f in faces) == (12 if face == "top" else 9)
+    X, Z = x0[:, 0], x0[:, 1]
+    g, bb, c, e = 0.7, 0.4, 0.3, -0.5
+    f = -LAM * c / (LAM + 2 * MU)
+    if face == "top":  # s_xz = s_zz = 0 on z = Lz
+        s = Z - Z.max()
+        u = np.column_stack([bb * s ** 2 + c * X + g * X * s, e * s ** 2 + f * s - 0.5 * g * X ** 2])
+        Hx, Hz = (0.0, g, 2 * bb), (-g, 0.0, 2 * e)
+    else:  # the same field turned to the face x = 0: s_xx = s_xz = 0 there
+        s = X
+        u = np.column_stack([e * s ** 2 + f * s - 0.5 * g * Z ** 2, bb * s ** 2 + c * Z + g * Z * s])
+        Hx, Hz = (2 * e, 0.0, -g), (2 * bb, g, 0.0)
+    a = _navier(Hx, Hz)
+    np.testing.assert_allclose(_apply(b, op["B"], u), np.tile(a, (len(X), 1)), rtol=1e-9, atol=1e-9 * np.abs(a).max())
+
+
+def test_free_face_fits_carry_zero_traction_for_any_field():
+    """On a plate with every edge free, the gradient of every face particle's fit gives sigma n = 0
+    exactly for a random displacement (both faces' at a corner), while interior gradients do not
+    vanish: the traction-free condition is imposed inside the fit, not left to missing neighbours."""
+    _, b, x0, faces, op = _plate(10, 7)
+    G = _apply(b, op["D"], np.random.default_rng(1).standard_normal((len(x0), 2)))
+    eps = 0.5 * (G + G.transpose(0, 2, 1))
+    sigma = LAM * np.trace(eps, axis1=1, axis2=2)[:, None, None] * np.eye(2) + 2 * MU * eps
+    on_face = 0
+    for i, f in enumerate(faces):
+        for normal, comps in f:
+            assert comps == "nt"
+            np.testing.assert_allclose(sigma[i] @ np.array(normal), 0.0, atol=1e-9 * np.abs(sigma).max())
+            on_face += 1
+    assert on_face == 2 * (10 + 7) and np.abs(sigma).max() > 100
+
+
+def test_s0_converges_at_second_order_on_the_free_strip():
+    """The S0 phase speed of the free LSMPS strip (Bloch eigenproblem of the scheme's own
+    accelerations, mps.strip) against the Rayleigh-Lamb root of the 0.19 m plate at 1.6-2.0 Hz:
+    the worst relative error falls at order 2 (theory; >= 1.9 between 11, 21 and 41 rows) and is
+    8.2e-4 at 21 rows (measured; bound 1e-3, a regression pin; the paper scheme's is percent-level)."""
+    cp, cs = MAT.cp(2), MAT.cs()
+    freqs = [1.6, 1.8, 2.0]
+    exact = s0_dispersion(freqs, 0.19, cp, cs)
+    errors = [np.abs(s0_phase_speed(MAT, mps.MPSConfig(spacing=0.19 / (rows - 1), scheme="lsmps"), rows, freqs) / exact - 1).max()
+              for rows in (11, 21, 41)]
+    orders = [math.log2(a / b) for a, b in zip(errors, errors[1:])]
+    assert min(orders) >= 1.9, (errors, orders)
+    assert errors[1] < 1e-3, errors
+
+
+def _growth(nu, zeta, nx=24, nz=10, l0=0.01):
+    """max Re(s) l0 / cp over the modes of u'' = K u - zeta (l0/cp)^3 K^2 u' on a free plate: each
+    eigenvalue lam of K gives s^2 + zeta' lam^2 s - lam = 0."""
+    m = Material(1000.0, 1000.0, nu)
+    _, b, x0, _, op = _plate(nx, nz, l0, material=m)
+    n = len(x0)
+    K = np.zeros((2 * n, 2 * n))
+    i_of = np.repeat(np.arange(n), np.diff(b.indptr))
+    for c in range(2):
+        for e in range(2):
+            np.add.at(K, (2 * i_of + c, 2 * b.indices + e), op["B"][:, c, e])
+            np.add.at(K, (2 * i_of + c, 2 * i_of + e), -op["B"][:, c, e])
+    lam = np.linalg.eigvals(K)
+    cp = m.cp(2)
+    c = zeta * (l0 / cp) ** 3 * lam ** 2
+    roots = np.concatenate([(-c + s * np.sqrt(c ** 2 + 4 * lam)) / 2 for s in (1, -1)])
+    return float(roots.real.max()) * l0 / cp
+
+
+def test_the_hyperviscosity_removes_the_corner_modes_growth():
+    """Without the hyperviscosity a free plate's spectrum holds weakly growing modes (Im omega of
+    order 1e-3 cp/l0, at the corners); the default zeta = 0.05 leaves none growing faster than the
+    rounding of the three rigid-body modes (1e-6 cp/l0), at nu = 0.3 and 0.45 (exact modal analysis)."""
+    assert mps.MPSConfig().hyperviscosity == 0.05
+    for nu in (0.3, 0.45):
+        assert _growth(nu, 0.0) > 5e-4
+        assert _growth(nu, 0.05) < 1e-6
+
+
+def test_a_long_free_plate_run_stays_bounded():
+    """The embedded plate released to free on every edge, from seeded noise, 4000 steps at the
+    default Courant number: max |v| does not grow (the stability study's criterion)."""
+    s = load_scene("uenishi2009")
+    s = replace(s, geometry=replace(s.geometry, Lx=0.3), boundaries=Boundaries(), receivers=replace(s.receivers, lines=()))
+    run = mps.MPSRun(s, mps.MPSConfig(spacing=0.01, scheme="lsmps"))
+    run.seed_noise(np.random.default_rng(0))
+    run.advance(2000)
+    mid = run.max_speed()
+    run.advance(2000)
+    assert run.max_speed() <= 1.5 * mid
+
+
+@pytest.mark.parametrize("change, field", [
+    ({"layout": "cell"}, "config.layout"),
+    ({"hyperviscosity": 0.5}, "config.hyperviscosity"),
+    ({"hyperviscosity": -0.1}, "config.hyperviscosity"),
+])
+def test_settings_the_scheme_cannot_serve_are_refused_with_the_key_named(change, field):
+    """A layout it refuses and a stabilisation out of range: one line naming the key."""
+    with pytest.raises(ConfigError) as err:
+        mps.MPSRun(load_scene("uenishi2009"), mps.MPSConfig(spacing=0.01, scheme="lsmps", **change))
+    assert err.value.field == field
+
+
+def test_scenes_the_scheme_cannot_serve_are_refused_with_the_key_named():
+    """A 3D scene, a layered body and a crack: refused naming config.scheme, before any work."""
+    plate = load_scene("uenishi2009")
+    layered = replace(plate, layers=(Layer("z", 0.0, 0.09, Material(2000.0, 1e4, 0.25)),))
+    cases = [load_scene("uenishi2009_3d"), layered, replace(plate, cracks=(Crack((0.2, 0.1), (0.5, 0.1)),))]
+    for scene in cases:
+        with pytest.raises(ConfigError) as err:
+            mps.MPSRun(scene, mps.MPSConfig(spacing=0.01 if scene.dim == 2 else 0.02, scheme="lsmps"))
+        assert err.value.field == "config.scheme"
