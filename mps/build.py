@@ -22,7 +22,7 @@ def build_particles(scene: Scene, config: MPSConfig, body_n: dict[str, int]) -> 
     dtype = np.dtype(config.dtype)
     layout, x0, bonds, face_copies, full = place_particles(scene, config.layout, config.re, body_n, l0, AXES[dim])
     stencil = (lattice_stencil(layout.counts if layout else body_n, l0, config.re, dtype)
-               if full and not scene.layers else None)
+               if full and not scene.layers and SCHEMES[config.scheme].lattice_passes else None)
     mat = scene.material
     lam, mu, rho = mat.lam(dim), mat.mu, mat.rho
     mass = rho * l0 ** dim

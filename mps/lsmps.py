@@ -168,7 +168,7 @@ class LSMPS(Scheme):
     their particles' fits, and the hyperviscosity -zeta (l0/cp)^3 K^2 v (config.hyperviscosity).
     A linear operator on the displacement, assembled once; the particles carry no rotation."""
 
-    dims, layers, lattice_bound, faces, layouts, cracks = (2,), False, False, True, ("node",), False
+    dims, layers, lattice_bound, faces, layouts, cracks, lattice_passes = (2,), False, False, True, ("node",), False, False
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)
@@ -184,19 +184,18 @@ class LSMPS(Scheme):
         self.zeta = run.real(hyperviscosity * (run.l0 / cp) ** 3)
         self.w = np.zeros_like(run.pos)      # K v
         self.y = np.zeros_like(run.pos)      # u - zeta' K v
+        self.x0 = run.x0.astype(dtype)       # the positions start as these, so pos - x0 is the displacement
         self.volume = node_volumes(run.faces, run.l0)
 
     def pressures(self, run: Particles) -> None:
-        """w = K v, the hyperviscosity's operand, and p = -lam div u (eq. 10's measure)."""
+        """w = K v, the hyperviscosity's operand (the strain energy reads the fits' gradients itself)."""
         b = run.bonds
         _schemes.lsmps_operator_2d(run.vel, b.indptr, b.indices, self.B, self.w)
-        g = self.gradient(run)
-        run.p[:] = -run.lam * (g[:, 0, 0] + g[:, 1, 1])
 
     def forces(self, run: Particles) -> None:
         """a = K (u - zeta' K v); alpha stays zero."""
         b = run.bonds
-        _schemes.lsmps_damped_displacement_2d(run.pos, run.x0, self.w, self.zeta, self.y)
+        _schemes.lsmps_damped_displacement_2d(run.pos, self.x0, self.w, self.zeta, self.y)
         _schemes.lsmps_operator_2d(self.y, b.indptr, b.indices, self.B, run.acc)
 
     def gradient(self, run: Particles) -> np.ndarray:

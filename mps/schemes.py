@@ -37,6 +37,7 @@ class Scheme:
     faces = False          # reads the particles' box faces (mps.lsmps.free_faces)
     layouts = ("node", "cell")  # the particle layouts it runs on (mps.layout)
     cracks = True          # models cracks (mps.cracks)
+    lattice_passes = True  # runs the lattice row-stencil passes (mps._stencil*) where the bonds are the full lattice's
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         """re: the influence radius [l0]; hourglass: the hourglass coefficient (TLSPH);
