@@ -168,3 +168,20 @@ def lsmps_damped_displacement_2d(pos, x0, w, zeta, y):
     for i in prange(pos.shape[0]):
         for c in range(2):
             y[i, c] = (pos[i, c] - x0[i, c]) - zeta * w[i, c]
+
+
+@kernel(parallel=True)
+def lsmps_gradient_2d(pos, x0, indptr, indices, D, out):
+    """out_i[c, d] = sum_j D_ij[c, d, e] (u_j - u_i)_e, u = pos - x0: the displacement gradient of
+    the LSMPS fits (mps.lsmps), in double."""
+    for i in prange(indptr.shape[0] - 1):
+        ux, uz = pos[i, 0] - x0[i, 0], pos[i, 1] - x0[i, 1]
+        g00 = g01 = g10 = g11 = 0.0
+        for b in range(indptr[i], indptr[i + 1]):
+            j = indices[b]
+            dx, dz = (pos[j, 0] - x0[j, 0]) - ux, (pos[j, 1] - x0[j, 1]) - uz
+            g00 += D[b, 0, 0, 0] * dx + D[b, 0, 0, 1] * dz
+            g01 += D[b, 0, 1, 0] * dx + D[b, 0, 1, 1] * dz
+            g10 += D[b, 1, 0, 0] * dx + D[b, 1, 0, 1] * dz
+            g11 += D[b, 1, 1, 0] * dx + D[b, 1, 1, 1] * dz
+        out[i, 0, 0], out[i, 0, 1], out[i, 1, 0], out[i, 1, 1] = g00, g01, g10, g11

@@ -201,10 +201,8 @@ class LSMPS(Scheme):
     def gradient(self, run: Particles) -> np.ndarray:
         """grad u per particle (n, 2, 2), [c, d] = d u_c / d x_d, from the same fits."""
         b = run.bonds
-        u = (run.pos - run.x0).astype(float)
-        i_of = np.repeat(np.arange(len(u)), np.diff(b.indptr))
-        g = np.zeros((len(u), 2, 2))
-        np.add.at(g, i_of, np.einsum("bcde,be->bcd", self.D, u[b.indices] - u[i_of]))
+        g = np.zeros((len(run.pos), 2, 2))
+        _schemes.lsmps_gradient_2d(run.pos, self.x0, b.indptr, b.indices, self.D, g)
         return g
 
     def strain_energy(self, run: Particles) -> float:
