@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from mpsfdm.shared.cracks import crack_nodes
 from mpsfdm.shared.lattice import AXES
 from scene import ConfigError, Scene
 
 from .bonds import interior_n0, lattice_stencil
 from .config import MPSConfig
 from .layout import Layout, place_particles
-from .lsmps import free_faces
+from .lsmps import crack_faces, free_faces
 from .schemes import SCHEMES
 from .state import Particles
 
@@ -60,6 +61,7 @@ def build_particles(scene: Scene, config: MPSConfig, body_n: dict[str, int]) -> 
         (coef_a * mu * mass / inertia).astype(dtype), **rotations)
     if SCHEMES[config.scheme].faces:
         particles.faces = free_faces(scene, x0, l0)
+        crack_faces(particles.faces, crack_nodes(scene, l0, body_n), x0, len(x0) - len(face_copies), l0)
     return layout, particles, face_copies
 
 

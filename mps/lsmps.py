@@ -31,9 +31,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from mpsfdm.shared.cracks import CrackNodes
 from scene import EDGES, Scene
 
 from . import _schemes
+from .cracks import face_copies
 from .schemes import Scheme, register
 from .state import Particles
 
@@ -156,6 +158,22 @@ def free_faces(scene: Scene, x0: np.ndarray, l0: float) -> list[list[tuple[tuple
     return out
 
 
+def crack_faces(faces: list, cracks: list[CrackNodes], x0: np.ndarray, n_lattice: int, l0: float) -> None:
+    """Add the crack faces to `faces` (from free_faces): on each duplicated node the lattice particle
+    keeps the + face, whose outward normal points down the crack normal, and its copy (appended
+    after the lattice, mps.cracks.face_copies, in crack order) the - face, pointing up; both
+    traction-free. A tip stays one particle without a face (the material closes there)."""
+    start = n_lattice
+    for c in cracks:
+        plus = face_copies(x0[:n_lattice], [c], l0)
+        up = tuple(float(a == c.normal) for a in ("x", "z"))
+        down = tuple(-v for v in up)
+        for k, i in enumerate(plus):
+            faces[i].append((down, "nt"))
+            faces[start + k].append((up, "nt"))
+        start += len(plus)
+
+
 def node_volumes(faces: list, l0: float) -> np.ndarray:
     """The nodes' trapezoidal volumes l0^2 / 2^(edges through the node) [m^2 per unit thickness]."""
     return l0 * l0 * 0.5 ** np.array([len(f) for f in faces], float)
@@ -168,7 +186,7 @@ class LSMPS(Scheme):
     their particles' fits, and the hyperviscosity -zeta (l0/cp)^3 K^2 v (config.hyperviscosity).
     A linear operator on the displacement, assembled once; the particles carry no rotation."""
 
-    dims, layers, lattice_bound, faces, layouts, cracks, lattice_passes = (2,), False, False, True, ("node",), False, False
+    dims, layers, lattice_bound, faces, layouts, lattice_passes = (2,), False, False, True, ("node",), False
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)

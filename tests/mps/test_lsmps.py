@@ -13,7 +13,7 @@ from mps.bonds import lattice_bonds
 from mps.lsmps import assemble, free_faces
 from mps.strip import s0_phase_speed
 from mpsfdm.shared.lattice import AXES
-from scene import Boundaries, Boundary, ConfigError, Crack, Geometry, Layer, Material, Scene, load_scene
+from scene import Boundaries, Boundary, ConfigError, Crack, Geometry, Layer, Material, Receivers, Scene, load_scene
 
 MAT = Material(1000.0, 1000.0, 0.3)
 LAM, MU, RHO = MAT.lam(2), MAT.mu, MAT.rho
@@ -174,11 +174,33 @@ def test_settings_the_scheme_cannot_serve_are_refused_with_the_key_named(change,
 
 
 def test_scenes_the_scheme_cannot_serve_are_refused_with_the_key_named():
-    """A 3D scene, a layered body and a crack: refused naming config.scheme, before any work."""
+    """A 3D scene and a layered body: refused naming config.scheme, before any work."""
     plate = load_scene("uenishi2009")
     layered = replace(plate, layers=(Layer("z", 0.0, 0.09, Material(2000.0, 1e4, 0.25)),))
-    cases = [load_scene("uenishi2009_3d"), layered, replace(plate, cracks=(Crack((0.2, 0.1), (0.5, 0.1)),))]
+    cases = [load_scene("uenishi2009_3d"), layered]
     for scene in cases:
         with pytest.raises(ConfigError) as err:
             mps.MPSRun(scene, mps.MPSConfig(spacing=0.01 if scene.dim == 2 else 0.02, scheme="lsmps"))
         assert err.value.field == "config.scheme"
+
+
+def test_crack_faces_carry_zero_traction_for_any_field():
+    """In a plate with an internal vertical crack and a notch breaking the top face, every crack
+    face particle (the lattice particle's + face and its copy's - face) gets a fit whose traction
+    on the face vanishes for a random displacement; the fits of the tips (one particle each) are
+    left unconstrained, as the material closes there."""
+    plate = load_scene("uenishi2009")
+    scene = replace(plate, cracks=(Crack((0.3, 0.05), (0.3, 0.14)), Crack((0.6, 0.1), (0.6, 0.19))),
+                    receivers=Receivers())
+    run = mps.MPSRun(scene, mps.MPSConfig(spacing=0.01, scheme="lsmps"))
+    run.pos[:] = run.x0 + 1e-4 * np.random.default_rng(2).standard_normal(run.pos.shape)
+    G = run.scheme.gradient(run.particles)
+    eps = 0.5 * (G + G.transpose(0, 2, 1))
+    sigma = run.lam * np.trace(eps, axis1=1, axis2=2)[:, None, None] * np.eye(2) + 2 * run.mu * eps
+    crack_faces = 0
+    for i, f in enumerate(run.particles.faces):
+        for normal, comps in f:
+            if comps == "nt" and normal[0] != 0 and 0 < run.x0[i, 0] < 1.0:  # a vertical crack's face
+                np.testing.assert_allclose(sigma[i] @ np.array(normal), 0.0, atol=1e-9 * np.abs(sigma).max())
+                crack_faces += 1
+    assert crack_faces == 2 * (8 + 9)  # the internal crack's 8 duplicated nodes, the notch's 9

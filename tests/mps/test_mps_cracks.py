@@ -14,7 +14,7 @@ from fdm.run import FDMRun
 from mps.run import MPSRun
 from scene import Crack, Geometry, InputError, Output, Receivers, load_scene
 
-SCHEMES = ("paper", "n0_i", "corrected", "tlsph")
+SCHEMES = ("paper", "n0_i", "corrected", "tlsph", "lsmps")
 
 
 def _mps_config(scheme, spacing=0.01):
