@@ -5,7 +5,6 @@ The scene catalogue covers every rule a loop carries: all edge conditions and th
 drives switching mode, point forces, CPML strips, a layered body, internal and surface-breaking
 cracks in both orientations, surface loads in 2D and 3D, 3D boxes. A stepper added to the
 registry is tested here on every catalogue scene it applies to, without a new test."""
-import sys
 from dataclasses import replace
 
 import numpy as np
@@ -13,6 +12,7 @@ import pytest
 
 from fdm import FDMConfig, FDMRun
 from fdm.steppers import STEPPERS
+from mpsfdm.bench import python_calls_per_step
 from scene import Boundaries, Boundary, Crack, Layer, Material, Output, PointForce, Receivers, load_scene
 
 ABSORBING = Boundaries(left=Boundary("absorbing"), right=Boundary("absorbing"), bottom=Boundary("absorbing"),
@@ -276,21 +276,6 @@ def test_3d_wavefront_equals_the_two_pass_step(order):
 
 
 
-def _python_calls(run, k):
-    """Python-level calls while run.advance(k) runs (the numba kernels it enters are not counted)."""
-    calls = 0
-
-    def count(frame, event, arg):
-        nonlocal calls
-        calls += event == "call"
-    sys.setprofile(count)
-    try:
-        run.advance(k)
-    finally:
-        sys.setprofile(None)
-    return calls
-
-
 def test_every_scene_steps_in_numba_with_one_python_call_per_stretch():
     """On every catalogue scene (cracks and surface loads included) the run's own loop makes the
     same number of Python calls for 40 steps as for 4: the steps run inside numba, and the Python
@@ -298,5 +283,5 @@ def test_every_scene_steps_in_numba_with_one_python_call_per_stretch():
     for label, scene, config, n0, _ in CATALOGUE:
         run = FDMRun(scene, config)
         run.n = n0
-        run.advance(1)  # compiled or loaded before counting
-        assert _python_calls(run, 40) == _python_calls(run, 4), label
+        calls = [round(k * python_calls_per_step(run, k)) for k in (40, 4)]  # compiles or loads first
+        assert calls[0] == calls[1], (label, calls)
