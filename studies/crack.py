@@ -36,7 +36,8 @@ SCENES = ("crack_internal", "crack_notch")
 SPACINGS = {"quick": {"fdm": [0.01, 0.005, 0.0025], "mps": [0.01]},
             "full": {"fdm": [0.01, 0.005, 0.0025, 0.00125, 0.000625], "mps": [0.01, 0.005, 0.0025, 0.00125]}}
 METHODS = (("fdm", {"order": 2}, "FDM o2"), ("mps", {"scheme": "paper"}, "MPS paper"),
-           ("mps", {"scheme": "corrected"}, "MPS corrected"), ("mps", {"scheme": "tlsph"}, "MPS tlsph"))
+           ("mps", {"scheme": "corrected"}, "MPS corrected"), ("mps", {"scheme": "tlsph"}, "MPS tlsph"),
+           ("mps", {"scheme": "lsmps"}, "MPS lsmps"))
 BEHIND = 3  # the first receiver behind the crack: three ahead (x = 0.2 m), then six behind
 N_BEHIND = 6
 PLOT_DT = 0.004  # s: the common time axis of the stored traces

@@ -1,8 +1,9 @@
 """Lamb's problem for both solvers: a vertical line load (Ricker, f0 = 2 Hz) on the free top face of
 the block `lamb_block`, large enough that no edge reflection reaches a receiver before the run
 ends (scene.presets.lamb_block_reflection_margin), so the MPS, which has no absorbing edges, runs
-the same scene as the FDM. The load is a surface traction in the FDM (fdm.loads) and a force on
-the surface particle in the MPS.
+the same scene as the FDM. The load is a surface traction in the FDM (fdm.loads) and in the MPS
+lsmps scheme (through the surface particle's constrained fit, mps.lsmps), a force on the surface
+particle in the other MPS schemes.
 
 Resolution is counted in points per minimum wavelength, cS / (2.5 f0) / h: at 2.5 f0 the
 Ricker's amplitude spectrum is 3 % of its peak. Measures per run, against compare.exact (the
@@ -40,7 +41,7 @@ MPS_FINEST = 0.003125
 PLOT_DT = 0.005  # s: the common time axis of the stored traces (each run samples at its own dt)
 METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}, "FDM o4"),
            ("mps", {"scheme": "paper"}, "MPS paper"), ("mps", {"scheme": "corrected"}, "MPS corrected"),
-           ("mps", {"scheme": "tlsph"}, "MPS tlsph"))
+           ("mps", {"scheme": "tlsph"}, "MPS tlsph"), ("mps", {"scheme": "lsmps"}, "MPS lsmps"))
 COMPONENTS = ("ux", "uz")
 
 
