@@ -11,7 +11,7 @@ from scene import ConfigError, Scene
 from .bonds import interior_n0, lattice_stencil
 from .config import MPSConfig
 from .layout import Layout, place_particles
-from .lsmps import crack_faces, free_faces
+from .lsmps import crack_faces, free_faces, release_times
 from .schemes import SCHEMES
 from .state import Particles
 
@@ -60,8 +60,11 @@ def build_particles(scene: Scene, config: MPSConfig, body_n: dict[str, int]) -> 
         mass, mass_i, lam_i, kb, ks, (-lam_i * dim / n0).astype(dtype), coef_a,
         (coef_a * mu * mass / inertia).astype(dtype), **rotations)
     if SCHEMES[config.scheme].faces:
-        particles.faces = free_faces(scene, x0, l0)
-        crack_faces(particles.faces, crack_nodes(scene, l0, body_n), x0, len(x0) - len(face_copies), l0)
+        cracks, n_lattice = crack_nodes(scene, l0, body_n), len(x0) - len(face_copies)
+        stages = [(t, free_faces(scene, x0, l0, np.nextafter(t, np.inf))) for t in release_times(scene)]
+        particles.faces, particles.released_faces = free_faces(scene, x0, l0), stages
+        for faces in [particles.faces] + [f for _, f in stages]:
+            crack_faces(faces, cracks, x0, n_lattice, l0)
     return layout, particles, face_copies
 
 

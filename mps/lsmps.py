@@ -137,17 +137,26 @@ def _traction_to_rhs(faces: list, basis_rows: np.ndarray, lam: float, mu: float)
     return coef.T @ np.array(per)
 
 
-def free_faces(scene: Scene, x0: np.ndarray, l0: float) -> list[list[tuple[tuple[float, float], str]]]:
-    """Per particle of the node layout, the box edges it lies on: (outward normal, the traction
-    components the edge prescribes: "nt" free, "t" or "n" the free component of a driven edge,
-    "" where every component is prescribed)."""
+def release_times(scene: Scene) -> list[float]:
+    """The times [s] at which driven edges with after = "free" turn traction-free, ascending."""
+    cp = scene.material.cp(scene.dim)
+    return sorted({b.wavelet.end_time(cp) for _, b in scene.edges() if b.kind == "driven" and b.after == "free"})
+
+
+def free_faces(scene: Scene, x0: np.ndarray, l0: float, t: float = 0.0) -> list[list[tuple[tuple[float, float], str]]]:
+    """Per particle of the node layout, the box edges it lies on at time t: (outward normal, the
+    traction components the edge prescribes: "nt" free (a drive released after its wavelet ended
+    before t included), "t" or "n" the free component of a driven edge, "" where every component
+    is prescribed)."""
     L = {"x": scene.geometry.Lx, "z": scene.geometry.Lz}
     col = {"x": 0, "z": 1}
+    cp = scene.material.cp(scene.dim)
     out = [[] for _ in range(len(x0))]
     for name, b in scene.edges():
         axis, side = EDGES[name]
         normal = tuple(float((2 * side - 1) * (a == axis)) for a in ("x", "z"))
-        if b.kind == "free":
+        released = b.kind == "driven" and b.after == "free" and t > b.wavelet.end_time(cp)
+        if b.kind == "free" or released:
             comps = "nt"
         elif b.kind == "driven" and b.others == "free":
             comps = "t" if b.driven_axis(axis) == axis else "n"
@@ -186,7 +195,7 @@ class LSMPS(Scheme):
     their particles' fits, and the hyperviscosity -zeta (l0/cp)^3 K^2 v (config.hyperviscosity).
     A linear operator on the displacement, assembled once; the particles carry no rotation."""
 
-    dims, layers, lattice_bound, faces, layouts, lattice_passes = (2,), False, False, True, ("node",), False
+    dims, layers, lattice_bound, faces, layouts, lattice_passes, hyperviscous = (2,), False, False, True, ("node",), False, True
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)
@@ -195,15 +204,23 @@ class LSMPS(Scheme):
         # the weight is the square of the paper's eq. 12 (its first power leaves corner modes 6x
         # more unstable: Im omega 1.0e-2 against 1.7e-3 cp/l0 on a free 24 x 10 plate)
         w = (re * run.l0 / b.dist - 1.0) ** 2
-        op = assemble(b.indptr, b.indices, b.r0, w, run.l0, run.lam, run.mu, run.rho, run.faces)
         dtype = run.pos.dtype
-        self.B, self.D, self.S = (op[k].astype(dtype) for k in ("B", "D", "S"))
+        # one operator per stage of the edges: from t = 0, and after each release of a drive to free
+        self.stages = []
+        for t, faces in [(-np.inf, run.faces)] + list(run.released_faces or []):
+            op = assemble(b.indptr, b.indices, b.r0, w, run.l0, run.lam, run.mu, run.rho, faces)
+            self.stages.append((t, *(op[k].astype(dtype) for k in ("B", "D", "S"))))
+        _, self.B, self.D, self.S = self.stages[0]
         cp = np.sqrt((run.lam + 2 * run.mu) / run.rho)
         self.zeta = run.real(hyperviscosity * (run.l0 / cp) ** 3)
         self.w = np.zeros_like(run.pos)      # K v
         self.y = np.zeros_like(run.pos)      # u - zeta' K v
         self.x0 = run.x0.astype(dtype)       # the positions start as these, so pos - x0 is the displacement
         self.volume = node_volumes(run.faces, run.l0)
+
+    def at_time(self, t: float) -> None:
+        """The operator of the edges' stage at time t (a drive released to free changes its faces' fits)."""
+        _, self.B, self.D, self.S = [s for s in self.stages if t > s[0]][-1]
 
     def pressures(self, run: Particles) -> None:
         """w = K v, the hyperviscosity's operand (the strain energy reads the fits' gradients itself)."""

@@ -150,6 +150,7 @@ class MPSRun:
     def step(self) -> None:
         """Symplectic Euler step k -> k+1 (eq. 14) with prescribed particles set at t^{k+1}."""
         dt = self.dt
+        self.scheme.at_time(self.n * dt)
         self.accelerations()
         t = self.n * dt
         for i, direction, wav in self.forces:

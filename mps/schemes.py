@@ -37,6 +37,7 @@ class Scheme:
     faces = False          # reads the particles' box faces (mps.lsmps.free_faces)
     layouts = ("node", "cell")  # the particle layouts it runs on (mps.layout)
     cracks = True          # models cracks (mps.cracks)
+    hyperviscous = False   # damps with config.hyperviscosity (mps.lsmps), which the stable dt must include
     lattice_passes = True  # runs the lattice row-stencil passes (mps._stencil*) where the bonds are the full lattice's
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
@@ -98,6 +99,9 @@ class Scheme:
                                            run.kb, run.ks)
         se = 0.25 * run.mass * 2 * run.mu * float(bond)
         return se + float(np.sum(run.l0 ** run.dim * run.p.astype(float) ** 2 / (2 * run.lam_i)))
+
+    def at_time(self, t: float) -> None:
+        """Called before each step's passes with the step's time (no scheme but lsmps reads it)."""
 
     def force_response(self, i: int, direction: np.ndarray, mass: float) -> np.ndarray:
         """The acceleration of particle i per unit amplitude of a point force along `direction`

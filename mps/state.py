@@ -49,6 +49,7 @@ class Particles:
     quat: np.ndarray | None = None    # 3D
     R: np.ndarray | None = None       # 3D, refreshed from quat by the passes that read it
     faces: list | None = None         # per particle its box edges, for the schemes that read them (mps.lsmps.free_faces)
+    released_faces: list | None = None  # [(time, faces from then on)] after drives released to free
 
     @property
     def real(self) -> type:

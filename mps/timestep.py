@@ -29,7 +29,8 @@ def stable_dt(scene: Scene, config: MPSConfig) -> float:
     With re = 2.1 and nu <= 0.45 it is the rotational (optical) mode at k = 0, omega^2 = 24 mu/(rho
     l0^2) in 2D and 3D, so dt_max = 0.408 l0/cs (0.764 l0/cp at nu = 0.3), tighter than any P-wave
     bound; at nu = 0.49 the block's surface modes are 5.4 % faster than the interior and set it.
-    Remedy schemes: the block's omega_max. Layered bodies: the stiffest material's limit."""
+    Remedy schemes: the block's omega_max; with lsmps's hyperviscosity, `damped_limit` of it.
+    Layered bodies: the stiffest material's limit."""
     limits = []
     for m in scene.materials():
         w = 0.0
@@ -38,8 +39,18 @@ def stable_dt(scene: Scene, config: MPSConfig) -> float:
         if scene.dim == 2:
             w = max(w, _omega_max_numeric(m, config.spacing, config.re, config.scheme, config.n0, config.hourglass,
                                           pressure=config.pressure))
-        limits.append(2.0 / w)
+        limits.append(damped_limit(w, config.spacing / m.cp(scene.dim), config.hyperviscosity)
+                      if SCHEMES[config.scheme].hyperviscous else 2.0 / w)
     return min(limits)
+
+
+def damped_limit(omega_max: float, l0_over_cp: float, zeta: float) -> float:
+    """Largest stable dt of symplectic Euler for u'' = K u - zeta (l0/cp)^3 K^2 u' (mps.lsmps): a mode of
+    frequency omega is damped at c = zeta (l0/cp)^3 omega^4, and the step's amplification matrix
+    (trace 2 - omega^2 dt^2 - c dt, determinant 1 - c dt) keeps its roots in the unit circle while
+    x^2 + 2 zeta y^3 x <= 4, x = omega dt, y = omega l0/cp (Jury's condition); the highest mode binds."""
+    y = omega_max * l0_over_cp
+    return (-zeta * y ** 3 + math.sqrt(zeta ** 2 * y ** 6 + 4.0)) / omega_max
 
 
 @lru_cache(maxsize=64)

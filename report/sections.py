@@ -198,7 +198,8 @@ def stability_section(ds: xr.Dataset, findings: list[str], sections: list[dict],
                         + (", ".join(f"nu = {nu:g}" for nu in ds.nu.values[ds.unstable_below_limit.sel(solver=sv).values == 1])
                            or "none")
                         + ".")
-    rows = [[sv, c, "yes" if int(ds.case_completed.sel(solver=sv, case=c)) else "NO", float(ds.case_metric.sel(solver=sv, case=c))]
+    completed = {1: "yes", 0: "NO", -1: "not modelled by this scheme"}
+    rows = [[sv, c, completed[int(ds.case_completed.sel(solver=sv, case=c))], float(ds.case_metric.sel(solver=sv, case=c))]
             for sv in ds.solver.values for c in ds.case.values]
     limits = [[sv, nu, float(ds.measured_limit.sel(solver=sv, nu=nu))] for sv in ds.solver.values for nu in ds.nu.values]
     sections.append(dict(id="stability", title="Stability map, measured limits and hard cases",

@@ -13,7 +13,7 @@ import xarray as xr
 
 from compare import energy_drift
 from mpsfdm.shared.timeloop import SolverDiverged
-from scene import Boundary, Layer, Output, Receivers, load_scene
+from scene import Boundary, ConfigError, Layer, Output, Receivers, load_scene
 
 from .common import SOLVERS
 from .sweep import map_calls
@@ -26,12 +26,24 @@ FACTORS = {"quick": [0.5, 0.99, 1.01, 1.1], "full": [0.5, 0.9, 0.99, 1.01, 1.05,
 STEPS = {"quick": 800, "full": 4000}
 BISECTIONS = {"quick": 4, "full": 9}   # the measured limit's bracket shrinks from 0.8-1.6 to 0.8/2^n
 LONG = {"quick": 20000, "full": 100000}
+NOT_MODELLED = -1  # case_completed of a case the run's scheme refuses to model
 CASES = ("long_run_energy_drift", "drive_amplitude_l0", "plate_3_particles_thick", "interface_10x_stiffer")
 GROWTH_LIMIT = 1.0  # log10 growth of max|v| over the second half of a run above which it is unstable
 FIRST_HALF_ALLOWANCE = 2.0  # decades a transient may grow in the first half
 CRITERION = (f"unstable when max|v| grows more than 10^{GROWTH_LIMIT:g} over the second half of the run from seeded "
              f"random velocities (and angular velocities for MPS), or more than 10^{GROWTH_LIMIT + FIRST_HALF_ALLOWANCE:g} "
              "over the first half (a blow-up that has saturated), or overflows; the first half lets transients pass")
+
+
+# the runs the study compares: solver package and config settings (the MPS rows are schemes)
+RUNS = {"fdm": ("fdm", {}), "mps": ("mps", {}), "mps lsmps": ("mps", {"scheme": "lsmps"})}
+
+
+def _config(solver: str, **settings: object) -> tuple[object, object]:
+    """(the solver package, its config with the run's own settings and `settings`)."""
+    package, own = RUNS[solver]
+    module = SOLVERS[package]
+    return module, module.Config(**own, **settings)
 
 
 def _growth(solver: str, nu: float, factor: float, steps: int) -> float:
@@ -41,8 +53,7 @@ def _growth(solver: str, nu: float, factor: float, steps: int) -> float:
     s = load_scene("uenishi2009")
     s = replace(s, material=replace(s.material, nu=nu), receivers=Receivers(), output=Output(),
                 boundaries=replace(s.boundaries, left=Boundary("free")))
-    module = SOLVERS[solver]
-    cfg = module.Config(check_stability=False)
+    module, cfg = _config(solver, check_stability=False)
     run = module.Run(s, replace(cfg, dt=factor * module.stable_dt(s, cfg)))
     run.seed_noise(np.random.default_rng(0))
     start = run.max_speed()
@@ -78,7 +89,8 @@ def measured_limit(solver: str, nu: float, steps: int, bisections: int) -> float
 
 def _hard_case(solver: str, case: str, mode: str):
     """(completed without blow-up, metric, what the metric is) for one hard case."""
-    solve, cfg = SOLVERS[solver].solve, SOLVERS[solver].Config()
+    module, cfg = _config(solver)
+    solve = module.solve
     if case == "long_run_energy_drift":
         s = load_scene("closed_plate")
         dt = 0.5 * 0.01 / s.material.cp(2)
@@ -109,13 +121,15 @@ def _hard_case(solver: str, case: str, mode: str):
         ds = solve(s, cfg)
     except SolverDiverged:
         return False, np.nan, "blew up"
+    except ConfigError:  # a case the scheme does not model (layers for lsmps)
+        return NOT_MODELLED, np.nan, what
     E = (ds.kinetic_energy + ds.strain_energy).values
     return bool(np.all(np.isfinite(E))), float(E.max()), what
 
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     nus, facs, steps = NUS[mode], FACTORS[mode], STEPS[mode]
-    solvers = ("fdm", "mps")
+    solvers = tuple(RUNS)
     # every probe is independent: the map of growth rates and the bisections run as one sweep
     grid = [(sv, nu, f, steps) for sv in solvers for nu in nus for f in facs]
     growth = np.array(map_calls(_growth, grid, scheduler)).reshape(len(solvers), len(nus), len(facs))
@@ -128,7 +142,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
                                         {"units": "1", "long_name": "measured stable dt / documented stable_dt",
                                          "method": f"bisection with {BISECTIONS[mode]} halvings of [0.8, 1.6] "
                                                    f"(resolution {0.8 / 2 ** BISECTIONS[mode]:.4f}), {steps} steps each"})},
-                    coords={"solver": ["fdm", "mps"], "nu": nus, "dt_factor": facs})
+                    coords={"solver": list(solvers), "nu": nus, "dt_factor": facs})
     ds["stable"] = (ds.growth <= GROWTH_LIMIT).astype("int8")
     ds.stable.attrs.update(units="1", long_name="1: stable by the criterion", method=CRITERION)
     ds["unstable_below_limit"] = ((ds.stable == 0) & (ds.dt_factor < 1.0)).any("dt_factor").astype("int8")
@@ -137,7 +151,8 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     done = np.array([c[0] for c in cases], "int8").reshape(len(solvers), len(CASES))
     metric = np.array([c[1] for c in cases], float).reshape(len(solvers), len(CASES))
     what = [c[2] for c in cases[:len(CASES)]]
-    ds["case_completed"] = (("solver", "case"), done, {"units": "1", "long_name": "1: the hard case ran to its end"})
+    ds["case_completed"] = (("solver", "case"), done, {"units": "1", "long_name": "1: the hard case ran to its end, "
+                                                       f"0: it blew up, {NOT_MODELLED}: the scheme does not model it"})
     ds["case_metric"] = (("solver", "case"), metric, {"units": "1", "long_name": "the hard case's own measure (see method)"})
     ds = ds.assign_coords(case=list(CASES))
     ds.case_metric.attrs["method"] = " | ".join(f"{c}: {w}" for c, w in zip(CASES, what))
@@ -148,7 +163,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
 
 def plot(ds: xr.Dataset) -> Figure:
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    fig, axes = plt.subplots(1, len(ds.solver), figsize=(5.5 * len(ds.solver), 3.8))
     for ax, solver in zip(axes, ds.solver.values):
         g = ds.growth.sel(solver=solver).values
         shown = np.where(np.isfinite(g), np.clip(g, -1, 3), 3)
