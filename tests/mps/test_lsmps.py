@@ -12,6 +12,7 @@ from compare.speeds import s0_dispersion
 from mps.bonds import lattice_bonds
 from mps.lsmps import assemble, free_faces
 from mps.strip import s0_phase_speed
+from mps.timestep import damped_limit
 from mpsfdm.shared.lattice import AXES
 from scene import Boundaries, Boundary, ConfigError, Crack, Geometry, Layer, Material, Receivers, Scene, load_scene
 
@@ -204,3 +205,20 @@ def test_crack_faces_carry_zero_traction_for_any_field():
                 np.testing.assert_allclose(sigma[i] @ np.array(normal), 0.0, atol=1e-9 * np.abs(sigma).max())
                 crack_faces += 1
     assert crack_faces == 2 * (8 + 9)  # the internal crack's 8 duplicated nodes, the notch's 9
+
+
+def test_the_damped_stable_step_is_the_edge_of_the_step_stability():
+    """mps.timestep.damped_limit against the amplification matrix of one symplectic Euler step of
+    u'' = -omega^2 u - c u', c = zeta (l0/cp)^3 omega^4, built here from the update rule: its
+    spectral radius is at most 1 at 0.999 of the limit and above 1 at 1.001, for modes from the
+    lattice's top (omega l0/cp = 2) down, and zeta = 0 gives the undamped 2/omega."""
+    for zeta in (0.0, 0.05, 0.2):
+        for y in (2.0, 1.5):
+            omega, l0_cp = y / 0.01, 0.01
+            dt = damped_limit(omega, l0_cp, zeta)
+            c = zeta * l0_cp ** 3 * omega ** 4
+            radius = lambda h: max(abs(np.linalg.eigvals(np.array([[1 - h * h * omega ** 2, h * (1 - c * h)],
+                                                                    [-h * omega ** 2, 1 - c * h]]))))
+            assert radius(0.999 * dt) <= 1 + 1e-12 and radius(1.001 * dt) > 1 + 1e-6, (zeta, y)
+        if zeta == 0.0:
+            assert damped_limit(200.0, 0.01, 0.0) == pytest.approx(2.0 / 200.0)
