@@ -32,7 +32,8 @@ class MPSConfig:
     layout : "node" (a particle on each FDM node, the paper's) or "cell" (a particle at each cell
         centre, whose volumes tile the body exactly); see `mps.layout`
     hyperviscosity : the "lsmps" scheme's stabilisation zeta in -zeta (l0/cp)^3 K^2 v, in [0, 0.2]
-        (mps.lsmps: 0.05 removes the corner modes' growth up to nu = 0.45)
+        (mps.lsmps: 0.05 removes the corner modes' growth up to nu = 0.45; the stable dt includes
+        it, mps.timestep.damped_limit: Courant 0.83 at 0.05, 0.50 at 0.2)
     """
 
     spacing: float = 0.01
@@ -64,7 +65,7 @@ class MPSConfig:
             raise ConfigError("config.layout", f"got {self.layout!r}", f"use one of {LAYOUTS}")
         if not 0.0 <= self.hyperviscosity <= 0.2:
             raise ConfigError("config.hyperviscosity", f"must lie in [0, 0.2], got {self.hyperviscosity}",
-                              "use 0.05 (above 0.2 it bounds the time step before the elastic operator does)")
+                              "use 0.05 (the stable Courant number falls from 0.83 at 0.05 to 0.50 at 0.2)")
         if not self.hourglass >= 0:
             raise ConfigError("config.hourglass", f"must be >= 0, got {self.hourglass}", "use e.g. 1.0")
         if self.dtype not in ("float64", "float32"):
