@@ -220,7 +220,8 @@ class LSMPS(Scheme):
 
     def at_time(self, t: float) -> None:
         """The operator of the edges' stage at time t (a drive released to free changes its faces' fits)."""
-        _, self.B, self.D, self.S = [s for s in self.stages if t > s[0]][-1]
+        if len(self.stages) > 1:  # a released drive: otherwise the one operator stays
+            _, self.B, self.D, self.S = [s for s in self.stages if t > s[0]][-1]
 
     def pressures(self, run: Particles) -> None:
         """w = K v, the hyperviscosity's operand (the strain energy reads the fits' gradients itself)."""
