@@ -61,8 +61,11 @@ def build_particles(scene: Scene, config: MPSConfig, body_n: dict[str, int]) -> 
         (coef_a * mu * mass / inertia).astype(dtype), **rotations)
     if SCHEMES[config.scheme].faces:
         cracks, n_lattice = crack_nodes(scene, l0, body_n), len(x0) - len(face_copies)
-        stages = [(t, free_faces(scene, x0, l0, np.nextafter(t, np.inf))) for t in release_times(scene)]
-        particles.faces, particles.released_faces = free_faces(scene, x0, l0), stages
+        if scene.cracks and config.layout == "cell":
+            raise ConfigError("config.layout", f"the {config.scheme!r} scheme's crack faces are on the node layout",
+                              "use layout = \"node\" for a cracked scene")
+        stages = [(t, free_faces(scene, x0, l0, np.nextafter(t, np.inf), config.layout)) for t in release_times(scene)]
+        particles.faces, particles.released_faces = free_faces(scene, x0, l0, layout=config.layout), stages
         for faces in [particles.faces] + [f for _, f in stages]:
             crack_faces(faces, cracks, x0, n_lattice, l0)
     return layout, particles, face_copies

@@ -29,6 +29,8 @@ removes them (zeta >= 0.005 at nu = 0.3, 0.05 at nu = 0.45, by the eigenvalues o
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from mpsfdm.shared.cracks import CrackNodes
@@ -42,20 +44,41 @@ from .state import Particles
 N_TAYLOR = 5  # (r_x, r_z, r_x^2/2, r_x r_z, r_z^2/2), each in units of l0
 
 
+class Face(NamedTuple):
+    """One face of a particle: its outward normal, the traction components it prescribes ("nt"
+    free, "t" or "n" the free component of a driven edge, "" none), and its distance from the
+    particle along the normal in units of l0 (0 on the node layout, 1/2 on the cell layout)."""
+
+    normal: tuple[float, float]
+    components: str
+    depth: float = 0.0
+
+
 def taylor_basis(r: np.ndarray, l0: float) -> np.ndarray:
     """The second-order Taylor basis of each offset r [m] (n, 2) in units of l0, (n, 5)."""
     rx, rz = r[:, 0] / l0, r[:, 1] / l0
     return np.column_stack([rx, rz, 0.5 * rx * rx, rx * rz, 0.5 * rz * rz])
 
 
-def traction_rows(normal: tuple[float, float], components: str, lam: float, mu: float) -> np.ndarray:
+def traction_rows(face: Face, lam: float, mu: float) -> np.ndarray:
     """Rows c with c . a = (sigma(g) n) l0 / mu for the fit's unknowns a = (x fit, z fit) (10): the
-    traction's components along the normal ("n") and the tangent ("t") that a face prescribes."""
-    nx, nz = normal
+    traction's components along the normal ("n") and the tangent ("t") that a face prescribes, with
+    the gradient taken on the face, g + H d for a face at d = depth l0 n from the particle (the
+    fit's Taylor expansion, so that a face off the particle keeps the fit's order)."""
+    nx, nz = face.normal
+    dx, dz = face.depth * nx, face.depth * nz
+    # l0 times du_c/dx and du_c/dz on the face from the fit of component c (offset 0 for x, 5 for z):
+    # a[0] + a[2] dx + a[3] dz and a[1] + a[3] dx + a[4] dz in units of l0
+    ddx, ddz = np.zeros(5), np.zeros(5)
+    ddx[[0, 2, 3]] = (1.0, dx, dz)
+    ddz[[1, 3, 4]] = (1.0, dx, dz)
+    zero = np.zeros(5)
+    uxx, uxz = np.concatenate([ddx, zero]), np.concatenate([ddz, zero])
+    uzx, uzz = np.concatenate([zero, ddx]), np.concatenate([zero, ddz])
     lam_, l2m = lam / mu, (lam + 2 * mu) / mu
-    tx, tz = np.zeros(10), np.zeros(10)  # a[0] = l0 du_x/dx, a[1] = l0 du_x/dz, a[5] = l0 du_z/dx, a[6] = l0 du_z/dz
-    tx[[0, 6, 1, 5]] = (l2m * nx, lam_ * nx, nz, nz)
-    tz[[1, 5, 0, 6]] = (nx, nx, lam_ * nz, l2m * nz)
+    tx = (l2m * nx) * uxx + (lam_ * nx) * uzz + nz * (uxz + uzx)
+    tz = nx * (uxz + uzx) + (lam_ * nz) * uxx + (l2m * nz) * uzz
+    components = face.components
     rows = []
     if "n" in components:
         rows.append(nx * tx + nz * tz)
@@ -65,18 +88,18 @@ def traction_rows(normal: tuple[float, float], components: str, lam: float, mu: 
 
 
 def assemble(indptr: np.ndarray, indices: np.ndarray, r0: np.ndarray, w: np.ndarray, l0: float, lam: float,
-             mu: float, rho: float, faces: list[list[tuple[tuple[float, float], str]]]) -> dict[str, np.ndarray]:
+             mu: float, rho: float, faces: list[list[Face]]) -> dict[str, np.ndarray]:
     """The operator's blocks B (bonds, 2, 2) [1/s^2], the gradient blocks D (bonds, 2, 2, 2) with
     grad u_i[c, d] = sum_j D[c, d, e] (u_j - u_i)_e, and per particle the acceleration per unit
     traction on its face, S (particles, 2, 2) [m^2/kg] (zero off the faces); faces[i] lists the
-    (outward normal, prescribed traction components "nt", "t" or "n") of particle i's faces."""
+    Faces of particle i."""
     n = len(indptr) - 1
     i_of = np.repeat(np.arange(n), np.diff(indptr))
     P = taylor_basis(r0, l0) * w[:, None]                        # w p per bond
     A = np.zeros((n, N_TAYLOR, N_TAYLOR))
     np.add.at(A, i_of, P[:, :, None] * taylor_basis(r0, l0)[:, None, :])
     # joint unknowns (x fit, z fit); one KKT system per particle with its traction rows
-    rows = [np.concatenate([traction_rows(nrm, comp, lam, mu) for nrm, comp in f] + [np.zeros((0, 10))])
+    rows = [np.concatenate([traction_rows(face, lam, mu) for face in f] + [np.zeros((0, 10))])
             for f in faces]
     rows = [_independent(c) for c in rows]
     kmax = max((len(c) for c in rows), default=0)
@@ -100,7 +123,7 @@ def assemble(indptr: np.ndarray, indices: np.ndarray, r0: np.ndarray, w: np.ndar
     D = np.stack([cx[:, G], cz[:, G]], -1) / l0
     S = np.zeros((n, 2, 2))
     for i, f in enumerate(faces):  # a unit traction component on the face: d = t l0 / mu on its rows
-        if any(comp == "nt" for _, comp in f):
+        if any(face.components == "nt" for face in f):
             k = len(rows[i])
             T = _traction_to_rhs(f, rows[i], lam, mu) * l0 / mu   # (k, 2): d per unit traction component
             S[i] = L @ (Mt[i, :, :k] @ T)
@@ -127,11 +150,11 @@ def _traction_to_rhs(faces: list, basis_rows: np.ndarray, lam: float, mu: float)
     """(k, 2): the right sides of the orthonormalised constraint rows per unit traction component
     (x, z) of a load on the particle's first free face (both traction components prescribed)."""
     raw, per = [], []
-    loaded = next((k for k, (_, comp) in enumerate(faces) if comp == "nt"), None)
-    for k, (nrm, comp) in enumerate(faces):
-        for c, row in zip(comp, traction_rows(nrm, comp, lam, mu)):
+    loaded = next((k for k, face in enumerate(faces) if face.components == "nt"), None)
+    for k, face in enumerate(faces):
+        for c, row in zip(face.components, traction_rows(face, lam, mu)):
             raw.append(row)
-            nx, nz = nrm
+            nx, nz = face.normal
             per.append(([nx, nz] if c == "n" else [-nz, nx]) if k == loaded else [0.0, 0.0])
     coef, *_ = np.linalg.lstsq(np.array(raw).T, basis_rows.T, rcond=None)  # basis_rows = coef.T @ raw
     return coef.T @ np.array(per)
@@ -143,14 +166,16 @@ def release_times(scene: Scene) -> list[float]:
     return sorted({b.wavelet.end_time(cp) for _, b in scene.edges() if b.kind == "driven" and b.after == "free"})
 
 
-def free_faces(scene: Scene, x0: np.ndarray, l0: float, t: float = 0.0) -> list[list[tuple[tuple[float, float], str]]]:
-    """Per particle of the node layout, the box edges it lies on at time t: (outward normal, the
-    traction components the edge prescribes: "nt" free (a drive released after its wavelet ended
+def free_faces(scene: Scene, x0: np.ndarray, l0: float, t: float = 0.0, layout: str = "node") -> list[list[Face]]:
+    """Per particle, the Faces of the box edges it serves at time t. Node layout: the particles on
+    an edge, with the components it prescribes: "nt" free (a drive released after its wavelet ended
     before t included), "t" or "n" the free component of a driven edge, "" where every component
-    is prescribed)."""
+    is prescribed. Cell layout: the outer row l0/2 inside each free edge, at depth 1/2 (driven and
+    fixed edges act through their ghost rows, mps.layout)."""
     L = {"x": scene.geometry.Lx, "z": scene.geometry.Lz}
     col = {"x": 0, "z": 1}
     cp = scene.material.cp(scene.dim)
+    depth = 0.5 if layout == "cell" else 0.0
     out = [[] for _ in range(len(x0))]
     for name, b in scene.edges():
         axis, side = EDGES[name]
@@ -158,12 +183,15 @@ def free_faces(scene: Scene, x0: np.ndarray, l0: float, t: float = 0.0) -> list[
         released = b.kind == "driven" and b.after == "free" and t > b.wavelet.end_time(cp)
         if b.kind == "free" or released:
             comps = "nt"
+        elif layout == "cell":
+            continue
         elif b.kind == "driven" and b.others == "free":
             comps = "t" if b.driven_axis(axis) == axis else "n"
         else:
             comps = ""
-        for i in np.flatnonzero(np.isclose(x0[:, col[axis]], side * L[axis], atol=1e-9 * l0)):
-            out[i].append((normal, comps))
+        at = side * L[axis] - (2 * side - 1) * depth * l0
+        for i in np.flatnonzero(np.isclose(x0[:, col[axis]], at, atol=1e-9 * l0)):
+            out[i].append(Face(normal, comps, depth))
     return out
 
 
@@ -178,14 +206,16 @@ def crack_faces(faces: list, cracks: list[CrackNodes], x0: np.ndarray, n_lattice
         up = tuple(float(a == c.normal) for a in ("x", "z"))
         down = tuple(-v for v in up)
         for k, i in enumerate(plus):
-            faces[i].append((down, "nt"))
-            faces[start + k].append((up, "nt"))
+            faces[i].append(Face(down, "nt"))
+            faces[start + k].append(Face(up, "nt"))
         start += len(plus)
 
 
 def node_volumes(faces: list, l0: float) -> np.ndarray:
-    """The nodes' trapezoidal volumes l0^2 / 2^(edges through the node) [m^2 per unit thickness]."""
-    return l0 * l0 * 0.5 ** np.array([len(f) for f in faces], float)
+    """The particles' volumes [m^2 per unit thickness]: on the node layout the nodes' trapezoidal
+    l0^2 / 2^(edges through the node); on the cell layout the cells' l0^2 (a face at depth 1/2
+    bounds the cell)."""
+    return l0 * l0 * 0.5 ** np.array([sum(face.depth == 0.0 for face in f) for f in faces], float)
 
 
 @register("lsmps")
@@ -195,7 +225,7 @@ class LSMPS(Scheme):
     their particles' fits, and the hyperviscosity -zeta (l0/cp)^3 K^2 v (config.hyperviscosity).
     A linear operator on the displacement, assembled once; the particles carry no rotation."""
 
-    dims, layers, lattice_bound, faces, layouts, lattice_passes, hyperviscous = (2,), False, False, True, ("node",), False, True
+    dims, layers, lattice_bound, faces, layouts, lattice_passes, hyperviscous = (2,), False, False, True, ("node", "cell"), False, True
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)
@@ -248,6 +278,11 @@ class LSMPS(Scheme):
         tr = eps[:, 0, 0] + eps[:, 1, 1]
         w = 0.5 * run.lam * tr ** 2 + run.mu * np.einsum("icd,icd->i", eps, eps)
         return float(np.sum(self.volume * w))
+
+    def volumetric_strain(self, run: Particles) -> np.ndarray:
+        """tr grad u of the particles' fits (on a free face the fit's, constrained to zero traction)."""
+        g = self.gradient(run)
+        return g[:, 0, 0] + g[:, 1, 1]
 
     def rotation(self, run: Particles) -> np.ndarray:
         """(d u_z/dx - d u_x/dz) / 2."""

@@ -3,8 +3,9 @@
 The lattice of a scene is deformed by u = eps x (eps symmetric, so no rotation: theta = 0,
 q = identity) and one force evaluation is made. For each particle it reports
 
-* the volumetric strain the scheme sees, -p_i / lam (eq. 10 defines p = -lam eps_vol), against
-  the imposed tr(eps);
+* the volumetric strain the scheme sees (its `volumetric_strain`: -p_i / lam for the pressure
+  schemes, eq. 10 defines p = -lam eps_vol; the fit's tr grad u for lsmps), against the imposed
+  tr(eps);
 * the acceleration, in units of lam |eps| / (rho l0): zero in the interior of a consistent scheme;
   on a free edge a uniform stress is not in equilibrium, and the consistent nodal force (that of
   linear finite elements with the same nodes) is the traction sigma . n over the particle's share
@@ -54,8 +55,9 @@ def uniform_strain_response(scene: Scene, config: MPSConfig, strain: ArrayLike) 
     traction = (normal / faces) @ sigma.T / (mat.rho * run.l0)
     names = ["x", "z"] if body.dim == 2 else ["x", "y", "z"]
     dims = tuple(run.axes)
-    data = {"volumetric_strain": (dims, (-run.p / lam).reshape(shape)),
-            "volumetric_ratio": (dims, (-run.p / lam / tr).reshape(shape) if tr != 0 else np.full(shape, np.nan)),
+    seen = run.scheme.volumetric_strain(run.particles)
+    data = {"volumetric_strain": (dims, seen.reshape(shape)),
+            "volumetric_ratio": (dims, (seen / tr).reshape(shape) if tr != 0 else np.full(shape, np.nan)),
             "acceleration_norm": (dims, (np.linalg.norm(run.acc, axis=1) / scale).reshape(shape)),
             "traction_acceleration_norm": (dims, (np.linalg.norm(traction, axis=1) / scale).reshape(shape)),
             "on_boundary": (dims, (np.abs(normal).sum(1) > 0).reshape(shape)),

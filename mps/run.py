@@ -112,12 +112,24 @@ class MPSRun:
         return out
 
     def _forces(self):
+        """[(particle, acceleration per unit amplitude, wavelet)] of the point forces. A force is
+        shared among the particles by the lattice's linear interpolation weights at its point,
+        normalised over the body's particles: on the node layout a force at a node stays on that
+        particle; on the cell layout a force on a free face is the traction of the faces it lies
+        on (split equally where it falls on the corner of two faces) rather than a force on one
+        particle l0/2 off its point."""
         out = []
         for f in self.scene.forces:
             pos = np.array([f.x, f.z] if self.dim == 2 else [f.x, f.y, f.z])
-            i = int(np.argmin(np.linalg.norm(self.x0 - pos, axis=1)))
+            weight = np.prod(np.clip(1.0 - np.abs(self.x0 - pos) / self.l0, 0.0, None), axis=1)
+            weight[weight < 1e-12] = 0.0
+            share = np.flatnonzero(weight)
+            if not len(share):
+                share, weight = np.array([int(np.argmin(np.linalg.norm(self.x0 - pos, axis=1)))]), np.ones(len(self.x0))
+            weight = weight[share] / weight[share].sum()
             direction = np.array([f.fx, f.fz] if self.dim == 2 else [f.fx, f.fy, f.fz])
-            out.append((i, self.scheme.force_response(i, direction, self.mass_i[i]), f.wavelet))
+            out += [(int(i), self.scheme.force_response(int(i), w * direction, self.mass_i[i]), f.wavelet)
+                    for i, w in zip(share, weight)]
         return out
 
     def _init_plane_waves(self):

@@ -108,6 +108,10 @@ class Scheme:
         on it: a body force F / m."""
         return direction / mass
 
+    def volumetric_strain(self, run: Particles) -> np.ndarray:
+        """The volumetric strain each particle sees after the pressure pass: -p / lam (eq. 10)."""
+        return -run.p / run.lam
+
     def rotation(self, run: Particles) -> np.ndarray:
         """The particle rotation angle (2D) or the rotation angle of the quaternion (3D)."""
         if run.dim == 2:

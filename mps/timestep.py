@@ -38,7 +38,7 @@ def stable_dt(scene: Scene, config: MPSConfig) -> float:
             w = _omega_max(scene.dim, config.re, config.spacing, m.rho, m.lam(scene.dim), m.mu, config.pressure == "pj")
         if scene.dim == 2:
             w = max(w, _omega_max_numeric(m, config.spacing, config.re, config.scheme, config.n0, config.hourglass,
-                                          pressure=config.pressure))
+                                          pressure=config.pressure, layout=config.layout))
         limits.append(damped_limit(w, config.spacing / m.cp(scene.dim), config.hyperviscosity)
                       if SCHEMES[config.scheme].hyperviscous else 2.0 / w)
     return min(limits)
@@ -54,14 +54,14 @@ def damped_limit(omega_max: float, l0_over_cp: float, zeta: float) -> float:
 
 
 @lru_cache(maxsize=64)
-def _omega_max_numeric(material, l0, re, scheme, n0, hourglass, n_side=16, iterations=400, pressure="pij"):
+def _omega_max_numeric(material, l0, re, scheme, n0, hourglass, n_side=16, iterations=400, pressure="pij", layout="node"):
     """Largest |eigenvalue|^(1/2) of the linearised map y -> -(acc, alpha)(x0 + y) (translations
     and rotations; the mass and inertia are inside the accelerations), by power iteration on a
-    free n_side x n_side block at amplitude 1e-7 l0."""
+    free n_side x n_side block of the layout at amplitude 1e-7 l0."""
     block = Scene(name="omega_max_block", material=material, duration=1.0, boundaries=Boundaries(),
                   geometry=Geometry(Lx=(n_side - 1) * l0, Lz=(n_side - 1) * l0))
     cfg = MPSConfig(spacing=l0, re=re, scheme=scheme, n0=n0, hourglass=hourglass, pressure=pressure,
-                    check_stability=False, dt=1.0)
+                    check_stability=False, dt=1.0, layout=layout)
     _, run, _ = build_particles(block, cfg, node_counts(block, l0))
     scheme = scheme_of(run, cfg)
     rng = np.random.default_rng(0)

@@ -120,6 +120,11 @@ def suite(out: Path, quick: bool = False) -> dict:
         b = max(rs, key=lambda r: r["mparticle_steps_per_s"])
         target(f"MPS {scheme} 2D, best of float32/float64", f"{b['mparticle_steps_per_s']:.1f} M ({b['dtype']})", ">= 20 M",
                b["mparticle_steps_per_s"] >= 20)
+    # the second-order scheme against the paper scheme, both in float32, measured in this run
+    ls = add(bench_mps(n2, s2, T, "float32", 2, "lsmps"))
+    share = ls["mparticle_steps_per_s"] / f32
+    target("MPS lsmps 2D float32 against the paper scheme's float32", f"{share:.2f}x ({ls['mparticle_steps_per_s']:.1f} M)",
+           ">= 0.5x", share >= 0.5)
     target(f"neighbour build 2D {mps2['float64']['particles']:,} particles", f"{mps2['float64']['neighbour_build_s']:.3f} s",
            "<= 0.2 s", mps2["float64"]["neighbour_build_s"] <= 0.2)
     target(f"neighbour build 3D {mps3[1]['particles']:,} particles", f"{mps3[1]['neighbour_build_s']:.3f} s", "<= 1 s",

@@ -32,7 +32,8 @@ if TYPE_CHECKING:
 SPACINGS = {"quick": [0.01, 0.005], "full": [0.01, 0.005, 0.0025, 0.00125]}
 REFERENCE = {"quick": 0.0025, "full": 0.000625}
 S0_SPACINGS = {"quick": [0.01, 0.005], "full": [0.01, 0.005, 0.0025]}
-METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}, "FDM o4"), ("mps", {}, "MPS"))
+METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}, "FDM o4"), ("mps", {}, "MPS"),
+           ("mps", {"scheme": "lsmps"}, "MPS lsmps"))
 PLATES = ("uenishi2009", "uenishi2009_smooth")
 SCENES = PLATES + ("plate_s0", "lamb", "plane_wave")
 FDM_ONLY = ("lamb", "plane_wave")

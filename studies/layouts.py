@@ -9,7 +9,7 @@ Measures, each against something that shares no code with the MPS:
   (mps.strip) against the Rayleigh-Lamb root for the scene's 0.19 m, at 1.6, 1.8 and 2.0 Hz. A free
   strip has no driven edge, so the cell layout's strip is the node-layout strip with one row fewer
   (0.19 m / l0 rows instead of 0.19 m / l0 + 1);
-* Lamb's problem on the free block (lamb_block, schemes paper, corrected and tlsph): the worst
+* Lamb's problem on the free block (lamb_block, schemes paper, corrected, tlsph and lsmps): the worst
   peak-normalised surface misfit against compare.exact, as in the Lamb study (whose node-layout
   runs this study shares).
 The order is the log-log slope of the error against spacing over the spacings run.
@@ -44,9 +44,10 @@ PLATE = "uenishi2009_smooth"
 SPACINGS = {"quick": [0.01, 0.005], "full": [0.01, 0.005, 0.0025, 0.00125]}
 STRIP_SPACINGS = {"quick": [0.01, 0.005, 0.0025], "full": [0.01, 0.005, 0.0025, 0.00125]}
 # as the Lamb study configures them, so that the node-layout runs are its runs
-LAMB_SCHEMES = {"paper p_ij, n0": {"scheme": "paper"}, "corrected": {"scheme": "corrected"}, "tlsph a=1": {"scheme": "tlsph"}}
+LAMB_SCHEMES = {"paper p_ij, n0": {"scheme": "paper"}, "corrected": {"scheme": "corrected"}, "tlsph a=1": {"scheme": "tlsph"},
+                "lsmps": {"scheme": "lsmps"}}
 LAMB_MPS = {"quick": [0.0125], "full": [0.0125, 0.00625, 0.003125]}
-QUICK_VARIANTS = ("paper p_ij, n0", "corrected", "tlsph a=1")  # the quick mode's plate runs
+QUICK_VARIANTS = ("paper p_ij, n0", "corrected", "tlsph a=1", "lsmps")  # the quick mode's plate runs
 
 
 def variants(mode: str) -> list[str]:

@@ -1,7 +1,12 @@
 """Every MPS scheme side by side on the paper plate: the paper's switches (p_ij vs the printed p_j
 of eq. 13, global n0 vs each particle's n0_i) and the remedies ("corrected", "tlsph"): error
 against the FDM reference, head waves, boundary strain, S0 speed, the static patch check,
-stability limit and cost per particle-step."""
+stability limit and cost per particle-step.
+
+The lsmps scheme's hyperviscosity zeta (its control of the corner modes, mps.lsmps) is swept on the
+smooth-drive plate (uenishi2009_smooth) over a spacing ladder: the relative L2 error of u over the
+paper snapshots against the convergence study's reference (the finest order-4 FDM run), the order
+as the log-log slope over the ladder, and the stable Courant number the damping allows."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -16,7 +21,8 @@ from mps import MPSConfig, stable_dt
 from mps.patch import surface_ratios, uniform_strain_response
 from scene import load_scene
 
-from .common import S0_FREQUENCIES, describe, open_result
+from .common import S0_FREQUENCIES, describe, loglog_order, open_result
+from .convergence import REFERENCE as SMOOTH_REFERENCE
 from .sweep import Job, run_jobs
 
 if TYPE_CHECKING:
@@ -31,8 +37,21 @@ VARIANTS = {
     "corrected": {"scheme": "corrected"},
     "tlsph a=1": {"scheme": "tlsph"},
     "tlsph a=10": {"scheme": "tlsph", "hourglass": 10.0},
+    "lsmps": {"scheme": "lsmps"},
 }
 REFERENCE = Job("fdm", "uenishi2009", {"order": 4, "courant": 0.4, "spacing": 0.005})
+ZETAS = (0.0, 0.01, 0.05, 0.1, 0.15)  # lsmps hyperviscosity; above 0.15 the stable step falls below the runs' courant 0.5
+ZETA_SPACINGS = {"quick": [0.01, 0.005], "full": [0.01, 0.005, 0.0025]}
+ZETA_SCENE = "uenishi2009_smooth"
+
+
+def zeta_jobs(mode: str) -> tuple[dict[tuple[float, float], Job], Job]:
+    """The lsmps runs of the hyperviscosity sweep and their reference; the default zeta is left
+    out of the config, so that its runs are the convergence and layouts studies' runs."""
+    default = MPSConfig().hyperviscosity
+    out = {(z, h): Job("mps", ZETA_SCENE, {"scheme": "lsmps", **({} if z == default else {"hyperviscosity": z}), "spacing": h})
+           for z in ZETAS for h in ZETA_SPACINGS[mode]}
+    return out, Job("fdm", ZETA_SCENE, {"order": 4, "courant": 0.4, "spacing": SMOOTH_REFERENCE[mode]})
 COLUMNS = ("error", "energy_error_top", "pick_error_top_5", "amplitude_top_5", "rise_lag_top_5", "focus_ratio",
            "focus_shortfall", "top_deficit", "top_1_deficit", "interior_deficit", "s0_worst_error",
            "static_edge_ratio", "static_corner_ratio", "stable_courant", "ns_per_particle_step")
@@ -55,13 +74,18 @@ ATTRS = {  # what each result variable is (units, long_name)
     "static_corner_ratio": ("1", "the same at a corner"),
     "stable_courant": ("1", "stable time step as cp dt / l0"),
     "ns_per_particle_step": ("ns", "thread CPU time per particle and step"),
+    "zeta_error": ("1", "lsmps error on the smooth plate against the reference FDM, per hyperviscosity and spacing"),
+    "zeta_order": ("1", "log-log slope of zeta_error over the spacings"),
+    "zeta_stable_courant": ("1", "lsmps stable time step as cp dt / l0 at the paper's spacing, per hyperviscosity"),
 }
 
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     plate = {name: Job("mps", "uenishi2009", cfg) for name, cfg in VARIANTS.items()}
     guided = {name: Job("mps", "plate_s0", cfg) for name, cfg in VARIANTS.items()}
-    files = run_jobs(outdir, [REFERENCE] + list(plate.values()) + list(guided.values()), scheduler)
+    zeta_runs, zeta_ref = zeta_jobs(mode)
+    files = run_jobs(outdir, [REFERENCE, zeta_ref] + list(plate.values()) + list(guided.values()) + list(zeta_runs.values()),
+                     scheduler)
     ref = open_result(files[REFERENCE])
     scene = load_scene("uenishi2009")
     thickness = load_scene("plate_s0").geometry.Lz
@@ -111,7 +135,29 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds.stable_courant.attrs["method"] = "stable_dt cp / l0"
     ds.ns_per_particle_step.attrs["method"] = "thread CPU time of the paper run's time loop on one thread per particle and step"
     ds.attrs.update(mode=mode, paper_variant=PAPER_VARIANT, printed_variant=PRINTED_VARIANT)
+    ds = xr.merge([ds, _zeta_sweep(files, zeta_runs, zeta_ref, mode)], combine_attrs="override")
     return describe(ds, ATTRS)
+
+
+def _zeta_sweep(files: dict, runs: dict, reference: Job, mode: str) -> xr.Dataset:
+    """zeta_error [zeta, zeta_spacing], zeta_order and zeta_stable_courant [zeta] of the lsmps sweep."""
+    hs = ZETA_SPACINGS[mode]
+    ref = open_result(files[reference]) if reference in files else None
+    err = np.full((len(ZETAS), len(hs)), np.nan)
+    for (z, h), job in runs.items():
+        if ref is not None and job in files:
+            err[ZETAS.index(z), hs.index(h)] = window_error(open_result(files[job]), ref)
+    scene = load_scene(ZETA_SCENE)
+    courant = [stable_dt(scene, MPSConfig(scheme="lsmps", hyperviscosity=z)) * scene.material.cp(2) / MPSConfig().spacing
+               for z in ZETAS]
+    out = xr.Dataset({"zeta_error": (("zeta", "zeta_spacing"), err),
+                      "zeta_order": ("zeta", [loglog_order(hs, e) for e in err]),
+                      "zeta_stable_courant": ("zeta", courant)},
+                     coords={"zeta": ("zeta", list(ZETAS), {"units": "1", "long_name": "lsmps hyperviscosity"}),
+                             "zeta_spacing": ("zeta_spacing", hs, {"units": "m"})})
+    out.zeta_error.attrs["method"] = (f"relative L2 of u over the paper snapshots of {ZETA_SCENE}, lsmps, against FDM "
+                                      f"order 4 at h = {SMOOTH_REFERENCE[mode]} m")
+    return out
 
 
 def plot(ds: xr.Dataset) -> Figure:
@@ -125,5 +171,24 @@ def plot(ds: xr.Dataset) -> Figure:
         ax.axhline(0, color="k", lw=0.5)
         ax.set_title(label, fontsize=9)
         ax.tick_params(axis="x", rotation=60, labelsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def plot_zeta(ds: xr.Dataset) -> Figure:
+    import matplotlib.pyplot as plt
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 3.8))
+    hs = ds.zeta_spacing.values
+    for z in ds.zeta.values:
+        e = ds.zeta_error.sel(zeta=z).values
+        ax.loglog(hs, e, "o-", label=f"zeta = {z:g} (order {float(ds.zeta_order.sel(zeta=z)):.2f})")
+    ax.set_xlabel("spacing [m]")
+    ax.set_ylabel("relative L2 error of u")
+    ax.set_title("lsmps on the smooth-drive plate", fontsize=9)
+    ax.legend(fontsize=7)
+    bx.plot(ds.zeta.values, ds.zeta_stable_courant.values, "o-")
+    bx.set_xlabel("hyperviscosity zeta")
+    bx.set_ylabel("stable cp dt / l0")
+    bx.set_title("lsmps stable time step", fontsize=9)
     fig.tight_layout()
     return fig

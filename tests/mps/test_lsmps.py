@@ -20,13 +20,16 @@ MAT = Material(1000.0, 1000.0, 0.3)
 LAM, MU, RHO = MAT.lam(2), MAT.mu, MAT.rho
 
 
-def _plate(nx, nz, l0=0.01, material=MAT, **edges):
-    """The operator of a plate nx x nz particles with the given edges (default free), and its particles."""
+def _plate(nx, nz, l0=0.01, material=MAT, layout="node", **edges):
+    """The operator of a plate nx x nz particles with the given edges (default free), and its
+    particles: on the nodes of a (nx - 1) l0 x (nz - 1) l0 plate, or at the cell centres of an
+    nx l0 x nz l0 plate (its faces l0/2 beyond the outer rows)."""
+    cell = layout == "cell"
     scene = Scene(name="lsmps_plate", material=material, duration=1.0, boundaries=Boundaries(**edges),
-                  geometry=Geometry(Lx=(nx - 1) * l0, Lz=(nz - 1) * l0))
+                  geometry=Geometry(Lx=(nx - 1 + cell) * l0, Lz=(nz - 1 + cell) * l0))
     b = lattice_bonds({"z": nz, "x": nx}, l0, AXES[2], 2.1)
-    x0 = np.stack(np.meshgrid(np.arange(nx) * l0, np.arange(nz) * l0), -1).reshape(-1, 2)
-    faces = free_faces(scene, x0, l0)
+    x0 = np.stack(np.meshgrid(np.arange(nx) * l0, np.arange(nz) * l0), -1).reshape(-1, 2) + 0.5 * cell * l0
+    faces = free_faces(scene, x0, l0, layout=layout)
     op = assemble(b.indptr, b.indices, b.r0, (2.1 * l0 / b.dist - 1.0) ** 2, l0, material.lam(2), material.mu,
                   material.rho, faces)
     return scene, b, x0, faces, op
@@ -65,19 +68,21 @@ def test_unconstrained_fits_are_exact_for_quadratic_fields_on_every_particle():
     np.testing.assert_allclose(_apply(b, op["B"], quad), np.tile(a, (len(X), 1)), rtol=1e-10, atol=1e-10 * np.abs(a).max())
 
 
+@pytest.mark.parametrize("layout", ["node", "cell"])
 @pytest.mark.parametrize("face", ["top", "left"])
-def test_constrained_fits_are_exact_for_quadratic_fields_that_free_the_face(face):
+def test_constrained_fits_are_exact_for_quadratic_fields_that_free_the_face(face, layout):
     """With one free face (the others prescribed), a quadratic field whose traction vanishes on that
     face gives the exact gradient and Navier acceleration on every particle, the face's own and its
-    two corners included (the constraint rows are consistent with the field)."""
+    two corners included (the constraint rows are consistent with the field). On the cell layout
+    the face lies l0/2 beyond the outer row, and the fit's constraint is taken there."""
     fixed = {e: Boundary("fixed") for e in ("left", "right", "bottom", "top") if e != face}
-    _, b, x0, faces, op = _plate(12, 9, **fixed)
-    assert sum(any(c == "nt" for _, c in f) for f in faces) == (12 if face == "top" else 9)
+    scene, b, x0, faces, op = _plate(12, 9, layout=layout, **fixed)
+    assert sum(any(face.components == "nt" for face in f) for f in faces) == (12 if face == "top" else 9)
     X, Z = x0[:, 0], x0[:, 1]
     g, bb, c, e = 0.7, 0.4, 0.3, -0.5
     f = -LAM * c / (LAM + 2 * MU)
     if face == "top":  # s_xz = s_zz = 0 on z = Lz
-        s = Z - Z.max()
+        s = Z - scene.geometry.Lz
         u = np.column_stack([bb * s ** 2 + c * X + g * X * s, e * s ** 2 + f * s - 0.5 * g * X ** 2])
         Hx, Hz = (0.0, g, 2 * bb), (-g, 0.0, 2 * e)
     else:  # the same field turned to the face x = 0: s_xx = s_xz = 0 there
@@ -98,7 +103,7 @@ def test_free_face_fits_carry_zero_traction_for_any_field():
     sigma = LAM * np.trace(eps, axis1=1, axis2=2)[:, None, None] * np.eye(2) + 2 * MU * eps
     on_face = 0
     for i, f in enumerate(faces):
-        for normal, comps in f:
+        for normal, comps, _ in f:
             assert comps == "nt"
             np.testing.assert_allclose(sigma[i] @ np.array(normal), 0.0, atol=1e-9 * np.abs(sigma).max())
             on_face += 1
@@ -162,15 +167,19 @@ def test_a_long_free_plate_run_stays_bounded():
     assert run.max_speed() <= 1.5 * mid
 
 
-@pytest.mark.parametrize("change, field", [
-    ({"layout": "cell"}, "config.layout"),
-    ({"hyperviscosity": 0.5}, "config.hyperviscosity"),
-    ({"hyperviscosity": -0.1}, "config.hyperviscosity"),
+@pytest.mark.parametrize("change, cracked, field", [
+    ({"layout": "cell"}, True, "config.layout"),
+    ({"hyperviscosity": 0.5}, False, "config.hyperviscosity"),
+    ({"hyperviscosity": -0.1}, False, "config.hyperviscosity"),
 ])
-def test_settings_the_scheme_cannot_serve_are_refused_with_the_key_named(change, field):
-    """A layout it refuses and a stabilisation out of range: one line naming the key."""
+def test_settings_the_scheme_cannot_serve_are_refused_with_the_key_named(change, cracked, field):
+    """A layout it refuses (the cell layout of a cracked plate) and a stabilisation out of range:
+    one line naming the key."""
+    scene = load_scene("uenishi2009")
+    if cracked:
+        scene = replace(scene, cracks=(Crack((0.3, 0.05), (0.3, 0.14)),), receivers=Receivers())
     with pytest.raises(ConfigError) as err:
-        mps.MPSRun(load_scene("uenishi2009"), mps.MPSConfig(spacing=0.01, scheme="lsmps", **change))
+        mps.MPSRun(scene, mps.MPSConfig(spacing=0.01, scheme="lsmps", **change))
     assert err.value.field == field
 
 
@@ -200,7 +209,7 @@ def test_crack_faces_carry_zero_traction_for_any_field():
     sigma = run.lam * np.trace(eps, axis1=1, axis2=2)[:, None, None] * np.eye(2) + 2 * run.mu * eps
     crack_faces = 0
     for i, f in enumerate(run.particles.faces):
-        for normal, comps in f:
+        for normal, comps, _ in f:
             if comps == "nt" and normal[0] != 0 and 0 < run.x0[i, 0] < 1.0:  # a vertical crack's face
                 np.testing.assert_allclose(sigma[i] @ np.array(normal), 0.0, atol=1e-9 * np.abs(sigma).max())
                 crack_faces += 1
