@@ -2,7 +2,9 @@
 Bloch-periodic eigenproblem, linearised from the scheme's own passes (so every scheme, switch and
 remedy is covered without a derivation of its own).
 
-A free strip `rows` particles thick is built `columns` particles long. For a small displacement y
+A free strip `rows` particles thick is built `columns` particles long, in the config's layout (on
+the nodes, (rows - 1) l0 thick; at the cell centres, rows l0 thick, the faces l0/2 beyond the outer
+rows, where a scheme that imposes the faces' traction takes it). For a small displacement y
 of the particles of the middle column c (translations and l0 theta), the accelerations of column
 c + d are -K_d y (central differences at amplitude 1e-6 l0; the model is linear to that order).
 Column c lies far enough from the strip's ends that K_d is the infinite strip's: accelerations
@@ -42,8 +44,9 @@ def column_blocks(material: Material, config: MPSConfig, rows: int) -> np.ndarra
     reach = 2 * int(math.floor(config.re + 1e-9))
     columns = 4 * reach + 5
     l0 = config.spacing
+    cell = config.layout == "cell"  # rows x l0 thick, its faces l0/2 beyond the outer rows
     strip = Scene(name="strip", material=material, duration=1.0, boundaries=Boundaries(),
-                  geometry=Geometry(Lx=(columns - 1) * l0, Lz=(rows - 1) * l0))
+                  geometry=Geometry(Lx=(columns - 1 + cell) * l0, Lz=(rows - 1 + cell) * l0))
     run = MPSRun(strip, replace(config, check_stability=False, dt=1.0, dtype="float64"))
     c = columns // 2
     index = np.arange(rows)[:, None] * columns + np.arange(columns)[None, :]  # particle of (row, column)

@@ -1,4 +1,6 @@
-"""The report's figures: each study's PNGs embedded with a caption that says what to look for."""
+"""The report's figures: each study's PNGs embedded with a caption that says what to look for. A
+caption that states a result is built by the section from the data it describes (`figures_of`'s
+`captions`); the fixed ones below only say how to read a figure."""
 import base64
 from pathlib import Path
 
@@ -6,34 +8,34 @@ from pathlib import Path
 CAPTIONS = {
     "paper/plot": "The paper's snapshots, MPS beside the FDM. Look at the difference columns (own scale): the MPS "
                   "error grows from the free surfaces and the driven corner and spreads with the head-wave cones.",
-    "paper/plot_picks": "Head-wave picks on the curl traces against x/cp + d cos(theta_c)/cs: the FDM follows the "
-                        "theory line, the MPS picks fall on the direct P line or are missing.",
     "pickers/plot": "Pick minus the head-wave time along the line five rows below the top face: the envelope "
                     "threshold sits near zero, AIC and STA/LTA pick early on the precursor the schemes carry.",
-    "convergence/plot": "Error against spacing with slope-1 and slope-2 guides: the FDM lines run along slope 2, the "
-                        "MPS along slope 1.",
-    "lamb/plot": "Lamb's problem: worst surface misfit against the exact solution; the FDM converges at second order, "
-                 "every MPS scheme at about first order.",
-    "lamb/plot_traces": "Surface traces against the exact solution: the large pulse is the Rayleigh wave; the MPS "
-                        "pulse is too large and late.",
-    "crack/plot": "Cracked plate: L2 error against the finest FDM; the FDM converges at about second order, every MPS "
-                  "scheme at first.",
     "crack/plot_scattered": "The scattered wave behind the crack (left) and the strain beyond a crack tip (right) at "
                             "the paper's spacing, against the reference FDM.",
-    "layouts/plot": "Node layout (dashed) against cell layout (solid): tiling the body removes the geometric error; "
-                    "TLSPH then runs along slope 2, the paper's scheme stays on slope 1.",
-    "error_budget/plot": "S0 speed error of the particle strip against Rayleigh-Lamb for the scene's and the filled "
-                         "thickness: the first-order term that remains is the surface operator.",
-    "speed_error/plot": "Error against cost: lower left is better; for the same error the FDM costs orders of "
-                        "magnitude less than the MPS.",
-    "stability/plot": "Growth of seeded noise against the time step over the documented limit: each scheme turns "
-                      "unstable just above 1.",
     "mps_variants/plot": "Every MPS variant on the paper plate, side by side.",
+    "mps_variants/plot_zeta": "The lsmps hyperviscosity sweep on the smooth-drive plate: error against spacing per zeta "
+                              "(left) and the stable time step it allows (right); the numbers are in the table above.",
+    "lamb/plot_traces": "Surface traces of each method against the exact solution; the large pulse is the Rayleigh "
+                        "wave (each method's peak time error and amplitude ratio are in the table above).",
+    "paper/plot_picks": "Head-wave picks on the curl traces against the head-wave line x/cp + d cos(theta_c)/cs and the "
+                        "direct P line (each method's mean pick error is in the table above).",
 }
 
 
-def figures_of(folder: Path) -> list[dict]:
-    """The folder's figures, each with its caption (CAPTIONS) for the page and the alt text."""
+def figures_of(folder: Path, captions: dict[str, str] | None = None) -> list[dict]:
+    """The folder's figures, each with its caption for the page and the alt text: `captions[stem]`
+    (built from the study's data by its section), else CAPTIONS, else the file name."""
+    captions = captions or {}
     return [{"data": base64.b64encode(p.read_bytes()).decode(),
-             "caption": CAPTIONS.get(f"{folder.name}/{p.stem}", f"{folder.name}: {p.stem}")}
+             "caption": captions.get(p.stem, CAPTIONS.get(f"{folder.name}/{p.stem}", f"{folder.name}: {p.stem}"))}
             for p in sorted(folder.glob("*.png"))]
+
+
+def order_text(order: float) -> str:
+    """An observed order to two decimals, or '-' (fewer than two spacings run) for NaN."""
+    return f"{order:.2f}" if order == order else "- (one spacing)"
+
+
+def orders_text(orders: dict[str, float]) -> str:
+    """'A 1.97, B 0.99' from {method: order}."""
+    return ", ".join(f"{m} {order_text(o)}" for m, o in orders.items())

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .figures import figures_of
+from .figures import figures_of, order_text, orders_text
 from .sections import _fmt, _table
 
 
@@ -35,14 +35,19 @@ def crack_section(ds: xr.Dataset, findings: list[str], sections: list[dict], stu
                 findings.append(f"Cracked plate ({str(scene).replace('_', ' ')}), {m}: L2 error against the finest FDM "
                                 + ", ".join(f"{x:.1%}" for x in e[ok]) + " at h = "
                                 + ", ".join(f"{h:g}" for h in ds.spacing.values[ok])
-                                + f" m (order {float(ds.order.sel(scene=scene, scheme=m)):.2f}).")
+                                + f" m (order {order_text(float(ds.order.sel(scene=scene, scheme=m)))}).")
     text = (ds.attrs.get("method", "") + f" Reference: FDM o2 at h = {float(ds.attrs['reference_spacing']):g} m. "
             "Ranges are over the six receivers behind the crack (scattered wave) and over the tips.")
     sections.append(dict(id="crack", title="A plate with a crack: MPS against the converged FDM", text=text,
                          tables=[_table(["scene", "method", "h [m]", "L2 error", "scattered amplitude ratio",
                                          "scattered arrival error [ms]", "tip strain ratio", "tip strain concentration",
                                          "CPU [s]"], rows)],
-                         images=figures_of(studies / "crack")))
+                         images=figures_of(studies / "crack", {"plot": "Cracked plate: L2 error against the finest FDM. "
+                                           "Observed orders: " + "; ".join(
+                                               f"{str(sc).replace('_', ' ')}: " + orders_text(
+                                                   {str(m): float(ds.order.sel(scene=sc, scheme=m)) for m in ds.scheme.values
+                                                    if np.isfinite(ds.error_l2.sel(scene=sc, scheme=m)).any()})
+                                               for sc in ds.scene.values) + "."})))
 
 
 def layouts_section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
@@ -59,10 +64,11 @@ def layouts_section(ds: xr.Dataset, findings: list[str], sections: list[dict], s
                          f"{float(ds.order_lamb.sel(at)):.2f}" if np.isfinite(lamb).sum() > 1 else "n/a"])
         node, cell = (ds.plate_error.sel(variant=v, layout=lay).values for lay in ("node", "cell"))
         if np.isfinite(node).all() and np.isfinite(cell).all() and node[0] < 0.5:
+            order = {lay: order_text(float(ds.order_plate.sel(variant=v, layout=lay))) for lay in ("node", "cell")}
             findings.append(f"Particle layout, {v}: paper-plate L2 error node layout "
-                            + ", ".join(f"{x:.1%}" for x in node) + f" (order {float(ds.order_plate.sel(variant=v, layout='node')):.2f})"
+                            + ", ".join(f"{x:.1%}" for x in node) + f" (order {order['node']})"
                             + ", cell layout " + ", ".join(f"{x:.1%}" for x in cell)
-                            + f" (order {float(ds.order_plate.sel(variant=v, layout='cell')):.2f}) at l0 = "
+                            + f" (order {order['cell']}) at l0 = "
                             + ", ".join(f"{h:g}" for h in ds.spacing.values) + " m.")
     s0 = lambda v, lay: float(ds.order_s0.sel(variant=v, layout=lay))
     pairwise = lambda v: ", ".join(f"{x:.2f}" for x in np.log2(ds.plate_error.sel(variant=v, layout="cell").values[:-1]
@@ -70,7 +76,7 @@ def layouts_section(ds: xr.Dataset, findings: list[str], sections: list[dict], s
     second = [v for v in ds.variant.values if s0(v, "cell") >= 1.7]
     paper = ds.variant.values[0]
     if second:
-        findings.insert(0, "Headline: once the particle volumes tile the body (cell layout), "
+        findings.insert(0, "Once the particle volumes tile the body (cell layout), "
                         + "; ".join(f"{v} converges at order {s0(v, 'cell'):.2f} in the S0 speed against Rayleigh-Lamb "
                                     f"(node layout {s0(v, 'node'):.2f}) and at {pairwise(v)} between successive spacings "
                                     "on the paper plate" for v in second)
@@ -78,7 +84,7 @@ def layouts_section(ds: xr.Dataset, findings: list[str], sections: list[dict], s
                           f"{float(ds.order_plate.sel(variant=paper, layout='cell')):.2f}): its first-order term is the "
                           "surface operator.")
     else:
-        findings.insert(0, "Headline: no MPS variant converges at second order even when the particle volumes tile the "
+        findings.insert(0, "No MPS variant converges at second order even when the particle volumes tile the "
                         f"body (best cell-layout S0 order {max(s0(v, 'cell') for v in ds.variant.values):.2f}).")
     hs = lambda c: ", ".join(f"{h:g}" for h in ds[c].values)
     text = (ds.attrs.get("method", "") + f" Plate spacings {hs('spacing')} m (reference: order-4 FDM at "
@@ -88,4 +94,9 @@ def layouts_section(ds: xr.Dataset, findings: list[str], sections: list[dict], s
     sections.append(dict(id="layouts", title="Node or cell layout: how much of the MPS error is geometry", text=text,
                          tables=[_table(["variant", "layout", "plate L2 error", "order", "S0 worst |error|", "order",
                                          "Lamb surface misfit", "order"], rows)],
-                         images=figures_of(studies / "layouts")))
+                         images=figures_of(studies / "layouts", {"plot": "Node layout (dashed) against cell layout (solid). "
+                                           "Plate orders, node / cell: " + ", ".join(
+                                               f"{v} {order_text(float(ds.order_plate.sel(variant=v, layout='node')))} / "
+                                               f"{order_text(float(ds.order_plate.sel(variant=v, layout='cell')))}"
+                                               for v in ds.variant.values)
+                                           + "."})))

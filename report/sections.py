@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .figures import figures_of
+from .figures import figures_of, order_text, orders_text
 
 
 def _fmt(x):
@@ -81,16 +81,20 @@ def convergence_section(ds: xr.Dataset, findings: list[str], sections: list[dict
         e = ds.error.sel(at).values
         rows.append([sc, m] + list(e) + [float(ds.slope.sel(at))])
         if str(ds.solver.sel(scheme=m).values) == "mps":
-            findings.append(f"MPS converges at order {float(ds.slope.sel(at)):.2f} on {sc} "
+            findings.append(f"{m} converges at order {order_text(float(ds.slope.sel(at)))} on {sc} "
                             f"(finest error {e[np.isfinite(e)][-1]:.3g}).")
         if sc == "lamb":
             h = ds.spacing.values[np.isfinite(e)][-1]
             findings.append(f"Lamb's problem ({m}; line load as a surface traction, CPML 0.2 m thick): the worst surface-trace "
-                            f"misfit against the exact solution falls at order {float(ds.slope.sel(at)):.2f}; "
+                            f"misfit against the exact solution falls at order {order_text(float(ds.slope.sel(at)))}; "
                             f"{e[np.isfinite(e)][-1]:.2%} at h = {h:g} m.")
+    scene = "uenishi2009_smooth" if "uenishi2009_smooth" in ds.scene.values else str(ds.scene.values[0])
+    caption = (f"Error against spacing with slope-1 and slope-2 guides. Observed orders on {scene}: "
+               + orders_text({str(m): float(ds.slope.sel(scene=scene, scheme=m)) for m in ds.scheme.values
+                              if np.isfinite(ds.error.sel(scene=scene, scheme=m)).any()}) + ".")
     sections.append(dict(id="convergence", title="Convergence", text=ds.error.attrs.get("method", ""),
                          tables=[_table(["scene", "scheme"] + [f"h={h:g}" for h in ds.spacing.values] + ["slope"], rows)],
-                         images=figures_of(studies / "convergence")))
+                         images=figures_of(studies / "convergence", {"plot": caption})))
 
 
 def lamb_section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
@@ -116,14 +120,17 @@ def lamb_section(ds: xr.Dataset, findings: list[str], sections: list[dict], stud
             findings.append(f"Lamb's problem on a free block, {m}: worst surface misfit (peak-normalised) "
                             + ", ".join(f"{x:.1%}" for x in e[ok]) + " at "
                             + ", ".join(f"{p:.0f}" for p in ds.points_per_wavelength.values[ok])
-                            + f" points per wavelength (order {order:.2f}).")
+                            + f" points per wavelength (order {order_text(order)}).")
     text = (ds.attrs.get("method", "") + f" Rayleigh speed {float(ds.attrs.get('rayleigh_speed', np.nan)):.4f} m/s. "
             f"The MPS is run up to h = {float(ds.attrs.get('mps_finest_spacing', np.nan)):g} m.")
     sections.append(dict(id="lamb", title="Lamb's problem: near-surface waves in both solvers", text=text,
                          tables=[_table(["method", "points/wavelength", "worst surface misfit (peak)", "worst surface L2",
                                          "buried misfit (peak)", "Rayleigh peak time error [ms]", "Rayleigh amplitude ratio",
                                          "CPU [s]"], rows)],
-                         images=figures_of(studies / "lamb")))
+                         images=figures_of(studies / "lamb", {"plot": "Lamb's problem: worst surface misfit against the exact "
+                                           "solution against points per wavelength. Observed orders: "
+                                           + orders_text({str(m): float(ds.order.sel(scheme=m)) for m in ds.scheme.values})
+                                           + "."})))
 
 
 def budget_section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
@@ -140,13 +147,20 @@ def budget_section(ds: xr.Dataset, findings: list[str], sections: list[dict], st
               if str(v) not in tiny and np.nanmin(ds.order_vs_filled_thickness.sel(variant=v).values) >= 1.8]
     first = [str(v) for v in ds.variant.values
              if str(v) not in tiny and 0.8 <= np.nanmin(ds.order_vs_filled_thickness.sel(variant=v).values) < 1.3]
+    second_scene = [str(v) for v in ds.variant.values if np.nanmin(ds.order_vs_scene_thickness.sel(variant=v).values) >= 1.8]
+    caption = ("S0 speed error of the particle strip against Rayleigh-Lamb for the scene's and the filled thickness. "
+               + (f"Second order against the filled thickness: {', '.join(second)}; " if second else "")
+               + (f"within 2e-4 at every spacing: {', '.join(tiny)}; " if tiny else "")
+               + f"first order: {', '.join(first) or 'none'}.")
     if second or tiny:
-        findings.insert(0, "Once the geometry matches (the strip's particles fill 0.19 m + l0), "
+        findings.insert(0, "Once the geometry matches (against the thickness each scheme's body spans), "
                            + (f"{', '.join(second)} converge(s) at second order in the S0 speed (strip eigenproblem); " if second else "")
                            + (f"{', '.join(tiny)} stay(s) within {max(worst_filled(v) for v in tiny):.1e} of it at every "
                               f"l0 <= {ds.attrs['paper_spacing']:g} m; " if tiny else "")
                            + f"{', '.join(first) or 'none of the others'} stay first order: their first-order term is the "
-                           "surface operator. Against the scene's 0.19 m every variant is first order (the geometry).")
+                           "surface operator. Against the scene's 0.19 m "
+                           + (f"{', '.join(second_scene)} converge(s) at second order; every other variant is first order "
+                              "(the geometry)." if second_scene else "every variant is first order (the geometry)."))
     else:
         findings.insert(0, "No MPS variant converges at second order in the S0 speed even against the thickness its "
                            "particles fill; the first-order term lives in the surface operator.")
@@ -169,7 +183,7 @@ def budget_section(ds: xr.Dataset, findings: list[str], sections: list[dict], st
                                  _table(["variant", "f [Hz]", "eigen error vs 0.19 m", "geometry", "bulk operator",
                                          "surface operator", "drive and estimator", "line-measured error"], rows)],
                          text_after=ds.budget.attrs.get("method", ""),
-                         images=figures_of(studies / "error_budget")))
+                         images=figures_of(studies / "error_budget", {"plot": caption})))
 
 
 def speed_section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
@@ -182,11 +196,40 @@ def speed_section(ds: xr.Dataset, findings: list[str], sections: list[dict], stu
             findings.append(f"Cost to reach 10/3/1 % on the smooth-drive plate, {m}: "
                             + " / ".join(("~" if f else "") + f"{v:.3g}" for v, f in zip(x, flag))
                             + " s CPU (~: extrapolated beyond the finest run).")
+    ratios = cost_ratios(ds)
+    pct = "/".join(f"{t:.0%}" for t in ds.target.values)
+    said = [f"{sc}: " + "; ".join(f"{m} {'/'.join(r)}" for m, r in per.items()) for sc, per in ratios.items()]
+    if said:
+        findings.insert(0, f"Headline: CPU time to reach {pct} error, as a multiple of the cheapest FDM's on the same scene "
+                           "(~: extrapolated beyond the finest run; -: not reached) - " + " | ".join(said) + ".")
     text = (f"Cost: {ds.attrs.get('cost_measure', '?')}; machine: {ds.attrs.get('machine', '?')}, "
             f"{ds.attrs.get('threads', '?')} thread. " + ds.time_to_target_s.attrs.get("method", ""))
+    ratio_rows = [[sc, m] + r for sc, per in ratios.items() for m, r in per.items()]
+    caption = ("Error against cost: lower left is better. " + (f"To {ds.target.values[-1]:.0%} the particle schemes cost, "
+               "in multiples of the cheapest FDM: " + " | ".join(said) + "." if said else ""))
     sections.append(dict(id="speed", title="Speed against error (Pareto)", text=text,
-                         tables=[[["scene", "scheme"] + [f"CPU time to {t:.0%} [s]" for t in ds.target.values]] + rows],
-                         images=figures_of(studies / "speed_error")))
+                         tables=[[["scene", "scheme"] + [f"CPU time to {t:.0%} [s]" for t in ds.target.values]] + rows,
+                                 [["scene", "MPS scheme"] + [f"cost to {t:.0%} / the FDM's" for t in ds.target.values]] + ratio_rows],
+                         images=figures_of(studies / "speed_error", {"plot": caption})))
+
+
+def cost_ratios(ds: xr.Dataset) -> dict[str, dict[str, list[str]]]:
+    """{scene: {MPS scheme: [cost to each target over the cheapest FDM's, '~' when either is
+    extrapolated, '-' when either is not reached]}} for the scenes that both solvers ran."""
+    out = {}
+    for sc in ds.scene.values:
+        cost = lambda m: ds.time_to_target_s.sel(scene=sc, scheme=m).values
+        flag = lambda m: ds.time_to_target_extrapolated.sel(scene=sc, scheme=m).values.astype(bool)
+        fdm = [m for m in ds.scheme.values if str(ds.solver.sel(scheme=m).values) == "fdm" and np.isfinite(cost(m)).any()]
+        mps = [m for m in ds.scheme.values if str(ds.solver.sel(scheme=m).values) == "mps" and np.isfinite(cost(m)).any()]
+        if not fdm or not mps:
+            continue
+        best = np.nanmin(np.stack([cost(m) for m in fdm]), axis=0)
+        best_flag = np.stack([flag(m) for m in fdm])[np.nanargmin(np.stack([cost(m) for m in fdm]), axis=0),
+                                                      np.arange(len(best))]
+        out[str(sc)] = {str(m): ["-" if not (np.isfinite(c) and np.isfinite(b)) else ("~" if f or bf else "") + f"{c / b:.3g}x"
+                                 for c, b, f, bf in zip(cost(m), best, flag(m), best_flag)] for m in mps}
+    return out
 
 
 def stability_section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
@@ -202,11 +245,15 @@ def stability_section(ds: xr.Dataset, findings: list[str], sections: list[dict],
     rows = [[sv, c, completed[int(ds.case_completed.sel(solver=sv, case=c))], float(ds.case_metric.sel(solver=sv, case=c))]
             for sv in ds.solver.values for c in ds.case.values]
     limits = [[sv, nu, float(ds.measured_limit.sel(solver=sv, nu=nu))] for sv in ds.solver.values for nu in ds.nu.values]
+    lims = ds.measured_limit.values
+    caption = (f"Growth of seeded noise against the time step over the documented limit: the measured limits are "
+               f"{np.nanmin(lims):.3f}-{np.nanmax(lims):.3f} of the documented ones (bisection resolution in the table's method).")
     sections.append(dict(id="stability", title="Stability map, measured limits and hard cases",
                          text=ds.stable.attrs.get("method", "") + ". " + ds.case_metric.attrs.get("method", "")
                          + ("" if ds.attrs.get("not_run", "none") == "none" else ". Not run: " + ds.attrs["not_run"]),
                          tables=[_table(["solver", "nu", "measured limit / documented"], limits),
-                                 _table(["solver", "case", "completed", "metric"], rows)], images=figures_of(studies / "stability")))
+                                 _table(["solver", "case", "completed", "metric"], rows)],
+                         images=figures_of(studies / "stability", {"plot": caption})))
 
 
 def variants_section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
@@ -233,9 +280,24 @@ def variants_section(ds: xr.Dataset, findings: list[str], sections: list[dict], 
                         f"focusing shortfall {float(ds.focus_shortfall.sel(variant=v)):+.2f}, "
                         f"stable Courant {float(ds.stable_courant.sel(variant=v)):.3f}).")
     s0_rows = [[v] + list(ds.s0_error.sel(variant=v).values) + [float(ds.s0_worst_error.sel(variant=v))] for v in ds.variant.values]
+    tables = [_table(["variant"] + cols, rows),
+              _table(["variant"] + [f"S0 c/c-1 at {f:g} Hz" for f in ds.frequency.values] + ["worst |error|"], s0_rows)]
+    if "zeta_error" in ds:
+        tables.append(_zeta_table(ds, findings))
     sections.append(dict(id="variants", title="MPS schemes and remedies",
                          text="; ".join(f"{c}: {ds[c].attrs['method']}" for c in ds.data_vars if "method" in ds[c].attrs),
-                         tables=[_table(["variant"] + cols, rows),
-                                 _table(["variant"] + [f"S0 c/c-1 at {f:g} Hz" for f in ds.frequency.values] + ["worst |error|"],
-                                        s0_rows)],
-                         images=figures_of(studies / "mps_variants")))
+                         tables=tables, images=figures_of(studies / "mps_variants")))
+
+
+def _zeta_table(ds: xr.Dataset, findings: list[str]) -> list[list[str]]:
+    """The lsmps hyperviscosity sweep: its table, and a finding on how far the error and the order move."""
+    err, order = ds.zeta_error.values, ds.zeta_order.values
+    hs = ds.zeta_spacing.values
+    spread = lambda a: f"{np.nanmin(a):.3g}-{np.nanmax(a):.3g}"
+    findings.append(f"lsmps hyperviscosity zeta = {', '.join(f'{z:g}' for z in ds.zeta.values)}: smooth-plate error "
+                    + "; ".join(f"{spread(err[:, k])} at h = {h:g} m" for k, h in enumerate(hs))
+                    + f"; order {order_text(np.nanmin(order))}-{order_text(np.nanmax(order))}; stable Courant number "
+                    f"{np.nanmax(ds.zeta_stable_courant.values):.3f} down to {np.nanmin(ds.zeta_stable_courant.values):.3f}.")
+    return _table(["zeta"] + [f"error at h={h:g}" for h in hs] + ["order", "stable cp dt / l0"],
+                  [[f"{z:g}"] + list(err[i]) + [order_text(order[i]), float(ds.zeta_stable_courant.values[i])]
+                   for i, z in enumerate(ds.zeta.values)])

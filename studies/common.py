@@ -1,6 +1,7 @@
 """What every study shares: cached solver runs named by their parameters, and figure helpers."""
 from __future__ import annotations
 
+import ast
 import datetime
 import functools
 import hashlib
@@ -37,15 +38,42 @@ ROOT = Path(__file__).resolve().parent.parent
 
 @functools.cache
 def code_tag(solver: str) -> str:
-    """A hash of the source a run depends on (scene/, mpsfdm/shared/ and the solver's package): a
-    run is recomputed when that code changes, never silently reused. Taken once per process, so a
-    study keeps one key for each run from start to end even if the source is edited meanwhile."""
+    """A hash of the source a run depends on: scene/, mpsfdm/shared/ and every module of the
+    solver's package that importing the package can load (`package_modules`): a run is recomputed
+    when that code changes, never silently reused, while an edit to a module no run loads (the
+    strip eigenproblem, the patch check) keeps the runs. Taken once per process, so a study keeps
+    one key for each run from start to end even if the source is edited meanwhile."""
     h = hashlib.sha1()
-    files = sorted((ROOT / "scene").glob("*.py")) + sorted((ROOT / solver).glob("*.py"))
+    files = sorted((ROOT / "scene").glob("*.py")) + package_modules(ROOT / solver)
     files += sorted((ROOT / "mpsfdm" / "shared").glob("*.py"))
     for f in files:
         h.update(f.read_bytes())
     return h.hexdigest()[:10]
+
+
+def package_modules(package: Path) -> list[Path]:
+    """The package's modules that importing it can load: the closure of its __init__.py over the
+    imports of its own modules, wherever in a module they stand (relative, or absolute by the
+    package's name), sorted."""
+    seen, todo = set(), [package / "__init__.py"]
+    while todo:
+        path = todo.pop()
+        if path in seen or not path.exists():
+            continue
+        seen.add(path)
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            names = []
+            if isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level == 1 or base.split(".")[0] == package.name:
+                    base = base.removeprefix(package.name).lstrip(".") if node.level == 0 else base
+                    names = [base] if base else []
+                    names += [f"{base}.{a.name}".lstrip(".") for a in node.names]
+            elif isinstance(node, ast.Import):
+                names = [a.name.removeprefix(package.name + ".") for a in node.names if a.name.startswith(package.name + ".")]
+            for name in names:
+                todo.append(package / (name.split(".")[0] + ".py"))
+    return sorted(seen)
 
 
 def _key(solver, scene_name, config, scene_overrides) -> str:

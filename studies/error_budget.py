@@ -4,11 +4,13 @@ measured without the receiver line's floor, and its error split into parts.
 The S0 phase speed of every MPS variant comes from the Bloch-periodic strip eigenproblem
 (mps.strip: the scheme's own passes linearised), at spacings down to 1.25 mm, against the exact
 Rayleigh-Lamb root (compare.speeds) for two thicknesses: the scene's 0.19 m, which the FDM's nodes
-span, and rows x l0 = 0.19 m + l0, the thickness the particles' volumes fill (each overhangs the
-face by l0/2). The order of each is the log-log slope over spacings <= 0.01 m.
+span, and the thickness the scheme's body spans: rows x l0 = 0.19 m + l0 for the schemes whose
+particle volumes fill it (each overhangs the face by l0/2), the scene's 0.19 m for those that put
+the free faces' traction on the face particles themselves (lsmps, mps.schemes.Scheme.faces). The
+order of each is the log-log slope over spacings <= 0.01 m.
 
 Budget at the paper's l0 = 0.01 m, per frequency, each part isolated as follows:
-* geometry: RL(0.19 m + l0) / RL(0.19 m) - 1, exact (no particle model involved);
+* geometry: RL(the spanned thickness) / RL(0.19 m) - 1, exact (no particle model involved);
 * bulk operator: RL(0.19 m + l0) with the lattice's own bulk phase speeds at the S0 wavenumber
   (mps.dispersion, the analytic plane-wave analysis of the paper's scheme and its p_j switch)
   against RL(0.19 m + l0) with the exact speeds; not available for the remedy schemes;
@@ -29,6 +31,7 @@ from compare import guided_wave_speeds
 from compare.speeds import s0_dispersion
 from mps import MPSConfig
 from mps.dispersion import phase_speeds
+from mps.schemes import SCHEMES
 from mps.strip import s0_phase_speed
 from scene import load_scene
 
@@ -71,25 +74,26 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         for k, h in enumerate(hs):
             speed[v, k] = s0_phase_speed(m, MPSConfig(spacing=float(h), **cfg), round(T / h) + 1, freqs)
     exact_scene = s0_dispersion(freqs, T, cp, cs)
-    exact_filled = np.array([s0_dispersion(freqs, T + h, cp, cs) for h in hs])
+    overhang = np.array([0.0 if SCHEMES[cfg.get("scheme", "paper")].faces else 1.0 for cfg in VARIANTS.values()])
+    exact_filled = np.array([[s0_dispersion(freqs, T + o * h, cp, cs) for h in hs] for o in overhang])
     err_scene = speed / exact_scene - 1
-    err_filled = speed / exact_filled[None] - 1
+    err_filled = speed / exact_filled - 1
     order_scene = np.array([[_order(hs, err_scene[v, :, f]) for f in range(len(freqs))] for v in range(len(names))])
     order_filled = np.array([[_order(hs, err_filled[v, :, f]) for f in range(len(freqs))] for v in range(len(names))])
 
     jobs = {name: Job("mps", SCENE, {**cfg, "spacing": PAPER_L0}) for name, cfg in VARIANTS.items()}
     files = run_jobs(outdir, list(jobs.values()), scheduler)
     kp = int(np.argmin(np.abs(hs - PAPER_L0)))
-    filled = s0_dispersion(freqs, T + PAPER_L0, cp, cs)
     budget = np.full((len(names), len(PARTS), len(freqs)), np.nan)
     line_err = np.full((len(names), len(freqs)), np.nan)
     for v, (name, cfg) in enumerate(VARIANTS.items()):
         total = err_scene[v, kp]
+        filled = exact_filled[v, kp]
         budget[v, 0] = filled / exact_scene - 1
         for f, freq in enumerate(freqs):
             cP, cS = _bulk_speeds(cfg, m, 2 * np.pi * freq / speed[v, kp, f], PAPER_L0)
             if np.isfinite(cP):
-                budget[v, 1, f] = s0_dispersion([freq], T + PAPER_L0, cP, cS)[0] / filled[f] - 1
+                budget[v, 1, f] = s0_dispersion([freq], T + overhang[v] * PAPER_L0, cP, cS)[0] / filled[f] - 1
         budget[v, 2] = total - budget[v, 0] - np.nan_to_num(budget[v, 1])
         if jobs[name] in files:
             g = guided_wave_speeds(open_result(files[jobs[name]]), "middle", S0_FREQUENCIES, T)
@@ -106,7 +110,8 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         coords={"variant": names, "spacing": hs, "frequency": freqs, "part": list(PARTS)})
     ds.s0_eigen_speed.attrs.update(units="m s-1", long_name="S0 phase speed of the particle strip (mps.strip)")
     ds.error_vs_scene_thickness.attrs.update(units="1", long_name="eigen S0 speed / Rayleigh-Lamb S0 at 0.19 m - 1")
-    ds.error_vs_filled_thickness.attrs.update(units="1", long_name="eigen S0 speed / Rayleigh-Lamb S0 at 0.19 m + l0 - 1")
+    ds.error_vs_filled_thickness.attrs.update(units="1", long_name="eigen S0 speed / Rayleigh-Lamb S0 at the thickness the "
+                                              "scheme's body spans (0.19 m + l0, or 0.19 m for lsmps) - 1")
     ds.order_vs_scene_thickness.attrs.update(units="1", long_name=f"log-log slope of |error| vs spacing, h <= {ORDER_FROM} m")
     ds.order_vs_filled_thickness.attrs.update(units="1", long_name=f"log-log slope of |error| vs spacing, h <= {ORDER_FROM} m")
     ds.budget.attrs.update(units="1", long_name=f"parts of the S0 speed error at l0 = {PAPER_L0} m",
@@ -124,7 +129,7 @@ def plot(ds: xr.Dataset) -> Figure:
     fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.0), sharey=True)
     hs = ds.spacing.values
     for ax, var, title in ((axes[0], "error_vs_scene_thickness", "against 0.19 m (the scene, the FDM's nodes)"),
-                           (axes[1], "error_vs_filled_thickness", "against 0.19 m + l0 (what the particles fill)")):
+                           (axes[1], "error_vs_filled_thickness", "against the thickness each scheme spans")):
         for i, v in enumerate(ds.variant.values):
             e = np.abs(ds[var].sel(variant=v, frequency=f).values)
             ax.loglog(hs, np.where(e > 0, e, np.nan), "o-", color=f"C{i}", ms=4, label=str(v))

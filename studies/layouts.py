@@ -6,9 +6,9 @@ Measures, each against something that shares no code with the MPS:
 * the paper plate with the smooth drive (uenishi2009_smooth): relative L2 of u over all paper
   snapshots against the convergence study's reference, the finest order-4 FDM run;
 * the S0 strip: the guided-wave speed of the particle strip from its Bloch-periodic eigenproblem
-  (mps.strip) against the Rayleigh-Lamb root for the scene's 0.19 m, at 1.6, 1.8 and 2.0 Hz. A free
-  strip has no driven edge, so the cell layout's strip is the node-layout strip with one row fewer
-  (0.19 m / l0 rows instead of 0.19 m / l0 + 1);
+  (mps.strip) against the Rayleigh-Lamb root for the scene's 0.19 m, at 1.6, 1.8 and 2.0 Hz. The cell
+  layout's strip has 0.19 m / l0 rows (the node layout's 0.19 m / l0 + 1), its faces l0/2 beyond
+  the outer rows;
 * Lamb's problem on the free block (lamb_block, schemes paper, corrected, tlsph and lsmps): the worst
   peak-normalised surface misfit against compare.exact, as in the Lamb study (whose node-layout
   runs this study shares).
@@ -103,7 +103,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         for k, h in enumerate(strip_hs):
             cells = round(T / h)
             for j, rows in enumerate((cells + 1, cells)):  # node layout, cell layout
-                s0_err[i, j, k] = s0_phase_speed(m, MPSConfig(spacing=h, **cfg), rows, freqs) / exact - 1
+                s0_err[i, j, k] = s0_phase_speed(m, MPSConfig(spacing=h, layout=LAYOUTS[j], **cfg), rows, freqs) / exact - 1
     worst_s0 = np.max(np.abs(s0_err), axis=3)
     orders = {"plate": (plate_err, hs), "s0": (worst_s0, strip_hs), "lamb": (lamb_err, lamb_hs)}
     order = {k: np.array([[loglog_order(x, e[i, j]) for j in range(len(LAYOUTS))] for i in range(len(names))])

@@ -1,0 +1,62 @@
+"""Captions and the headline that state a result are built from the data they describe: a planted
+contradicting result changes them (report.sections, report.mps_sections)."""
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from matplotlib.figure import Figure
+
+from report.mps_sections import crack_section
+from report.sections import speed_section
+
+
+def _figure(folder: Path) -> None:
+    """A plot.png in folder, for the section to caption."""
+    folder.mkdir(exist_ok=True)
+    fig = Figure()
+    fig.add_subplot().plot([0, 1])
+    fig.savefig(folder / "plot.png")
+
+
+def _speed(costs: dict[str, list[float]]) -> xr.Dataset:
+    """A speed_error result on one scene with the given costs to 10/3/1 % per scheme."""
+    schemes = list(costs)
+    need = np.array([costs[m] for m in schemes], float)[None]
+    return xr.Dataset({"time_to_target_s": (("scene", "scheme", "target"), need),
+                       "time_to_target_extrapolated": (("scene", "scheme", "target"), np.zeros_like(need, dtype="int8")),
+                       "error": (("scene", "scheme", "spacing"), np.full((1, len(schemes), 1), 0.05))},
+                      coords={"scene": ["lamb_block"], "scheme": schemes, "target": [0.1, 0.03, 0.01], "spacing": [0.01],
+                              "solver": ("scheme", ["fdm" if m.startswith("FDM") else "mps" for m in schemes])})
+
+
+def test_the_headline_states_the_measured_cost_ratios(tmp_path: Path):
+    """The headline and the speed figure's caption give each MPS scheme's cost over the cheapest
+    FDM's; changing one measured cost changes both."""
+    _figure(tmp_path / "speed_error")
+    for lsmps_cost, ratio in ((100.0, "100x"), (7.0, "7x")):
+        findings, sections = [], []
+        speed_section(_speed({"FDM o2": [0.5, 1.0, 2.0], "FDM o4": [0.2, 0.5, 1.0], "MPS lsmps": [1.0, 10.0, lsmps_cost]}),
+                      findings, sections, tmp_path)
+        headline = findings[0]
+        assert headline.startswith("Headline:") and f"MPS lsmps 5x/20x/{ratio}" in headline, headline
+        assert f"MPS lsmps 5x/20x/{ratio}" in sections[0]["images"][0]["caption"]
+
+
+def test_the_crack_caption_states_the_measured_orders(tmp_path: Path):
+    """The cracked-plate figure's caption quotes each method's order from the result; a planted
+    order shows up in it (the former fixed caption said 'about second order' for a measured 1.27)."""
+    _figure(tmp_path / "crack")
+    shape = (1, 2, 2)
+    nan = np.full(shape + (1,), np.nan)
+    for order in (1.27, 0.57):
+        ds = xr.Dataset({"cpu_time_s": (("scene", "scheme", "spacing"), np.ones(shape)),
+                         "error_l2": (("scene", "scheme", "spacing"), np.array([[[0.02, 0.01], [0.04, 0.03]]])),
+                         "order": (("scene", "scheme"), np.array([[1.0, order]])),
+                         **{v: (("scene", "scheme", "spacing", "k"), nan) for v in
+                            ("scattered_amplitude_ratio", "scattered_arrival_error", "tip_strain_ratio", "tip_strain_concentration")}},
+                        coords={"scene": ["crack_notch"], "scheme": ["FDM o2", "MPS lsmps"], "spacing": [0.01, 0.005]},
+                        attrs={"reference_spacing": 0.000625})
+        findings, sections = [], []
+        crack_section(ds, findings, sections, tmp_path)
+        caption = sections[0]["images"][0]["caption"]
+        assert f"FDM o2 1.00, MPS lsmps {order:.2f}" in caption, caption
