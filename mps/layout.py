@@ -5,16 +5,20 @@ the body carries the mass and stiffness of a body one spacing larger per axis; a
 edge prescribes its row of particles.
 
 "cell": one particle per cell of the FDM grid, so the particle volumes tile the scene's body
-exactly and each free surface lies l0/2 beyond the outer row. A driven or fixed edge gets a row of
-ghost particles l0/2 outside it, the regular lattice continued, each set every step to the image of
-its mirror particle inside: odd about the prescribed value for the prescribed components, even for
-the free ones, so that the mean of the two, the motion of the edge itself, is the prescribed
-motion as in the node layout and in the FDM's velocity images. Node outputs are the mean of the
+exactly and each free surface lies l0/2 beyond the outer row. A driven or fixed edge gets rows of
+ghost particles l0/2, 3 l0/2, ... outside it, the regular lattice continued, as many as complete
+the neighbourhood (re l0) of the first body row (`ghost_rows`: two at re = 2.1; one row left the
+first row's neighbourhood truncated, a first-order error of the emitted wave: TLSPH's plate error
+at l0 = 1.25 mm fell 25 % with the second row). Each is set every step to the image of its mirror
+particle inside: odd about the prescribed value for the prescribed components, even for the free
+ones, so that the mean of a ghost and its mirror, the motion of the edge itself, is the
+prescribed motion as in the node layout and in the FDM's velocity images. Node outputs are the mean of the
 neighbouring particles along each axis (the ghost and its mirror on a ghost edge), extrapolated
 linearly, 3/2 c0 - 1/2 c1, onto a free edge's nodes.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -55,8 +59,15 @@ def ghost_edges(scene: Scene) -> list[tuple[str, Boundary]]:
     return [(n, b) for n, b in scene.edges() if b.kind in ("driven", "fixed")]
 
 
-def cell_layout(scene: Scene, body_n: dict[str, int], l0: float, axes: tuple[str, ...]) -> Layout:
+def ghost_rows(re: float) -> int:
+    """Ghost rows that complete the first body row's neighbourhood: rows at l0/2 + k l0 beyond the
+    edge lie within re l0 of the row l0/2 inside it while (k + 1) l0 < re l0."""
+    return max(1, math.ceil(re - 1.0 - 1e-9))
+
+
+def cell_layout(scene: Scene, body_n: dict[str, int], l0: float, axes: tuple[str, ...], re: float) -> Layout:
     """The cell-centred lattice of a scene with body_n nodes per axis (see the module docstring)."""
+    rows = ghost_rows(re)
     lo = {a: 0 for a in axes}
     hi = {a: 0 for a in axes}
     for name, b in ghost_edges(scene):
@@ -64,7 +75,7 @@ def cell_layout(scene: Scene, body_n: dict[str, int], l0: float, axes: tuple[str
         if b.kind == "driven" and b.after == "free":
             raise SceneError(f"boundaries.{name}.after", "the cell layout's driven edges hold their ghost row",
                              "use after = \"hold\" or layout = \"node\"")
-        (hi if side else lo)[axis] = 1
+        (hi if side else lo)[axis] = rows
     if sum(1 for a in axes if lo[a] or hi[a]) > 1:
         raise ConfigError("config.layout", "driven or fixed edges meet at a corner: their ghost rows would overlap",
                          "use layout = \"node\" for this scene")
@@ -77,8 +88,11 @@ def cell_layout(scene: Scene, body_n: dict[str, int], l0: float, axes: tuple[str
         axis, side = EDGES[name]
         k = axes.index(axis)
         take = lambda i: np.take(flat, i, axis=k).ravel()
-        ghost, mirror = (take(0), take(1)) if side == 0 else (take(counts[axis] - 1), take(counts[axis] - 2))
-        out.ghosts.append(Ghosts(ghost, mirror, b, axis))
+        for r in range(rows):  # the r-th ghost row beyond the edge mirrors the r-th body row inside it
+            inner, outer = rows - 1 - r, rows + r
+            ghost, mirror = ((take(inner), take(outer)) if side == 0 else
+                             (take(counts[axis] - 1 - inner), take(counts[axis] - 1 - outer)))
+            out.ghosts.append(Ghosts(ghost, mirror, b, axis))
     for a in axes:
         N, m = body_n[a], counts[a]
         op = np.zeros((N, m))
@@ -99,7 +113,7 @@ def place_particles(scene: Scene, layout: str, re: float, body_n: dict[str, int]
     """(the cell layout or None for the node layout, reference positions, bonds, the lattice
     particles whose - face copies follow the lattice on duplicated crack nodes, whether the bonds
     are the full lattice's: no crack cut one and none added a particle)."""
-    cells = cell_layout(scene, body_n, l0, axes) if layout == "cell" else None
+    cells = cell_layout(scene, body_n, l0, axes, re) if layout == "cell" else None
     counts = cells.counts if cells else body_n
     x0 = lattice(counts, l0, axes)
     if cells:  # the columns of x0 are (x, z) or (x, y, z)

@@ -20,13 +20,16 @@ def _cell(**kw):
 
 def test_cell_particles_tile_the_body():
     """The particles inside the body have a total volume of exactly Lx Lz (19 x 100 cells of the
-    0.19 m x 1 m plate), the node layout's 20 x 101 one spacing more per axis; the one ghost column
-    lies l0/2 outside the driven edge."""
+    0.19 m x 1 m plate), the node layout's 20 x 101 one spacing more per axis; the two ghost
+    columns (re = 2.1: the first body column's neighbourhood reaches 2.1 l0) lie l0/2 and 3 l0/2
+    outside the driven edge, each mirroring a body column."""
     run = MPSRun(PLATE, _cell())
     x, z = run.x0[:, 0], run.x0[:, 1]
     inside = (x > 0) & (x < 1.0) & (z > 0) & (z < 0.19)
     assert inside.sum() * 0.01 ** 2 == pytest.approx(1.0 * 0.19, rel=1e-12)
-    assert np.all(np.isclose(x[~inside], -0.005)) and (~inside).sum() == 19
+    assert np.all(np.isclose(x[~inside], -0.005) | np.isclose(x[~inside], -0.015)) and (~inside).sum() == 2 * 19
+    for g in run.layout.ghosts:
+        np.testing.assert_allclose(x[g.mirror], -x[g.index])
     assert len(MPSRun(PLATE, mps.MPSConfig(spacing=0.01)).x0) == 20 * 101
 
 
@@ -82,7 +85,7 @@ def test_cell_layout_refusals():
     cornered = replace(PLATE, boundaries=replace(PLATE.boundaries, bottom=Boundary("fixed")))
     for scene, field in ((released, "boundaries.left.after"), (cornered, "config.layout")):
         with pytest.raises(InputError) as err:
-            cell_layout(scene, {"x": 101, "z": 20}, 0.01, ("z", "x"))
+            cell_layout(scene, {"x": 101, "z": 20}, 0.01, ("z", "x"), 2.1)
         assert err.value.field == field
     with pytest.raises(ConfigError):
         mps.MPSConfig(layout="staggered")
