@@ -32,10 +32,12 @@ def crack_section(ds: xr.Dataset, findings: list[str], sections: list[dict], stu
             e = ds.error_l2.sel(scene=scene, scheme=m).values
             ok = np.isfinite(e)
             if ok.any():
+                self_order = float(ds.self_order.sel(scene=scene, scheme=m)) if "self_order" in ds else np.nan
                 findings.append(f"Cracked plate ({str(scene).replace('_', ' ')}), {m}: L2 error against the finest FDM "
                                 + ", ".join(f"{x:.1%}" for x in e[ok]) + " at h = "
                                 + ", ".join(f"{h:g}" for h in ds.spacing.values[ok])
-                                + f" m (order {order_text(float(ds.order.sel(scene=scene, scheme=m)))}).")
+                                + f" m (order {order_text(float(ds.order.sel(scene=scene, scheme=m)))}; against itself at "
+                                  f"half the spacing {order_text(self_order)}).")
     text = (ds.attrs.get("method", "") + f" Reference: FDM o2 at h = {float(ds.attrs['reference_spacing']):g} m. "
             "Ranges are over the six receivers behind the crack (scattered wave) and over the tips.")
     sections.append(dict(id="crack", title="A plate with a crack: MPS against the converged FDM", text=text,

@@ -11,7 +11,9 @@ of the envelope's peak) minus the reference's, and its peak |ux| over the refere
 strain, the ux difference across the crack line (x = 0.39 and 0.41 m) a gauge length of 0.01 m
 beyond each tip, over 0.02 m, and its peak over the reference's and over the same method's
 uncracked value (the tip's strain concentration); the cost (studies.common.COST_MEASURE); the
-order, the log-log slope of the L2 error against spacing.
+order, the log-log slope of the L2 error against spacing; and the self order, the slope of each
+method's difference from its own run at half the spacing, which favours no method (against the
+finest FDM, the FDM's runs approach their own reference as h -> h_ref and their order is inflated).
 """
 from __future__ import annotations
 
@@ -77,6 +79,15 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     scattered = np.full(shape + (N_BEHIND, len(t_plot)), np.nan)
     tip_trace = np.full(shape + (n_tips, len(t_plot)), np.nan)
     opened = lambda key: open_result(files[todo[key]]) if todo[key] in files else None
+    # each method against itself at half the spacing: a convergence measure that favours no method
+    # (against the finest FDM, the FDM's own runs approach their reference as h -> h_ref)
+    step_diff = np.full(shape, np.nan)
+    for s, scene in enumerate(SCENES):
+        for m, name in enumerate(names):
+            for k in range(len(hs) - 1):
+                a, b = (scene, name, hs[k], True), (scene, name, hs[k + 1], True)
+                if a in todo and b in todo and todo[a] in files and todo[b] in files:
+                    step_diff[s, m, k] = window_error(opened(a), opened(b))
     for s, scene in enumerate(SCENES):
         ref, ref_plain = opened((scene, "FDM o2", h_ref, True)), opened((scene, "FDM o2", h_ref, False))
         if ref is None or ref_plain is None:
@@ -109,9 +120,11 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
                 if not (name == "FDM o2" and h == h_ref):
                     err[s, m, k] = window_error(run, ref)
     order = np.array([[loglog_order(hs, err[s, m]) for m in range(len(names))] for s in range(len(SCENES))])
+    self_order = np.array([[loglog_order(hs, step_diff[s, m]) for m in range(len(names))] for s in range(len(SCENES))])
     dims = ("scene", "scheme", "spacing")
     ds = xr.Dataset(
         {"error_l2": (dims, err), "cpu_time_s": (dims, cost), "order": (("scene", "scheme"), order),
+         "step_difference": (dims, step_diff), "self_order": (("scene", "scheme"), self_order),
          "scattered_arrival_error": (dims + ("behind",), arrival), "scattered_amplitude_ratio": (dims + ("behind",), amp),
          "tip_strain_ratio": (dims + ("tip",), tip_ratio), "tip_strain_concentration": (dims + ("tip",), tip_conc),
          "scattered_ux": (dims + ("behind", "time"), scattered), "tip_strain": (dims + ("tip", "time"), tip_trace)},
@@ -122,6 +135,9 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds.error_l2.attrs.update(units="1", long_name="relative L2 displacement error against the reference FDM, all snapshots")
     ds.cpu_time_s.attrs.update(units="s", long_name="cost of the cracked run", method=COST_MEASURE)
     ds.order.attrs.update(units="1", long_name="log-log slope of the L2 error against spacing")
+    ds.step_difference.attrs.update(units="1", long_name="relative L2 difference of the run at h from the same method's at h/2")
+    ds.self_order.attrs.update(units="1", long_name="log-log slope of step_difference against spacing (the method against "
+                                                    "itself, favouring no method)")
     ds.scattered_arrival_error.attrs.update(units="s", long_name="scattered wave's pick minus the reference's")
     ds.scattered_amplitude_ratio.attrs.update(units="1", long_name="scattered wave's peak |ux| over the reference's")
     ds.tip_strain_ratio.attrs.update(units="1", long_name="peak tip gauge strain over the reference's")
