@@ -155,23 +155,29 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
 
 def plot(ds: xr.Dataset) -> Figure:
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, len(ds.scene), figsize=(9.0, 3.6), sharey=True)
+    rows = (("error_l2", "order", "relative L2 error vs the finest FDM"),
+            ("step_difference", "self_order", "relative L2 difference from\nthe same method at h/2"))
+    rows = [r for r in rows if r[0] in ds]
+    fig, axes = plt.subplots(len(rows), len(ds.scene), figsize=(9.0, 3.4 * len(rows) + 0.3), sharey="row", squeeze=False)
     hs = ds.spacing.values
-    for ax, scene in zip(np.atleast_1d(axes), ds.scene.values):
-        for i, m in enumerate(ds.scheme.values):
-            e = ds.error_l2.sel(scene=scene, scheme=m).values
-            ok = np.isfinite(e)
-            if ok.any():
-                ax.loglog(hs[ok], e[ok], "o-" if str(m).startswith("FDM") else "s--", color=f"C{i}",
-                          label=f"{m} (order {float(ds.order.sel(scene=scene, scheme=m)):.2f})")
-        slope_guides(ax, hs[0], hs[0] / 4, float(np.nanmax(ds.error_l2.values)))  # above the data
-        ax.set_xlabel("spacing h [m]")
-        ax.set_title(str(scene).replace("_", " "), fontsize=9)
-        ax.xaxis.set_minor_formatter(plt.NullFormatter())
-        ax.set_xticks(hs, [f"{h:g}" for h in hs], fontsize=7, rotation=30)
-        ax.legend(fontsize=6.5, loc="lower right")
-    np.atleast_1d(axes)[0].set_ylabel("relative L2 error vs the finest FDM")
-    fig.suptitle("Cracked plate: displacement error against the converged FDM (all snapshots)", fontsize=9)
+    for (var, order, label), axrow in zip(rows, axes):
+        for ax, scene in zip(axrow, ds.scene.values):
+            for i, m in enumerate(ds.scheme.values):
+                e = ds[var].sel(scene=scene, scheme=m).values
+                ok = np.isfinite(e)
+                if ok.any():
+                    o = float(ds[order].sel(scene=scene, scheme=m))
+                    ax.loglog(hs[ok], e[ok], "o-" if str(m).startswith("FDM") else "s--", color=f"C{i}",
+                              label=f"{m} (order {o:.2f})" if np.isfinite(o) else f"{m} (one spacing)")
+            slope_guides(ax, hs[0], hs[0] / 4, float(np.nanmax(ds[var].values)))  # above the data
+            ax.set_xlabel("spacing h [m]")
+            ax.set_title(str(scene).replace("_", " "), fontsize=9)
+            ax.xaxis.set_minor_formatter(plt.NullFormatter())
+            ax.set_xticks(hs, [f"{h:g}" for h in hs], fontsize=7, rotation=30)
+            ax.legend(fontsize=6.5, loc="lower right")
+        axrow[0].set_ylabel(label, fontsize=8)
+    fig.suptitle("Cracked plate: displacement error against the converged FDM (top) and each method's own convergence "
+                 "(bottom), all snapshots", fontsize=9)
     fig.tight_layout()
     return fig
 
