@@ -199,9 +199,10 @@ def speed_section(ds: xr.Dataset, findings: list[str], sections: list[dict], stu
     ratios = cost_ratios(ds)
     pct = "/".join(f"{t:.0%}" for t in ds.target.values)
     said = [f"{sc}: " + "; ".join(f"{m} {'/'.join(r)}" for m, r in per.items()) for sc, per in ratios.items()]
-    if said:
-        findings.insert(0, f"Headline: CPU time to reach {pct} error, as a multiple of the cheapest FDM's on the same scene "
-                           "(~: extrapolated beyond the finest run; -: not reached) - " + " | ".join(said) + ".")
+    if ratios:
+        findings.insert(0, headline(ds, ratios))
+        findings.append(f"CPU time to reach {pct} error, as a multiple of the cheapest FDM's on the same scene "
+                        "(~: extrapolated beyond the finest run; -: not reached) - " + " | ".join(said) + ".")
     text = (f"Cost: {ds.attrs.get('cost_measure', '?')}; machine: {ds.attrs.get('machine', '?')}, "
             f"{ds.attrs.get('threads', '?')} thread. " + ds.time_to_target_s.attrs.get("method", ""))
     ratio_rows = [[sc, m] + r for sc, per in ratios.items() for m, r in per.items()]
@@ -211,6 +212,26 @@ def speed_section(ds: xr.Dataset, findings: list[str], sections: list[dict], stu
                          tables=[[["scene", "scheme"] + [f"CPU time to {t:.0%} [s]" for t in ds.target.values]] + rows,
                                  [["scene", "MPS scheme"] + [f"cost to {t:.0%} / the FDM's" for t in ds.target.values]] + ratio_rows],
                          images=figures_of(studies / "speed_error", {"plot": caption})))
+
+
+PAPER_SCHEMES = ("MPS", "MPS paper")  # the paper's scheme as the convergence and Lamb studies name it
+
+
+def headline(ds: xr.Dataset, ratios: dict[str, dict[str, list[str]]]) -> str:
+    """The report's headline: per scene, the particle scheme cheapest to the finest target and
+    its cost over the FDM's, beside the paper scheme's."""
+    k = len(ds.target.values) - 1
+    parts = []
+    for sc, per in ratios.items():
+        cost = {m: float(ds.time_to_target_s.sel(scene=sc, scheme=m, target=ds.target.values[k])) for m in per}
+        reached = [m for m in per if np.isfinite(cost[m])]
+        if not reached:
+            continue
+        best = min(reached, key=cost.get)
+        paper = next((m for m in PAPER_SCHEMES if m in per and m != best), None)
+        parts.append(f"{sc}: {best} {per[best][k]}" + (f" (the paper's scheme {per[paper][k]})" if paper else ""))
+    return (f"Headline: to reach {ds.target.values[k]:.0%} error the cheapest particle scheme costs, in multiples of the "
+            "cheapest FDM's CPU time on the same scene (~: extrapolated beyond the finest run), " + "; ".join(parts) + ".")
 
 
 def cost_ratios(ds: xr.Dataset) -> dict[str, dict[str, list[str]]]:

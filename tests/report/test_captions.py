@@ -30,15 +30,16 @@ def _speed(costs: dict[str, list[float]]) -> xr.Dataset:
 
 
 def test_the_headline_states_the_measured_cost_ratios(tmp_path: Path):
-    """The headline and the speed figure's caption give each MPS scheme's cost over the cheapest
-    FDM's; changing one measured cost changes both."""
+    """The headline (cost to 1 %), a finding and the speed figure's caption (10/3/1 %) give each MPS
+    scheme's cost over the cheapest FDM's; changing one measured cost changes all three."""
     _figure(tmp_path / "speed_error")
     for lsmps_cost, ratio in ((100.0, "100x"), (7.0, "7x")):
         findings, sections = [], []
         speed_section(_speed({"FDM o2": [0.5, 1.0, 2.0], "FDM o4": [0.2, 0.5, 1.0], "MPS lsmps": [1.0, 10.0, lsmps_cost]}),
                       findings, sections, tmp_path)
         headline = findings[0]
-        assert headline.startswith("Headline:") and f"MPS lsmps 5x/20x/{ratio}" in headline, headline
+        assert headline.startswith("Headline:") and f"lamb_block: MPS lsmps {ratio}" in headline, headline
+        assert any(f"MPS lsmps 5x/20x/{ratio}" in f for f in findings[1:])
         assert f"MPS lsmps 5x/20x/{ratio}" in sections[0]["images"][0]["caption"]
 
 
