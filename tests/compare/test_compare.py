@@ -207,6 +207,22 @@ def test_focusing_of_a_known_field():
         focusing(synthetic_run(ux, lambda X, Z, t: 0 * X, times=(0.5, 1.0)))
 
 
+@pytest.mark.parametrize("larger", ["top", "bottom"])
+def test_the_focusing_face_peak_is_the_larger_of_the_two_faces(larger):
+    """A field with |u| = 0.8 on one face and 0.4 on the other (mid-plane 1.0, x >= 0.7 m): the
+    face peak is 0.8 whichever face carries it, so the ratio is 1.25 (a measure that read one
+    face only would give 2.5 for one of the two cases)."""
+    mid = 10
+    face = {"top": 19, "bottom": 0}[larger]
+
+    def ux(X, Z, t):
+        rows = np.rint(Z / H).astype(int)
+        return np.where(rows == mid, 1.0, np.where(rows == face, 0.8, np.where((rows == 0) | (rows == 19), 0.4, 0.1)))
+
+    f = focusing(synthetic_run(ux, lambda X, Z, t: 0 * X, times=(0.5, 1.164)))
+    assert float(f.surface_peak) == 0.8 and float(f.ratio) == pytest.approx(1.25, rel=1e-12)
+
+
 def test_head_wave_time_equals_the_ray_path_time():
     """t = x/cp + d cos(theta_c)/cs equals the ray time along the surface at cp to x - d tan(theta_c)
     and then down to depth d along the critical ray at cs (Snell: sin theta_c = cs/cp)."""
