@@ -318,7 +318,12 @@ def _zeta_table(ds: xr.Dataset, findings: list[str]) -> list[list[str]]:
     findings.append(f"lsmps hyperviscosity zeta = {', '.join(f'{z:g}' for z in ds.zeta.values)}: smooth-plate error "
                     + "; ".join(f"{spread(err[:, k])} at h = {h:g} m" for k, h in enumerate(hs))
                     + f"; order {order_text(np.nanmin(order))}-{order_text(np.nanmax(order))}; stable Courant number "
-                    f"{np.nanmax(ds.zeta_stable_courant.values):.3f} down to {np.nanmin(ds.zeta_stable_courant.values):.3f}.")
-    return _table(["zeta"] + [f"error at h={h:g}" for h in hs] + ["order", "stable cp dt / l0"],
-                  [[f"{z:g}"] + list(err[i]) + [order_text(order[i]), float(ds.zeta_stable_courant.values[i])]
+                    f"{np.nanmax(ds.zeta_stable_courant.values):.3f} down to {np.nanmin(ds.zeta_stable_courant.values):.3f}"
+                    + ("; long-run energy drift of the closed plate " + ", ".join(
+                        "blew up" if not np.isfinite(d) else f"{d:+.1%}" for d in ds.zeta_energy_drift.values)
+                       if "zeta_energy_drift" in ds else "") + ".")
+    drift = ds.zeta_energy_drift.values if "zeta_energy_drift" in ds else np.full(len(ds.zeta), np.nan)
+    return _table(["zeta"] + [f"error at h={h:g}" for h in hs] + ["order", "stable cp dt / l0", "long-run energy drift"],
+                  [[f"{z:g}"] + list(err[i]) + [order_text(order[i]), float(ds.zeta_stable_courant.values[i]),
+                                                "blew up" if not np.isfinite(drift[i]) else f"{drift[i]:+.1%}"]
                    for i, z in enumerate(ds.zeta.values)])

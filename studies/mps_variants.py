@@ -6,7 +6,8 @@ stability limit and cost per particle-step.
 The lsmps scheme's hyperviscosity zeta (its control of the corner modes, mps.lsmps) is swept on the
 smooth-drive plate (uenishi2009_smooth) over a spacing ladder: the relative L2 error of u over the
 paper snapshots against the convergence study's reference (the finest order-4 FDM run), the order
-as the log-log slope over the ladder, and the stable Courant number the damping allows."""
+as the log-log slope over the ladder, the stable Courant number the damping allows, and the energy
+drift of the stability study's long run of the closed plate (what the damping costs over time)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -15,6 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import xarray as xr
 
+import mps
 from compare import boundary_deficit, energy_norm_error, guided_wave_speeds, head_wave_picks, window_error
 from compare.focusing import focusing
 from mps import MPSConfig, stable_dt
@@ -23,6 +25,7 @@ from scene import load_scene
 
 from .common import S0_FREQUENCIES, describe, loglog_order, open_result
 from .convergence import REFERENCE as SMOOTH_REFERENCE
+from .stability import LONG, long_run_drift
 from .sweep import Job, run_jobs
 
 if TYPE_CHECKING:
@@ -77,6 +80,8 @@ ATTRS = {  # what each result variable is (units, long_name)
     "zeta_error": ("1", "lsmps error on the smooth plate against the reference FDM, per hyperviscosity and spacing"),
     "zeta_order": ("1", "log-log slope of zeta_error over the spacings"),
     "zeta_stable_courant": ("1", "lsmps stable time step as cp dt / l0 at the paper's spacing, per hyperviscosity"),
+    "zeta_energy_drift": ("1", "lsmps (E_end - E_start)/E_start of the closed plate's long run (the stability study's), "
+                               "per hyperviscosity; NaN: blew up"),
 }
 
 
@@ -150,9 +155,11 @@ def _zeta_sweep(files: dict, runs: dict, reference: Job, mode: str) -> xr.Datase
     scene = load_scene(ZETA_SCENE)
     courant = [stable_dt(scene, MPSConfig(scheme="lsmps", hyperviscosity=z)) * scene.material.cp(2) / MPSConfig().spacing
                for z in ZETAS]
+    drift = [long_run_drift(mps, MPSConfig(scheme="lsmps", hyperviscosity=z), LONG[mode]) for z in ZETAS]
     out = xr.Dataset({"zeta_error": (("zeta", "zeta_spacing"), err),
                       "zeta_order": ("zeta", [loglog_order(hs, e) for e in err]),
-                      "zeta_stable_courant": ("zeta", courant)},
+                      "zeta_stable_courant": ("zeta", courant),
+                      "zeta_energy_drift": ("zeta", drift)},
                      coords={"zeta": ("zeta", list(ZETAS), {"units": "1", "long_name": "lsmps hyperviscosity"}),
                              "zeta_spacing": ("zeta_spacing", hs, {"units": "m"})})
     out.zeta_error.attrs["method"] = (f"relative L2 of u over the paper snapshots of {ZETA_SCENE}, lsmps, against FDM "

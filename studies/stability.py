@@ -87,20 +87,29 @@ def measured_limit(solver: str, nu: float, steps: int, bisections: int) -> float
     return hi
 
 
+def long_run_drift(module: object, cfg: object, steps: int) -> float:
+    """(E_end - E_start) / E_start of the closed plate (driven at the left edge, then held) over
+    `steps` steps at courant 0.5 and l0 = 0.01 m, from the end of its drive; NaN if it blows up."""
+    s = load_scene("closed_plate")
+    dt = 0.5 * 0.01 / s.material.cp(2)
+    s = replace(s, duration=steps * dt, output=Output(energy=True, energy_interval=200 * dt))
+    T = s.boundaries.left.wavelet.resolved_period(s.material.cp(2))
+    try:
+        ds = module.solve(s, cfg)
+    except SolverDiverged:
+        return np.nan
+    return energy_drift(ds, after=T + 0.05)
+
+
 def _hard_case(solver: str, case: str, mode: str):
     """(completed without blow-up, metric, what the metric is) for one hard case."""
     module, cfg = _config(solver)
     solve = module.solve
     if case == "long_run_energy_drift":
-        s = load_scene("closed_plate")
-        dt = 0.5 * 0.01 / s.material.cp(2)
-        s = replace(s, duration=LONG[mode] * dt, output=Output(energy=True, energy_interval=200 * dt))
-        T = s.boundaries.left.wavelet.resolved_period(s.material.cp(2))
-        try:
-            ds = solve(s, cfg)
-        except SolverDiverged:
+        drift = long_run_drift(module, cfg, LONG[mode])
+        if not np.isfinite(drift):
             return False, np.nan, "blew up"
-        return True, energy_drift(ds, after=T + 0.05), f"(E_end - E_start)/E_start over {LONG[mode]} steps"
+        return True, drift, f"(E_end - E_start)/E_start over {LONG[mode]} steps"
     if case == "drive_amplitude_l0":
         s = load_scene("uenishi2009", {"boundaries.left.wavelet.amplitude": 0.01})
         try:
