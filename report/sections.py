@@ -310,6 +310,13 @@ def variants_section(ds: xr.Dataset, findings: list[str], sections: list[dict], 
                          tables=tables, images=figures_of(studies / "mps_variants")))
 
 
+def _drift_text(drift: float) -> str:
+    """An energy drift as a signed percentage, a growth beyond 10x as a factor, or 'blew up'."""
+    if not np.isfinite(drift):
+        return "blew up"
+    return f"grew {1 + drift:.3g}x" if drift > 9 else f"{drift:+.1%}"
+
+
 def _zeta_table(ds: xr.Dataset, findings: list[str]) -> list[list[str]]:
     """The lsmps hyperviscosity sweep: its table, and a finding on how far the error and the order move."""
     err, order = ds.zeta_error.values, ds.zeta_order.values
@@ -320,10 +327,10 @@ def _zeta_table(ds: xr.Dataset, findings: list[str]) -> list[list[str]]:
                     + f"; order {order_text(np.nanmin(order))}-{order_text(np.nanmax(order))}; stable Courant number "
                     f"{np.nanmax(ds.zeta_stable_courant.values):.3f} down to {np.nanmin(ds.zeta_stable_courant.values):.3f}"
                     + ("; long-run energy drift of the closed plate " + ", ".join(
-                        "blew up" if not np.isfinite(d) else f"{d:+.1%}" for d in ds.zeta_energy_drift.values)
+                        _drift_text(d) for d in ds.zeta_energy_drift.values)
                        if "zeta_energy_drift" in ds else "") + ".")
     drift = ds.zeta_energy_drift.values if "zeta_energy_drift" in ds else np.full(len(ds.zeta), np.nan)
     return _table(["zeta"] + [f"error at h={h:g}" for h in hs] + ["order", "stable cp dt / l0", "long-run energy drift"],
                   [[f"{z:g}"] + list(err[i]) + [order_text(order[i]), float(ds.zeta_stable_courant.values[i]),
-                                                "blew up" if not np.isfinite(drift[i]) else f"{drift[i]:+.1%}"]
+                                                _drift_text(drift[i])]
                    for i, z in enumerate(ds.zeta.values)])
