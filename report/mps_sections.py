@@ -34,7 +34,7 @@ def crack_section(ds: xr.Dataset, findings: list[str], sections: list[dict], stu
             if ok.any():
                 self_order = float(ds.self_order.sel(scene=scene, scheme=m)) if "self_order" in ds else np.nan
                 findings.append(f"Cracked plate ({str(scene).replace('_', ' ')}), {m}: L2 error against the finest FDM "
-                                + ", ".join(f"{x:.1%}" for x in e[ok]) + " at h = "
+                                + ", ".join(f"{100 * x:.3g} %" for x in e[ok]) + " at h = "
                                 + ", ".join(f"{h:g}" for h in ds.spacing.values[ok])
                                 + f" m (order {order_text(float(ds.order.sel(scene=scene, scheme=m)))}; against itself at "
                                   f"half the spacing {order_text(self_order)}).")
@@ -68,8 +68,8 @@ def layouts_section(ds: xr.Dataset, findings: list[str], sections: list[dict], s
         if np.isfinite(node).all() and np.isfinite(cell).all() and node[0] < 0.5:
             order = {lay: order_text(float(ds.order_plate.sel(variant=v, layout=lay))) for lay in ("node", "cell")}
             findings.append(f"Particle layout, {v}: paper-plate L2 error node layout "
-                            + ", ".join(f"{x:.1%}" for x in node) + f" (order {order['node']})"
-                            + ", cell layout " + ", ".join(f"{x:.1%}" for x in cell)
+                            + ", ".join(f"{100 * x:.3g} %" for x in node) + f" (order {order['node']})"
+                            + ", cell layout " + ", ".join(f"{100 * x:.3g} %" for x in cell)
                             + f" (order {order['cell']}) at l0 = "
                             + ", ".join(f"{h:g}" for h in ds.spacing.values) + " m.")
     s0 = lambda v, lay: float(ds.order_s0.sel(variant=v, layout=lay))

@@ -118,7 +118,7 @@ def lamb_section(ds: xr.Dataset, findings: list[str], sections: list[dict], stud
         ok = np.isfinite(e)
         if ok.any():
             findings.append(f"Lamb's problem on a free block, {m}: worst surface misfit (peak-normalised) "
-                            + ", ".join(f"{x:.1%}" for x in e[ok]) + " at "
+                            + ", ".join(f"{100 * x:.3g} %" for x in e[ok]) + " at "
                             + ", ".join(f"{p:.0f}" for p in ds.points_per_wavelength.values[ok])
                             + f" points per wavelength (order {order_text(order)}).")
     text = (ds.attrs.get("method", "") + f" Rayleigh speed {float(ds.attrs.get('rayleigh_speed', np.nan)):.4f} m/s. "

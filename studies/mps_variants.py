@@ -161,7 +161,7 @@ def _zeta_sweep(files: dict, runs: dict, reference: Job, mode: str) -> xr.Datase
                       "zeta_stable_courant": ("zeta", courant),
                       "zeta_energy_drift": ("zeta", drift)},
                      coords={"zeta": ("zeta", list(ZETAS), {"units": "1", "long_name": "lsmps hyperviscosity"}),
-                             "zeta_spacing": ("zeta_spacing", hs, {"units": "m"})})
+                             "zeta_spacing": ("zeta_spacing", hs, {"units": "m", "long_name": "particle spacing of the sweep"})})
     out.zeta_error.attrs["method"] = (f"relative L2 of u over the paper snapshots of {ZETA_SCENE}, lsmps, against FDM "
                                       f"order 4 at h = {SMOOTH_REFERENCE[mode]} m")
     return out
