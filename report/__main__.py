@@ -20,10 +20,10 @@ from .sections import (
     convergence_section,
     lamb_section,
     paper_section,
-    speed_section,
     stability_section,
     variants_section,
 )
+from .speed import speed_section
 
 
 def build(studies: Path, bench_file: Path | None = None) -> tuple[str, list, list]:

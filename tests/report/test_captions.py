@@ -7,7 +7,7 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from report.mps_sections import crack_section
-from report.sections import speed_section
+from report.speed import speed_section
 
 
 def _figure(folder: Path) -> None:
