@@ -121,11 +121,9 @@ class MPSRun:
         out = []
         for f in self.scene.forces:
             pos = np.array([f.x, f.z] if self.dim == 2 else [f.x, f.y, f.z])
+            # the scene keeps forces inside the body, so some particle lies within l0 along each axis
             weight = np.prod(np.clip(1.0 - np.abs(self.x0 - pos) / self.l0, 0.0, None), axis=1)
-            weight[weight < 1e-12] = 0.0
-            share = np.flatnonzero(weight)
-            if not len(share):
-                share, weight = np.array([int(np.argmin(np.linalg.norm(self.x0 - pos, axis=1)))]), np.ones(len(self.x0))
+            share = np.flatnonzero(weight > 1e-12)
             weight = weight[share] / weight[share].sum()
             direction = np.array([f.fx, f.fz] if self.dim == 2 else [f.fx, f.fy, f.fz])
             out += [(int(i), self.scheme.force_response(int(i), w * direction, self.mass_i[i]), f.wavelet)
@@ -162,9 +160,9 @@ class MPSRun:
     def step(self) -> None:
         """Symplectic Euler step k -> k+1 (eq. 14) with prescribed particles set at t^{k+1}."""
         dt = self.dt
-        self.scheme.at_time(self.n * dt)
-        self.accelerations()
         t = self.n * dt
+        self.scheme.at_time(t)
+        self.accelerations()
         for i, direction, wav in self.forces:
             val, _ = wav.evaluate(t, self.cp)
             self.acc[i] += float(val) * direction

@@ -83,12 +83,6 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     # (against the finest FDM, the FDM's own runs approach their reference as h -> h_ref)
     step_diff = np.full(shape, np.nan)
     for s, scene in enumerate(SCENES):
-        for m, name in enumerate(names):
-            for k in range(len(hs) - 1):
-                a, b = (scene, name, hs[k], True), (scene, name, hs[k + 1], True)
-                if a in todo and b in todo and todo[a] in files and todo[b] in files:
-                    step_diff[s, m, k] = window_error(opened(a), opened(b))
-    for s, scene in enumerate(SCENES):
         ref, ref_plain = opened((scene, "FDM o2", h_ref, True)), opened((scene, "FDM o2", h_ref, False))
         if ref is None or ref_plain is None:
             continue
@@ -100,6 +94,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         ref_peak = np.abs(ref_scat).max(axis=1)
         ref_tip = np.abs(gauge_strain(ref, tips)).max(axis=1)
         for m, name in enumerate(names):
+            coarser = None  # the same method's run at the previous (twice the) spacing
             for k, h in enumerate(hs):
                 key = (scene, name, h, True)
                 if key not in todo:
@@ -107,6 +102,9 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
                 run, plain = opened(key), opened((scene, name, h, False))
                 if run is None or plain is None:
                     continue
+                if coarser is not None and coarser[0] == k - 1:
+                    step_diff[s, m, k - 1] = window_error(coarser[1], run)
+                coarser = (k, run)
                 t = run.trace_time.values
                 scat = run.trace_ux.values[BEHIND:BEHIND + N_BEHIND] - plain.trace_ux.values[BEHIND:BEHIND + N_BEHIND]
                 arrival[s, m, k] = [envelope_pick(x, t) for x in scat] - ref_pick
