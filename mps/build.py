@@ -10,19 +10,25 @@ from scene import ConfigError, Scene
 
 from .bonds import interior_n0, lattice_stencil
 from .config import MPSConfig
+from .edges import Halo, default_width
 from .layout import Layout, place_particles
 from .lsmps import crack_faces, free_faces, release_times
 from .schemes import SCHEMES
 from .state import Particles
 
 
-def build_particles(scene: Scene, config: MPSConfig, body_n: dict[str, int]) -> tuple[Layout | None, Particles, np.ndarray]:
+def build_particles(scene: Scene, config: MPSConfig,
+                    body_n: dict[str, int]) -> tuple[Layout | None, Particles, np.ndarray, Halo]:
     """(the cell layout or None, the particles at rest, the lattice particles whose - face copies
-    follow the lattice on duplicated crack nodes) of a scene with body_n nodes per axis."""
+    follow the lattice on duplicated crack nodes, the halo beyond symmetry and absorbing edges) of
+    a scene with body_n nodes per axis."""
     dim, l0 = scene.dim, config.spacing
     dtype = np.dtype(config.dtype)
-    layout, x0, bonds, face_copies, full = place_particles(scene, config.layout, config.re, body_n, l0, AXES[dim])
-    stencil = (lattice_stencil(layout.counts if layout else body_n, l0, config.re, dtype)
+    width = absorbing_rows(scene, config)
+    layout, x0, bonds, face_copies, full, halo = place_particles(scene, config.layout, config.re, body_n, l0, AXES[dim],
+                                                                 width)
+    counts = layout.counts if layout else {a: body_n[a] + halo.lo[a] + halo.hi[a] for a in AXES[dim]}
+    stencil = (lattice_stencil(counts, l0, config.re, dtype)
                if full and not scene.layers and SCHEMES[config.scheme].lattice_passes else None)
     mat = scene.material
     lam, mu, rho = mat.lam(dim), mat.mu, mat.rho
@@ -64,11 +70,18 @@ def build_particles(scene: Scene, config: MPSConfig, body_n: dict[str, int]) -> 
         if scene.cracks and config.layout == "cell":
             raise ConfigError("config.layout", f"the {config.scheme!r} scheme's crack faces are on the node layout",
                               "use layout = \"node\" for a cracked scene")
-        stages = [(t, free_faces(scene, x0, l0, np.nextafter(t, np.inf), config.layout)) for t in release_times(scene)]
-        particles.faces, particles.released_faces = free_faces(scene, x0, l0, layout=config.layout), stages
+        stages = [(t, free_faces(scene, x0, l0, np.nextafter(t, np.inf), config.layout, width))
+                  for t in release_times(scene)]
+        particles.faces, particles.released_faces = free_faces(scene, x0, l0, layout=config.layout, width=width), stages
         for faces in [particles.faces] + [f for _, f in stages]:
             crack_faces(faces, cracks, x0, n_lattice, l0)
-    return layout, particles, face_copies
+    particles.inside = None if halo.empty else halo.inside
+    return layout, particles, face_copies, halo
+
+
+def absorbing_rows(scene: Scene, config: MPSConfig) -> int:
+    """The absorbing layers' rows: config.absorbing_width, or when 0 the scene's default (mps.edges.default_width)."""
+    return config.absorbing_width or default_width(scene, config.spacing)
 
 
 def scheme_of(particles: Particles, config: MPSConfig) -> object:

@@ -34,6 +34,8 @@ class MPSConfig:
     hyperviscosity : the "lsmps" scheme's stabilisation zeta in -zeta (l0/cp)^3 K^2 v, in [0, 0.2]
         (mps.lsmps: 0.05 removes the corner modes' growth up to nu = 0.45; the stable dt includes
         it, mps.timestep.damped_limit: Courant 0.83 at 0.05, 0.50 at 0.2)
+    absorbing_width : rows of particles in each absorbing edge's sponge layer (mps.edges); 0 (the
+        default) takes 1.75 dominant P wavelengths, cp x the scene's longest source period
     """
 
     spacing: float = 0.01
@@ -49,6 +51,7 @@ class MPSConfig:
     hourglass: float = 1.0
     layout: str = "node"
     hyperviscosity: float = 0.05
+    absorbing_width: int = 0
 
     def __post_init__(self):
         if not self.spacing > 0:
@@ -66,6 +69,9 @@ class MPSConfig:
         if not 0.0 <= self.hyperviscosity <= 0.2:
             raise ConfigError("config.hyperviscosity", f"must lie in [0, 0.2], got {self.hyperviscosity}",
                               "use 0.05 (the stable Courant number falls from 0.83 at 0.05 to 0.50 at 0.2)")
+        if not (isinstance(self.absorbing_width, int) and 0 <= self.absorbing_width <= 100_000):
+            raise ConfigError("config.absorbing_width", f"must be a whole number of rows in [0, 100000], got "
+                              f"{self.absorbing_width!r}", "use 0 for one dominant P wavelength, or e.g. 40")
         if not self.hourglass >= 0:
             raise ConfigError("config.hourglass", f"must be >= 0, got {self.hourglass}", "use e.g. 1.0")
         if self.dtype not in ("float64", "float32"):

@@ -28,6 +28,7 @@ from scene import EDGES, Boundary, ConfigError, Scene, SceneError
 
 from .bonds import Bonds, lattice, lattice_bonds
 from .cracks import cracked_bonds, face_copies
+from .edges import Halo, build_halo, check_halo, halo_rows
 from .state import Particles
 
 LAYOUTS = ("node", "cell")
@@ -46,13 +47,15 @@ class Ghosts:
 
 @dataclass
 class Layout:
-    """Particle counts per axis, the lattice's origin [m] per axis, the ghost rows, and per axis the
-    node operator (nodes x particles along that axis)."""
+    """Particle counts per axis, the lattice's origin [m] per axis, the ghost rows, per axis the
+    node operator (nodes x particles along that axis), and the rows beyond the body (ghost rows and
+    the halo's, mps.edges)."""
 
     counts: dict[str, int]
     origin: dict[str, float]
     ghosts: list[Ghosts] = field(default_factory=list)
     node_ops: dict[str, np.ndarray] = field(default_factory=dict)
+    rows: tuple[dict[str, int], dict[str, int]] = ({}, {})  # rows beyond the body per axis, (below, above)
 
 
 def ghost_edges(scene: Scene) -> list[tuple[str, Boundary]]:
@@ -65,23 +68,24 @@ def ghost_rows(re: float) -> int:
     return max(1, math.ceil(re - 1.0 - 1e-9))
 
 
-def cell_layout(scene: Scene, body_n: dict[str, int], l0: float, axes: tuple[str, ...], re: float) -> Layout:
-    """The cell-centred lattice of a scene with body_n nodes per axis (see the module docstring)."""
+def cell_layout(scene: Scene, body_n: dict[str, int], l0: float, axes: tuple[str, ...], re: float,
+                halo: tuple[dict, dict]) -> Layout:
+    """The cell-centred lattice of a scene with body_n nodes per axis and the halo's rows (lo, hi)
+    beyond its symmetry and absorbing edges (mps.edges; see the module docstring)."""
     rows = ghost_rows(re)
-    lo = {a: 0 for a in axes}
-    hi = {a: 0 for a in axes}
+    lo, hi = dict(halo[0]), dict(halo[1])
     for name, b in ghost_edges(scene):
         axis, side = EDGES[name]
         if b.kind == "driven" and b.after == "free":
             raise SceneError(f"boundaries.{name}.after", "the cell layout's driven edges hold their ghost row",
                              "use after = \"hold\" or layout = \"node\"")
         (hi if side else lo)[axis] = rows
-    if sum(1 for a in axes if lo[a] or hi[a]) > 1:
+    if len({EDGES[name][0] for name, _ in ghost_edges(scene)}) > 1:
         raise ConfigError("config.layout", "driven or fixed edges meet at a corner: their ghost rows would overlap",
                          "use layout = \"node\" for this scene")
     counts = {a: body_n[a] - 1 + lo[a] + hi[a] for a in axes}
     origin = {a: (0.5 - lo[a]) * l0 for a in axes}
-    out = Layout(counts, origin)
+    out = Layout(counts, origin, rows=(lo, hi))
     shape = tuple(counts[a] for a in axes)
     flat = np.arange(int(np.prod(shape))).reshape(shape)
     for name, b in ghost_edges(scene):
@@ -108,23 +112,28 @@ def cell_layout(scene: Scene, body_n: dict[str, int], l0: float, axes: tuple[str
     return out
 
 
-def place_particles(scene: Scene, layout: str, re: float, body_n: dict[str, int], l0: float,
-                    axes: tuple[str, ...]) -> tuple[Layout | None, np.ndarray, Bonds, np.ndarray, bool]:
+def place_particles(scene: Scene, layout: str, re: float, body_n: dict[str, int], l0: float, axes: tuple[str, ...],
+                    width: int) -> tuple[Layout | None, np.ndarray, Bonds, np.ndarray, bool, Halo]:
     """(the cell layout or None for the node layout, reference positions, bonds, the lattice
     particles whose - face copies follow the lattice on duplicated crack nodes, whether the bonds
-    are the full lattice's: no crack cut one and none added a particle)."""
-    cells = cell_layout(scene, body_n, l0, axes, re) if layout == "cell" else None
-    counts = cells.counts if cells else body_n
+    are the full lattice's: no crack cut one and none added a particle, the halo beyond the
+    symmetry and absorbing edges with `width` layer rows, mps.edges)."""
+    check_halo(scene)
+    lo, hi = halo_rows(scene, re, width)
+    cells = cell_layout(scene, body_n, l0, axes, re, (lo, hi)) if layout == "cell" else None
+    counts = cells.counts if cells else {a: body_n[a] + lo[a] + hi[a] for a in axes}
+    origin = cells.origin if cells else {a: -lo[a] * l0 for a in axes}
     x0 = lattice(counts, l0, axes)
-    if cells:  # the columns of x0 are (x, z) or (x, y, z)
-        x0 += np.array([cells.origin[c] for c in (("x", "z") if len(axes) == 2 else ("x", "y", "z"))])
+    # the columns of x0 are (x, z) or (x, y, z)
+    x0 += np.array([origin[c] for c in (("x", "z") if len(axes) == 2 else ("x", "y", "z"))])
+    halo = build_halo(scene, counts, *(cells.rows if cells else (lo, hi)), axes, cells is not None, l0, re, width)
     bonds = lattice_bonds(counts, l0, axes, re)
     full, copies = bonds.n_bonds, np.zeros(0, np.int64)
     if scene.cracks:
         cracks = crack_nodes(scene, l0, body_n)
         copies = face_copies(x0, cracks, l0)
         x0, bonds = cracked_bonds(bonds, x0, copies, cracks, l0, re)
-    return cells, x0, bonds, copies, bonds.n_bonds == full and not len(copies)
+    return cells, x0, bonds, copies, bonds.n_bonds == full and not len(copies), halo
 
 
 def to_nodes(values: np.ndarray, layout: Layout, axes: tuple[str, ...]) -> np.ndarray:

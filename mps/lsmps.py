@@ -166,12 +166,14 @@ def release_times(scene: Scene) -> list[float]:
     return sorted({b.wavelet.end_time(cp) for _, b in scene.edges() if b.kind == "driven" and b.after == "free"})
 
 
-def free_faces(scene: Scene, x0: np.ndarray, l0: float, t: float = 0.0, layout: str = "node") -> list[list[Face]]:
+def free_faces(scene: Scene, x0: np.ndarray, l0: float, t: float = 0.0, layout: str = "node",
+               width: int = 0) -> list[list[Face]]:
     """Per particle, the Faces of the box edges it serves at time t. Node layout: the particles on
     an edge, with the components it prescribes: "nt" free (a drive released after its wavelet ended
     before t included), "t" or "n" the free component of a driven edge, "" where every component
     is prescribed. Cell layout: the outer row l0/2 inside each free edge, at depth 1/2 (driven and
-    fixed edges act through their ghost rows, mps.layout)."""
+    fixed edges act through their ghost rows, mps.layout). A symmetry edge has no face (its mirror
+    rows continue the body, mps.edges); an absorbing edge's layer, `width` rows, ends in a free face."""
     L = {"x": scene.geometry.Lx, "z": scene.geometry.Lz}
     col = {"x": 0, "z": 1}
     cp = scene.material.cp(scene.dim)
@@ -181,7 +183,9 @@ def free_faces(scene: Scene, x0: np.ndarray, l0: float, t: float = 0.0, layout: 
         axis, side = EDGES[name]
         normal = tuple(float((2 * side - 1) * (a == axis)) for a in ("x", "z"))
         released = b.kind == "driven" and b.after == "free" and t > b.wavelet.end_time(cp)
-        if b.kind == "free" or released:
+        if b.kind == "symmetry":
+            continue
+        if b.kind in ("free", "absorbing") or released:
             comps = "nt"
         elif layout == "cell":
             continue
@@ -189,7 +193,8 @@ def free_faces(scene: Scene, x0: np.ndarray, l0: float, t: float = 0.0, layout: 
             comps = "t" if b.driven_axis(axis) == axis else "n"
         else:
             comps = ""
-        at = side * L[axis] - (2 * side - 1) * depth * l0
+        beyond = width if b.kind == "absorbing" else 0  # the layer's outer end
+        at = side * L[axis] + (2 * side - 1) * (beyond - depth) * l0
         for i in np.flatnonzero(np.isclose(x0[:, col[axis]], at, atol=1e-9 * l0)):
             out[i].append(Face(normal, comps, depth))
     return out
@@ -277,7 +282,7 @@ class LSMPS(Scheme):
         eps = 0.5 * (g + g.transpose(0, 2, 1))
         tr = eps[:, 0, 0] + eps[:, 1, 1]
         w = 0.5 * run.lam * tr ** 2 + run.mu * np.einsum("icd,icd->i", eps, eps)
-        return float(np.sum(self.volume * w))
+        return float(np.sum(self.volume * w * (1.0 if run.inside is None else run.inside)))
 
     def volumetric_strain(self, run: Particles) -> np.ndarray:
         """tr grad u of the particles' fits (on a free face the fit's, constrained to zero traction)."""

@@ -14,9 +14,10 @@ from scene import EDGES, ConfigError, Scene, SceneError
 
 from . import _kernels
 from .bonds import interior_n0
-from .build import build_particles, scheme_of
+from .build import absorbing_rows, build_particles, scheme_of
 from .config import MPSConfig
 from .cracks import face_mean
+from .edges import Sponge, halo_rows, set_mirrors
 from .layout import set_ghosts, to_nodes
 from .schemes import SCHEMES
 from .timestep import stable_dt, time_step
@@ -52,21 +53,19 @@ class MPSRun:
         if scene.cracks and not scheme.cracks:
             raise ConfigError("config.scheme", f"the {config.scheme!r} scheme does not model cracks",
                               f"use one of {sorted(k for k, v in SCHEMES.items() if v.cracks)} for a cracked scene")
-        for name, b in scene.edges():
-            if b.kind in ("absorbing", "symmetry"):
-                raise SceneError(f"boundaries.{name}.kind", f"{b.kind} edges are not available in the MPS solver",
-                                 "use free, fixed or driven edges for MPS runs")
         self.l0 = config.spacing
         self.axes = AXES[self.dim]
         self.body_n = node_counts(scene, self.l0)  # particles per axis (the FDM's body nodes)
         if config.check_stability:
             self.__dict__["stable_dt"] = stable_dt(scene, config)  # computed once (see the property)
         self.dt = time_step(scene, config, self.__dict__.get("stable_dt"))
-        particles = math.prod(self.body_n.values())
+        lo, hi = halo_rows(scene, config.re, absorbing_rows(scene, config))
+        particles = math.prod(self.body_n[a] + lo[a] + hi[a] for a in self.axes)
         check_work("mps", particles * BYTES_PER_PARTICLE[self.dim]
-                   + output_bytes(scene, self.dt, particles, math.ceil(scene.duration / self.dt)),
+                   + output_bytes(scene, self.dt, math.prod(self.body_n.values()), math.ceil(scene.duration / self.dt)),
                    math.ceil(scene.duration / self.dt), config.force)
-        self.layout, self.particles, self.face_copies = build_particles(scene, config, self.body_n)
+        self.layout, self.particles, self.face_copies, self.halo = build_particles(scene, config, self.body_n)
+        self.sponge = Sponge(self.halo, self.dt)
         self.n_lattice = len(self.x0) - len(self.face_copies)  # the - face copies of crack nodes follow the lattice
         self.inertia = self.mass * self.l0 ** 2 / 6.0
         self.scheme = scheme_of(self.particles, config)
@@ -183,8 +182,13 @@ class MPSRun:
             _kernels.advance_3d(self.pos, self.vel, self.quat, self.omega, self.acc, self.alpha, self.real(dt))
 
     def apply_constraints(self, t: float) -> None:
-        """The driven and fixed edges' particles (node layout) or ghost rows (cell layout) at time t."""
+        """The driven and fixed edges' particles (node layout) or ghost rows (cell layout) at time t,
+        the absorbing layers' damping of the step just taken and the mirror rows (mps.edges)."""
         cp = self.cp
+        if t > 0:
+            self.sponge.damp(self.vel, self.omega)
+        if self.halo.mirrors:
+            set_mirrors(self.halo, self.pos, self.vel, self.x0, self.theta, self.omega, self.quat)
         if self.layout is not None:
             set_ghosts(self.layout, self.particles, t, cp)
         for idx, col, b in self.constraints:
@@ -204,7 +208,8 @@ class MPSRun:
         layout, mps.layout)."""
         if self.layout is not None:
             return to_nodes(values[:self.n_lattice], self.layout, self.axes)
-        return face_mean(values, self.n_lattice, self.face_copies)
+        nodes = face_mean(values, self.n_lattice, self.face_copies)
+        return nodes if self.particles.inside is None else nodes[self.particles.inside]
 
     def displacement(self) -> np.ndarray:
         return self.pos - self.x0
@@ -215,9 +220,9 @@ class MPSRun:
     def energy(self) -> tuple[float, float]:
         """(kinetic, strain): sum m v^2/2 + I omega^2/2, and the scheme's strain energy [J, per unit
         thickness in 2D]."""
-        m = self.mass_i[:, None]
+        m = self.mass_i[:, None] * (1.0 if self.particles.inside is None else self.particles.inside[:, None])
         ke = 0.5 * float(np.sum(m * self.vel.astype(float) ** 2))
-        inertia = (m if self.omega.ndim == 2 else self.mass_i) * self.l0 ** 2 / 6.0
+        inertia = (m if self.omega.ndim == 2 else m[:, 0]) * self.l0 ** 2 / 6.0
         ke += 0.5 * float(np.sum(inertia * self.omega.astype(float) ** 2))
         return ke, self.scheme.strain_energy(self.particles)
 

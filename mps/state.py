@@ -50,6 +50,7 @@ class Particles:
     R: np.ndarray | None = None       # 3D, refreshed from quat by the passes that read it
     faces: list | None = None         # per particle its box edges, for the schemes that read them (mps.lsmps.free_faces)
     released_faces: list | None = None  # [(time, faces from then on)] after drives released to free
+    inside: np.ndarray | None = None  # which particles lie in the body when a halo lies beyond it (mps.edges)
 
     @property
     def real(self) -> type:

@@ -62,7 +62,7 @@ def _omega_max_numeric(material, l0, re, scheme, n0, hourglass, n_side=16, itera
                   geometry=Geometry(Lx=(n_side - 1) * l0, Lz=(n_side - 1) * l0))
     cfg = MPSConfig(spacing=l0, re=re, scheme=scheme, n0=n0, hourglass=hourglass, pressure=pressure,
                     check_stability=False, dt=1.0, layout=layout)
-    _, run, _ = build_particles(block, cfg, node_counts(block, l0))
+    _, run, _, _ = build_particles(block, cfg, node_counts(block, l0))
     scheme = scheme_of(run, cfg)
     rng = np.random.default_rng(0)
     y = rng.standard_normal((len(run.x0), 3))

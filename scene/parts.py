@@ -68,7 +68,10 @@ class Boundary:
     """Condition on one edge (2D) or face (3D).
 
     kind : "free" (traction-free), "fixed" (u = 0), "driven" (prescribed displacement history),
-           "absorbing" (CPML), "symmetry" (mirror plane: zero normal displacement and shear traction)
+           "absorbing" (the FDM: a CPML of config.pml_width cells, default 20; the MPS: a graded sponge
+           of config.absorbing_width rows, default 1.75 dominant P wavelengths cp T of the scene's
+           longest source period; reflections in the report's absorbing table), "symmetry" (mirror
+           plane: zero normal displacement and shear traction; the MPS mirrors particles across it)
     wavelet : the displacement history of a driven edge (its amplitude in m)
     direction : driven component, "normal" or "tangential" (2D) to the edge
     others : the components not driven, "free" (traction-free) or "fixed" (zero displacement)

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 from .bodies import Crack
@@ -90,7 +90,6 @@ def uenishi2009() -> Scene:
         spacing=0.01, courant=0.5)
 def uenishi2009_smooth() -> Scene:
     s = uenishi2009()
-    from dataclasses import replace
     left = Boundary("driven", Wavelet("sine_hann4", amplitude=1e-4, wavelength=0.64))
     return replace(s, name="uenishi2009_smooth", boundaries=replace(s.boundaries, left=left))
 
@@ -134,7 +133,6 @@ def plane_wave() -> Scene:
 @preset("closed_plate", "the paper's plate with all edges free after the drive: energy must stay",
         spacing=0.01, courant=0.5)
 def closed_plate() -> Scene:
-    from dataclasses import replace
     s = uenishi2009_smooth()
     left = replace(s.boundaries.left, after="free")
     return replace(s, name="closed_plate", duration=20.0, boundaries=replace(s.boundaries, left=left),
@@ -145,7 +143,6 @@ def closed_plate() -> Scene:
         spacing=0.01, courant=0.5)
 def uenishi2009_3d() -> Scene:
     s = uenishi2009()
-    from dataclasses import replace
     b = s.boundaries
     return replace(s, name="uenishi2009_3d", geometry=Geometry(Lx=1.0, Lz=0.19, Ly=0.19),
                    boundaries=replace(b, front=Boundary("free"), back=Boundary("free")),
@@ -155,7 +152,6 @@ def uenishi2009_3d() -> Scene:
 
 @preset("plane_wave_3d", "the plane P pulse in a 3D bar between mirror walls", spacing=0.01, courant=0.5)
 def plane_wave_3d() -> Scene:
-    from dataclasses import replace
     s = plane_wave()
     b = s.boundaries
     return replace(s, name="plane_wave_3d", geometry=Geometry(Lx=2.0, Lz=0.1, Ly=0.1),
@@ -194,6 +190,34 @@ def lamb_block() -> Scene:
     )
 
 
+@preset("lamb_half", "Lamb's line load on the half-space the way a scene needs it: a symmetry edge through the load "
+        "line, absorbing far edges (the MPS sponge, the FDM's CPML) just beyond the receivers", spacing=0.0125,
+        courant=0.5)
+def lamb_half() -> Scene:
+    # the lamb scene's load, receivers and duration; the receivers 0.1 m inside the absorbing edges
+    mat = PAPER_MATERIAL
+    Lx, Lz = 0.7, 0.3
+    return Scene(
+        name="lamb_half", material=mat, geometry=Geometry(Lx=Lx, Lz=Lz), duration=2.6,
+        boundaries=Boundaries(left=Boundary("symmetry"), right=Boundary("absorbing"), bottom=Boundary("absorbing"),
+                              top=Boundary("free")),
+        forces=(PointForce(x=0.0, z=Lz, wavelet=Wavelet("ricker", amplitude=1.0, period=0.5), fz=-1.0),),
+        receivers=Receivers(points=((0.2, Lz), (0.4, Lz), (0.6, Lz), (0.4, Lz - 0.2))),
+    )
+
+
+@preset("lamb_half_block", "Lamb's line load on the symmetry edge of half the free block: the block's fields "
+        "on its half at half its cost, for both solvers", spacing=0.0125, courant=0.5)
+def lamb_half_block() -> Scene:
+    # lamb_block cut at the load line, which becomes a symmetry edge; the right and bottom edges stay
+    block = lamb_block()
+    xs = block.forces[0].x
+    return replace(block, name="lamb_half_block", geometry=replace(block.geometry, Lx=round(block.geometry.Lx - xs, 9)),
+                   boundaries=replace(block.boundaries, left=Boundary("symmetry")),
+                   forces=(replace(block.forces[0], x=0.0),),
+                   receivers=Receivers(points=tuple((round(x - xs, 9), z) for x, z in block.receivers.points)))
+
+
 CRACK_X = 0.4  # m: the line of the cracked plates' cracks, across the incident P wave's path
 GAUGE = 0.01   # m: the strain gauges' half length and their distance beyond a crack tip
 
@@ -212,7 +236,6 @@ def crack_receivers(tips: tuple[float, ...], gauge_side: tuple[int, ...]) -> Rec
 
 def _cracked_plate(name: str, crack: Crack, tips: tuple[float, ...], gauge_side: tuple[int, ...]) -> Scene:
     s = uenishi2009_smooth()
-    from dataclasses import replace
     return replace(s, name=name, cracks=(crack,), receivers=crack_receivers(tips, gauge_side),
                    output=Output(snapshot_times=paper_times(), fields=("ux", "uz")))
 
@@ -230,13 +253,15 @@ def crack_notch() -> Scene:
 
 
 def lamb_block_reflection_margin(scene: Scene) -> float:
-    """Time [s] from the end of the run to the first P wave reflected by the left, right or bottom
-    edge reaching any receiver (image sources mirrored in each edge; the Ricker load taken to start
+    """Time [s] from the end of the run to the first P wave reflected by the left (unless a
+    symmetry edge), right or bottom edge reaching any receiver (image sources mirrored in each edge; the Ricker load taken to start
     1.2 periods before its centre, where it is below 2e-5 of its peak). Positive: no reflection
     inside the run; double reflections travel farther."""
     f, g = scene.forces[0], scene.geometry
     onset = 1.5 * f.wavelet.period - 1.2 * f.wavelet.period
     cp = scene.material.cp(2)
-    images = ((-f.x, f.z), (2 * g.Lx - f.x, f.z), (f.x, -f.z))
+    images = [(2 * g.Lx - f.x, f.z), (f.x, -f.z)]
+    if scene.boundaries.left.kind != "symmetry":  # a symmetry edge's image is the other half of the body
+        images.append((-f.x, f.z))
     first = min(math.hypot(x - ix, z - iz) for x, z in scene.receivers.coordinates() for ix, iz in images)
     return onset + first / cp - scene.duration
