@@ -8,7 +8,7 @@ REPORT  ?= full
 export NUMBA_CACHE_DIR ?= $(CURDIR)/$(BUILD)/numba-cache
 export MPLBACKEND := Agg
 
-STUDIES := paper pickers convergence lamb crack layouts speed_error stability mps_variants error_budget
+STUDIES := paper pickers convergence lamb crack layouts speed_error stability mps_variants error_budget absorbing
 STUDY_SRC := $(wildcard scene/*.py fdm/*.py mps/*.py compare/*.py mpsfdm/*.py mpsfdm/shared/*.py)
 
 .PHONY: all help setup lint test test-quick report paper bench clean $(STUDIES)
@@ -64,6 +64,7 @@ lamb: $(RESULTS)/lamb/result.nc
 crack: $(RESULTS)/crack/result.nc
 layouts: $(RESULTS)/layouts/result.nc
 error_budget: $(RESULTS)/error_budget/result.nc
+absorbing: $(RESULTS)/absorbing/result.nc
 
 $(RESULTS)/speed_error/result.nc: $(RESULTS)/convergence/result.nc $(RESULTS)/lamb/result.nc
 

@@ -3,6 +3,7 @@ CPML, and `advance(k)` through the temporally blocked stepper or the two-pass sw
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Callable
 
 import numpy as np
@@ -38,6 +39,27 @@ def work_bytes(scene: Scene, config: FDMConfig, n: dict, absorbing: list, displa
             + output_bytes(scene, dt, body, math.ceil(scene.duration / dt)))
 
 
+def absorbing_edges(scene: Scene) -> list[tuple[str, int]]:
+    return [EDGES[name] for name, b in scene.edges() if b.kind == "absorbing"]
+
+
+def grid_counts(body_n: dict, absorbing: list, pml_width: int) -> tuple[dict, dict]:
+    """(origin, n): the grid is the body plus pml_width cells beyond every absorbing edge;
+    origin[a] is the array node (before ghosts) of the body's first node, n[a] the nodes per axis."""
+    origin = {a: pml_width * ((a, 0) in absorbing) for a in body_n}
+    n = {a: body_n[a] + pml_width * (((a, 0) in absorbing) + ((a, 1) in absorbing)) for a in body_n}
+    return origin, n
+
+
+def work_estimate(scene: Scene, config: FDMConfig, displacement: bool = True,
+                  dt: float | None = None) -> tuple[float, float]:
+    """(bytes, steps) a run of the scene would take, from its sizes alone (nothing is allocated)."""
+    dt = dt if dt is not None else time_step(scene, replace(config, check_stability=False))
+    absorbing = absorbing_edges(scene)
+    _, n = grid_counts(node_counts(scene, config.spacing), absorbing, config.pml_width)
+    return work_bytes(scene, config, n, absorbing, displacement, dt), math.ceil(scene.duration / dt)
+
+
 class FDMRun:
     """One FDM run: the scene's discretisation (`model`, fdm.model.Model) and the numba time loop
     that steps it (`loop`, fdm.steppers). `advance(k)` takes k steps in one call of the loop; the
@@ -62,13 +84,9 @@ class FDMRun:
             if b.kind == "absorbing":
                 absorbing.append((axis, side))
         body_n = node_counts(scene, self.h)  # the MPS lattice's points too
-        # the grid is the body plus config.pml_width cells beyond every absorbing edge;
-        # origin[a] is the array node (before ghosts) of the body's first node
-        origin = {a: config.pml_width * ((a, 0) in absorbing) for a in body_n}
-        n = {a: body_n[a] + config.pml_width * (((a, 0) in absorbing) + ((a, 1) in absorbing)) for a in body_n}
+        origin, n = grid_counts(body_n, absorbing, config.pml_width)
         dtype = np.dtype(config.dtype)
-        check_work("fdm", work_bytes(scene, config, n, absorbing, displacement, self.dt),
-                   math.ceil(scene.duration / self.dt), config.force)
+        check_work("fdm", *work_estimate(scene, config, displacement, self.dt), config.force)
         grid = Grid(self.dim, n, self.h, config.order, mirror, dtype)
         names = [name for name in grid.stagger if displacement or not name.startswith("u")]
         if self.dim == 2:  # one block, in the order the blocked stepper indexes it (fdm/_blocked.py)

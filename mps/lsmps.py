@@ -183,11 +183,9 @@ def free_faces(scene: Scene, x0: np.ndarray, l0: float, t: float = 0.0, layout: 
         axis, side = EDGES[name]
         normal = tuple(float((2 * side - 1) * (a == axis)) for a in ("x", "z"))
         released = b.kind == "driven" and b.after == "free" and t > b.wavelet.end_time(cp)
-        if b.kind == "symmetry":
-            continue
         if b.kind in ("free", "absorbing") or released:
             comps = "nt"
-        elif layout == "cell":
+        elif layout == "cell" or b.kind == "symmetry":
             continue
         elif b.kind == "driven" and b.others == "free":
             comps = "t" if b.driven_axis(axis) == axis else "n"

@@ -10,7 +10,7 @@ import numpy as np
 
 from mpsfdm.shared.lattice import AXES, lattice_interpolator, node_counts, node_curl
 from mpsfdm.shared.timeloop import check_work, output_bytes
-from scene import EDGES, ConfigError, Scene, SceneError
+from scene import EDGES, ConfigError, Scene
 
 from . import _kernels
 from .bonds import interior_n0
@@ -32,6 +32,17 @@ COMPONENT = {"ux": "x", "uz": "z", "uy": "y"}  # output field -> displacement co
 # the particles' arrays under the names the diagnostics, studies and tests read
 STATE_NAMES = ("x0", "pos", "vel", "acc", "p", "omega", "alpha", "theta", "half", "quat", "R", "bonds", "r0", "dist", "w",
                "stencil", "lam", "mu", "rho", "mass", "mass_i", "lam_i", "kb", "ks", "coef_p", "coef_a", "coef_r", "real")
+
+
+def work_estimate(scene: Scene, config: MPSConfig, dt: float | None = None) -> tuple[float, float]:
+    """(bytes, steps) a run of the scene would take, from its sizes alone (nothing is built)."""
+    if dt is None:
+        dt = config.dt if config.dt is not None else config.courant * config.spacing / scene.fastest_cp()
+    body_n = node_counts(scene, config.spacing)
+    lo, hi = halo_rows(scene, config.re, absorbing_rows(scene, config))
+    particles = math.prod(body_n[a] + lo[a] + hi[a] for a in body_n)
+    steps = math.ceil(scene.duration / dt)
+    return particles * BYTES_PER_PARTICLE[scene.dim] + output_bytes(scene, dt, math.prod(body_n.values()), steps), steps
 
 
 class MPSRun:
@@ -56,14 +67,10 @@ class MPSRun:
         self.l0 = config.spacing
         self.axes = AXES[self.dim]
         self.body_n = node_counts(scene, self.l0)  # particles per axis (the FDM's body nodes)
+        check_work("mps", *work_estimate(scene, config), config.force)  # before the stable dt's eigenvalue work
         if config.check_stability:
             self.__dict__["stable_dt"] = stable_dt(scene, config)  # computed once (see the property)
         self.dt = time_step(scene, config, self.__dict__.get("stable_dt"))
-        lo, hi = halo_rows(scene, config.re, absorbing_rows(scene, config))
-        particles = math.prod(self.body_n[a] + lo[a] + hi[a] for a in self.axes)
-        check_work("mps", particles * BYTES_PER_PARTICLE[self.dim]
-                   + output_bytes(scene, self.dt, math.prod(self.body_n.values()), math.ceil(scene.duration / self.dt)),
-                   math.ceil(scene.duration / self.dt), config.force)
         self.layout, self.particles, self.face_copies, self.halo = build_particles(scene, config, self.body_n)
         self.sponge = Sponge(self.halo, self.dt)
         self.n_lattice = len(self.x0) - len(self.face_copies)  # the - face copies of crack nodes follow the lattice

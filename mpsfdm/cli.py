@@ -12,9 +12,9 @@ import tempfile
 from dataclasses import fields
 from pathlib import Path
 
-from compare.files import compare_files
+import fdm
+import mps
 from scene import PRESETS, ConfigError, InputError, SceneError, get_preset, load_scene, make_config, parse_value, scene_toml
-from studies.common import SOLVERS as SOLVER_MODULES
 
 from .bench import run_bench
 from .export import FORMATS, write_snapshots, write_traces
@@ -25,6 +25,7 @@ from .shared.simulate import simulate
 from .shared.timeloop import SolverDiverged
 from .text import format_text
 
+SOLVER_MODULES = {"fdm": fdm, "mps": mps}
 SOLVERS = tuple(SOLVER_MODULES)
 
 
@@ -67,7 +68,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     if not args.quiet and not jit.cache_is_warm():
         print(f"mpsfdm: compiling the numba kernels into {jit.CACHE_DIR} (first run of this code only, up to a minute)",
               file=sys.stderr, flush=True)
-    run = module.make_run(scene, config)
+    try:
+        run = module.make_run(scene, config)
+    except InputError as err:
+        if err.field == "work":  # name the setting that makes the run too large
+            raise _driving_key(err, module, args.scene, scene_ov, config_ov) from None
+        raise
     if not config.check_stability and run.dt > run.stable_dt:
         warn(f"dt = {run.dt:.6g} s exceeds the stable limit {run.stable_dt:.6g} s (check_stability = false): "
              "expect a blow-up or meaningless output")
@@ -81,6 +87,29 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"{args.solver}: {scene.name}, {ds.attrs['n_steps']} steps of {ds.attrs['dt']:.6g} s, "
               f"time loop {ds.attrs['wall_time_s']:.3f} s -> {args.out}")
     return 0
+
+
+def _driving_key(err: InputError, module: object, scene_name: str, scene_ov: dict, config_ov: dict) -> InputError:
+    """The refusal of a run too large to start, renamed after the --set key whose value makes it
+    so: the one whose removal shrinks the refused quantity (memory or steps) most, by at least 10x,
+    estimated from the sizes alone (module.work_estimate); the refusal as it was when none does."""
+    steps = "time steps" in err.problem
+    measure = lambda sov, cov: module.work_estimate(load_scene(scene_name, sov), make_config(scene_name, module.Config, cov))[steps]
+    now = measure(scene_ov, config_ov)
+    best, gain = None, 10.0
+    for key in list(scene_ov) + list(config_ov):
+        try:
+            without = measure({k: v for k, v in scene_ov.items() if k != key}, {k: v for k, v in config_ov.items() if k != key})
+        except InputError:  # the key is needed for a valid scene (it cannot be the culprit alone)
+            continue
+        if without > 0 and now / without > gain:
+            best, gain = key, now / without
+    if best is None:
+        return err
+    value = {**scene_ov, **config_ov}[best]
+    label = best if best in scene_ov else f"config.{best}"
+    return InputError(label, f"{label} = {value!r} makes the run too large: {err.problem}",
+                      f"give {label} a value that keeps the estimate within the limit, or force = true (--force)")
 
 
 def cmd_scenes(args: argparse.Namespace) -> int:
@@ -106,6 +135,9 @@ def _json_safe(obj):
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
+    # imported here, not at the top: compare pulls in scipy.signal (about a second), which `mpsfdm
+    # run` does not need and should not wait for
+    from compare.files import compare_files
     result = compare_files(args.a, args.b)
     if args.json:
         print(json.dumps(_json_safe(result), indent=2, sort_keys=True, allow_nan=False))
@@ -174,7 +206,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.threads > (os.cpu_count() or 1):
         raise ConfigError("--threads", f"{args.threads} is more than the {os.cpu_count()} cores here",
                          f"give --threads {os.cpu_count()} or fewer")
-    result = run_bench(args)
+    try:
+        result = run_bench(args)
+    except InputError as err:
+        if err.field == "work":  # the bench's own sizes drive it: --size for memory, --steps for the step count
+            flag = "--steps" if "time steps" in err.problem else "--size"
+            raise ConfigError(flag, f"{flag} {getattr(args, flag[2:])} makes the run too large: {err.problem}",
+                              f"give a smaller {flag}") from None
+        raise
     print(json.dumps(result, indent=2) if args.json else "\n".join(f"{k}: {v}" for k, v in result.items()))
     return 0
 

@@ -12,6 +12,7 @@ from jinja2 import Environment, FileSystemLoader
 
 from mpsfdm.shared.schema import git_revision, write_atomic  # noqa: F401  (provenance helper)
 
+from .edges import absorbing_section
 from .mps_sections import crack_section, layouts_section
 from .performance import bench_section
 from .pickers import pickers_section
@@ -31,7 +32,8 @@ def build(studies: Path, bench_file: Path | None = None) -> tuple[str, list, lis
     steps = (("paper", paper_section), ("pickers", pickers_section), ("convergence", convergence_section), ("lamb", lamb_section),
              ("crack", crack_section), ("layouts", layouts_section),
              ("speed_error", speed_section),
-             ("stability", stability_section), ("mps_variants", variants_section), ("error_budget", budget_section))
+             ("stability", stability_section), ("mps_variants", variants_section), ("error_budget", budget_section),
+             ("absorbing", absorbing_section))
     results = {name: xr.load_dataset(studies / name / "result.nc") for name, _ in steps
                if (studies / name / "result.nc").exists()}
     modes = {name: ds.attrs.get("mode", "?") for name, ds in results.items()}

@@ -117,7 +117,7 @@ def lamb_section(ds: xr.Dataset, findings: list[str], sections: list[dict], stud
         e = ds.worst_surface_misfit.sel(scheme=m).values
         ok = np.isfinite(e)
         if ok.any():
-            findings.append(f"Lamb's problem on a free block, {m}: worst surface misfit (peak-normalised) "
+            findings.append(f"Lamb's problem ({ds.attrs.get('scene', 'lamb')}), {m}: worst surface misfit (peak-normalised) "
                             + ", ".join(f"{100 * x:.3g} %" for x in e[ok]) + " at "
                             + ", ".join(f"{p:.0f}" for p in ds.points_per_wavelength.values[ok])
                             + f" points per wavelength (order {order_text(order)}).")

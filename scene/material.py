@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from scipy.optimize import brentq
+import numpy as np
 
 from .errors import SceneError
 
@@ -79,11 +79,17 @@ class Material:
     def cR(self, dim: int = 2) -> float:
         """Rayleigh wave speed [m/s], the root of the Rayleigh equation (Achenbach 1973, eq. 5.58).
 
-        (2 - xi)^2 = 4 sqrt(1 - xi k^2) sqrt(1 - xi), xi = (c/cs)^2, k = cs/cp.
+        (2 - xi)^2 = 4 sqrt(1 - xi k^2) sqrt(1 - xi), xi = (c/cs)^2, k = cs/cp. Squared, it is the
+        cubic xi^3 - 8 xi^2 + (24 - 16 k^2) xi - 16 (1 - k^2) = 0, whose real root in (0, 1) that
+        satisfies the unsquared equation is the Rayleigh root; two Newton steps on the unsquared
+        equation polish it to rounding.
         """
         k2 = (self.cs() / self.cp(dim)) ** 2
-
-        def rayleigh(xi):
-            return (2 - xi) ** 2 - 4 * math.sqrt(1 - xi * k2) * math.sqrt(1 - xi)
-
-        return self.cs() * math.sqrt(brentq(rayleigh, 1e-6, 1 - 1e-12, xtol=1e-15))
+        f = lambda xi: (2 - xi) ** 2 - 4 * math.sqrt(1 - xi * k2) * math.sqrt(1 - xi)
+        df = lambda xi: -2 * (2 - xi) + 2 * k2 * math.sqrt((1 - xi) / (1 - xi * k2)) + 2 * math.sqrt((1 - xi * k2) / (1 - xi))
+        roots = [r.real for r in np.roots([1.0, -8.0, 24.0 - 16.0 * k2, -16.0 * (1.0 - k2)])
+                 if abs(r.imag) < 1e-9 and 0.0 < r.real < 1.0]
+        xi = min(roots, key=lambda r: abs(f(r)))
+        for _ in range(2):
+            xi -= f(xi) / df(xi)
+        return self.cs() * math.sqrt(xi)

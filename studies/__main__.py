@@ -6,7 +6,8 @@ from pathlib import Path
 
 from .common import MODES, save_result
 
-STUDIES = ("paper", "pickers", "convergence", "lamb", "crack", "layouts", "speed_error", "stability", "mps_variants", "error_budget")
+STUDIES = ("paper", "pickers", "convergence", "lamb", "crack", "layouts", "speed_error", "stability", "mps_variants", "error_budget",
+           "absorbing")
 
 
 def main(argv: list[str] | None = None) -> int:

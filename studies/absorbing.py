@@ -32,7 +32,7 @@ if TYPE_CHECKING:
 
 SCENE = "lamb_block"  # the material, the force's Ricker and the free edges
 SPACING = {"quick": 0.025, "full": 0.0125}
-WIDTHS = {"quick": (10, 20, 40), "full": (10, 20, 40, 80)}
+WIDTHS = {"quick": (10,), "full": (10, 20, 40, 80)}
 METHODS = (("mps", {"scheme": "paper"}, "MPS paper"), ("mps", {"scheme": "lsmps"}, "MPS lsmps"),
            ("fdm", {"order": 2}, "FDM o2"))
 OFFSET, MARGIN = 0.3, 0.6  # m: receiver from the source; the absorbing edge from the receiver

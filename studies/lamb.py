@@ -1,9 +1,11 @@
-"""Lamb's problem for both solvers: a vertical line load (Ricker, f0 = 2 Hz) on the free top face of
-the block `lamb_block`, large enough that no edge reflection reaches a receiver before the run
-ends (scene.presets.lamb_block_reflection_margin), so the MPS, which has no absorbing edges, runs
-the same scene as the FDM. The load is a surface traction in the FDM (fdm.loads) and in the MPS
-lsmps scheme (through the surface particle's constrained fit, mps.lsmps), a force on the surface
-particle in the other MPS schemes.
+"""Lamb's problem for both solvers: a vertical line load (Ricker, f0 = 2 Hz) on the free top face, run
+on half the free block (`lamb_half_block`): the load line is a symmetry edge (the MPS mirrors its
+particles across it, mps.edges; the FDM its grid), and the right and bottom edges lie so far that no
+echo reaches a receiver before the run ends (scene.presets.lamb_block_reflection_margin), so both
+solvers run the same scene, whose fields are the whole block's (tests/mps/test_edges.py) at 0.56 of
+its particles. The load is a surface traction in the FDM (fdm.loads) and in the MPS lsmps scheme
+(through the surface particle's constrained fit, mps.lsmps), a force on the surface particle in the
+other MPS schemes.
 
 Resolution is counted in points per minimum wavelength, cS / (2.5 f0) / h: at 2.5 f0 the
 Ricker's amplitude spectrum is 3 % of its peak. Measures per run, against compare.exact (the
@@ -32,7 +34,7 @@ from .sweep import Job, run_jobs
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-SCENE = "lamb_block"
+SCENE = "lamb_half_block"
 CORNER = 2.5  # the upper corner frequency in units of the Ricker's f0
 SPACINGS = {"quick": [0.0125, 0.00625], "full": [0.0125, 0.00625, 0.003125, 0.0015625]}
 # the MPS stops at 40 points per wavelength: at 80 (1.97 M particles x 3860 steps) one run would cost about

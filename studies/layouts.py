@@ -9,9 +9,9 @@ Measures, each against something that shares no code with the MPS:
   (mps.strip) against the Rayleigh-Lamb root for the scene's 0.19 m, at 1.6, 1.8 and 2.0 Hz. The cell
   layout's strip has 0.19 m / l0 rows (the node layout's 0.19 m / l0 + 1), its faces l0/2 beyond
   the outer rows;
-* Lamb's problem on the free block (lamb_block, schemes paper, corrected, tlsph and lsmps): the worst
-  peak-normalised surface misfit against compare.exact, as in the Lamb study (whose node-layout
-  runs this study shares).
+* Lamb's problem on half the free block (lamb_half_block, schemes paper, corrected, tlsph and lsmps):
+  the worst peak-normalised surface misfit against compare.exact, as in the Lamb study (whose
+  node-layout runs this study shares).
 The order is the log-log slope of the error against spacing over the spacings run.
 """
 from __future__ import annotations
@@ -31,6 +31,7 @@ from scene import load_scene
 
 from .common import S0_FREQUENCIES, loglog_order, open_result, slope_guides
 from .convergence import REFERENCE
+from .lamb import SCENE as LAMB_SCENE
 from .lamb import SPACINGS as LAMB_SPACINGS
 from .lamb import points_per_wavelength
 from .mps_variants import VARIANTS
@@ -68,7 +69,7 @@ def jobs(mode: str) -> tuple[dict, Job]:
     for v in LAMB_SCHEMES:
         for lay in LAYOUTS:
             for h in LAMB_MPS[mode]:
-                out[("lamb", v, lay, h)] = Job("mps", "lamb_block", _cfg(LAMB_SCHEMES[v], lay, h))
+                out[("lamb", v, lay, h)] = Job("mps", LAMB_SCENE, _cfg(LAMB_SCHEMES[v], lay, h))
     reference = Job("fdm", PLATE, {"order": 4, "courant": 0.4, "spacing": REFERENCE[mode]})
     return out, reference
 
@@ -81,7 +82,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     lamb_err = np.full((len(names), len(LAYOUTS), len(lamb_hs)), np.nan)
     cost = np.full((len(names), len(LAYOUTS), len(hs)), np.nan)
     ref = open_result(files[reference]) if reference in files else None
-    lamb_scene = load_scene("lamb_block")
+    lamb_scene = load_scene(LAMB_SCENE)
     surface = np.isclose([z for _, z in lamb_scene.receivers.coordinates()], lamb_scene.geometry.Lz)
     for (kind, v, lay, h), job in todo.items():
         if job not in files:

@@ -36,7 +36,7 @@ def time_to_target(error: np.ndarray, cost: np.ndarray, target: float) -> tuple[
 
 def errors_and_costs(outdir: Path) -> xr.Dataset:
     """error and cpu_time_s [scene, scheme, spacing] of every run the convergence study measured,
-    and of the Lamb study's runs (scene "lamb_block": the worst peak-normalised surface misfit),
+    and of the Lamb study's runs (its scene, studies.lamb.SCENE: the worst peak-normalised surface misfit),
     on the union of their schemes and spacings (coarse to fine)."""
     conv = xr.load_dataset(Path(outdir) / "convergence" / "result.nc")
     parts = [conv[["error", "cpu_time_s"]]]
@@ -46,7 +46,7 @@ def errors_and_costs(outdir: Path) -> xr.Dataset:
         lamb = xr.load_dataset(lamb_file)
         solver.update(zip(lamb.scheme.values.tolist(), lamb.solver.values.tolist()))
         parts.append(xr.Dataset({"error": lamb.worst_surface_misfit, "cpu_time_s": lamb.cpu_time_s})
-                     .expand_dims(scene=[str(lamb.attrs.get("scene", "lamb_block"))]))
+                     .expand_dims(scene=[str(lamb.attrs["scene"])]))
     parts = [p.drop_vars([c for c in ("solver", "points_per_wavelength") if c in p.coords]) for p in parts]
     merged = xr.concat(parts, dim="scene", join="outer")
     schemes = list(dict.fromkeys(sum((p.scheme.values.tolist() for p in parts), [])))

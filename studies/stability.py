@@ -1,7 +1,8 @@
 """Hard cases for both methods: Poisson's ratio up to 0.49 and dt from 0.5 to 1.1 of each
 documented limit (a stability map from random noise), plus long runs with their energy drift, a
 drive of amplitude l0 (large rotations), a plate three particles thick, the corners of the closed
-plate, and a material interface (the lower half of the plate 10x stiffer, scene layers)."""
+plate, a material interface (the lower half of the plate 10x stiffer, scene layers), and a long run
+in a box with four absorbing edges, whose energy inside must fall and never grow."""
 from __future__ import annotations
 
 from dataclasses import replace
@@ -26,8 +27,10 @@ FACTORS = {"quick": [0.5, 0.99, 1.01, 1.1], "full": [0.5, 0.9, 0.99, 1.01, 1.05,
 STEPS = {"quick": 800, "full": 4000}
 BISECTIONS = {"quick": 4, "full": 9}   # the measured limit's bracket shrinks from 0.8-1.6 to 0.8/2^n
 LONG = {"quick": 20000, "full": 100000}
+ABSORBING_STEPS = {"quick": 5000, "full": 40000}  # the absorbing box: 125 and 1000 P crossings of its body
 NOT_MODELLED = -1  # case_completed of a case the run's scheme refuses to model
-CASES = ("long_run_energy_drift", "drive_amplitude_l0", "plate_3_particles_thick", "interface_10x_stiffer")
+CASES = ("long_run_energy_drift", "drive_amplitude_l0", "plate_3_particles_thick", "interface_10x_stiffer",
+         "absorbing_box_energy")
 GROWTH_LIMIT = 1.0  # log10 growth of max|v| over the second half of a run above which it is unstable
 FIRST_HALF_ALLOWANCE = 2.0  # decades a transient may grow in the first half
 CRITERION = (f"unstable when max|v| grows more than 10^{GROWTH_LIMIT:g} over the second half of the run from seeded "
@@ -101,6 +104,25 @@ def long_run_drift(module: object, cfg: object, steps: int) -> float:
     return energy_drift(ds, after=T + 0.05)
 
 
+def absorbing_box_energy(module: object, cfg: object, steps: int) -> tuple[float, float]:
+    """(max_t (E(t) - min_{t' <= t} E(t')) / max E, E_end / max E) of the energy inside a 0.4 m
+    box with four absorbing edges after its Ricker force (T = 0.2 s, at the centre) has ended, over
+    `steps` steps at l0 = 0.02 m and courant 0.5; (NaN, NaN) if it blows up."""
+    s = load_scene("lamb_block", {"geometry.Lx": 0.4, "geometry.Lz": 0.4, "forces.0.x": 0.2, "forces.0.z": 0.2,
+                                  "forces.0.wavelet.period": 0.2, "receivers.points": [],
+                                  **{f"boundaries.{e}.kind": "absorbing" for e in ("left", "right", "bottom", "top")}})
+    dt = 0.5 * 0.02 / s.material.cp(2)
+    s = replace(s, duration=steps * dt, output=Output(energy=True, energy_interval=max(1, steps // 400) * dt))
+    try:
+        ds = module.solve(s, replace(cfg, spacing=0.02, courant=0.5))
+    except SolverDiverged:
+        return np.nan, np.nan
+    E = (ds.kinetic_energy + ds.strain_energy).values[ds.energy_time.values > 0.6]  # after the force
+    if not np.all(np.isfinite(E)):
+        return np.nan, np.nan
+    return float(np.max(E - np.minimum.accumulate(E)) / E.max()), float(E[-1] / E.max())
+
+
 def _hard_case(solver: str, case: str, mode: str):
     """(completed without blow-up, metric, what the metric is) for one hard case."""
     module, cfg = _config(solver)
@@ -110,6 +132,12 @@ def _hard_case(solver: str, case: str, mode: str):
         if not np.isfinite(drift):
             return False, np.nan, "blew up"
         return True, drift, f"(E_end - E_start)/E_start over {LONG[mode]} steps"
+    if case == "absorbing_box_energy":
+        rise, final = absorbing_box_energy(module, cfg, ABSORBING_STEPS[mode])
+        if not np.isfinite(rise):
+            return False, np.nan, "blew up"
+        return True, rise, (f"largest rise of the energy inside over an earlier value, over its peak, in {ABSORBING_STEPS[mode]} "
+                            f"steps of a 0.4 m box with four absorbing edges (final / peak {final:.1e})")
     if case == "drive_amplitude_l0":
         s = load_scene("uenishi2009", {"boundaries.left.wavelet.amplitude": 0.01})
         try:

@@ -25,12 +25,12 @@ RUN_CASES = {
     "infinite modulus": (["--set", "material.E=inf"], "material.E"),
     "infinite length": (["--set", "geometry.Lx=inf"], "geometry.Lx"),
     "NaN duration": (["--set", "duration=nan"], "duration"),
-    "absurd modulus": (["--set", "material.E=1e300"], "work"),
+    "absurd modulus": (["--set", "material.E=1e300"], "material.E = 1e+300 makes the run too large"),
     "datetime for a number": (["--set", "material.E=1979-05-27T07:32:00Z"], "material.E"),
-    "spacing too fine for memory": (["--set", "spacing=2e-5"], "work"),
-    "body too long": (["--set", "geometry.Lx=1e9"], "work"),
-    "duration too long": (["--set", "duration=1e12"], "work"),
-    "time step too small": (["--set", "dt=1e-12"], "work"),
+    "spacing too fine for memory": (["--set", "spacing=2e-5"], "config.spacing = 2e-05 makes the run too large"),
+    "body too long": (["--set", "geometry.Lx=1e9"], "geometry.Lx = 1000000000.0 makes the run too large"),
+    "duration too long": (["--set", "duration=1e12"], "duration = 1000000000000.0 makes the run too large"),
+    "time step too small": (["--set", "dt=1e-12"], "config.dt = 1e-12 makes the run too large"),
     "receiver line too long": (["--set", "receivers.lines.0.n=100000000"], "receivers"),
     "path through a number": (["--set", "geometry.Lx.foo=1"], "geometry.Lx.foo"),
     "index into an empty list": (["--set", "forces.0.x=1"], "forces.0.x"),
@@ -109,9 +109,27 @@ def test_bad_scene_files(tmp_path, capsys):
     assert not (tmp_path / "o.nc").exists()
 
 
+@pytest.mark.parametrize("scene, solver, setting, named", [
+    ("uenishi2009", "mps", "geometry.Lx=1e9", "geometry.Lx = 1000000000.0 makes"),
+    ("uenishi2009", "mps", "dt=1e-12", "config.dt = 1e-12 makes"),
+    ("uenishi2009", "mps", "material.E=1e300", "material.E = 1e+300 makes"),
+    ("lamb", "fdm", "pml_width=1000000", "config.pml_width = 1000000 makes"),
+    ("lamb_half", "mps", "absorbing_width=100000", "config.absorbing_width = 100000 makes"),
+])
+def test_a_run_too_large_names_the_key_that_makes_it_so(scene, solver, setting, named, tmp_path, capsys):
+    """The refusal of a run too large for the machine names the --set key whose value drives the
+    estimate (memory or steps), with the estimate, in one line, exit 2, no file, before the MPS's
+    stable-dt eigenvalue work (no numpy overflow warning on stderr)."""
+    code, err = _main(["run", scene, "--solver", solver, "--out", str(tmp_path / "r.nc"), "--quiet", "--set", setting,
+                       "--set", "geometry.Lz=0.19" if scene == "uenishi2009" else "duration=2.6"], capsys)
+    assert code == 2 and len(err) == 1 and named in err[0] and ("GiB" in err[0] or "time steps" in err[0]), err
+    assert _left_files(tmp_path) == []
+
+
 def test_bench_arguments(capsys):
     """Zero threads, a zero size and a size that cannot fit are refused, each naming its option."""
-    for args, field in ((["--threads", "0"], "--threads"), (["--size", "0"], "--size"), (["--size", "200000"], "work")):
+    for args, field in ((["--threads", "0"], "--threads"), (["--size", "0"], "--size"),
+                        (["--size", "200000"], "--size 200000 makes the run too large")):
         code, err = _main(["bench", "fdm", *args], capsys)
         assert code == 2 and len(err) == 1 and field in err[0], err
 

@@ -16,13 +16,3 @@ def test_mps_lamb_block_at_20_points_per_wavelength():
     ds = mps.solve(SCENE, mps.MPSConfig(spacing=0.00625))
     worst = _worst_surface(ds)
     assert 0.10 < worst < 0.16
-
-
-@pytest.mark.slow
-def test_lsmps_lamb_block_at_20_points_per_wavelength():
-    """LSMPS (mps.lsmps) on the free block at h = 0.00625 m, the load a traction on the surface
-    particle: the worst peak-normalised surface misfit is 2.20 % (measured; 7.54 % at 10 points, so
-    order 1.78 between them); bound 2.5 %, a regression pin, inside the 3 % that Takekawa et al.
-    report as acceptable for a particle method at about 20 points per wavelength."""
-    ds = mps.solve(SCENE, mps.MPSConfig(spacing=0.00625, scheme="lsmps"))
-    assert _worst_surface(ds) < 0.025

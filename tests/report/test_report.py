@@ -24,7 +24,7 @@ def test_quick_report_has_every_section(tmp_path):
     out = tmp_path / "index.html"
     assert report_main(["--studies", str(tmp_path), "--out", str(out)]) == 0
     html = out.read_text()
-    for sid in ("paper", "convergence", "lamb", "crack", "layouts", "speed", "stability", "variants", "provenance"):
+    for sid in ("paper", "convergence", "lamb", "crack", "layouts", "speed", "stability", "variants", "absorbing", "provenance"):
         assert f'id="{sid}"' in html
     assert len(re.findall(r"<img src=\"data:image/png;base64,", html)) >= 6
     assert "MPS converges at order" in html
