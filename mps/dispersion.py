@@ -43,33 +43,35 @@ def _cross_matrix(a):
 def dynamical_matrix(k: ArrayLike, dim: int, re: float, l0: float, rho: float, lam: float, mu: float,
                      literal_pj: bool = False) -> np.ndarray:
     """M(k) with q'' = M q, q = (U, Theta); k [rad/m] of length dim (x, z) or (x, y, z)."""
+    return dynamical_matrices(np.asarray(k, float)[None], dim, re, l0, rho, lam, mu, literal_pj)[0]
+
+
+def dynamical_matrices(ks: np.ndarray, dim: int, re: float, l0: float, rho: float, lam: float, mu: float,
+                       literal_pj: bool = False) -> np.ndarray:
+    """M(k) for each row of ks (n, dim), stacked (n, ndof, ndof): the bond sums of eqs. 10-17
+    linearised about the lattice at rest, for a plane wave q exp(i k.x)."""
     offs, r, w = lattice_offsets(dim, re, l0)
     n0 = w.sum()
     nrot = 1 if dim == 2 else 3
     ca = 2 * dim / (rho * n0)
     cp_ = -lam * dim / n0
     cr = ca * mu * 6.0 / l0 ** 2
-    phi = np.exp(1j * offs @ np.asarray(k, float))
+    phi = np.exp(1j * np.asarray(ks, float) @ offs.T)                 # (n, bonds)
     nhat = offs / r[:, None]
-    Pvec = cp_ * np.sum(((phi - 1) * w / r)[:, None] * nhat, 0)
-    ndof = dim + nrot
-    M = np.zeros((ndof, ndof), complex)
-    for j in range(len(r)):
-        if dim == 2:
-            Jr = np.array([-offs[j, 1], offs[j, 0]])
-            Bj = (-(1 + phi[j]) / 2 * Jr)[:, None]
-        else:
-            Bj = (1 + phi[j]) / 2 * _cross_matrix(offs[j])
-        Uij = np.hstack([(phi[j] - 1) * np.eye(dim), Bj])      # u_ij = Uij @ q
-        wr2 = w[j] / r[j] ** 2
-        cj = phi[j] if literal_pj else (1 + phi[j]) / 2
-        M[:dim] += ca * (2 * mu * wr2 * Uij)
-        M[:dim, :dim] -= ca * cj * w[j] / r[j] * np.outer(nhat[j], Pvec)
-        if dim == 2:
-            cvec = np.array([offs[j, 1], -offs[j, 0]])          # u x r0 = c . u
-            M[dim:] += -cr * wr2 * (cvec @ Uij)[None, :]
-        else:
-            M[dim:] += cr * wr2 * (_cross_matrix(offs[j]) @ Uij)
+    Pvec = cp_ * ((phi - 1) * (w / r)) @ nhat                         # (n, dim)
+    if dim == 2:
+        B = -(1 + phi)[..., None, None] / 2 * np.stack([-offs[:, 1], offs[:, 0]], 1)[None, :, :, None]
+        C = np.stack([offs[:, 1], -offs[:, 0]], 1)[:, None, :]         # u x r0 = c . u, (bonds, 1, 2)
+    else:
+        C = np.stack([_cross_matrix(o) for o in offs])                # (bonds, 3, 3)
+        B = (1 + phi)[..., None, None] / 2 * C[None]
+    U = np.concatenate([(phi - 1)[..., None, None] * np.eye(dim), B], -1)  # u_ij = U q, (n, bonds, dim, ndof)
+    wr2 = w / r ** 2
+    cj = phi if literal_pj else (1 + phi) / 2
+    M = np.zeros((len(phi), dim + nrot, dim + nrot), complex)
+    M[:, :dim] += ca * 2 * mu * np.einsum("b,nbij->nij", wr2, U)
+    M[:, :dim, :dim] -= ca * np.einsum("nb,bi,nj->nij", cj * (w / r), nhat, Pvec)
+    M[:, dim:] += (-cr if dim == 2 else cr) * np.einsum("b,bki,nbij->nkj", wr2, C, U)
     return M
 
 
@@ -93,8 +95,6 @@ def max_frequency(dim: int, re: float, l0: float, rho: float, lam: float, mu: fl
     """Largest |omega| [rad/s] over the Brillouin zone [0, pi/l0]^d (sampled n per axis)."""
     ks = np.linspace(0, np.pi / l0, n)
     grids = np.meshgrid(*([ks] * dim), indexing="ij")
-    best = 0.0
-    for k in np.stack([g.ravel() for g in grids], 1):
-        vals = np.linalg.eigvals(-dynamical_matrix(k, dim, re, l0, rho, lam, mu, literal_pj))
-        best = max(best, float(np.max(np.sqrt(np.abs(vals)))))
-    return best
+    vals = np.linalg.eigvals(-dynamical_matrices(np.stack([g.ravel() for g in grids], 1), dim, re, l0, rho, lam, mu,
+                                                  literal_pj))
+    return float(np.max(np.sqrt(np.abs(vals))))

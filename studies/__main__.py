@@ -2,6 +2,7 @@
 import argparse
 import importlib
 import sys
+import time
 from pathlib import Path
 
 from .common import MODES, save_result
@@ -20,6 +21,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     out = Path(args.out)
     mod = importlib.import_module(f"studies.{args.study}")
+    start = time.monotonic()
     print(f"study {args.study} ({args.mode}) ...", flush=True)
     ds = mod.compute(out, args.mode, args.scheduler)
     save_result(ds, out, args.study)
@@ -28,7 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in [n for n in dir(mod) if n.startswith("plot")]:
         fig = getattr(mod, name)(ds)
         fig.savefig(out / args.study / f"{name}.png", dpi=90)
-    print(f"study {args.study}: done -> {out / args.study}", flush=True)
+    print(f"study {args.study}: done in {time.monotonic() - start:.0f} s -> {out / args.study}", flush=True)
     return 0
 
 

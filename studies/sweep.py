@@ -13,11 +13,14 @@ import contextlib
 import importlib.util
 import os
 import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterator
 
-from .common import cached_path, cached_run_ok, run_cached
+from scene import load_scene, make_config
+
+from .common import SOLVERS, cached_path, cached_run_ok, run_cached
 
 
 @dataclass(frozen=True)
@@ -74,30 +77,75 @@ def cluster_client(scheduler: str | None, n_tasks: int) -> Iterator:
 def map_calls(fn: Callable, calls: list[tuple], scheduler: str | None = None) -> list:
     """[fn(*args) for args in calls], on the sweep's cluster (see cluster_client); fn must be a
     module-level function so that workers can import it."""
-    with cluster_client(scheduler, len(calls)) as client:
+    start, n = time.monotonic(), len(calls)
+
+    def report(k: int) -> None:
+        elapsed = time.monotonic() - start
+        print(f"  {fn.__name__} {k}/{n} done ({elapsed:.0f} s, about {elapsed * (n - k) / k:.0f} s left)", flush=True)
+
+    with cluster_client(scheduler, n) as client:
         if client is None:
-            return [fn(*args) for args in calls]
-        return client.gather([client.submit(fn, *args, pure=False) for args in calls])
+            out = []
+            for k, args in enumerate(calls, 1):
+                out.append(fn(*args))
+                report(k)
+            return out
+        from dask.distributed import as_completed
+        futures = [client.submit(fn, *args, pure=False) for args in calls]
+        for k, _ in enumerate(as_completed(futures), 1):
+            report(k)
+        return client.gather(futures)
+
+
+def job_work(job: Job) -> float:
+    """A job's size for the time-left estimate: its memory estimate times its step count
+    (the solver's work_estimate; 1 when the job cannot be sized)."""
+    try:
+        module = SOLVERS[job.solver]
+        scene = load_scene(job.scene, job.overrides or {})
+        need, steps = module.work_estimate(scene, make_config(job.scene, module.Config, job.config))
+        return max(need * steps, 1.0)
+    except Exception:  # a job that cannot be sized still runs (and reports its own error)
+        return 1.0
+
+
+class Progress:
+    """One line per finished run: runs done of total and the time left, the elapsed wall time
+    scaled by the work (job_work) still to do over the work done."""
+
+    def __init__(self, todo: list[Job]):
+        self.work = {j: job_work(j) for j in todo}
+        self.total, self.done, self.n = sum(self.work.values()), 0.0, 0
+        self.start = time.monotonic()
+
+    def finished(self, job: Job) -> None:
+        self.n += 1
+        self.done += self.work[job]
+        elapsed = time.monotonic() - self.start
+        left = elapsed * (self.total - self.done) / self.done if self.done else float("nan")
+        print(f"  run {self.n}/{len(self.work)} done ({elapsed:.0f} s, about {left:.0f} s left): "
+              f"{job.solver} {job.scene} {job.config}", flush=True)
 
 
 def run_jobs(outdir: Path, jobs: list[Job], scheduler: str | None = None) -> dict[Job, Path]:
-    """Run every job (skipping finished ones); returns job -> file for the runs that succeeded and
-    prints one line per failure."""
+    """Run every job (skipping finished ones), the largest first so that the last runs are short;
+    returns job -> file for the runs that succeeded and prints one line per failure."""
     outdir = Path(outdir)
     todo = [j for j in dict.fromkeys(jobs) if not cached_run_ok(cached_path(outdir, j.solver, j.scene, j.config, j.overrides))]
+    progress = Progress(todo)
+    todo.sort(key=lambda j: -progress.work[j])
     results: dict[Job, tuple] = {}
     with cluster_client(scheduler, len(todo)) as client:
         if client is None:
-            for k, j in enumerate(todo):
+            for j in todo:
                 results[j] = _run(str(outdir), j)
-                print(f"  run {k + 1}/{len(todo)} done: {j.solver} {j.scene} {j.config}", flush=True)
+                progress.finished(j)
         else:
             from dask.distributed import as_completed
             futures = {client.submit(_run, str(outdir), j, pure=False): j for j in todo}
             for fut in as_completed(futures):
                 results[futures[fut]] = fut.result()
-                print(f"  run {len(results)}/{len(todo)} done: {futures[fut].solver} {futures[fut].scene} "
-                      f"{futures[fut].config}", flush=True)
+                progress.finished(futures[fut])
     out = {}
     for j in dict.fromkeys(jobs):
         path, err = results.get(j, (str(cached_path(outdir, j.solver, j.scene, j.config, j.overrides)), None))
