@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike
-from scipy.signal import hilbert
 
 from ._runs import line_mask, run_scene
 
@@ -17,10 +16,25 @@ def head_wave_time(x: ArrayLike, d: ArrayLike, cp: float, cs: float, x_source: f
     return (np.asarray(x) - x_source) / cp + np.asarray(d) * np.cos(theta_c) / cs
 
 
+def analytic_signal(x: np.ndarray) -> np.ndarray:
+    """x + i H[x] by the FFT (Marple 1999), the algorithm of scipy.signal.hilbert: the spectrum's
+    negative frequencies zeroed and its positive ones doubled. Written here because importing
+    scipy.signal costs the command line about a second."""
+    n = len(x)
+    h = np.zeros(n)
+    h[0] = 1.0
+    if n % 2 == 0:
+        h[n // 2] = 1.0
+        h[1:n // 2] = 2.0
+    else:
+        h[1:(n + 1) // 2] = 2.0
+    return np.fft.ifft(np.fft.fft(x) * h)
+
+
 def envelope_pick(trace: np.ndarray, t: np.ndarray, fraction: float = 0.1) -> float:
     """First time the amplitude envelope exceeds `fraction` of its maximum, linearly interpolated
     between samples; NaN for a trace with no signal. The envelope is the Hilbert envelope
-    (scipy.signal.hilbert) of the trace zero-padded to 4x its length and bounded below by |trace|;
+    (analytic_signal) of the trace zero-padded to 4x its length and bounded below by |trace|;
     the causal running maximum of that envelope is thresholded, so leakage of the transform ahead
     of the first arrival is cut at |trace|'s own level. Without that clamp the picks on the plate's
     curl traces come 11-39 ms early (the first lobe has a net area, whose transform leaks far
@@ -29,7 +43,7 @@ def envelope_pick(trace: np.ndarray, t: np.ndarray, fraction: float = 0.1) -> fl
     to a quarter period (7.6 samples for an 8 Hz burst with s = 0.08 s at some carrier phases)."""
     x = np.asarray(trace, float)
     n = len(x)
-    env = np.abs(hilbert(np.concatenate([x, np.zeros(3 * n)])))[:n]
+    env = np.abs(analytic_signal(np.concatenate([x, np.zeros(3 * n)])))[:n]
     env = np.minimum(env, np.maximum.accumulate(np.abs(x)) * 1.5)
     env = np.maximum(env, np.abs(x))
     top = env.max()

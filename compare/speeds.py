@@ -4,7 +4,6 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike
-from scipy.optimize import brentq
 
 from ._runs import line_mask, run_scene
 
@@ -43,6 +42,7 @@ def s0_dispersion(freqs: ArrayLike, thickness: float, cp: float, cs: float) -> n
     low-frequency plate speed c_plate = 2 cs sqrt(1 - cs^2/cp^2): at each frequency the root of
     `rayleigh_lamb_symmetric` is bracketed just below the previous one and refined by brentq, so the
     branch is never confused with S1, S2, ... whose phase velocities lie above S0's."""
+    from scipy import optimize  # on use: importing scipy.optimize costs the command line about half a second
     freqs = np.atleast_1d(np.asarray(freqs, float))
     if np.any(np.diff(freqs) < 0) or freqs[0] <= 0:
         raise ValueError("freqs must be positive and ascending")
@@ -62,7 +62,7 @@ def s0_dispersion(freqs: ArrayLike, thickness: float, cp: float, cs: float) -> n
             hi = lo
         else:
             raise ValueError(f"lost the S0 branch at f = {f} Hz")
-        c_prev = brentq(g, lo, hi, xtol=1e-14, rtol=1e-13)
+        c_prev = optimize.brentq(g, lo, hi, xtol=1e-14, rtol=1e-13)
         out[f] = c_prev
     return np.array([out[f] for f in freqs])
 

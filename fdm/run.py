@@ -2,14 +2,12 @@
 CPML, and `advance(k)` through the temporally blocked stepper or the two-pass sweeps."""
 from __future__ import annotations
 
-import math
-from dataclasses import replace
 from typing import Callable
 
 import numpy as np
 
 from mpsfdm.shared.lattice import lattice_interpolator, node_counts, node_curl
-from mpsfdm.shared.timeloop import check_work, output_bytes
+from mpsfdm.shared.timeloop import check_work
 from scene import EDGES, Scene, SceneError
 
 from . import _kernels, _reference, reference
@@ -23,41 +21,9 @@ from .loads import force_terms
 from .model import Fields, Medium, Model
 from .pml import CPML
 from .steppers import STEPPERS, choose
+from .work import grid_counts, work_estimate
 
 BLOCK_ORDER = ("vx", "vz", "sxx", "szz", "sxz", "ux", "uz")
-
-
-def work_bytes(scene: Scene, config: FDMConfig, n: dict, absorbing: list, displacement: bool, dt: float) -> float:
-    """Memory a run will allocate [bytes]: the padded fields, the CPML memory variables on their
-    strips (two per field, an upper bound), layered coefficients, and the outputs."""
-    points = math.prod(n[a] + 2 * G for a in n)
-    fields = (5 if scene.dim == 2 else 9) + (scene.dim if displacement else 0)
-    strips = sum(config.pml_width * points / (n[a] + 2 * G) for a, _ in absorbing)
-    itemsize = np.dtype(config.dtype).itemsize
-    body = math.prod(n.values())
-    return (itemsize * (fields * points + 2 * fields * strips + 5 * points * bool(scene.layers))
-            + output_bytes(scene, dt, body, math.ceil(scene.duration / dt)))
-
-
-def absorbing_edges(scene: Scene) -> list[tuple[str, int]]:
-    return [EDGES[name] for name, b in scene.edges() if b.kind == "absorbing"]
-
-
-def grid_counts(body_n: dict, absorbing: list, pml_width: int) -> tuple[dict, dict]:
-    """(origin, n): the grid is the body plus pml_width cells beyond every absorbing edge;
-    origin[a] is the array node (before ghosts) of the body's first node, n[a] the nodes per axis."""
-    origin = {a: pml_width * ((a, 0) in absorbing) for a in body_n}
-    n = {a: body_n[a] + pml_width * (((a, 0) in absorbing) + ((a, 1) in absorbing)) for a in body_n}
-    return origin, n
-
-
-def work_estimate(scene: Scene, config: FDMConfig, displacement: bool = True,
-                  dt: float | None = None) -> tuple[float, float]:
-    """(bytes, steps) a run of the scene would take, from its sizes alone (nothing is allocated)."""
-    dt = dt if dt is not None else time_step(scene, replace(config, check_stability=False))
-    absorbing = absorbing_edges(scene)
-    _, n = grid_counts(node_counts(scene, config.spacing), absorbing, config.pml_width)
-    return work_bytes(scene, config, n, absorbing, displacement, dt), math.ceil(scene.duration / dt)
 
 
 class FDMRun:

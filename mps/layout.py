@@ -69,11 +69,11 @@ def ghost_rows(re: float) -> int:
 
 
 def cell_layout(scene: Scene, body_n: dict[str, int], l0: float, axes: tuple[str, ...], re: float,
-                halo: tuple[dict, dict]) -> Layout:
+                halo: tuple[dict, dict] | None = None) -> Layout:
     """The cell-centred lattice of a scene with body_n nodes per axis and the halo's rows (lo, hi)
     beyond its symmetry and absorbing edges (mps.edges; see the module docstring)."""
     rows = ghost_rows(re)
-    lo, hi = dict(halo[0]), dict(halo[1])
+    lo, hi = ({a: 0 for a in axes}, {a: 0 for a in axes}) if halo is None else (dict(halo[0]), dict(halo[1]))
     for name, b in ghost_edges(scene):
         axis, side = EDGES[name]
         if b.kind == "driven" and b.after == "free":

@@ -14,11 +14,13 @@ from pathlib import Path
 
 import fdm
 import mps
+from compare.files import compare_files
 from scene import PRESETS, ConfigError, InputError, SceneError, get_preset, load_scene, make_config, parse_value, scene_toml
 
 from .bench import run_bench
 from .export import FORMATS, write_snapshots, write_traces
 from .plot import run_figure
+from .refusals import driving_key
 from .shared import __version__, jit
 from .shared.schema import SchemaError, check_output_path, open_run, write_atomic
 from .shared.simulate import simulate
@@ -72,7 +74,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         run = module.make_run(scene, config)
     except InputError as err:
         if err.field == "work":  # name the setting that makes the run too large
-            raise _driving_key(err, module, args.scene, scene_ov, config_ov) from None
+            raise driving_key(err, module, args.scene, scene_ov, config_ov) from None
         raise
     if not config.check_stability and run.dt > run.stable_dt:
         warn(f"dt = {run.dt:.6g} s exceeds the stable limit {run.stable_dt:.6g} s (check_stability = false): "
@@ -87,29 +89,6 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"{args.solver}: {scene.name}, {ds.attrs['n_steps']} steps of {ds.attrs['dt']:.6g} s, "
               f"time loop {ds.attrs['wall_time_s']:.3f} s -> {args.out}")
     return 0
-
-
-def _driving_key(err: InputError, module: object, scene_name: str, scene_ov: dict, config_ov: dict) -> InputError:
-    """The refusal of a run too large to start, renamed after the --set key whose value makes it
-    so: the one whose removal shrinks the refused quantity (memory or steps) most, by at least 10x,
-    estimated from the sizes alone (module.work_estimate); the refusal as it was when none does."""
-    steps = "time steps" in err.problem
-    measure = lambda sov, cov: module.work_estimate(load_scene(scene_name, sov), make_config(scene_name, module.Config, cov))[steps]
-    now = measure(scene_ov, config_ov)
-    best, gain = None, 10.0
-    for key in list(scene_ov) + list(config_ov):
-        try:
-            without = measure({k: v for k, v in scene_ov.items() if k != key}, {k: v for k, v in config_ov.items() if k != key})
-        except InputError:  # the key is needed for a valid scene (it cannot be the culprit alone)
-            continue
-        if without > 0 and now / without > gain:
-            best, gain = key, now / without
-    if best is None:
-        return err
-    value = {**scene_ov, **config_ov}[best]
-    label = best if best in scene_ov else f"config.{best}"
-    return InputError(label, f"{label} = {value!r} makes the run too large: {err.problem}",
-                      f"give {label} a value that keeps the estimate within the limit, or force = true (--force)")
 
 
 def cmd_scenes(args: argparse.Namespace) -> int:
@@ -135,9 +114,6 @@ def _json_safe(obj):
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    # imported here, not at the top: compare pulls in scipy.signal (about a second), which `mpsfdm
-    # run` does not need and should not wait for
-    from compare.files import compare_files
     result = compare_files(args.a, args.b)
     if args.json:
         print(json.dumps(_json_safe(result), indent=2, sort_keys=True, allow_nan=False))
