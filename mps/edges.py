@@ -26,6 +26,8 @@ import numpy as np
 
 from scene import EDGES, Scene, SceneError
 
+from . import _edges
+
 # the design round-trip amplitude of a P wave through the layer (the grading's reflection, not this, dominates)
 ROUND_TRIP = 1e-2
 POWER = 2  # the profile's power: d(s) = d_max (s / width)^POWER
@@ -37,15 +39,13 @@ DEFAULT_WAVELENGTHS = 1.75
 @dataclass
 class Mirror:
     """Mirror particles of one symmetry edge: `ghost[k]` is set to the image of `partner[k]` across
-    the plane normal to column `normal` (ghost == partner: the plane's own row, projected)."""
+    the plane normal to column `normal`; plane[k] = 1 on the plane's own row (ghost == partner),
+    which is projected onto its symmetric part."""
 
     ghost: np.ndarray
     partner: np.ndarray
     normal: int
-
-    @property
-    def plane(self) -> bool:
-        return self.ghost is self.partner
+    plane: np.ndarray
 
 
 @dataclass
@@ -145,13 +145,13 @@ def build_halo(scene: Scene, counts: dict[str, int], lo: dict[str, int], hi: dic
         first, last = lo[axis], counts[axis] - 1 - hi[axis]  # the body's outer rows
         rows = lambda i: np.take(flat, i, axis=k).ravel()
         if kind == "symmetry":
-            if not cell:  # the plane's own row
-                plane = rows(first if side == 0 else last)
-                halo.mirrors.append(Mirror(plane, plane, cols.index(axis)))
+            pairs = [] if cell else [(first if side == 0 else last,) * 2]  # the node layout's plane row
             for j in range(1, 2 * reach(re) + 1):
                 inner = j - 1 if cell else j
-                ghost, partner = (first - j, first + inner) if side == 0 else (last + j, last - inner)
-                halo.mirrors.append(Mirror(rows(ghost), rows(partner), cols.index(axis)))
+                pairs.append((first - j, first + inner) if side == 0 else (last + j, last - inner))
+            ghost = np.concatenate([rows(g) for g, _ in pairs])
+            partner = np.concatenate([rows(q) for _, q in pairs])
+            halo.mirrors.append(Mirror(ghost, partner, cols.index(axis), (ghost == partner).astype(np.uint8)))
         else:
             depth = (first - index[k] if side == 0 else index[k] - last).astype(float)
             if cell:
@@ -165,44 +165,23 @@ def build_halo(scene: Scene, counts: dict[str, int], lo: dict[str, int], hi: dic
 class Sponge:
     """The absorbing layers' damping: per damped particle the step's decay exp(-d dt)."""
 
-    def __init__(self, halo: Halo, dt: float):
+    def __init__(self, halo: Halo, dt: float, dtype: np.dtype):
         self.index = halo.damped
-        self.decay = np.exp(-halo.rate * dt)
+        self.decay = np.exp(-halo.rate * dt).astype(dtype)
 
     def damp(self, vel: np.ndarray, omega: np.ndarray) -> None:
         """The velocity damping of the step just taken: v <- exp(-d dt) v (and the rotation rates)."""
-        if not len(self.index):
-            return
-        i, k = self.index, self.decay.astype(vel.dtype)
-        vel[i] *= k[:, None]
-        omega[i] *= k if omega.ndim == 1 else k[:, None]
+        if len(self.index):
+            _edges.damp(vel, omega, self.index, self.decay)
 
 
 def set_mirrors(halo: Halo, pos: np.ndarray, vel: np.ndarray, x0: np.ndarray, theta: np.ndarray | None,
                 omega: np.ndarray, quat: np.ndarray | None) -> None:
-    """Each mirror particle set to the image of its partner, in edge order (a corner's ghosts, set by
-    the first edge from stale partners, are set again by the second from fresh ones)."""
+    """Each mirror particle set to the image of its partner (mps._edges), in edge order: a corner's
+    ghosts, set by the first edge from stale partners, are set again by the second from fresh ones."""
     for m in halo.mirrors:
-        g, q, c = m.ghost, m.partner, m.normal
-        sign = np.ones(pos.shape[1], pos.dtype)
-        sign[c] = -1
-        u = (pos[q] - x0[q]) * sign
-        v = vel[q] * sign
-        if m.plane:  # the plane's own row: the symmetric part
-            pos[g] = x0[g] + 0.5 * (pos[q] - x0[q] + u)
-            vel[g] = 0.5 * (vel[q] + v)
+        _edges.mirror_translations(pos, vel, x0, m.ghost, m.partner, m.plane, m.normal)
+        if theta is not None:
+            _edges.mirror_rotations_2d(theta, omega, m.ghost, m.partner, m.plane)
         else:
-            pos[g] = x0[g] + u
-            vel[g] = v
-        if theta is not None:  # 2D: the rotation about y flips under any in-plane mirror
-            theta[g] = 0.0 if m.plane else -theta[q]
-            omega[g] = 0.0 if m.plane else -omega[q]
-        else:  # 3D: an axial vector keeps its normal component and flips the others
-            axial = -sign
-            if m.plane:
-                quat[g, :3] = 0.5 * (quat[q, :3] + quat[q, :3] * axial)
-                omega[g] = 0.5 * (omega[q] + omega[q] * axial)
-                quat[g] /= np.linalg.norm(quat[g], axis=1, keepdims=True)
-            else:
-                quat[g, :3], quat[g, 3] = quat[q, :3] * axial, quat[q, 3]
-                omega[g] = omega[q] * axial
+            _edges.mirror_rotations_3d(quat, omega, m.ghost, m.partner, m.plane, m.normal)

@@ -72,7 +72,7 @@ class MPSRun:
             self.__dict__["stable_dt"] = stable_dt(scene, config)  # computed once (see the property)
         self.dt = time_step(scene, config, self.__dict__.get("stable_dt"))
         self.layout, self.particles, self.face_copies, self.halo = build_particles(scene, config, self.body_n)
-        self.sponge = Sponge(self.halo, self.dt)
+        self.sponge = Sponge(self.halo, self.dt, self.pos.dtype)
         self.n_lattice = len(self.x0) - len(self.face_copies)  # the - face copies of crack nodes follow the lattice
         self.inertia = self.mass * self.l0 ** 2 / 6.0
         self.scheme = scheme_of(self.particles, config)

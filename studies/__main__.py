@@ -1,11 +1,12 @@
 """python -m studies STUDY --mode quick|full --out build/studies: compute, save, and plot one study."""
 import argparse
 import importlib
+import os
 import sys
 import time
 from pathlib import Path
 
-from .common import MODES, save_result
+from .common import MODES, REPEATS_VARIABLE, SHORT_RUN_REPEATS, save_result
 
 STUDIES = ("paper", "pickers", "convergence", "lamb", "crack", "layouts", "speed_error", "stability", "mps_variants", "error_budget",
            "absorbing")
@@ -20,6 +21,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="dask scheduler address, or 'serial' (default: MPSFDM_SCHEDULER, else a LocalCluster)")
     args = p.parse_args(argv)
     out = Path(args.out)
+    # the cost's repeats of short runs serve the full mode's speed figures; quick runs are timed once
+    os.environ[REPEATS_VARIABLE] = str(SHORT_RUN_REPEATS if args.mode == "full" else 1)
     mod = importlib.import_module(f"studies.{args.study}")
     start = time.monotonic()
     print(f"study {args.study} ({args.mode}) ...", flush=True)

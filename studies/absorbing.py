@@ -184,6 +184,8 @@ def plot(ds: xr.Dataset) -> Figure:
         ax.axhline(100 * float(ds.bound.sel(case=case)), color="k", lw=0.8, ls=":")
         ax.axvline(int(ds.attrs["mps_default_width"]), color="0.6", lw=0.8)
         ax.set_title(f"{case} pulse", fontsize=9)
+        ax.xaxis.set_minor_formatter(plt.NullFormatter())
+        ax.set_xticks(w, [str(int(x)) for x in w], fontsize=7)
         ax.set_xlabel("layer width [rows]")
     axes[0].set_ylabel("reflection [%]")
     axes[-1].legend(fontsize=7)

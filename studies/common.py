@@ -6,6 +6,7 @@ import datetime
 import functools
 import hashlib
 import json
+import os
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -27,7 +28,8 @@ if TYPE_CHECKING:
 MODES = ("quick", "full")
 SOLVERS = {"fdm": fdm, "mps": mps}  # each has solve(scene, config) and its Config class
 SHORT_RUN_S = 3.0        # runs whose time loop takes less CPU than this are repeated ...
-SHORT_RUN_REPEATS = 3    # ... up to this many times, and the minimum is kept
+SHORT_RUN_REPEATS = 3    # ... up to this many times (full mode; quick mode runs once), and the minimum is kept
+REPEATS_VARIABLE = "MPSFDM_COST_REPEATS"  # python -m studies sets it per mode, so that dask workers see it too
 S0_FREQUENCIES = (1.6, 1.8, 2.0)  # Hz, inside the plate_s0 burst's band: where S0 speeds are read
 COST_MEASURE = ("thread CPU time of the solver's time loop on one numba thread (time.thread_time), "
                 f"the minimum of up to {SHORT_RUN_REPEATS} repeats for runs under {SHORT_RUN_S:g} s")
@@ -124,7 +126,8 @@ def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_o
     try:
         ds = module.solve(scene, cfg)
         cpu = [float(ds.attrs["cpu_time_s"])]
-        while len(cpu) < SHORT_RUN_REPEATS and sum(cpu) < SHORT_RUN_S:  # short runs: the minimum of repeats
+        repeats = int(os.environ.get(REPEATS_VARIABLE, SHORT_RUN_REPEATS))
+        while len(cpu) < repeats and sum(cpu) < SHORT_RUN_S:  # short runs: the minimum of repeats
             cpu.append(float(module.solve(scene, cfg).attrs["cpu_time_s"]))
     finally:
         nb.set_num_threads(threads)

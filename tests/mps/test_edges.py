@@ -51,6 +51,24 @@ def test_half_model_with_a_symmetry_edge_equals_the_full_model(scheme, layout):
     np.testing.assert_allclose(ux_h, ux_f[:, mid:], atol=1e-10 * peak, rtol=0)
 
 
+def test_half_model_in_3d_equals_the_full_model():
+    """Exact, 3D (the paper scheme, quaternion rotations): a vertical load on the top face of a free
+    box at x = Lx/2, run whole and as the half x >= Lx/2 with a symmetry edge, gives the same
+    displacements on the half to 1e-10 of the peak after 60 steps; an in-plane rotation that did
+    not flip under the mirror would break it."""
+    h, L = 0.02, 0.2
+    box = lambda Lx, x, left: Scene(name="box3", material=MATERIAL, geometry=Geometry(Lx=Lx, Lz=0.1, Ly=0.1), duration=0.5,
+                                    boundaries=Boundaries(left=Boundary(left), right=Boundary("free"), bottom=Boundary("free"),
+                                                          top=Boundary("free"), front=Boundary("free"), back=Boundary("free")),
+                                    forces=(PointForce(x=x, z=0.1, y=0.04, wavelet=RICKER, fz=-1.0),))
+    cfg = mps.MPSConfig(spacing=h, courant=0.3)
+    (ux_f, uz_f), (ux_h, uz_h) = _fields(box(L, L / 2, "free"), cfg, 60), _fields(box(L / 2, 0.0, "symmetry"), cfg, 60)
+    mid = ux_f.shape[2] // 2
+    peak = np.abs(uz_f).max()
+    np.testing.assert_allclose(uz_h, uz_f[..., mid:], atol=1e-10 * peak, rtol=0)
+    np.testing.assert_allclose(ux_h, ux_f[..., mid:], atol=1e-10 * peak, rtol=0)
+
+
 @pytest.mark.parametrize("scheme", ["paper", "lsmps"])
 def test_quarter_model_with_two_symmetry_edges_equals_the_full_model(scheme):
     """Exact: two horizontal forces +-fx at (+-a, 0) in the middle of a block symmetric about x = 0
