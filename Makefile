@@ -42,11 +42,12 @@ LINTED := scene fdm mps compare studies report mpsfdm tests
 lint: $(STAMP)
 	$(BIN)/ruff check $(LINTED)
 
+# pytest-xdist: one worker per core (the longest test starts first, tests/conftest.py)
 test: lint
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto
 
 test-quick: lint
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q -n auto -m "not slow"
 
 # Each study writes build/studies/<mode>/<study>/result.nc (the modes never share results);
 # make reruns it only when code changed.

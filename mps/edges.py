@@ -169,6 +169,10 @@ class Sponge:
         self.index = halo.damped
         self.decay = np.exp(-halo.rate * dt).astype(dtype)
 
+    def warm_up(self, vel: np.ndarray, omega: np.ndarray) -> None:
+        """Compile or load the damping kernel (on no particle) outside the timed loop."""
+        _edges.damp(vel, omega, self.index[:0], self.decay[:0])
+
     def damp(self, vel: np.ndarray, omega: np.ndarray) -> None:
         """The velocity damping of the step just taken: v <- exp(-d dt) v (and the rotation rates)."""
         if len(self.index):

@@ -240,6 +240,9 @@ class MPSRun:
         self.accelerations()
         self.update(0.0)
         self.apply_constraints(0.0)
+        self.sponge.warm_up(self.vel, self.omega)
+        if self.scene.output.energy:  # the strain energy's kernels, which read the state only
+            self.scheme.strain_energy(self.particles)
 
     def node_coords(self) -> dict[str, np.ndarray]:
         return {a: np.arange(self.body_n[a]) * self.l0 for a in self.axes}

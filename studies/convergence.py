@@ -6,10 +6,12 @@ Scenes and references:
   the spacing;
 * plate_s0: the worst |c/c_S0 - 1| of the guided wave's phase velocity over 1.6, 1.8 and 2.0 Hz
   against the exact Rayleigh-Lamb root, for both methods;
-* lamb (FDM only; the MPS has no absorbing edges): worst relative L2 misfit of the surface traces
-  against the exact half-space solution (compare.exact); the line load is a surface traction and
-  the CPML 0.2 m thick at every spacing;
-* plane_wave (FDM only; the MPS has no symmetry planes): max error against u = f(x - cp t).
+* lamb (FDM only: its absorbing edges are a CPML 0.2 m thick at every spacing, which an MPS sponge
+  cannot match, studies.absorbing; the MPS's Lamb runs are the Lamb study's): worst relative L2
+  misfit of the surface traces against the exact half-space solution (compare.exact); the line
+  load is a surface traction;
+* plane_wave (both methods; the strip's top and bottom are symmetry edges, mirror particles for
+  the MPS): max error against u = f(x - cp t).
 """
 from __future__ import annotations
 
@@ -36,7 +38,7 @@ METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}
            ("mps", {"scheme": "lsmps"}, "MPS lsmps"))
 PLATES = ("uenishi2009", "uenishi2009_smooth")
 SCENES = PLATES + ("plate_s0", "lamb", "plane_wave")
-FDM_ONLY = ("lamb", "plane_wave")
+FDM_ONLY = ("lamb",)
 LAMB_PML_THICKNESS = 0.2  # m
 
 

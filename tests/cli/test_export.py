@@ -97,6 +97,7 @@ def test_export_refusals(small_run, tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bare.nc", "taken"]
 
 
+@pytest.mark.long
 def test_run_files_are_cf_clean(small_run, tmp_path):
     """FDM and MPS run files (2D with receivers, snapshots and energy; 3D) pass the CF-1.10 rules of
     mpsfdm.shared.schema.cf_problems, read from the file with netCDF4; the check sees a removed

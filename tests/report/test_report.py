@@ -10,6 +10,7 @@ from studies.__main__ import main as study_main
 
 
 @pytest.mark.slow
+@pytest.mark.long
 def test_quick_report_has_every_section(tmp_path):
     """Runs every study in quick mode (in-process; tests/studies/test_sweep.py covers the dask path),
     builds the HTML, and checks that each section and at least one embedded figure per study is

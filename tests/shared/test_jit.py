@@ -69,6 +69,7 @@ print(repr(float(np.abs(run.S).sum())))
 """
 
 
+@pytest.mark.long
 @pytest.mark.slow
 def test_an_edited_inlined_helper_is_compiled_afresh(tmp_path):
     """End to end: a copy of the project runs the blocked stepper (which inlines
