@@ -1,26 +1,50 @@
 """The quick report: every study runs on coarse settings and the page has each section and figure."""
+import os
 import re
+import subprocess
+import sys
 
 import pytest
 from browser import browser_problems, require_browser
 
 from report.__main__ import main as report_main
 from studies.__main__ import STUDIES
-from studies.__main__ import main as study_main
+
+# the quick studies in waves of parallel processes, longest first: convergence and lamb compute the
+# runs that layouts, mps_variants and speed_error reuse (so no run is computed twice at once)
+STUDY_WAVES = (("convergence", "lamb"), ("mps_variants", "layouts", "absorbing", "error_budget", "stability", "crack",
+                                         "paper", "pickers", "speed_error"))
+
+
+def run_studies(out, mode: str = "quick") -> None:
+    """Every study of STUDY_WAVES as `python -m studies` processes, as many at a time as there are
+    cores, each wave after the one before; a failure is reported with the study's output."""
+    assert sorted(s for w in STUDY_WAVES for s in w) == sorted(STUDIES)
+    for wave in STUDY_WAVES:
+        pending, running = list(wave), []
+        while pending or running:
+            while pending and len(running) < (os.cpu_count() or 1):
+                s = pending.pop(0)
+                running.append((s, subprocess.Popen([sys.executable, "-m", "studies", s, "--mode", mode, "--out", str(out),
+                                                     "--scheduler", "serial"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)))
+            s, proc = running.pop(0)
+            log = proc.communicate()[0].decode(errors="replace")
+            assert proc.returncode == 0, f"study {s} failed:\n{log[-3000:]}"
 
 
 @pytest.mark.slow
 @pytest.mark.long
 def test_quick_report_has_every_section(tmp_path):
-    """Runs every study in quick mode (in-process; tests/studies/test_sweep.py covers the dask path),
-    builds the HTML, and checks that each section and at least one embedded figure per study is
-    there, plus the convergence, head-wave, stability and scheme findings; every result file keeps
-    the CF rules (mpsfdm.shared.cf), and the page its structure rules (page_problems) and renders
-    in headless Chromium with every image loaded, no network request and nothing wider than the
-    window (tests/helpers/browser.py)."""
+    """Runs every study in quick mode (as `python -m studies` processes, one per core; each study's
+    runs in-process: tests/studies/test_sweep.py covers the dask path), builds the HTML, and checks
+    that each section and at least one embedded figure per study is there, plus the convergence,
+    head-wave, stability and scheme findings; every result file keeps the CF rules
+    (mpsfdm.shared.cf), and the page its structure rules (page_problems) and renders in headless
+    Chromium with every image loaded, no network request and nothing wider than the window
+    (tests/helpers/browser.py)."""
     from mpsfdm.shared.cf import cf_problems
+    run_studies(tmp_path)
     for s in STUDIES:
-        assert study_main([s, "--mode", "quick", "--out", str(tmp_path), "--scheduler", "serial"]) == 0
         assert cf_problems(tmp_path / s / "result.nc") == [], s
     out = tmp_path / "index.html"
     assert report_main(["--studies", str(tmp_path), "--out", str(out)]) == 0

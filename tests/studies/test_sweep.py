@@ -1,4 +1,5 @@
 """The dask sweep: runs on a LocalCluster, skips finished runs, reports failures without stopping."""
+from studies import sweep
 from studies.common import cached_path
 from studies.sweep import Job, run_jobs
 
@@ -17,3 +18,16 @@ def test_sweep_runs_skips_and_survives_a_failure(tmp_path, capsys):
     stamp = {j: p.stat().st_mtime_ns for j, p in out.items()}
     again = run_jobs(tmp_path, good)
     assert {j: p.stat().st_mtime_ns for j, p in again.items()} == stamp
+
+
+def test_progress_estimates_the_time_left_from_the_work_left(monkeypatch, capsys):
+    """The time left after a run is the elapsed time scaled by the work still to do over the work
+    done (studies.sweep.Progress): with runs of work 3, 1 and 1 (made up) and 6 s elapsed after the
+    first, 6 x 2 / 3 = 4 s are left; the line counts runs done of total."""
+    jobs = [Job("fdm", "a"), Job("fdm", "b"), Job("fdm", "c")]
+    monkeypatch.setattr(sweep, "job_work", lambda j: {"a": 3.0, "b": 1.0, "c": 1.0}[j.scene])
+    clock = iter([100.0, 106.0])
+    monkeypatch.setattr(sweep.time, "monotonic", lambda: next(clock))
+    progress = sweep.Progress(jobs)
+    progress.finished(jobs[0])
+    assert "run 1/3 done (6 s, about 4 s left)" in capsys.readouterr().out
