@@ -10,8 +10,8 @@ Scenes and references:
   cannot match, studies.absorbing; the MPS's Lamb runs are the Lamb study's): worst relative L2
   misfit of the surface traces against the exact half-space solution (compare.exact); the line
   load is a surface traction;
-* plane_wave (both methods; the strip's top and bottom are symmetry edges, mirror particles for
-  the MPS): max error against u = f(x - cp t).
+* plane_wave (FDM only: its fixed left edge meets its symmetry edges at the corners, which the
+  MPS's mirror rows do not serve, mps.edges): max error against u = f(x - cp t).
 """
 from __future__ import annotations
 
@@ -38,7 +38,7 @@ METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}
            ("mps", {"scheme": "lsmps"}, "MPS lsmps"))
 PLATES = ("uenishi2009", "uenishi2009_smooth")
 SCENES = PLATES + ("plate_s0", "lamb", "plane_wave")
-FDM_ONLY = ("lamb",)
+FDM_ONLY = ("lamb", "plane_wave")
 LAMB_PML_THICKNESS = 0.2  # m
 
 
