@@ -121,6 +121,11 @@ def lamb_section(ds: xr.Dataset, findings: list[str], sections: list[dict], stud
                             + ", ".join(f"{100 * x:.3g} %" for x in e[ok]) + " at "
                             + ", ".join(f"{p:.0f}" for p in ds.points_per_wavelength.values[ok])
                             + f" points per wavelength (order {order_text(order)}).")
+    if "symmetry_check" in ds:
+        checks = {str(m): float(ds.symmetry_check.sel(scheme=m)) for m in ds.scheme.values}
+        findings.append(f"Lamb's problem, symmetry check: the half block ({ds.attrs.get('scene')}) and the whole block differ "
+                        "in their misfits by at most " + ", ".join(f"{v:.1e} ({m})" for m, v in checks.items()
+                                                                   if np.isfinite(v)) + " at the coarsest spacing.")
     text = (ds.attrs.get("method", "") + f" Rayleigh speed {float(ds.attrs.get('rayleigh_speed', np.nan)):.4f} m/s. "
             f"The MPS is run up to h = {float(ds.attrs.get('mps_finest_spacing', np.nan)):g} m.")
     sections.append(dict(id="lamb", title="Lamb's problem: near-surface waves in both solvers", text=text,

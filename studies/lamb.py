@@ -35,6 +35,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 SCENE = "lamb_half_block"
+BLOCK = "lamb_block"  # the whole block, whose half SCENE is
 CORNER = 2.5  # the upper corner frequency in units of the Ricker's f0
 SPACINGS = {"quick": [0.0125, 0.00625], "full": [0.0125, 0.00625, 0.003125, 0.0015625]}
 # the MPS stops at 40 points per wavelength: at 80 (1.97 M particles x 3860 steps) one run would cost about
@@ -60,6 +61,8 @@ def jobs(mode: str) -> dict[tuple[str, float], Job]:
             if solver == "mps" and h < MPS_FINEST:
                 continue
             out[(name, h)] = Job(solver, SCENE, {**cfg, "spacing": h})
+    for solver, cfg, name in METHODS:  # the symmetry check: the whole block at the coarsest spacing
+        out[(name, "block")] = Job(solver, BLOCK, {**cfg, "spacing": SPACINGS[mode][0]})
     return out
 
 
@@ -95,7 +98,14 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     traces = np.full(shape + (len(t_plot),), np.nan)
     exact_trace = np.full((len(receivers), len(t_plot)), np.nan)
     exact_picks = None
+    symmetry = np.full(len(names), np.nan)
     for (name, h), job in todo.items():
+        if h == "block":
+            half = todo[(name, hs[0])]
+            if job in files and half in files:  # both misfits are against the same exact traces
+                symmetry[names.index(name)] = float(np.max(np.abs(lamb_misfits(open_result(files[job]), "peak")
+                                                                  - lamb_misfits(open_result(files[half]), "peak"))))
+            continue
         if job not in files:
             continue
         run = open_result(files[job])
@@ -123,7 +133,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
          "worst_surface_misfit": (("scheme", "spacing"), worst), "rayleigh_time_error": (dims, t_err),
          "rayleigh_amplitude_ratio": (dims, amp), "cpu_time_s": (("scheme", "spacing"), cost),
          "trace_uz": (dims + ("time",), traces), "exact_uz": (("receiver", "time"), exact_trace),
-         "order": (("scheme",), slope)},
+         "order": (("scheme",), slope), "symmetry_check": (("scheme",), symmetry)},
         coords={"scheme": names, "spacing": hs, "receiver": np.arange(len(receivers)), "component": list(COMPONENTS),
                 "solver": ("scheme", [m[0] for m in METHODS]),
                 "points_per_wavelength": ("spacing", [points_per_wavelength(sc, h) for h in hs]),
@@ -139,6 +149,8 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds.exact_uz.attrs.update(units="m", long_name="exact vertical displacement (compare.exact)")
     ds.time.attrs.update(units="s", long_name="time", standard_name="time")
     ds.order.attrs.update(units="1", long_name="log-log slope of the worst surface misfit against spacing")
+    ds.symmetry_check.attrs.update(units="1", long_name=f"largest |misfit on {SCENE} - misfit on {BLOCK}| at the coarsest spacing",
+                                   method="the half block with its symmetry edge against the whole block (peak-normalised misfits)")
     ds.points_per_wavelength.attrs.update(units="1", long_name=f"cS / ({CORNER:g} f0) / spacing")
     ds.receiver_x.attrs.update(units="m", long_name="receiver x")
     ds.receiver_z.attrs.update(units="m", long_name="receiver z")
