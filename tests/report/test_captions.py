@@ -6,6 +6,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
+from report.edges import absorbing_section
 from report.mps_sections import crack_section
 from report.speed import speed_section
 
@@ -61,3 +62,28 @@ def test_the_crack_caption_states_the_measured_orders(tmp_path: Path):
         crack_section(ds, findings, sections, tmp_path)
         caption = sections[0]["images"][0]["caption"]
         assert f"FDM o2 1.00, MPS lsmps {order:.2f}" in caption, caption
+
+
+def test_absorbing_verdicts_follow_the_reflections(tmp_path):
+    """The absorbing section's finding and caption read the reflections at the MPS default width:
+    below every bound they say "met"; a planted 1.5 % P reflection turns the finding into "bound
+    missed for P" and appears in the caption."""
+    _figure(tmp_path / "absorbing")
+    cases = ["P", "S", "Rayleigh"]
+
+    def section(p_reflection):
+        R = np.full((2, 3, 2), 0.001)
+        R[0, 0, 1] = p_reflection
+        ds = xr.Dataset({"reflection": (("scheme", "case", "width"), R), "cpu_time_s": (("scheme", "width"), np.ones((2, 2))),
+                         "bound": (("case",), [0.01, 0.01, 0.02])},
+                        coords={"scheme": ["MPS paper", "FDM o2"], "case": cases, "width": [10, 41],
+                                "solver": ("scheme", ["mps", "fdm"]), "width_wavelengths": ("width", [0.4, 1.75])},
+                        attrs={"mps_default_width": 41, "spacing": 0.025})
+        findings, sections = [], []
+        absorbing_section(ds, findings, sections, tmp_path)
+        return findings[0], sections[0]["images"][0]["caption"]
+
+    finding, _ = section(0.005)
+    assert "met" in finding and "P 0.50 %" in finding
+    finding, caption = section(0.015)
+    assert "bound missed for P" in finding and "P 1.50 %" in caption
