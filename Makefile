@@ -5,7 +5,7 @@ BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 BUILD   ?= build
 REPORT  ?= full
-export NUMBA_CACHE_DIR ?= $(CURDIR)/$(BUILD)/numba-cache
+export NUMBA_CACHE_DIR ?= $(abspath $(BUILD))/numba-cache
 export MPLBACKEND := Agg
 
 STUDIES := paper pickers convergence lamb crack layouts speed_error stability mps_variants error_budget absorbing

@@ -30,7 +30,7 @@ def absorbing_section(ds: xr.Dataset, findings: list[str], sections: list[dict],
                 continue
             mark = " (MPS default)" if int(w) == default and not str(s).startswith("FDM") else ""
             rows.append([str(s), f"{int(w)}{mark}", f"{float(ds.width_wavelengths.sel(width=w)):.2f}"]
-                        + ["-" if not np.isfinite(x) else f"{100 * x:.2f} %" for x in r]
+                        + ["-" if not np.isfinite(x) else f"{100 * x:.2g} %" for x in r]
                         + [f"{float(ds.cpu_time_s.sel(scheme=s, width=w)):.3g}"])
     worst = {c: float(np.nanmax(ds.reflection.sel(case=c, width=default).where(ds.solver == "mps"))) for c in cases}
     caption = (f"Reflection against the layer's width, each case's bound dotted; at the MPS default ({default} rows) the "

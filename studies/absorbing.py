@@ -1,15 +1,15 @@
 """The reflection of the absorbing edges: the MPS sponge (mps.edges) against the FDM's CPML.
 
 Three pulses meet an absorbing right edge at normal incidence, in the Lamb material with its 2 Hz
-Ricker line force: a P pulse (a horizontal force inside the body: its P wave runs along x, its S
-wave has a node there), an S pulse (a vertical force inside: the P wave has the node) and a
-Rayleigh pulse (the vertical force on the free top face). A receiver between source and edge
-records the component of the pulse. The reference is the same body with the edge moved so far
-to the right (a free edge) that nothing it returns reaches the receiver within the window, so
-the other edges' echoes are the same in both runs and the difference of the two traces is the
-layer's own reflection. Reflection = max |trace - reference| from 1.2 periods before the
-reflected pulse's arrival to 1.2 periods after its return from the far end of the widest layer,
-over max |reference| within 1.2 periods of the direct arrival, against the
+Ricker line force: a P pulse (a horizontal force on a symmetry edge, the bottom: its P wave runs
+along x, its S wave has a node there), an S pulse (a vertical force on a symmetry edge, the left:
+the P wave has the node) and a Rayleigh pulse (the vertical force on the free top face, on the
+left symmetry edge). A receiver 0.3 m from the source records the pulse's component; the
+absorbing edge lies 0.6 m beyond it. The other edges lie so far that their first echo reaches the
+receiver after the window, and the reference moves the absorbing edge out as far (a free edge),
+so that the two runs differ by the layer's reflection alone. Reflection = max |trace - reference|
+from 1.2 periods before the reflected pulse's arrival to 1.2 periods after its return from the
+far end of the layer, over max |reference| within 1.2 periods of the direct arrival, against the
 layer's width in rows of particles or cells, for the MPS paper and lsmps schemes (node layout)
 and the FDM (order 2, CPML)."""
 from __future__ import annotations
@@ -96,10 +96,16 @@ def _width_key(solver: str) -> str:
     return "pml_width" if solver == "fdm" else "absorbing_width"
 
 
+def methods(mode: str) -> tuple:
+    """The quick mode measures the paper scheme's sponge and the CPML (lsmps's sponge reflects the same, to
+    0.05 % points in the full table)."""
+    return METHODS if mode == "full" else tuple(m for m in METHODS if m[2] != "MPS lsmps")
+
+
 def jobs(mode: str) -> dict[tuple, Job]:
     h = SPACING[mode]
     out = {}
-    for solver, cfg, name in METHODS:
+    for solver, cfg, name in methods(mode):
         for case in CASES:
             out[(name, case, None)] = Job(solver, SCENE, {**cfg, "spacing": h}, overrides(case, True, mode))
             for w in widths(mode):
@@ -135,7 +141,7 @@ def reflection(case: str, test: xr.Dataset, ref: xr.Dataset, width_m: float) -> 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     todo = jobs(mode)
     files = run_jobs(outdir, list(todo.values()), scheduler)
-    names, ws = [m[2] for m in METHODS], widths(mode)
+    names, ws = [m[2] for m in methods(mode)], widths(mode)
     R = np.full((len(names), len(CASES), len(ws)), np.nan)
     cost = np.full((len(names), len(ws)), np.nan)
     for (name, case, w), job in todo.items():
@@ -156,7 +162,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
          "cpu_time_s": (("scheme", "width"), cost, {"units": "s", "long_name": "cost of the P case's run"}),
          "bound": (("case",), [BOUND[c] for c in CASES], {"units": "1", "long_name": "acceptance bound"})},
         coords={"scheme": names, "case": list(CASES), "width": ws,
-                "solver": ("scheme", [m[0] for m in METHODS]),
+                "solver": ("scheme", [m[0] for m in methods(mode)]),
                 "width_wavelengths": ("width", [w * h / (cp * T) for w in ws])})
     ds.width.attrs.update(units="1", long_name="layer width in rows of particles (MPS) or cells (FDM)")
     ds.width_wavelengths.attrs.update(units="1", long_name="layer width in dominant P wavelengths cp T")
@@ -185,7 +191,11 @@ def plot(ds: xr.Dataset) -> Figure:
         ax.axvline(int(ds.attrs["mps_default_width"]), color="0.6", lw=0.8)
         ax.set_title(f"{case} pulse", fontsize=9)
         ax.xaxis.set_minor_formatter(plt.NullFormatter())
-        ax.set_xticks(w, [str(int(x)) for x in w], fontsize=7)
+        default = int(ds.attrs["mps_default_width"])
+        ticks = [int(x) for x in w if x != default]  # the default is the grey line, labelled on it
+        ax.set_xticks(ticks, [str(x) for x in ticks], fontsize=7)
+        ax.annotate(f"default {default}", (default, 0.98), xycoords=("data", "axes fraction"), fontsize=6, ha="right",
+                    va="top", rotation=90, color="0.4")
         ax.set_xlabel("layer width [rows]")
     axes[0].set_ylabel("reflection [%]")
     axes[-1].legend(fontsize=7)

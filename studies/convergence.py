@@ -33,7 +33,7 @@ if TYPE_CHECKING:
 
 SPACINGS = {"quick": [0.01, 0.005], "full": [0.01, 0.005, 0.0025, 0.00125]}
 REFERENCE = {"quick": 0.0025, "full": 0.000625}
-S0_SPACINGS = {"quick": [0.01, 0.005], "full": [0.01, 0.005, 0.0025]}
+S0_SPACINGS = {"quick": [0.01], "full": [0.01, 0.005, 0.0025]}  # quick: the S0 error at one spacing
 METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}, "FDM o4"), ("mps", {}, "MPS"),
            ("mps", {"scheme": "lsmps"}, "MPS lsmps"))
 PLATES = ("uenishi2009", "uenishi2009_smooth")

@@ -40,7 +40,7 @@ CORNER = 2.5  # the upper corner frequency in units of the Ricker's f0
 SPACINGS = {"quick": [0.0125, 0.00625], "full": [0.0125, 0.00625, 0.003125, 0.0015625]}
 # the MPS stops at 40 points per wavelength: at 80 (1.97 M particles x 3860 steps) one run would cost about
 # eight times the 40-point run, some 45 min per scheme on one core
-MPS_FINEST = 0.003125
+MPS_FINEST = {"quick": 0.0125, "full": 0.003125}  # the quick mode's MPS runs at 10 points only
 PLOT_DT = 0.005  # s: the common time axis of the stored traces (each run samples at its own dt)
 METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}, "FDM o4"),
            ("mps", {"scheme": "paper"}, "MPS paper"), ("mps", {"scheme": "corrected"}, "MPS corrected"),
@@ -58,7 +58,7 @@ def jobs(mode: str) -> dict[tuple[str, float], Job]:
     out = {}
     for solver, cfg, name in METHODS:
         for h in SPACINGS[mode]:
-            if solver == "mps" and h < MPS_FINEST:
+            if solver == "mps" and h < MPS_FINEST[mode]:
                 continue
             out[(name, h)] = Job(solver, SCENE, {**cfg, "spacing": h})
     for solver, cfg, name in METHODS:  # the symmetry check: the whole block at the coarsest spacing
@@ -156,7 +156,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds.receiver_z.attrs.update(units="m", long_name="receiver z")
     ds.surface.attrs.update(units="1", long_name="1: the receiver is on the free surface")
     ds.attrs.update(mode=mode, scene=SCENE, source_x=sc.forces[0].x, method=__doc__.split("\n\n")[1].replace("\n", " ").strip(),
-                    mps_finest_spacing=MPS_FINEST, rayleigh_speed=sc.material.cR(2))
+                    mps_finest_spacing=MPS_FINEST[mode], rayleigh_speed=sc.material.cR(2))
     return ds
 
 
