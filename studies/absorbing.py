@@ -10,8 +10,8 @@ receiver after the window, and the reference moves the absorbing edge out as far
 so that the two runs differ by the layer's reflection alone. Reflection = max |trace - reference|
 from 1.2 periods before the reflected pulse's arrival to 1.2 periods after its return from the
 far end of the layer, over max |reference| within 1.2 periods of the direct arrival, against the
-layer's width in rows of particles or cells, for the MPS paper and lsmps schemes (node layout)
-and the FDM (order 2, CPML)."""
+layer's width in rows of particles or cells, for the MPS paper and lsmps schemes (node layout;
+the quick mode runs the paper scheme alone) and the FDM (order 2, CPML)."""
 from __future__ import annotations
 
 import math
