@@ -18,7 +18,6 @@ linearly, 3/2 c0 - 1/2 c1, onto a free edge's nodes.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,7 +27,7 @@ from scene import EDGES, Boundary, ConfigError, Scene, SceneError
 
 from .bonds import Bonds, lattice, lattice_bonds
 from .cracks import cracked_bonds, face_copies
-from .edges import Halo, build_halo, check_halo, halo_rows
+from .edges import Halo, build_halo, check_halo, halo_rows, reach
 from .state import Particles
 
 LAYOUTS = ("node", "cell")
@@ -64,8 +63,9 @@ def ghost_edges(scene: Scene) -> list[tuple[str, Boundary]]:
 
 def ghost_rows(re: float) -> int:
     """Ghost rows that complete the first body row's neighbourhood: rows at l0/2 + k l0 beyond the
-    edge lie within re l0 of the row l0/2 inside it while (k + 1) l0 < re l0."""
-    return max(1, math.ceil(re - 1.0 - 1e-9))
+    edge lie within re l0 of the row l0/2 inside it while (k + 1) l0 < re l0, as many as the
+    lattice rows within re l0 of a particle (mps.edges.reach)."""
+    return reach(re)
 
 
 def cell_layout(scene: Scene, body_n: dict[str, int], l0: float, axes: tuple[str, ...], re: float,
