@@ -8,8 +8,14 @@ REPORT  ?= full
 export NUMBA_CACHE_DIR ?= $(abspath $(BUILD))/numba-cache
 export MPLBACKEND := Agg
 
-STUDIES := paper pickers convergence lamb crack layouts speed_error stability mps_variants error_budget absorbing
-STUDY_SRC := $(wildcard scene/*.py fdm/*.py mps/*.py compare/*.py mpsfdm/*.py mpsfdm/shared/*.py)
+# the study list (STUDIES) and the results each study reads come from the one registration,
+# studies/registry.py (stdlib only, so that make can read it before the environment exists)
+RESULTS := $(BUILD)/studies/$(REPORT)
+include $(BUILD)/studies.mk
+$(BUILD)/studies.mk: studies/registry.py
+	@mkdir -p $(BUILD)
+	$(PY) studies/registry.py make > $@
+STUDY_SRC := $(wildcard scene/*.py fdm/*.py mps/*.py compare/*.py mpsfdm/shared/*.py)
 
 .PHONY: all help setup lint test test-quick report paper bench clean $(STUDIES)
 
@@ -51,23 +57,10 @@ test-quick: lint
 
 # Each study writes build/studies/<mode>/<study>/result.nc (the modes never share results);
 # make reruns it only when code changed.
-RESULTS := $(BUILD)/studies/$(REPORT)
-$(RESULTS)/%/result.nc: $(STAMP) studies/%.py studies/common.py studies/sweep.py $(STUDY_SRC)
+$(RESULTS)/%/result.nc: $(STAMP) studies/%.py studies/common.py studies/sweep.py studies/text.py $(STUDY_SRC)
 	$(BIN)/python -m studies $* --mode $(REPORT) --out $(RESULTS)
 
-paper: $(RESULTS)/paper/result.nc
-pickers: $(RESULTS)/pickers/result.nc
-convergence: $(RESULTS)/convergence/result.nc
-speed_error: $(RESULTS)/speed_error/result.nc
-stability: $(RESULTS)/stability/result.nc
-mps_variants: $(RESULTS)/mps_variants/result.nc
-lamb: $(RESULTS)/lamb/result.nc
-crack: $(RESULTS)/crack/result.nc
-layouts: $(RESULTS)/layouts/result.nc
-error_budget: $(RESULTS)/error_budget/result.nc
-absorbing: $(RESULTS)/absorbing/result.nc
-
-$(RESULTS)/speed_error/result.nc: $(RESULTS)/convergence/result.nc $(RESULTS)/lamb/result.nc
+$(STUDIES): %: $(RESULTS)/%/result.nc
 
 # build/report/index.html for the full mode, build/report/quick/index.html for REPORT=quick
 REPORT_HTML := $(BUILD)/report/$(if $(filter full,$(REPORT)),,$(REPORT)/)index.html

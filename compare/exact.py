@@ -26,6 +26,8 @@ import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike
 
+from scene.presets import lamb_block_reflection_margin
+
 from ._runs import run_scene
 
 
@@ -104,3 +106,52 @@ def lamb_misfits(ds: xr.Dataset, norm: str = "l2") -> np.ndarray:
         raise ValueError(f"norm must be 'l2' or 'peak', not {norm!r}")
     rel = lambda a, b: size(a - b) / size(b)
     return np.concatenate([rel(ds.trace_ux.values, ux), rel(ds.trace_uz.values, uz)])
+
+
+def is_line_load_half_space(sc) -> bool:
+    """Whether Lamb's solution is the scene's exact solution: a 2D homogeneous, uncracked body with
+    a free top face carrying one vertical force, no other source, and every other edge either
+    absorbing, a symmetry plane through the load, or too far for its reflection to reach a
+    receiver within the run (scene.presets.lamb_block_reflection_margin)."""
+    if sc.dim != 2 or sc.layers or sc.cracks or sc.plane_waves or len(sc.forces) != 1:
+        return False
+    f, b = sc.forces[0], sc.boundaries
+    if f.fx != 0 or abs(f.z - sc.geometry.Lz) > 1e-12 or b.top.kind != "free" or not sc.receivers.coordinates():
+        return False
+    if any(e.kind == "driven" or e.kind == "fixed" for _, e in sc.edges()):
+        return False
+    if b.left.kind == "symmetry" and f.x != 0:
+        return False
+    closed = [e for e in (b.left, b.right, b.bottom) if e.kind == "free"]
+    return not closed or lamb_block_reflection_margin(sc) > 0
+
+
+def exact_traces(ds: xr.Dataset) -> np.ndarray | None:
+    """The exact receiver traces of a run, stacked as [trace_ux rows, trace_uz rows] on its
+    trace_time, where the scene has an exact solution: Lamb's (`is_line_load_half_space`), or a
+    plane pulse (`PlaneWave.profile`, until it meets an edge); None otherwise."""
+    sc = run_scene(ds)
+    if "trace_ux" not in ds:
+        return None
+    if is_line_load_half_space(sc):
+        return np.concatenate(lamb_reference(ds))
+    if len(sc.plane_waves) == 1 and sc.dim == 2 and not (sc.forces or sc.cracks or sc.layers):
+        pw, t = sc.plane_waves[0], ds.trace_time.values
+        along = np.array([pw.profile(ds.receiver_x.values, tt, sc.material, sc.dim)[0] for tt in t]).T
+        zero = np.zeros_like(along)
+        return np.concatenate([along, zero] if pw.component == "x" else [zero, along])
+    return None
+
+
+def exact_snapshots(ds: xr.Dataset) -> dict[str, np.ndarray] | None:
+    """The exact snapshot displacements {ux, uz} of a plane-pulse run (`PlaneWave.profile`), shaped
+    as the run's snapshots; None for any other scene (Lamb's solution at every node would cost
+    more than the runs)."""
+    sc = run_scene(ds)
+    if not (len(sc.plane_waves) == 1 and sc.dim == 2 and not (sc.forces or sc.cracks or sc.layers)) or "ux" not in ds:
+        return None
+    pw = sc.plane_waves[0]
+    x = ds.ux.x.values
+    along = np.stack([np.broadcast_to(pw.profile(x, float(t), sc.material, sc.dim)[0], ds.ux.shape[1:]) for t in ds.time.values])
+    zero = np.zeros_like(along)
+    return {"ux": along, "uz": zero} if pw.component == "x" else {"ux": zero, "uz": along}

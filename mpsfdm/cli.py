@@ -15,6 +15,7 @@ from pathlib import Path
 import fdm
 import mps
 from compare.files import compare_files
+from report import verify as verify_page
 from scene import PRESETS, ConfigError, InputError, SceneError, get_preset, load_scene, make_config, parse_value, scene_toml
 
 from .bench import run_bench
@@ -22,19 +23,21 @@ from .export import FORMATS, write_snapshots, write_traces
 from .plot import run_figure
 from .refusals import driving_key
 from .shared import __version__, jit
-from .shared.schema import SchemaError, check_output_path, open_run, write_atomic
+from .shared.schema import CONVENTIONS, SchemaError, check_output_path, git_revision, open_run, write_atomic
 from .shared.simulate import simulate
 from .shared.timeloop import SolverDiverged
 from .text import format_text
+from .verify import DEFAULT_BUDGET_S, DEFAULT_METHODS, DEFAULT_PPW, METHODS, run_verify
 
 SOLVER_MODULES = {"fdm": fdm, "mps": mps}
 SOLVERS = tuple(SOLVER_MODULES)
 
 
-def split_overrides(pairs: list[str], config_cls: type) -> tuple[dict, dict]:
+def split_overrides(pairs: list[str], config_cls: type | None) -> tuple[dict, dict]:
     """--set key=value pairs -> (scene overrides, config overrides). A key naming a field of the
-    solver's config (optionally as config.<field>) goes to the config, any other to the scene."""
-    names = {f.name for f in fields(config_cls)}
+    solver's config (optionally as config.<field>) goes to the config, any other to the scene;
+    without a config class (verify: the ladder sets the solver) every config key is refused."""
+    names = {f.name for f in fields(config_cls)} if config_cls is not None else set()
     scene_ov, config_ov = {}, {}
     for pair in pairs:
         if "=" not in pair:
@@ -45,7 +48,8 @@ def split_overrides(pairs: list[str], config_cls: type) -> tuple[dict, dict]:
         if bare in names:
             config_ov[bare] = parse_value(text)
         elif key.startswith("config."):
-            raise SceneError(key, "unknown config key", f"use one of {sorted(names)}")
+            raise SceneError(key, "unknown config key" if names else "the ladder sets the solver settings",
+                             f"use one of {sorted(names)}" if names else "give --methods and --ppw instead")
         else:
             scene_ov[key] = parse_value(text)
     return scene_ov, config_ov
@@ -175,6 +179,77 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def parse_target(text: str) -> float:
+    """'3%' or '3' (percent) -> 0.03, refusing anything outside (0, 100) %."""
+    body = text.strip().removesuffix("%")
+    try:
+        value = float(body)
+    except ValueError:
+        value = float("nan")
+    if not (0 < value < 100):
+        raise ConfigError("--target", f"{text!r} is not a percentage in (0, 100)", "give e.g. --target 3%")
+    return value / 100
+
+
+def parse_ppw(text: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ConfigError("--ppw", f"{text!r} is not a comma-separated list of numbers", "give e.g. --ppw 10,20,40") from None
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown or not methods:
+        raise ConfigError("--methods", f"unknown method {unknown[0]!r}" if unknown else "no method given",
+                          f"use a comma-separated list of {', '.join(METHODS)}")
+    target, ppw = parse_target(args.target), parse_ppw(args.ppw)
+    if not (args.budget > 0 and args.budget < float("inf")):
+        raise ConfigError("--budget", f"{args.budget} is not a positive number of CPU seconds", "give e.g. --budget 600")
+    scene_ov, _ = split_overrides(args.set or [], None)
+    stem = Path(args.scene).stem
+    out = Path(args.out or f"build/verify/{stem}")
+    for name in ("verify.nc", "verify.html"):
+        if check_output_path(out / name):
+            warn(f"{out / name} exists and will be replaced")
+    say = (lambda text: None) if args.json else (lambda text: print(text, file=sys.stderr, flush=True))
+    ds = run_verify(args.scene, methods, ppw, target, args.budget, out, scene_ov, args.scheduler, say)
+    ds.attrs.update(Conventions=CONVENTIONS, title=f"mpsfdm verify {ds.attrs['scene']}", git=git_revision(),
+                    history=f"mpsfdm {__version__}: mpsfdm verify {args.scene} --methods {','.join(methods)} "
+                            f"--ppw {args.ppw} --target {args.target}")
+    write_atomic(ds, out / "verify.nc")
+    html = verify_page.page(ds)
+    tmp = out / f".verify.html.{os.getpid()}.tmp"
+    try:
+        tmp.write_text(html)
+        os.replace(tmp, out / "verify.html")
+    finally:
+        tmp.unlink(missing_ok=True)
+    if args.json:
+        print(json.dumps(_json_safe(verify_json(ds)), indent=2, allow_nan=False))
+    else:
+        print(verify_page.text_table(ds))
+        print(f"-> {out / 'verify.nc'}, {out / 'verify.html'}")
+    return 0
+
+
+def verify_json(ds) -> dict:
+    """The verify result as plain JSON: the ladder, each method's cost per level, and per method
+    and quantity every estimate."""
+    per = {}
+    for m in ds.scheme.values:
+        q_out = {}
+        for q in ds.quantity.values:
+            at = ds.sel(scheme=m, quantity=q)
+            q_out[str(q)] = {v: (at[v].values.tolist() if at[v].ndim else at[v].values.item())
+                             for v in ds.data_vars if ds[v].dims[:2] == ("scheme", "quantity")}
+        per[str(m)] = {"cpu_time_s": ds.cpu_time_s.sel(scheme=m).values.tolist(), "quantities": q_out}
+    return {"scene": ds.attrs["scene"], "spacing": ds.spacing.values.tolist(),
+            "points_per_wavelength": ds.points_per_wavelength.values.tolist(), "target_error": ds.attrs["target_error"],
+            "refinement_ratio": int(ds.attrs["refinement_ratio"]), "skipped": ds.attrs["skipped"], "methods": per}
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     for name, low in (("size", 2), ("steps", 1), ("threads", 1)):
         if getattr(args, name) < low:
@@ -228,6 +303,20 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("b")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=cmd_compare)
+    v = sub.add_parser("verify", help="each solver's error on a scene from a resolution ladder (grid convergence "
+                                      "index), and the spacing and CPU time a target error needs")
+    v.add_argument("scene", help="preset name or path to a .toml scene")
+    v.add_argument("--methods", default=",".join(DEFAULT_METHODS), help=f"comma-separated, of {', '.join(METHODS)}")
+    v.add_argument("--ppw", default=",".join(f"{p:g}" for p in DEFAULT_PPW),
+                   help="points per shortest wavelength of each level, refining by one whole ratio (default 10,20,40)")
+    v.add_argument("--target", default="3%", help="target relative error, a percentage (default 3%%)")
+    v.add_argument("--budget", type=float, default=DEFAULT_BUDGET_S,
+                   help=f"refuse a ladder estimated to need more one-thread CPU seconds (default {DEFAULT_BUDGET_S:g})")
+    v.add_argument("--out", default=None, help="folder for the runs, verify.nc and verify.html (default build/verify/SCENE)")
+    v.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scene field (material.nu=0.25)")
+    v.add_argument("--scheduler", default=None, help="dask scheduler address, or 'serial' (as for the studies)")
+    v.add_argument("--json", action="store_true", help="the result as JSON on stdout (progress goes nowhere)")
+    v.set_defaults(func=cmd_verify)
     b = sub.add_parser("bench", help="throughput of one solver kernel")
     b.add_argument("solver", choices=SOLVERS)
     b.add_argument("--size", type=int, default=1000, help="points (FDM: per side) or particles per side (MPS)")

@@ -1,67 +1,49 @@
 """python -m report --studies build/studies --out build/report/index.html: one self-contained page
-built only from study outputs (result.nc and the PNG figures beside them)."""
+built only from study outputs (result.nc and the PNG figures beside them), opening with the
+verdict matrix; `--readme README.md` rewrites the README's block of generated numbers."""
 import argparse
-import datetime
-import platform
+import importlib
 import sys
-from importlib.metadata import version
 from pathlib import Path
 
 import xarray as xr
-from jinja2 import Environment, FileSystemLoader
 
-from mpsfdm.shared.schema import git_revision, write_atomic  # noqa: F401  (provenance helper)
+from studies.registry import NAMES
 
-from .edges import absorbing_section
-from .mps_sections import crack_section, layouts_section
+from .matrix import matrix_section
+from .page import render
 from .performance import bench_section
-from .pickers import pickers_section
-from .sections import (
-    budget_section,
-    convergence_section,
-    lamb_section,
-    paper_section,
-    stability_section,
-    variants_section,
-)
-from .speed import speed_section
+from .readme import write_readme_block
+
+HEADING = "mpsfdm: MPS against a staggered-grid FDM on the Uenishi (2009) plate"
 
 
-def build(studies: Path, bench_file: Path | None = None) -> tuple[str, list, list]:
-    findings, sections = [], []
-    steps = (("paper", paper_section), ("pickers", pickers_section), ("convergence", convergence_section), ("lamb", lamb_section),
-             ("crack", crack_section), ("layouts", layouts_section),
-             ("speed_error", speed_section),
-             ("stability", stability_section), ("mps_variants", variants_section), ("error_budget", budget_section),
-             ("absorbing", absorbing_section))
-    results = {name: xr.load_dataset(studies / name / "result.nc") for name, _ in steps
+def load_results(studies: Path) -> dict[str, xr.Dataset]:
+    results = {name: xr.load_dataset(studies / name / "result.nc") for name in NAMES
                if (studies / name / "result.nc").exists()}
     modes = {name: ds.attrs.get("mode", "?") for name, ds in results.items()}
     if len(set(modes.values())) > 1:
         raise SystemExit(f"error: {studies}: the study results mix modes ({modes}); rerun them in one mode "
                          "(make report REPORT=quick|full keeps each mode under build/studies/<mode>/)")
-    for name, fn in steps:
-        if name in results:
-            fn(results[name], findings, sections, studies)
+    return results
+
+
+def build(studies: Path, bench_file: Path | None = None) -> tuple[str, list, list, list]:
+    """(mode, findings, sections, lead): each study's own section and findings (its `section`, in
+    the registry's order), the verdict matrix from every study's `matrix` cells, the bench."""
+    results = load_results(studies)
+    findings, sections, cells = [], [], []
+    for name, ds in results.items():
+        study = importlib.import_module(f"studies.{name}")
+        study.section(ds, findings, sections, studies)
+        if hasattr(study, "matrix"):
+            cells += study.matrix(ds)
     findings.sort(key=lambda f: not f.startswith("Headline:"))  # the headline first, the rest in section order
-    mode = next(iter(modes.values()), "?")
+    mode = next((ds.attrs.get("mode", "?") for ds in results.values()), "?")
     if bench_file is not None and bench_file.exists():
         bench_section(bench_file, findings, sections)
-    return mode, findings, sections
-
-
-def render(mode: str, findings: list[str], sections: list[dict]) -> str:
-    """The page: findings, sections (title, text, tables, captioned figures) and provenance."""
-    env = Environment(loader=FileSystemLoader(Path(__file__).parent / "templates"), autoescape=True)
-    prov = {"python": platform.python_version(), "machine": platform.platform(), "processor": platform.machine()}
-    for pkg in ("numpy", "numba", "scipy", "xarray", "netCDF4", "matplotlib", "dask", "distributed", "obspy", "meshio"):
-        try:
-            prov[pkg] = version(pkg)
-        except Exception:  # an optional peer that is not installed
-            prov[pkg] = "not installed"
-    return env.get_template("index.html").render(
-        mode=mode, created=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        git=git_revision(), findings=findings, sections=sections, provenance=prov)
+    lead = [matrix_section(cells, mode)] if cells else []
+    return mode, findings, sections, lead
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -69,12 +51,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--studies", default="build/studies")
     ap.add_argument("--out", default="build/report/index.html")
     ap.add_argument("--bench", default="build/bench/bench.json", help="make bench's output, shown when present")
+    ap.add_argument("--readme", default=None, help="also rewrite the generated block of this README from the results")
     args = ap.parse_args(argv)
-    html = render(*build(Path(args.studies), Path(args.bench)))
+    mode, findings, sections, lead = build(Path(args.studies), Path(args.bench))
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(html)
+    out.write_text(render(HEADING, mode, findings, sections, lead))
     print(f"report -> {out}")
+    if args.readme:
+        write_readme_block(Path(args.readme), load_results(Path(args.studies)), Path(args.bench))
+        print(f"readme numbers -> {args.readme}")
     return 0
 
 

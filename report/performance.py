@@ -6,7 +6,7 @@ import io
 import json
 from pathlib import Path
 
-from .sections import _table
+from studies.text import table as _table
 
 
 def _rate(r: dict) -> tuple[float, list[float] | None]:

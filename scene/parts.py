@@ -19,6 +19,9 @@ EDGES = {"left": ("x", 0), "right": ("x", 1), "bottom": ("z", 0), "top": ("z", 1
          "front": ("y", 0), "back": ("y", 1)}
 
 
+RICKER_CORNER = 2.5  # a Ricker's upper corner frequency in units of its f0
+
+
 @dataclass(frozen=True)
 class Wavelet:
     """A source time function from the registry in `scene.wavelets`.
@@ -52,6 +55,12 @@ class Wavelet:
 
     def resolved_period(self, cp: float) -> float:
         return self.period if self.period is not None else self.wavelength / cp
+
+    def shortest_period(self, cp: float) -> float:
+        """The shortest period the wavelet carries with weight: its period, and for a Ricker the
+        period at its upper corner frequency RICKER_CORNER f0, where its amplitude spectrum has fallen to
+        3 % of the peak."""
+        return self.resolved_period(cp) / (RICKER_CORNER if self.kind == "ricker" else 1.0)
 
     def evaluate(self, t: ArrayLike, cp: float) -> tuple[np.ndarray, np.ndarray]:
         """(value, d/dt value) at times t [s]."""

@@ -150,6 +150,21 @@ class Scene:
     def fastest_cp(self) -> float:
         return max(m.cp(self.dim) for m in self.materials())
 
+    def shortest_wavelength(self) -> float:
+        """The shortest wavelength [m] the loading sends into the body: the slowest shear speed times
+        the shortest period of any drive or force (Wavelet.shortest_period), and for a plane
+        Gaussian pulse exp(-(x/w)^2) the wavelength 2 pi w / 3 at which its spectrum has fallen
+        to 10 %."""
+        cs = min(m.cs() for m in self.materials())
+        cp = self.fastest_cp()
+        periods = [b.wavelet.shortest_period(cp) for _, b in self.edges() if b.wavelet is not None]
+        periods += [f.wavelet.shortest_period(cp) for f in self.forces]
+        lengths = [cs * t for t in periods] + [2 * math.pi * p.width / 3 for p in self.plane_waves]
+        if not lengths:
+            raise SceneError("forces", "the scene has no drive, force or plane wave: no wavelength to resolve",
+                             "add a source")
+        return min(lengths)
+
     def scale_displacement(self) -> float:
         """A displacement scale [m] of the loading, used to recognise a run that blows up."""
         amps = [abs(b.wavelet.amplitude) for _, b in self.edges() if b.wavelet is not None]

@@ -7,14 +7,12 @@ import time
 from pathlib import Path
 
 from .common import MODES, REPEATS_VARIABLE, SHORT_RUN_REPEATS, save_result
-
-STUDIES = ("paper", "pickers", "convergence", "lamb", "crack", "layouts", "speed_error", "stability", "mps_variants", "error_budget",
-           "absorbing")
+from .registry import NAMES
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m studies")
-    p.add_argument("study", choices=STUDIES)
+    p.add_argument("study", choices=NAMES)
     p.add_argument("--mode", choices=MODES, default="full")
     p.add_argument("--out", default="build/studies")
     p.add_argument("--scheduler", default=None,

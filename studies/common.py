@@ -20,7 +20,7 @@ import fdm
 import mps
 from mpsfdm.shared import __version__
 from mpsfdm.shared.schema import CONVENTIONS, COORD_CF, write_atomic
-from scene import load_scene, make_config
+from scene import PRESETS, load_scene, make_config
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -79,11 +79,14 @@ def package_modules(package: Path) -> list[Path]:
 
 
 def _key(solver, scene_name, config, scene_overrides) -> str:
-    return json.dumps([solver, scene_name, config, scene_overrides or {}, code_tag(solver)], sort_keys=True)
+    # a scene file's key holds its text, so that an edited file is run again
+    text = [] if scene_name in PRESETS else [hashlib.sha1(Path(scene_name).read_bytes()).hexdigest()]
+    return json.dumps([solver, scene_name, *text, config, scene_overrides or {}, code_tag(solver)], sort_keys=True)
 
 
 def _path(outdir: Path, solver: str, scene_name: str, key: str) -> Path:
-    return Path(outdir) / "runs" / f"{solver}_{scene_name}_{hashlib.sha1(key.encode()).hexdigest()[:12]}.nc"
+    stem = scene_name if scene_name in PRESETS else Path(scene_name).stem
+    return Path(outdir) / "runs" / f"{solver}_{stem}_{hashlib.sha1(key.encode()).hexdigest()[:12]}.nc"
 
 
 def cached_path(outdir: Path, solver: str, scene_name: str, config: dict, scene_overrides: dict | None = None) -> Path:

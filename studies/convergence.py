@@ -27,6 +27,8 @@ from scene import load_scene
 
 from .common import COST_MEASURE, S0_FREQUENCIES, describe, loglog_order, open_result, slope_guides
 from .sweep import Job, run_jobs
+from .text import figures_of, measured, order_text, orders_text, table
+from .verdicts import Cell, ladder_cells
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -154,3 +156,41 @@ def plot(ds: xr.Dataset) -> Figure:
     axes[0].set_ylabel("error (each scene's own measure)")
     fig.tight_layout()
     return fig
+
+
+# --- the study's report text: its section, findings and captions (read by report/) ---
+
+
+def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
+    rows = []
+    for sc, m, at in measured(ds):
+        e = ds.error.sel(at).values
+        rows.append([sc, m] + list(e) + [float(ds.slope.sel(at))])
+        if str(ds.solver.sel(scheme=m).values) == "mps":
+            findings.append(f"{m} converges at order {order_text(float(ds.slope.sel(at)))} on {sc} "
+                            f"(finest error {e[np.isfinite(e)][-1]:.3g}).")
+        if sc == "lamb":
+            h = ds.spacing.values[np.isfinite(e)][-1]
+            findings.append(f"Lamb's problem ({m}; line load as a surface traction, CPML 0.2 m thick): the worst surface-trace "
+                            f"misfit against the exact solution falls at order {order_text(float(ds.slope.sel(at)))}; "
+                            f"{e[np.isfinite(e)][-1]:.2%} at h = {h:g} m.")
+    scene = "uenishi2009_smooth" if "uenishi2009_smooth" in ds.scene.values else str(ds.scene.values[0])
+    caption = (f"Error against spacing with slope-1 and slope-2 guides. Observed orders on {scene}: "
+               + orders_text({str(m): float(ds.slope.sel(scene=scene, scheme=m)) for m in ds.scheme.values
+                              if np.isfinite(ds.error.sel(scene=scene, scheme=m)).any()}) + ".")
+    sections.append(dict(id="convergence", title="Convergence", text=ds.error.attrs.get("method", ""),
+                         tables=[table(["scene", "scheme"] + [f"h={h:g}" for h in ds.spacing.values] + ["slope"], rows)],
+                         images=figures_of(studies / "convergence", {"plot": caption})))
+
+
+def matrix(ds: xr.Dataset) -> list[Cell]:
+    """Bulk P wave (the smooth-drive plate, L2 of u over all snapshots) and the S0 guided wave."""
+    out = []
+    for scene, case, measure, what in (
+            ("uenishi2009_smooth", "bulk P wave", "L2 of u against the reference FDM", "bulk P waves"),
+            ("plate_s0", "S0 guided wave", "worst S0 phase-velocity error", "guided-wave speeds")):
+        at = ds.sel(scene=scene)
+        out += ladder_cells(case, at.error.values, at.cpu_time_s.values, [str(m) for m in ds.scheme.values],
+                            [str(s) for s in ds.solver.values], ds.spacing.values, load_scene(scene).shortest_wavelength(),
+                            measure, what, "convergence", ds.attrs.get("mode", "?"))
+    return out

@@ -30,6 +30,8 @@ from scene.presets import GAUGE
 
 from .common import COST_MEASURE, loglog_order, open_result, slope_guides
 from .sweep import Job, run_jobs
+from .text import figures_of, fmt, order_text, orders_text, span, table
+from .verdicts import Cell, ladder_cells
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -207,3 +209,54 @@ def plot_scattered(ds: xr.Dataset) -> Figure:
         ax.set_xlabel("time [s]")
     fig.tight_layout(rect=(0, 0.1, 1, 1))
     return fig
+
+
+# --- the study's report text: its section, findings and captions (read by report/) ---
+
+
+def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
+    rows = []
+    for scene in ds.scene.values:
+        for m in ds.scheme.values:
+            for h in ds.spacing.values:
+                at = {"scene": scene, "scheme": m, "spacing": h}
+                cost = float(ds.cpu_time_s.sel(at))
+                if not np.isfinite(cost):
+                    continue
+                err = float(ds.error_l2.sel(at))
+                rows.append([str(scene).replace("_", " "), m, f"{h:g}", "reference" if not np.isfinite(err) else f"{err:.2%}",
+                             span(ds.scattered_amplitude_ratio.sel(at).values),
+                             span(ds.scattered_arrival_error.sel(at).values, 1e3, "{:+.1f}"),
+                             span(ds.tip_strain_ratio.sel(at).values), span(ds.tip_strain_concentration.sel(at).values, 1, "{:.2f}"),
+                             fmt(cost)])
+            e = ds.error_l2.sel(scene=scene, scheme=m).values
+            ok = np.isfinite(e)
+            if ok.any():
+                self_order = float(ds.self_order.sel(scene=scene, scheme=m)) if "self_order" in ds else np.nan
+                findings.append(f"Cracked plate ({str(scene).replace('_', ' ')}), {m}: L2 error against the finest FDM "
+                                + ", ".join(f"{100 * x:.3g} %" for x in e[ok]) + " at h = "
+                                + ", ".join(f"{h:g}" for h in ds.spacing.values[ok])
+                                + f" m (order {order_text(float(ds.order.sel(scene=scene, scheme=m)))}; against itself at "
+                                  f"half the spacing {order_text(self_order)}).")
+    text = (ds.attrs.get("method", "") + f" Reference: FDM o2 at h = {float(ds.attrs['reference_spacing']):g} m. "
+            "Ranges are over the six receivers behind the crack (scattered wave) and over the tips.")
+    sections.append(dict(id="crack", title="A plate with a crack: MPS against the converged FDM", text=text,
+                         tables=[table(["scene", "method", "h [m]", "L2 error", "scattered amplitude ratio",
+                                         "scattered arrival error [ms]", "tip strain ratio", "tip strain concentration",
+                                         "CPU [s]"], rows)],
+                         images=figures_of(studies / "crack", {"plot": "Cracked plate: L2 error against the finest FDM. "
+                                           "Observed orders: " + "; ".join(
+                                               f"{str(sc).replace('_', ' ')}: " + orders_text(
+                                                   {str(m): float(ds.order.sel(scene=sc, scheme=m)) for m in ds.scheme.values
+                                                    if np.isfinite(ds.error_l2.sel(scene=sc, scheme=m)).any()})
+                                               for sc in ds.scene.values) + "."})))
+
+
+def matrix(ds: xr.Dataset) -> list[Cell]:
+    """The cracked plate (the surface notch): L2 error against the finest FDM."""
+    scene = "crack_notch" if "crack_notch" in ds.scene.values else str(ds.scene.values[0])
+    at = ds.sel(scene=scene)
+    return ladder_cells("cracked plate", at.error_l2.values, at.cpu_time_s.values, [str(m) for m in ds.scheme.values],
+                        [str(s) for s in ds.solver.values], ds.spacing.values, load_scene(scene).shortest_wavelength(),
+                        f"L2 error on {scene.replace('_', ' ')} against the finest FDM", "cracked bodies", "crack",
+                        ds.attrs.get("mode", "?"))

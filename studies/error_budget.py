@@ -38,6 +38,7 @@ from scene import load_scene
 from .common import S0_FREQUENCIES, loglog_order, open_result, slope_guides
 from .mps_variants import VARIANTS
 from .sweep import Job, run_jobs
+from .text import figures_of, table
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -142,3 +143,60 @@ def plot(ds: xr.Dataset) -> Figure:
     axes[1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
     fig.tight_layout()
     return fig
+
+
+# --- the study's report text: its section, findings and captions (read by report/) ---
+
+
+def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
+    pct = lambda x: "n/a" if not np.isfinite(x) else f"{100 * x:+.3f} %"
+    orders = []
+    for v in ds.variant.values:
+        o_scene = ds.order_vs_scene_thickness.sel(variant=v).values
+        o_filled = ds.order_vs_filled_thickness.sel(variant=v).values
+        orders.append([v] + [f"{x:.2f}" for x in o_scene] + [f"{x:.2f}" for x in o_filled])
+    fine = ds.spacing.values <= ds.attrs["paper_spacing"] * (1 + 1e-9)
+    worst_filled = lambda v: float(np.nanmax(np.abs(ds.error_vs_filled_thickness.sel(variant=v).values[fine])))
+    tiny = [str(v) for v in ds.variant.values if worst_filled(v) < 2e-4]
+    second = [str(v) for v in ds.variant.values
+              if str(v) not in tiny and np.nanmin(ds.order_vs_filled_thickness.sel(variant=v).values) >= 1.8]
+    first = [str(v) for v in ds.variant.values
+             if str(v) not in tiny and 0.8 <= np.nanmin(ds.order_vs_filled_thickness.sel(variant=v).values) < 1.3]
+    second_scene = [str(v) for v in ds.variant.values if np.nanmin(ds.order_vs_scene_thickness.sel(variant=v).values) >= 1.8]
+    caption = ("S0 speed error of the particle strip against Rayleigh-Lamb for the scene's and the filled thickness. "
+               + (f"Second order against the filled thickness: {', '.join(second)}; " if second else "")
+               + (f"within 2e-4 at every spacing: {', '.join(tiny)}; " if tiny else "")
+               + f"first order: {', '.join(first) or 'none'}.")
+    if second or tiny:
+        findings.insert(0, "Once the geometry matches (against the thickness each scheme's body spans), "
+                           + (f"{', '.join(second)} converge(s) at second order in the S0 speed (strip eigenproblem); " if second else "")
+                           + (f"{', '.join(tiny)} stay(s) within {max(worst_filled(v) for v in tiny):.1e} of it at every "
+                              f"l0 <= {ds.attrs['paper_spacing']:g} m; " if tiny else "")
+                           + f"{', '.join(first) or 'none of the others'} stay first order: their first-order term is the "
+                           "surface operator. Against the scene's 0.19 m "
+                           + (f"{', '.join(second_scene)} converge(s) at second order; every other variant is first order "
+                              "(the geometry)." if second_scene else "every variant is first order (the geometry)."))
+    else:
+        findings.insert(0, "No MPS variant converges at second order in the S0 speed even against the thickness its "
+                           "particles fill; the first-order term lives in the surface operator.")
+    rows = []
+    for v in ds.variant.values:
+        for f in ds.frequency.values:
+            b = ds.budget.sel(variant=v, frequency=f).values
+            total = float(ds.error_vs_scene_thickness.sel(variant=v, frequency=f, spacing=ds.attrs["paper_spacing"]))
+            rows.append([v, f"{f:g}", pct(total)] + [pct(x) for x in b] + [pct(float(ds.line_error.sel(variant=v, frequency=f)))])
+    paper = ds.budget.sel(variant=ds.variant.values[0])
+    findings.append(f"S0 error budget of the paper's scheme at l0 = {ds.attrs['paper_spacing']:g} m (1.6/1.8/2.0 Hz): geometry "
+                    + "/".join(pct(x) for x in paper.sel(part="geometry").values) + ", bulk operator "
+                    + "/".join(pct(x) for x in paper.sel(part="bulk_operator").values) + ", surface operator "
+                    + "/".join(pct(x) for x in paper.sel(part="surface_operator").values) + "; drive and estimator "
+                    + "/".join(pct(x) for x in paper.sel(part="drive_and_estimator").values) + ".")
+    f_hdr = [f"{f:g} Hz" for f in ds.frequency.values]
+    sections.append(dict(id="budget", title="Why MPS converges at first order: the S0 error budget", text=ds.attrs.get("method", ""),
+                         tables=[table(["variant"] + [f"order vs 0.19 m, {h}" for h in f_hdr]
+                                        + [f"order vs 0.19 m + l0, {h}" for h in f_hdr], orders),
+                                 table(["variant", "f [Hz]", "eigen error vs 0.19 m", "geometry", "bulk operator",
+                                         "surface operator", "drive and estimator", "line-measured error"], rows)],
+                         text_after=ds.budget.attrs.get("method", ""),
+                         images=figures_of(studies / "error_budget", {"plot": caption})))
+

@@ -27,16 +27,19 @@ import xarray as xr
 from compare.exact import lamb_misfits, lamb_reference
 from compare.picks import peak_pick
 from scene import Scene, load_scene
+from scene.parts import RICKER_CORNER
 
 from .common import COST_MEASURE, loglog_order, open_result, slope_guides
 from .sweep import Job, run_jobs
+from .text import figures_of, fmt, order_text, orders_text, table
+from .verdicts import Cell, ladder_cells
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 SCENE = "lamb_half_block"
 BLOCK = "lamb_block"  # the whole block, whose half SCENE is
-CORNER = 2.5  # the upper corner frequency in units of the Ricker's f0
+CORNER = RICKER_CORNER  # the upper corner frequency in units of the Ricker's f0
 SPACINGS = {"quick": [0.0125, 0.00625], "full": [0.0125, 0.00625, 0.003125, 0.0015625]}
 # the MPS stops at 40 points per wavelength: at 80 (1.97 M particles x 3860 steps) one run would cost about
 # eight times the 40-point run, some 45 min per scheme on one core
@@ -49,9 +52,8 @@ COMPONENTS = ("ux", "uz")
 
 
 def points_per_wavelength(sc: Scene, h: float) -> float:
-    """cS / (CORNER f0) / h for a line-load scene."""
-    f0 = 1.0 / sc.forces[0].wavelet.period
-    return sc.material.cs() / (CORNER * f0) / h
+    """The scene's shortest wavelength over h: cS / (CORNER f0) / h for a line-load scene."""
+    return sc.shortest_wavelength() / h
 
 
 def jobs(mode: str) -> dict[tuple[str, float], Job]:
@@ -202,3 +204,56 @@ def plot_traces(ds: xr.Dataset) -> Figure:
     np.atleast_1d(axes)[-1].set_xlabel("time [s]")
     fig.tight_layout()
     return fig
+
+
+# --- the study's report text: its section, findings and captions (read by report/) ---
+
+
+def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
+    rows = []
+    surface = ds.surface.values.astype(bool)
+    for m in ds.scheme.values:
+        for h, ppw in zip(ds.spacing.values, ds.points_per_wavelength.values):
+            at = {"scheme": m, "spacing": h}
+            worst = float(ds.worst_surface_misfit.sel(at))
+            if not np.isfinite(worst):
+                continue
+            dt = ds.rayleigh_time_error.sel(at).values[surface]
+            amp = ds.rayleigh_amplitude_ratio.sel(at).values[surface]
+            l2 = float(np.nanmax(ds.misfit_l2.sel(at).values[surface]))
+            buried = float(np.nanmax(ds.misfit_peak.sel(at).values[~surface])) if (~surface).any() else np.nan
+            rows.append([m, f"{ppw:.1f}", f"{worst:.2%}", f"{l2:.2%}", f"{buried:.2%}",
+                         f"{1e3 * np.nanmin(dt):+.1f} .. {1e3 * np.nanmax(dt):+.1f}",
+                         f"{np.nanmin(amp):.3f} .. {np.nanmax(amp):.3f}", fmt(float(ds.cpu_time_s.sel(at)))])
+        order = float(ds.order.sel(scheme=m))
+        e = ds.worst_surface_misfit.sel(scheme=m).values
+        ok = np.isfinite(e)
+        if ok.any():
+            findings.append(f"Lamb's problem ({ds.attrs.get('scene', 'lamb')}), {m}: worst surface misfit (peak-normalised) "
+                            + ", ".join(f"{100 * x:.3g} %" for x in e[ok]) + " at "
+                            + ", ".join(f"{p:.0f}" for p in ds.points_per_wavelength.values[ok])
+                            + f" points per wavelength (order {order_text(order)}).")
+    if "symmetry_check" in ds:
+        checks = {str(m): float(ds.symmetry_check.sel(scheme=m)) for m in ds.scheme.values}
+        findings.append(f"Lamb's problem, symmetry check: the half block ({ds.attrs.get('scene')}) and the whole block differ "
+                        "in their misfits by at most " + ", ".join(f"{v:.1e} ({m})" for m, v in checks.items()
+                                                                   if np.isfinite(v)) + " at the coarsest spacing.")
+    text = (ds.attrs.get("method", "") + f" Rayleigh speed {float(ds.attrs.get('rayleigh_speed', np.nan)):.4f} m/s. "
+            f"The MPS is run up to h = {float(ds.attrs.get('mps_finest_spacing', np.nan)):g} m.")
+    sections.append(dict(id="lamb", title="Lamb's problem: near-surface waves in both solvers", text=text,
+                         tables=[table(["method", "points/wavelength", "worst surface misfit (peak)", "worst surface L2",
+                                         "buried misfit (peak)", "Rayleigh peak time error [ms]", "Rayleigh amplitude ratio",
+                                         "CPU [s]"], rows)],
+                         images=figures_of(studies / "lamb", {"plot": "Lamb's problem: worst surface misfit against the exact "
+                                           "solution against points per wavelength. Observed orders: "
+                                           + orders_text({str(m): float(ds.order.sel(scheme=m)) for m in ds.scheme.values})
+                                           + "."})))
+
+
+def matrix(ds: xr.Dataset) -> list[Cell]:
+    """Rayleigh waves on Lamb's block: the worst peak-normalised surface misfit against the exact solution."""
+    wavelength = float(ds.points_per_wavelength[0] * ds.spacing[0])
+    return ladder_cells("Rayleigh waves on Lamb's block", ds.worst_surface_misfit.values, ds.cpu_time_s.values,
+                        [str(m) for m in ds.scheme.values], [str(s) for s in ds.solver.values], ds.spacing.values,
+                        wavelength, "worst surface misfit against the exact solution", "surface waves", "lamb",
+                        ds.attrs.get("mode", "?"))

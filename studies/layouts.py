@@ -36,6 +36,7 @@ from .lamb import SPACINGS as LAMB_SPACINGS
 from .lamb import points_per_wavelength
 from .mps_variants import VARIANTS
 from .sweep import Job, run_jobs
+from .text import figures_of, order_text, table
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -161,3 +162,59 @@ def plot(ds: xr.Dataset) -> Figure:
     axes[-1].legend(handles, labels, fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
     fig.tight_layout()
     return fig
+
+
+# --- the study's report text: its section, findings and captions (read by report/) ---
+
+
+def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
+    rows = []
+    for v in ds.variant.values:
+        for lay in ds.layout.values:
+            at = {"variant": v, "layout": lay}
+            plate = ds.plate_error.sel(at).values
+            s0 = ds.s0_worst_error.sel(at).values
+            lamb = ds.lamb_misfit.sel(at).values
+            fmt = lambda e: " / ".join("n/a" if not np.isfinite(x) else f"{x:.2%}" for x in e)
+            rows.append([v, lay, fmt(plate), f"{float(ds.order_plate.sel(at)):.2f}", fmt(s0), f"{float(ds.order_s0.sel(at)):.2f}",
+                         fmt(lamb) if np.isfinite(lamb).any() else "not run",
+                         f"{float(ds.order_lamb.sel(at)):.2f}" if np.isfinite(lamb).sum() > 1 else "n/a"])
+        node, cell = (ds.plate_error.sel(variant=v, layout=lay).values for lay in ("node", "cell"))
+        if np.isfinite(node).all() and np.isfinite(cell).all() and node[0] < 0.5:
+            order = {lay: order_text(float(ds.order_plate.sel(variant=v, layout=lay))) for lay in ("node", "cell")}
+            findings.append(f"Particle layout, {v}: paper-plate L2 error node layout "
+                            + ", ".join(f"{100 * x:.3g} %" for x in node) + f" (order {order['node']})"
+                            + ", cell layout " + ", ".join(f"{100 * x:.3g} %" for x in cell)
+                            + f" (order {order['cell']}) at l0 = "
+                            + ", ".join(f"{h:g}" for h in ds.spacing.values) + " m.")
+    s0 = lambda v, lay: float(ds.order_s0.sel(variant=v, layout=lay))
+    pairwise = lambda v: ", ".join(f"{x:.2f}" for x in np.log2(ds.plate_error.sel(variant=v, layout="cell").values[:-1]
+                                                                / ds.plate_error.sel(variant=v, layout="cell").values[1:]))
+    second = [v for v in ds.variant.values if s0(v, "cell") >= 1.7]
+    paper = ds.variant.values[0]
+    if second:
+        findings.insert(0, "Once the particle volumes tile the body (cell layout), "
+                        + "; ".join(f"{v} converges at order {s0(v, 'cell'):.2f} in the S0 speed against Rayleigh-Lamb "
+                                    f"(node layout {s0(v, 'node'):.2f}) and at {pairwise(v)} between successive spacings "
+                                    "on the paper plate" for v in second)
+                        + f". The paper's scheme stays first order in both layouts (S0 {s0(paper, 'cell'):.2f}, plate "
+                          f"{float(ds.order_plate.sel(variant=paper, layout='cell')):.2f}): its first-order term is the "
+                          "surface operator.")
+    else:
+        findings.insert(0, "No MPS variant converges at second order even when the particle volumes tile the "
+                        f"body (best cell-layout S0 order {max(s0(v, 'cell') for v in ds.variant.values):.2f}).")
+    hs = lambda c: ", ".join(f"{h:g}" for h in ds[c].values)
+    text = (ds.attrs.get("method", "") + f" Plate spacings {hs('spacing')} m (reference: order-4 FDM at "
+            f"{float(ds.attrs['reference_spacing']):g} m); strip spacings {hs('strip_spacing')} m; Lamb block spacings "
+            f"{hs('lamb_spacing')} m (" + ", ".join(f"{p:.0f}" for p in ds.lamb_points_per_wavelength.values)
+            + " points per wavelength).")
+    sections.append(dict(id="layouts", title="Node or cell layout: how much of the MPS error is geometry", text=text,
+                         tables=[table(["variant", "layout", "plate L2 error", "order", "S0 worst |error|", "order",
+                                         "Lamb surface misfit", "order"], rows)],
+                         images=figures_of(studies / "layouts", {"plot": "Node layout (dashed) against cell layout (solid). "
+                                           "Plate orders, node / cell: " + ", ".join(
+                                               f"{v} {order_text(float(ds.order_plate.sel(variant=v, layout='node')))} / "
+                                               f"{order_text(float(ds.order_plate.sel(variant=v, layout='cell')))}"
+                                               for v in ds.variant.values)
+                                           + "."})))
+

@@ -27,6 +27,7 @@ from .common import S0_FREQUENCIES, describe, loglog_order, open_result
 from .convergence import REFERENCE as SMOOTH_REFERENCE
 from .stability import LONG, long_run_drift
 from .sweep import Job, run_jobs
+from .text import figures_of, order_text, table
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -201,3 +202,66 @@ def plot_zeta(ds: xr.Dataset) -> Figure:
     bx.set_title("lsmps stable time step", fontsize=9)
     fig.tight_layout()
     return fig
+
+
+# --- the study's report text: its section, findings and captions (read by report/) ---
+
+
+def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
+    cols = [c for c in ds.data_vars if ds[c].dims == ("variant",)]
+    rows = [[v] + [float(ds[c].sel(variant=v)) for c in cols] for v in ds.variant.values]
+    best = str(ds.variant.values[int(np.nanargmin(ds.error.values))])
+    paper, printed = ds.attrs["paper_variant"], ds.attrs["printed_variant"]
+    s0 = lambda v: ", ".join(f"{x:+.4f}" for x in ds.s0_error.sel(variant=v).values)
+    freqs = "/".join(f"{f:g}" for f in ds.frequency.values)
+    findings.append(f"MPS schemes: lowest error against the FDM reference with '{best}' ({float(ds.error.min()):.3f}; the paper's "
+                    f"scheme {float(ds.error.sel(variant=paper)):.3f}); S0 speed error at {freqs} Hz {s0(best)} (worst "
+                    f"{float(ds.s0_worst_error.sel(variant=best)):.4f}) against the paper scheme's {s0(paper)} (worst "
+                    f"{float(ds.s0_worst_error.sel(variant=paper)):.4f}); the printed p_j is "
+                    f"{float(ds.error.sel(variant=printed)):.3f} off.")
+    for v in ds.variant.values:
+        if v == paper:
+            continue
+        better = [c for c in ("error", "top_deficit", "s0_worst_error", "pick_error_top_5", "focus_shortfall")
+                  if abs(float(ds[c].sel(variant=v))) < abs(float(ds[c].sel(variant=paper)))]
+        findings.append(f"'{v}' against the paper scheme: improves {', '.join(better) if better else 'nothing'} "
+                        f"(error {float(ds.error.sel(variant=v)):.3f}, top deficit {float(ds.top_deficit.sel(variant=v)):+.3f}, "
+                        f"worst |S0| {float(ds.s0_worst_error.sel(variant=v)):.4f}, "
+                        f"pick {float(ds.pick_error_top_5.sel(variant=v)):.4f} s, "
+                        f"focusing shortfall {float(ds.focus_shortfall.sel(variant=v)):+.2f}, "
+                        f"stable Courant {float(ds.stable_courant.sel(variant=v)):.3f}).")
+    s0_rows = [[v] + list(ds.s0_error.sel(variant=v).values) + [float(ds.s0_worst_error.sel(variant=v))] for v in ds.variant.values]
+    tables = [table(["variant"] + cols, rows),
+              table(["variant"] + [f"S0 c/c-1 at {f:g} Hz" for f in ds.frequency.values] + ["worst |error|"], s0_rows)]
+    if "zeta_error" in ds:
+        tables.append(_zeta_table(ds, findings))
+    sections.append(dict(id="variants", title="MPS schemes and remedies",
+                         text="; ".join(f"{c}: {ds[c].attrs['method']}" for c in ds.data_vars if "method" in ds[c].attrs),
+                         tables=tables, images=figures_of(studies / "mps_variants")))
+
+
+def _drift_text(drift: float) -> str:
+    """An energy drift as a signed percentage, a growth beyond 10x as a factor, or 'blew up'."""
+    if not np.isfinite(drift):
+        return "blew up"
+    return f"grew {1 + drift:.3g}x" if drift > 9 else f"{drift:+.1%}"
+
+
+def _zeta_table(ds: xr.Dataset, findings: list[str]) -> list[list[str]]:
+    """The lsmps hyperviscosity sweep: its table, and a finding on how far the error and the order move."""
+    err, order = ds.zeta_error.values, ds.zeta_order.values
+    hs = ds.zeta_spacing.values
+    spread = lambda a: f"{np.nanmin(a):.3g}-{np.nanmax(a):.3g}"
+    findings.append(f"lsmps hyperviscosity zeta = {', '.join(f'{z:g}' for z in ds.zeta.values)}: smooth-plate error "
+                    + "; ".join(f"{spread(err[:, k])} at h = {h:g} m" for k, h in enumerate(hs))
+                    + f"; order {order_text(np.nanmin(order))}-{order_text(np.nanmax(order))}; stable Courant number "
+                    f"{np.nanmax(ds.zeta_stable_courant.values):.3f} down to {np.nanmin(ds.zeta_stable_courant.values):.3f}"
+                    + ("; long-run energy drift of the closed plate " + ", ".join(
+                        _drift_text(d) for d in ds.zeta_energy_drift.values)
+                       if "zeta_energy_drift" in ds else "") + ".")
+    drift = ds.zeta_energy_drift.values if "zeta_energy_drift" in ds else np.full(len(ds.zeta), np.nan)
+    return table(["zeta"] + [f"error at h={h:g}" for h in hs] + ["order", "stable cp dt / l0", "long-run energy drift"],
+                  [[f"{z:g}"] + list(err[i]) + [order_text(order[i]), float(ds.zeta_stable_courant.values[i]),
+                                                _drift_text(drift[i])]
+                   for i, z in enumerate(ds.zeta.values)])
+

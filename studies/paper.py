@@ -16,6 +16,8 @@ from scene import load_scene
 
 from .common import COST_MEASURE, describe, open_result
 from .sweep import Job, run_jobs
+from .text import figures_of, table
+from .verdicts import Cell, empty_cell, single_cell
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -176,3 +178,76 @@ def plot_picks(ds: xr.Dataset) -> Figure:
     ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
+
+
+# --- the study's report text: its section, findings and captions (read by report/) ---
+
+
+def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
+    ref, mps_, o2 = (ds.attrs[f"role_{r}"] for r in ("reference", "mps", "paper_fdm"))
+    at = lambda run, line="top_5": {"run": run, "line": line}
+    findings.append(f"Paper plate, MPS vs FDM (same 20 x 101 points): relative L2 error of ux {float(ds.l2_ux.min()):.3f}-"
+                    f"{float(ds.l2_ux.max()):.3f}, of uz {float(ds.l2_uz.min()):.3f}-{float(ds.l2_uz.max()):.3f} over the snapshots; "
+                    f"against the order-4 FDM at h/2 the MPS run is off by {float(ds.window_error_vs_reference.sel(run=mps_)):.3f} "
+                    f"and the paper's order-2 FDM by {float(ds.window_error_vs_reference.sel(run=o2)):.3f}.")
+    findings.append(f"Von Schmidt (head) waves: MPS shows them on time (curl picks 5 rows below the top within "
+                    f"{float(ds.pick_error.sel(at(mps_))):.4f} s of x/cp + d cos(theta_c)/cs; head-wave/P amplitude in windows "
+                    f"around each arrival {float(ds.amplitude_ratio.sel(at(mps_))):.2f} against the reference FDM's "
+                    f"{float(ds.amplitude_ratio.sel(at(ref))):.2f}), but smeared: the rise from the pick to the first lobe's "
+                    f"peak takes {1e3 * float(ds.head_rise_lag.sel(at(mps_))):.0f} ms against the reference's "
+                    f"{1e3 * float(ds.head_rise_lag.sel(at(ref))):.0f} ms (the paper's order-2 FDM "
+                    f"{1e3 * float(ds.head_rise_lag.sel(at(o2))):.0f} ms). The paper's finding that MPS misses them is not "
+                    "reproduced as stated; what MPS loses is their sharpness.")
+    verdict = "reproduced" if int(ds.too_little_focusing.sel(run=mps_)) else "not reproduced"
+    findings.append(f"Wave focusing at 1.164 s (x >= 0.7 m): the mid-plane/face peak |u| ratio is "
+                    f"{float(ds.focus_ratio.sel(run=mps_)):.2f} for MPS, {float(ds.focus_ratio.sel(run=o2)):.2f} for the paper's "
+                    f"FDM and {float(ds.focus_ratio.sel(run=ref)):.2f} for the reference "
+                    f"(peak |u| {float(ds.focus_peak.sel(run=mps_)):.3g}, "
+                    f"{float(ds.focus_peak.sel(run=o2)):.3g}, {float(ds.focus_peak.sel(run=ref)):.3g} m): MPS falls "
+                    f"{float(ds.focus_shortfall.sel(run=mps_)):.0%} short, the paper's FDM "
+                    f"{float(ds.focus_shortfall.sel(run=o2)):.0%}; the paper's claim of too little focusing in MPS is {verdict}.")
+    findings.append(f"Free-surface strain: the MPS displacement gradient on the top row exceeds the FDM's "
+                    f"(deficit {float(ds.strain_deficit.sel(face='top', row=0)):+.3f}; interior {float(ds.interior_deficit):+.3f}), "
+                    f"while the particle model's own strain measure sees only {float(ds.static_edge_ratio):.2f} of a uniform strain "
+                    f"on an edge and {float(ds.static_corner_ratio):.2f} at a corner (static check): the paper's 'underestimated "
+                    "strain' is the model's internal measure; the surface it produces is too soft.")
+    rows = []
+    for m in ds.run.values:
+        for ln in ds.line.values:
+            rows.append([m, ln, "yes" if int(ds.shows_head_wave.sel(at(m, ln))) else "no", float(ds.first_pick.sel(at(m, ln))),
+                         float(ds.pick_error.sel(at(m, ln))), float(ds.amplitude_ratio.sel(at(m, ln))),
+                         float(ds.head_rise_lag.sel(at(m, ln)))])
+    focus_rows = [[m, float(ds.focus_peak.sel(run=m)), float(ds.focus_mid_peak.sel(run=m)), float(ds.focus_surface_peak.sel(run=m)),
+                   float(ds.focus_ratio.sel(run=m)), float(ds.focus_shortfall.sel(run=m)),
+                   "yes" if int(ds.too_little_focusing.sel(run=m)) else "no"] for m in ds.run.values]
+    sections.append(dict(id="paper", title="Paper figures 4 and 5, difference maps, head-wave and focusing verdicts",
+                         text=ds.shows_head_wave.attrs.get("method", "") + ". " + ds.too_little_focusing.attrs.get("method", ""),
+                         tables=[table(["method", "line", "shows head wave", "first pick [s]", "mean |pick - theory| [s]",
+                                         "head/P amplitude (windowed)", "rise to first lobe [s]"], rows),
+                                 table(["method", "peak |u| x>=0.7 [m]", "mid-plane peak [m]", "face peak [m]", "mid/face",
+                                         "shortfall vs reference", "too little focusing"], focus_rows),
+                                 table(["time [s]", "L2 ux", "L2 uz", "max |u|"],
+                                        zip(ds.time.values, ds.l2_ux.values, ds.l2_uz.values, ds.max_magnitude.values)),
+                                 table(["method", "error vs reference", "time loop CPU [s]"],
+                                        zip(ds.run.values, ds.window_error_vs_reference.values, ds.cpu_time_s.values))],
+                         images=figures_of(studies / "paper")))
+
+
+def matrix(ds: xr.Dataset) -> list[Cell]:
+    """Head waves (their rise on line top_5 against the reference's), free-surface strain (the top
+    row's strain deficit against the FDM at the same spacing) and late-time focusing (the
+    shortfall of the peak |u| at 1.164 s against the reference), at the paper's spacing."""
+    ref, mps_, o2 = (ds.attrs[f"role_{r}"] for r in ("reference", "mps", "paper_fdm"))
+    cost = lambda run: float(ds.cpu_time_s.sel(run=run) / ds.cpu_time_s.sel(run=o2))
+    lag_ref = float(ds.head_rise_lag.sel(run=ref, line="top_5"))
+    out = []
+    for run, name in ((o2, "FDM o2"), (mps_, "MPS paper")):
+        lag = float(ds.head_rise_lag.sel(run=run, line="top_5"))
+        out.append(single_cell("head waves", name, abs(lag / lag_ref - 1),
+                               "head-wave rise time on top_5 against the reference's", cost(run), "paper"))
+        out.append(single_cell("late-time focusing", name, abs(float(ds.focus_shortfall.sel(run=run))),
+                               "shortfall of peak |u| at 1.164 s against the reference", cost(run), "paper"))
+    out.append(single_cell("free-surface strain", "MPS paper", abs(float(ds.strain_deficit.sel(face="top", row=0))),
+                           "top-row strain deficit against the FDM at the same spacing", cost(mps_), "paper"))
+    out.append(empty_cell("free-surface strain", "FDM o2", "the measure's reference", "paper"))
+    return out

@@ -29,6 +29,7 @@ from compare.picks import envelope_pick, head_wave_time, rotation_traces
 from .common import open_result
 from .paper import METHODS
 from .sweep import run_jobs
+from .text import figures_of, table
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -124,3 +125,33 @@ def plot(ds: xr.Dataset) -> Figure:
     axes[0, -1].legend(fontsize=8, loc="center left", bbox_to_anchor=(1.02, 0.5))
     fig.tight_layout()
     return fig
+
+
+# --- the study's report text: its section, findings and captions (read by report/) ---
+
+
+def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
+    rows = []
+    for run in ds.run.values:
+        for line in ds.line.values:
+            cells = []
+            for p in ds.picker.values:
+                at = {"run": run, "line": line, "picker": p}
+                missing = int(ds.missing_picks.sel(at))
+                cells.append(f"{1e3 * float(ds.median_abs_error.sel(at)):.1f} / {1e3 * float(ds.worst_abs_error.sel(at)):.1f}"
+                             + (f" ({missing} missing)" if missing else ""))
+            rows.append([run, line] + cells)
+    ref = [r for r in ds.run.values if "reference" in str(r)]
+    if ref:
+        med = {p: 1e3 * ds.median_abs_error.sel(run=ref[0], picker=p).values for p in ds.picker.values}
+        best = min(med, key=lambda p: float(np.nanmax(med[p])))
+        findings.append("Head-wave pickers on the reference FDM's curl traces (median |pick - theory| over lines "
+                        + ", ".join(ds.line.values) + "): "
+                        + "; ".join(f"{p} {np.nanmin(v):.1f}-{np.nanmax(v):.1f} ms" for p, v in med.items())
+                        + f". The {best} picker is the closest to the theory" + (
+                            ", so the studies keep it." if best.startswith("envelope") else "."))
+    sections.append(dict(id="pickers", title="The head-wave picker against ObsPy's AIC and STA/LTA",
+                         text=ds.attrs.get("method", ""),
+                         tables=[table(["run", "line"] + [f"{p}: median / worst |error| [ms]" for p in ds.picker.values], rows)],
+                         images=figures_of(studies / "pickers")))
+

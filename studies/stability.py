@@ -18,6 +18,7 @@ from scene import Boundary, ConfigError, Layer, Output, Receivers, load_scene
 
 from .common import SOLVERS
 from .sweep import map_calls
+from .text import figures_of, table
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -218,3 +219,31 @@ def plot(ds: xr.Dataset) -> Figure:
         fig.colorbar(im, ax=ax, label="log10 growth (clipped to [-1, 3])")
     fig.tight_layout()
     return fig
+
+
+# --- the study's report text: its section, findings and captions (read by report/) ---
+
+
+def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
+    for sv in ds.solver.values:
+        lim = ds.measured_limit.sel(solver=sv).values
+        findings.append(f"Stability ({sv}): measured limit / documented limit "
+                        + ", ".join(f"{x:.3f} at nu = {nu:g}" for x, nu in zip(lim, ds.nu.values))
+                        + f" ({ds.measured_limit.attrs.get('method', '')}); runs unstable below the documented limit: "
+                        + (", ".join(f"nu = {nu:g}" for nu in ds.nu.values[ds.unstable_below_limit.sel(solver=sv).values == 1])
+                           or "none")
+                        + ".")
+    completed = {1: "yes", 0: "NO", -1: "not modelled by this scheme"}
+    rows = [[sv, c, completed[int(ds.case_completed.sel(solver=sv, case=c))], float(ds.case_metric.sel(solver=sv, case=c))]
+            for sv in ds.solver.values for c in ds.case.values]
+    limits = [[sv, nu, float(ds.measured_limit.sel(solver=sv, nu=nu))] for sv in ds.solver.values for nu in ds.nu.values]
+    lims = ds.measured_limit.values
+    caption = (f"Growth of seeded noise against the time step over the documented limit: the measured limits are "
+               f"{np.nanmin(lims):.3f}-{np.nanmax(lims):.3f} of the documented ones (bisection resolution in the table's method).")
+    sections.append(dict(id="stability", title="Stability map, measured limits and hard cases",
+                         text=ds.stable.attrs.get("method", "") + ". " + ds.case_metric.attrs.get("method", "")
+                         + ("" if ds.attrs.get("not_run", "none") == "none" else ". Not run: " + ds.attrs["not_run"]),
+                         tables=[table(["solver", "nu", "measured limit / documented"], limits),
+                                 table(["solver", "case", "completed", "metric"], rows)],
+                         images=figures_of(studies / "stability", {"plot": caption})))
+

@@ -1,14 +1,14 @@
 """Captions and the headline that state a result are built from the data they describe: a planted
-contradicting result changes them (report.sections, report.mps_sections)."""
+contradicting result changes them (each study's `section`)."""
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
-from report.edges import absorbing_section
-from report.mps_sections import crack_section
-from report.speed import speed_section
+from studies.absorbing import section as absorbing_section
+from studies.crack import section as crack_section
+from studies.speed_error import section as speed_section
 
 
 def _figure(folder: Path) -> None:

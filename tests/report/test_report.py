@@ -8,7 +8,7 @@ import pytest
 from browser import browser_problems, require_browser
 
 from report.__main__ import main as report_main
-from studies.__main__ import STUDIES
+from studies.registry import NAMES as STUDIES
 
 # the quick studies in waves of parallel processes, longest first: convergence and lamb compute the
 # runs that layouts, mps_variants and speed_error reuse (so no run is computed twice at once)
@@ -133,12 +133,12 @@ def test_page_structure_rules_see_what_they_check():
 
     import matplotlib.pyplot as plt
 
-    from report.__main__ import render
+    from report.page import render
     buf = io.BytesIO()
     plt.figure(figsize=(1, 1)).savefig(buf, format="png")
     png = base64.b64encode(buf.getvalue()).decode()
     section = dict(id="s", title="S", text="t", tables=[[["a", "b"], ["1", "2"]]], images=[{"data": png, "caption": "look"}])
-    html = render("quick", ["f"], [section])
+    html = render("t", "quick", ["f"], [section])
     assert page_problems(html) == []
     assert page_problems(html.replace(f"data:image/png;base64,{png}", "https://example.org/x.png"))
     assert page_problems(html.replace('alt="look"', 'alt=""'))
@@ -178,14 +178,14 @@ def _tiny_page(tmp_path, edit=lambda html, png: html):
 
     import matplotlib.pyplot as plt
 
-    from report.__main__ import render
+    from report.page import render
     buf = io.BytesIO()
     plt.figure(figsize=(2, 1)).savefig(buf, format="png")
     png = base64.b64encode(buf.getvalue()).decode()
     section = dict(id="s", title="S", text="some text to read", tables=[[["a", "b"], ["1", "2"]]],
                    images=[{"data": png, "caption": "look"}])
     f = tmp_path / "page.html"
-    f.write_text(edit(render("quick", ["a finding"], [section]), png))
+    f.write_text(edit(render("t", "quick", ["a finding"], [section]), png))
     return f
 
 

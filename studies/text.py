@@ -1,10 +1,41 @@
-"""The report's figures: each study's PNGs embedded with a caption that says what to look for. A
-caption that states a result is built by the section from the data it describes (`figures_of`'s
-`captions`); the fixed ones below only say how to read a figure."""
+"""What the studies' report text shares: number formats, tables, the figures beside a result
+with their captions (each study's `section` builds its own from its data)."""
+from __future__ import annotations
+
 import base64
 from pathlib import Path
+from typing import Iterator
 
-# what to look for in each figure (study/plot name); a figure without one is captioned by its file name
+import numpy as np
+import xarray as xr
+
+
+def fmt(x: object) -> str:
+    """A number to four digits; NaN, a value the study could not measure, as '-' (each table's
+    text says why a column can be empty)."""
+    if isinstance(x, (float, np.floating)):
+        return f"{x:.4g}" if np.isfinite(x) else "-"
+    return str(x)
+
+
+def table(header: list[str], rows: list[list]) -> list[list[str]]:
+    return [list(header)] + [[fmt(c) for c in r] for r in rows]
+
+
+def measured(ds: xr.Dataset) -> Iterator[tuple[str, str, dict]]:
+    """(scene, scheme, selector) for the combinations a convergence-like result has numbers for."""
+    for sc in ds.scene.values:
+        for m in ds.scheme.values:
+            at = {"scene": sc, "scheme": m}
+            if np.isfinite(ds.error.sel(at)).any():
+                yield sc, m, at
+
+
+def span(values: np.ndarray, scale: float = 1.0, fmt: str = "{:.3f}") -> str:
+    v = values[np.isfinite(values)] * scale
+    return "n/a" if v.size == 0 else f"{fmt.format(v.min())} .. {fmt.format(v.max())}"
+
+
 CAPTIONS = {
     "paper/plot": "The paper's snapshots, MPS beside the FDM. Look at the difference columns (own scale): the MPS "
                   "error grows from the free surfaces and the driven corner and spreads with the head-wave cones.",

@@ -1,0 +1,149 @@
+"""The verdict matrix's cells: for one case and one method, the error at the paper's resolution,
+the observed order, the points per wavelength that 3 % and 1 % need, the CPU cost against the
+FDM, and a verdict in words, each computed from a study's result by the rules below (each study's
+`matrix(ds)` gives its cells; the report lays them out)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .common import loglog_order
+
+TARGETS = (0.03, 0.01)
+TRUST_ORDER = 1.5      # an observed order below this is called first order
+TRUST_PPW = 40.0       # a method that needs more points per wavelength for 3 % is not recommended at that accuracy
+PAPER_SPACING = 0.01   # m: the paper's particle spacing
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One case and method. error: at the paper's resolution (what it measures in `measure`);
+    order: observed order (NaN: `order_note` says why); ppw: {target: (points per wavelength,
+    extrapolated)} or None (why in `ppw_note`); cost_ratio: CPU time against the FDM (what cost in
+    `cost_note`); verdict, level ("trust", "caution", "avoid", "none") and the section id."""
+
+    case: str
+    method: str
+    error: float
+    measure: str
+    order: float
+    order_note: str
+    ppw: dict
+    ppw_note: str
+    cost_ratio: float
+    cost_note: str
+    verdict: str
+    level: str
+    section: str
+
+
+def time_to_target(error: np.ndarray, cost: np.ndarray, target: float) -> tuple[float, bool]:
+    """(cost, extrapolated): the cheapest measured run with error <= target; otherwise, when the
+    finest two runs still improve, the log-log extrapolation along their segment (flagged);
+    otherwise NaN."""
+    ok = np.isfinite(error) & np.isfinite(cost)
+    e, t = error[ok], cost[ok]
+    hit = np.flatnonzero(e <= target)
+    if hit.size:
+        return float(t[hit].min()), False
+    if e.size >= 2 and e[-1] < e[-2] and t[-1] > t[-2]:
+        slope = np.log(t[-1] / t[-2]) / np.log(e[-1] / e[-2])
+        return float(t[-1] * (target / e[-1]) ** slope), True
+    return float("nan"), False
+
+
+def ppw_for(ppw: np.ndarray, error: np.ndarray, target: float) -> tuple[float, bool] | None:
+    """Points per wavelength for `target` (ppw ascending): log-log interpolation between the two
+    levels that bracket it; beyond the finest level the extrapolation along the finest two levels'
+    slope (flagged); None when the finest levels do not improve."""
+    ok = np.isfinite(error) & (error > 0)
+    q, e = ppw[ok], error[ok]
+    if q.size == 0:
+        return None
+    if e[0] <= target:
+        return float(q[0]), False
+    for k in range(1, q.size):
+        if e[k] <= target:
+            s = np.log(e[k] / e[k - 1]) / np.log(q[k] / q[k - 1])
+            return float(q[k - 1] * (target / e[k - 1]) ** (1 / s)), False
+    if q.size >= 2 and e[-1] < e[-2]:
+        s = np.log(e[-1] / e[-2]) / np.log(q[-1] / q[-2])
+        return float(q[-1] * (target / e[-1]) ** (1 / s)), True
+    return None
+
+
+def verdict(order: float, ppw: dict, what: str) -> tuple[str, str]:
+    """(words, level) from the order and the points per wavelength for 3 % and 1 %."""
+    p3 = ppw.get(TARGETS[0])
+    if p3 is None:
+        return f"avoid for {what}: does not reach {TARGETS[0]:.0%} on the ladder", "avoid"
+    need = math.ceil(p3[0] - 1e-9)
+    p1 = ppw.get(TARGETS[1])
+    if p1 is not None and not p1[1] and p1[0] <= TRUST_PPW:  # both targets measured on the ladder: the order is moot
+        return f"trust at >= {need} points per wavelength", "trust"
+    first = np.isfinite(order) and order < TRUST_ORDER
+    if first:
+        if need > TRUST_PPW or p1 is None or p1[0] > 2 * TRUST_PPW:
+            return f"first order: not for accurate {what}", "avoid"
+        return f"first order: usable at >= {need} points per wavelength", "caution"
+    if need > TRUST_PPW:
+        return f"needs >= {need} points per wavelength for {TARGETS[0]:.0%}", "caution"
+    return f"trust at >= {need} points per wavelength", "trust"
+
+
+def ladder_cell(case: str, method: str, spacings: np.ndarray, errors: np.ndarray, cpu: np.ndarray, wavelength: float,
+                fdm_cost: float, measure: str, what: str, section: str, mode: str) -> Cell:
+    """A cell from a ladder of runs (spacings coarse to fine): the error at the paper's spacing
+    (else the coarsest run), the fitted order, points per wavelength for each target, the cost to
+    3 % over the cheapest FDM's (`fdm_cost`)."""
+    spacings, errors, cpu = (np.asarray(a, float) for a in (spacings, errors, cpu))
+    ok = np.isfinite(errors)
+    if not ok.any():
+        return empty_cell(case, method, "not run in this study", section)
+    h, e, c = spacings[ok], errors[ok], cpu[ok]
+    at = int(np.argmin(np.abs(h - PAPER_SPACING)))
+    ppw = wavelength / h
+    order = loglog_order(h, e) if ok.sum() >= 2 else np.nan
+    order_note = "" if np.isfinite(order) else ("one spacing in quick mode" if mode == "quick" else "one spacing")
+    targets = {t: ppw_for(ppw, e, t) for t in TARGETS}
+    targets = {t: v for t, v in targets.items() if v is not None}
+    cost, flag = time_to_target(e, c, TARGETS[0])
+    ratio = cost / fdm_cost if np.isfinite(cost) and np.isfinite(fdm_cost) and fdm_cost > 0 else np.nan
+    words, level = verdict(order, targets, what) if ok.sum() >= 2 else (
+        f"{'within' if e[at] <= TARGETS[0] else 'beyond'} {TARGETS[0]:.0%} at h = {h[at]:g} m ({order_note})",
+        "caution" if e[at] > TARGETS[0] else "trust")
+    return Cell(case, method, float(e[at]), f"{measure}, h = {h[at]:g} m", order, order_note, targets,
+                "not reached on the ladder", ratio,
+                "~extrapolated " * flag + f"CPU to {TARGETS[0]:.0%} over the cheapest FDM's" if np.isfinite(ratio)
+                else "the FDM or this method does not reach 3 %", words, level, section)
+
+
+def single_cell(case: str, method: str, error: float, measure: str, cost_ratio: float, section: str,
+                limit: float = TARGETS[0]) -> Cell:
+    """A cell from a measure at the paper's spacing alone: no order or points per wavelength
+    (one spacing); the verdict compares the error with `limit`."""
+    if not np.isfinite(error):
+        return empty_cell(case, method, "not measured", section)
+    ok = abs(error) <= limit
+    words = (f"{'within' if ok else 'beyond'} {limit:.0%} at the paper's spacing" +
+             ("" if ok else ": not for this measure at that resolution"))
+    return Cell(case, method, float(error), measure, np.nan, "one spacing (the paper's)", {}, "one spacing",
+                cost_ratio, "CPU at the paper's spacing over the paper's FDM's", words, "trust" if ok else "avoid", section)
+
+
+def empty_cell(case: str, method: str, why: str, section: str) -> Cell:
+    return Cell(case, method, np.nan, why, np.nan, why, {}, why, np.nan, why, f"- ({why})", "none", section)
+
+
+MATRIX_METHODS = {"FDM o2": "FDM o2", "FDM o4": "FDM o4", "MPS": "MPS paper", "MPS paper": "MPS paper", "MPS lsmps": "MPS lsmps"}
+
+
+def ladder_cells(case: str, err, cpu, schemes, solvers, spacings, wavelength: float, measure: str, what: str,
+                 section_id: str, mode: str) -> list:
+    """The matrix cells of one case from error and cost [scheme, spacing] (coarse to fine)."""
+    fdm = [time_to_target(err[i], cpu[i], TARGETS[0])[0] for i, s in enumerate(solvers) if s == "fdm"]
+    fdm_cost = float(np.nanmin(fdm)) if fdm and np.isfinite(fdm).any() else np.nan
+    return [ladder_cell(case, MATRIX_METHODS[m], spacings, err[i], cpu[i], wavelength, fdm_cost, measure, what,
+                        section_id, mode) for i, m in enumerate(schemes) if m in MATRIX_METHODS]

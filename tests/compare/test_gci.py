@@ -1,0 +1,67 @@
+"""Grid-convergence estimates (compare.gci) on ladders whose exact answer is known by construction:
+f_h = f* + C h^p g, for which Richardson's extrapolation is exact and the observed order is p."""
+import numpy as np
+import pytest
+
+from compare.gci import ladder_estimate, target_estimate
+
+RNG = np.random.default_rng(7)
+EXACT = RNG.normal(size=200)
+SHAPE = RNG.normal(size=200)
+
+
+def ladder(p: float, hs=(0.04, 0.02, 0.01), c: float = 3.0, extra: float = 0.0) -> list[np.ndarray]:
+    """Levels coarse to fine: the exact field plus c h^p SHAPE (plus a term of order p + 1)."""
+    return [EXACT + (c * h ** p + extra * h ** (p + 1)) * SHAPE for h in hs]
+
+
+@pytest.mark.parametrize("p", [1.0, 2.0, 4.0])
+def test_order_and_extrapolation_are_exact_for_a_pure_power(p):
+    """The observed order is p to rounding, the extrapolated field is the exact one, each level's
+    estimated error is its true error, and the GCI of the finest level (Fs = 1.25) is 1.25 times
+    its true relative error (the band brackets the truth)."""
+    levels = ladder(p)
+    e = ladder_estimate(levels, 2.0)
+    assert e.order == pytest.approx(p, abs=1e-9)
+    np.testing.assert_allclose(e.extrapolated, EXACT, atol=1e-9)
+    true = [np.linalg.norm(v - EXACT) / np.linalg.norm(EXACT) for v in levels]
+    np.testing.assert_allclose(e.level_error, true, rtol=1e-7)
+    assert e.convergence == "monotone" and e.asymptotic
+    # GCI_12 = Fs |f1 - f2| / ||f1|| / (r^p - 1) = Fs ||f1 - f*|| / ||f1||
+    assert e.gci_fine == pytest.approx(1.25 * np.linalg.norm(levels[-1] - EXACT) / np.linalg.norm(levels[-1]), rel=1e-9)
+    assert abs(e.gci_ratio - 1) < 0.1
+
+
+def test_a_changing_order_is_not_asymptotic_with_four_levels():
+    """With four levels whose coarse pair converges at another order (a large h^(p+1) term), the
+    GCI ratio departs from 1 and the ladder is called pre-asymptotic, with the ratio in the reason."""
+    levels = ladder(1.0, hs=(0.4, 0.2, 0.1, 0.05), c=1.0, extra=20.0)
+    e = ladder_estimate(levels, 2.0)
+    assert not e.asymptotic and "GCI_23" in e.reason
+
+
+def test_oscillating_and_diverging_ladders_give_no_order():
+    """A ladder whose changes reverse sign is oscillatory, one whose changes grow is divergent:
+    neither gives an order or an extrapolation."""
+    osc = [EXACT + s * 0.1 * SHAPE for s in (1.0, -0.5, 0.25)]
+    e = ladder_estimate(osc, 2.0)
+    assert e.convergence == "oscillatory" and not e.asymptotic and np.isnan(e.order) and e.extrapolated is None
+    div = [EXACT + s * SHAPE for s in (0.01, 0.1, 1.0)]
+    assert ladder_estimate(div, 2.0).convergence == "divergent"
+
+
+def test_a_ladder_needs_three_levels_on_shared_points():
+    with pytest.raises(ValueError, match="three"):
+        ladder_estimate(ladder(2.0)[:2], 2.0)
+    with pytest.raises(ValueError, match="same points"):
+        ladder_estimate([EXACT, EXACT[:10], EXACT], 2.0)
+
+
+def test_target_spacing_follows_the_observed_order():
+    """A second-order ladder at 4 % on its finest level reaches 1 % at half the spacing, for
+    2^(d+1) = 8 times the CPU in 2D; a target a measured level meets is that level, not extrapolated."""
+    hs, err, cpu = np.array([0.04, 0.02, 0.01]), np.array([0.64, 0.16, 0.04]), np.array([1.0, 8.0, 64.0])
+    t = target_estimate(hs, err, cpu, 2.0, 0.01, 2)
+    assert t.extrapolated and t.spacing == pytest.approx(0.005) and t.cpu_s == pytest.approx(512.0)
+    t = target_estimate(hs, err, cpu, 2.0, 0.2, 2)
+    assert not t.extrapolated and t.level == 1 and t.cpu_s == 8.0
