@@ -43,7 +43,8 @@ class LadderEstimate:
     reason: str
 
 
-def ladder_estimate(levels: list[np.ndarray], ratio: float, safety: float = SAFETY_FACTOR) -> LadderEstimate:
+def ladder_estimate(levels: list[np.ndarray], ratio: float, safety: float = SAFETY_FACTOR,
+                    formal_order: float | None = None) -> LadderEstimate:
     """The estimates of a ladder of at least three solutions on shared points, coarse to fine, at
     the constant refinement ratio `ratio` (h_k / h_{k+1}).
 
@@ -51,7 +52,9 @@ def ladder_estimate(levels: list[np.ndarray], ratio: float, safety: float = SAFE
     p = ln(e32 / e21) / ln r, GCI_12 = Fs (e21 / ||f1||) / (r^p - 1), GCI_23 the same one level
     coarser. With exactly three levels GCI_23 uses the same p, so the ratio is ||f1|| / ||f2||
     (near 1 whenever the amplitude has settled); with four or more GCI_23 uses the order of the
-    next-coarser triplet, so the ratio also tests that the order stays constant."""
+    next-coarser triplet, so the ratio also tests that the order stays constant. An observed order
+    more than one above the scheme's `formal_order` is not asymptotic either: the levels' errors
+    are cancelling by chance, and extrapolating with that order would understate the error."""
     if len(levels) < 3:
         raise ValueError(f"a ladder needs at least three levels, got {len(levels)}")
     f = [np.asarray(v, float).ravel() for v in levels]
@@ -93,6 +96,9 @@ def ladder_estimate(levels: list[np.ndarray], ratio: float, safety: float = SAFE
     reasons = []
     if not ORDER_RANGE[0] <= p <= ORDER_RANGE[1]:
         reasons.append(f"the observed order {p:.2f} lies outside {ORDER_RANGE[0]:g}-{ORDER_RANGE[1]:g}")
+    if formal_order is not None and p > formal_order + 1:
+        reasons.append(f"the observed order {p:.2f} exceeds the scheme's formal order {formal_order:g} by more than 1 "
+                       "(errors cancelling between levels)")
     if not abs(gci_ratio - 1) <= GCI_RATIO_TOLERANCE:
         reasons.append("the coarser levels converge at another order (GCI_23 / (r^p GCI_12) = "
                        + (f"{gci_ratio:.2f}" if np.isfinite(gci_ratio) else "undefined") + ", not 1)")

@@ -39,6 +39,9 @@ METHODS = {  # name: (solver, config, label)
     "mps:tlsph": ("mps", {"scheme": "tlsph"}, "MPS tlsph"),
     "mps:lsmps": ("mps", {"scheme": "lsmps"}, "MPS lsmps"),
 }
+# the order of each method's interior operator on a smooth field (the particle schemes': a regular
+# lattice's); an observed order far above it is chance, not convergence (compare.gci)
+FORMAL_ORDER = {"fdm:o2": 2, "fdm:o4": 4, "mps:paper": 2, "mps:corrected": 2, "mps:tlsph": 2, "mps:lsmps": 2}
 DEFAULT_METHODS = ("fdm:o2", "fdm:o4", "mps:paper", "mps:lsmps")
 DEFAULT_PPW = (10.0, 20.0, 40.0)
 DEFAULT_TARGET = 0.03
@@ -196,7 +199,7 @@ def _trace_values(levels: list[xr.Dataset]) -> list[np.ndarray]:
     """Every receiver's displacement traces on the coarsest level's sample times."""
     t = levels[0].trace_time.values
     comps = [c for c in ("trace_ux", "trace_uz", "trace_uy") if c in levels[0]]
-    return [np.concatenate([np.array([np.interp(t, ds.trace_time.values, tr) for tr in ds[c].values]) for c in comps])
+    return [np.concatenate([np.array([np.interp(t, ds.trace_time.values, tr) for tr in ds[c].values]) for c in comps]).ravel()
             for ds in levels]
 
 
@@ -321,7 +324,7 @@ def assess(p: Plan, files: dict[Job, Path], quantities: list[Quantity], target: 
             except Exception as err:  # a measure that cannot be taken on this run (too few samples, no arrival)
                 conv[i, j], reason[i, j] = "not measured", f"{type(err).__name__}: {err}"
                 continue
-            e = ladder_estimate(values, lad.ratio)
+            e = ladder_estimate(values, lad.ratio, formal_order=FORMAL_ORDER[m])
             order[i, j], gci[i, j], gci23[i, j], ratio[i, j] = e.order, e.gci_fine, e.gci_coarse, e.gci_ratio
             est[i, j], conv[i, j], asym[i, j], reason[i, j] = e.level_error, e.convergence, e.asymptotic, e.reason
             exact = q.exact(levels)

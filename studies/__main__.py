@@ -30,7 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     matplotlib.use("Agg")
     for name in [n for n in dir(mod) if n.startswith("plot")]:
         fig = getattr(mod, name)(ds)
-        fig.savefig(out / args.study / f"{name}.png", dpi=90)
+        fig.savefig(out / args.study / f"{name}.png", dpi=90, bbox_inches="tight")  # no title cut at an edge
     print(f"study {args.study}: done in {time.monotonic() - start:.0f} s -> {out / args.study}", flush=True)
     return 0
 

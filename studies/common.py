@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike
 import fdm
 import mps
 from mpsfdm.shared import __version__
-from mpsfdm.shared.schema import CONVENTIONS, COORD_CF, write_atomic
+from mpsfdm.shared.schema import CONVENTIONS, COORD_CF, git_revision, write_atomic
 from scene import PRESETS, load_scene, make_config
 
 if TYPE_CHECKING:
@@ -193,6 +193,6 @@ def save_result(ds: xr.Dataset, outdir: Path, study: str) -> Path:
         if name in ds.coords:
             ds[name].attrs.update(attrs)
     created = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-    ds.attrs.update(Conventions=CONVENTIONS, title=f"mpsfdm study {study}", created_unix=time.time(),
+    ds.attrs.update(Conventions=CONVENTIONS, title=f"mpsfdm study {study}", created_unix=time.time(), git=git_revision(),
                     history=f"{created} mpsfdm {__version__}: python -m studies {study} --mode {ds.attrs.get('mode', '?')}")
     return write_atomic(ds, Path(outdir) / study / "result.nc")

@@ -85,9 +85,10 @@ def verdict(order: float, ppw: dict, what: str) -> tuple[str, str]:
         return f"trust at >= {need} points per wavelength", "trust"
     first = np.isfinite(order) and order < TRUST_ORDER
     if first:
+        low = "first order" if order < 1.25 else f"order {order:.2f}"
         if need > TRUST_PPW or p1 is None or p1[0] > 2 * TRUST_PPW:
-            return f"first order: not for accurate {what}", "avoid"
-        return f"first order: usable at >= {need} points per wavelength", "caution"
+            return f"{low}: not for accurate {what}", "avoid"
+        return f"{low}: usable at >= {need} points per wavelength", "caution"
     if need > TRUST_PPW:
         return f"needs >= {need} points per wavelength for {TARGETS[0]:.0%}", "caution"
     return f"trust at >= {need} points per wavelength", "trust"

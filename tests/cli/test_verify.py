@@ -1,0 +1,137 @@
+"""`mpsfdm verify`: the ladder's error estimates bracket the true error where the scene has an exact
+solution, the outputs keep their formats, and bad options are refused before any run."""
+import json
+import subprocess
+import sys
+
+import pytest
+import xarray as xr
+
+from mpsfdm.shared.cf import cf_problems
+
+USER_SCENE = '''# a scene written from docs/scenes.md: a line load on a small free block
+name = "user_block"
+duration = 0.6
+
+[material]
+rho = 1000.0
+E = 1000.0
+nu = 0.25
+
+[geometry]
+Lx = 0.4
+Lz = 0.2
+
+[boundaries.top]
+kind = "free"
+
+[[forces]]
+x = 0.2
+z = 0.2
+fz = -1.0
+wavelet = { kind = "ricker", amplitude = 1.0, period = 0.25, delay = 0.3 }
+
+[receivers]
+points = [[0.3, 0.2], [0.25, 0.1]]
+'''
+
+
+def _verify(*args):
+    return subprocess.run([sys.executable, "-m", "mpsfdm", "verify", *args], capture_output=True, text=True)
+
+
+def _result(out, scene, *extra):
+    r = _verify(scene, "--scheduler", "serial", "--out", str(out), "--json", *extra)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return json.loads(r.stdout)
+
+
+@pytest.mark.slow
+def test_plane_wave_estimates_bracket_the_true_error(tmp_path):
+    """The plane P pulse (exact: u = f(x - cp t)) with the FDM at orders 2 and 4 on 10, 20 and 40
+    points per wavelength: each ladder is asymptotic, the order-2 FDM's observed order is 2 within
+    0.1, the finest level's true error lies inside its GCI band, and the estimated error of every
+    level is its true error within 25 % (Richardson's estimate is asymptotically exact). The
+    result file keeps the CF rules, and the page exists."""
+    res = _result(tmp_path, "plane_wave", "--methods", "fdm:o2,fdm:o4")
+    for m in ("FDM o2", "FDM o4"):
+        q = res["methods"][m]["quantities"]["snapshots"]
+        assert q["asymptotic"] == 1 and q["bracketed"] == 1, (m, q)
+        assert q["true_error"][-1] <= q["gci_fine"]
+        for est, true in zip(q["estimated_error"], q["true_error"]):
+            assert abs(est / true - 1) < 0.25, (m, q)
+    assert abs(res["methods"]["FDM o2"]["quantities"]["snapshots"]["observed_order"] - 2) < 0.1
+    assert cf_problems(tmp_path / "verify.nc") == []
+    assert "Grid convergence on plane_wave" in (tmp_path / "verify.html").read_text()
+
+
+@pytest.mark.slow
+def test_lamb_traces_estimate_brackets_the_exact_solution(tmp_path):
+    """Lamb's problem (exact: the discrete-wavenumber solution, compare.exact) with the order-2 FDM
+    on 10, 20, 40 points per shortest wavelength: the surface traces' ladder is asymptotic and the
+    finest level's true misfit lies inside its GCI band."""
+    res = _result(tmp_path, "lamb", "--methods", "fdm:o2")
+    q = res["methods"]["FDM o2"]["quantities"]["traces"]
+    assert q["asymptotic"] == 1 and q["bracketed"] == 1, q
+    assert 1.5 < q["observed_order"] < 2.5
+
+
+@pytest.mark.slow
+def test_a_user_scene_file_is_verified(tmp_path):
+    """A scene file written from docs/scenes.md runs through verify with both solvers: the table
+    names each method and quantity, and every method has a cost per level."""
+    scene = tmp_path / "user_block.toml"
+    scene.write_text(USER_SCENE)
+    r = _verify(str(scene), "--methods", "fdm:o2,mps:paper", "--scheduler", "serial", "--out", str(tmp_path / "v"))
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert "traces" in r.stdout and "FDM o2" in r.stdout and "MPS paper" in r.stdout
+    ds = xr.load_dataset(tmp_path / "v" / "verify.nc")
+    assert ds.sizes["level"] == 3 and (ds.cpu_time_s > 0).all()
+    assert "nan" not in r.stdout.lower()
+
+
+NO_OUTPUT = '''name = "mute"
+duration = 0.1
+[material]
+rho = 1000.0
+E = 1000.0
+nu = 0.25
+[geometry]
+Lx = 0.4
+Lz = 0.2
+[[forces]]
+x = 0.2
+z = 0.2
+fz = -1.0
+wavelet = { kind = "ricker", amplitude = 1.0, period = 0.25 }
+'''
+
+BAD = {
+    "target zero": (["--target", "0%"], "--target"),
+    "target 100": (["--target", "100"], "--target"),
+    "target text": (["--target", "three"], "--target"),
+    "two levels": (["--ppw", "10,20"], "--ppw"),
+    "ratio not whole": (["--ppw", "10,15,22.5"], "--ppw"),
+    "unknown method": (["--methods", "fdm:o3"], "--methods"),
+    "budget": (["--methods", "fdm:o2", "--budget", "0.001"], "--budget"),
+    "nan budget": (["--budget", "nan"], "--budget"),
+    "config key": (["--set", "config.spacing=0.01"], "config.spacing"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_options_are_refused_in_one_line(case, tmp_path):
+    """Each bad option: exit 2, one line naming the option, no traceback and no output written."""
+    args, name = BAD[case]
+    r = _verify("plane_wave", "--out", str(tmp_path / "v"), *args)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert lines[-1].startswith("mpsfdm: error:") and name in lines[-1] and "Traceback" not in r.stderr
+    assert not (tmp_path / "v" / "verify.nc").exists()
+
+
+def test_a_scene_without_receivers_or_snapshots_is_refused(tmp_path):
+    scene = tmp_path / "mute.toml"
+    scene.write_text(NO_OUTPUT)
+    r = _verify(str(scene), "--out", str(tmp_path / "v"))
+    assert r.returncode == 2 and "receiver" in r.stderr and "Traceback" not in r.stderr
