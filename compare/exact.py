@@ -26,6 +26,7 @@ import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike
 
+from scene import Scene
 from scene.presets import lamb_block_reflection_margin
 
 from ._runs import run_scene
@@ -108,7 +109,7 @@ def lamb_misfits(ds: xr.Dataset, norm: str = "l2") -> np.ndarray:
     return np.concatenate([rel(ds.trace_ux.values, ux), rel(ds.trace_uz.values, uz)])
 
 
-def is_line_load_half_space(sc) -> bool:
+def is_line_load_half_space(sc: Scene) -> bool:
     """Whether Lamb's solution is the scene's exact solution: a 2D homogeneous, uncracked body with
     a free top face carrying one vertical force, no other source, and every other edge either
     absorbing, a symmetry plane through the load, or too far for its reflection to reach a

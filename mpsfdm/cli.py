@@ -1,5 +1,7 @@
 """The mpsfdm command line: run a scene with either solver, list or show presets, compare, export
-and plot runs, benchmark."""
+and plot runs, verify a scene's error, benchmark.
+
+Over 300 lines: one parser and one short handler per command, which read best side by side."""
 from __future__ import annotations
 
 import argparse
@@ -12,6 +14,8 @@ import tempfile
 from dataclasses import fields
 from pathlib import Path
 
+import xarray as xr
+
 import fdm
 import mps
 from compare.files import compare_files
@@ -20,6 +24,7 @@ from scene import PRESETS, ConfigError, InputError, SceneError, get_preset, load
 
 from .bench import run_bench
 from .export import FORMATS, write_snapshots, write_traces
+from .ladder import DEFAULT_BUDGET_S, DEFAULT_METHODS, DEFAULT_PPW, METHODS
 from .plot import run_figure
 from .refusals import driving_key
 from .shared import __version__, jit
@@ -27,7 +32,7 @@ from .shared.schema import CONVENTIONS, SchemaError, check_output_path, git_revi
 from .shared.simulate import simulate
 from .shared.timeloop import SolverDiverged
 from .text import format_text
-from .verify import DEFAULT_BUDGET_S, DEFAULT_METHODS, DEFAULT_PPW, METHODS, run_verify
+from .verify import run_verify
 
 SOLVER_MODULES = {"fdm": fdm, "mps": mps}
 SOLVERS = tuple(SOLVER_MODULES)
@@ -234,7 +239,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
     return 0
 
 
-def verify_json(ds) -> dict:
+def verify_json(ds: xr.Dataset) -> dict:
     """The verify result as plain JSON: the ladder, each method's cost per level, and per method
     and quantity every estimate."""
     per = {}

@@ -141,8 +141,8 @@ def empty_cell(case: str, method: str, why: str, section: str) -> Cell:
 MATRIX_METHODS = {"FDM o2": "FDM o2", "FDM o4": "FDM o4", "MPS": "MPS paper", "MPS paper": "MPS paper", "MPS lsmps": "MPS lsmps"}
 
 
-def ladder_cells(case: str, err, cpu, schemes, solvers, spacings, wavelength: float, measure: str, what: str,
-                 section_id: str, mode: str) -> list:
+def ladder_cells(case: str, err: np.ndarray, cpu: np.ndarray, schemes: list[str], solvers: list[str],
+                 spacings: np.ndarray, wavelength: float, measure: str, what: str, section_id: str, mode: str) -> list[Cell]:
     """The matrix cells of one case from error and cost [scheme, spacing] (coarse to fine)."""
     fdm = [time_to_target(err[i], cpu[i], TARGETS[0])[0] for i, s in enumerate(solvers) if s == "fdm"]
     fdm_cost = float(np.nanmin(fdm)) if fdm and np.isfinite(fdm).any() else np.nan

@@ -1,0 +1,176 @@
+"""The ladder of `mpsfdm verify`: the spacings a scene allows for the requested points per
+wavelength, each level's solver settings (one Courant number, the time step trimmed so that the
+snapshot times fall on steps, an FDM absorbing layer of constant thickness), and the plan: the
+jobs, each method's cost estimate from a timed stretch of its coarsest level, the memory, and
+the budget and memory checks made before any run."""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numba as nb
+
+from mpsfdm.shared.lattice import node_counts
+from mpsfdm.shared.timeloop import MEMORY_SHARE, available_memory
+from scene import ConfigError, InputError, Scene, make_config
+from studies.common import SOLVERS
+from studies.sweep import Job
+
+METHODS = {  # name: (solver, config, label)
+    "fdm:o2": ("fdm", {"order": 2}, "FDM o2"),
+    "fdm:o4": ("fdm", {"order": 4, "courant": 0.4}, "FDM o4"),
+    "mps:paper": ("mps", {"scheme": "paper"}, "MPS paper"),
+    "mps:corrected": ("mps", {"scheme": "corrected"}, "MPS corrected"),
+    "mps:tlsph": ("mps", {"scheme": "tlsph"}, "MPS tlsph"),
+    "mps:lsmps": ("mps", {"scheme": "lsmps"}, "MPS lsmps"),
+}
+DEFAULT_METHODS = ("fdm:o2", "fdm:o4", "mps:paper", "mps:lsmps")
+DEFAULT_PPW = (10.0, 20.0, 40.0)
+DEFAULT_BUDGET_S = 300.0          # CPU seconds: a few minutes on a laptop-class core
+FDM_PML_CELLS = 20                # the FDM's CPML at the coarsest level; it keeps its thickness in metres
+CALIBRATION_CPU_S = 0.2           # thread CPU time of the timed stretch that sizes each method's cost
+
+
+@dataclass(frozen=True)
+class Ladder:
+    scene: str
+    spacings: tuple[float, ...]
+    ratio: int
+    wavelength: float
+
+    @property
+    def ppw(self) -> tuple[float, ...]:
+        return tuple(self.wavelength / h for h in self.spacings)
+
+
+def common_divisor(lengths: list[float]) -> float:
+    """The largest spacing g [m] of which every length is a whole multiple (lengths read as
+    fractions with denominators up to 10^6)."""
+    fr = [Fraction(L).limit_denominator(10**6) for L in lengths]
+    den = math.lcm(*(f.denominator for f in fr))
+    return math.gcd(*(int(f * den) for f in fr)) / den
+
+
+def make_ladder(scene_name: str, scene: Scene, ppw: list[float]) -> Ladder:
+    """The spacings for `ppw` points per shortest wavelength (coarse to fine, constant whole
+    refinement ratio), refusing a ladder that cannot give three levels."""
+    if len(ppw) < 3:
+        raise ConfigError("--ppw", f"{len(ppw)} level{'s' * (len(ppw) != 1)} given; the estimates need at least three",
+                          "give three or more, e.g. --ppw 10,20,40")
+    if not all(math.isfinite(p) and p > 0 for p in ppw):
+        raise ConfigError("--ppw", f"{ppw} holds a value that is not a positive number", "give e.g. --ppw 10,20,40")
+    ratios = [b / a for a, b in zip(ppw, ppw[1:])]
+    r = round(ratios[0])
+    if r < 2 or any(abs(q - r) > 1e-6 * r for q in ratios):
+        raise ConfigError("--ppw", f"the levels {ppw} do not refine by one whole ratio (2, 3, ...)",
+                          "give e.g. --ppw 10,20,40: each spacing must divide the body, so the ratio is whole")
+    lam = scene.shortest_wavelength()
+    g = scene.geometry
+    unit = common_divisor([L for L in (g.Lx, g.Lz, g.Ly) if L is not None])
+    h0 = unit / math.ceil(unit / (lam / ppw[0]) - 1e-9)
+    return Ladder(scene_name, tuple(h0 / r ** k for k in range(len(ppw))), r, lam)
+
+
+def snapped_dt(scene: Scene, dt: float) -> float:
+    """The largest dt' <= dt on which every snapshot time falls on a step (to 1e-6 of a step), or
+    dt when no such dt' within a factor of four exists."""
+    times = [t for t in scene.output.snapshot_times if t > 0]
+    if not times:
+        return dt
+    t_ref = max(times)
+    n0 = math.ceil(t_ref / dt - 1e-9)
+    for n in range(n0, 4 * n0 + 1):
+        if all(abs(t * n / t_ref - round(t * n / t_ref)) < 1e-6 for t in times):
+            return t_ref / n
+    return dt
+
+
+def level_config(method: str, scene: Scene, h: float, level: int, ladder: Ladder) -> dict:
+    solver, base, _ = METHODS[method]
+    cfg = {**base, "spacing": h}
+    courant = cfg.get("courant", 0.5)
+    cfg["dt"] = snapped_dt(scene, courant * h / scene.fastest_cp())
+    if solver == "fdm" and any(b.kind == "absorbing" for _, b in scene.edges()):
+        cfg["pml_width"] = FDM_PML_CELLS * ladder.ratio ** level
+    return cfg
+
+
+def body_nodes(scene: Scene, h: float) -> int:
+    return math.prod(node_counts(scene, h).values())
+
+
+def calibrate(method: str, scene: Scene, cfg: dict) -> float:
+    """CPU seconds per node step of a method on one thread, from a timed stretch of its coarsest
+    run (warm kernels, at least CALIBRATION_CPU_S of thread CPU time)."""
+    module = SOLVERS[METHODS[method][0]]
+    run = module.make_run(scene, make_config("", module.Config, cfg))
+    threads = nb.get_num_threads()
+    nb.set_num_threads(1)
+    try:
+        run.warm_up()
+        steps, cpu, k = 0, 0.0, 4
+        while cpu < CALIBRATION_CPU_S and steps < 10_000:
+            t0 = time.thread_time()
+            run.advance(k)
+            cpu += time.thread_time() - t0
+            steps += k
+            k *= 2
+    finally:
+        nb.set_num_threads(threads)
+    return cpu / steps / body_nodes(scene, cfg["spacing"])
+
+
+@dataclass
+class Plan:
+    ladder: Ladder
+    methods: list[str]
+    jobs: dict[tuple[str, int], Job]
+    skipped: dict[str, str]
+    cpu_estimate: dict[tuple[str, int], float]
+    memory: dict[tuple[str, int], float]
+
+
+def plan(scene_name: str, scene: Scene, methods: list[str], ppw: list[float], overrides: dict) -> Plan:
+    """The ladder's jobs, each method's cost estimate and memory; a method that cannot run the
+    scene (a scheme without cracks, a 2D-only scheme in 3D) is skipped with its reason."""
+    ladder = make_ladder(scene_name, scene, ppw)
+    jobs, skipped, cpu, mem = {}, {}, {}, {}
+    for m in methods:
+        solver = METHODS[m][0]
+        module = SOLVERS[solver]
+        cfgs = [level_config(m, scene, h, k, ladder) for k, h in enumerate(ladder.spacings)]
+        try:
+            for k, cfg in enumerate(cfgs):
+                need, steps = module.work_estimate(scene, make_config("", module.Config, cfg))
+                mem[(m, k)] = need
+            rate = calibrate(m, scene, cfgs[0])
+        except InputError as err:
+            skipped[m] = str(err)
+            continue
+        for k, (h, cfg) in enumerate(zip(ladder.spacings, cfgs)):
+            steps = math.ceil(scene.duration / cfg["dt"])
+            cpu[(m, k)] = rate * body_nodes(scene, h) * steps
+            jobs[(m, k)] = Job(solver, scene_name, cfg, overrides)
+    for key in [k for k in mem if k[0] in skipped]:
+        del mem[key]
+    return Plan(ladder, [m for m in methods if m not in skipped], jobs, skipped, cpu, mem)
+
+
+def check_plan(p: Plan, budget: float, workers: int) -> None:
+    """Refuse a ladder whose estimated CPU time exceeds `budget` or whose largest runs, one per
+    worker at once, cannot fit in memory."""
+    if not p.jobs:
+        raise ConfigError("--methods", "no method can run this scene: " + "; ".join(f"{m}: {w}" for m, w in p.skipped.items()),
+                          "choose methods that model the scene")
+    total = sum(p.cpu_estimate.values())
+    if total > budget:
+        raise ConfigError("--budget", f"the ladder needs about {total:.0f} s of CPU time on one thread, over the "
+                          f"budget of {budget:.0f} s", f"give --budget {math.ceil(1.2 * total)} to run it, or fewer "
+                          "--methods, or a coarser --ppw")
+    peak = sum(sorted(p.memory.values(), reverse=True)[:workers])
+    have = available_memory()
+    if peak > MEMORY_SHARE * have:
+        raise ConfigError("--ppw", f"the ladder's {workers} largest runs at once need about {peak / 2**30:.3g} GiB, the "
+                          f"machine has {have / 2**30:.3g} GiB available", "give a coarser --ppw or fewer levels")
