@@ -5,6 +5,7 @@ Over 300 lines: one parser and one short handler per command, which read best si
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import shutil
@@ -218,8 +219,9 @@ def cmd_verify(args: argparse.Namespace) -> int:
     for name in ("verify.nc", "verify.html"):
         if check_output_path(out / name):
             warn(f"{out / name} exists and will be replaced")
-    say = (lambda text: None) if args.json else (lambda text: print(text, file=sys.stderr, flush=True))
-    ds = run_verify(args.scene, methods, ppw, target, args.budget, out, scene_ov, args.scheduler, say)
+    with contextlib.redirect_stdout(sys.stderr):  # the sweep's progress lines: stdout is the table or the JSON
+        ds = run_verify(args.scene, methods, ppw, target, args.budget, out, scene_ov, args.scheduler,
+                        lambda text: print(text, flush=True))
     ds.attrs.update(Conventions=CONVENTIONS, title=f"mpsfdm verify {ds.attrs['scene']}", git=git_revision(),
                     history=f"mpsfdm {__version__}: mpsfdm verify {args.scene} --methods {','.join(methods)} "
                             f"--ppw {args.ppw} --target {args.target}")
@@ -320,7 +322,7 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("--out", default=None, help="folder for the runs, verify.nc and verify.html (default build/verify/SCENE)")
     v.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scene field (material.nu=0.25)")
     v.add_argument("--scheduler", default=None, help="dask scheduler address, or 'serial' (as for the studies)")
-    v.add_argument("--json", action="store_true", help="the result as JSON on stdout (progress goes nowhere)")
+    v.add_argument("--json", action="store_true", help="the result as strict JSON on stdout (progress goes to stderr)")
     v.set_defaults(func=cmd_verify)
     b = sub.add_parser("bench", help="throughput of one solver kernel")
     b.add_argument("solver", choices=SOLVERS)

@@ -67,10 +67,13 @@ def test_plane_wave_estimates_bracket_the_true_error(tmp_path):
 
 @pytest.mark.slow
 def test_lamb_traces_estimate_brackets_the_exact_solution(tmp_path):
-    """Lamb's problem (exact: the discrete-wavenumber solution, compare.exact) with the order-2 FDM
-    on 10, 20, 40 points per shortest wavelength: the surface traces' ladder is asymptotic and the
-    finest level's true misfit lies inside its GCI band."""
-    res = _result(tmp_path, "lamb", "--methods", "fdm:o2")
+    """Lamb's problem on the free half block (exact: the discrete-wavenumber solution, compare.exact;
+    no edge reflection reaches a receiver within the run) with the order-2 FDM on 12, 25 and 50
+    points per shortest wavelength: the traces' ladder is asymptotic at order 2 within 0.5 and the
+    finest level's true misfit lies inside its GCI band. (On the `lamb` preset the CPML's and the
+    MPS sponge's reflections, which do not fall with the spacing, put the true error outside the
+    band: the estimate sees discretisation error only.)"""
+    res = _result(tmp_path, "lamb_half_block", "--methods", "fdm:o2")
     q = res["methods"]["FDM o2"]["quantities"]["traces"]
     assert q["asymptotic"] == 1 and q["bracketed"] == 1, q
     assert 1.5 < q["observed_order"] < 2.5
