@@ -167,7 +167,7 @@ def check_plan(p: Plan, budget: float, workers: int) -> None:
     total = sum(p.cpu_estimate.values())
     if total > budget:
         raise ConfigError("--budget", f"the ladder needs about {total:.0f} s of CPU time on one thread, over the "
-                          f"budget of {budget:.0f} s", f"give --budget {math.ceil(1.2 * total)} to run it, or fewer "
+                          f"budget of {budget:.3g} s", f"give --budget {math.ceil(1.2 * total)} to run it, or fewer "
                           "--methods, or a coarser --ppw")
     peak = sum(sorted(p.memory.values(), reverse=True)[:workers])
     have = available_memory()

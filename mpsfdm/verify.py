@@ -88,8 +88,20 @@ def load_scene_of(ds: xr.Dataset) -> Scene:
     return scene_from_json(ds.attrs["scene"])
 
 
+S0_STRIP_ASPECT = 20.0
+
+
 def _lines(sc: Scene) -> set[str]:
     return {ln.name for ln in sc.receivers.lines}
+
+
+def _is_s0_strip(sc: Scene) -> bool:
+    """A driven strip long enough (Lx >= S0_STRIP_ASPECT Lz) for the S0 mode to pass its line
+    'middle' before the far end's reflection, as plate_s0 is: where Rayleigh-Lamb's S0 speed is
+    the exact answer."""
+    g = sc.geometry
+    return (sc.dim == 2 and "middle" in _lines(sc) and sc.boundaries.left.kind == "driven"
+            and g.Lx >= S0_STRIP_ASPECT * g.Lz)
 
 
 def _has_free_face(sc: Scene) -> bool:
@@ -114,8 +126,7 @@ QUANTITIES = (
     Quantity("face_strain", "the strain on the free faces in the snapshots", _has_free_face, _face_strain,
              lambda levels: None),
     Quantity("s0_speed", f"the S0 phase velocity at {', '.join(f'{f:g}' for f in S0_FREQUENCIES)} Hz on line 'middle'",
-             lambda sc: sc.dim == 2 and "middle" in _lines(sc) and sc.boundaries.left.kind == "driven",
-             _s0_speed, _s0_exact),
+             _is_s0_strip, _s0_speed, _s0_exact),
     Quantity("head_wave_picks", "the head-wave picks on line 'top_1' (compare.head_wave_picks)",
              lambda sc: sc.dim == 2 and "top_1" in _lines(sc) and sc.boundaries.left.kind == "driven",
              _head_picks, lambda levels: None),
