@@ -101,11 +101,11 @@ def body_nodes(scene: Scene, h: float) -> int:
     return math.prod(node_counts(scene, h).values())
 
 
-def calibrate(method: str, scene: Scene, cfg: dict) -> float:
+def calibrate(method: str, scene_name: str, scene: Scene, cfg: dict) -> float:
     """CPU seconds per node step of a method on one thread, from a timed stretch of its coarsest
     run (warm kernels, at least CALIBRATION_CPU_S of thread CPU time)."""
     module = SOLVERS[METHODS[method][0]]
-    run = module.make_run(scene, make_config("", module.Config, cfg))
+    run = module.make_run(scene, make_config(scene_name, module.Config, cfg))
     threads = nb.get_num_threads()
     nb.set_num_threads(1)
     try:
@@ -142,19 +142,14 @@ def plan(scene_name: str, scene: Scene, methods: list[str], ppw: list[float], ov
         module = SOLVERS[solver]
         cfgs = [level_config(m, scene, h, k, ladder) for k, h in enumerate(ladder.spacings)]
         try:
-            for k, cfg in enumerate(cfgs):
-                need, steps = module.work_estimate(scene, make_config("", module.Config, cfg))
-                mem[(m, k)] = need
-            rate = calibrate(m, scene, cfgs[0])
+            work = [module.work_estimate(scene, make_config(scene_name, module.Config, cfg)) for cfg in cfgs]
+            rate = calibrate(m, scene_name, scene, cfgs[0])
         except InputError as err:
             skipped[m] = str(err)
             continue
-        for k, (h, cfg) in enumerate(zip(ladder.spacings, cfgs)):
-            steps = math.ceil(scene.duration / cfg["dt"])
-            cpu[(m, k)] = rate * body_nodes(scene, h) * steps
+        for k, (h, cfg, (need, steps)) in enumerate(zip(ladder.spacings, cfgs, work)):
+            mem[(m, k)], cpu[(m, k)] = need, rate * body_nodes(scene, h) * steps
             jobs[(m, k)] = Job(solver, scene_name, cfg, overrides)
-    for key in [k for k in mem if k[0] in skipped]:
-        del mem[key]
     return Plan(ladder, [m for m in methods if m not in skipped], jobs, skipped, cpu, mem)
 
 

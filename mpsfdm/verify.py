@@ -14,11 +14,11 @@ from typing import Callable
 import numpy as np
 import xarray as xr
 
-from compare import guided_wave_speeds, head_wave_picks, strains
+from compare import guided_wave_speeds, head_wave_picks, run_scene, strains
 from compare.exact import exact_snapshots, exact_traces
 from compare.gci import SAFETY_FACTOR, ladder_estimate, target_estimate
 from compare.norms import common_points
-from scene import ConfigError, Scene, load_scene, scene_from_json
+from scene import ConfigError, Scene, load_scene
 from studies.common import S0_FREQUENCIES, open_result
 from studies.sweep import Job, run_jobs
 
@@ -59,7 +59,7 @@ def _snapshot_exact(levels: list[xr.Dataset]) -> np.ndarray | None:
 def _face_strain(levels: list[xr.Dataset]) -> list[np.ndarray]:
     """exx, ezz, exz (compare.strains) on the free top and bottom faces at every snapshot, on the
     coarsest level's nodes."""
-    sc = load_scene_of(levels[0])
+    sc = run_scene(levels[0])
     faces = [z for name, z in (("top", levels[0].z.values[-1]), ("bottom", levels[0].z.values[0]))
              if getattr(sc.boundaries, name).kind == "free"]
     out = []
@@ -71,21 +71,17 @@ def _face_strain(levels: list[xr.Dataset]) -> list[np.ndarray]:
 
 
 def _s0_speed(levels: list[xr.Dataset]) -> list[np.ndarray]:
-    sc = load_scene_of(levels[0])
+    sc = run_scene(levels[0])
     return [guided_wave_speeds(ds, "middle", S0_FREQUENCIES, sc.geometry.Lz).phase_velocity.values for ds in levels]
 
 
 def _s0_exact(levels: list[xr.Dataset]) -> np.ndarray:
-    sc = load_scene_of(levels[0])
+    sc = run_scene(levels[0])
     return guided_wave_speeds(levels[0], "middle", S0_FREQUENCIES, sc.geometry.Lz).s0_phase_velocity.values
 
 
 def _head_picks(levels: list[xr.Dataset]) -> list[np.ndarray]:
     return [head_wave_picks(ds, "top_1").pick.values for ds in levels]
-
-
-def load_scene_of(ds: xr.Dataset) -> Scene:
-    return scene_from_json(ds.attrs["scene"])
 
 
 S0_STRIP_ASPECT = 20.0
@@ -157,6 +153,7 @@ def assess(p: Plan, files: dict[Job, Path], quantities: list[Quantity], target: 
     asym, bracket, extrap = np.zeros(shape, "int8"), np.full(shape, -1, "int8"), np.zeros(shape, "int8")
     h_t, cpu_t = arr(*shape), arr(*shape)
     conv, reason = np.full(shape, "", object), np.full(shape, "", object)
+    exact_cache = {}
     for i, m in enumerate(methods):
         levels = []
         for k in range(nl):
@@ -175,7 +172,11 @@ def assess(p: Plan, files: dict[Job, Path], quantities: list[Quantity], target: 
             e = ladder_estimate(values, lad.ratio, formal_order=FORMAL_ORDER[m])
             order[i, j], gci[i, j], gci23[i, j], ratio[i, j] = e.order, e.gci_fine, e.gci_coarse, e.gci_ratio
             est[i, j], conv[i, j], asym[i, j], reason[i, j] = e.level_error, e.convergence, e.asymptotic, e.reason
-            exact = q.exact(levels)
+            # the exact answer depends on the coarsest level's points and times only: once per (dt, spacing)
+            key = (q.name, levels[0].attrs["dt"], levels[0].attrs["spacing"])
+            if key not in exact_cache:
+                exact_cache[key] = q.exact(levels)
+            exact = exact_cache[key]
             if exact is not None:
                 ref = np.asarray(exact, float).ravel()
                 true[i, j] = [np.linalg.norm(v - ref) / np.linalg.norm(ref) for v in values]

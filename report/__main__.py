@@ -28,10 +28,9 @@ def load_results(studies: Path) -> dict[str, xr.Dataset]:
     return results
 
 
-def build(studies: Path, bench_file: Path | None = None) -> tuple[str, list, list, list]:
-    """(mode, findings, sections, lead): each study's own section and findings (its `section`, in
-    the registry's order), the verdict matrix from every study's `matrix` cells, the bench."""
-    results = load_results(studies)
+def build(results: dict[str, xr.Dataset], studies: Path, bench_file: Path | None = None) -> tuple[str, list, list, list]:
+    """(mode, findings, sections, cells): each study's own section and findings (its `section`, in
+    the registry's order), every study's verdict-matrix cells (its `matrix`), the bench."""
     findings, sections, cells = [], [], []
     for name, ds in results.items():
         study = importlib.import_module(f"studies.{name}")
@@ -42,8 +41,7 @@ def build(studies: Path, bench_file: Path | None = None) -> tuple[str, list, lis
     mode = next((ds.attrs.get("mode", "?") for ds in results.values()), "?")
     if bench_file is not None and bench_file.exists():
         bench_section(bench_file, findings, sections)
-    lead = [matrix_section(cells, mode)] if cells else []
-    return mode, findings, sections, lead
+    return mode, findings, sections, cells
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -53,13 +51,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--bench", default="build/bench/bench.json", help="make bench's output, shown when present")
     ap.add_argument("--readme", default=None, help="also rewrite the generated block of this README from the results")
     args = ap.parse_args(argv)
-    mode, findings, sections, lead = build(Path(args.studies), Path(args.bench))
+    results = load_results(Path(args.studies))
+    mode, findings, sections, cells = build(results, Path(args.studies), Path(args.bench))
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(render(HEADING, mode, findings, sections, lead))
+    out.write_text(render(HEADING, mode, findings, sections, [matrix_section(cells, mode)] if cells else []))
     print(f"report -> {out}")
     if args.readme:
-        write_readme_block(Path(args.readme), load_results(Path(args.studies)), Path(args.bench))
+        write_readme_block(Path(args.readme), results, cells, findings)
         print(f"readme numbers -> {args.readme}")
     return 0
 

@@ -2,7 +2,9 @@
 tables, captioned figures) and the provenance of the code and libraries that made it."""
 from __future__ import annotations
 
+import base64
 import datetime
+import io
 import platform
 from importlib.metadata import version
 from pathlib import Path
@@ -22,6 +24,13 @@ def provenance() -> dict[str, str]:
         except Exception:  # an optional peer that is not installed
             prov[pkg] = "not installed"
     return prov
+
+
+def png_data(fig: object, dpi: int = 90) -> str:
+    """A matplotlib figure as the base64 PNG an <img> of the page embeds."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return base64.b64encode(buf.getvalue()).decode()
 
 
 def render(heading: str, mode: str, findings: list[str], sections: list[dict], lead: list[dict] | None = None) -> str:

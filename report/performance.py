@@ -1,12 +1,12 @@
 """The report's performance section, from make bench's JSON (mpsfdm.suite)."""
 from __future__ import annotations
 
-import base64
-import io
 import json
 from pathlib import Path
 
 from studies.text import table as _table
+
+from .page import png_data
 
 
 def _rate(r: dict) -> tuple[float, list[float] | None]:
@@ -44,8 +44,7 @@ def bench_section(bench_file: Path, findings: list[str], sections: list[dict]) -
     ax.legend(loc="upper left", fontsize=8)
     ax.grid(True, which="major", alpha=0.3)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100)
+    data = png_data(fig, dpi=100)
     plt.close(fig)
     aimed = [t for t in targets if t["met"] is not None]
     missed = [t for t in aimed if not t["met"]]
@@ -63,7 +62,7 @@ def bench_section(bench_file: Path, findings: list[str], sections: list[dict]) -
                          tables=[_table(["figure", "measured", "target", "met"], target_rows),
                                  _table(["solver", "dim", "order/scheme", "dtype", "size", "M/s", "range over repeats",
                                          "bandwidth fraction", "JIT [s]", "peak RSS [MB]"], rows)],
-                         images=[{"data": base64.b64encode(buf.getvalue()).decode(),
+                         images=[{"data": data,
                                   "caption": "Wall time per step against problem size (make bench's scaling runs): "
                                              "points on the dotted line cost the same per point; small problems sit "
                                              "above it, where thread start-up and Python overhead dominate."}]))

@@ -2,14 +2,12 @@
 built from its result Dataset (mpsfdm.verify.assess)."""
 from __future__ import annotations
 
-import base64
-import io
 from typing import TYPE_CHECKING
 
 import numpy as np
 import xarray as xr
 
-from .page import render
+from .page import png_data, render
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -97,17 +95,11 @@ def figure(ds: xr.Dataset) -> Figure:
     return fig
 
 
-def png(fig: Figure) -> str:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    return base64.b64encode(buf.getvalue()).decode()
-
-
 def page(ds: xr.Dataset) -> str:
     text = (summary(ds) + ". Quantities: " + ds.attrs["quantities"] + ". The estimates follow Roache's grid convergence "
             "index on the three finest levels (compare.gci); an order and a target cost are given only where the ladder "
             "is in the asymptotic range.")
     section = {"id": "verify", "title": f"Grid convergence on {ds.attrs['scene']}", "text": text, "tables": [rows(ds)],
-               "images": [{"data": png(figure(ds)), "caption": "Error against one-thread CPU time per level; "
+               "images": [{"data": png_data(figure(ds)), "caption": "Error against one-thread CPU time per level; "
                            "solid: estimated from the ladder, dashed: against the exact solution where the scene has one."}]}
     return render(f"mpsfdm verify: {ds.attrs['scene']}", "verify", [], [section])

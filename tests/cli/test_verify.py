@@ -69,14 +69,14 @@ def test_plane_wave_estimates_bracket_the_true_error(tmp_path):
 def test_lamb_traces_estimate_brackets_the_exact_solution(tmp_path):
     """Lamb's problem on the free half block (exact: the discrete-wavenumber solution, compare.exact;
     no edge reflection reaches a receiver within the run) with the order-2 FDM on 12, 25 and 50
-    points per shortest wavelength: the traces' ladder is asymptotic at order 2 within 0.5 and the
+    points per shortest wavelength: the traces' ladder is asymptotic at order 2 within 0.1 and the
     finest level's true misfit lies inside its GCI band. (On the `lamb` preset the CPML's and the
     MPS sponge's reflections, which do not fall with the spacing, put the true error outside the
     band: the estimate sees discretisation error only.)"""
     res = _result(tmp_path, "lamb_half_block", "--methods", "fdm:o2")
     q = res["methods"]["FDM o2"]["quantities"]["traces"]
     assert q["asymptotic"] == 1 and q["bracketed"] == 1, q
-    assert 1.5 < q["observed_order"] < 2.5
+    assert abs(q["observed_order"] - 2) < 0.1, q  # measured 1.99
 
 
 @pytest.mark.slow
@@ -93,21 +93,21 @@ def test_a_user_scene_file_is_verified(tmp_path):
     assert "nan" not in r.stdout.lower()
 
 
-NO_OUTPUT = '''name = "mute"
-duration = 0.1
-[material]
-rho = 1000.0
-E = 1000.0
-nu = 0.25
-[geometry]
-Lx = 0.4
-Lz = 0.2
-[[forces]]
-x = 0.2
-z = 0.2
-fz = -1.0
-wavelet = { kind = "ricker", amplitude = 1.0, period = 0.25 }
-'''
+@pytest.mark.slow
+def test_the_plate_measures_converge_at_the_fdm_order(tmp_path):
+    """The smooth-drive paper plate with the order-2 FDM (34, 68, 137 points per wavelength): the
+    plate's own measures are taken (free-face strain, head-wave picks; no S0 speed, the plate is
+    too short for it) and the traces, snapshots and face strain converge at order 2 within 0.15
+    (measured 2.01, 2.03, 1.92)."""
+    res = _result(tmp_path, "uenishi2009_smooth", "--methods", "fdm:o2")
+    q = res["methods"]["FDM o2"]["quantities"]
+    assert set(q) == {"traces", "snapshots", "face_strain", "head_wave_picks"}
+    for name in ("traces", "snapshots", "face_strain"):
+        assert q[name]["asymptotic"] == 1 and abs(q[name]["observed_order"] - 2) < 0.15, (name, q[name])
+
+
+NO_OUTPUT = USER_SCENE.split("[receivers]")[0]  # the same block without its receivers
+
 
 BAD = {
     "target zero": (["--target", "0%"], "--target"),

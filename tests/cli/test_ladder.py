@@ -1,0 +1,57 @@
+"""The verify ladder (mpsfdm.ladder): spacings that divide the body, time steps that land on the
+snapshot times, and the refusals made before any run."""
+import math
+
+import pytest
+
+from mpsfdm.ladder import Plan, check_plan, common_divisor, make_ladder, snapped_dt
+from mpsfdm.verify import quantities_for
+from scene import ConfigError, load_scene
+
+
+def test_the_coarsest_spacing_divides_every_length():
+    """0.19 m x 1 m: every spacing is 0.01 m / k; 1.6 m x 0.6 m: 0.2 m / k. The Lamb scene's 10
+    points per wavelength (0.124 m) give 0.2/17 m, the largest such spacing with at least 10."""
+    assert common_divisor([1.0, 0.19]) == pytest.approx(0.01)
+    assert common_divisor([1.6, 0.6]) == pytest.approx(0.2)
+    lad = make_ladder("lamb", load_scene("lamb"), [10, 20, 40])
+    assert lad.spacings[0] == pytest.approx(0.2 / 17) and lad.ratio == 2
+    assert lad.spacings[2] == pytest.approx(0.2 / 68) and lad.ppw[0] >= 10
+    assert load_scene("lamb").shortest_wavelength() / (0.2 / 16) < 10  # the next coarser spacing has too few
+
+
+def test_the_time_step_lands_on_every_snapshot_time():
+    """Snapshots at 0.1 s and 0.25 s with a stable dt of 0.04 s: the largest dt' <= 0.04 s of which
+    both are whole multiples is 0.025 s; a scene without snapshot times keeps its dt."""
+    sc = load_scene("plane_wave", {"output.snapshot_times": [0.1, 0.25]})
+    dt = snapped_dt(sc, 0.04)
+    assert dt == pytest.approx(0.025)
+    assert all(abs(t / dt - round(t / dt)) < 1e-9 for t in (0.1, 0.25))
+    assert snapped_dt(load_scene("lamb"), 0.04) == 0.04
+
+
+def test_a_ladder_that_cannot_fit_in_memory_is_refused():
+    """The largest runs, one per worker at once, beyond 80 % of the available memory: refused
+    naming --ppw, before any run."""
+    p = Plan(make_ladder("lamb", load_scene("lamb"), [10, 20, 40]), ["fdm:o2"], {("fdm:o2", 0): object()}, {},
+             {("fdm:o2", 0): 1.0}, {("fdm:o2", 0): 1e18})
+    with pytest.raises(ConfigError, match="--ppw"):
+        check_plan(p, budget=100.0, workers=2)
+    with pytest.raises(ConfigError, match="--budget"):
+        check_plan(Plan(p.ladder, p.methods, p.jobs, {}, {("fdm:o2", 0): 101.0}, {("fdm:o2", 0): 1.0}), 100.0, 2)
+
+
+def test_each_scene_gets_the_measures_it_supports():
+    """The S0 speed only on the long driven strip, head-wave picks on the plate with a line top_1,
+    free-face strain where snapshots and a free face exist."""
+    names = lambda s: [q.name for q in quantities_for(load_scene(s))]
+    assert names("plate_s0") == ["traces", "s0_speed"]
+    assert names("uenishi2009") == ["traces", "snapshots", "face_strain", "head_wave_picks"]
+    assert names("plane_wave") == ["snapshots"]
+
+
+def test_the_shortest_wavelength_is_the_slowest_shear_wave_at_the_shortest_period():
+    """Lamb's 2 Hz Ricker in E = 1000 Pa, nu = 0.3, rho = 1000 kg/m3: cs / (2.5 f0) with
+    cs = sqrt(E / (2 (1 + nu) rho)); the plane Gaussian pulse of width 0.1 m: 2 pi 0.1 / 3."""
+    assert load_scene("lamb").shortest_wavelength() == pytest.approx(math.sqrt(1000 / 2.6 / 1000) / 5.0, rel=1e-12)
+    assert load_scene("plane_wave").shortest_wavelength() == pytest.approx(2 * math.pi * 0.1 / 3, rel=1e-12)

@@ -1,0 +1,32 @@
+"""The README's generated block (report.readme) and the study registry the Makefile reads."""
+import pytest
+from test_matrix import _lamb
+
+from report.readme import BEGIN, END, write_readme_block
+from studies.lamb import matrix as lamb_matrix
+from studies.registry import NAMES, make_rules
+
+
+def test_the_block_states_the_results_and_their_stamp(tmp_path):
+    """Between the markers the block gives the matrix verdicts and the Lamb misfits of the result
+    it is given, stamped with the results' commit; text outside the markers is kept; a README
+    without the markers is refused."""
+    ds = _lamb({"FDM o2": [0.06, 0.015, 0.00375], "MPS paper": [0.32, 0.16, 0.08]})
+    ds.attrs["git"] = "abc1234"
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# top\n{BEGIN}\nold numbers\n{END}\n# bottom\n")
+    write_readme_block(readme, {"lamb": ds}, lamb_matrix(ds), ["Headline: planted headline."])
+    text = readme.read_text()
+    assert text.startswith("# top\n") and text.endswith("# bottom\n") and "old numbers" not in text
+    assert "abc1234" in text and "planted headline." in text
+    assert "MPS paper: first order: not for accurate surface waves" in text
+    assert "MPS paper 32 %" in text and "FDM o2 6 %" in text
+    readme.write_text("# no markers\n")
+    with pytest.raises(SystemExit, match="markers"):
+        write_readme_block(readme, {"lamb": ds}, [], [])
+
+
+def test_the_makefile_rules_list_every_study_and_its_inputs():
+    rules = make_rules()
+    assert rules.splitlines()[0] == "STUDIES := " + " ".join(NAMES)
+    assert "$(RESULTS)/speed_error/result.nc: $(RESULTS)/convergence/result.nc $(RESULTS)/lamb/result.nc" in rules
