@@ -24,7 +24,8 @@ class FDMConfig:
     pml_width : cells of CPML beyond each absorbing edge
     pml_reflection : the CPML's target normal-incidence reflection coefficient R
     time_block : steps each cache-resident tile advances per sweep (uniform 2D bodies without CPML)
-    tile_bytes : rows of state per tile of that stepper [bytes], about a core's share of L2
+    tile_bytes : rows of state per tile of that stepper [bytes]; 0: TILE_L2_MULTIPLE times the L2 cache of
+        one core as read on the machine (fdm.steppers.tile_budget)
     """
 
     spacing: float = 0.01
@@ -37,7 +38,7 @@ class FDMConfig:
     pml_width: int = 20
     pml_reflection: float = 1e-4
     time_block: int = 4
-    tile_bytes: int = 1 << 20
+    tile_bytes: int = 0
 
     def __post_init__(self):
         if not self.spacing > 0:
@@ -54,8 +55,9 @@ class FDMConfig:
             raise ConfigError("config.pml_reflection", f"must be in (0, 1), got {self.pml_reflection}", "use 1e-3 to 1e-6")
         if self.time_block < 1:
             raise ConfigError("config.time_block", f"must be >= 1, got {self.time_block}", "use 1 to 8 steps")
-        if self.tile_bytes < 1:
-            raise ConfigError("config.tile_bytes", f"must be > 0, got {self.tile_bytes}", "use about 1 MB")
+        if self.tile_bytes < 0:
+            raise ConfigError("config.tile_bytes", f"must be >= 0, got {self.tile_bytes}",
+                              "use 0 (from the machine's L2) or about 1 MB")
         if not self.courant > 0:
             raise ConfigError("config.courant", f"must be > 0, got {self.courant}", "give a positive Courant number")
 

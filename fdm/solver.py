@@ -9,12 +9,7 @@ from scene import Scene
 
 from .config import FDMConfig
 from .run import FDMRun
-
-
-def keeps_displacement(scene: Scene) -> bool:
-    """Whether a run of the scene needs u: receiver traces, or displacement snapshots."""
-    snapshots = bool(scene.output.snapshot_times or scene.output.snapshot_steps)
-    return bool(scene.receivers.coordinates()) or (snapshots and any(f in ("ux", "uz", "uy") for f in scene.output.fields))
+from .work import keeps_displacement
 
 
 def make_run(scene: Scene, config: FDMConfig | None = None, backend: str = "numba") -> FDMRun:

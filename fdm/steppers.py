@@ -12,6 +12,7 @@ import math
 import numba as nb
 import numpy as np
 
+from mpsfdm.shared.machine import caches
 from mpsfdm.shared.registry import registrar
 
 from . import _blocked, _edges, _sweeps, _wavefront
@@ -23,20 +24,38 @@ from .grid import G, Grid
 from .loads import force_increments, load_slots, load_tractions
 from .model import Model
 
-# the state the 3D wavefront may keep in the shared cache (32 MiB of L3 on the machine it was tuned on)
-WAVEFRONT_CACHE_BYTES = 24 << 20
+# the share of the shared last-level cache (read from the machine, mpsfdm.shared.machine) that the 3D
+# wavefront's planes may fill; the rest holds the coefficient tables, the edge rules' rows and the OS's
+WAVEFRONT_CACHE_SHARE = 0.75
+
+
+# the 2D blocked stepper's tile, in L2 caches of one core (read from the machine); 2 reproduces the
+# fixed 1 MiB of earlier rounds on a 512 KiB-L2 core, and was not re-tuned
+TILE_L2_MULTIPLE = 2
+
+
+def tile_budget(config: FDMConfig) -> int:
+    """Bytes of rows per tile of the blocked stepper: config.tile_bytes, or TILE_L2_MULTIPLE L2 caches."""
+    return config.tile_bytes or TILE_L2_MULTIPLE * caches().l2
+
+
+def wavefront_time_block(plane_bytes: int, cache_bytes: float, most: int) -> int:
+    """Steps per sweep T (1 ... most) of the 3D wavefront: the largest whose planes between the
+    wavefront's ends, LAG (2T - 1) + 5 of them, fit in `cache_bytes`; 1 when none does."""
+    planes = lambda T: _wavefront.LAG * (2 * T - 1) + 5
+    return max([1] + [T for T in range(1, most + 1) if planes(T) * plane_bytes <= cache_bytes])
 
 
 def tiling(Nz: int, row_bytes: int, config: FDMConfig) -> tuple[int, np.ndarray | None]:
     """(steps per block T, tile seams) for the blocked stepper; seams None: one tile, one thread.
 
-    A tile holds at most about config.tile_bytes of rows; it must outlast 2T half-steps of shrinking by
+    A tile holds at most about tile_budget(config) bytes of rows; it must outlast 2T half-steps of shrinking by
     L = order/2 rows per side with the seam trapezoids disjoint: inner tiles >= (4T + 3) L rows,
     edge tiles >= (2T + 2) L + G + 2 (the z edges' images reach G rows in)."""
     T, L = max(1, config.time_block), config.order // 2
     shortest = max((4 * T + 3) * L, (2 * T + 2) * L + G + 2)
     # as many tiles as the cache budget asks, and at least two per thread where they fit
-    n_tiles = max(Nz // max(shortest, config.tile_bytes // row_bytes), min(Nz // shortest, 2 * nb.get_num_threads()))
+    n_tiles = max(Nz // max(shortest, tile_budget(config) // row_bytes), min(Nz // shortest, 2 * nb.get_num_threads()))
     if n_tiles < 2:
         return T, None
     return T, np.linspace(0, Nz, n_tiles + 1).round().astype(np.int64)
@@ -202,11 +221,9 @@ class WavefrontStepper(TwoPassStepper):
         self.force_at = tuple(np.array(c, dtype=np.int64).reshape(-1) for c in (zip(*at) if at else [(), (), (), ()]))
         no_field = np.zeros((0, 0, 0), dtype=g.dtype)  # u where no displacement is kept
         self.fields = tuple(F.get(name, no_field) for name in _sweeps.ROLES)
-        # as many steps per sweep as keep the planes between the wavefront's ends in cache
-        planes = lambda T: _wavefront.LAG * (2 * T - 1) + 5
-        plane_bytes = model.fields.S[:, 0].nbytes
-        self.time_block = max([1] + [T for T in range(1, config.time_block + 1)
-                                     if planes(T) * plane_bytes <= WAVEFRONT_CACHE_BYTES])
+        # as many steps per sweep as keep the planes between the wavefront's ends in this machine's cache
+        self.cache_bytes = WAVEFRONT_CACHE_SHARE * caches().l3
+        self.time_block = wavefront_time_block(model.fields.S[:, 0].nbytes, self.cache_bytes, config.time_block)
 
     def _advance(self, model: Model, k: int, n0: int, modes: np.ndarray, vals: np.ndarray, famp: np.ndarray) -> None:
         rules = model.edges

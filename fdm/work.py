@@ -40,9 +40,18 @@ def grid_counts(body_n: dict, absorbing: list, pml_width: int) -> tuple[dict, di
     return origin, n
 
 
-def work_estimate(scene: Scene, config: FDMConfig, displacement: bool = True,
+def keeps_displacement(scene: Scene) -> bool:
+    """Whether a run of the scene needs u: receiver traces, or displacement snapshots."""
+    snapshots = bool(scene.output.snapshot_times or scene.output.snapshot_steps)
+    return bool(scene.receivers.coordinates()) or (snapshots and any(f in ("ux", "uz", "uy") for f in scene.output.fields))
+
+
+def work_estimate(scene: Scene, config: FDMConfig, displacement: bool | None = None,
                   dt: float | None = None) -> tuple[float, float]:
-    """(bytes, steps) a run of the scene would take, from its sizes alone (nothing is allocated)."""
+    """(bytes, steps) a run of the scene would take, from its sizes alone (nothing is allocated);
+    displacement None: u is kept where the scene's outputs need it, as fdm.make_run keeps it."""
+    if displacement is None:
+        displacement = keeps_displacement(scene)
     dt = dt if dt is not None else time_step(scene, replace(config, check_stability=False))
     absorbing = absorbing_edges(scene)
     _, n = grid_counts(node_counts(scene, config.spacing), absorbing, config.pml_width)

@@ -229,6 +229,7 @@ class LSMPS(Scheme):
     A linear operator on the displacement, assembled once; the particles carry no rotation."""
 
     dims, layers, lattice_bound, faces, layouts, lattice_passes, hyperviscous = (2,), False, False, True, ("node", "cell"), False, True
+    bytes_per_particle = {2: 11500}  # the fits' assembly and the sparse operators (measured, as Scheme's)
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)

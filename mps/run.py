@@ -22,11 +22,6 @@ from .layout import set_ghosts, to_nodes
 from .schemes import SCHEMES
 from .timestep import stable_dt, time_step
 
-# state, reference positions and bonds per particle [bytes]: the bonds measured 486 (2D) and
-# 1477 (3D) bytes per particle (make bench), doubled for the neighbour build's temporaries
-BYTES_PER_PARTICLE = {2: 1200, 3: 3500}
-
-
 COMPONENT = {"ux": "x", "uz": "z", "uy": "y"}  # output field -> displacement component
 
 # the particles' arrays under the names the diagnostics, studies and tests read
@@ -42,7 +37,8 @@ def work_estimate(scene: Scene, config: MPSConfig, dt: float | None = None) -> t
     lo, hi = halo_rows(scene, config.re, absorbing_rows(scene, config))
     particles = math.prod(body_n[a] + lo[a] + hi[a] for a in body_n)
     steps = math.ceil(scene.duration / dt)
-    return particles * BYTES_PER_PARTICLE[scene.dim] + output_bytes(scene, dt, math.prod(body_n.values()), steps), steps
+    per = SCHEMES[config.scheme].bytes_per_particle
+    return particles * per.get(scene.dim, max(per.values())) + output_bytes(scene, dt, math.prod(body_n.values()), steps), steps
 
 
 class MPSRun:

@@ -39,6 +39,10 @@ class Scheme:
     cracks = True          # models cracks (mps.cracks)
     hyperviscous = False   # damps with config.hyperviscosity (mps.lsmps), which the stable dt must include
     lattice_passes = True  # runs the lattice row-stencil passes (mps._stencil*) where the bonds are the full lattice's
+    # peak resident memory of a run per particle [bytes] (state, bonds, the neighbour build's
+    # temporaries), measured as the rise of peak RSS over the process before the run
+    # (tests/mps/test_work_memory.py keeps the work estimate within 20 % of it)
+    bytes_per_particle = {2: 1200, 3: 3500}
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         """re: the influence radius [l0]; hourglass: the hourglass coefficient (TLSPH);
@@ -129,6 +133,7 @@ class Corrected(Scheme):
     """The paper's bonds with the pressure and its gradient renormalised by L_i (mps._schemes)."""
 
     dims, layers, lattice_bound = (2,), False, False
+    bytes_per_particle = {2: 2000}  # the bond lists and per-bond kernels (measured, as above)
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)
@@ -162,6 +167,7 @@ class TLSPH(Scheme):
     """Total-Lagrangian SPH with hourglass control (Ganzenmueller 2015; mps._schemes)."""
 
     dims, layers, lattice_bound = (2,), False, False
+    bytes_per_particle = {2: 2000}  # the bond lists and per-bond kernels (measured, as above)
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)

@@ -26,12 +26,11 @@ import numba as nb
 import numpy as np
 
 from fdm import FDMConfig, FDMRun
-from fdm import solve as fdm_solve
 from mps import MPSConfig, MPSRun
-from mps import solve as mps_solve
 from mps.bonds import lattice_bonds
 from scene import Boundaries, Boundary, Crack, Geometry, Layer, Output, PointForce, Receivers, Scene, load_scene
 
+from .shared import machine
 from .shared.jit import kernel
 
 
@@ -80,6 +79,7 @@ def _timed_steps(run, steps: int, repeats: int = 1) -> tuple[float, list[float]]
 
 
 def peak_rss_mb() -> float:
+    """This process's peak resident memory so far [MiB] (the bench's runs share it)."""
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
@@ -140,6 +140,7 @@ def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order
             "jit_s": jit, "setup_s": setup, "bytes_per_point_step": per_point,
             "time_block": run.time_block if run.blocked or run.stepper == "wavefront" else 1,
             "tiles": 0 if not run.blocked or run.tiles is None else len(run.tiles) - 1,
+            "cache_budget_bytes": getattr(run.loop, "cache_bytes", None), "caches": machine.caches().as_dict(),
             "field_bytes": fields, "peak_rss_mb": peak_rss_mb()}
 
 
@@ -220,25 +221,6 @@ def loop_calls(steps: int = 20) -> list[dict]:
         run = FDMRun(scene, FDMConfig(spacing=0.01, courant=0.3), displacement=False)
         rows.append({"case": name, "stepper": run.stepper,
                      "python_calls_per_step": python_calls_per_step(run, steps)})
-    return rows
-
-
-def float32_cost(scene_name: str = "uenishi2009_smooth", spacing: float = 0.005) -> list[dict]:
-    """Relative L2 difference of the float32 run's displacement snapshots from the float64 run's,
-    for each solver on the same scene and spacing, and each run's wall time."""
-    scene = load_scene(scene_name)
-    rows = []
-    for solver, solve, config in (("fdm", fdm_solve, FDMConfig), ("mps", mps_solve, MPSConfig)):
-        out, wall = {}, {}
-        for dtype in ("float64", "float32"):
-            solve(scene, config(spacing=spacing, dtype=dtype))  # compile or load first
-            t0 = time.perf_counter()
-            out[dtype] = solve(scene, config(spacing=spacing, dtype=dtype))
-            wall[dtype] = time.perf_counter() - t0
-        diff = {v: float(np.linalg.norm(out["float32"][v].values - out["float64"][v].values)
-                         / np.linalg.norm(out["float64"][v].values)) for v in ("ux", "uz")}
-        rows.append({"solver": solver, "scene": scene_name, "spacing": spacing, "rel_l2_diff": diff,
-                     "wall_s": wall})
     return rows
 
 

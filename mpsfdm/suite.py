@@ -8,14 +8,25 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing
-import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-import numba as nb
+from .bench import bench_devito, bench_fdm, bench_mps, loop_calls, stream_triad
+from .scaling import float32_cost, scaling_table
+from .shared import machine
 
-from .bench import bench_devito, bench_fdm, bench_mps, float32_cost, loop_calls, stream_triad
+
+def library_versions() -> dict[str, str]:
+    """Python's and each library's version the bench ran with ("not installed" for an absent peer)."""
+    out = {"python": sys.version.split()[0]}
+    for pkg in ("numpy", "numba", "scipy", "xarray", "devito"):
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
 
 
 # ---- suite -----------------------------------------------------------------------------------------
@@ -48,7 +59,7 @@ def suite(out: Path, quick: bool = False) -> dict:
     issue's target table in res["targets"]."""
     T = 2
     n_triad = 1 << (22 if quick else 25)
-    res = {"machine": {"cpus": os.cpu_count(), "python": sys.version.split()[0], "numba": nb.__version__,
+    res = {"machine": {**machine.describe(), "threads": T, "versions": library_versions(),
                        "stream_triad_gb_s": stream_triad(n_triad),
                        "stream_triad_gb_s_mccalpin_24B": stream_triad(n_triad, write_allocate=False)}, "runs": []}
     bw = res["machine"]["stream_triad_gb_s"] * 1e9
@@ -134,11 +145,12 @@ def suite(out: Path, quick: bool = False) -> dict:
         d = max(row["rel_l2_diff"].values())
         target(f"{row['solver'].upper()} float32 accuracy cost ({row['scene']}, h = {row['spacing']:g} m)",
                f"{100 * d:.3g} % of the float64 field (L2)", "measured", None)
-    # scaling: cost per step against size, 1e3 ... 1e7 points (FDM) and 1e3 ... 1e6 particles (MPS)
-    for n in ((32, 100, 316) if quick else (32, 100, 316, 1000, 3162)):
-        add({**bench_fdm(n, max(16, int(2e7 / n ** 2)) if not quick else 16, T), "scaling": True})
-    for n in ((32, 100) if quick else (32, 100, 316, 1000)):
-        add({**bench_mps(n, max(5, int(2e6 / n ** 2)) if not quick else 10, T, repeats=1), "scaling": True})
+    # scaling: rate and peak memory from about 1e4 points or particles to the largest run that fits
+    res["scaling"] = scaling_table(T, quick)
+    for r in res["scaling"]:
+        share = r["estimate_bytes"] / r["run_rss_bytes"]
+        target(f"work estimate / run memory, {r['solver']} {r['dim']}D {r.get('scheme', '')} n = {r['n']}".replace("  ", " "),
+               f"{share:.2f}", "0.8-1.2", 0.8 <= share <= 1.2)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(res, indent=2))
     return res
