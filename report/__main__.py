@@ -3,6 +3,7 @@ built only from study outputs (result.nc and the PNG figures beside them), openi
 verdict matrix; `--readme README.md` rewrites the README's block of generated numbers."""
 import argparse
 import importlib
+import json
 import sys
 from pathlib import Path
 
@@ -58,7 +59,8 @@ def main(argv: list[str] | None = None) -> int:
     out.write_text(render(HEADING, mode, findings, sections, [matrix_section(cells, mode)] if cells else []))
     print(f"report -> {out}")
     if args.readme:
-        write_readme_block(Path(args.readme), results, cells, findings)
+        bench = json.loads(Path(args.bench).read_text()) if Path(args.bench).exists() else None
+        write_readme_block(Path(args.readme), results, cells, findings, bench)
         print(f"readme numbers -> {args.readme}")
     return 0
 
