@@ -65,3 +65,13 @@ def test_target_spacing_follows_the_observed_order():
     assert t.extrapolated and t.spacing == pytest.approx(0.005) and t.cpu_s == pytest.approx(512.0)
     t = target_estimate(hs, err, cpu, 2.0, 0.2, 2)
     assert not t.extrapolated and t.level == 1 and t.cpu_s == 8.0
+
+
+def test_an_order_far_above_the_formal_one_is_not_asymptotic():
+    """A ladder converging at order 4 from a scheme of formal order 2 (errors cancelling between
+    levels) is refused as pre-asymptotic, with the formal order in the reason; the same ladder
+    from a fourth-order scheme is asymptotic."""
+    levels = ladder(4.0)
+    e = ladder_estimate(levels, 2.0, formal_order=2)
+    assert not e.asymptotic and "formal order 2" in e.reason
+    assert ladder_estimate(levels, 2.0, formal_order=4).asymptotic
