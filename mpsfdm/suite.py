@@ -17,6 +17,8 @@ from .bench import bench_devito, bench_fdm, bench_mps, loop_calls, stream_triad
 from .scaling import float32_cost, scaling_table
 from .shared import machine
 
+GUARDED_BYTES = 64 << 20
+
 
 def library_versions() -> dict[str, str]:
     """Python's and each library's version the bench ran with ("not installed" for an absent peer)."""
@@ -147,7 +149,9 @@ def suite(out: Path, quick: bool = False) -> dict:
                f"{100 * d:.3g} % of the float64 field (L2)", "measured", None)
     # scaling: rate and peak memory from about 1e4 points or particles to the largest run that fits
     res["scaling"] = scaling_table(T, quick)
-    for r in res["scaling"]:
+    # the guard's estimate is a target where the guard matters: runs of 64 MiB and more (below, a few
+    # MiB of fixed per-run overhead, thread pools and small tables, dominate; the table shows them all)
+    for r in (r for r in res["scaling"] if r["run_rss_bytes"] >= GUARDED_BYTES):
         share = r["estimate_bytes"] / r["run_rss_bytes"]
         target(f"work estimate / run memory, {r['solver']} {r['dim']}D {r.get('scheme', '')} n = {r['n']}".replace("  ", " "),
                f"{share:.2f}", "0.8-1.2", 0.8 <= share <= 1.2)

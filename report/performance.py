@@ -100,7 +100,8 @@ def bench_section(bench_file: Path, findings: list[str], sections: list[dict]) -
                                  _table(["machine (absolute rates are this machine's; the targets are ratios)", ""],
                                         machine_rows)],
                          images=[{"data": data,
-                                  "caption": "Left: wall time per point (particle) step against size, each size in a "
+                                  "caption": "Left: wall time per point (particle) step against size (float64, the bench's "
+                                             "threads), each size in a "
                                              "fresh process (dashed: where 40 bytes a point outgrow this machine's L2 "
                                              "and L3). Right: each run's memory (rise of peak RSS) and the work "
                                              "guard's estimate (x) against size."}]))
