@@ -19,8 +19,7 @@ The acceleration is Navier's,
     rho a = (lam + 2 mu) grad div u - mu curl curl u
           = ((lam + 2 mu) H_x,xx + mu H_x,zz + (lam + mu) H_z,xz,  (lam + 2 mu) H_z,zz + mu H_z,xx + (lam + mu) H_x,xz),
 
-linear in the neighbours' differences: a_i = sum_j B_ij (u_j - u_i) + sum_loads g_i T, the 2 x 2
-blocks B_ij assembled once (`assemble`).
+linear in the neighbours' differences: a_i = sum_j B_ij (u_j - u_i) + sum_loads g_i T, 2 x 2 blocks B_ij assembled once.
 
 The operator K (a = K u) is not symmetric. On a lattice strip its spectrum is real; at corners a
 few surface modes are weakly unstable (Im omega up to 2e-3 cp/l0), so the scheme adds the
