@@ -16,9 +16,11 @@ Every plane is updated with the row kernels of the two-pass sweeps (`velocity_ro
           then, in a second parallel loop, the images of the x and y edges, which act within
           the plane, and the traction ghosts (x edges, then y edges) of the plane two behind,
           whose neighbours are done;
-  phase B (serial): once a half-step has reached plane 2 or the last plane, the z edge's images
-          and, for a velocity half-step, the traction ghosts of the two end planes in the
-          two-pass order (images on every edge, then ghosts on the x, z and y edges).
+  phase B (once a half-step has reached plane 2 or the last plane): the z edge's images and,
+          for a velocity half-step, the traction ghosts of the two end planes in the two-pass
+          order (images on every edge, then ghosts on the x, z and y edges), stage by stage, each
+          stage a parallel loop over the row chunks: a stage reads other chunks' lines only where
+          an earlier stage finished them. (Run serially, this phase left one thread idle.)
 
 Why LAG = 3: the z edges' images need planes 0-2 of a half-step before the next half-step may
 read its ghost planes, and a stress plane needs the velocity two planes above it (order 4) and the
@@ -86,50 +88,47 @@ def _ghosts(S, g, axis, r0, r1, Ny, m, table, plane, perms, body, cjk, fp, axes,
 
 
 @kernel()
-def _z_images(S, side, velocity, m, v, table, plane, perms, lines, axes, G):
-    """The images on the ghost planes beyond z edge `side`, in the two-pass order: the x edges'
-    images there, the z edge's, then the y edges' (the x and y edges' prescribed tangential
-    velocity on those planes is read by the traction ghosts of the end planes)."""
+def _z_images(S, side, velocity, r0, r1, Ny, m, v, table, plane, perms, lines, axes, G):
+    """The images on the ghost planes beyond z edge `side` on the y lines of the rows [r0, r1) (and
+    the y ghost lines beside them), in the two-pass order: the x edges' images there, the z edge's,
+    then the y edges' where the chunk holds that edge (the x and y edges' prescribed tangential
+    velocity on those planes is read by the traction ghosts of the end planes). Each line's images
+    read only that line, so the chunks run in parallel."""
     Nz = S.shape[1] - 2 * G
     g0 = 0 if side == 0 else G + Nz
     for axis in (X_EDGE, Z_EDGE, Y_EDGE):
         for e in range(perms.shape[0]):
             if axes[e] != axis or (axis == Z_EDGE and table[e, SIDE] != side):
                 continue
+            # the chunk's y lines: the view's k axis for an x edge, its j axis for the z edge
+            y0 = 0 if r0 == 0 else G + r0
+            y1 = lines[e, 1 if axis == X_EDGE else 0] if r1 == Ny else G + r1
+            if axis == X_EDGE:
+                j0, j1, k0, k1 = g0, g0 + G, y0, y1
+            elif axis == Z_EDGE:
+                j0, j1, k0, k1 = y0, y1, 0, lines[e, 1]
+            elif (table[e, SIDE] == 0 and r0 == 0) or (table[e, SIDE] == 1 and r1 == Ny):
+                j0, j1, k0, k1 = g0, g0 + G, 0, lines[e, 1]
+            else:
+                continue
             p = perms[e]
             A = S.transpose((p[0], p[1], p[2], p[3]))
-            j0, j1 = (0, lines[e, 0]) if axis == Z_EDGE else (g0, g0 + G)
             if velocity:
-                velocity_images(A, table, e, m, v, G, j0, j1, 0, lines[e, 1])
+                velocity_images(A, table, e, m, v, G, j0, j1, k0, k1)
             else:
-                stress_images(A, table, e, m, plane, G, j0, j1, 0, lines[e, 1])
+                stress_images(A, table, e, m, plane, G, j0, j1, k0, k1)
 
 
 @kernel()
-def _z_ghosts(S, side, m, table, plane, perms, body, cjk, fp, axes, G):
-    """The traction ghosts of z edge `side` (where its normal traction is prescribed)."""
+def _z_ghosts(S, side, r0, r1, m, table, plane, perms, body, cjk, fp, axes, G):
+    """The traction ghosts of z edge `side` (where its normal traction is prescribed) on the body
+    lines of the rows [r0, r1)."""
     for e in range(perms.shape[0]):
         if axes[e] == Z_EDGE and table[e, SIDE] == side and m[e, 0] == TRACTION:
             p = perms[e]
             A = S.transpose((p[0], p[1], p[2], p[3]))
-            traction_ghosts(A, table, e, m, plane, cjk[e, 0], cjk[e, 1], fp[0], fp[1], body[e, 0], body[e, 1],
-                            body[e, 2], body[e, 3], G)
-
-
-@kernel()
-def _end_planes(S, q, m, v, table, plane, perms, lines, body, cjk, fp, axes, G):
-    """Phase B of a velocity half-step that has just updated plane q = 2 or the last plane: the
-    z edge's images, then the traction ghosts of the two end planes in the two-pass order (x
-    edges, the z edge, y edges)."""
-    Nz, Ny = S.shape[1] - 2 * G, S.shape[2] - 2 * G
-    side = 0 if q == 2 else 1
-    _z_images(S, side, True, m, v, table, plane, perms, lines, axes, G)
-    g0 = 0 if side == 0 else Nz - 2
-    for g in (g0, g0 + 1):
-        _ghosts(S, g, X_EDGE, 0, Ny, Ny, m, table, plane, perms, body, cjk, fp, axes, G)
-    _z_ghosts(S, side, m, table, plane, perms, body, cjk, fp, axes, G)
-    for g in (g0, g0 + 1):
-        _ghosts(S, g, Y_EDGE, 0, Ny, Ny, m, table, plane, perms, body, cjk, fp, axes, G)
+            j0, j1 = max(body[e, 0], G + r0), min(body[e, 1], G + r1)
+            traction_ghosts(A, table, e, m, plane, cjk[e, 0], cjk[e, 1], fp[0], fp[1], j0, j1, body[e, 2], body[e, 3], G)
 
 
 @kernel(parallel=True)
@@ -190,10 +189,24 @@ def advance_wavefront_3d(S, vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, ux, uy, uz
                 if h % 2 == 1 and 2 <= g <= Nz - 3:
                     for axis in (X_EDGE, Y_EDGE):
                         _ghosts(S, g, axis, r0, r1, Ny, modes[n], table, plane, perms, body, cjk, fp, axes, G)
-            for h in range(h_lo, h_hi + 1):  # phase B: the z edges
+            for h in range(h_lo, h_hi + 1):  # phase B: the z edges, stage by stage, each over the row chunks
                 q, n = p - LAG * (h - 1), n0 + (h - 1) // 2
                 if q == 2 or q == Nz - 1:
-                    if h % 2 == 1:
-                        _end_planes(S, q, modes[n], vals[n], table, plane, perms, lines, body, cjk, fp, axes, G)
-                    else:
-                        _z_images(S, 0 if q == 2 else 1, False, modes[n], vals[n], table, plane, perms, lines, axes, G)
+                    side, velocity = (0 if q == 2 else 1), h % 2 == 1
+                    m, v = modes[n], vals[n]
+                    for c in prange(chunks):
+                        _z_images(S, side, velocity, c * Ny // chunks, (c + 1) * Ny // chunks, Ny, m, v, table, plane,
+                                  perms, lines, axes, G)
+                    if velocity:  # the end planes' traction ghosts: x edges, the z edge, then y edges
+                        g0 = 0 if side == 0 else Nz - 2
+                        for c in prange(chunks):
+                            for g in range(g0, g0 + 2):
+                                _ghosts(S, g, X_EDGE, c * Ny // chunks, (c + 1) * Ny // chunks, Ny, m, table, plane,
+                                        perms, body, cjk, fp, axes, G)
+                        for c in prange(chunks):
+                            _z_ghosts(S, side, c * Ny // chunks, (c + 1) * Ny // chunks, m, table, plane, perms, body,
+                                      cjk, fp, axes, G)
+                        for c in prange(chunks):
+                            for g in range(g0, g0 + 2):
+                                _ghosts(S, g, Y_EDGE, c * Ny // chunks, (c + 1) * Ny // chunks, Ny, m, table, plane,
+                                        perms, body, cjk, fp, axes, G)

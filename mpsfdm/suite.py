@@ -14,6 +14,7 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from .bench import bench_devito, bench_fdm, bench_mps, loop_calls, stream_triad
+from .ceiling import bench_rows_in_cache
 from .scaling import float32_cost, scaling_table
 from .shared import machine
 
@@ -72,7 +73,7 @@ def suite(out: Path, quick: bool = False) -> dict:
     bw_state = res["machine"]["stream_triad_gb_s_at_2d_state_size"] * 1e9
 
     def add(r):
-        if "mpts_per_s" in r and r["solver"] == "fdm":
+        if "bytes_per_point_step" in r:
             r["bandwidth_fraction"] = r["mpts_per_s"] * 1e6 * r["bytes_per_point_step"] / bw
             if r["dim"] == 2 and r["points"] == big ** 2:
                 r["bandwidth_fraction_at_state_size"] = r["mpts_per_s"] * 1e6 * r["bytes_per_point_step"] / bw_state
@@ -105,11 +106,17 @@ def suite(out: Path, quick: bool = False) -> dict:
             ours = add(bench_fdm(n3, steps3, T, dtype, order, 3))
             if order == 2:  # what the wavefront gains over the two-pass loop
                 add(bench_fdm(n3, steps3, T, dtype, order, 3, two_pass=True))
+            rows = add(bench_rows_in_cache(n3, steps3, T, dtype, order))
             devito = _devito_pair(res, add, n3, steps3, T, dtype, order, 3)
             if devito:
                 r = _ratio(ours, devito)
                 target(f"FDM 3D {n3}^3 order {order} {dtype} / Devito", f"{r['ratio']:.2f}x ({r['range'][0]:.2f}-{r['range'][1]:.2f})",
                        ">= 2.5x", r["ratio"] >= 2.5)
+                # what bounds the ratio: the same row kernels with every field in cache, against Devito
+                c = _ratio(rows, devito)
+                target(f"FDM 3D order {order} {dtype}: its row kernels with the fields in cache / Devito",
+                       f"{c['ratio']:.2f}x ({c['range'][0]:.2f}-{c['range'][1]:.2f}); the wavefront reaches "
+                       f"{ours['mpts_per_s'] / rows['mpts_per_s']:.2f} of it", "measured", None)
     res["loop_calls"] = loop_calls()
     for row in res["loop_calls"]:
         target(f"FDM {row['case']}: Python calls per step in the time loop", f"{row['python_calls_per_step']:.1f} ({row['stepper']})",

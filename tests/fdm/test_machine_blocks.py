@@ -7,6 +7,7 @@ import pytest
 
 import fdm.steppers as steppers
 from fdm import FDMConfig, FDMRun
+from mpsfdm import ceiling
 from mpsfdm.bench import _square_scene
 from mpsfdm.shared.machine import Caches, cpu_count_in, parse_size, read_caches
 
@@ -65,3 +66,15 @@ def test_the_2d_tiles_follow_the_l2_cache(monkeypatch):
     small, large = tiles(256 << 10), tiles(4 << 20)
     assert small > large
     assert tiles(4 << 20, tile_bytes=512 << 10) == small
+
+
+@pytest.mark.parametrize("l3", [1 << 20, 4 << 20])
+def test_the_bench_ceiling_box_fits_the_cache_it_reads(monkeypatch, l3):
+    """mpsfdm.ceiling.bench_rows_in_cache (the row kernels with every field in cache: what bounds the
+    3D wavefront) sizes its box from the L3 it reads: its nine fields fill at most the wavefront's
+    share of that cache, a larger cache gets more planes, and the sweep reports a finite rate."""
+    monkeypatch.setattr(ceiling.machine, "caches", lambda: Caches(32 << 10, 512 << 10, l3, 2, "test"))
+    r = ceiling.bench_rows_in_cache(24, 2, 2, "float64", 2, repeats=1)
+    assert r["field_bytes"] <= steppers.WAVEFRONT_CACHE_SHARE * l3 and r["planes"] >= 4
+    assert r["planes"] == int(steppers.WAVEFRONT_CACHE_SHARE * l3 // (9 * 28 ** 2 * 8)) - 4
+    assert r["mpts_per_s"] > 0 and r["steps"] >= 1
