@@ -12,10 +12,13 @@ without races; a plane's update reads planes within 2 of its own.
 Every plane is updated with the row kernels of the two-pass sweeps (`velocity_row_3d`,
 `stress_row_3d`) and the edge kernels of fdm/_edges.py, in the two-pass order where it matters:
 
-  phase A (parallel, per half-step and row chunk): the plane's rows, point forces and u += dt v;
-          then, in a second parallel loop, the images of the x and y edges, which act within
+  phase A (parallel, one task per half-step and row chunk): the plane's rows, point forces and
+          u += dt v; then the images of the x and y edges on the chunk's lines, which act within
           the plane, and the traction ghosts (x edges, then y edges) of the plane two behind,
-          whose neighbours are done;
+          whose neighbours are done. The edge rules write ghost lines that no task of the same
+          position reads (a stress plane reads the x and y ghosts of its own plane only, set one
+          position or more before), so one parallel loop holds it all; a second loop for the
+          edges, as in earlier rounds, cost a barrier per position;
   phase B (once a half-step has reached plane 2 or the last plane): the z edge's images and,
           for a velocity half-step, the traction ghosts of the two end planes in the two-pass
           order (images on every edge, then ghosts on the x, z and y edges), stage by stage, each
@@ -138,9 +141,9 @@ def advance_wavefront_3d(S, vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, ux, uy, uz
     """n_steps leapfrog steps of a 3D run in blocks of T (S: [field, z, y, x], Nz >= 6).
 
     The fields come twice: stacked in S for the edge kernels, and as separate arrays for the row
-    loop, whose body touches nothing else, so numba compiles it with the fields marked as not
-    aliasing one another (as in a two-pass kernel); without that, LLVM's runtime overlap tests
-    exceed its limit and the stress rows stay scalar. ux, uy, uz are empty without displacement."""
+    loops, whose bodies touch nothing else, so that LLVM vectorises them without runtime overlap
+    tests, which exceed its limit on nine fields (folding the x edges' images into a row loop
+    halved the rate: measured). ux, uy, uz are empty without displacement."""
     Nz, Ny, Nx = S.shape[1] - 2 * G, S.shape[2] - 2 * G, S.shape[3] - 2 * G
     s_v, c1, c2, dt_lam, dt_mu, inv_h, dt = real[0] * real[6], real[4], real[5], real[1], real[2], real[6], real[7]
     cx, cy, cz = coef[0], coef[1], coef[2]
@@ -180,10 +183,6 @@ def advance_wavefront_3d(S, vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, ux, uy, uz
                     for jj in range(r0, r1):
                         stress_row_3d(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, dt_lam, dt_mu, inv_h, ax1, ax2, ay1, ay2,
                                       az1, az2, bx1, bx2, by1, by2, bz1, bz2, Nz, Ny, Nx, q, jj, order2)
-            for t in prange(nh * chunks):  # phase A: the x and y edges' images on those planes
-                c, h = t // nh, h_lo + t % nh
-                q, n = p - LAG * (h - 1), n0 + (h - 1) // 2
-                r0, r1 = c * Ny // chunks, (c + 1) * Ny // chunks
                 _plane_images(S, h % 2 == 1, q, r0, r1, Ny, modes[n], vals[n], table, plane, perms, lines, axes, G)
                 g = q - 2  # its traction ghosts: planes g-2 ... g+1 are done (the end planes wait for phase B)
                 if h % 2 == 1 and 2 <= g <= Nz - 3:
