@@ -50,10 +50,16 @@ def bench_lines(bench: dict) -> list[str]:
                        f"{r['solver'].upper()} {r['dim']}D {r.get('scheme', '')} {r['size']:.3g} "
                        f"{'points' if r['solver'] == 'fdm' else 'particles'} ({r['run_rss_bytes'] / 2**30:.2g} GiB)"
                        .replace("  ", " ") for r in largest) + ".")
-    ratios = [t for t in bench.get("targets", []) if t["figure"].startswith("FDM 3D") and "Devito" in t["figure"]]
+    devito = [t for t in bench.get("targets", []) if t["figure"].startswith("FDM 3D") and t["figure"].endswith("/ Devito")]
+    ratios = [t for t in devito if "in cache" not in t["figure"]]
     if ratios:
         out.append("- 3D FDM against Devito (target 2.5x): " + "; ".join(
             f"{t['figure'].removeprefix('FDM 3D ').removesuffix(' / Devito')} {t['measured']}" for t in ratios) + ".")
+    ceilings = [t for t in devito if "in cache" in t["figure"]]
+    if ceilings:
+        out.append("- What bounds those ratios: the wavefront's row kernels with every field in cache, against Devito: "
+                   + "; ".join(f"{t['figure'].removeprefix('FDM 3D ').split(':')[0]} {t['measured']}" for t in ceilings)
+                   + ".")
     return out
 
 
