@@ -40,9 +40,10 @@ class Scheme:
     hyperviscous = False   # damps with config.hyperviscosity (mps.lsmps), which the stable dt must include
     lattice_passes = True  # runs the lattice row-stencil passes (mps._stencil*) where the bonds are the full lattice's
     # peak resident memory of a run per particle [bytes] (state, bonds, the neighbour build's
-    # temporaries), measured as the rise of peak RSS over the process before the run
-    # (tests/mps/test_work_memory.py keeps the work estimate within 20 % of it)
-    bytes_per_particle = {2: 1200, 3: 3500}
+    # temporaries), measured as the rise of peak RSS over the process before the run (make bench's
+    # scaling table: 3D 3080 B at 2.6e6 particles; tests/shared/test_work_memory.py keeps the work
+    # estimate within 20 % of it)
+    bytes_per_particle = {2: 1200, 3: 3100}
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         """re: the influence radius [l0]; hourglass: the hourglass coefficient (TLSPH);

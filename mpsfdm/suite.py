@@ -17,6 +17,7 @@ from .bench import bench_devito, bench_fdm, bench_mps, loop_calls, stream_triad
 from .ceiling import bench_rows_in_cache
 from .scaling import float32_cost, scaling_table
 from .shared import machine
+from .shared.schema import git_revision
 
 GUARDED_BYTES = 64 << 20
 
@@ -62,7 +63,7 @@ def suite(out: Path, quick: bool = False) -> dict:
     issue's target table in res["targets"]."""
     T = 2
     n_triad = 1 << (22 if quick else 25)
-    res = {"machine": {**machine.describe(), "threads": T, "versions": library_versions(),
+    res = {"git": git_revision(), "machine": {**machine.describe(), "threads": T, "versions": library_versions(),
                        "stream_triad_gb_s": stream_triad(n_triad),
                        "stream_triad_gb_s_mccalpin_24B": stream_triad(n_triad, write_allocate=False)}, "runs": []}
     bw = res["machine"]["stream_triad_gb_s"] * 1e9

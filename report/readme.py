@@ -53,7 +53,7 @@ def bench_lines(bench: dict) -> list[str]:
     devito = [t for t in bench.get("targets", []) if t["figure"].startswith("FDM 3D") and t["figure"].endswith("/ Devito")]
     ratios = [t for t in devito if "in cache" not in t["figure"]]
     if ratios:
-        out.append("- 3D FDM against Devito (target 2.5x): " + "; ".join(
+        out.append(f"- 3D FDM against Devito (target 2.5x; make bench at commit {bench.get('git', 'unrecorded')}): " + "; ".join(
             f"{t['figure'].removeprefix('FDM 3D ').removesuffix(' / Devito')} {t['measured']}" for t in ratios) + ".")
     ceilings = [t for t in devito if "in cache" in t["figure"]]
     if ceilings:

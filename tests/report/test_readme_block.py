@@ -37,7 +37,7 @@ def test_the_block_states_the_bench_largest_runs_and_devito_ratios():
     the 3D ratios to Devito as measured, and apart from them the in-cache ceiling of the row
     kernels that bounds those ratios."""
     from report.readme import bench_lines
-    bench = {"machine": {"cpu_model": "Test CPU", "cpus": 2, "memory_bytes": 24 << 30},
+    bench = {"git": "abc1234", "machine": {"cpu_model": "Test CPU", "cpus": 2, "memory_bytes": 24 << 30},
              "scaling": [{"solver": "fdm", "dim": 2, "size": 1.6e8, "run_rss_bytes": 6.5 * 2**30, "largest_that_fits": True},
                          {"solver": "fdm", "dim": 2, "size": 4e7, "run_rss_bytes": 1.6 * 2**30}],
              "targets": [{"figure": "FDM 3D 200^3 order 2 float32 / Devito", "measured": "1.38x (1.34-1.42)"},
@@ -46,6 +46,7 @@ def test_the_block_states_the_bench_largest_runs_and_devito_ratios():
     lines = bench_lines(bench)
     assert lines[0] == ("- Largest runs that fit here (make bench; Test CPU, 2 CPUs, 24 GiB): FDM 2D 1.6e+08 points "
                         "(6.5 GiB).")
-    assert lines[1] == "- 3D FDM against Devito (target 2.5x): 200^3 order 2 float32 1.38x (1.34-1.42)."
+    assert lines[1] == ("- 3D FDM against Devito (target 2.5x; make bench at commit abc1234): 200^3 order 2 float32 "
+                        "1.38x (1.34-1.42).")
     assert lines[2] == ("- What bounds those ratios: the wavefront's row kernels with every field in cache, against "
                         "Devito: order 2 float32 2.78x (2.5-2.9); the wavefront reaches 0.42 of it.")
