@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[2]
 KERNEL_SOURCES = ("mpsfdm/shared/jit.py", "fdm/_kernels.py", "fdm/_blocked.py", "fdm/_sweeps.py", "fdm/_wavefront.py", "fdm/_edges.py",
                   "fdm/_cracks.py", "mps/_kernels.py",
                   "mps/_stencil.py", "mps/_stencil_3d.py", "mps/_stencil_remedies.py", "mps/_schemes.py", "mps/_edges.py",
-                  "mpsfdm/bench.py")
+                  "mpsfdm/bench.py", "mpsfdm/ceiling.py")
 
 
 def kernel_hash(root: Path = ROOT, sources: tuple[str, ...] = KERNEL_SOURCES) -> str:
