@@ -4,8 +4,8 @@ cache. Temporal blocking can at best remove the memory traffic between the cache
 stepper built on these rows runs faster; the bench states both rates against Devito's."""
 from __future__ import annotations
 
-import time
 from dataclasses import replace
+from types import SimpleNamespace
 
 import numba as nb
 import numpy as np
@@ -15,7 +15,7 @@ from fdm._kernels import stress_3d, velocity_3d
 from fdm.grid import G
 from fdm.steppers import WAVEFRONT_CACHE_SHARE
 
-from .bench import _square_scene
+from .bench import _square_scene, _timed_steps
 from .shared import machine
 from .shared.jit import kernel
 
@@ -53,14 +53,7 @@ def bench_rows_in_cache(size: int, steps: int, threads: int, dtype: str = "float
     sweeps = lambda k: _row_sweeps(*fields, k, run.loop.coef, run.loop.real, order == 2, G)
     points = size * size * nz
     reps = max(1, round(steps * size / nz))  # as many point updates as `steps` steps of the size^3 cube
-    t0 = time.perf_counter()
-    sweeps(1)
-    jit = time.perf_counter() - t0
-    walls = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        sweeps(reps)
-        walls.append(time.perf_counter() - t0)
+    jit, walls = _timed_steps(SimpleNamespace(advance=sweeps), reps, repeats)
     rates = [points * reps / w / 1e6 for w in walls]
     return {"solver": "fdm", "stepper": "rows in cache", "dim": 3, "order": order, "dtype": dtype, "threads": threads,
             "points": points, "planes": nz, "steps": reps, "jit_s": jit, "field_bytes": sum(f.nbytes for f in fields),
