@@ -63,6 +63,17 @@ def _left_files(folder: Path, keep=("plain.txt",)):
     return sorted(p.name for p in folder.iterdir() if p.name not in keep)
 
 
+def test_a_force_without_direction_is_refused(tmp_path, capsys):
+    """A point force is a direction times its wavelet (PointForce.components normalises it): all
+    components zero (Lamb's load is vertical, so fz = 0 leaves none) is refused for both solvers
+    in one line naming forces[0].fz, before any run and without a file."""
+    out = tmp_path / "run.nc"
+    for solver in ("fdm", "mps"):
+        code, err = _main(["run", "lamb", "--solver", solver, "--out", str(out), "--quiet", "--set", "forces.0.fz=0"], capsys)
+        assert code == 2 and len(err) == 1 and "forces[0].fz" in err[0] and "no direction" in err[0], err
+        assert _left_files(tmp_path) == []
+
+
 @pytest.mark.parametrize("case", sorted(RUN_CASES))
 def test_bad_run_input_is_refused_before_any_work(case, tmp_path, capsys):
     """Each bad scene or config value: exit 2, one line naming the field, no file of any kind, and
