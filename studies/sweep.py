@@ -1,7 +1,7 @@
 """Sweeps of solver runs on dask.distributed.
 
-By default a LocalCluster with one single-threaded worker per core (NUMBA_NUM_THREADS=1 in each
-worker, so that two runs never share a core and each run's wall time is its own); an existing
+By default a LocalCluster with one single-threaded worker per core (each task sets numba's threads
+to one, so that two runs never share a core and each run's wall time is its own); an existing
 cluster with `--scheduler ADDRESS` or the MPSFDM_SCHEDULER environment variable; in-process with
 scheduler "serial". Each run writes its file as soon as it finishes (`common.run_cached`, named by
 a hash of its parameters), so a rerun skips finished runs and a killed sweep loses nothing that
@@ -17,6 +17,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterator
+
+import numba as nb
 
 from scene import load_scene, make_config
 
@@ -43,6 +45,12 @@ def _run(outdir: str, job: Job) -> tuple[str | None, str | None, float]:
         return None, f"{type(err).__name__}: {err}", time.monotonic() - start
 
 
+def _one_thread(fn: Callable, *args: object) -> object:
+    """fn(*args) with numba on one thread: a worker's task shares no core with the other workers."""
+    nb.set_num_threads(1)
+    return fn(*args)
+
+
 def scheduler_address(explicit: str | None = None) -> str | None:
     return explicit or os.environ.get("MPSFDM_SCHEDULER") or None
 
@@ -66,9 +74,14 @@ def cluster_client(scheduler: str | None, n_tasks: int) -> Iterator:
         dashboard = os.environ.get("MPSFDM_DASHBOARD") or None
         if dashboard and not importlib.util.find_spec("bokeh"):
             dashboard = None
+        # memory_limit=0: a sweep's memory is checked against the whole machine before it starts
+        # (mpsfdm.ladder, the solvers' work estimates), and dask's default share per worker
+        # (memory / workers) would kill and restart a large run the machine holds. No
+        # NUMBA_NUM_THREADS here: a worker the nanny restarts does not get it back, and numba
+        # then refuses every kernel; each run sets its one thread itself (common.run_cached)
         cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=dashboard or ":0",
-                               env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
+                               dashboard_address=dashboard or ":0", memory_limit=0,
+                               env={"OMP_NUM_THREADS": "1"})
         client = Client(cluster)
     link = getattr(client, "dashboard_link", None) if (address or dashboard) else None
     print(f"  {n_tasks} runs on {len(client.scheduler_info()['workers'])} dask workers"
@@ -98,7 +111,7 @@ def map_calls(fn: Callable, calls: list[tuple], scheduler: str | None = None) ->
                 report(k)
             return out
         from dask.distributed import as_completed
-        futures = [client.submit(fn, *args, pure=False) for args in calls]
+        futures = [client.submit(_one_thread, fn, *args, pure=False) for args in calls]
         for k, _ in enumerate(as_completed(futures), 1):
             report(k)
         return client.gather(futures)

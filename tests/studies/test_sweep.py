@@ -1,4 +1,8 @@
 """The dask sweep: runs on a LocalCluster, skips finished runs, reports failures without stopping."""
+import os
+from pathlib import Path
+
+import numba
 import numpy as np
 
 from studies import sweep
@@ -64,3 +68,31 @@ def test_a_sweep_cluster_has_no_dashboard_unless_asked(monkeypatch, capsys):
             assert a is not None and b is not None
     assert not [w for w in caught if "8787" in str(w.message) or "Port" in str(w.message)]
     assert "dashboard" not in capsys.readouterr().out
+
+
+def _numba_threads_after_a_run(outdir: str) -> int:
+    """In a worker: the first call kills its worker process (as dask's nanny does when a run
+    exceeds its memory cap), so that the task is retried on the restarted worker; there, one
+    run, then the worker's numba thread count (module level: workers import it)."""
+    first = Path(outdir) / "killed-once"
+    if not first.exists():
+        first.touch()
+        os._exit(1)
+    sweep._run(outdir, Job("fdm", "uenishi2009", {"order": 2}))
+    return numba.get_num_threads()
+
+
+def test_a_restarted_worker_still_runs_and_no_worker_has_a_memory_cap(tmp_path):
+    """The sweep's LocalCluster: no worker carries dask's default memory cap (memory / workers),
+    which killed a 12 GB lsmps run of `make coverage` on a 24 GB machine that the ladder had
+    checked, and whose restarted workers then refused every kernel ('Cannot set
+    NUMBA_NUM_THREADS to a different value once the threads have been launched': the cluster
+    passed NUMBA_NUM_THREADS through its env, which a restarted worker receives only after
+    numba has started its threads); a worker restarted after its process died runs a solver
+    and each task runs on one numba thread. (A planted cap fails the first assertion; the env
+    race itself does not show with a restart as fast as this one, so the fix is to pass no
+    NUMBA_NUM_THREADS at all: sweep._one_thread sets the threads per task.)"""
+    with sweep.cluster_client(None, 2) as client:
+        assert all(w["memory_limit"] == 0 for w in client.scheduler_info()["workers"].values())
+        threads = client.gather(client.submit(sweep._one_thread, _numba_threads_after_a_run, str(tmp_path), pure=False))
+    assert threads == 1 and (tmp_path / "killed-once").exists()
