@@ -40,6 +40,6 @@ def matrix_section(cells: list[Cell], mode: str) -> dict:
     text = (f"Each cell: the verdict (green: trust; amber: use with care; red: avoid), then the error at the paper's "
             f"spacing, the observed order, the points per shortest wavelength for {TARGETS[0]:.0%} and {TARGETS[1]:.0%} "
             "(~: extrapolated beyond the finest run) and the CPU cost against the FDM's; each links to its section. "
-            f"Mode: {mode}" + (" (coarse ladders: orders rest on two spacings or none)." if mode == "quick" else "."))
+            f"Mode: {mode}" + (" (coarse ladders: orders rest on two spacings or none)." if mode != "full" else "."))
     return {"id": "verdicts", "title": "Verdicts: when can the particle method be trusted?", "text": text, "tables": [rows],
             "images": []}

@@ -24,7 +24,7 @@ import xarray as xr
 from mps.edges import default_width
 from scene import load_scene
 
-from .common import open_result
+from .common import PerMode, open_result
 from .sweep import Job, run_jobs
 from .text import figures_of
 
@@ -32,8 +32,8 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 SCENE = "lamb_block"  # the material, the force's Ricker and the free edges
-SPACING = {"quick": 0.025, "full": 0.0125}
-WIDTHS = {"quick": (10,), "full": (10, 20, 40, 80)}
+SPACING = PerMode(quick=0.025, full=0.0125)
+WIDTHS = PerMode(quick=(10,), full=(10, 20, 40, 80))
 METHODS = (("mps", {"scheme": "paper"}, "MPS paper"), ("mps", {"scheme": "lsmps"}, "MPS lsmps"),
            ("fdm", {"order": 2}, "FDM o2"))
 OFFSET, MARGIN = 0.3, 0.6  # m: receiver from the source; the absorbing edge from the receiver

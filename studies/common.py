@@ -25,7 +25,18 @@ from scene import PRESETS, load_scene, make_config
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-MODES = ("quick", "full")
+MODES = ("smoke", "quick", "full")  # smoke: the smallest runs that still fill every section and cell (the suite's)
+
+
+class PerMode(dict):
+    """A study setting per mode. The smoke mode takes the quick mode's value where a study gives
+    it none (the quick value is already as small as the study's cells allow there)."""
+
+    def __missing__(self, mode: str):
+        if mode == "smoke" and "quick" in self:
+            return self["quick"]
+        raise KeyError(mode)
+
 SOLVERS = {"fdm": fdm, "mps": mps}  # each has solve(scene, config) and its Config class
 SHORT_RUN_S = 3.0        # runs whose time loop takes less CPU than this are repeated ...
 SHORT_RUN_REPEATS = 3    # ... up to this many times (full mode; quick mode runs once), and the minimum is kept

@@ -25,7 +25,7 @@ from compare import guided_wave_speeds, window_error
 from compare.exact import lamb_misfits
 from scene import load_scene
 
-from .common import COST_MEASURE, S0_FREQUENCIES, describe, loglog_order, open_result, slope_guides
+from .common import COST_MEASURE, S0_FREQUENCIES, PerMode, describe, loglog_order, open_result, slope_guides
 from .sweep import Job, run_jobs
 from .text import figures_of, measured, order_text, orders_text, table
 from .verdicts import Cell, ladder_cells
@@ -33,9 +33,12 @@ from .verdicts import Cell, ladder_cells
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-SPACINGS = {"quick": [0.01, 0.005], "full": [0.01, 0.005, 0.0025, 0.00125]}
-REFERENCE = {"quick": 0.0025, "full": 0.000625}
-S0_SPACINGS = {"quick": [0.01], "full": [0.01, 0.005, 0.0025]}  # quick: the S0 error at one spacing
+SPACINGS = PerMode(smoke=[0.02, 0.01], quick=[0.01, 0.005], full=[0.01, 0.005, 0.0025, 0.00125])
+REFERENCE = PerMode(smoke=0.005, quick=0.0025, full=0.000625)
+S0_SPACINGS = PerMode(quick=[0.01], full=[0.01, 0.005, 0.0025])  # quick: the S0 error at one spacing
+PLANE_SPACINGS = PerMode(quick=[0.02, 0.01, 0.005], full=[0.02, 0.01, 0.005, 0.0025])
+# from 0.01 m (11 points per Rayleigh wavelength at 2.5 f0): the asymptotic range (smoke: below it)
+LAMB_SPACINGS = PerMode(smoke=[0.02, 0.01], quick=[0.01, 0.005], full=[0.01, 0.005, 0.0025])
 METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}, "FDM o4"), ("mps", {}, "MPS"),
            ("mps", {"scheme": "lsmps"}, "MPS lsmps"))
 PLATES = ("uenishi2009", "uenishi2009_smooth")
@@ -48,9 +51,9 @@ def _spacings(scene: str, mode: str):
     if scene == "plate_s0":
         return S0_SPACINGS[mode]
     if scene == "plane_wave":
-        return [0.02, 0.01, 0.005] if mode == "quick" else [0.02, 0.01, 0.005, 0.0025]
-    if scene == "lamb":  # from 0.01 m (11 points per Rayleigh wavelength at 2.5 f0): the asymptotic range
-        return [0.01, 0.005] if mode == "quick" else [0.01, 0.005, 0.0025]
+        return PLANE_SPACINGS[mode]
+    if scene == "lamb":
+        return LAMB_SPACINGS[mode]
     return SPACINGS[mode]
 
 

@@ -28,7 +28,7 @@ from compare.picks import envelope_pick
 from scene import load_scene
 from scene.presets import GAUGE
 
-from .common import COST_MEASURE, loglog_order, open_result, slope_guides
+from .common import COST_MEASURE, PerMode, loglog_order, open_result, slope_guides
 from .sweep import Job, run_jobs
 from .text import figures_of, fmt, order_text, orders_text, span, table
 from .verdicts import Cell, ladder_cells
@@ -37,8 +37,8 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 SCENES = ("crack_internal", "crack_notch")
-SPACINGS = {"quick": {"fdm": [0.01, 0.005, 0.0025], "mps": [0.01]},
-            "full": {"fdm": [0.01, 0.005, 0.0025, 0.00125, 0.000625], "mps": [0.01, 0.005, 0.0025, 0.00125]}}
+SPACINGS = PerMode(smoke={"fdm": [0.01, 0.005], "mps": [0.01]}, quick={"fdm": [0.01, 0.005, 0.0025], "mps": [0.01]},
+            full={"fdm": [0.01, 0.005, 0.0025, 0.00125, 0.000625], "mps": [0.01, 0.005, 0.0025, 0.00125]})
 METHODS = (("fdm", {"order": 2}, "FDM o2"), ("mps", {"scheme": "paper"}, "MPS paper"),
            ("mps", {"scheme": "corrected"}, "MPS corrected"), ("mps", {"scheme": "tlsph"}, "MPS tlsph"),
            ("mps", {"scheme": "lsmps"}, "MPS lsmps"))

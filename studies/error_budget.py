@@ -35,7 +35,7 @@ from mps.schemes import SCHEMES
 from mps.strip import s0_phase_speed
 from scene import load_scene
 
-from .common import S0_FREQUENCIES, loglog_order, open_result, slope_guides
+from .common import S0_FREQUENCIES, PerMode, loglog_order, open_result, slope_guides
 from .mps_variants import VARIANTS
 from .sweep import Job, run_jobs
 from .text import figures_of, table
@@ -44,7 +44,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 SCENE = "plate_s0"
-SPACINGS = {"quick": [0.02, 0.01, 0.005, 0.0025], "full": [0.02, 0.01, 0.005, 0.0025, 0.00125]}
+SPACINGS = PerMode(smoke=[0.02, 0.01, 0.005], quick=[0.02, 0.01, 0.005, 0.0025], full=[0.02, 0.01, 0.005, 0.0025, 0.00125])
 PAPER_L0 = 0.01
 ORDER_FROM = 0.01  # the order is fitted over spacings at or below this one
 PARTS = ("geometry", "bulk_operator", "surface_operator", "drive_and_estimator")

@@ -29,7 +29,7 @@ from compare.picks import peak_pick
 from scene import Scene, load_scene
 from scene.parts import RICKER_CORNER
 
-from .common import COST_MEASURE, loglog_order, open_result, slope_guides
+from .common import COST_MEASURE, PerMode, loglog_order, open_result, slope_guides
 from .sweep import Job, run_jobs
 from .text import figures_of, fmt, order_text, orders_text, table
 from .verdicts import Cell, ladder_cells
@@ -40,10 +40,10 @@ if TYPE_CHECKING:
 SCENE = "lamb_half_block"
 BLOCK = "lamb_block"  # the whole block, whose half SCENE is
 CORNER = RICKER_CORNER  # the upper corner frequency in units of the Ricker's f0
-SPACINGS = {"quick": [0.0125, 0.00625], "full": [0.0125, 0.00625, 0.003125, 0.0015625]}
+SPACINGS = PerMode(smoke=[0.025, 0.0125], quick=[0.0125, 0.00625], full=[0.0125, 0.00625, 0.003125, 0.0015625])
 # the MPS stops at 40 points per wavelength: at 80 (1.97 M particles x 3860 steps) one run would cost about
 # eight times the 40-point run, some 45 min per scheme on one core
-MPS_FINEST = {"quick": 0.0125, "full": 0.003125}  # the quick mode's MPS runs at 10 points only
+MPS_FINEST = PerMode(smoke=0.025, quick=0.0125, full=0.003125)  # the quick mode's MPS runs at 10 points only
 PLOT_DT = 0.005  # s: the common time axis of the stored traces (each run samples at its own dt)
 METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}, "FDM o4"),
            ("mps", {"scheme": "paper"}, "MPS paper"), ("mps", {"scheme": "corrected"}, "MPS corrected"),

@@ -29,7 +29,7 @@ from mps import MPSConfig
 from mps.strip import s0_phase_speed
 from scene import load_scene
 
-from .common import S0_FREQUENCIES, loglog_order, open_result, slope_guides
+from .common import S0_FREQUENCIES, PerMode, loglog_order, open_result, slope_guides
 from .convergence import REFERENCE
 from .lamb import SCENE as LAMB_SCENE
 from .lamb import SPACINGS as LAMB_SPACINGS
@@ -43,12 +43,12 @@ if TYPE_CHECKING:
 
 LAYOUTS = ("node", "cell")
 PLATE = "uenishi2009_smooth"
-SPACINGS = {"quick": [0.01, 0.005], "full": [0.01, 0.005, 0.0025, 0.00125]}
-STRIP_SPACINGS = {"quick": [0.01, 0.005, 0.0025], "full": [0.01, 0.005, 0.0025, 0.00125]}
+SPACINGS = PerMode(smoke=[0.02, 0.01], quick=[0.01, 0.005], full=[0.01, 0.005, 0.0025, 0.00125])
+STRIP_SPACINGS = PerMode(smoke=[0.01, 0.005], quick=[0.01, 0.005, 0.0025], full=[0.01, 0.005, 0.0025, 0.00125])
 # as the Lamb study configures them, so that the node-layout runs are its runs
 LAMB_SCHEMES = {"paper p_ij, n0": {"scheme": "paper"}, "corrected": {"scheme": "corrected"}, "tlsph a=1": {"scheme": "tlsph"},
                 "lsmps": {"scheme": "lsmps"}}
-LAMB_MPS = {"quick": [0.0125], "full": [0.0125, 0.00625, 0.003125]}
+LAMB_MPS = PerMode(smoke=[0.025], quick=[0.0125], full=[0.0125, 0.00625, 0.003125])
 QUICK_VARIANTS = ("paper p_ij, n0", "corrected", "tlsph a=1", "lsmps")  # the quick mode's plate runs
 
 

@@ -23,7 +23,7 @@ from mps import MPSConfig, stable_dt
 from mps.patch import surface_ratios, uniform_strain_response
 from scene import load_scene
 
-from .common import S0_FREQUENCIES, describe, loglog_order, open_result
+from .common import S0_FREQUENCIES, PerMode, describe, loglog_order, open_result
 from .convergence import REFERENCE as SMOOTH_REFERENCE
 from .stability import LONG, long_run_drift
 from .sweep import Job, run_jobs
@@ -45,7 +45,7 @@ VARIANTS = {
 }
 REFERENCE = Job("fdm", "uenishi2009", {"order": 4, "courant": 0.4, "spacing": 0.005})
 ZETAS = (0.0, 0.01, 0.05, 0.1, 0.15)  # lsmps hyperviscosity; above 0.15 the stable step falls below the runs' courant 0.5
-ZETA_SPACINGS = {"quick": [0.01, 0.005], "full": [0.01, 0.005, 0.0025]}
+ZETA_SPACINGS = PerMode(smoke=[0.02, 0.01], quick=[0.01, 0.005], full=[0.01, 0.005, 0.0025])
 ZETA_SCENE = "uenishi2009_smooth"
 
 

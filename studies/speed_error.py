@@ -151,9 +151,11 @@ def cost_ratios(ds: xr.Dataset) -> dict[str, dict[str, list[str]]]:
         mps = [m for m in ds.scheme.values if str(ds.solver.sel(scheme=m).values) == "mps" and np.isfinite(cost(m)).any()]
         if not fdm or not mps:
             continue
-        best = np.nanmin(np.stack([cost(m) for m in fdm]), axis=0)
-        best_flag = np.stack([flag(m) for m in fdm])[np.nanargmin(np.stack([cost(m) for m in fdm]), axis=0),
-                                                      np.arange(len(best))]
+        costs = np.stack([cost(m) for m in fdm])
+        # the cheapest FDM per target; a target no FDM reached stays NaN (and prints '-')
+        pick = np.argmin(np.where(np.isfinite(costs), costs, np.inf), axis=0)
+        best = np.take_along_axis(costs, pick[None], 0)[0]
+        best_flag = np.stack([flag(m) for m in fdm])[pick, np.arange(len(best))]
         out[str(sc)] = {str(m): ["-" if not (np.isfinite(c) and np.isfinite(b)) else ("~" if f or bf else "") + f"{c / b:.3g}x"
                                  for c, b, f, bf in zip(cost(m), best, flag(m), best_flag)] for m in mps}
     return out

@@ -16,19 +16,20 @@ from compare import energy_drift
 from mpsfdm.shared.timeloop import SolverDiverged
 from scene import Boundary, ConfigError, Layer, Output, Receivers, load_scene
 
-from .common import SOLVERS
+from .common import SOLVERS, PerMode
 from .sweep import map_calls
 from .text import figures_of, table
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-NUS = {"quick": [0.2, 0.3, 0.49], "full": [0.2, 0.3, 0.4, 0.45, 0.49]}
-FACTORS = {"quick": [0.5, 0.99, 1.01, 1.1], "full": [0.5, 0.9, 0.99, 1.01, 1.05, 1.1]}
-STEPS = {"quick": 800, "full": 4000}
-BISECTIONS = {"quick": 4, "full": 9}   # the measured limit's bracket shrinks from 0.8-1.6 to 0.8/2^n
-LONG = {"quick": 5000, "full": 100000}
-ABSORBING_STEPS = {"quick": 5000, "full": 40000}  # the absorbing box: 125 and 1000 P crossings of its body
+NUS = PerMode(smoke=[0.2, 0.49], quick=[0.2, 0.3, 0.49], full=[0.2, 0.3, 0.4, 0.45, 0.49])
+FACTORS = PerMode(quick=[0.5, 0.99, 1.01, 1.1], full=[0.5, 0.9, 0.99, 1.01, 1.05, 1.1])
+STEPS = PerMode(smoke=400, quick=800, full=4000)
+BISECTIONS = PerMode(smoke=2, quick=4, full=9)   # the measured limit's bracket shrinks from 0.8-1.6 to 0.8/2^n
+LONG = PerMode(smoke=2000, quick=5000, full=100000)
+# the absorbing box: 50, 125 and 1000 P crossings of its body
+ABSORBING_STEPS = PerMode(smoke=2000, quick=5000, full=40000)
 NOT_MODELLED = -1  # case_completed of a case the run's scheme refuses to model
 CASES = ("long_run_energy_drift", "drive_amplitude_l0", "plate_3_particles_thick", "interface_10x_stiffer",
          "absorbing_box_energy")

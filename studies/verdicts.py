@@ -107,7 +107,7 @@ def ladder_cell(case: str, method: str, spacings: np.ndarray, errors: np.ndarray
     at = int(np.argmin(np.abs(h - PAPER_SPACING)))
     ppw = wavelength / h
     order = loglog_order(h, e) if ok.sum() >= 2 else np.nan
-    order_note = "" if np.isfinite(order) else ("one spacing in quick mode" if mode == "quick" else "one spacing")
+    order_note = "" if np.isfinite(order) else (f"one spacing in {mode} mode" if mode != "full" else "one spacing")
     targets = {t: ppw_for(ppw, e, t) for t in TARGETS}
     targets = {t: v for t, v in targets.items() if v is not None}
     cost, flag = time_to_target(e, c, TARGETS[0])

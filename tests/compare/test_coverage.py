@@ -11,13 +11,14 @@ from mpsfdm.ladder import DEFAULT_METHODS
 
 @pytest.mark.slow
 def test_the_band_holds_the_true_error_on_generated_cases(tmp_path):
-    """A small drawn corpus (seed 11: a compact Lamb case, two plane pulses) on the ladder 10 / 20 /
-    40 points per wavelength, a fourth level where a 150 s budget allows it (the plane pulses):
-    every (case, method, quantity) pair has its finest level's true error inside the error band,
-    and every pair that verify calls asymptotic has its estimate within 2x of the truth (the
-    issue's 95 % is every pair at this size). The larger drawn set is `make coverage`'s
-    (`test_the_band_holds_on_the_full_corpus`)."""
-    pairs = coverage(corpus(11, 1, 2, compact=True), list(DEFAULT_METHODS), tmp_path, budget=150.0)
+    """A small drawn corpus (seed 11: a compact Lamb case, two plane pulses) on the three-level
+    ladder 10 / 20 / 40 points per wavelength (verify --levels 3: its three-level asymptotic rule
+    and band; the fourth level's path is the full corpus's and tests/cli/test_ladder.py's): every
+    (case, method, quantity) pair has its finest level's true error inside the error band, and
+    every pair that verify calls asymptotic has its estimate within 2x of the truth (the issue's
+    95 % is every pair at this size; measured: 18 of 20 pairs asymptotic, all 20 held). The larger
+    drawn set is `make coverage`'s (`test_the_band_holds_on_the_full_corpus`)."""
+    pairs = coverage(corpus(11, 1, 2, compact=True), list(DEFAULT_METHODS), tmp_path, budget=150.0, levels=3)
     asym = [p for p in pairs if p.asymptotic]
     assert len(asym) >= 6, table(pairs)
     assert all(p.covered for p in pairs), table(pairs)

@@ -238,7 +238,7 @@ def _lamb_surface_misfits(h, order):
     return np.r_[m[:3], m[4:7]]
 
 
-@pytest.mark.parametrize("order", [2, 4])
+@pytest.mark.parametrize("order", [2, pytest.param(4, marks=pytest.mark.full)])
 def test_lamb_problem_surface_traces_converge_at_second_order(order):
     """Lamb's problem: a 2 Hz Ricker line load on the free surface, applied as the normal traction
     s_zz = F/h on the surface stress plane (fdm.grid), CPML on the other three edges, against the
@@ -249,7 +249,8 @@ def test_lamb_problem_surface_traces_converge_at_second_order(order):
     scheme falls back to order 2 next to the surface); at h = 0.0025 it is 0.24 % (order 2) and
     0.31 % (order 4), bound 0.4 %. The same load as a body force on the v_z node h/2 below the
     surface converges at order 1 and fails the slope. The slope bound is theory; the 0.4 % ceiling
-    is a regression pin."""
+    is a regression pin. Order 4 runs with make test-full (115 s); make test checks the order-4
+    surface load on Lamb's block (tests/fdm/test_point_sources.py)."""
     hs = [0.01, 0.005, 0.0025]
     worst = [_lamb_surface_misfits(h, order).max() for h in hs]
     slope = np.polyfit(np.log(hs), np.log(worst), 1)[0]

@@ -65,6 +65,21 @@ def test_fdm_o2_off_grid_surface_load_keeps_second_order():
     assert (np.abs(e / e[0] - 1) <= 0.10).all(), e
 
 
+def test_fdm_o4_off_grid_surface_load_keeps_its_order_and_stays_near_o2():
+    """The order-4 FDM on Lamb's block with the load and receivers on the nodes and 0.5 of the
+    coarse cell off them, at 10 and 20 points per wavelength: order >= 1.85 (the free surface is an
+    order-2 stencil, fdm.grid; measured 1.87-1.88), the off-node error within 2 % of the on-node
+    one (measured 4.22 / 4.24 and 1.150 %), and at most 1.4x the order-2 error at each level
+    (measured 1.23-1.34x: the o2 surface stencil under the o4 interior; the issue's target of no
+    worse than o2 is not met, see docs/cli.md). The nearest-node rule fails the 2 %."""
+    e4 = _fdm_errors(4, (0.0, 0.5), (H0, H0 / 2))
+    e2 = _fdm_errors(2, (0.0,), (H0, H0 / 2))
+    orders = np.log2(e4[:, 0] / e4[:, 1])
+    assert (orders >= 1.85).all(), (e4, orders)
+    assert (np.abs(e4 / e4[0] - 1) <= 0.02).all(), e4
+    assert (e4[0] <= 1.4 * e2[0]).all(), (e4, e2)
+
+
 FIVE_OFFSETS = (0.0, 0.123, 0.344, 0.5, 0.77)  # of the coarse cell
 
 

@@ -91,10 +91,11 @@ def test_quarter_model_with_two_symmetry_edges_equals_the_full_model(scheme):
 def test_lamb_half_block_equals_the_block():
     """Lamb's load on the symmetry edge of half the free block (lamb_half_block, the Lamb study's
     scene) against the whole block (lamb_block, no edge echo inside the run): the misfits against
-    the exact solution agree to 1e-6 for the FDM and both MPS schemes at 10 points per wavelength,
-    and the half costs fewer particles (0.57 of the block's plus the mirror columns)."""
+    the exact solution agree to 1e-6 for the FDM and both MPS schemes at 5 points per wavelength
+    (the equality is the symmetry's, at any spacing), and the half costs fewer particles (0.57 of
+    the block's plus the mirror columns)."""
     half = load_scene("lamb_half_block")
-    h = 0.0125
+    h = 0.025
     for module, cfg in ((fdm, fdm.FDMConfig(spacing=h)), (mps, mps.MPSConfig(spacing=h)),
                         (mps, mps.MPSConfig(spacing=h, scheme="lsmps"))):
         a, b = module.solve(LAMB_BLOCK, cfg), module.solve(half, cfg)

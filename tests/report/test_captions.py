@@ -8,6 +8,7 @@ from matplotlib.figure import Figure
 
 from studies.absorbing import section as absorbing_section
 from studies.crack import section as crack_section
+from studies.speed_error import cost_ratios
 from studies.speed_error import section as speed_section
 
 
@@ -42,6 +43,13 @@ def test_the_headline_states_the_measured_cost_ratios(tmp_path: Path):
         assert headline.startswith("Headline:") and f"lamb_block: MPS lsmps {ratio}" in headline, headline
         assert any(f"MPS lsmps 5x/20x/{ratio}" in f for f in findings[1:])
         assert f"MPS lsmps 5x/20x/{ratio}" in sections[0]["images"][0]["caption"]
+
+
+def test_a_target_no_fdm_reaches_prints_a_dash(tmp_path: Path):
+    """A target that no FDM reached (NaN cost for every FDM, as on the smoke mode's coarse
+    ladders) gives '-' for it; the other targets keep their ratios (it raised 'All-NaN slice')."""
+    ds = _speed({"FDM o2": [0.5, 1.0, np.nan], "FDM o4": [0.2, np.nan, np.nan], "MPS lsmps": [1.0, 10.0, 40.0]})
+    assert cost_ratios(ds) == {"lamb_block": {"MPS lsmps": ["5x", "10x", "-"]}}
 
 
 def test_the_crack_caption_states_the_measured_orders(tmp_path: Path):

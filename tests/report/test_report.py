@@ -1,10 +1,13 @@
-"""The quick report: every study runs on coarse settings and the page has each section and figure."""
+"""The report from the smoke mode's runs (the smallest that fill every section, figure and verdict
+cell; the quick mode is `make report REPORT=quick`): the page has each section, figure and cell."""
+import importlib
 import os
 import re
 import subprocess
 import sys
 
 import pytest
+import xarray as xr
 from browser import browser_problems, require_browser
 
 from report.__main__ import main as report_main
@@ -16,7 +19,7 @@ STUDY_WAVES = (("convergence", "lamb"), ("mps_variants", "layouts", "absorbing",
                                          "paper", "pickers", "speed_error"))
 
 
-def run_studies(out, mode: str = "quick") -> None:
+def run_studies(out, mode: str = "smoke") -> None:
     """Every study of STUDY_WAVES as `python -m studies` processes, as many at a time as there are
     cores, each wave after the one before; a failure is reported with the study's output."""
     assert sorted(s for w in STUDY_WAVES for s in w) == sorted(STUDIES)
@@ -34,24 +37,34 @@ def run_studies(out, mode: str = "quick") -> None:
 
 @pytest.mark.slow
 @pytest.mark.long
-def test_quick_report_has_every_section(tmp_path):
-    """Runs every study in quick mode (as `python -m studies` processes, one per core; each study's
+def test_smoke_report_has_every_section_figure_and_cell(tmp_path):
+    """Runs every study in smoke mode (as `python -m studies` processes, one per core; each study's
     runs in-process: tests/studies/test_sweep.py covers the dask path), builds the HTML, and checks
-    that each section and at least one embedded figure per study is there, plus the convergence,
-    head-wave, stability and scheme findings; every result file keeps the CF rules
-    (mpsfdm.shared.cf), and the page its structure rules (page_problems) and renders in headless
-    Chromium with every image loaded, no network request and nothing wider than the window
-    (tests/helpers/browser.py)."""
+    that each section is there with every figure its study plots (one per plot* function), that
+    every study with verdicts gives a cell per case and method with a verdict in words and a
+    level, plus the convergence, head-wave, stability and scheme findings; every result file keeps
+    the CF rules (mpsfdm.shared.cf), and the page its structure rules (page_problems) and renders
+    in headless Chromium with every image loaded, no network request and nothing wider than the
+    window (tests/helpers/browser.py)."""
     from mpsfdm.shared.cf import cf_problems
     run_studies(tmp_path)
+    figures = 0
     for s in STUDIES:
         assert cf_problems(tmp_path / s / "result.nc") == [], s
+        mod = importlib.import_module(f"studies.{s}")
+        plots = [n for n in dir(mod) if n.startswith("plot")]
+        assert len(list((tmp_path / s).glob("*.png"))) == len(plots), s
+        figures += len(plots)
+        if hasattr(mod, "matrix"):
+            cells = mod.matrix(xr.load_dataset(tmp_path / s / "result.nc"))
+            assert cells and all(c.verdict and c.level in ("trust", "caution", "avoid", "none") for c in cells), s
+            assert len({(c.case, c.method) for c in cells}) == len(cells), s
     out = tmp_path / "index.html"
     assert report_main(["--studies", str(tmp_path), "--out", str(out)]) == 0
     html = out.read_text()
     for sid in ("paper", "convergence", "lamb", "crack", "layouts", "speed", "stability", "variants", "absorbing", "provenance"):
         assert f'id="{sid}"' in html
-    assert len(re.findall(r"<img src=\"data:image/png;base64,", html)) >= 6
+    assert len(re.findall(r"<img src=\"data:image/png;base64,", html)) >= figures
     assert "MPS converges at order" in html
     assert "shows head wave" in html and "measured limit / documented limit" in html
     assert "Wave focusing at 1.164 s" in html and "rise from the pick" in html and "Lamb&#39;s problem" in html
