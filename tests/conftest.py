@@ -1,8 +1,24 @@
 import os
+import subprocess
+import sys
 
 import pytest
 
+from mpsfdm import warm
+
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """Under pytest-xdist (make test), the controller compiles the common kernels before the
+    workers start, one process per solver side by side (mpsfdm.warm), when the keyed numba cache
+    lacks them: each signature is compiled once, not once per worker and study process."""
+    if hasattr(session.config, "workerinput") or not getattr(session.config.option, "numprocesses", None):
+        return
+    cold = [s for s in warm.RUNS if not warm.stamp(s).exists()]
+    procs = [subprocess.Popen([sys.executable, "-m", "mpsfdm.warm", s]) for s in cold]
+    for p in procs:
+        p.wait()
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list) -> None:
