@@ -11,15 +11,15 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 def pytest_sessionstart(session: pytest.Session) -> None:
     """Under pytest-xdist (make test), the controller compiles the common kernels before the
-    workers start, one process per solver side by side (mpsfdm.warm), when the keyed numba cache
+    workers start, one share per core side by side (mpsfdm.warm), when the keyed numba cache
     lacks them: each signature is compiled once, not once per worker and study process."""
     if hasattr(session.config, "workerinput") or not getattr(session.config.option, "numprocesses", None):
         return
-    cold = [s for s in warm.RUNS if not warm.stamp(s).exists()]
-    procs = [subprocess.Popen([sys.executable, "-m", "mpsfdm.warm", s]) for s in cold]
+    parts = max(1, min(len(warm.RUNS), os.cpu_count() or 1))
+    cold = [k for k in range(1, parts + 1) if not warm.stamp(k, parts).exists()]
+    procs = [subprocess.Popen([sys.executable, "-m", "mpsfdm.warm", f"{k}/{parts}"]) for k in cold]
     for p in procs:
         p.wait()
-
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list) -> None:
     """Tests marked `long` first: with pytest-xdist (make test runs -n auto) the longest test then
