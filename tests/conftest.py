@@ -2,11 +2,16 @@ import os
 import subprocess
 import sys
 
+import numba
 import pytest
 
 from mpsfdm import warm
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    # one core's share of numba threads per xdist worker: with every worker on all cores, the
+    # parallel kernels' threads outnumber the cores and wait on one another at each barrier
+    numba.set_num_threads(max(1, (os.cpu_count() or 1) // int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))))
 
 
 def pytest_sessionstart(session: pytest.Session) -> None:

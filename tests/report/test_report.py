@@ -21,7 +21,8 @@ STUDY_WAVES = (("convergence", "lamb"), ("mps_variants", "layouts", "absorbing",
 
 def run_studies(out, mode: str = "smoke") -> None:
     """Every study of STUDY_WAVES as `python -m studies` processes, as many at a time as there are
-    cores, each wave after the one before; a failure is reported with the study's output."""
+    cores and each on one numba thread, each wave after the one before; a failure is reported with
+    the study's output."""
     assert sorted(s for w in STUDY_WAVES for s in w) == sorted(STUDIES)
     for wave in STUDY_WAVES:
         pending, running = list(wave), []
@@ -29,7 +30,8 @@ def run_studies(out, mode: str = "smoke") -> None:
             while pending and len(running) < (os.cpu_count() or 1):
                 s = pending.pop(0)
                 running.append((s, subprocess.Popen([sys.executable, "-m", "studies", s, "--mode", mode, "--out", str(out),
-                                                     "--scheduler", "serial"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)))
+                                                     "--scheduler", "serial"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                                    env={**os.environ, "NUMBA_NUM_THREADS": "1"})))
             s, proc = running.pop(0)
             log = proc.communicate()[0].decode(errors="replace")
             assert proc.returncode == 0, f"study {s} failed:\n{log[-3000:]}"
