@@ -26,12 +26,13 @@ help:
 	@echo "make test-quick    the same without the tests marked slow"
 	@echo "make test-full     the long forms of the coverage and off-grid checks (tests marked full)"
 	@echo "make report        run every study and write the report (REPORT=full: build/report/index.html;"
-	@echo "                   REPORT=quick: build/report/quick/index.html; the modes never share results)"
+	@echo "                   REPORT=quick: build/report/quick/index.html; REPORT=smoke: the smallest runs,"
+	@echo "                   build/report/smoke/index.html; the modes never share results)"
 	@echo "make STUDY         one study into build/studies/REPORT/STUDY: $(STUDIES)"
 	@echo "make bench         FDM and MPS throughput (Devito when the bench extra is installed) -> build/bench/bench.json"
 	@echo "make coverage      verify's error band over a drawn corpus of exact cases -> build/coverage/coverage.md"
 	@echo "make setup | lint | clean"
-	@echo "variables: REPORT=full|quick  BUILD=$(BUILD)  VENV=$(VENV)  PY=$(PY)  NUMBA_CACHE_DIR=$(NUMBA_CACHE_DIR)"
+	@echo "variables: REPORT=full|quick|smoke  BUILD=$(BUILD)  VENV=$(VENV)  PY=$(PY)  NUMBA_CACHE_DIR=$(NUMBA_CACHE_DIR)"
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -68,7 +69,7 @@ $(RESULTS)/%/result.nc: $(STAMP) studies/%.py studies/common.py studies/sweep.py
 
 $(STUDIES): %: $(RESULTS)/%/result.nc
 
-# build/report/index.html for the full mode, build/report/quick/index.html for REPORT=quick
+# build/report/index.html for the full mode, build/report/<mode>/index.html for REPORT=quick or smoke
 REPORT_HTML := $(BUILD)/report/$(if $(filter full,$(REPORT)),,$(REPORT)/)index.html
 report: $(foreach s,$(STUDIES),$(RESULTS)/$(s)/result.nc)
 	$(BIN)/python -m report --studies $(RESULTS) --out $(REPORT_HTML)
