@@ -10,8 +10,9 @@ ladder level.
 the farthest receiver."""
 from __future__ import annotations
 
+import json
 import math
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -138,28 +139,41 @@ class Pair:
 
 
 def coverage(cases: list[Case], methods: list[str], folder, ppw=(10.0, 20.0, 40.0), budget: float = 600.0,
-             levels: int | None = None, scheduler: str | None = "serial") -> list[Pair]:
+             levels: int | None = None, scheduler: str | None = "serial", lamb_levels: int | None = 3) -> list[Pair]:
     """Each case through `mpsfdm verify` (mpsfdm.verify.run_verify; `scheduler` as for the sweeps,
-    serial by default) for `methods`; one Pair per method and quantity that has an exact solution."""
+    serial by default) for `methods`; one Pair per method and quantity that has an exact solution.
+    `levels` as verify's --levels (None: auto, a fourth level where `budget` allows); Lamb cases
+    take `lamb_levels` when `levels` is None (a fourth Lamb level, 80 points per wavelength, costs
+    8x the third, so that the budget's auto choice would turn on the machine's speed of the day).
+    A finished case's pairs are kept in its folder, so a stopped run goes on where it stopped."""
     pairs = []
     for case in cases:
+        done = folder / case.name / "pairs.json"  # a finished case's pairs: a rerun after a stop goes on from there
+        if done.exists():
+            pairs += [Pair(**p) for p in json.loads(done.read_text())]
+            continue
         path = case.write(folder)
         try:
-            ds = run_verify(path, methods, list(ppw), 0.03, budget, folder / case.name, {}, scheduler, lambda s: None, levels)
+            at_levels = levels if levels is not None else (lamb_levels if case.kind == "lamb" else None)
+            ds = run_verify(path, methods, list(ppw), 0.03, budget, folder / case.name, {}, scheduler, lambda s: None, at_levels)
         except ConfigError as err:  # three levels over the budget: they run all the same (the budget only sizes a 4th)
             if err.field != "--budget":
                 raise
             ds = run_verify(path, methods, list(ppw), 0.03, 10 * budget, folder / case.name, {}, scheduler, lambda s: None,
                             len(ppw))
+        found = []
         for m in ds.scheme.values:
             for q in ds.quantity.values:
                 at = ds.sel(scheme=m, quantity=q)
                 true = float(at.true_error.values[-1])
                 if not np.isfinite(true):
                     continue
-                pairs.append(Pair(case.name, str(m), str(q), bool(int(at.asymptotic)), float(at.observed_order),
+                found.append(Pair(case.name, str(m), str(q), bool(int(at.asymptotic)), float(at.observed_order),
                                   float(at.estimated_error.values[-1]), float(at.error_band), true,
                                   int(at.levels_used)))
+        done.parent.mkdir(parents=True, exist_ok=True)
+        done.write_text(json.dumps([asdict(p) for p in found]))
+        pairs += found
     return pairs
 
 
