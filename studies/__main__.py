@@ -6,7 +6,7 @@ import sys
 import time
 from pathlib import Path
 
-from .common import MODES, REPEATS_VARIABLE, SHORT_RUN_REPEATS, save_result
+from .common import MODES, REPEATS_VARIABLE, SHORT_RUN_REPEATS, plot_functions, save_result
 from .registry import NAMES
 
 
@@ -28,7 +28,7 @@ def main(argv: list[str] | None = None) -> int:
     save_result(ds, out, args.study)
     import matplotlib
     matplotlib.use("Agg")
-    for name in [n for n in dir(mod) if n.startswith("plot")]:
+    for name in plot_functions(mod):
         fig = getattr(mod, name)(ds)
         fig.savefig(out / args.study / f"{name}.png", dpi=90, bbox_inches="tight")  # no title cut at an edge
     print(f"study {args.study}: done in {time.monotonic() - start:.0f} s -> {out / args.study}", flush=True)

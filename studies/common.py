@@ -151,6 +151,11 @@ def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_o
     return path
 
 
+def plot_functions(module: object) -> list[str]:
+    """The names of a study module's figure functions (plot*), in the order they are drawn."""
+    return [n for n in dir(module) if n.startswith("plot")]
+
+
 def open_result(path: Path) -> xr.Dataset:
     return xr.load_dataset(path)
 

@@ -78,7 +78,7 @@ def cluster_client(scheduler: str | None, n_tasks: int) -> Iterator:
         # (mpsfdm.ladder, the solvers' work estimates), and dask's default share per worker
         # (memory / workers) would kill and restart a large run the machine holds. No
         # NUMBA_NUM_THREADS here: a worker the nanny restarts does not get it back, and numba
-        # then refuses every kernel; each run sets its one thread itself (common.run_cached)
+        # then refuses every kernel; every task sets its one thread itself (_one_thread)
         cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True,
                                dashboard_address=dashboard or ":0", memory_limit=0,
                                env={"OMP_NUM_THREADS": "1"})
@@ -207,7 +207,7 @@ def run_jobs(outdir: Path, jobs: list[Job], scheduler: str | None = None) -> dic
                 progress.finished(j, results[j][2])
         else:
             from dask.distributed import as_completed
-            futures = {client.submit(_run, str(outdir), j, pure=False): j for j in todo}
+            futures = {client.submit(_one_thread, _run, str(outdir), j, pure=False): j for j in todo}
             for fut in as_completed(futures):
                 results[futures[fut]] = fut.result()
                 progress.finished(futures[fut], results[futures[fut]][2])

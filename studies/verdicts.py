@@ -12,6 +12,7 @@ import numpy as np
 from .common import loglog_order
 
 TARGETS = (0.03, 0.01)
+LEVELS = ("trust", "caution", "avoid", "none")  # a cell's level, green to grey
 TRUST_ORDER = 1.5      # an observed order below this is called first order
 TRUST_PPW = 40.0       # a method that needs more points per wavelength for 3 % is not recommended at that accuracy
 PAPER_SPACING = 0.01   # m: the paper's particle spacing
@@ -22,7 +23,7 @@ class Cell:
     """One case and method. error: at the paper's resolution (what it measures in `measure`);
     order: observed order (NaN: `order_note` says why); ppw: {target: (points per wavelength,
     extrapolated)} or None (why in `ppw_note`); cost_ratio: CPU time against the FDM (what cost in
-    `cost_note`); verdict, level ("trust", "caution", "avoid", "none") and the section id."""
+    `cost_note`); verdict, level (one of LEVELS) and the section id."""
 
     case: str
     method: str

@@ -1,6 +1,7 @@
 """Point loads and receivers anywhere on the grid: the discrete delta's moments (fdm.loads,
 mpsfdm.shared.lattice.lagrange_weights), and Lamb's problem with the load and the receivers at
 sub-cell offsets against the exact solution (compare.exact, independent of the solvers)."""
+import functools
 from dataclasses import replace
 
 import numpy as np
@@ -46,11 +47,15 @@ def _trace_error(ds) -> float:
     return float(np.linalg.norm(v - ex) / np.linalg.norm(ex))
 
 
-def _fdm_errors(order: int, fractions, spacings) -> np.ndarray:
+@functools.cache
+def _fdm_error(order: int, fraction: float, h: float) -> float:
+    """One run's trace error, kept for the process: the o2 and o4 tests share their o2 runs."""
     courant = 0.5 if order == 2 else 0.4
-    return np.array([[_trace_error(fdm.solve(_shifted(LAMB_BLOCK, fr * H0), fdm.FDMConfig(spacing=h, order=order,
-                                                                                           courant=courant)))
-                      for h in spacings] for fr in fractions])
+    return _trace_error(fdm.solve(_shifted(LAMB_BLOCK, fraction * H0), fdm.FDMConfig(spacing=h, order=order, courant=courant)))
+
+
+def _fdm_errors(order: int, fractions, spacings) -> np.ndarray:
+    return np.array([[_fdm_error(order, fr, h) for h in spacings] for fr in fractions])
 
 
 def test_fdm_o2_off_grid_surface_load_keeps_second_order():

@@ -10,6 +10,7 @@ ladder level.
 the farthest receiver."""
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from dataclasses import asdict, dataclass, replace
@@ -33,6 +34,7 @@ from scene import (
     scene_toml,
 )
 from scene.presets import lamb_block_reflection_margin
+from studies.common import ROOT, code_tag
 
 UNIT = 0.05  # m: every block length is a multiple, so each ladder's coarsest spacing divides it
 
@@ -138,6 +140,20 @@ class Pair:
         return bool(0.5 * self.true <= self.estimate <= 2.0 * self.true)
 
 
+ESTIMATE_SOURCES = ("compare", "mpsfdm/verify.py", "mpsfdm/ladder.py")  # the truth, the ladder and the band rule
+
+
+def _case_key(case: Case, methods: list[str], ppw, budget: float, levels: int | None) -> str:
+    """What a case's pairs depend on: its scene, the verify arguments, the solvers' code tags
+    (studies.common.code_tag) and the source of the exact solutions and estimates."""
+    h = hashlib.sha1(json.dumps([scene_toml(case.scene), methods, list(ppw), budget, levels,
+                                 code_tag("fdm"), code_tag("mps")]).encode())
+    for rel in ESTIMATE_SOURCES:
+        for f in sorted((ROOT / rel).rglob("*.py")) if (ROOT / rel).is_dir() else [ROOT / rel]:
+            h.update(f.read_bytes())
+    return h.hexdigest()
+
+
 def coverage(cases: list[Case], methods: list[str], folder, ppw=(10.0, 20.0, 40.0), budget: float = 600.0,
              levels: int | None = None, scheduler: str | None = "serial", lamb_levels: int | None = 3) -> list[Pair]:
     """Each case through `mpsfdm verify` (mpsfdm.verify.run_verify; `scheduler` as for the sweeps,
@@ -145,16 +161,19 @@ def coverage(cases: list[Case], methods: list[str], folder, ppw=(10.0, 20.0, 40.
     `levels` as verify's --levels (None: auto, a fourth level where `budget` allows); Lamb cases
     take `lamb_levels` when `levels` is None (a fourth Lamb level, 80 points per wavelength, costs
     8x the third, so that the budget's auto choice would turn on the machine's speed of the day).
-    A finished case's pairs are kept in its folder, so a stopped run goes on where it stopped."""
+    A finished case's pairs are kept in its folder with the key of what made them (`_case_key`), so
+    a stopped run goes on where it stopped and an edit of the case, the solvers or the estimates
+    runs the case again."""
     pairs = []
     for case in cases:
-        done = folder / case.name / "pairs.json"  # a finished case's pairs: a rerun after a stop goes on from there
-        if done.exists():
-            pairs += [Pair(**p) for p in json.loads(done.read_text())]
+        at_levels = levels if levels is not None else (lamb_levels if case.kind == "lamb" else None)
+        key = _case_key(case, methods, ppw, budget, at_levels)
+        done = folder / case.name / "pairs.json"
+        if done.exists() and json.loads(done.read_text()).get("key") == key:
+            pairs += [Pair(**p) for p in json.loads(done.read_text())["pairs"]]
             continue
         path = case.write(folder)
         try:
-            at_levels = levels if levels is not None else (lamb_levels if case.kind == "lamb" else None)
             ds = run_verify(path, methods, list(ppw), 0.03, budget, folder / case.name, {}, scheduler, lambda s: None, at_levels)
         except ConfigError as err:  # three levels over the budget: they run all the same (the budget only sizes a 4th)
             if err.field != "--budget":
@@ -172,7 +191,7 @@ def coverage(cases: list[Case], methods: list[str], folder, ppw=(10.0, 20.0, 40.
                                   float(at.estimated_error.values[-1]), float(at.error_band), true,
                                   int(at.levels_used)))
         done.parent.mkdir(parents=True, exist_ok=True)
-        done.write_text(json.dumps([asdict(p) for p in found]))
+        done.write_text(json.dumps({"key": key, "pairs": [asdict(p) for p in found]}))
         pairs += found
     return pairs
 

@@ -11,7 +11,9 @@ import xarray as xr
 from browser import browser_problems, require_browser
 
 from report.__main__ import main as report_main
+from studies.common import plot_functions
 from studies.registry import NAMES as STUDIES
+from studies.verdicts import LEVELS
 
 # the quick studies in waves of parallel processes, longest first: convergence and lamb compute the
 # runs that layouts, mps_variants and speed_error reuse (so no run is computed twice at once)
@@ -54,12 +56,12 @@ def test_smoke_report_has_every_section_figure_and_cell(tmp_path):
     for s in STUDIES:
         assert cf_problems(tmp_path / s / "result.nc") == [], s
         mod = importlib.import_module(f"studies.{s}")
-        plots = [n for n in dir(mod) if n.startswith("plot")]
+        plots = plot_functions(mod)
         assert len(list((tmp_path / s).glob("*.png"))) == len(plots), s
         figures += len(plots)
         if hasattr(mod, "matrix"):
             cells = mod.matrix(xr.load_dataset(tmp_path / s / "result.nc"))
-            assert cells and all(c.verdict and c.level in ("trust", "caution", "avoid", "none") for c in cells), s
+            assert cells and all(c.verdict and c.level in LEVELS for c in cells), s
             assert len({(c.case, c.method) for c in cells}) == len(cells), s
     out = tmp_path / "index.html"
     assert report_main(["--studies", str(tmp_path), "--out", str(out)]) == 0
