@@ -86,13 +86,18 @@ def default_width(scene: Scene, l0: float) -> int:
 
 
 def check_halo(scene: Scene) -> None:
-    """Refuse the scenes a halo cannot serve: a driven or fixed edge meeting a symmetry or absorbing
-    edge at a corner, a crack with a halo (a load across a symmetry plane is refused by the scene).
+    """Refuse the scenes a halo cannot serve: a driven or fixed edge meeting an absorbing edge at a
+    corner, a crack with a halo (a load or a drive across a symmetry plane is refused by the scene).
+    A symmetry edge meeting a driven or fixed edge is served: its mirror rows span the driven
+    column, whose constraint then holds them too (node layout), or the ghost rows, whose corner
+    particles are images of images whichever image is taken last (cell layout).
     A layer wider than the body is served: a sponge must span about 1.75 dominant P wavelengths,
     often more than the region a scene looks at."""
     kinds = {n: b.kind for n, b in scene.edges()}
     for name, kind in halo_edges(scene):
         axis, _ = EDGES[name]
+        if kind == "symmetry":
+            continue
         for other, k in kinds.items():
             if k in ("driven", "fixed") and EDGES[other][0] != axis:
                 raise SceneError(f"boundaries.{name}.kind", f"the {kind} edge meets the {k} edge {other!r} at a corner, "

@@ -82,6 +82,7 @@ class Scene:
             if not self.geometry.contains(f.x, f.z, f.y):
                 raise SceneError(f"forces[{k}]", f"point ({f.x}, {f.z}) is outside the body", "move it inside")
         self._check_symmetric_forces()
+        self._check_symmetric_drives()
         allowed = {"ux", "uz", "uy", "vx", "vz", "vy", "rotation", "curl"}
         for f in self.output.fields:
             if f not in allowed:
@@ -105,6 +106,18 @@ class Scene:
                 if abs(at - side * L[axis]) < 1e-9 * max(L[axis], 1.0) and getattr(f, "f" + axis) != 0.0:
                     raise SceneError(f"forces[{k}].f{axis}", f"the force on the symmetry plane {name!r} pushes across it, "
                                      "which is not symmetric", f"set f{axis} = 0 or make {name!r} free")
+
+    def _check_symmetric_drives(self) -> None:
+        """A driven edge meeting a symmetry edge at a corner must move along the plane: a drive across
+        it (a tangential drive on an edge normal to the plane) is its own mirror image only when zero."""
+        for name, b in self.edges():
+            if b.kind != "symmetry":
+                continue
+            axis = EDGES[name][0]
+            for other, d in self.edges():
+                if d.kind == "driven" and EDGES[other][0] != axis and d.driven_axis(EDGES[other][0]) == axis:
+                    raise SceneError(f"boundaries.{other}.direction", f"the drive of {other!r} moves across the symmetry "
+                                     f"plane {name!r}, which is not symmetric", f"drive along the plane or make {name!r} free")
 
     def _check_cracks(self) -> None:
         """Each crack lies inside the body with its line strictly inside; no two cracks touch."""

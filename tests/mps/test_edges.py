@@ -11,7 +11,7 @@ import fdm
 import mps
 from compare.exact import lamb_misfits
 from mps.run import MPSRun
-from scene import Boundaries, Boundary, Crack, Geometry, PointForce, Scene, SceneError, Wavelet, load_scene
+from scene import Boundaries, Boundary, Crack, Geometry, Output, PointForce, Receivers, Scene, SceneError, Wavelet, load_scene
 from studies import absorbing
 
 MATERIAL = LAMB_BLOCK.material
@@ -49,6 +49,29 @@ def test_half_model_with_a_symmetry_edge_equals_the_full_model(scheme, layout):
     assert peak > 0
     np.testing.assert_allclose(uz_h, uz_f[:, mid:], atol=1e-10 * peak, rtol=0)
     np.testing.assert_allclose(ux_h, ux_f[:, mid:], atol=1e-10 * peak, rtol=0)
+
+
+@pytest.mark.parametrize("layout", ["node", "cell"])
+@pytest.mark.parametrize("scheme", ["paper", "corrected", "tlsph", "lsmps"])
+def test_half_plate_with_a_driven_corner_equals_the_whole_plate(scheme, layout):
+    """Exact (mirror symmetry about the mid-plane): the smooth paper plate, driven normally on its
+    whole left edge, run whole and as its upper half with a symmetry edge at the bottom (the
+    symmetry edge meets the driven edge at a corner: mirror rows of the driven column, or of the
+    cell layout's ghost rows), gives the same displacements on the half to 1e-10 of the peak after
+    300 steps, for every scheme in both layouts. Leaving the driven column's mirror particles
+    unconstrained (node layout) breaks it for tlsph and lsmps; the cell layout's corner particles
+    are set both as mirrors and as ghost images, so dropping either one alone leaves it exact."""
+    plate = load_scene("uenishi2009_smooth")
+    plate = replace(plate, receivers=Receivers(), output=Output())
+    half = replace(plate, geometry=replace(plate.geometry, Lz=plate.geometry.Lz / 2),
+                   boundaries=replace(plate.boundaries, bottom=Boundary("symmetry")))
+    cfg = mps.MPSConfig(spacing=0.005, scheme=scheme, layout=layout, courant=0.3)
+    (ux_f, uz_f), (ux_h, uz_h) = _fields(plate, cfg, 300), _fields(half, cfg, 300)
+    mid = ux_f.shape[0] // 2
+    peak = np.abs(ux_f).max()
+    assert np.abs(uz_f).max() > 0.5 * peak  # the drive has reached the faces and the corner's rows
+    np.testing.assert_allclose(ux_h, ux_f[mid:], atol=1e-10 * peak, rtol=0)
+    np.testing.assert_allclose(uz_h, uz_f[mid:], atol=1e-10 * peak, rtol=0)
 
 
 def test_half_model_in_3d_equals_the_full_model():
@@ -151,12 +174,16 @@ def test_energy_inside_an_absorbing_box_falls(scheme):
 
 
 def test_refusals_name_the_key():
-    """A driven edge meeting a symmetry edge at a corner, a force across a symmetry plane and a
-    crack with a halo are refused before any work, each naming its key; the force across the plane
-    by the scene itself (Scene._check_symmetric_forces), so that the FDM refuses it as the MPS does."""
+    """A driven edge meeting an absorbing edge at a corner, a drive or a force across a symmetry plane
+    and a crack with a halo are refused before any work, each naming its key; the drive and the
+    force across the plane by the scene itself (Scene._check_symmetric_drives, _forces), so that the
+    FDM refuses them as the MPS does."""
     plate = load_scene("uenishi2009_smooth")
     with pytest.raises(SceneError, match="boundaries.top.kind"):
-        MPSRun(replace(plate, boundaries=replace(plate.boundaries, top=Boundary("symmetry"))), mps.MPSConfig())
+        MPSRun(replace(plate, boundaries=replace(plate.boundaries, top=Boundary("absorbing"))), mps.MPSConfig())
+    with pytest.raises(SceneError, match="boundaries.left.direction"):
+        replace(plate, boundaries=replace(plate.boundaries, top=Boundary("symmetry"),
+                                          left=replace(plate.boundaries.left, direction="tangential")))
     with pytest.raises(SceneError, match=r"forces\[0\].fx"):
         _box(0.4, 0.3, [PointForce(x=0.0, z=0.3, wavelet=RICKER, fx=1.0, fz=0.0)], left="symmetry")
     along = _box(0.4, 0.3, [PointForce(x=0.0, z=0.3, wavelet=RICKER, fx=0.0, fz=-1.0)], left="symmetry")
