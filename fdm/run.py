@@ -6,7 +6,7 @@ from typing import Callable
 
 import numpy as np
 
-from mpsfdm.shared.lattice import lattice_interpolator, node_counts, node_curl, tensor_weights, weight_table
+from mpsfdm.shared.lattice import fold_mirrors, lattice_interpolator, node_counts, node_curl, symmetry_planes, tensor_weights, weight_table
 from mpsfdm.shared.timeloop import check_work
 from scene import EDGES, Scene, SceneError
 
@@ -210,7 +210,7 @@ class FDMRun:
             out = {name: np.sum(w * self.F[name].ravel()[idx], axis=1) for name, (idx, w) in rec_op.items()}
             if curl_op is not None:
                 idx, w = curl_op
-                curl = node_curl(self.node_field("ux"), self.node_field("uz"), self.h)
+                curl = node_curl(self.node_field("ux"), self.node_field("uz"), self.h, symmetry_planes(self.scene))
                 out["curl"] = np.sum(w * curl.ravel()[idx], axis=1)
             return out
         return list(rec_op) + (["curl"] if curl_op is not None else []), traces
@@ -265,11 +265,15 @@ class FDMRun:
         one-sided at a face, so no ghost value is read."""
         g, n = self.grid, self.body_n
         count = source_count(self.config.order)
+        planes = symmetry_planes(self.scene)
         ops = {}
         for a in g.axes:
             name = DISPLACEMENT_NAME[a]
-            nodes = field_nodes(g, name, n)
-            rows = [tensor_weights(dict(zip(("x", "z", "y"), p)), g.axes, *nodes, self.h, count) for p in points]
+            shifts, lo, hi = field_nodes(g, name, n)
+            for axis, side in planes:  # a window across a symmetry plane reads the mirror images
+                (hi if side else lo)[axis] += count if side else -count
+            rows = [fold_mirrors(tensor_weights(dict(zip(("x", "z", "y"), p)), g.axes, shifts, lo, hi, self.h, count),
+                                 g.axes, shifts, n, planes, a) for p in points]
             ops[name] = weight_table(rows, lambda node: np.ravel_multi_index(
                 tuple(k + G + self.origin[b] for k, b in zip(node, g.axes)), g.shape))
         return ops

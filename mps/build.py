@@ -76,6 +76,7 @@ def build_particles(scene: Scene, config: MPSConfig,
         for faces in [particles.faces] + [f for _, f in stages]:
             crack_faces(faces, cracks, x0, n_lattice, l0)
     particles.inside = None if halo.empty else halo.inside
+    particles.share = None if halo.empty else halo.share
     return layout, particles, face_copies, halo
 
 

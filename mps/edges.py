@@ -51,8 +51,9 @@ class Mirror:
 @dataclass
 class Halo:
     """The rows beyond the body: extra rows per axis below (lo) and above (hi) the body's, the
-    mirrors in edge order, the damped layer particles with their damping rates [1/s], and which
-    particles lie in the body."""
+    mirrors in edge order, the damped layer particles with their damping rates [1/s], which
+    particles lie in the body, and each particle's share of the body in the energies (0 beyond it,
+    1/2 on a symmetry plane's own row in the node layout: the row the whole body holds once)."""
 
     lo: dict[str, int]
     hi: dict[str, int]
@@ -60,6 +61,7 @@ class Halo:
     damped: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     rate: np.ndarray = field(default_factory=lambda: np.zeros(0))
     inside: np.ndarray | None = None
+    share: np.ndarray | None = None
 
     @property
     def empty(self) -> bool:
@@ -154,6 +156,9 @@ def build_halo(scene: Scene, counts: dict[str, int], lo: dict[str, int], hi: dic
             if cell:
                 depth -= 0.5  # the cell layout's edge is the face l0/2 beyond its outer row
             rate += np.where(depth > 0, d_max * (np.clip(depth, 0, None) / width) ** POWER, 0.0)
+    halo.share = halo.inside.astype(float)
+    for m in halo.mirrors:
+        halo.share[m.ghost[m.plane == 1]] = 0.5
     halo.damped = np.flatnonzero(rate.ravel() > 0)
     halo.rate = rate.ravel()[halo.damped]
     return halo

@@ -280,7 +280,7 @@ class LSMPS(Scheme):
         eps = 0.5 * (g + g.transpose(0, 2, 1))
         tr = eps[:, 0, 0] + eps[:, 1, 1]
         w = 0.5 * run.lam * tr ** 2 + run.mu * np.einsum("icd,icd->i", eps, eps)
-        return float(np.sum(self.volume * w * (1.0 if run.inside is None else run.inside)))
+        return float(np.sum(self.volume * w * (1.0 if run.share is None else run.share)))
 
     def volumetric_strain(self, run: Particles) -> np.ndarray:
         """tr grad u of the particles' fits (on a free face the fit's, constrained to zero traction)."""

@@ -8,7 +8,7 @@ from typing import Callable
 
 import numpy as np
 
-from mpsfdm.shared.lattice import AXES, lattice_interpolator, node_counts, node_curl
+from mpsfdm.shared.lattice import AXES, lattice_interpolator, node_counts, node_curl, symmetry_planes
 from mpsfdm.shared.timeloop import check_work, output_bytes
 from scene import EDGES, ConfigError, Scene
 
@@ -216,7 +216,7 @@ class MPSRun:
     def energy(self) -> tuple[float, float]:
         """(kinetic, strain): sum m v^2/2 + I omega^2/2, and the scheme's strain energy [J, per unit
         thickness in 2D]."""
-        m = self.mass_i[:, None] * (1.0 if self.particles.inside is None else self.particles.inside[:, None])
+        m = self.mass_i[:, None] * (1.0 if self.particles.share is None else self.particles.share[:, None])
         ke = 0.5 * float(np.sum(m * self.vel.astype(float) ** 2))
         inertia = (m if self.omega.ndim == 2 else m[:, 0]) * self.l0 ** 2 / 6.0
         ke += 0.5 * float(np.sum(inertia * self.omega.astype(float) ** 2))
@@ -246,7 +246,8 @@ class MPSRun:
         """A field's values on the lattice nodes, flat in array order."""
         if name == "curl":
             shape = tuple(self.body_n[a] for a in self.axes)
-            return node_curl(self._node_values("ux").reshape(shape), self._node_values("uz").reshape(shape), self.l0).ravel()
+            return node_curl(self._node_values("ux").reshape(shape), self._node_values("uz").reshape(shape), self.l0,
+                             symmetry_planes(self.scene)).ravel()
         return self.node_values(self.rotation() if name == "rotation" else self.displacement()[:, self.column(COMPONENT[name])])
 
     def node_field(self, name: str) -> np.ndarray:

@@ -93,8 +93,8 @@ class Scheme:
         """sum_pairs k_ij |u_ij|^2/2 + sum_i V p_i^2/(2 lam), k_ij = m 2 mu coef_a w/|r0|^2: the
         potential whose gradient gives the p_ij forces of the linearised model."""
         b = run.bonds
-        inside = 1.0 if run.inside is None else run.inside  # the body's particles, not a halo's (mps.edges)
-        coef = run.coef_a * (run.mass_i / run.mass) * inside  # m_i coef_a_i / m: rho-free
+        share = 1.0 if run.share is None else run.share  # the body's particles, not a halo's (mps.edges)
+        coef = run.coef_a * (run.mass_i / run.mass) * share  # m_i coef_a_i / m: rho-free
         if run.dim == 2:
             _kernels.half_angles(run.theta, run.half)
             bond = _kernels.bond_energy_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w,
@@ -104,7 +104,7 @@ class Scheme:
             bond = _kernels.bond_energy_3d(run.pos, run.R, b.indptr, b.indices, run.r0, run.dist, run.w, coef,
                                            run.kb, run.ks)
         se = 0.25 * run.mass * 2 * run.mu * float(bond)
-        return se + float(np.sum(inside * run.l0 ** run.dim * run.p.astype(float) ** 2 / (2 * run.lam_i)))
+        return se + float(np.sum(share * run.l0 ** run.dim * run.p.astype(float) ** 2 / (2 * run.lam_i)))
 
     def at_time(self, t: float) -> None:
         """Called before each step's passes with the step's time (no scheme but lsmps reads it)."""
@@ -209,8 +209,10 @@ class TLSPH(Scheme):
 
     def strain_energy(self, run: Particles) -> float:
         """St Venant-Kirchhoff energy (the hourglass force's own small energy is not counted)."""
-        F = self.F if run.inside is None else np.ascontiguousarray(self.F[run.inside])
-        return float(_schemes.tlsph_energy_2d(F, run.lam, run.mu)) * run.l0 ** 2
+        if run.share is None:
+            return float(_schemes.tlsph_energy_2d(self.F, run.lam, run.mu)) * run.l0 ** 2
+        return sum(s * float(_schemes.tlsph_energy_2d(np.ascontiguousarray(self.F[run.share == s]), run.lam, run.mu))
+                   for s in (0.5, 1.0)) * run.l0 ** 2
 
     def rotation(self, run: Particles) -> np.ndarray:
         """The rotation of F's polar decomposition."""

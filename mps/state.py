@@ -51,6 +51,7 @@ class Particles:
     faces: list | None = None         # per particle its box edges, for the schemes that read them (mps.lsmps.free_faces)
     released_faces: list | None = None  # [(time, faces from then on)] after drives released to free
     inside: np.ndarray | None = None  # which particles lie in the body when a halo lies beyond it (mps.edges)
+    share: np.ndarray | None = None  # each particle's share of the body in the energies when a halo lies beyond it
 
     @property
     def real(self) -> type:

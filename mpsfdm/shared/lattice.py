@@ -7,7 +7,7 @@ from typing import Callable
 
 import numpy as np
 
-from scene import Scene, SceneError
+from scene import EDGES, Scene, SceneError
 
 AXES = {2: ("z", "x"), 3: ("z", "y", "x")}  # array order of both solvers' node fields, last fastest
 
@@ -99,8 +99,47 @@ def receiver_block(scene: Scene, times: list, traces: dict[str, list]) -> dict |
             "traces": {k: np.array(v).T for k, v in traces.items()}}
 
 
-def node_curl(ux: np.ndarray, uz: np.ndarray, h: float) -> np.ndarray:
+def node_curl(ux: np.ndarray, uz: np.ndarray, h: float, mirrored: tuple[tuple[str, int], ...] = ()) -> np.ndarray:
     """(du_z/dx - du_x/dz)/2 on (z, x) node arrays: the local rotation, positive from x towards z,
     with numpy.gradient (second-order central inside, one-sided second-order on the edges). Both
-    solvers use this one operator, so their curl traces differ only by their displacements."""
-    return 0.5 * (np.gradient(uz, h, axis=1, edge_order=2) - np.gradient(ux, h, axis=0, edge_order=2))
+    solvers use this one operator, so their curl traces differ only by their displacements. On a
+    symmetry plane (`mirrored`: (axis, side) of each) the difference is central over the mirror
+    image (the normal component odd, the other even), as a run of the whole body takes it there."""
+    pad = [[0, 0], [0, 0]]
+    for axis, side in mirrored:
+        pad[0 if axis == "z" else 1][side] = 1
+    if not mirrored:
+        return 0.5 * (np.gradient(uz, h, axis=1, edge_order=2) - np.gradient(ux, h, axis=0, edge_order=2))
+    fields = {"x": ux, "z": uz}
+    for axis, side in mirrored:
+        k = 0 if axis == "z" else 1
+        for c, f in fields.items():
+            edge = np.take(f, [1] if side == 0 else [f.shape[k] - 2], axis=k)
+            image = -edge if c == axis else edge
+            fields[c] = np.concatenate([image, f] if side == 0 else [f, image], axis=k)
+    curl = 0.5 * (np.gradient(fields["z"], h, axis=1, edge_order=2) - np.gradient(fields["x"], h, axis=0, edge_order=2))
+    return curl[pad[0][0]:curl.shape[0] - pad[0][1], pad[1][0]:curl.shape[1] - pad[1][1]]
+
+
+def symmetry_planes(scene: Scene) -> tuple[tuple[str, int], ...]:
+    """(axis, side) of each symmetry edge of a scene (side 0: the plane at 0, 1: at the far end)."""
+    return tuple(EDGES[name] for name, b in scene.edges() if b.kind == "symmetry")
+
+
+def fold_mirrors(terms: list[tuple[tuple[int, ...], float]], axes: tuple[str, ...], shifts: dict[str, float],
+                 n: dict[str, int], planes: tuple[tuple[str, int], ...], component: str) -> list[tuple[tuple[int, ...], float]]:
+    """Interpolation terms on nodes (k + shift) h whose window reaches across a symmetry plane (node
+    row 0 or n - 1 of `n` body nodes) folded onto their mirror nodes inside, the weight's sign
+    flipped for the plane's normal component: the window a run of the whole body would use."""
+    out: dict[tuple[int, ...], float] = {}
+    for node, w in terms:
+        node = list(node)
+        for axis, side in planes:
+            k = axes.index(axis)
+            s2 = int(round(2 * shifts[axis]))
+            if side == 0 and node[k] + shifts[axis] < 0:
+                node[k], w = -node[k] - s2, (-w if component == axis else w)
+            elif side == 1 and node[k] + shifts[axis] > n[axis] - 1:
+                node[k], w = 2 * (n[axis] - 1) - node[k] - s2, (-w if component == axis else w)
+        out[tuple(node)] = out.get(tuple(node), 0.0) + w
+    return [(node, w) for node, w in out.items() if w != 0.0]

@@ -1,0 +1,63 @@
+"""The half model of a mirror-symmetric scene (scene.symmetry.mirror_half) unfolded into the whole
+scene's Dataset (mpsfdm.shared.unfold): every variable of the whole run, to rounding, for both
+solvers; scenes that are not their own mirror image get no half."""
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import fdm
+import mps
+from mpsfdm.shared.unfold import unfold_half
+from scene import Boundary, PointForce, Wavelet, load_scene
+from scene.symmetry import mirror_half
+
+H = 0.005
+PLATE = load_scene("uenishi2009_smooth", {"duration": 0.4, "output.snapshot_times": [0.2, 0.4]})
+METHODS = {"fdm o2": (fdm, fdm.FDMConfig(spacing=H)), "fdm o4": (fdm, fdm.FDMConfig(spacing=H, order=4)),
+           "mps paper node": (mps, mps.MPSConfig(spacing=H)),
+           "mps tlsph cell": (mps, mps.MPSConfig(spacing=H, scheme="tlsph", layout="cell")),
+           "mps lsmps node": (mps, mps.MPSConfig(spacing=H, scheme="lsmps"))}
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+def test_an_unfolded_half_run_equals_the_whole_run(method):
+    """Exact (mirror symmetry about z = Lz/2): the smooth paper plate run whole and as its upper half
+    (the symmetry edge meets the driven edge), unfolded, gives the same coordinates, receiver lines
+    and every variable: snapshots, the six receiver lines' ux, uz and curl traces (the curl and the
+    FDM's staggered receivers on the mid-plane read the mirror images, as the whole run's central
+    differences do), the particle rotation and both energies (the mid-plane row at half weight), to
+    1e-9 of each variable's peak. An even uz in the unfolding, an odd ux image in the curl, the
+    FDM's mirrored receiver weights without the normal component's sign, or the MPS's plane row
+    counted whole in the energies breaks it (each seen failing)."""
+    module, cfg = METHODS[method]
+    whole = module.solve(PLATE, cfg)
+    half = unfold_half(module.solve(mirror_half(PLATE, H), cfg), PLATE, H)
+    for c in whole.coords:
+        assert np.array_equal(whole[c].values, half[c].values), c
+    assert set(whole.data_vars) == set(half.data_vars)
+    for v in whole.data_vars:
+        peak = float(np.abs(whole[v]).max())
+        assert peak > 0, v
+        np.testing.assert_allclose(half[v].values, whole[v].values, atol=1e-9 * peak, rtol=0, err_msg=v)
+    assert half.attrs["scene"] == whole.attrs["scene"] and "upper half" in half.attrs["model"]
+
+
+def test_only_a_scene_that_is_its_own_mirror_image_has_a_half():
+    """mirror_half gives a half only where it is exact: not where the mid-plane falls between node
+    rows (the paper's h = 0.01 m on Lz = 0.19 m), not with a tangential drive, one force off the
+    plane or different top and bottom edges; a mirrored pair of forces keeps the upper one, and the
+    receivers map to their images in the whole scene's order."""
+    assert mirror_half(PLATE, 0.01) is None
+    tangential = replace(PLATE.boundaries.left, direction="tangential")
+    assert mirror_half(replace(PLATE, boundaries=replace(PLATE.boundaries, left=tangential)), H) is None
+    assert mirror_half(replace(PLATE, boundaries=replace(PLATE.boundaries, top=Boundary("fixed"))), H) is None
+    ricker = Wavelet("ricker", amplitude=1.0, period=0.2)
+    up = PointForce(x=0.5, z=0.15, wavelet=ricker, fx=0.3, fz=1.0)
+    assert mirror_half(replace(PLATE, forces=(up,)), H) is None
+    pair = replace(PLATE, forces=(up, replace(up, z=0.04, fz=-1.0)))
+    half = mirror_half(pair, H)
+    assert len(half.forces) == 1 and half.forces[0].z == pytest.approx(0.15 - 0.095)
+    points = PLATE.receivers.coordinates()
+    assert [p[0] for p in half.receivers.points] == [p[0] for p in points]
+    np.testing.assert_allclose([p[1] for p in half.receivers.points], [abs(p[1] - 0.095) for p in points])
