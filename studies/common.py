@@ -20,7 +20,9 @@ import fdm
 import mps
 from mpsfdm.shared import __version__
 from mpsfdm.shared.schema import CONVENTIONS, COORD_CF, git_revision, write_atomic
+from mpsfdm.shared.unfold import unfold_half
 from scene import PRESETS, load_scene, make_config
+from scene.symmetry import mirror_half
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -89,10 +91,11 @@ def package_modules(package: Path) -> list[Path]:
     return sorted(seen)
 
 
-def _key(solver, scene_name, config, scene_overrides) -> str:
+def _key(solver, scene_name, config, scene_overrides, half=False) -> str:
     # a scene file's key holds its text, so that an edited file is run again
     text = [] if scene_name in PRESETS else [hashlib.sha1(Path(scene_name).read_bytes()).hexdigest()]
-    return json.dumps([solver, scene_name, *text, config, scene_overrides or {}, code_tag(solver)], sort_keys=True)
+    model = ["upper half"] if half else []  # a whole run's key stays as it was
+    return json.dumps([solver, scene_name, *text, config, scene_overrides or {}, *model, code_tag(solver)], sort_keys=True)
 
 
 def _path(outdir: Path, solver: str, scene_name: str, key: str) -> Path:
@@ -100,9 +103,10 @@ def _path(outdir: Path, solver: str, scene_name: str, key: str) -> Path:
     return Path(outdir) / "runs" / f"{solver}_{stem}_{hashlib.sha1(key.encode()).hexdigest()[:12]}.nc"
 
 
-def cached_path(outdir: Path, solver: str, scene_name: str, config: dict, scene_overrides: dict | None = None) -> Path:
+def cached_path(outdir: Path, solver: str, scene_name: str, config: dict, scene_overrides: dict | None = None,
+                half: bool = False) -> Path:
     """The file of one run: its name hashes every parameter."""
-    return _path(outdir, solver, scene_name, _key(solver, scene_name, config, scene_overrides))
+    return _path(outdir, solver, scene_name, _key(solver, scene_name, config, scene_overrides, half))
 
 
 def cached_run_ok(path: Path, key: str | None = None) -> bool:
@@ -126,23 +130,29 @@ def cached_run_ok(path: Path, key: str | None = None) -> bool:
     return ok
 
 
-def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_overrides: dict | None = None) -> Path:
+def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_overrides: dict | None = None,
+               half: bool = False) -> Path:
     """Run (or reuse) one solver run; the file name hashes every parameter, so a rerun skips
-    finished runs and a killed sweep loses nothing that completed; a damaged file is recomputed."""
-    key = _key(solver, scene_name, config, scene_overrides)
+    finished runs and a killed sweep loses nothing that completed; a damaged file is recomputed.
+    half: run the scene's upper half where it is its own mirror image at the run's spacing
+    (scene.symmetry.mirror_half) and unfold it into the whole scene's Dataset (equal to rounding,
+    at about half the cost, which the file's cpu_time_s states); the whole scene elsewhere."""
+    key = _key(solver, scene_name, config, scene_overrides, half)
     path = _path(outdir, solver, scene_name, key)
     if cached_run_ok(path, key):
         return path
     module = SOLVERS[solver]
     scene, cfg = load_scene(scene_name, scene_overrides or {}), make_config(scene_name, module.Config, config)
+    upper = mirror_half(scene, cfg.spacing) if half else None
+    solve = (lambda: module.solve(scene, cfg)) if upper is None else (lambda: unfold_half(module.solve(upper, cfg), scene, cfg.spacing))
     threads = nb.get_num_threads()
     nb.set_num_threads(1)  # the cost measure: the time loop's thread CPU time on one thread
     try:
-        ds = module.solve(scene, cfg)
+        ds = solve()
         cpu = [float(ds.attrs["cpu_time_s"])]
         repeats = int(os.environ.get(REPEATS_VARIABLE, SHORT_RUN_REPEATS))
         while len(cpu) < repeats and sum(cpu) < SHORT_RUN_S:  # short runs: the minimum of repeats
-            cpu.append(float(module.solve(scene, cfg).attrs["cpu_time_s"]))
+            cpu.append(float(solve().attrs["cpu_time_s"]))
     finally:
         nb.set_num_threads(threads)
     ds.attrs.update(cpu_time_s=min(cpu), cpu_time_repeats=len(cpu), cpu_time_spread=max(cpu) / min(cpu) - 1,

@@ -21,6 +21,7 @@ from typing import Callable, Iterator
 import numba as nb
 
 from scene import load_scene, make_config
+from scene.symmetry import mirror_half
 
 from .common import SOLVERS, cached_path, cached_run_ok, run_cached
 
@@ -31,6 +32,7 @@ class Job:
     scene: str
     config: dict = field(default_factory=dict)
     overrides: dict = field(default_factory=dict)
+    half: bool = False  # the scene's upper half where it is its own mirror image (common.run_cached)
 
     def __hash__(self):
         return hash(repr(self))
@@ -40,7 +42,7 @@ def _run(outdir: str, job: Job) -> tuple[str | None, str | None, float]:
     """(file, None, seconds) or (None, the error, seconds): seconds of this run's own time."""
     start = time.monotonic()
     try:
-        return str(run_cached(Path(outdir), job.solver, job.scene, job.config, job.overrides)), None, time.monotonic() - start
+        return str(run_cached(Path(outdir), job.solver, job.scene, job.config, job.overrides, job.half)), None, time.monotonic() - start
     except Exception as err:  # reported with the job's parameters; the sweep goes on
         return None, f"{type(err).__name__}: {err}", time.monotonic() - start
 
@@ -122,8 +124,9 @@ def job_work(job: Job) -> float:
     (the solver's work_estimate; 1 when the job cannot be sized)."""
     try:
         module = SOLVERS[job.solver]
-        scene = load_scene(job.scene, job.overrides or {})
-        need, steps = module.work_estimate(scene, make_config(job.scene, module.Config, job.config))
+        scene, cfg = load_scene(job.scene, job.overrides or {}), make_config(job.scene, module.Config, job.config)
+        upper = mirror_half(scene, cfg.spacing) if job.half else None
+        need, steps = module.work_estimate(scene if upper is None else upper, cfg)
         return max(need * steps, 1.0)
     except Exception:  # a job that cannot be sized still runs (and reports its own error)
         return 1.0
@@ -195,7 +198,7 @@ def run_jobs(outdir: Path, jobs: list[Job], scheduler: str | None = None) -> dic
     """Run every job (skipping finished ones), the largest first so that the last runs are short;
     returns job -> file for the runs that succeeded and prints one line per failure."""
     outdir = Path(outdir)
-    todo = [j for j in dict.fromkeys(jobs) if not cached_run_ok(cached_path(outdir, j.solver, j.scene, j.config, j.overrides))]
+    todo = [j for j in dict.fromkeys(jobs) if not cached_run_ok(cached_path(outdir, j.solver, j.scene, j.config, j.overrides, j.half))]
     results: dict[Job, tuple] = {}
     with cluster_client(scheduler, len(todo)) as client:
         workers = 1 if client is None else len(client.scheduler_info()["workers"])
@@ -213,7 +216,7 @@ def run_jobs(outdir: Path, jobs: list[Job], scheduler: str | None = None) -> dic
                 progress.finished(futures[fut], results[futures[fut]][2])
     out = {}
     for j in dict.fromkeys(jobs):
-        path, err, _ = results.get(j, (str(cached_path(outdir, j.solver, j.scene, j.config, j.overrides)), None, 0.0))
+        path, err, _ = results.get(j, (str(cached_path(outdir, j.solver, j.scene, j.config, j.overrides, j.half)), None, 0.0))
         if err:
             print(f"  FAILED {j.solver} {j.scene} config={j.config} overrides={j.overrides}: {err}", file=sys.stderr)
         else:

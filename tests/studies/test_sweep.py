@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numba
 import numpy as np
+import xarray as xr
 
 from studies import sweep
 from studies.common import cached_path
@@ -96,3 +97,21 @@ def test_a_restarted_worker_still_runs_and_no_worker_has_a_memory_cap(tmp_path):
         assert all(w["memory_limit"] == 0 for w in client.scheduler_info()["workers"].values())
         threads = client.gather(client.submit(sweep._one_thread, _numba_threads_after_a_run, str(tmp_path), pure=False))
     assert threads == 1 and (tmp_path / "killed-once").exists()
+
+
+def test_a_half_job_writes_the_whole_scenes_run_at_half_the_work(tmp_path):
+    """A job with half=True on the smooth paper plate (serial): at h = 0.005 m the file holds the
+    upper half's run unfolded, equal to the whole run's traces to 1e-9 of their peak, and its
+    work (the progress line's size) is sized on the half; at the paper's h = 0.01 m, where the
+    mid-plane falls between node rows, the job runs the whole plate."""
+    short = {"duration": 0.3, "output.snapshot_times": [0.3]}
+    whole = Job("fdm", "uenishi2009_smooth", {"spacing": 0.005}, short)
+    half = Job("fdm", "uenishi2009_smooth", {"spacing": 0.005}, short, True)
+    files = run_jobs(tmp_path, [whole, half], "serial")
+    a, b = (xr.load_dataset(files[j]) for j in (whole, half))
+    assert "upper half" in b.attrs["model"] and "model" not in a.attrs
+    for v in ("trace_ux", "trace_uz", "trace_curl", "ux", "uz"):
+        np.testing.assert_allclose(b[v].values, a[v].values, atol=1e-9 * float(np.abs(a[v]).max()), rtol=0)
+    assert sweep.job_work(half) < sweep.job_work(whole)  # the traces' memory is the same, the grid's half
+    paper = Job("fdm", "uenishi2009_smooth", {"spacing": 0.01}, short, True)
+    assert "model" not in xr.load_dataset(run_jobs(tmp_path, [paper], "serial")[paper]).attrs
