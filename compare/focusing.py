@@ -7,8 +7,9 @@ import numpy as np
 import xarray as xr
 
 from mpsfdm.shared.schema import SchemaError
+from scene import paper_times
 
-PAPER_TIME = 1.164    # s, the paper's example of late-time focusing
+PAPER_TIME = paper_times()[-1]  # s, the paper's "1.164 s": step 270 of its dt, 1.16355 s
 RIGHT_PART_X = 0.7    # m, where the plate's right part (near the right edge) begins
 
 

@@ -171,6 +171,18 @@ def head_wave_picks(ds: xr.Dataset, line: str = "top_1", lo: float = 0.3, hi: fl
     return out
 
 
+HEAD_WAVE_RULE = ("a run shows the von Schmidt wave on a line d below the face when its curl picks lie closer to the "
+                  "head-wave time than a third of the head wave's lag behind the P front, d cos(theta_c)/cs, and the "
+                  "curl in a window around the head-wave time carries > 10 % of the P wave's strain in a window "
+                  "around the P time")
+
+
+def shows_head_wave(picks: xr.Dataset, cp: float, cs: float) -> bool:
+    """Whether `head_wave_picks` of a line show the head wave (HEAD_WAVE_RULE)."""
+    lag = float(picks.distance_to_face[0]) * np.sqrt(1 - (cs / cp) ** 2) / cs
+    return bool(float(picks.mean_abs_error) < lag / 3 and float(picks.amplitude_ratio) > 0.1)
+
+
 def peak_pick(trace: np.ndarray, t: np.ndarray, t_lo: float, t_hi: float) -> tuple[float, float]:
     """(time, value) of the largest |trace| sample in [t_lo, t_hi], refined by the parabola through
     it and its two neighbours (exact for a parabolic peak); NaNs when the window holds fewer than

@@ -54,3 +54,21 @@ def boundary_deficit(run: xr.Dataset, reference: xr.Dataset, rows: int = 3) -> x
         coords={"face": ["bottom", "top"], "row": np.arange(rows + 1), "corner": list(corners)})
     ds.attrs["method"] = boundary_deficit.__doc__.split("\n")[0]
     return ds
+
+
+def row_strain_norm(ds: xr.Dataset, z: float, x: np.ndarray, times: np.ndarray | None = None) -> float:
+    """sqrt(sum |eps|^2) of the strain norm |eps| = sqrt(exx^2 + ezz^2 + 2 exz^2) on the node row at
+    height z [m], over the nodes at `x` [m] and the snapshots at `times` (all when None): each run's
+    strain from its own node displacements at its own spacing (`strains`, one operator for both
+    solvers), sampled on points every run of a nested ladder holds (such as the coarsest level's
+    nodes), so that runs at different spacings compare on the same points."""
+    s = strains(ds)
+    norm = np.sqrt(s.exx ** 2 + s.ezz ** 2 + 2 * s.exz ** 2)
+    h = float(ds.x[1] - ds.x[0])
+    iz = int(np.argmin(np.abs(ds.z.values - z)))
+    ix = np.rint(np.asarray(x, float) / h).astype(int)
+    if abs(float(ds.z[iz]) - z) > 1e-6 * h or np.any(np.abs(ix * h - np.asarray(x)) > 1e-6 * h):
+        raise ValueError(f"the points (z = {z} m, x on a {h:g} m grid?) are not nodes of this run")
+    k = (np.arange(ds.sizes["time"]) if times is None else
+         np.array([int(np.argmin(np.abs(ds.time.values - t))) for t in times]))
+    return float(np.sqrt(np.sum(norm.values[k][:, iz][:, ix] ** 2)))

@@ -21,7 +21,7 @@ import mps
 from mpsfdm.shared import __version__
 from mpsfdm.shared.schema import CONVENTIONS, COORD_CF, git_revision, write_atomic
 from mpsfdm.shared.unfold import unfold_half
-from scene import PRESETS, load_scene, make_config
+from scene import PRESETS, ConfigError, SceneError, load_scene, make_config
 from scene.symmetry import mirror_half
 
 if TYPE_CHECKING:
@@ -91,10 +91,22 @@ def package_modules(package: Path) -> list[Path]:
     return sorted(seen)
 
 
+def _upper_half(solver: str, scene_name: str, config: dict, scene_overrides: dict | None):
+    """The scene's upper half at the run's spacing (scene.symmetry.mirror_half), or None; None too for
+    a scene or config that does not build (the run then reports why, with its parameters)."""
+    module = SOLVERS[solver]
+    try:
+        scene, cfg = load_scene(scene_name, scene_overrides or {}), make_config(scene_name, module.Config, config)
+    except (SceneError, ConfigError):
+        return None
+    return mirror_half(scene, cfg.spacing)
+
+
 def _key(solver, scene_name, config, scene_overrides, half=False) -> str:
     # a scene file's key holds its text, so that an edited file is run again
     text = [] if scene_name in PRESETS else [hashlib.sha1(Path(scene_name).read_bytes()).hexdigest()]
-    model = ["upper half"] if half else []  # a whole run's key stays as it was
+    # a half job where the scene has no half at that spacing is the whole run, and shares its file
+    model = ["upper half"] if half and _upper_half(solver, scene_name, config, scene_overrides) is not None else []
     return json.dumps([solver, scene_name, *text, config, scene_overrides or {}, *model, code_tag(solver)], sort_keys=True)
 
 
@@ -143,7 +155,7 @@ def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_o
         return path
     module = SOLVERS[solver]
     scene, cfg = load_scene(scene_name, scene_overrides or {}), make_config(scene_name, module.Config, config)
-    upper = mirror_half(scene, cfg.spacing) if half else None
+    upper = _upper_half(solver, scene_name, config, scene_overrides) if half else None
     solve = (lambda: module.solve(scene, cfg)) if upper is None else (lambda: unfold_half(module.solve(upper, cfg), scene, cfg.spacing))
     threads = nb.get_num_threads()
     nb.set_num_threads(1)  # the cost measure: the time loop's thread CPU time on one thread

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import xarray as xr
 
-from compare import boundary_deficit, error_norms, head_wave_picks, window_error
+from compare import HEAD_WAVE_RULE, boundary_deficit, error_norms, head_wave_picks, shows_head_wave, window_error
 from compare.focusing import PAPER_TIME, RIGHT_PART_X, focusing
 from mps import MPSConfig
 from mps.patch import surface_ratios, uniform_strain_response
@@ -29,12 +29,8 @@ ROLES = {"mps": "MPS", "paper_fdm": "FDM o2", "reference": "FDM o4 h/2 (referenc
 LINES = ("top_1", "top_3", "top_5")
 
 
-VERDICT_RULE = ("a method shows the von Schmidt wave on a line d below the face when its curl picks lie "
-                "closer to the head-wave time than a third of the head wave's lag behind the P front, "
-                "d cos(theta_c)/cs, and the curl in a window around the head-wave time carries > 10 % of "
-                "the P wave's strain in a window around the P time")
 FOCUS_SHORTFALL = 0.15  # a method's mid/surface ratio this far below the reference's is "too little focusing"
-FOCUS_RULE = (f"focusing at t = {PAPER_TIME} s for x >= {RIGHT_PART_X} m: ratio of the peak |u| on the mid-plane row to "
+FOCUS_RULE = (f"focusing at t = {PAPER_TIME:.3f} s for x >= {RIGHT_PART_X} m: ratio of the peak |u| on the mid-plane row to "
               f"that on the faces (compare.focusing); too little when the ratio falls more than "
               f"{FOCUS_SHORTFALL:.0%} below the reference FDM's")
 
@@ -71,7 +67,6 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     dfc = boundary_deficit(mps_run, fdm_run)
     scene = load_scene("uenishi2009")
     mat = scene.material
-    cos_c = np.sqrt(1 - (mat.cs() / mat.cp(2)) ** 2)
     names = list(METHODS)
     pick_err = np.full((len(names), len(LINES)), np.nan)
     amp = np.full_like(pick_err, np.nan)
@@ -82,18 +77,17 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     for m, name in enumerate(names):
         for k, line in enumerate(LINES):
             hw = picks[(name, line)] = head_wave_picks(runs[name], line)
-            lag = float(hw.distance_to_face[0]) * cos_c / mat.cs()
             pick_err[m, k] = float(hw.mean_abs_error)
             amp[m, k] = float(hw.amplitude_ratio)
             first_pick[m, k] = float(hw.pick[0])
             rise[m, k] = float(hw.median_rise_lag)
-            shows[m, k] = int(pick_err[m, k] < lag / 3 and amp[m, k] > 0.1)
+            shows[m, k] = int(shows_head_wave(hw, mat.cp(2), mat.cs()))
     # the particle model's own strain at the free surface, statically (mps.patch)
     patch = uniform_strain_response(scene, MPSConfig(), 1e-4 * np.eye(2))
     ds = xr.merge([norms, dfc.rename({"deficit": "strain_deficit"})])
     ds["pick_error"] = (("run", "line"), pick_err, {"units": "s", "method": "mean |curl pick - head-wave time|"})
     ds["amplitude_ratio"] = (("run", "line"), amp, {"units": "1", "method": "max|curl| / max|du_x/dx| on the line"})
-    ds["shows_head_wave"] = (("run", "line"), shows, {"method": VERDICT_RULE})
+    ds["shows_head_wave"] = (("run", "line"), shows, {"method": HEAD_WAVE_RULE})
     ds["first_pick"] = (("run", "line"), first_pick, {"units": "s"})
     ds["head_rise_lag"] = (("run", "line"), rise, {"units": "s", "method": "median time from the curl pick to the "
                                                    "first lobe's peak (compare.picks.first_lobe_lag)"})

@@ -1,0 +1,283 @@
+"""The paper's three claims about MPS (Uenishi 2009, sec. 3), each on a spacing ladder for every
+method, against a reference whose own error is measured.
+
+* Scene: the paper's plate and drive (uenishi2009), run as its upper half with a symmetry edge
+  wherever the mid-plane is a node row (h <= 0.005 m; scene.symmetry), whole at the paper's 0.01 m.
+* Reference: a ladder of its own, FDM o4 at REFERENCE spacings (courant 0.5, so that every paper
+  snapshot time is a whole number of steps at every level). Each measure's value on it gets the
+  observed order and Xing & Stern's band (compare.gci.ladder_estimate, formal order 4); the band of
+  the finest level is the reference's uncertainty. A method's errors below REFERENCE_MARGIN times
+  that uncertainty are not resolved by the reference: the cell is built from the resolved levels
+  only, and has no verdict when fewer than two remain.
+* Head waves: per line top_1, top_3 and top_5 (0.01, 0.03 and 0.05 m below the face, the same
+  points at every spacing) the curl picks against the head-wave time x/cp + d cos(theta_c)/cs,
+  whether the run shows the wave (compare.picks.HEAD_WAVE_RULE) and the rise from the pick to the
+  first lobe's peak; the cell's error is the rise lag on top_5 against the reference's.
+* Late-time focusing: the mid-plane / face ratio of the peak |u| at 1.164 s for x >= 0.7 m
+  (compare.focusing); the error is its relative difference from the reference's.
+* Free-surface strain: the strain norm on the top row (compare.strain.row_strain_norm: each run's
+  own node displacements at its own spacing, one operator for both solvers, sampled on the paper
+  grid's 101 top-row nodes, which every level of the nested ladders holds, over the ten paper
+  snapshots); the error is 1 - S / S_reference, positive where the run underestimates the strain.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import xarray as xr
+
+from compare import HEAD_WAVE_RULE, head_wave_picks, row_strain_norm, shows_head_wave
+from compare.focusing import focusing
+from compare.gci import ladder_estimate
+from scene import load_scene
+
+from .common import COST_MEASURE, PerMode, describe, open_result
+from .sweep import Job, run_jobs
+from .text import figures_of, table
+from .verdicts import TARGETS, Cell, empty_cell, ladder_cell, time_to_target
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+SCENE = "uenishi2009"
+METHODS = {"FDM o2": ("fdm", {"order": 2}), "FDM o4": ("fdm", {"order": 4}),
+           "MPS paper": ("mps", {}), "MPS paper cell": ("mps", {"layout": "cell"}),
+           "MPS corrected": ("mps", {"scheme": "corrected"}), "MPS corrected cell": ("mps", {"scheme": "corrected", "layout": "cell"}),
+           "MPS tlsph": ("mps", {"scheme": "tlsph"}), "MPS tlsph cell": ("mps", {"scheme": "tlsph", "layout": "cell"}),
+           "MPS lsmps": ("mps", {"scheme": "lsmps"}), "MPS lsmps cell": ("mps", {"scheme": "lsmps", "layout": "cell"})}
+SPACINGS = PerMode(smoke=(0.01, 0.005), quick=(0.01, 0.005, 0.0025), full=(0.01, 0.005, 0.0025, 0.00125))
+REFERENCE = PerMode(smoke=(0.005, 0.0025, 0.00125), full=(0.0025, 0.00125, 0.000625, 0.0003125))
+REFERENCE_CONFIG = {"order": 4}  # the preset's courant 0.5
+REFERENCE_MARGIN = 10.0  # a reference resolves an error at least this many times its own uncertainty
+LINES = ("top_1", "top_3", "top_5")
+CASES = {"head waves": "head-wave rise time on top_5 against the reference's",
+         "late-time focusing": "focusing ratio at 1.164 s against the reference's",
+         "free-surface strain": "top-row strain norm against the reference's (1 - S / S_ref)"}
+MEASURES = ("rise_lag", "focus_ratio", "top_strain")  # the scalar behind each case, in CASES' order
+
+
+def reference_jobs(mode: str) -> list[Job]:
+    """The reference ladder, coarse to fine (the finest is the reference other studies read)."""
+    return [Job("fdm", SCENE, {**REFERENCE_CONFIG, "spacing": h}, half=True) for h in REFERENCE[mode]]
+
+
+def method_jobs(mode: str) -> dict[tuple[str, float], Job]:
+    return {(name, h): Job(solver, SCENE, {**cfg, "spacing": h}, half=True)
+            for name, (solver, cfg) in METHODS.items() for h in SPACINGS[mode]}
+
+
+def measures(ds: xr.Dataset) -> dict[str, np.ndarray]:
+    """Per run: pick error, rise lag, head/P amplitude and shown flag per line; the focusing ratio;
+    the top-row strain norm on the paper grid's nodes."""
+    scene = load_scene(SCENE)
+    cp, cs = scene.material.cp(2), scene.material.cs()
+    picks = [head_wave_picks(ds, line) for line in LINES]
+    Lz = scene.geometry.Lz
+    return {"pick_error": np.array([float(p.mean_abs_error) for p in picks]),
+            "line_rise_lag": np.array([float(p.median_rise_lag) for p in picks]),
+            "amplitude_ratio": np.array([float(p.amplitude_ratio) for p in picks]),
+            "shows_head_wave": np.array([shows_head_wave(p, cp, cs) for p in picks], "int8"),
+            "rise_lag": np.array(float(picks[-1].median_rise_lag)),
+            "focus_ratio": np.array(float(focusing(ds).ratio)),
+            "top_strain": np.array(row_strain_norm(ds, Lz, np.round(np.arange(101) * 0.01, 10)))}
+
+
+def case_errors(values: dict[str, np.ndarray], ref: dict[str, float]) -> np.ndarray:
+    """[case] errors of one run's measures against the reference's, in CASES' order."""
+    return np.array([abs(float(values["rise_lag"]) / ref["rise_lag"] - 1), abs(float(values["focus_ratio"]) / ref["focus_ratio"] - 1),
+                     1 - float(values["top_strain"]) / ref["top_strain"]])
+
+
+ATTRS = {
+    "pick_error": ("s", "mean |curl pick - head-wave time| on the line"),
+    "line_rise_lag": ("s", "median time from the curl pick to the first lobe's peak on the line"),
+    "amplitude_ratio": ("1", "head wave's size over the direct P wave's on the line"),
+    "shows_head_wave": ("1", "1: the run shows the head wave on the line"),
+    "rise_lag": ("s", "head-wave rise lag on top_5"), "focus_ratio": ("1", "mid-plane / face peak |u| at 1.164 s, x >= 0.7 m"),
+    "top_strain": ("1", "strain norm on the top row over the paper grid's nodes and snapshots"),
+    "error": ("1", "error against the reference (see the case)"),
+    "cpu_time_s": ("s", "cost of the run"),
+    "reference_value": (None, "the measure on each reference level"),
+    "reference_order": ("1", "observed order of the measure on the reference ladder (finest three levels)"),
+    "reference_band": ("1", "the reference's relative uncertainty (Xing & Stern band of its finest level)"),
+    "reference_trace_order": ("1", "observed order of the top_5 curl traces on the reference ladder"),
+    "scheme": (None, "method: solver, scheme and layout"), "line": (None, "receiver line"), "case": (None, "claim"),
+    "measure": (None, "measure"), "level": ("m", "reference spacing"), "spacing": ("m", "spacing"),
+}
+
+
+def _reference(files: dict, mode: str) -> tuple[dict, xr.Dataset]:
+    """The reference's measures per level, their orders and bands, and its trace order."""
+    runs = [open_result(files[j]) for j in reference_jobs(mode)]
+    values = [measures(r) for r in runs]
+    levels = {m: [np.atleast_1d(v[m]) for v in values] for m in MEASURES}
+    estimates = {m: ladder_estimate(levels[m], 2.0, 4.0) for m in MEASURES}
+    traces = [r.trace_curl.values[(r.receiver_line == "top_5").values] for r in runs]
+    trace_order = ladder_estimate(traces, 2.0, 4.0).order
+    out = xr.Dataset({"reference_value": (("measure", "level"), np.array([[float(v[m]) for v in values] for m in MEASURES])),
+                      "reference_order": (("measure",), np.array([estimates[m].order for m in MEASURES])),
+                      "reference_band": (("measure",), np.array([estimates[m].band for m in MEASURES])),
+                      "reference_trace_order": ((), trace_order)},
+                     coords={"measure": list(MEASURES), "level": list(REFERENCE[mode])})
+    return {m: float(values[-1][m]) for m in MEASURES}, out
+
+
+def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
+    jobs = method_jobs(mode)
+    files = run_jobs(outdir, list(jobs.values()) + reference_jobs(mode), scheduler)
+    ref, ref_ds = _reference(files, mode)
+    names, hs = list(METHODS), list(SPACINGS[mode])
+    shape = (len(names), len(hs))
+    per_line = {v: np.full(shape + (len(LINES),), np.nan) for v in ("pick_error", "line_rise_lag", "amplitude_ratio")}
+    shows = np.zeros(shape + (len(LINES),), "int8")
+    scalars = {v: np.full(shape, np.nan) for v in MEASURES}
+    error, cpu = np.full(shape + (len(CASES),), np.nan), np.full(shape, np.nan)
+    for (name, h), job in jobs.items():
+        if job not in files:
+            continue
+        run = open_result(files[job])
+        i, k = names.index(name), hs.index(h)
+        values = measures(run)
+        for v in per_line:
+            per_line[v][i, k] = values[v]
+        shows[i, k] = values["shows_head_wave"]
+        for v in MEASURES:
+            scalars[v][i, k] = float(values[v])
+        error[i, k] = case_errors(values, ref)
+        cpu[i, k] = float(run.attrs["cpu_time_s"])
+    dims = ("scheme", "spacing")
+    ds = xr.Dataset({**{v: (dims + ("line",), a) for v, a in per_line.items()}, "shows_head_wave": (dims + ("line",), shows),
+                     **{v: (dims, a) for v, a in scalars.items()}, "error": (dims + ("case",), error),
+                     "cpu_time_s": (dims, cpu)},
+                    coords={"scheme": names, "spacing": hs, "line": list(LINES), "case": list(CASES),
+                            "solver": ("scheme", [METHODS[n][0] for n in names])})
+    ds = xr.merge([ds, ref_ds])
+    ds.shows_head_wave.attrs["method"] = HEAD_WAVE_RULE
+    ds.error.attrs["method"] = "; ".join(f"{c}: {m}" for c, m in CASES.items())
+    ds.cpu_time_s.attrs["method"] = COST_MEASURE + "; runs at h <= 0.005 m are the upper half (scene.symmetry)"
+    ds.attrs.update(mode=mode, scene=SCENE, reference=f"FDM o4, courant 0.5, h = {REFERENCE[mode][-1]:g} m (upper half)",
+                    reference_margin=REFERENCE_MARGIN)
+    return describe(ds, ATTRS)
+
+
+def plot(ds: xr.Dataset) -> Figure:
+    """Each claim's error against spacing for every method, with the reference's uncertainty."""
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len(CASES), figsize=(15, 4.6))
+    styles = {"fdm": dict(lw=2.2), "mps": dict(lw=1.2)}
+    for ax, case, measure in zip(axes, CASES, MEASURES):
+        band = float(ds.reference_band.sel(measure=measure))
+        for name in ds.scheme.values:
+            e = np.abs(ds.error.sel(scheme=name, case=case).values)
+            ls = "--" if str(name).endswith("cell") else "-"
+            ax.loglog(ds.spacing, np.where(e > 0, e, np.nan), ls, marker="o", ms=3, label=str(name),
+                      **styles[str(ds.solver.sel(scheme=name).values)])
+        if np.isfinite(band):
+            ax.axhline(REFERENCE_MARGIN * band, color="k", ls=":", lw=1)
+            ax.text(float(ds.spacing.min()), REFERENCE_MARGIN * band, f" {REFERENCE_MARGIN:g} x reference band", fontsize=7,
+                    va="bottom")
+        ax.set_xlabel("spacing h [m]")
+        ax.set_title(case, fontsize=10)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("|error| against the reference")
+    axes[-1].legend(fontsize=7, ncol=2)
+    fig.suptitle(f"The paper's claims on ladders ({ds.attrs['reference']}; dashed: cell layout)", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+# --- the study's report text: the claims per spacing, its section and its matrix cells ---
+
+FOCUS_SHORTFALL = 0.15   # the focusing is "too little" when the ratio falls this far below the reference's
+STRAIN_SHORTFALL = 0.03  # the surface strain is "underestimated" when the top-row norm falls this far below it
+MATRIX = ("FDM o2", "FDM o4", "MPS paper", "MPS corrected", "MPS tlsph", "MPS lsmps")  # the node layout's columns
+
+
+def claim_holds(ds: xr.Dataset, method: str) -> dict[str, np.ndarray]:
+    """Per claim, per spacing, whether the paper's claim holds for the run: the head wave missed on
+    one of the lines, the focusing ratio FOCUS_SHORTFALL below the reference's, the top-row strain
+    STRAIN_SHORTFALL below it (NaN where the run is missing)."""
+    at = ds.sel(scheme=method)
+    ok = np.isfinite(at.cpu_time_s.values)
+    ratio = at.focus_ratio.values / float(ds.reference_value.sel(measure="focus_ratio").isel(level=-1))
+    strain = 1 - at.top_strain.values / float(ds.reference_value.sel(measure="top_strain").isel(level=-1))
+    holds = {"misses head waves": at.shows_head_wave.values.min(axis=-1) == 0, "too little focusing": 1 - ratio > FOCUS_SHORTFALL,
+             "underestimated surface strain": strain > STRAIN_SHORTFALL}
+    return {k: np.where(ok, v.astype(float), np.nan) for k, v in holds.items()}
+
+
+def no_longer_from(hs: np.ndarray, holds: np.ndarray) -> float | None:
+    """The coarsest spacing from which the claim fails at every finer spacing run, or None."""
+    fails = [h for k, h in enumerate(hs) if np.all(holds[k:] == 0)]
+    return float(fails[0]) if fails else None
+
+
+def claims_text(ds: xr.Dataset, method: str) -> str:
+    hs = ds.spacing.values
+    parts = []
+    for claim, holds in claim_holds(ds, method).items():
+        first = "holds" if holds[0] == 1 else "does not hold"
+        end = no_longer_from(hs, holds)
+        parts.append(f"'{claim}' {first} at h = {hs[0]:g} m" + ("" if holds[0] != 1 else
+                     (f", no longer from h = {end:g} m" if end is not None else ", and still at the finest spacing run")))
+    return f"{method}: " + "; ".join(parts)
+
+
+def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
+    margin = float(ds.attrs["reference_margin"])
+    for m in ("MPS paper", "MPS lsmps"):
+        findings.append("The paper's claims on ladders, " + claims_text(ds, m) + ".")
+    ref_rows = [[str(m)] + list(ds.reference_value.sel(measure=m).values) + [float(ds.reference_order.sel(measure=m)),
+                                                                              float(ds.reference_band.sel(measure=m))]
+                for m in ds.measure.values]
+    rows = []
+    for m in ds.scheme.values:
+        for h in ds.spacing.values:
+            at = ds.sel(scheme=m, spacing=h)
+            if not np.isfinite(float(at.cpu_time_s)):
+                continue
+            rows.append([m, float(h), "/".join("yes" if v else "no" for v in at.shows_head_wave.values),
+                         float(at.pick_error.sel(line="top_5")), float(at.rise_lag), float(at.error.sel(case="head waves")),
+                         float(at.focus_ratio), float(at.error.sel(case="late-time focusing")),
+                         float(at.error.sel(case="free-surface strain")), float(at.cpu_time_s)])
+    text = (__doc__.split("\n\n")[1] + f" Errors below {margin:g} times the reference's band are not resolved by it. "
+            f"Trace order of the reference (top_5 curl): {float(ds.reference_trace_order):.2f}; the paper's drive, one sine cycle "
+            "of displacement, starts and stops with a jump of velocity, which caps every scheme's order near one "
+            "until the levels resolve the jump's spectrum. " + ds.shows_head_wave.attrs["method"] + ".")
+    sections.append(dict(id="claims", title="The paper's claims on ladders: head waves, focusing and surface strain for every method",
+                         text=text, images=figures_of(studies / "claims"),
+                         tables=[table(["measure"] + [f"h = {h:g} m" for h in ds.level.values] + ["observed order", "band"],
+                                       ref_rows),
+                                 table(["method", "h [m]", "head wave shown (top_1/3/5)", "pick error top_5 [s]",
+                                        "rise lag top_5 [s]", "rise lag error", "focusing ratio", "focusing error",
+                                        "strain deficit (1 - S/S_ref)", "CPU [s]"], rows)]))
+
+
+def matrix(ds: xr.Dataset) -> list[Cell]:
+    """The three claims' cells for every method, each from its ladder's levels that the reference
+    resolves (errors at least REFERENCE_MARGIN times its band)."""
+    mode, margin = ds.attrs.get("mode", "?"), float(ds.attrs["reference_margin"])
+    wavelength = load_scene(SCENE).shortest_wavelength()
+    hs, out = ds.spacing.values, []
+    for (case, measure_text), measure in zip(CASES.items(), MEASURES):
+        band = float(ds.reference_band.sel(measure=measure))
+        err = np.abs(ds.error.sel(case=case).values)
+        resolved = err >= margin * band if np.isfinite(band) else np.zeros_like(err, bool)
+        cpu = np.where(resolved, ds.cpu_time_s.values, np.nan)
+        fdm = [time_to_target(np.where(resolved[i], err[i], np.nan), cpu[i], TARGETS[0])[0]
+               for i, m in enumerate(ds.scheme.values) if str(m).startswith("FDM")]
+        fdm_cost = float(np.nanmin(fdm)) if np.isfinite(fdm).any() else np.nan
+        for m in MATRIX:
+            i = list(ds.scheme.values).index(m)
+            n = int(resolved[i].sum())
+            if n < 2 and (mode == "full" or n == 0):
+                why = (f"the reference's band ({band:.2%}) exceeds a tenth of this method's errors at {len(hs) - n} of its "
+                       f"{len(hs)} spacings" if np.isfinite(band) else "the reference ladder does not converge monotonically")
+                out.append(empty_cell(case, m, why, "claims"))
+                continue
+            keep = resolved[i]
+            out.append(ladder_cell(case, m, hs[keep], err[i][keep], cpu[i][keep], wavelength, fdm_cost,
+                                   f"{measure_text}; reference band {band:.2g}", case, "claims", mode))
+    return out
