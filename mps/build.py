@@ -85,6 +85,7 @@ def absorbing_rows(scene: Scene, config: MPSConfig) -> int:
     return config.absorbing_width or default_width(scene, config.spacing)
 
 
-def scheme_of(particles: Particles, config: MPSConfig) -> object:
-    """The config's scheme (mps.schemes) built on the particles."""
-    return SCHEMES[config.scheme](particles, config.re, config.hourglass, config.pressure == "pj", config.hyperviscosity)
+def scheme_of(particles: Particles, config: MPSConfig, zeta: float) -> object:
+    """The config's scheme (mps.schemes) built on the particles, with lsmps's hyperviscosity zeta
+    (mps.modes.hyperviscosity)."""
+    return SCHEMES[config.scheme](particles, config.re, config.hourglass, config.pressure == "pj", zeta)

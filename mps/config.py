@@ -31,9 +31,11 @@ class MPSConfig:
     hourglass : the hourglass-control coefficient alpha of "tlsph"
     layout : "node" (a particle on each FDM node, the paper's) or "cell" (a particle at each cell
         centre, whose volumes tile the body exactly); see `mps.layout`
-    hyperviscosity : the "lsmps" scheme's stabilisation zeta in -zeta (l0/cp)^3 K^2 v, in [0, 0.2]
-        (mps.lsmps: 0.05 removes the corner modes' growth up to nu = 0.45; the stable dt includes
-        it, mps.timestep.damped_limit: Courant 0.83 at 0.05, 0.50 at 0.2)
+    hyperviscosity : the "lsmps" scheme's stabilisation zeta in -zeta (l0/cp)^3 K^2 v, in [0, 0.2];
+        unset (None, the default): the scene's own, the smallest that removes the corner modes'
+        growth for its material and layout with a margin (mps.modes.corner_mode_zeta: 0.0029 at
+        nu = 0.3, 0.076 at nu = 0.45 on the node layout); the stable dt includes it
+        (mps.timestep.damped_limit: Courant 0.83 at 0.05, 0.50 at 0.2)
     absorbing_width : rows of particles in each absorbing edge's sponge layer (mps.edges); 0 (the
         default) takes 1.75 dominant P wavelengths, cp x the scene's longest source period
     """
@@ -50,7 +52,7 @@ class MPSConfig:
     scheme: str = "paper"
     hourglass: float = 1.0
     layout: str = "node"
-    hyperviscosity: float = 0.05
+    hyperviscosity: float | None = None
     absorbing_width: int = 0
 
     def __post_init__(self):
@@ -66,9 +68,10 @@ class MPSConfig:
             raise ConfigError("config.scheme", f"got {self.scheme!r}", f"use one of {sorted(SCHEMES)}")
         if self.layout not in LAYOUTS:
             raise ConfigError("config.layout", f"got {self.layout!r}", f"use one of {LAYOUTS}")
-        if not 0.0 <= self.hyperviscosity <= 0.2:
+        if self.hyperviscosity is not None and not 0.0 <= self.hyperviscosity <= 0.2:
             raise ConfigError("config.hyperviscosity", f"must lie in [0, 0.2], got {self.hyperviscosity}",
-                              "use 0.05 (the stable Courant number falls from 0.83 at 0.05 to 0.50 at 0.2)")
+                              "leave it unset for the scene's own value, or use 0.05 (the stable Courant number falls "
+                              "from 0.83 at 0.05 to 0.50 at 0.2)")
         if not (isinstance(self.absorbing_width, int) and 0 <= self.absorbing_width <= 100_000):
             raise ConfigError("config.absorbing_width", f"must be a whole number of rows in [0, 100000], got "
                               f"{self.absorbing_width!r}", "use 0 for one dominant P wavelength, or e.g. 40")

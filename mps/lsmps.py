@@ -23,8 +23,8 @@ linear in the neighbours' differences: a_i = sum_j B_ij (u_j - u_i) + sum_loads 
 
 The operator K (a = K u) is not symmetric. On a lattice strip its spectrum is real; at corners a
 few surface modes are weakly unstable (Im omega up to 2e-3 cp/l0), so the scheme adds the
-hyperviscosity -zeta (l0/cp)^3 K^2 v, an O(h^3) damping of a wave's amplitude per period that
-removes them (zeta >= 0.005 at nu = 0.3, 0.05 at nu = 0.45, by the eigenvalues of K).
+hyperviscosity -zeta (l0/cp)^3 K^2 v, an O(h^3) damping per period that removes them, zeta from the
+spectrum of K for the scene's material and layout (mps.modes: 0.0027 at nu = 0.3, 0.074 at 0.45).
 """
 from __future__ import annotations
 

@@ -19,6 +19,7 @@ from .config import MPSConfig
 from .cracks import face_mean
 from .edges import Sponge, halo_rows, set_mirrors
 from .layout import set_ghosts, to_nodes
+from .modes import hyperviscosity
 from .schemes import SCHEMES
 from .sources import force_shares, plane_wave_start
 from .timestep import stable_dt, time_step
@@ -72,7 +73,8 @@ class MPSRun:
         self.sponge = Sponge(self.halo, self.dt, self.pos.dtype)
         self.n_lattice = len(self.x0) - len(self.face_copies)  # the - face copies of crack nodes follow the lattice
         self.inertia = self.mass * self.l0 ** 2 / 6.0
-        self.scheme = scheme_of(self.particles, config)
+        self.zeta = hyperviscosity(scene, config)
+        self.scheme = scheme_of(self.particles, config, self.zeta)
         self.cp = scene.material.cp(self.dim)
         self.constraints = self._constraints()
         self.forces = self._forces()

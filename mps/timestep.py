@@ -12,6 +12,7 @@ from scene import Boundaries, ConfigError, Geometry, Scene
 from .build import build_particles, scheme_of
 from .config import MPSConfig
 from .dispersion import max_frequency
+from .modes import hyperviscosity
 from .schemes import SCHEMES
 
 
@@ -39,7 +40,7 @@ def stable_dt(scene: Scene, config: MPSConfig) -> float:
         if scene.dim == 2:
             w = max(w, _omega_max_numeric(m, config.spacing, config.re, config.scheme, config.n0, config.hourglass,
                                           pressure=config.pressure, layout=config.layout))
-        limits.append(damped_limit(w, config.spacing / m.cp(scene.dim), config.hyperviscosity)
+        limits.append(damped_limit(w, config.spacing / m.cp(scene.dim), hyperviscosity(scene, config))
                       if SCHEMES[config.scheme].hyperviscous else 2.0 / w)
     return min(limits)
 
@@ -63,7 +64,7 @@ def _omega_max_numeric(material, l0, re, scheme, n0, hourglass, n_side=16, itera
     cfg = MPSConfig(spacing=l0, re=re, scheme=scheme, n0=n0, hourglass=hourglass, pressure=pressure,
                     check_stability=False, dt=1.0, layout=layout)
     _, run, _, _ = build_particles(block, cfg, node_counts(block, l0))
-    scheme = scheme_of(run, cfg)
+    scheme = scheme_of(run, cfg, 0.0)  # the power iteration has no velocity for a hyperviscosity to damp
     rng = np.random.default_rng(0)
     y = rng.standard_normal((len(run.x0), 3))
     amp = 1e-7 * l0

@@ -9,7 +9,7 @@ from studies.verdicts import TARGETS, Cell
 
 CASES = ("bulk P wave", "head waves", "free-surface strain", "S0 guided wave", "late-time focusing",
          "Rayleigh waves on Lamb's block", "cracked plate")
-METHODS = ("FDM o2", "FDM o4", "MPS paper", "MPS lsmps")
+METHODS = ("FDM o2", "FDM o4", "MPS paper", "MPS corrected", "MPS tlsph", "MPS lsmps")
 
 
 def _pct(x: float) -> str:

@@ -49,7 +49,9 @@ def paper_times(spacing: float = 0.01, courant: float = 0.5) -> tuple[float, ...
 def plate_receivers(Lx: float, Lz: float, h: float) -> Receivers:
     """Lines along the free surface, one, three and five rows in (where the head wave trails the P
     front by d cos(theta_c)/cs), the mid-line, and across the plate at x = 0.5 Lx, sampled every
-    2 ms (every step of the paper's run, every 4th at h = 1.25 mm) whatever the spacing."""
+    quarter of the paper's time step (1.08 ms): at courant 0.5 every run from h = 2.5 mm down samples
+    the same instants, so that picks on a spacing ladder compare sample for sample (a run whose step
+    is longer samples every step)."""
     n_along = int(round(Lx / h)) + 1
     n_across = int(round(Lz / h)) + 1
     return Receivers(lines=(
@@ -59,7 +61,7 @@ def plate_receivers(Lx: float, Lz: float, h: float) -> Receivers:
         Line((0.0, Lz - 5 * h), (Lx, Lz - 5 * h), n_along, "top_5"),
         Line((0.0, 0.5 * Lz), (Lx, 0.5 * Lz), n_along, "middle"),
         Line((0.5 * Lx, 0.0), (0.5 * Lx, Lz), n_across, "across"),
-    ), interval=0.002)
+    ), interval=0.25 * 0.5 * 0.01 / PAPER_MATERIAL.cp(2))  # a quarter of the paper step, courant 0.5 at 0.01 m
 
 
 @preset("uenishi2009", "the paper's 0.19 m x 1 m plate driven by one 0.64 m sine from the left edge",

@@ -28,9 +28,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 import xarray as xr
 
-from compare import HEAD_WAVE_RULE, head_wave_picks, row_strain_norm, shows_head_wave
-from compare.focusing import focusing
-from compare.gci import ladder_estimate
+from compare import HEAD_WAVE_RULE
+from compare.claims import LINES, case_errors, claim_measures, claims_of, energy_kept, no_longer_from, reference_ladder
+from mps.modes import corner_mode_zeta
 from scene import load_scene
 
 from .common import COST_MEASURE, PerMode, describe, open_result
@@ -51,11 +51,11 @@ SPACINGS = PerMode(smoke=(0.01, 0.005), quick=(0.01, 0.005, 0.0025), full=(0.01,
 REFERENCE = PerMode(smoke=(0.005, 0.0025, 0.00125), full=(0.0025, 0.00125, 0.000625, 0.0003125))
 REFERENCE_CONFIG = {"order": 4}  # the preset's courant 0.5
 REFERENCE_MARGIN = 10.0  # a reference resolves an error at least this many times its own uncertainty
-LINES = ("top_1", "top_3", "top_5")
 CASES = {"head waves": "head-wave rise time on top_5 against the reference's",
          "late-time focusing": "focusing ratio at 1.164 s against the reference's",
          "free-surface strain": "top-row strain norm against the reference's (1 - S / S_ref)"}
 MEASURES = ("rise_lag", "focus_ratio", "top_strain")  # the scalar behind each case, in CASES' order
+ZETAS = (0.05, 0.1, 0.15)  # lsmps hyperviscosities run beside the scene's own at the finest spacing
 
 
 def reference_jobs(mode: str) -> list[Job]:
@@ -68,26 +68,10 @@ def method_jobs(mode: str) -> dict[tuple[str, float], Job]:
             for name, (solver, cfg) in METHODS.items() for h in SPACINGS[mode]}
 
 
-def measures(ds: xr.Dataset) -> dict[str, np.ndarray]:
-    """Per run: pick error, rise lag, head/P amplitude and shown flag per line; the focusing ratio;
-    the top-row strain norm on the paper grid's nodes."""
-    scene = load_scene(SCENE)
-    cp, cs = scene.material.cp(2), scene.material.cs()
-    picks = [head_wave_picks(ds, line) for line in LINES]
-    Lz = scene.geometry.Lz
-    return {"pick_error": np.array([float(p.mean_abs_error) for p in picks]),
-            "line_rise_lag": np.array([float(p.median_rise_lag) for p in picks]),
-            "amplitude_ratio": np.array([float(p.amplitude_ratio) for p in picks]),
-            "shows_head_wave": np.array([shows_head_wave(p, cp, cs) for p in picks], "int8"),
-            "rise_lag": np.array(float(picks[-1].median_rise_lag)),
-            "focus_ratio": np.array(float(focusing(ds).ratio)),
-            "top_strain": np.array(row_strain_norm(ds, Lz, np.round(np.arange(101) * 0.01, 10)))}
-
-
-def case_errors(values: dict[str, np.ndarray], ref: dict[str, float]) -> np.ndarray:
-    """[case] errors of one run's measures against the reference's, in CASES' order."""
-    return np.array([abs(float(values["rise_lag"]) / ref["rise_lag"] - 1), abs(float(values["focus_ratio"]) / ref["focus_ratio"] - 1),
-                     1 - float(values["top_strain"]) / ref["top_strain"]])
+def zeta_jobs(mode: str) -> dict[float, Job]:
+    """lsmps at the finest spacing with each of ZETAS (the scene's own zeta is the ladder's run)."""
+    return {z: Job("mps", SCENE, {"scheme": "lsmps", "hyperviscosity": z, "spacing": SPACINGS[mode][-1]}, half=True)
+            for z in ZETAS}
 
 
 ATTRS = {
@@ -102,44 +86,61 @@ ATTRS = {
     "reference_value": (None, "the measure on each reference level"),
     "reference_order": ("1", "observed order of the measure on the reference ladder (finest three levels)"),
     "reference_band": ("1", "the reference's relative uncertainty (Xing & Stern band of its finest level)"),
-    "reference_trace_order": ("1", "observed order of the top_5 curl traces on the reference ladder"),
+    "reference_field_order": ("1", "observed order of u on the paper grid's nodes over the ten snapshots, reference ladder"),
     "scheme": (None, "method: solver, scheme and layout"), "line": (None, "receiver line"), "case": (None, "claim"),
     "measure": (None, "measure"), "level": ("m", "reference spacing"), "spacing": ("m", "spacing"),
+    "energy_kept": ("1", "E(1.164 s) / E(drive's end)"), "zeta": ("1", "lsmps hyperviscosity"),
+    "zeta_error": ("1", "lsmps error per case at the finest spacing"), "zeta_claim_holds": ("1", "1: the claim holds"),
+    "zeta_energy_kept": ("1", "E(1.164 s) / E(drive's end) of lsmps at that zeta"),
 }
 
 
 def _reference(files: dict, mode: str) -> tuple[dict, xr.Dataset]:
-    """The reference's measures per level, their orders and bands, and its trace order."""
+    """The reference's measures on its finest level, and the ladder's values, orders and bands."""
     runs = [open_result(files[j]) for j in reference_jobs(mode)]
-    values = [measures(r) for r in runs]
-    levels = {m: [np.atleast_1d(v[m]) for v in values] for m in MEASURES}
-    estimates = {m: ladder_estimate(levels[m], 2.0, 4.0) for m in MEASURES}
-    traces = [r.trace_curl.values[(r.receiver_line == "top_5").values] for r in runs]
-    trace_order = ladder_estimate(traces, 2.0, 4.0).order
-    out = xr.Dataset({"reference_value": (("measure", "level"), np.array([[float(v[m]) for v in values] for m in MEASURES])),
-                      "reference_order": (("measure",), np.array([estimates[m].order for m in MEASURES])),
-                      "reference_band": (("measure",), np.array([estimates[m].band for m in MEASURES])),
-                      "reference_trace_order": ((), trace_order)},
-                     coords={"measure": list(MEASURES), "level": list(REFERENCE[mode])})
-    return {m: float(values[-1][m]) for m in MEASURES}, out
+    values, out = reference_ladder(runs, MEASURES, formal_order=4.0)
+    return {m: float(values[-1][m]) for m in MEASURES}, out.assign_coords(level=list(REFERENCE[mode]))
+
+
+def _zeta_sweep(files: dict, mode: str, ref: dict[str, float]) -> xr.Dataset:
+    """The lsmps runs of ZETAS at the finest spacing: each case's error, whether each claim holds,
+    and the energy kept by the focusing time."""
+    out = {"zeta_error": [], "zeta_claim_holds": [], "zeta_energy_kept": []}
+    for job in zeta_jobs(mode).values():
+        if job not in files:
+            out["zeta_error"].append(np.full(len(CASES), np.nan))
+            out["zeta_claim_holds"].append(np.full(3, np.nan))
+            out["zeta_energy_kept"].append(np.nan)
+            continue
+        run = open_result(files[job])
+        v = claim_measures(run)
+        out["zeta_error"].append(case_errors(v, ref))
+        out["zeta_claim_holds"].append([float(x) for x in claims_of(v["shows_head_wave"].min(), v["focus_ratio"],
+                                                                    v["top_strain"], ref).values()])
+        out["zeta_energy_kept"].append(energy_kept(run))
+    claims = list(claims_of(np.zeros(1), np.zeros(1), np.zeros(1), {"focus_ratio": 1.0, "top_strain": 1.0}))
+    return xr.Dataset({"zeta_error": (("zeta", "case"), np.array(out["zeta_error"])),
+                       "zeta_claim_holds": (("zeta", "claim"), np.array(out["zeta_claim_holds"])),
+                       "zeta_energy_kept": (("zeta",), np.array(out["zeta_energy_kept"]))},
+                      coords={"zeta": list(ZETAS), "claim": claims, "case": list(CASES)})
 
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     jobs = method_jobs(mode)
-    files = run_jobs(outdir, list(jobs.values()) + reference_jobs(mode), scheduler)
+    files = run_jobs(outdir, list(jobs.values()) + reference_jobs(mode) + list(zeta_jobs(mode).values()), scheduler)
     ref, ref_ds = _reference(files, mode)
     names, hs = list(METHODS), list(SPACINGS[mode])
     shape = (len(names), len(hs))
     per_line = {v: np.full(shape + (len(LINES),), np.nan) for v in ("pick_error", "line_rise_lag", "amplitude_ratio")}
     shows = np.zeros(shape + (len(LINES),), "int8")
     scalars = {v: np.full(shape, np.nan) for v in MEASURES}
-    error, cpu = np.full(shape + (len(CASES),), np.nan), np.full(shape, np.nan)
+    error, cpu, kept = np.full(shape + (len(CASES),), np.nan), np.full(shape, np.nan), np.full(shape, np.nan)
     for (name, h), job in jobs.items():
         if job not in files:
             continue
         run = open_result(files[job])
         i, k = names.index(name), hs.index(h)
-        values = measures(run)
+        values = claim_measures(run)
         for v in per_line:
             per_line[v][i, k] = values[v]
         shows[i, k] = values["shows_head_wave"]
@@ -147,18 +148,19 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
             scalars[v][i, k] = float(values[v])
         error[i, k] = case_errors(values, ref)
         cpu[i, k] = float(run.attrs["cpu_time_s"])
+        kept[i, k] = energy_kept(run)
     dims = ("scheme", "spacing")
     ds = xr.Dataset({**{v: (dims + ("line",), a) for v, a in per_line.items()}, "shows_head_wave": (dims + ("line",), shows),
                      **{v: (dims, a) for v, a in scalars.items()}, "error": (dims + ("case",), error),
-                     "cpu_time_s": (dims, cpu)},
+                     "cpu_time_s": (dims, cpu), "energy_kept": (dims, kept)},
                     coords={"scheme": names, "spacing": hs, "line": list(LINES), "case": list(CASES),
                             "solver": ("scheme", [METHODS[n][0] for n in names])})
-    ds = xr.merge([ds, ref_ds])
+    ds = xr.merge([ds, ref_ds, _zeta_sweep(files, mode, ref)])
     ds.shows_head_wave.attrs["method"] = HEAD_WAVE_RULE
     ds.error.attrs["method"] = "; ".join(f"{c}: {m}" for c, m in CASES.items())
     ds.cpu_time_s.attrs["method"] = COST_MEASURE + "; runs at h <= 0.005 m are the upper half (scene.symmetry)"
     ds.attrs.update(mode=mode, scene=SCENE, reference=f"FDM o4, courant 0.5, h = {REFERENCE[mode][-1]:g} m (upper half)",
-                    reference_margin=REFERENCE_MARGIN)
+                    reference_margin=REFERENCE_MARGIN, lsmps_zeta=corner_mode_zeta(load_scene(SCENE).material, "node", 2.1))
     return describe(ds, ATTRS)
 
 
@@ -166,14 +168,13 @@ def plot(ds: xr.Dataset) -> Figure:
     """Each claim's error against spacing for every method, with the reference's uncertainty."""
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(1, len(CASES), figsize=(15, 4.6))
-    styles = {"fdm": dict(lw=2.2), "mps": dict(lw=1.2)}
     for ax, case, measure in zip(axes, CASES, MEASURES):
         band = float(ds.reference_band.sel(measure=measure))
         for name in ds.scheme.values:
             e = np.abs(ds.error.sel(scheme=name, case=case).values)
             ls = "--" if str(name).endswith("cell") else "-"
             ax.loglog(ds.spacing, np.where(e > 0, e, np.nan), ls, marker="o", ms=3, label=str(name),
-                      **styles[str(ds.solver.sel(scheme=name).values)])
+                      lw=2.2 if str(name).startswith("FDM") else 1.2)
         if np.isfinite(band):
             ax.axhline(REFERENCE_MARGIN * band, color="k", ls=":", lw=1)
             ax.text(float(ds.spacing.min()), REFERENCE_MARGIN * band, f" {REFERENCE_MARGIN:g} x reference band", fontsize=7,
@@ -190,28 +191,17 @@ def plot(ds: xr.Dataset) -> Figure:
 
 # --- the study's report text: the claims per spacing, its section and its matrix cells ---
 
-FOCUS_SHORTFALL = 0.15   # the focusing is "too little" when the ratio falls this far below the reference's
-STRAIN_SHORTFALL = 0.03  # the surface strain is "underestimated" when the top-row norm falls this far below it
 MATRIX = ("FDM o2", "FDM o4", "MPS paper", "MPS corrected", "MPS tlsph", "MPS lsmps")  # the node layout's columns
 
 
 def claim_holds(ds: xr.Dataset, method: str) -> dict[str, np.ndarray]:
-    """Per claim, per spacing, whether the paper's claim holds for the run: the head wave missed on
-    one of the lines, the focusing ratio FOCUS_SHORTFALL below the reference's, the top-row strain
-    STRAIN_SHORTFALL below it (NaN where the run is missing)."""
+    """Per claim, per spacing, whether the paper's claim holds for the method's runs (claims_of;
+    NaN where a run is missing)."""
     at = ds.sel(scheme=method)
     ok = np.isfinite(at.cpu_time_s.values)
-    ratio = at.focus_ratio.values / float(ds.reference_value.sel(measure="focus_ratio").isel(level=-1))
-    strain = 1 - at.top_strain.values / float(ds.reference_value.sel(measure="top_strain").isel(level=-1))
-    holds = {"misses head waves": at.shows_head_wave.values.min(axis=-1) == 0, "too little focusing": 1 - ratio > FOCUS_SHORTFALL,
-             "underestimated surface strain": strain > STRAIN_SHORTFALL}
+    ref = {m: float(ds.reference_value.sel(measure=m).isel(level=-1)) for m in ("focus_ratio", "top_strain")}
+    holds = claims_of(at.shows_head_wave.values.min(axis=-1), at.focus_ratio.values, at.top_strain.values, ref)
     return {k: np.where(ok, v.astype(float), np.nan) for k, v in holds.items()}
-
-
-def no_longer_from(hs: np.ndarray, holds: np.ndarray) -> float | None:
-    """The coarsest spacing from which the claim fails at every finer spacing run, or None."""
-    fails = [h for k, h in enumerate(hs) if np.all(holds[k:] == 0)]
-    return float(fails[0]) if fails else None
 
 
 def claims_text(ds: xr.Dataset, method: str) -> str:
@@ -241,18 +231,45 @@ def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: 
             rows.append([m, float(h), "/".join("yes" if v else "no" for v in at.shows_head_wave.values),
                          float(at.pick_error.sel(line="top_5")), float(at.rise_lag), float(at.error.sel(case="head waves")),
                          float(at.focus_ratio), float(at.error.sel(case="late-time focusing")),
-                         float(at.error.sel(case="free-surface strain")), float(at.cpu_time_s)])
+                         float(at.error.sel(case="free-surface strain")), float(at.energy_kept), float(at.cpu_time_s)])
+    order = float(ds.reference_field_order)
     text = (__doc__.split("\n\n")[1] + f" Errors below {margin:g} times the reference's band are not resolved by it. "
-            f"Trace order of the reference (top_5 curl): {float(ds.reference_trace_order):.2f}; the paper's drive, one sine cycle "
-            "of displacement, starts and stops with a jump of velocity, which caps every scheme's order near one "
-            "until the levels resolve the jump's spectrum. " + ds.shows_head_wave.attrs["method"] + ".")
+            f"Observed order of the reference's displacement field (the paper grid's nodes, ten snapshots): {order:.2f}"
+            + (" (below its formal 4: the paper's drive, one sine cycle of displacement, starts and stops with a jump of "
+               "velocity, which no scheme resolves at a higher order)" if order < 3.7 else "") + ". "
+            + ds.shows_head_wave.attrs["method"] + ".")
+    zeta_rows, zeta_text = _zeta_rows(ds)
+    findings.append(zeta_text)
     sections.append(dict(id="claims", title="The paper's claims on ladders: head waves, focusing and surface strain for every method",
                          text=text, images=figures_of(studies / "claims"),
                          tables=[table(["measure"] + [f"h = {h:g} m" for h in ds.level.values] + ["observed order", "band"],
                                        ref_rows),
                                  table(["method", "h [m]", "head wave shown (top_1/3/5)", "pick error top_5 [s]",
                                         "rise lag top_5 [s]", "rise lag error", "focusing ratio", "focusing error",
-                                        "strain deficit (1 - S/S_ref)", "CPU [s]"], rows)]))
+                                        "strain deficit (1 - S/S_ref)", "energy kept at 1.164 s", "CPU [s]"], rows),
+                                 table(["lsmps zeta", "rise lag error", "focusing error", "strain deficit", "misses head waves",
+                                        "too little focusing", "underestimated strain", "energy kept at 1.164 s"], zeta_rows)]))
+
+
+def _zeta_rows(ds: xr.Dataset) -> tuple[list[list], str]:
+    """The hyperviscosity sweep's rows (the scene's own zeta first: the ladder's lsmps run at the
+    finest spacing) and a finding on whether the claims' verdicts move with it."""
+    h = float(ds.spacing[-1])
+    own = ds.sel(scheme="MPS lsmps", spacing=h)
+    holds = {k: v[-1] for k, v in claim_holds(ds, "MPS lsmps").items()}
+    rows = [[f"{ds.attrs['lsmps_zeta']:.3g} (the scene's rule)"] + list(own.error.values)
+            + ["yes" if holds[c] == 1 else "no" for c in holds] + [float(own.energy_kept)]]
+    for z in ds.zeta.values:
+        at = ds.sel(zeta=z)
+        rows.append([f"{z:g}"] + list(at.zeta_error.values) + ["yes" if v == 1 else "no" for v in at.zeta_claim_holds.values]
+                    + [float(at.zeta_energy_kept)])
+    same = all(r[4:7] == rows[0][4:7] for r in rows)
+    moved = np.ptp([[abs(v) for v in r[1:4]] for r in rows], axis=0)
+    text = (f"lsmps hyperviscosity at h = {h:g} m, the scene's own zeta against {', '.join(f'{z:g}' for z in ds.zeta.values)}: "
+            f"energy kept by 1.164 s {min(r[-1] for r in rows):.4f}-{max(r[-1] for r in rows):.4f}; the three claims' verdicts "
+            + ("do not change" if same else "change") + " with the damping; the errors move by "
+            + ", ".join(f"{d:.2g} ({c})" for d, c in zip(moved, ds.case.values)) + ".")
+    return rows, text
 
 
 def matrix(ds: xr.Dataset) -> list[Cell]:

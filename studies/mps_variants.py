@@ -20,9 +20,11 @@ import mps
 from compare import boundary_deficit, energy_norm_error, guided_wave_speeds, head_wave_picks, window_error
 from compare.focusing import focusing
 from mps import MPSConfig, stable_dt
+from mps.modes import corner_mode_zeta
 from mps.patch import surface_ratios, uniform_strain_response
 from scene import load_scene
 
+from .claims import reference_jobs
 from .common import S0_FREQUENCIES, PerMode, describe, loglog_order, open_result
 from .convergence import REFERENCE as SMOOTH_REFERENCE
 from .stability import LONG, long_run_drift
@@ -43,18 +45,24 @@ VARIANTS = {
     "tlsph a=10": {"scheme": "tlsph", "hourglass": 10.0},
     "lsmps": {"scheme": "lsmps"},
 }
-REFERENCE = Job("fdm", "uenishi2009", {"order": 4, "courant": 0.4, "spacing": 0.005})
 ZETAS = (0.0, 0.01, 0.05, 0.1, 0.15)  # lsmps hyperviscosity; above 0.15 the stable step falls below the runs' courant 0.5
 ZETA_SPACINGS = PerMode(smoke=[0.02, 0.01], quick=[0.01, 0.005], full=[0.01, 0.005, 0.0025])
 ZETA_SCENE = "uenishi2009_smooth"
 
 
+def sweep_zetas() -> tuple[list[float], float]:
+    """(the sweep's zetas ascending, the scene's own: mps.modes' rule for ZETA_SCENE, which runs with
+    the hyperviscosity unset)."""
+    rule = corner_mode_zeta(load_scene(ZETA_SCENE).material, "node", MPSConfig().re)
+    return sorted(set(ZETAS) | {rule}), rule
+
+
 def zeta_jobs(mode: str) -> tuple[dict[tuple[float, float], Job], Job]:
-    """The lsmps runs of the hyperviscosity sweep and their reference; the default zeta is left
+    """The lsmps runs of the hyperviscosity sweep and their reference; the scene's own zeta is left
     out of the config, so that its runs are the convergence and layouts studies' runs."""
-    default = MPSConfig().hyperviscosity
-    out = {(z, h): Job("mps", ZETA_SCENE, {"scheme": "lsmps", **({} if z == default else {"hyperviscosity": z}), "spacing": h})
-           for z in ZETAS for h in ZETA_SPACINGS[mode]}
+    zetas, rule = sweep_zetas()
+    out = {(z, h): Job("mps", ZETA_SCENE, {"scheme": "lsmps", **({} if z == rule else {"hyperviscosity": z}), "spacing": h})
+           for z in zetas for h in ZETA_SPACINGS[mode]}
     return out, Job("fdm", ZETA_SCENE, {"order": 4, "courant": 0.4, "spacing": SMOOTH_REFERENCE[mode]})
 COLUMNS = ("error", "energy_error_top", "pick_error_top_5", "amplitude_top_5", "rise_lag_top_5", "focus_ratio",
            "focus_shortfall", "top_deficit", "top_1_deficit", "interior_deficit", "s0_worst_error",
@@ -90,9 +98,10 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     plate = {name: Job("mps", "uenishi2009", cfg) for name, cfg in VARIANTS.items()}
     guided = {name: Job("mps", "plate_s0", cfg) for name, cfg in VARIANTS.items()}
     zeta_runs, zeta_ref = zeta_jobs(mode)
-    files = run_jobs(outdir, [REFERENCE, zeta_ref] + list(plate.values()) + list(guided.values()) + list(zeta_runs.values()),
+    reference = reference_jobs(mode)[-1]  # the claims study's reference (the finest level of its ladder)
+    files = run_jobs(outdir, [reference, zeta_ref] + list(plate.values()) + list(guided.values()) + list(zeta_runs.values()),
                      scheduler)
-    ref = open_result(files[REFERENCE])
+    ref = open_result(files[reference])
     scene = load_scene("uenishi2009")
     thickness = load_scene("plate_s0").geometry.Lz
     rows = {c: [] for c in COLUMNS}
@@ -148,20 +157,22 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
 def _zeta_sweep(files: dict, runs: dict, reference: Job, mode: str) -> xr.Dataset:
     """zeta_error [zeta, zeta_spacing], zeta_order and zeta_stable_courant [zeta] of the lsmps sweep."""
     hs = ZETA_SPACINGS[mode]
+    zetas, rule = sweep_zetas()
     ref = open_result(files[reference]) if reference in files else None
-    err = np.full((len(ZETAS), len(hs)), np.nan)
+    err = np.full((len(zetas), len(hs)), np.nan)
     for (z, h), job in runs.items():
         if ref is not None and job in files:
-            err[ZETAS.index(z), hs.index(h)] = window_error(open_result(files[job]), ref)
+            err[zetas.index(z), hs.index(h)] = window_error(open_result(files[job]), ref)
     scene = load_scene(ZETA_SCENE)
     courant = [stable_dt(scene, MPSConfig(scheme="lsmps", hyperviscosity=z)) * scene.material.cp(2) / MPSConfig().spacing
-               for z in ZETAS]
-    drift = [long_run_drift(mps, MPSConfig(scheme="lsmps", hyperviscosity=z), LONG[mode]) for z in ZETAS]
+               for z in zetas]
+    drift = [long_run_drift(mps, MPSConfig(scheme="lsmps", hyperviscosity=z), LONG[mode]) for z in zetas]
     out = xr.Dataset({"zeta_error": (("zeta", "zeta_spacing"), err),
                       "zeta_order": ("zeta", [loglog_order(hs, e) for e in err]),
                       "zeta_stable_courant": ("zeta", courant),
                       "zeta_energy_drift": ("zeta", drift)},
-                     coords={"zeta": ("zeta", list(ZETAS), {"units": "1", "long_name": "lsmps hyperviscosity"}),
+                     coords={"zeta": ("zeta", zetas, {"units": "1", "long_name": "lsmps hyperviscosity",
+                                                      "scene_rule": rule}),
                              "zeta_spacing": ("zeta_spacing", hs, {"units": "m", "long_name": "particle spacing of the sweep"})})
     out.zeta_error.attrs["method"] = (f"relative L2 of u over the paper snapshots of {ZETA_SCENE}, lsmps, against FDM "
                                       f"order 4 at h = {SMOOTH_REFERENCE[mode]} m")

@@ -14,18 +14,22 @@ from mps import MPSConfig
 from mps.patch import surface_ratios, uniform_strain_response
 from scene import load_scene
 
+from .claims import reference_jobs
 from .common import COST_MEASURE, describe, open_result
 from .sweep import Job, run_jobs
 from .text import figures_of, table
-from .verdicts import Cell, empty_cell, single_cell
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-# the methods of the verdict: the paper's two, and a fine order-4 FDM as the reference
-METHODS = {"MPS": Job("mps", "uenishi2009", {}), "FDM o2": Job("fdm", "uenishi2009", {"order": 2}),
-           "FDM o4 h/2 (reference)": Job("fdm", "uenishi2009", {"order": 4, "courant": 0.4, "spacing": 0.005})}
-ROLES = {"mps": "MPS", "paper_fdm": "FDM o2", "reference": "FDM o4 h/2 (reference)"}  # stored as attrs role_*
+ROLES = {"mps": "MPS", "lsmps": "MPS lsmps", "paper_fdm": "FDM o2", "reference": "FDM o4 (reference)"}  # stored as attrs role_*
+
+
+def methods(mode: str) -> dict[str, Job]:
+    """The paper's two methods and lsmps at the paper's spacing, and the claims study's reference
+    (the finest level of its FDM o4 ladder, studies.claims: one run for both studies)."""
+    return {"MPS": Job("mps", "uenishi2009", {}), "MPS lsmps": Job("mps", "uenishi2009", {"scheme": "lsmps"}),
+            "FDM o2": Job("fdm", "uenishi2009", {"order": 2}), ROLES["reference"]: reference_jobs(mode)[-1]}
 LINES = ("top_1", "top_3", "top_5")
 
 
@@ -60,14 +64,15 @@ ATTRS = {  # what each result variable is (units, long_name)
 
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
-    files = run_jobs(outdir, list(METHODS.values()), scheduler)
-    runs = {name: open_result(files[job]) for name, job in METHODS.items()}
+    jobs = methods(mode)
+    files = run_jobs(outdir, list(jobs.values()), scheduler)
+    runs = {name: open_result(files[job]) for name, job in jobs.items()}
     mps_run, fdm_run, ref = runs[ROLES["mps"]], runs[ROLES["paper_fdm"]], runs[ROLES["reference"]]
     norms = error_norms(mps_run, fdm_run)
     dfc = boundary_deficit(mps_run, fdm_run)
     scene = load_scene("uenishi2009")
     mat = scene.material
-    names = list(METHODS)
+    names = list(jobs)
     pick_err = np.full((len(names), len(LINES)), np.nan)
     amp = np.full_like(pick_err, np.nan)
     shows = np.zeros_like(pick_err, dtype="int8")
@@ -109,55 +114,69 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds["head_wave_pick_mps"] = ("hw_x", hw_mps.pick.values)
     ds["head_wave_pick_fdm"] = ("hw_x", hw_fdm.pick.values)
     ds["head_wave_theory"] = ("hw_x", hw_mps.theory.values)
-    # the paper's figures 4 and 5: both methods' snapshots, so that plot() needs no run file
-    shown = [ROLES["mps"], ROLES["paper_fdm"]]
+    # the paper's figures 4 and 5: the methods' snapshots and the reference's on the paper grid's
+    # nodes (its finer grid holds them), so that plot() needs no run file
+    shown = [ROLES[r] for r in ("mps", "lsmps", "paper_fdm", "reference")]
+    on_grid = lambda run: run.sel(x=mps_run.x, z=mps_run.z, method="nearest")
     for c in ("ux", "uz"):
-        ds[f"snapshot_{c}"] = (("shown", "snapshot_time", "z", "x"), np.stack([runs[n][c].values for n in shown]),
+        ds[f"snapshot_{c}"] = (("shown", "snapshot_time", "z", "x"), np.stack([on_grid(runs[n])[c].values for n in shown]),
                                {"units": "m", "long_name": f"{c} of the paper figures"})
     ds = ds.assign_coords(shown=shown, snapshot_time=("snapshot_time", mps_run.time.values, {"units": "s"}),
                           x=mps_run.x, z=mps_run.z)
-    ds.attrs.update({f"role_{r}": name for r, name in ROLES.items()}, mode=mode)
+    ref_job = jobs[ROLES["reference"]]
+    ds.attrs.update({f"role_{r}": name for r, name in ROLES.items()}, mode=mode,
+                    reference=f"FDM o4 at h = {ref_job.config['spacing']:g} m, the claims study's finest level")
     return describe(ds, ATTRS)
 
 
-def plot(ds: xr.Dataset) -> Figure:
-    """The paper's snapshots (its figs. 3-4), MPS beside the FDM, and their difference on its own
-    symmetric scale, one colour bar per column, the plate at its true aspect ratio."""
+def _snapshot_grid(ds: xr.Dataset, c: str) -> Figure:
+    """The paper's snapshots of one component (its figs. 3-4): the paper's MPS, lsmps and the
+    paper's FDM at the paper's spacing and the reference on the same nodes, then each method minus
+    the reference on one symmetric scale shared by the difference columns; one colour bar per
+    column, the plate at its true aspect ratio."""
     import matplotlib.pyplot as plt
-    a, b = (xr.Dataset({c: ds[f"snapshot_{c}"].sel(shown=ds.attrs[f"role_{r}"]).rename(snapshot_time="time")
-                        for c in ("ux", "uz")}) for r in ("mps", "paper_fdm"))
-    nt = a.sizes["time"]
-    fig, axes = plt.subplots(nt, 6, figsize=(17, 0.62 * nt + 1.6), sharex=True, sharey=True)
-    lim = {c: float(max(np.abs(a[c]).max(), np.abs(b[c]).max())) for c in ("ux", "uz")}
-    diff_lim = {c: float(np.abs(a[c] - b[c]).max()) or 1.0 for c in ("ux", "uz")}
-    columns = [(a, "ux", "MPS ux"), (b, "ux", "FDM ux"), (None, "ux", "MPS - FDM ux"),
-               (a, "uz", "MPS uz"), (b, "uz", "FDM uz"), (None, "uz", "MPS - FDM uz")]
+    roles = ("mps", "lsmps", "paper_fdm", "reference")
+    fields = {r: ds[f"snapshot_{c}"].sel(shown=ds.attrs[f"role_{r}"]) for r in roles}
+    ref = fields["reference"]
+    nt = ds.sizes["snapshot_time"]
+    lim = float(max(np.abs(f).max() for f in fields.values()))
+    diff_lim = float(max(np.abs(fields[r] - ref).max() for r in roles[:3])) or 1.0
+    columns = [(fields[r], ds.attrs[f"role_{r}"], False) for r in roles]
+    columns += [(fields[r] - ref, f"{ds.attrs[f'role_{r}']} - reference", True) for r in roles[:3]]
+    fig, axes = plt.subplots(nt, len(columns), figsize=(20, 0.62 * nt + 1.6), sharex=True, sharey=True)
     bars = []
-    for col, (src, c, title) in enumerate(columns):
-        scale = diff_lim[c] if src is None else lim[c]
+    for col, (field, title, is_diff) in enumerate(columns):
+        scale = diff_lim if is_diff else lim
         for k in range(nt):
             ax = axes[k, col]
-            field = (a[c][k] - b[c][k]) if src is None else src[c][k]
-            im = ax.pcolormesh(a.x, a.z, 1e6 * field, cmap="PuOr_r" if src is None else "RdBu_r",
+            im = ax.pcolormesh(ds.x, ds.z, 1e6 * field.isel(snapshot_time=k), cmap="PuOr_r" if is_diff else "RdBu_r",
                                vmin=-1e6 * scale, vmax=1e6 * scale, shading="auto")
             ax.set_aspect("equal")
-            ax.tick_params(labelsize=7)
+            ax.tick_params(labelsize=6)
             if col == 0:
-                ax.set_ylabel(f"t = {float(a.time[k]):.3f} s\nz [m]", fontsize=7)
-        axes[0, col].set_title(title, fontsize=9)
-        axes[-1, col].set_xlabel("x [m]", fontsize=8)
-        label = (f"{c} difference [um], own scale +/-{1e6 * scale:.3g}" if src is None
-                 else f"{c} [um], common MPS/FDM scale")
-        bars.append((im, col, label))
-    fig.subplots_adjust(left=0.05, right=0.99, top=0.95, bottom=0.13, wspace=0.12, hspace=0.1)
+                ax.set_ylabel(f"t = {float(ds.snapshot_time[k]):.3f} s\nz [m]", fontsize=7)
+        axes[0, col].set_title(title, fontsize=8)
+        axes[-1, col].set_xlabel("x [m]", fontsize=7)
+        bars.append((im, col, f"{c} {'difference ' if is_diff else ''}[um], +/-{1e6 * scale:.3g}"))
+    fig.subplots_adjust(left=0.04, right=0.995, top=0.95, bottom=0.13, wspace=0.1, hspace=0.1)
     for im, col, label in bars:  # one bar under each column, placed once the panels are laid out
         box = axes[-1, col].get_position()
         cax = fig.add_axes([box.x0, 0.045, box.width, 0.012])
         fig.colorbar(im, cax=cax, orientation="horizontal").set_label(label, fontsize=7)
-        cax.tick_params(labelsize=7)
-    fig.suptitle("Paper plate (Uenishi 2009, figs. 3-4): MPS and FDM displacement snapshots; the difference columns "
-                 "use their own symmetric scale", fontsize=10, y=0.995)
+        cax.tick_params(labelsize=6)
+    fig.suptitle(f"Paper plate (Uenishi 2009, figs. 3-4), {c} at h = 0.01 m against the reference "
+                 f"({ds.attrs.get('reference', 'FDM o4')}); the difference columns share one scale", fontsize=10, y=0.995)
     return fig
+
+
+def plot(ds: xr.Dataset) -> Figure:
+    """ux snapshots of the three methods and the reference, and their differences (_snapshot_grid)."""
+    return _snapshot_grid(ds, "ux")
+
+
+def plot_uz(ds: xr.Dataset) -> Figure:
+    """uz snapshots of the three methods and the reference, and their differences (_snapshot_grid)."""
+    return _snapshot_grid(ds, "uz")
 
 
 def plot_picks(ds: xr.Dataset) -> Figure:
@@ -180,31 +199,40 @@ def plot_picks(ds: xr.Dataset) -> Figure:
 def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
     ref, mps_, o2 = (ds.attrs[f"role_{r}"] for r in ("reference", "mps", "paper_fdm"))
     at = lambda run, line="top_5": {"run": run, "line": line}
+    ref_h = ds.attrs.get("reference", "the reference")
     findings.append(f"Paper plate, MPS vs FDM (same 20 x 101 points): relative L2 error of ux {float(ds.l2_ux.min()):.3f}-"
                     f"{float(ds.l2_ux.max()):.3f}, of uz {float(ds.l2_uz.min()):.3f}-{float(ds.l2_uz.max()):.3f} over the snapshots; "
-                    f"against the order-4 FDM at h/2 the MPS run is off by {float(ds.window_error_vs_reference.sel(run=mps_)):.3f} "
+                    f"against {ref_h} the MPS run is off by {float(ds.window_error_vs_reference.sel(run=mps_)):.3f}, "
+                    f"lsmps by {float(ds.window_error_vs_reference.sel(run=ds.attrs['role_lsmps'])):.3f} "
                     f"and the paper's order-2 FDM by {float(ds.window_error_vs_reference.sel(run=o2)):.3f}.")
-    findings.append(f"Von Schmidt (head) waves: MPS shows them on time (curl picks 5 rows below the top within "
+    shown = {m: bool(ds.shows_head_wave.sel(run=m).min()) for m in (mps_, o2)}
+    lag = {m: 1e3 * float(ds.head_rise_lag.sel(at(m))) for m in (mps_, o2, ref)}
+    findings.append("Von Schmidt (head) waves at the paper's spacing: MPS " + ("shows them on every line" if shown[mps_] else
+                    "misses them on at least one line") + f" (curl picks 5 rows below the top within "
                     f"{float(ds.pick_error.sel(at(mps_))):.4f} s of x/cp + d cos(theta_c)/cs; head-wave/P amplitude in windows "
-                    f"around each arrival {float(ds.amplitude_ratio.sel(at(mps_))):.2f} against the reference FDM's "
-                    f"{float(ds.amplitude_ratio.sel(at(ref))):.2f}), but smeared: the rise from the pick to the first lobe's "
-                    f"peak takes {1e3 * float(ds.head_rise_lag.sel(at(mps_))):.0f} ms against the reference's "
-                    f"{1e3 * float(ds.head_rise_lag.sel(at(ref))):.0f} ms (the paper's order-2 FDM "
-                    f"{1e3 * float(ds.head_rise_lag.sel(at(o2))):.0f} ms). The paper's finding that MPS misses them is not "
-                    "reproduced as stated; what MPS loses is their sharpness.")
+                    f"around each arrival {float(ds.amplitude_ratio.sel(at(mps_))):.2f} against the reference's "
+                    f"{float(ds.amplitude_ratio.sel(at(ref))):.2f}); the rise from the pick to the first lobe's peak takes "
+                    f"{lag[mps_]:.0f} ms against the reference's {lag[ref]:.0f} ms (the paper's order-2 FDM {lag[o2]:.0f} ms, "
+                    + ("which shows them" if shown[o2] else "which misses them on a line") + "). The paper's finding that MPS "
+                    "misses them is " + ("not reproduced at this spacing" if shown[mps_] else "reproduced at this spacing")
+                    + " (the claims study follows it down the ladder).")
     verdict = "reproduced" if int(ds.too_little_focusing.sel(run=mps_)) else "not reproduced"
-    findings.append(f"Wave focusing at 1.164 s (x >= 0.7 m): the mid-plane/face peak |u| ratio is "
+    findings.append(f"Wave focusing at {PAPER_TIME:.3f} s (x >= 0.7 m): the mid-plane/face peak |u| ratio is "
                     f"{float(ds.focus_ratio.sel(run=mps_)):.2f} for MPS, {float(ds.focus_ratio.sel(run=o2)):.2f} for the paper's "
                     f"FDM and {float(ds.focus_ratio.sel(run=ref)):.2f} for the reference "
                     f"(peak |u| {float(ds.focus_peak.sel(run=mps_)):.3g}, "
                     f"{float(ds.focus_peak.sel(run=o2)):.3g}, {float(ds.focus_peak.sel(run=ref)):.3g} m): MPS falls "
                     f"{float(ds.focus_shortfall.sel(run=mps_)):.0%} short, the paper's FDM "
-                    f"{float(ds.focus_shortfall.sel(run=o2)):.0%}; the paper's claim of too little focusing in MPS is {verdict}.")
-    findings.append(f"Free-surface strain: the MPS displacement gradient on the top row exceeds the FDM's "
-                    f"(deficit {float(ds.strain_deficit.sel(face='top', row=0)):+.3f}; interior {float(ds.interior_deficit):+.3f}), "
-                    f"while the particle model's own strain measure sees only {float(ds.static_edge_ratio):.2f} of a uniform strain "
-                    f"on an edge and {float(ds.static_corner_ratio):.2f} at a corner (static check): the paper's 'underestimated "
-                    "strain' is the model's internal measure; the surface it produces is too soft.")
+                    f"{float(ds.focus_shortfall.sel(run=o2)):.0%}; the paper's claim of too little focusing in MPS is {verdict} "
+                    "at this spacing.")
+    deficit = float(ds.strain_deficit.sel(face="top", row=0))
+    findings.append("Free-surface strain: the MPS displacement gradient on the top row is "
+                    + ("below" if deficit > 0 else "above") + f" the FDM's at the same spacing (deficit {deficit:+.3f}; interior "
+                    f"{float(ds.interior_deficit):+.3f}), while the particle model's own strain measure sees "
+                    f"{float(ds.static_edge_ratio):.2f} of a uniform strain on an edge and {float(ds.static_corner_ratio):.2f} at a "
+                    "corner (static check, mps.patch): the paper's 'underestimated strain' is "
+                    + ("the displacement field's too" if deficit > 0 else "not the displacement field's; it is the model's "
+                       "internal measure where that ratio is below 1") + ".")
     rows = []
     for m in ds.run.values:
         for ln in ds.line.values:
@@ -224,24 +252,19 @@ def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: 
                                         zip(ds.time.values, ds.l2_ux.values, ds.l2_uz.values, ds.max_magnitude.values)),
                                  table(["method", "error vs reference", "time loop CPU [s]"],
                                         zip(ds.run.values, ds.window_error_vs_reference.values, ds.cpu_time_s.values))],
-                         images=figures_of(studies / "paper")))
+                         images=figures_of(studies / "paper", snapshot_captions(ds))))
 
 
-def matrix(ds: xr.Dataset) -> list[Cell]:
-    """Head waves (their rise on line top_5 against the reference's), free-surface strain (the top
-    row's strain deficit against the FDM at the same spacing) and late-time focusing (the
-    shortfall of the peak |u| at 1.164 s against the reference), at the paper's spacing."""
-    ref, mps_, o2 = (ds.attrs[f"role_{r}"] for r in ("reference", "mps", "paper_fdm"))
-    cost = lambda run: float(ds.cpu_time_s.sel(run=run) / ds.cpu_time_s.sel(run=o2))
-    lag_ref = float(ds.head_rise_lag.sel(run=ref, line="top_5"))
-    out = []
-    for run, name in ((o2, "FDM o2"), (mps_, "MPS paper")):
-        lag = float(ds.head_rise_lag.sel(run=run, line="top_5"))
-        out.append(single_cell("head waves", name, abs(lag / lag_ref - 1),
-                               "head-wave rise time on top_5 against the reference's", cost(run), "paper"))
-        out.append(single_cell("late-time focusing", name, abs(float(ds.focus_shortfall.sel(run=run))),
-                               "shortfall of peak |u| at 1.164 s against the reference", cost(run), "paper"))
-    out.append(single_cell("free-surface strain", "MPS paper", abs(float(ds.strain_deficit.sel(face="top", row=0))),
-                           "top-row strain deficit against the FDM at the same spacing", cost(mps_), "paper"))
-    out.append(empty_cell("free-surface strain", "FDM o2", "the measure's reference", "paper"))
+def snapshot_captions(ds: xr.Dataset) -> dict[str, str]:
+    """The snapshot figures' captions, from the snapshots they show: each method's largest
+    difference from the reference against the largest displacement."""
+    out = {}
+    for name, c in (("plot", "ux"), ("plot_uz", "uz")):
+        ref = ds[f"snapshot_{c}"].sel(shown=ds.attrs["role_reference"])
+        peak = float(np.abs(ref).max())
+        shown = {ds.attrs[f"role_{r}"]: ds[f"snapshot_{c}"].sel(shown=ds.attrs[f"role_{r}"]) for r in ("mps", "lsmps", "paper_fdm")}
+        diffs = ", ".join(f"{m} {float(np.abs(f - ref).max()) / peak:.0%}" for m, f in shown.items())
+        out[name] = (f"The paper's {c} snapshots at h = 0.01 m beside the reference ({ds.attrs.get('reference', '')}), "
+                     f"and each method minus the reference on one scale: the largest difference over the ten snapshots, "
+                     f"against the reference's peak |{c}|, is {diffs}.")
     return out

@@ -37,8 +37,6 @@ def span(values: np.ndarray, scale: float = 1.0, fmt: str = "{:.3f}") -> str:
 
 
 CAPTIONS = {
-    "paper/plot": "The paper's snapshots, MPS beside the FDM. Look at the difference columns (own scale): the MPS "
-                  "error grows from the free surfaces and the driven corner and spreads with the head-wave cones.",
     "pickers/plot": "Pick minus the head-wave time along the line five rows below the top face: the envelope "
                     "threshold sits near zero, AIC and STA/LTA pick early on the precursor the schemes carry.",
     "crack/plot_scattered": "The scattered wave behind the crack (left) and the strain beyond a crack tip (right) at "

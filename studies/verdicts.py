@@ -122,19 +122,6 @@ def ladder_cell(case: str, method: str, spacings: np.ndarray, errors: np.ndarray
                 else "the FDM or this method does not reach 3 %", words, level, section)
 
 
-def single_cell(case: str, method: str, error: float, measure: str, cost_ratio: float, section: str,
-                limit: float = TARGETS[0]) -> Cell:
-    """A cell from a measure at the paper's spacing alone: no order or points per wavelength
-    (one spacing); the verdict compares the error with `limit`."""
-    if not np.isfinite(error):
-        return empty_cell(case, method, "not measured", section)
-    ok = abs(error) <= limit
-    words = (f"{'within' if ok else 'beyond'} {limit:.0%} at the paper's spacing" +
-             ("" if ok else ": not for this measure at that resolution"))
-    return Cell(case, method, float(error), measure, np.nan, "one spacing (the paper's)", {}, "one spacing",
-                cost_ratio, "CPU at the paper's spacing over the paper's FDM's", words, "trust" if ok else "avoid", section)
-
-
 def empty_cell(case: str, method: str, why: str, section: str) -> Cell:
     return Cell(case, method, np.nan, why, np.nan, why, {}, why, np.nan, why, f"- ({why})", "none", section)
 

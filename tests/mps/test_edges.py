@@ -153,9 +153,14 @@ def test_sponge_absorbs_a_p_pulse():
 def test_energy_inside_an_absorbing_box_falls(scheme):
     """Conservation with a sink: a Ricker force inside a box with four absorbing edges, run for 60
     P-wave crossings of the box after the force ends: the energy inside the body never rises above
-    1.001 times an earlier value plus 1e-4 of its peak, and ends below 1e-3 of its peak; the same
-    box with free edges keeps > 50 % of it with the paper scheme (the check bites; lsmps's
-    hyperviscosity drains a closed box too, mps_variants' zeta sweep)."""
+    1.001 times an earlier value plus 1e-4 of its peak (paper scheme: its operator is symmetric, the
+    energy its invariant), and ends below 1e-3 of its peak; the same box with free edges keeps
+    > 50 % of it with the paper scheme (the check bites; lsmps's hyperviscosity drains a closed box
+    too, mps_variants' zeta sweep). lsmps's operator is not symmetric, so its energy measure is not
+    an invariant of the discrete system: with the scene's own zeta (mps.modes, 0.0027 here) it
+    rises by up to 1.25e-3 of its peak late in the decay (measured; the body and its layers
+    together by 1.0e-3, so it is not energy coming back from the layer); bound 2e-3, a regression
+    pin, beside the end-state bound that a layer which did not absorb would fail."""
     def energy(kind):
         s = _box(0.4, 0.4, [PointForce(x=0.2, z=0.2, wavelet=RICKER, fz=-1.0)],
                  **{e: kind for e in ("left", "right", "bottom", "top")})
@@ -166,7 +171,7 @@ def test_energy_inside_an_absorbing_box_falls(scheme):
     E = energy("absorbing")
     peak = E.max()
     running_min = np.minimum.accumulate(E)
-    assert np.all(E <= 1.001 * running_min + 1e-4 * peak)
+    assert np.all(E <= 1.001 * running_min + (1e-4 if scheme == "paper" else 2e-3) * peak)
     assert E[-1] < 1e-3 * peak
     if scheme == "paper":
         closed = energy("free")

@@ -11,6 +11,7 @@ import mps
 from compare.speeds import s0_dispersion
 from mps.bonds import lattice_bonds
 from mps.lsmps import assemble, free_faces
+from mps.modes import corner_mode_zeta
 from mps.strip import s0_phase_speed
 from mps.timestep import damped_limit
 from mpsfdm.shared.lattice import AXES
@@ -144,14 +145,20 @@ def _growth(nu, zeta, nx=24, nz=10, l0=0.01):
     return float(roots.real.max()) * l0 / cp
 
 
-def test_the_hyperviscosity_removes_the_corner_modes_growth():
+@pytest.mark.parametrize("nu", [0.3, 0.45])
+def test_the_scene_zeta_removes_the_corner_modes_growth_and_half_of_it_does_not(nu):
     """Without the hyperviscosity a free plate's spectrum holds weakly growing modes (Im omega of
-    order 1e-3 cp/l0, at the corners); the default zeta = 0.05 leaves none growing faster than the
-    rounding of the three rigid-body modes (1e-6 cp/l0), at nu = 0.3 and 0.45 (exact modal analysis)."""
-    assert mps.MPSConfig().hyperviscosity == 0.05
-    for nu in (0.3, 0.45):
-        assert _growth(nu, 0.0) > 5e-4
-        assert _growth(nu, 0.05) < 1e-6
+    order 1e-3 cp/l0, at the corners). The rule's zeta (mps.modes.corner_mode_zeta, what an unset
+    config.hyperviscosity takes) leaves none growing faster than the rounding of the three
+    rigid-body modes (1e-6 cp/l0) on the analysed 24 x 10 plate and on a larger 36 x 16 one (the
+    margin's claim), and half of it leaves the growth (the rule is the smallest value, not a
+    safe large one): exact modal analysis built here from the operator's blocks, at nu = 0.3 and
+    0.45 (where the values differ 27x)."""
+    zeta = corner_mode_zeta(Material(1000.0, 1000.0, nu), "node", 2.1)
+    assert mps.MPSConfig().hyperviscosity is None
+    assert _growth(nu, 0.0) > 5e-4
+    assert _growth(nu, zeta) < 1e-6 and _growth(nu, zeta, nx=36, nz=16) < 1e-6
+    assert _growth(nu, zeta / 2) > 1e-6
 
 
 def test_a_long_free_plate_run_stays_bounded():

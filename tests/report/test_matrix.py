@@ -68,26 +68,3 @@ def test_points_per_wavelength_interpolates_and_extrapolates():
     assert ppw_for(q, np.array([0.08, 0.02, 0.005]), 0.04) == pytest.approx((10 * 2 ** 0.5, False))
     assert ppw_for(q, np.array([0.08, 0.04, 0.02]), 0.01) == pytest.approx((80.0, True))
     assert ppw_for(q, np.array([0.08, 0.04, 0.05]), 0.01) is None
-
-
-def test_paper_plate_cells_follow_its_single_spacing_measures():
-    """The paper study's cells at one spacing: the head waves' error is the rise time against the
-    reference's (|62 / 17 - 1| for MPS), focusing the shortfall, surface strain the top row's
-    deficit; within 3 % is 'trust', beyond is 'avoid'; the FDM's strain cell is the measure's
-    reference; no order or points per wavelength (one spacing)."""
-    from studies.paper import matrix as paper_matrix
-    runs = ["MPS", "FDM o2", "ref"]
-    ds = xr.Dataset({"head_rise_lag": (("run", "line"), np.array([[0.062], [0.0172], [0.017]])),
-                     "focus_shortfall": (("run",), np.array([0.30, 0.02, 0.0])),
-                     "strain_deficit": (("face", "row"), np.array([[0.0, 0.0], [-0.10, 0.0]])),
-                     "cpu_time_s": (("run",), np.array([2.0, 1.0, 8.0]))},
-                    coords={"run": runs, "line": ["top_5"], "face": ["bottom", "top"], "row": [0, 1]},
-                    attrs={"role_reference": "ref", "role_mps": "MPS", "role_paper_fdm": "FDM o2"})
-    cells = {(c.case, c.method): c for c in paper_matrix(ds)}
-    mps_head = cells[("head waves", "MPS paper")]
-    assert mps_head.error == pytest.approx(0.062 / 0.017 - 1) and mps_head.level == "avoid"
-    assert cells[("head waves", "FDM o2")].level == "trust"  # 1.2 % off the reference's rise
-    assert cells[("late-time focusing", "MPS paper")].error == pytest.approx(0.30)
-    assert cells[("free-surface strain", "MPS paper")].error == pytest.approx(0.10)
-    assert cells[("free-surface strain", "FDM o2")].level == "none"
-    assert mps_head.cost_ratio == pytest.approx(2.0) and np.isnan(mps_head.order) and not mps_head.ppw

@@ -1,0 +1,80 @@
+"""The lsmps operator's corner modes and the hyperviscosity that removes their growth, from the
+operator's exact spectrum.
+
+On a free body lsmps's operator K (u'' = K u, mps.lsmps) is not symmetric: its one-sided fits at
+the faces and corners give a few eigenvalues lam off the negative real axis, and each such mode
+grows at Re(sqrt(lam)) > 0, about 1e-3 cp/l0 at the corners (the modes the stability study's long
+runs found). The hyperviscosity -zeta (l0/cp)^3 K^2 u' turns each mode into the roots of
+s^2 + zeta (l0/cp)^3 lam^2 s - lam = 0. `corner_mode_zeta` takes the eigenvalues of a free
+PLATE-particle plate of the scene's material and layout, finds the smallest zeta on a fine log
+grid for which no root grows faster than GROWTH_FLOOR (the rounding of the three rigid-body
+modes), and returns MARGIN times it: a larger plate's corners need up to 1.3x the analysed
+plate's value (36 x 16 particles: 1.29x at nu = 0.3, 0.78x at nu = 0.45), a smaller one more (a
+12 x 6 plate 3.5x), so the margin covers bodies from the analysed size up. The growth is a
+property of the dimensionless operator: it depends on Poisson's ratio, the plane (strain or
+stress), the layout and re, not on the spacing, density or stiffness.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from mpsfdm.shared.lattice import AXES
+from scene import Boundaries, Geometry, Material, Scene
+
+from .bonds import lattice_bonds
+from .lsmps import assemble, free_faces
+
+PLATE = (24, 10)        # particles along x and z of the analysed free plate
+GROWTH_FLOOR = 1e-6     # max Re(s) l0/cp of the rigid-body modes by rounding
+MARGIN = 1.5            # the rule's value over the analysed plate's smallest zeta
+ZETA_GRID = np.geomspace(1e-5, 0.2, 121)  # up to the config's limit
+
+
+@lru_cache(maxsize=32)
+def scaled_spectrum(nu: float, plane: str, layout: str, re: float) -> np.ndarray:
+    """Eigenvalues of K (l0/cp)^2 of a free PLATE plate (l0 = 1, unit density and stiffness)."""
+    nx, nz = PLATE
+    cell = layout == "cell"
+    mat = Material(1.0, 1.0, nu, plane)
+    scene = Scene(name="corner_modes", material=mat, duration=1.0, boundaries=Boundaries(),
+                  geometry=Geometry(Lx=float(nx - 1 + cell), Lz=float(nz - 1 + cell)))
+    bonds = lattice_bonds({"z": nz, "x": nx}, 1.0, AXES[2], re)
+    x0 = np.stack(np.meshgrid(np.arange(nx, dtype=float), np.arange(nz, dtype=float)), -1).reshape(-1, 2) + 0.5 * cell
+    op = assemble(bonds.indptr, bonds.indices, bonds.r0, (re / bonds.dist - 1.0) ** 2, 1.0, mat.lam(2), mat.mu, mat.rho,
+                  free_faces(scene, x0, 1.0, layout=layout))
+    n = len(x0)
+    K = np.zeros((2 * n, 2 * n))
+    i_of = np.repeat(np.arange(n), np.diff(bonds.indptr))
+    for c in range(2):
+        for e in range(2):
+            np.add.at(K, (2 * i_of + c, 2 * bonds.indices + e), op["B"][:, c, e])
+            np.add.at(K, (2 * i_of + c, 2 * i_of + e), -op["B"][:, c, e])
+    return np.linalg.eigvals(K) / mat.cp(2) ** 2
+
+
+def growth(lam: np.ndarray, zeta: float) -> float:
+    """The fastest growth rate max Re(s) l0/cp of u'' = K u - zeta (l0/cp)^3 K^2 u' over the scaled
+    eigenvalues `lam` of K (l0/cp)^2."""
+    c = zeta * lam ** 2
+    root = np.sqrt(c ** 2 + 4 * lam)
+    return float(np.maximum(((-c + root) / 2).real, ((-c - root) / 2).real).max())
+
+
+def corner_mode_zeta(material: Material, layout: str, re: float) -> float:
+    """MARGIN times the smallest zeta of ZETA_GRID that leaves no mode of the analysed plate growing
+    faster than GROWTH_FLOOR, capped at the grid's end (the config's limit)."""
+    lam = scaled_spectrum(round(material.nu, 12), material.plane, layout, round(re, 12))
+    for zeta in ZETA_GRID:
+        if growth(lam, zeta) < GROWTH_FLOOR:
+            return float(min(MARGIN * zeta, ZETA_GRID[-1]))
+    return float(ZETA_GRID[-1])
+
+
+def hyperviscosity(scene: Scene, config: object) -> float:
+    """The run's zeta: config.hyperviscosity when set, else the scene's `corner_mode_zeta` (lsmps;
+    the other schemes have no hyperviscosity)."""
+    if config.hyperviscosity is not None:
+        return float(config.hyperviscosity)
+    return corner_mode_zeta(scene.material, config.layout, config.re) if config.scheme == "lsmps" else 0.0
