@@ -9,6 +9,7 @@ from pathlib import Path
 
 import xarray as xr
 
+from studies import costs
 from studies.registry import NAMES
 
 from .matrix import matrix_section
@@ -40,6 +41,7 @@ def build(results: dict[str, xr.Dataset], studies: Path, bench_file: Path | None
             cells += study.matrix(ds)
     findings.sort(key=lambda f: not f.startswith("Headline:"))  # the headline first, the rest in section order
     mode = next((ds.attrs.get("mode", "?") for ds in results.values()), "?")
+    costs.section(studies, sections)
     if bench_file is not None and bench_file.exists():
         bench_section(bench_file, findings, sections)
     return mode, findings, sections, cells

@@ -6,8 +6,9 @@ import sys
 import time
 from pathlib import Path
 
-from .common import MODES, REPEATS_VARIABLE, SHORT_RUN_REPEATS, plot_functions, save_result
+from .common import MODES, REPEATS_VARIABLE, SHORT_RUN_REPEATS, STUDY_VARIABLE, plot_functions, save_result
 from .registry import NAMES
+from .sweep import requests_path
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -22,9 +23,12 @@ def main(argv: list[str] | None = None) -> int:
     # the cost's repeats of short runs serve the full mode's speed figures; quick runs are timed once
     os.environ[REPEATS_VARIABLE] = str(SHORT_RUN_REPEATS if args.mode == "full" else 1)
     mod = importlib.import_module(f"studies.{args.study}")
-    start = time.monotonic()
+    start, cpu = time.monotonic(), time.process_time()
     print(f"study {args.study} ({args.mode}) ...", flush=True)
+    os.environ[STUDY_VARIABLE] = args.study
+    requests_path(out, args.study).unlink(missing_ok=True)  # this run's list, not a stale one
     ds = mod.compute(out, args.mode, args.scheduler)
+    ds.attrs.update(study_wall_s=time.monotonic() - start, study_process_cpu_s=time.process_time() - cpu)
     save_result(ds, out, args.study)
     import matplotlib
     matplotlib.use("Agg")

@@ -43,6 +43,7 @@ SOLVERS = {"fdm": fdm, "mps": mps}  # each has solve(scene, config) and its Conf
 SHORT_RUN_S = 3.0        # runs whose time loop takes less CPU than this are repeated ...
 SHORT_RUN_REPEATS = 3    # ... up to this many times (full mode; quick mode runs once), and the minimum is kept
 REPEATS_VARIABLE = "MPSFDM_COST_REPEATS"  # python -m studies sets it per mode, so that dask workers see it too
+STUDY_VARIABLE = "MPSFDM_STUDY"  # python -m studies names the study whose runs a sweep records (studies.costs)
 S0_FREQUENCIES = (1.6, 1.8, 2.0)  # Hz, inside the plate_s0 burst's band: where S0 speeds are read
 COST_MEASURE = ("thread CPU time of the solver's time loop on one numba thread (time.thread_time), "
                 f"the minimum of up to {SHORT_RUN_REPEATS} repeats for runs under {SHORT_RUN_S:g} s")

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import importlib.util
+import json
 import os
 import sys
 import time
@@ -23,7 +24,7 @@ import numba as nb
 from scene import load_scene, make_config
 from scene.symmetry import mirror_half
 
-from .common import SOLVERS, cached_path, cached_run_ok, run_cached
+from .common import SOLVERS, STUDY_VARIABLE, cached_path, cached_run_ok, run_cached
 
 
 @dataclass(frozen=True)
@@ -221,4 +222,24 @@ def run_jobs(outdir: Path, jobs: list[Job], scheduler: str | None = None) -> dic
             print(f"  FAILED {j.solver} {j.scene} config={j.config} overrides={j.overrides}: {err}", file=sys.stderr)
         else:
             out[j] = Path(path)
+    record_requests(outdir, out)
     return out
+
+
+def requests_path(outdir: Path, study: str) -> Path:
+    """The list of run files a study read (studies.costs tabulates them)."""
+    return Path(outdir) / "runs" / "requests" / f"{study}.json"
+
+
+def record_requests(outdir: Path, files: dict[Job, Path]) -> None:
+    """Add the run files of this call to the requesting study's list (STUDY_VARIABLE, set by python
+    -m studies; nothing is recorded outside a study), so that the cost table can say which study
+    read which run and which runs several studies share."""
+    study = os.environ.get(STUDY_VARIABLE)
+    if not study:
+        return
+    path = requests_path(outdir, study)
+    known = json.loads(path.read_text()) if path.exists() else []
+    names = sorted(set(known) | {p.name for p in files.values()})
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(names))

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numba
 import numpy as np
+import pytest
 import xarray as xr
 
 from studies import sweep
@@ -115,3 +116,23 @@ def test_a_half_job_writes_the_whole_scenes_run_at_half_the_work(tmp_path):
     assert sweep.job_work(half) < sweep.job_work(whole)  # the traces' memory is the same, the grid's half
     paper = Job("fdm", "uenishi2009_smooth", {"spacing": 0.01}, short, True)
     assert "model" not in xr.load_dataset(run_jobs(tmp_path, [paper], "serial")[paper]).attrs
+
+
+def test_the_cost_table_counts_each_studys_runs_and_the_shared_ones_once(tmp_path, monkeypatch):
+    """Two studies (by the variable python -m studies sets) read an FDM run each and one MPS run
+    both: each study's row has two runs, one of them shared, with the CPU of its own runs; the total
+    counts the three distinct runs once; a run outside any study records nothing."""
+    from studies.costs import cost_rows
+    monkeypatch.setenv("MPSFDM_COST_REPEATS", "1")  # each run's CPU is its one time loop
+    shared, a, b = Job("mps", "uenishi2009", {}), Job("fdm", "uenishi2009", {"order": 2}), Job("fdm", "uenishi2009", {"order": 4})
+    for study, jobs in (("paper", [a, shared]), ("claims", [b, shared])):
+        monkeypatch.setenv("MPSFDM_STUDY", study)
+        run_jobs(tmp_path, jobs, "serial")
+    monkeypatch.delenv("MPSFDM_STUDY")
+    run_jobs(tmp_path, [Job("fdm", "uenishi2009", {"order": 2, "courant": 0.4})], "serial")
+    rows = {r[0]: r for r in cost_rows(tmp_path)}
+    cpu = {j: float(xr.load_dataset(cached_path(tmp_path, j.solver, j.scene, j.config)).attrs["cpu_time_s"]) for j in (a, b, shared)}
+    assert rows["paper"][1:4] == [2, pytest.approx(cpu[a] + cpu[shared], rel=1e-9), 1]
+    assert rows["claims"][1:4] == [2, pytest.approx(cpu[b] + cpu[shared], rel=1e-9), 1]
+    assert rows["all (each run once)"][1] == 3 and rows["all (each run once)"][3] == 1
+    assert rows["pickers"][1] == 0
