@@ -51,10 +51,11 @@ SPACINGS = PerMode(smoke=(0.01, 0.005), quick=(0.01, 0.005, 0.0025), full=(0.01,
 REFERENCE = PerMode(smoke=(0.005, 0.0025, 0.00125), full=(0.0025, 0.00125, 0.000625, 0.0003125))
 REFERENCE_CONFIG = {"order": 4}  # the preset's courant 0.5
 REFERENCE_MARGIN = 10.0  # a reference resolves an error at least this many times its own uncertainty
-CASES = {"head waves": "head-wave rise time on top_5 against the reference's",
+CASES = {"head waves": "the curl around the head-wave arrival on top_1/3/5 against the reference's (relative L2)",
          "late-time focusing": "focusing ratio at 1.164 s against the reference's",
          "free-surface strain": "top-row strain norm against the reference's (1 - S / S_ref)"}
-MEASURES = ("rise_lag", "focus_ratio", "top_strain")  # the scalar behind each case, in CASES' order
+MEASURES = ("head_wave", "focus_ratio", "top_strain")  # the measure behind each case, in CASES' order
+SCALARS = ("rise_lag", "focus_ratio", "top_strain")  # per run in the result
 ZETAS = (0.05, 0.1, 0.15)  # lsmps hyperviscosities run beside the scene's own at the finest spacing
 
 
@@ -99,10 +100,10 @@ def _reference(files: dict, mode: str) -> tuple[dict, xr.Dataset]:
     """The reference's measures on its finest level, and the ladder's values, orders and bands."""
     runs = [open_result(files[j]) for j in reference_jobs(mode)]
     values, out = reference_ladder(runs, MEASURES, formal_order=4.0)
-    return {m: float(values[-1][m]) for m in MEASURES}, out.assign_coords(level=list(REFERENCE[mode]))
+    return {m: values[-1][m] for m in MEASURES}, out.assign_coords(level=list(REFERENCE[mode]))
 
 
-def _zeta_sweep(files: dict, mode: str, ref: dict[str, float]) -> xr.Dataset:
+def _zeta_sweep(files: dict, mode: str, ref: dict[str, np.ndarray]) -> xr.Dataset:
     """The lsmps runs of ZETAS at the finest spacing: each case's error, whether each claim holds,
     and the energy kept by the focusing time."""
     out = {"zeta_error": [], "zeta_claim_holds": [], "zeta_energy_kept": []}
@@ -133,7 +134,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     shape = (len(names), len(hs))
     per_line = {v: np.full(shape + (len(LINES),), np.nan) for v in ("pick_error", "line_rise_lag", "amplitude_ratio")}
     shows = np.zeros(shape + (len(LINES),), "int8")
-    scalars = {v: np.full(shape, np.nan) for v in MEASURES}
+    scalars = {v: np.full(shape, np.nan) for v in SCALARS}
     error, cpu, kept = np.full(shape + (len(CASES),), np.nan), np.full(shape, np.nan), np.full(shape, np.nan)
     for (name, h), job in jobs.items():
         if job not in files:
@@ -144,7 +145,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         for v in per_line:
             per_line[v][i, k] = values[v]
         shows[i, k] = values["shows_head_wave"]
-        for v in MEASURES:
+        for v in SCALARS:
             scalars[v][i, k] = float(values[v])
         error[i, k] = case_errors(values, ref)
         cpu[i, k] = float(run.attrs["cpu_time_s"])
@@ -199,7 +200,7 @@ def claim_holds(ds: xr.Dataset, method: str) -> dict[str, np.ndarray]:
     NaN where a run is missing)."""
     at = ds.sel(scheme=method)
     ok = np.isfinite(at.cpu_time_s.values)
-    ref = {m: float(ds.reference_value.sel(measure=m).isel(level=-1)) for m in ("focus_ratio", "top_strain")}
+    ref = {m: float(ds.reference_value.sel(measure=m).isel(level=-1)) for m in ("focus_ratio", "top_strain")}  # scalars: their values
     holds = claims_of(at.shows_head_wave.values.min(axis=-1), at.focus_ratio.values, at.top_strain.values, ref)
     return {k: np.where(ok, v.astype(float), np.nan) for k, v in holds.items()}
 
@@ -218,7 +219,7 @@ def claims_text(ds: xr.Dataset, method: str) -> str:
 def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
     margin = float(ds.attrs["reference_margin"])
     for m in ("MPS paper", "MPS lsmps"):
-        findings.append("The paper's claims on ladders, " + claims_text(ds, m) + ".")
+        findings.append("Headline: the paper's claims on a spacing ladder, " + claims_text(ds, m) + ".")
     ref_rows = [[str(m)] + list(ds.reference_value.sel(measure=m).values) + [float(ds.reference_order.sel(measure=m)),
                                                                               float(ds.reference_band.sel(measure=m))]
                 for m in ds.measure.values]
@@ -245,9 +246,9 @@ def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: 
                          tables=[table(["measure"] + [f"h = {h:g} m" for h in ds.level.values] + ["observed order", "band"],
                                        ref_rows),
                                  table(["method", "h [m]", "head wave shown (top_1/3/5)", "pick error top_5 [s]",
-                                        "rise lag top_5 [s]", "rise lag error", "focusing ratio", "focusing error",
+                                        "rise lag top_5 [s]", "head-wave error", "focusing ratio", "focusing error",
                                         "strain deficit (1 - S/S_ref)", "energy kept at 1.164 s", "CPU [s]"], rows),
-                                 table(["lsmps zeta", "rise lag error", "focusing error", "strain deficit", "misses head waves",
+                                 table(["lsmps zeta", "head-wave error", "focusing error", "strain deficit", "misses head waves",
                                         "too little focusing", "underestimated strain", "energy kept at 1.164 s"], zeta_rows)]))
 
 

@@ -193,7 +193,10 @@ def matrix(ds: xr.Dataset) -> list[Cell]:
             ("uenishi2009_smooth", "bulk P wave", "L2 of u against the reference FDM", "bulk P waves"),
             ("plate_s0", "S0 guided wave", "worst S0 phase-velocity error", "guided-wave speeds")):
         at = ds.sel(scene=scene)
+        # the S0 estimator's floor: the smallest error any method reaches on it (a finite record of
+        # a multi-mode field read by one phase fit; the exact curve is the infinite plate's)
+        floor = float(np.nanmin(at.error.values)) if scene == "plate_s0" else 0.0
         out += ladder_cells(case, at.error.values, at.cpu_time_s.values, [str(m) for m in ds.scheme.values],
                             [str(s) for s in ds.solver.values], ds.spacing.values, load_scene(scene).shortest_wavelength(),
-                            measure, what, "convergence", ds.attrs.get("mode", "?"))
+                            measure, what, "convergence", ds.attrs.get("mode", "?"), floor)
     return out

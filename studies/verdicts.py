@@ -16,6 +16,7 @@ LEVELS = ("trust", "caution", "avoid", "none")  # a cell's level, green to grey
 TRUST_ORDER = 1.5      # an observed order below this is called first order
 TRUST_PPW = 40.0       # a method that needs more points per wavelength for 3 % is not recommended at that accuracy
 PAPER_SPACING = 0.01   # m: the paper's particle spacing
+FLOOR_FACTOR = 2.0     # errors within this factor of a measure's floor are not fitted for an order
 
 
 @dataclass(frozen=True)
@@ -96,10 +97,12 @@ def verdict(order: float, ppw: dict, what: str) -> tuple[str, str]:
 
 
 def ladder_cell(case: str, method: str, spacings: np.ndarray, errors: np.ndarray, cpu: np.ndarray, wavelength: float,
-                fdm_cost: float, measure: str, what: str, section: str, mode: str) -> Cell:
+                fdm_cost: float, measure: str, what: str, section: str, mode: str, floor: float = 0.0) -> Cell:
     """A cell from a ladder of runs (spacings coarse to fine): the error at the paper's spacing
     (else the coarsest run), the fitted order, points per wavelength for each target, the cost to
-    3 % over the cheapest FDM's (`fdm_cost`)."""
+    3 % over the cheapest FDM's (`fdm_cost`). `floor`: the smallest error the measure itself can
+    resolve; levels within FLOOR_FACTOR of it are left out of the order (an order fitted to errors
+    on the floor means nothing), and with fewer than two levels above it the cell says so."""
     spacings, errors, cpu = (np.asarray(a, float) for a in (spacings, errors, cpu))
     ok = np.isfinite(errors)
     if not ok.any():
@@ -107,8 +110,11 @@ def ladder_cell(case: str, method: str, spacings: np.ndarray, errors: np.ndarray
     h, e, c = spacings[ok], errors[ok], cpu[ok]
     at = int(np.argmin(np.abs(h - PAPER_SPACING)))
     ppw = wavelength / h
-    order = loglog_order(h, e) if ok.sum() >= 2 else np.nan
-    order_note = "" if np.isfinite(order) else (f"one spacing in {mode} mode" if mode != "full" else "one spacing")
+    above = e >= FLOOR_FACTOR * floor
+    order = loglog_order(h[above], e[above]) if above.sum() >= 2 else np.nan
+    order_note = "" if np.isfinite(order) else (
+        f"at the measure's floor ({floor:.2%}) on {int((~above).sum())} of {len(e)} spacings" if floor > 0 and (~above).any()
+        else f"one spacing in {mode} mode" if mode != "full" else "one spacing")
     targets = {t: ppw_for(ppw, e, t) for t in TARGETS}
     targets = {t: v for t, v in targets.items() if v is not None}
     cost, flag = time_to_target(e, c, TARGETS[0])
@@ -130,9 +136,11 @@ MATRIX_METHODS = {"FDM o2": "FDM o2", "FDM o4": "FDM o4", "MPS": "MPS paper", "M
 
 
 def ladder_cells(case: str, err: np.ndarray, cpu: np.ndarray, schemes: list[str], solvers: list[str],
-                 spacings: np.ndarray, wavelength: float, measure: str, what: str, section_id: str, mode: str) -> list[Cell]:
-    """The matrix cells of one case from error and cost [scheme, spacing] (coarse to fine)."""
+                 spacings: np.ndarray, wavelength: float, measure: str, what: str, section_id: str, mode: str,
+                 floor: float = 0.0) -> list[Cell]:
+    """The matrix cells of one case from error and cost [scheme, spacing] (coarse to fine); `floor`
+    as in ladder_cell."""
     fdm = [time_to_target(err[i], cpu[i], TARGETS[0])[0] for i, s in enumerate(solvers) if s == "fdm"]
     fdm_cost = float(np.nanmin(fdm)) if fdm and np.isfinite(fdm).any() else np.nan
     return [ladder_cell(case, MATRIX_METHODS[m], spacings, err[i], cpu[i], wavelength, fdm_cost, measure, what,
-                        section_id, mode) for i, m in enumerate(schemes) if m in MATRIX_METHODS]
+                        section_id, mode, floor) for i, m in enumerate(schemes) if m in MATRIX_METHODS]

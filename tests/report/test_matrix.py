@@ -7,7 +7,7 @@ import xarray as xr
 
 from report.matrix import matrix_section
 from studies.lamb import matrix as lamb_matrix
-from studies.verdicts import ppw_for
+from studies.verdicts import ladder_cell, ppw_for
 
 SPACINGS = np.array([0.0125, 0.00625, 0.003125])
 PPW = 0.124 / SPACINGS
@@ -68,3 +68,16 @@ def test_points_per_wavelength_interpolates_and_extrapolates():
     assert ppw_for(q, np.array([0.08, 0.02, 0.005]), 0.04) == pytest.approx((10 * 2 ** 0.5, False))
     assert ppw_for(q, np.array([0.08, 0.04, 0.02]), 0.01) == pytest.approx((80.0, True))
     assert ppw_for(q, np.array([0.08, 0.04, 0.05]), 0.01) is None
+
+
+def test_a_ladder_on_its_measures_floor_prints_no_order():
+    """Errors that sit on the measure's floor (0.22 %, the S0 estimator's on the convergence study's
+    plate) give no order, the note naming the floor, while the verdict still reads the errors; a
+    ladder that falls onto the floor fits its order to the levels above it (0.08 -> 0.02: 2.00)."""
+    h = np.array([0.01, 0.005, 0.0025])
+    flat = ladder_cell("S0 guided wave", "FDM o2", h, np.array([0.0025, 0.0023, 0.0022]), np.ones(3), 0.3, 1.0,
+                       "worst S0 error", "guided-wave speeds", "convergence", "full", floor=0.0022)
+    assert np.isnan(flat.order) and "floor (0.22%)" in flat.order_note and flat.level == "trust"
+    falling = ladder_cell("S0 guided wave", "FDM o2", h, np.array([0.08, 0.02, 0.0023]), np.ones(3), 0.5, 1.0,
+                          "worst S0 error", "guided-wave speeds", "convergence", "full", floor=0.0022)
+    assert abs(falling.order - 2.0) < 1e-9
