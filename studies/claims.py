@@ -9,10 +9,10 @@ method, against a reference whose own error is measured.
   the finest level is the reference's uncertainty. A method's errors below REFERENCE_MARGIN times
   that uncertainty are not resolved by the reference: the cell is built from the resolved levels
   only, and has no verdict when fewer than two remain.
-* Head waves: per line top_1, top_3 and top_5 (0.01, 0.03 and 0.05 m below the face, the same
-  points at every spacing) the curl picks against the head-wave time x/cp + d cos(theta_c)/cs,
-  whether the run shows the wave (compare.picks.HEAD_WAVE_RULE) and the rise from the pick to the
-  first lobe's peak; the cell's error is the rise lag on top_5 against the reference's.
+* Head waves: per line top_1, top_3 and top_5 (0.01, 0.03 and 0.05 m below the face at every
+  spacing) the curl picks against x/cp + d cos(theta_c)/cs, whether the run shows the wave
+  (compare.picks.HEAD_WAVE_RULE), the rise from the pick to the first lobe's peak; the error is
+  the curl around the arrival (compare.claims.head_wave_window) against the reference's, relative L2.
 * Late-time focusing: the mid-plane / face ratio of the peak |u| at 1.164 s for x >= 0.7 m
   (compare.focusing); the error is its relative difference from the reference's.
 * Free-surface strain: the strain norm on the top row (compare.strain.row_strain_norm: each run's

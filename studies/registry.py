@@ -17,7 +17,7 @@ class Study:
 
 
 STUDIES = (
-    Study("paper", "the paper's figures 4 and 5, head-wave, focusing and surface-strain verdicts"),
+    Study("paper", "the paper's figures 4 and 5, head-wave, focusing and surface-strain verdicts", needs=("claims",)),
     Study("claims", "the paper's head-wave, focusing and surface-strain claims on ladders for every method"),
     Study("pickers", "head-wave pickers against the head-wave line"),
     Study("convergence", "error against resolution for MPS and FDM on the plate, S0 strip, Lamb and plane wave"),
@@ -26,7 +26,7 @@ STUDIES = (
     Study("layouts", "the node against the cell particle layout"),
     Study("speed_error", "cost against error and the cost of 10, 3 and 1 % error", needs=("convergence", "lamb")),
     Study("stability", "hard cases: long runs, Poisson's ratio near 1/2, time steps beyond the limit"),
-    Study("mps_variants", "every MPS variant on the paper plate"),
+    Study("mps_variants", "every MPS variant on the paper plate", needs=("claims",)),
     Study("error_budget", "where the MPS error comes from"),
     Study("absorbing", "reflection of the MPS sponge and the FDM's CPML"),
 )
@@ -34,7 +34,8 @@ NAMES = tuple(s.name for s in STUDIES)
 
 
 def make_rules() -> str:
-    """The Makefile's study list and the dependencies between study results."""
+    """The Makefile's study list and the dependencies between study results (a study that reads
+    another's reference run needs it first, so that the run cache computes it once)."""
     lines = ["STUDIES := " + " ".join(NAMES)]
     lines += [f"$(RESULTS)/{s.name}/result.nc: " + " ".join(f"$(RESULTS)/{n}/result.nc" for n in s.needs)
               for s in STUDIES if s.needs]

@@ -17,7 +17,7 @@ from studies.verdicts import LEVELS
 
 # the quick studies in waves of parallel processes, longest first: convergence and lamb compute the
 # runs that layouts, mps_variants and speed_error reuse (so no run is computed twice at once)
-STUDY_WAVES = (("convergence", "lamb"), ("mps_variants", "layouts", "absorbing", "error_budget", "stability", "crack",
+STUDY_WAVES = (("convergence", "lamb", "claims"), ("mps_variants", "layouts", "absorbing", "error_budget", "stability", "crack",
                                          "paper", "pickers", "speed_error"))
 
 

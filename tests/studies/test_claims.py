@@ -1,8 +1,14 @@
 """The claims study's rules (studies.claims) on constructed results: which levels the reference
 resolves, the cells built from them, and the spacing from which a claim no longer holds."""
 import numpy as np
+import pytest
 import xarray as xr
 
+import fdm
+from compare.claims import reference_ladder
+from mpsfdm.shared.unfold import unfold_half
+from scene import load_scene
+from scene.symmetry import mirror_half
 from studies import claims
 
 HS = np.array([0.01, 0.005, 0.0025, 0.00125])
@@ -45,3 +51,19 @@ def test_a_claim_no_longer_holds_from_the_coarsest_spacing_of_its_last_failing_r
     assert claims.no_longer_from(HS, np.array([1, 1, 0, 0])) == 0.0025
     assert claims.no_longer_from(HS, np.array([1, 0, 1, 0])) == 0.00125
     assert claims.no_longer_from(HS, np.array([1, 0, 0, 1])) is None
+
+
+@pytest.mark.parametrize("scene_name, allowed", [("uenishi2009", 1.0), ("uenishi2009_smooth", 2.0)])
+def test_the_reference_ladder_converges_at_the_order_its_drive_and_faces_allow(scene_name, allowed):
+    """The claims study's reference, FDM o4 at courant 0.5 on the upper half, h = 5, 2.5 and 1.25 mm:
+    the observed order of u on the paper grid's nodes over the ten snapshots (compare.claims.
+    reference_ladder, refinement ratio 2) lies within 0.3 of what the problem allows, not of the
+    scheme's 4: the paper's drive, one sine cycle of displacement, starts and stops with a jump of
+    velocity (first order for any scheme, measured 1.03); with the smooth drive the free faces'
+    stress imaging, second order (docs/cli.md), bounds it (measured 1.98)."""
+    scene = load_scene(scene_name)
+    runs = []
+    for h in (0.005, 0.0025, 0.00125):
+        runs.append(unfold_half(fdm.solve(mirror_half(scene, h), fdm.FDMConfig(spacing=h, order=4)), scene, h))
+    _, ladder = reference_ladder(runs, ("focus_ratio",), 4.0)
+    assert abs(float(ladder.reference_field_order) - allowed) < 0.3
