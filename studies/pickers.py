@@ -27,7 +27,7 @@ from compare._runs import run_scene
 from compare.picks import envelope_pick, head_wave_time, rotation_traces
 
 from .common import open_result
-from .paper import METHODS
+from .paper import methods
 from .sweep import run_jobs
 from .text import figures_of, table
 
@@ -82,13 +82,14 @@ def picks(ds: xr.Dataset, line: str) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
-    files = run_jobs(outdir, list(METHODS.values()), scheduler)
-    names = [n for n, job in METHODS.items() if job in files]
-    first = open_result(files[METHODS[names[0]]])
+    jobs = methods(mode)
+    files = run_jobs(outdir, list(jobs.values()), scheduler)
+    names = [n for n, job in jobs.items() if job in files]
+    first = open_result(files[jobs[names[0]]])
     x0, _, _ = picks(first, LINES[0])
     err = np.full((len(names), len(LINES), len(PICKERS), len(x0)), np.nan)
     for i, name in enumerate(names):
-        run = open_result(files[METHODS[name]])
+        run = open_result(files[jobs[name]])
         for j, line in enumerate(LINES):
             x, theory, p = picks(run, line)
             err[i, j] = p - theory[None, :]

@@ -19,7 +19,7 @@ class Study:
 STUDIES = (
     Study("paper", "the paper's figures 4 and 5, head-wave, focusing and surface-strain verdicts", needs=("claims",)),
     Study("claims", "the paper's head-wave, focusing and surface-strain claims on ladders for every method"),
-    Study("pickers", "head-wave pickers against the head-wave line"),
+    Study("pickers", "head-wave pickers against the head-wave line", needs=("claims",)),
     Study("convergence", "error against resolution for MPS and FDM on the plate, S0 strip, Lamb and plane wave"),
     Study("lamb", "Lamb's problem on the half block against the exact solution"),
     Study("crack", "the cracked plates: scattered wave and strain beyond the tips"),
