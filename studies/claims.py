@@ -168,18 +168,18 @@ def plot(ds: xr.Dataset) -> Figure:
     """Each claim's error against spacing for every method, with the reference's uncertainty."""
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(1, len(CASES), figsize=(15, 4.6))
+    bases = list(dict.fromkeys(str(n).removesuffix(" cell") for n in ds.scheme.values))  # one colour per scheme
     for ax, case, measure in zip(axes, CASES, MEASURES):
         band = float(ds.reference_band.sel(measure=measure))
-        for name in ds.scheme.values:
+        for name in map(str, ds.scheme.values):
             e = np.abs(ds.error.sel(scheme=name, case=case).values)
-            ls = "--" if str(name).endswith("cell") else "-"
-            ax.loglog(ds.spacing, np.where(e > 0, e, np.nan), ls, marker="o", ms=3, label=str(name),
-                      lw=2.2 if str(name).startswith("FDM") else 1.2)
+            ax.loglog(ds.spacing, np.where(e > 0, e, np.nan), "--" if name.endswith("cell") else "-", marker="o", ms=3,
+                      label=name, color=f"C{bases.index(name.removesuffix(' cell'))}", lw=2.2 if name.startswith("FDM") else 1.2)
+        ax.set_xticks(ds.spacing.values, [f"{1e3 * h:g}" for h in ds.spacing.values], minor=False)
+        ax.xaxis.set_minor_formatter(plt.NullFormatter())
         if np.isfinite(band):
-            ax.axhline(REFERENCE_MARGIN * band, color="k", ls=":", lw=1)
-            ax.text(float(ds.spacing.min()), REFERENCE_MARGIN * band, f" {REFERENCE_MARGIN:g} x reference band", fontsize=7,
-                    va="bottom")
-        ax.set_xlabel("spacing h [m]")
+            ax.axhline(REFERENCE_MARGIN * band, color="k", ls=":", lw=1, label=f"{REFERENCE_MARGIN:g} x the reference's band")
+        ax.set_xlabel("spacing h [mm]")
         ax.set_title(case, fontsize=10)
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_ylabel("|error| against the reference")
