@@ -91,6 +91,7 @@ def reference_ladder(runs: list[xr.Dataset], measures: tuple[str, ...], formal_o
                                                                           for m in measures])),
                       "reference_order": (("measure",), np.array([estimates[m].order for m in measures])),
                       "reference_band": (("measure",), np.array([estimates[m].band for m in measures])),
+                      "reference_gci": (("measure",), np.array([estimates[m].gci_fine for m in measures])),
                       "reference_field_order": ((), ladder_estimate(fields, 2.0, formal_order).order)},
                      coords={"measure": list(measures)})
     return values, out

@@ -48,7 +48,7 @@ METHODS = {"FDM o2": ("fdm", {"order": 2}), "FDM o4": ("fdm", {"order": 4}),
            "MPS tlsph": ("mps", {"scheme": "tlsph"}), "MPS tlsph cell": ("mps", {"scheme": "tlsph", "layout": "cell"}),
            "MPS lsmps": ("mps", {"scheme": "lsmps"}), "MPS lsmps cell": ("mps", {"scheme": "lsmps", "layout": "cell"})}
 SPACINGS = PerMode(smoke=(0.01, 0.005), quick=(0.01, 0.005, 0.0025), full=(0.01, 0.005, 0.0025, 0.00125))
-REFERENCE = PerMode(smoke=(0.005, 0.0025, 0.00125), full=(0.0025, 0.00125, 0.000625, 0.0003125))
+REFERENCE = PerMode(smoke=(0.005, 0.0025, 0.00125), full=(0.005, 0.0025, 0.00125, 0.000625, 0.0003125))
 REFERENCE_CONFIG = {"order": 4}  # the preset's courant 0.5
 REFERENCE_MARGIN = 10.0  # a reference resolves an error at least this many times its own uncertainty
 CASES = {"head waves": "the curl around the head-wave arrival on top_1/3/5 against the reference's (relative L2)",
@@ -76,29 +76,27 @@ def zeta_jobs(mode: str) -> dict[float, Job]:
 
 
 ATTRS = {
-    "pick_error": ("s", "mean |curl pick - head-wave time| on the line"),
+    "pick_error": ("s", "mean |curl pick - head-wave time| on the line"), "shows_head_wave": ("1", "1: the run shows the head wave"),
     "line_rise_lag": ("s", "median time from the curl pick to the first lobe's peak on the line"),
-    "amplitude_ratio": ("1", "head wave's size over the direct P wave's on the line"),
-    "shows_head_wave": ("1", "1: the run shows the head wave on the line"),
+    "amplitude_ratio": ("1", "head wave's size over the direct P wave's on the line"), "error": ("1", "error against the reference"),
     "rise_lag": ("s", "head-wave rise lag on top_5"), "focus_ratio": ("1", "mid-plane / face peak |u| at 1.164 s, x >= 0.7 m"),
-    "top_strain": ("1", "strain norm on the top row over the paper grid's nodes and snapshots"),
-    "error": ("1", "error against the reference (see the case)"),
-    "cpu_time_s": ("s", "cost of the run"), "reference_value": ("1", "the measure on each reference level (the head wave's norm)"),
+    "top_strain": ("1", "strain norm on the top row over the paper grid's nodes and snapshots"), "cpu_time_s": ("s", "cost of the run"),
+    "reference_value": ("1", "the measure on each reference level (the norm of an array's)"),
     "reference_order": ("1", "observed order of the measure on the reference ladder (finest three levels)"),
     "reference_band": ("1", "the reference's relative uncertainty (Xing & Stern band of its finest level)"),
+    "reference_gci": ("1", "Roache's GCI of the reference's finest level (Fs 1.25)"),
     "reference_field_order": ("1", "observed order of u on the paper grid's nodes over the ten snapshots, reference ladder"),
     "scheme": (None, "method: solver, scheme and layout"), "line": (None, "receiver line"), "case": (None, "claim"),
     "measure": (None, "measure"), "claim": (None, "the paper's claim"), "level": ("m", "reference spacing"), "spacing": ("m", "spacing"),
-    "energy_kept": ("1", "E(1.164 s) / E(drive's end)"), "zeta": ("1", "lsmps hyperviscosity"),
-    "zeta_error": ("1", "lsmps error per case at the finest spacing"), "zeta_claim_holds": ("1", "1: the claim holds"),
-    "zeta_energy_kept": ("1", "E(1.164 s) / E(drive's end) of lsmps at that zeta"),
+    "energy_kept": ("1", "E(1.164 s) / E(drive's end)"), "zeta": ("1", "lsmps hyperviscosity"), "zeta_claim_holds": ("1", "1: holds"),
+    "zeta_error": ("1", "lsmps error per case at the finest spacing"), "zeta_energy_kept": ("1", "E(1.164 s) / E(drive's end), lsmps"),
 }
 
 
 def _reference(files: dict, mode: str) -> tuple[dict, xr.Dataset]:
     """The reference's measures on its finest level, and the ladder's values, orders and bands."""
     runs = [open_result(files[j]) for j in reference_jobs(mode)]
-    values, out = reference_ladder(runs, MEASURES, formal_order=4.0)
+    values, out = reference_ladder(runs, MEASURES + ("pick_error", "line_rise_lag"), formal_order=4.0)
     return {m: values[-1][m] for m in MEASURES}, out.assign_coords(level=list(REFERENCE[mode]))
 
 
@@ -219,9 +217,8 @@ def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: 
     margin = float(ds.attrs["reference_margin"])
     for m in ("MPS paper", "MPS lsmps"):
         findings.append("Headline: the paper's claims on a spacing ladder, " + claims_text(ds, m) + ".")
-    ref_rows = [[str(m)] + list(ds.reference_value.sel(measure=m).values) + [float(ds.reference_order.sel(measure=m)),
-                                                                              float(ds.reference_band.sel(measure=m))]
-                for m in ds.measure.values]
+    ref_rows = [[str(m)] + list(ds.reference_value.sel(measure=m).values)
+                + [float(ds[v].sel(measure=m)) for v in ("reference_order", "reference_gci", "reference_band")] for m in ds.measure.values]
     rows = []
     for m in ds.scheme.values:
         for h in ds.spacing.values:
@@ -242,7 +239,8 @@ def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: 
     findings.append(zeta_text)
     sections.append(dict(id="claims", title="The paper's claims on ladders: head waves, focusing and surface strain for every method",
                          text=text, images=figures_of(studies / "claims"),
-                         tables=[table(["measure"] + [f"h = {h:g} m" for h in ds.level.values] + ["observed order", "band"],
+                         tables=[table(["measure (norm of the lines' values)"] + [f"h = {h:g} m" for h in ds.level.values]
+                                       + ["observed order", "GCI", "band"],
                                        ref_rows),
                                  table(["method", "h [m]", "head wave shown (top_1/3/5)", "pick error top_5 [s]",
                                         "rise lag top_5 [s]", "head-wave error", "focusing ratio", "focusing error",

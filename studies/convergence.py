@@ -2,16 +2,16 @@
 
 Scenes and references:
 * uenishi2009 (the paper's kinked drive) and uenishi2009_smooth: relative L2 of u over all paper
-  snapshots against the finest order-4 FDM run, whose own error is estimated from its run at twice
-  the spacing;
+  snapshots against the finest order-4 FDM run (for uenishi2009 the claims study's reference, the
+  finest level of its ladder), whose own error is estimated from its run at twice the spacing;
 * plate_s0: the worst |c/c_S0 - 1| of the guided wave's phase velocity over 1.6, 1.8 and 2.0 Hz
   against the exact Rayleigh-Lamb root, for both methods;
 * lamb (FDM only: its absorbing edges are a CPML 0.2 m thick at every spacing, which an MPS sponge
   cannot match, studies.absorbing; the MPS's Lamb runs are the Lamb study's): worst relative L2
   misfit of the surface traces against the exact half-space solution (compare.exact); the line
   load is a surface traction;
-* plane_wave (FDM only: its fixed left edge meets its symmetry edges at the corners, which the
-  MPS's mirror rows do not serve, mps.edges): max error against u = f(x - cp t).
+* plane_wave (both solvers: the MPS's mirror rows serve the corners where its fixed ends meet its
+  symmetry edges, mps.edges): max error against u = f(x - cp t).
 """
 from __future__ import annotations
 
@@ -25,6 +25,7 @@ from compare import guided_wave_speeds, window_error
 from compare.exact import lamb_misfits
 from scene import load_scene
 
+from .claims import reference_jobs
 from .common import COST_MEASURE, S0_FREQUENCIES, PerMode, describe, loglog_order, open_result, slope_guides
 from .sweep import Job, run_jobs
 from .text import figures_of, measured, order_text, orders_text, table
@@ -43,7 +44,7 @@ METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}
            ("mps", {"scheme": "lsmps"}, "MPS lsmps"))
 PLATES = ("uenishi2009", "uenishi2009_smooth")
 SCENES = PLATES + ("plate_s0", "lamb", "plane_wave")
-FDM_ONLY = ("lamb", "plane_wave")
+FDM_ONLY = ("lamb",)
 LAMB_PML_THICKNESS = 0.2  # m
 
 
@@ -69,9 +70,10 @@ def _jobs(mode: str):
                     extra["pml_width"] = round(LAMB_PML_THICKNESS / h)
                 jobs[(scene, name, h)] = Job(solver, scene, {**cfg, **extra, "spacing": h})
     refs = {}
-    for scene in PLATES:
-        for h in (REFERENCE[mode], 2 * REFERENCE[mode]):
-            refs[(scene, h)] = Job("fdm", scene, {"order": 4, "courant": 0.4, "spacing": h})
+    for scene in PLATES:  # (the reference, its run at twice the spacing); the paper plate's is the claims study's
+        pair = reference_jobs(mode)[-1:-3:-1] if scene == "uenishi2009" else [
+            Job("fdm", scene, {"order": 4, "courant": 0.4, "spacing": h}) for h in (REFERENCE[mode], 2 * REFERENCE[mode])]
+        refs[(scene, "fine")], refs[(scene, "coarse")] = pair
     return jobs, refs
 
 
@@ -106,7 +108,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ref_err = np.full(len(SCENES), np.nan)
     ref = {}
     for s, scene in enumerate(PLATES):
-        fine, half = (files.get(refs[(scene, h)]) for h in (REFERENCE[mode], 2 * REFERENCE[mode]))
+        fine, half = (files.get(refs[(scene, level)]) for level in ("fine", "coarse"))
         if fine is not None and half is not None:
             ref[scene] = open_result(fine)
             ref_err[s] = window_error(open_result(half), ref[scene])

@@ -5,6 +5,7 @@ import pytest
 import xarray as xr
 
 from compare import row_strain_norm, shows_head_wave
+from compare.claims import head_wave_window
 from mpsfdm.shared.schema import build_dataset
 from scene import load_scene, to_json
 
@@ -52,3 +53,53 @@ def test_the_head_wave_rule_at_its_thresholds():
     assert shows_head_wave(_picks(0.99 * lag / 3, 0.2), cp, cs)
     assert not shows_head_wave(_picks(1.01 * lag / 3, 0.2), cp, cs)
     assert not shows_head_wave(_picks(0.5 * lag / 3, 0.1), cp, cs)
+
+
+WIDTH = 0.01  # s, the synthetic curl pulses' width
+
+
+def _curl_run(arrival) -> xr.Dataset:
+    """A plate run whose only signal is a curl pulse at each receiver of top_1, top_3 and top_5
+    (x every 0.01 m), centred at arrival(x, d), sampled every quarter of the paper's time step."""
+    cp = SCENE.material.cp(2)
+    step = 0.25 * 0.5 * 0.01 / cp
+    t = np.arange(1200) * step
+    lines, xs, zs = [], [], []
+    for name, d in (("top_1", 0.01), ("top_3", 0.03), ("top_5", 0.05)):
+        x = np.round(np.arange(101) * 0.01, 10)
+        lines += [name] * len(x)
+        xs.append(x)
+        zs.append(np.full(len(x), 0.19 - d))
+    x, z = np.concatenate(xs), np.concatenate(zs)
+    centre = arrival(x, 0.19 - z)
+    curl = np.exp(-((t[None, :] - centre[:, None]) / WIDTH) ** 2)
+    receivers = {"coords": {"receiver_x": x, "receiver_z": z}, "line": lines, "time": t,
+                 "traces": {"ux": 0 * curl, "uz": 0 * curl, "curl": curl}}
+    nodes = {"z": np.arange(20) * 0.01, "x": np.arange(101) * 0.01}
+    return build_dataset("fdm", to_json(SCENE), "{}", nodes, np.array([0.1]), {"ux": np.zeros((1, 20, 101)),
+                         "uz": np.zeros((1, 20, 101))}, receivers, None, {"dt": step, "n_steps": 1200, "spacing": 0.01})
+
+
+def test_the_head_wave_window_keeps_the_head_wave_and_drops_what_lies_outside():
+    """Known arrivals: a curl pulse on the head-wave time x/cp + d cos(theta_c)/cs of every receiver
+    is kept whole by head_wave_window (its norm is the pulses' over x = 0.3-0.9 m on the three
+    lines, on the paper-step times), and so is one three widths inside either end of the window (from a
+    quarter of the drive's period before the head-wave time to half a period after); the same pulse 0.3 s earlier or 0.4 s later
+    (outside the window) is dropped. A window that took
+    d sin(theta_c)/cs for the head wave's lag behind x/cp cuts the pulse near its edge (seen failing)."""
+    cp, cs = SCENE.material.cp(2), SCENE.material.cs()
+    cos_c = np.sqrt(1 - (cs / cp) ** 2)
+    head = head_wave_window(_curl_run(lambda x, d: x / cp + d * cos_c / cs))
+    step = 0.5 * 0.01 / cp
+    t = np.arange(int(1199 * 0.25) + 1) * step
+    x = np.round(np.arange(30, 91) * 0.01, 10)  # 0.3 ... 0.9 m
+    expected = np.sqrt(sum(np.sum(np.exp(-((t[None, :] - (x[:, None] / cp + d * cos_c / cs)) / WIDTH) ** 2) ** 2)
+                           for d in (0.01, 0.03, 0.05)))
+    assert np.linalg.norm(head) == pytest.approx(expected, rel=1e-3)
+    period = 0.64 / cp
+    for edge in (-period / 4 + 3 * WIDTH, period / 2 - 3 * WIDTH):  # three widths inside the window's start and end
+        near_edge = head_wave_window(_curl_run(lambda x, d: x / cp + d * cos_c / cs + edge))
+        assert np.linalg.norm(near_edge) == pytest.approx(expected, rel=1e-3)
+    for shift in (-0.3, 0.4):  # s: before the window opens (a quarter period ahead), after it closes (half a period on)
+        outside = head_wave_window(_curl_run(lambda x, d: x / cp + d * cos_c / cs + shift))
+        assert np.linalg.norm(outside) < 1e-6 * expected
