@@ -17,7 +17,10 @@ def _pct(x: float) -> str:
 
 
 def detail(c: Cell) -> str:
-    """The numbers behind a verdict; a missing one is '-' with its reason."""
+    """The numbers behind a verdict; a missing one is '-' with its reason (a cell without numbers,
+    `empty_cell`, has its one reason in the verdict already)."""
+    if c.level == "none" and not np.isfinite(c.error):
+        return ""
     parts = [f"error {_pct(c.error)} ({c.measure})" if np.isfinite(c.error) else f"error - ({c.measure})"]
     parts.append(f"order {c.order:.2f}" if np.isfinite(c.order) else f"order - ({c.order_note})")
     for t in TARGETS:
