@@ -5,7 +5,8 @@ import pytest
 import xarray as xr
 
 from compare import row_strain_norm, shows_head_wave
-from compare.claims import head_wave_window
+from compare.claims import energy_kept, head_wave_window
+from compare.focusing import PAPER_TIME
 from mpsfdm.shared.schema import build_dataset
 from scene import load_scene, to_json
 
@@ -103,3 +104,20 @@ def test_the_head_wave_window_keeps_the_head_wave_and_drops_what_lies_outside():
     for shift in (-0.3, 0.4):  # s: before the window opens (a quarter period ahead), after it closes (half a period on)
         outside = head_wave_window(_curl_run(lambda x, d: x / cp + d * cos_c / cs + shift))
         assert np.linalg.norm(outside) < 1e-6 * expected
+
+
+def test_energy_kept_is_the_energy_at_the_time_over_that_when_the_drive_ends():
+    """A plate run whose energy rises while the drive acts (to 1 J/m at its end, T = 0.64 m / cp)
+    and then decays as exp(-(t - T)): energy_kept at 1.164 s is exp(-(1.164 - T)) to the sampling
+    (energy every 0.01 s); reading the first sample instead of the drive's end gives the rise's."""
+    cp = SCENE.material.cp(2)
+    end = 0.64 / cp
+    t = np.round(np.arange(0, 1.17, 0.01), 10)
+    E = np.where(t < end, t / end, np.exp(-(t - end)))
+    nodes = {"z": np.arange(20) * 0.01, "x": np.arange(101) * 0.01}
+    ds = build_dataset("fdm", to_json(SCENE), "{}", nodes, np.array([0.1]), {"ux": np.zeros((1, 20, 101))}, None,
+                       {"time": t, "kinetic_energy": 0.5 * E, "strain_energy": 0.5 * E}, {"dt": 0.004, "n_steps": 1, "spacing": 0.01})
+    first_after = t[t >= end][0]
+    expected = np.exp(-(t[np.argmin(np.abs(t - PAPER_TIME))] - end)) / np.exp(-(first_after - end))
+    assert energy_kept(ds) == pytest.approx(expected, rel=1e-12)
+    assert 0.5 < energy_kept(ds) < 0.6
