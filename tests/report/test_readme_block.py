@@ -50,3 +50,15 @@ def test_the_block_states_the_bench_largest_runs_and_devito_ratios():
                         "1.38x (1.34-1.42).")
     assert lines[2] == ("- What bounds those ratios: the wavefront's row kernels with every field in cache, against "
                         "Devito: order 2 float32 2.78x (2.5-2.9); the wavefront reaches 0.42 of it.")
+
+
+def test_a_rewrite_without_a_bench_keeps_the_bench_lines_with_their_commit(tmp_path):
+    """The study numbers are rewritten; the bench lines of the old block (which name the make-bench
+    commit they came from) stay when no bench file is given, and nothing else of the old block."""
+    ds = _lamb({"FDM o2": [0.06, 0.015, 0.00375], "MPS paper": [0.32, 0.16, 0.08]})
+    readme = tmp_path / "README.md"
+    bench = "- 3D FDM against Devito (target 2.5x; make bench at commit abc1234): 200^3 order 2 float32 1.10x."
+    readme.write_text(f"{BEGIN}\n- **head waves**: old verdict.\n{bench}\n{END}\n")
+    write_readme_block(readme, {"lamb": ds}, lamb_matrix(ds), [])
+    text = readme.read_text()
+    assert bench in text and "old verdict" not in text
