@@ -16,7 +16,9 @@ from .strain import row_strain_norm
 LINES = ("top_1", "top_3", "top_5")
 FOCUS_SHORTFALL = 0.15   # the focusing is "too little" when the ratio falls this far below the reference's
 STRAIN_SHORTFALL = 0.03  # the surface strain is "underestimated" when the top-row norm falls this far below it
+CLAIMS = ("misses head waves", "too little focusing", "underestimated surface strain")  # claims_of's keys
 PAPER_GRID_X = np.round(np.arange(101) * 0.01, 10)  # the paper's 101 columns: nodes of every level of a nested ladder
+PAPER_GRID_Z = np.round(np.arange(20) * 0.01, 10)  # its 20 rows
 HEAD_WAVE_X = (0.3, 0.9)  # m: the receivers whose head wave is measured (compare.picks.head_wave_picks' default)
 
 
@@ -31,14 +33,14 @@ def head_wave_window(ds: xr.Dataset, lines: tuple[str, ...] = LINES, step: float
     period = next(b.wavelet.resolved_period(cp) for _, b in scene.edges() if b.kind == "driven")
     step = 0.5 * 0.01 / cp if step is None else step
     times = np.arange(int(ds.trace_time.values[-1] / step + 1e-9) + 1) * step
+    k = np.rint(times / float(ds.trace_time[1] - ds.trace_time[0])).astype(int)
+    if np.abs(ds.trace_time.values[k] - times).max() > 1e-6 * step:
+        raise ValueError(f"the run does not sample every {step:.6g} s; run it at courant 0.5 or give the step")
     out = []
     for line in lines:
         rot = rotation_traces(ds, line)
         x, z = rot.receiver_x.values, rot.receiver_z.values
         keep = (x >= HEAD_WAVE_X[0] - 1e-9) & (x <= HEAD_WAVE_X[1] + 1e-9)
-        k = np.rint(times / float(ds.trace_time[1] - ds.trace_time[0])).astype(int)
-        if np.abs(ds.trace_time.values[k] - times).max() > 1e-6 * step:
-            raise ValueError(f"the run does not sample every {step:.6g} s; run it at courant 0.5 or give the step")
         t_hw = head_wave_time(x[keep], np.minimum(z[keep], scene.geometry.Lz - z[keep]), cp, cs)
         inside = (times[None, :] >= t_hw[:, None] - period / 4) & (times[None, :] <= t_hw[:, None] + period / 2)
         out.append(np.where(inside, rot.values[keep][:, k], 0.0).ravel())
@@ -85,7 +87,7 @@ def reference_ladder(runs: list[xr.Dataset], measures: tuple[str, ...], formal_o
     grid's nodes over the snapshots (exact times on every level)."""
     values = [claim_measures(r) for r in runs]
     estimates = {m: ladder_estimate([np.atleast_1d(v[m]) for v in values], 2.0, formal_order) for m in measures}
-    grid = {"x": PAPER_GRID_X, "z": np.round(np.arange(20) * 0.01, 10)}
+    grid = {"x": PAPER_GRID_X, "z": PAPER_GRID_Z}
     fields = [np.concatenate([r[c].sel(grid, method="nearest").values.ravel() for c in ("ux", "uz")]) for r in runs]
     out = xr.Dataset({"reference_value": (("measure", "level"), np.array([[float(np.linalg.norm(v[m])) for v in values]
                                                                           for m in measures])),
@@ -111,9 +113,9 @@ def claims_of(shown_everywhere: np.ndarray, focus_ratio: np.ndarray, top_strain:
     """Per claim, whether the paper's claim holds for runs with these measures: the head wave missed
     on one of the lines, the focusing ratio FOCUS_SHORTFALL below the reference's, the top-row
     strain norm STRAIN_SHORTFALL below it."""
-    return {"misses head waves": np.asarray(shown_everywhere) == 0,
-            "too little focusing": 1 - np.asarray(focus_ratio) / ref["focus_ratio"] > FOCUS_SHORTFALL,
-            "underestimated surface strain": 1 - np.asarray(top_strain) / ref["top_strain"] > STRAIN_SHORTFALL}
+    return dict(zip(CLAIMS, (np.asarray(shown_everywhere) == 0,
+                             1 - np.asarray(focus_ratio) / ref["focus_ratio"] > FOCUS_SHORTFALL,
+                             1 - np.asarray(top_strain) / ref["top_strain"] > STRAIN_SHORTFALL)))
 
 
 def no_longer_from(hs: np.ndarray, holds: np.ndarray) -> float | None:

@@ -34,7 +34,7 @@ class MPSConfig:
     hyperviscosity : the "lsmps" scheme's stabilisation zeta in -zeta (l0/cp)^3 K^2 v, in [0, 0.2];
         unset (None, the default): the scene's own, the smallest that removes the corner modes'
         growth for its material and layout with a margin (mps.modes.corner_mode_zeta: 0.0029 at
-        nu = 0.3, 0.076 at nu = 0.45 on the node layout); the stable dt includes it
+        nu = 0.3, 0.074 at nu = 0.45 on the node layout); the stable dt includes it
         (mps.timestep.damped_limit: Courant 0.83 at 0.05, 0.50 at 0.2)
     absorbing_width : rows of particles in each absorbing edge's sponge layer (mps.edges); 0 (the
         default) takes 1.75 dominant P wavelengths, cp x the scene's longest source period

@@ -29,7 +29,7 @@ import numpy as np
 import xarray as xr
 
 from compare import HEAD_WAVE_RULE
-from compare.claims import LINES, case_errors, claim_measures, claims_of, energy_kept, no_longer_from, reference_ladder
+from compare.claims import CLAIMS, LINES, case_errors, claim_measures, claims_of, energy_kept, no_longer_from, reference_ladder
 from mps.modes import corner_mode_zeta
 from scene import load_scene
 
@@ -116,11 +116,10 @@ def _zeta_sweep(files: dict, mode: str, ref: dict[str, np.ndarray]) -> xr.Datase
         out["zeta_claim_holds"].append([float(x) for x in claims_of(v["shows_head_wave"].min(), v["focus_ratio"],
                                                                     v["top_strain"], ref).values()])
         out["zeta_energy_kept"].append(energy_kept(run))
-    claims = list(claims_of(np.zeros(1), np.zeros(1), np.zeros(1), {"focus_ratio": 1.0, "top_strain": 1.0}))
     return xr.Dataset({"zeta_error": (("zeta", "case"), np.array(out["zeta_error"])),
                        "zeta_claim_holds": (("zeta", "claim"), np.array(out["zeta_claim_holds"])),
                        "zeta_energy_kept": (("zeta",), np.array(out["zeta_energy_kept"]))},
-                      coords={"zeta": list(ZETAS), "claim": claims, "case": list(CASES)})
+                      coords={"zeta": list(ZETAS), "claim": list(CLAIMS), "case": list(CASES)})
 
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:

@@ -15,6 +15,8 @@ import xarray as xr
 from scene import Scene, to_json
 from scene.symmetry import mirrored_rows
 
+from .lattice import receiver_line_names
+
 ODD = {"uz", "vz", "rotation", "trace_uz", "trace_vz", "trace_curl", "trace_rotation"}  # flip under z -> Lz - z
 
 
@@ -29,7 +31,7 @@ def unfold_half(half: xr.Dataset, whole: Scene, spacing: float) -> xr.Dataset:
     if "receiver" in half.dims:
         points = whole.receivers.coordinates()
         r_sign = xr.DataArray(np.where(np.array([p[1] for p in points]) < mid - 1e-9 * Lz, -1.0, 1.0), dims="receiver")
-        names = [""] * len(whole.receivers.points) + [ln.name for ln in whole.receivers.lines for _ in range(ln.n)]
+        names = receiver_line_names(whole)
         ds = ds.assign_coords(receiver_z=("receiver", np.array([p[1] for p in points]), half.receiver_z.attrs),
                               receiver_line=("receiver", np.asarray(names, dtype=str), half.receiver_line.attrs))
     for name in list(ds.data_vars):
