@@ -1,5 +1,5 @@
 """The explicit MPS elastic-solid model of Uenishi (2009) eqs. 1-21 (Koshizuka, Chikazawa & Oka 1999)."""
-from . import lsmps  # noqa: F401  (registers the lsmps scheme)
+from . import lsmps_scheme  # noqa: F401  (registers the lsmps scheme)
 from .config import MPSConfig
 from .run import MPSRun, work_estimate
 from .solver import make_run, solve

@@ -2,13 +2,23 @@
 
 Same signatures as the kernels, except that the bond arrays are replaced by the reference
 positions x0 and the radius re, from which each twin forms its own dense pair matrices.
+
+`use_bond_lists` swaps an lsmps run's lattice operator (mps.lsmps_scheme) for the bond-list
+operator over every particle's whole bond list, the reference its stencil is tested against.
 """
 from __future__ import annotations
 
 import numpy as np
 from scipy.spatial import cKDTree
 
+from mpsfdm.shared.lattice import AXES
+
+from . import _schemes
 from .bonds import Bonds, weight
+from .build import absorbing_rows
+from .layout import place_particles
+from .lsmps import assemble
+from .lsmps_scheme import lsmps_weight
 
 
 def _pairs(x0, re):
@@ -122,3 +132,36 @@ def build_bonds(x0: np.ndarray, re_abs: float) -> Bonds:
     r0 = x0[j] - x0[i]
     dist = np.linalg.norm(r0, axis=1)
     return Bonds(indptr, j.astype(np.int64), np.ascontiguousarray(r0), dist, weight(dist, re_abs))
+
+
+class BondListOperator:
+    """The lsmps operator of one stage over every particle's bond list (B, D per bond, S per
+    particle), with the interface of mps.lsmps_scheme.LatticeOperator."""
+
+    def __init__(self, bonds: Bonds, run, faces: list, re: float):
+        op = assemble(bonds.indptr, bonds.indices, bonds.r0, lsmps_weight(bonds.dist, re, run.l0), run.l0, run.lam,
+                      run.mu, run.rho, faces)
+        self.bonds, self.B, self.D, self.S = bonds, op["B"].astype(run.pos.dtype), op["D"], op["S"]
+
+    def apply(self, y: np.ndarray, out: np.ndarray) -> None:
+        _schemes.lsmps_operator_2d(y, self.bonds.indptr, self.bonds.indices, self.B, out)
+
+    def gradient(self, u: np.ndarray) -> np.ndarray:
+        g = np.zeros((len(u), 2, 2))
+        _schemes.lsmps_gradient_2d(u, np.zeros_like(u), self.bonds.indptr, self.bonds.indices, self.D, g)
+        return g
+
+    def traction_response(self, i: int) -> np.ndarray:
+        return self.S[i]
+
+
+def use_bond_lists(run) -> None:
+    """Swap the lsmps scheme of an mps.MPSRun for the bond-list operators over the scene's whole
+    bond lists (every stage of its edges), in place, before its first step."""
+    scene, config = run.scene, run.config
+    bonds = place_particles(scene, config.layout, config.re, run.body_n, run.l0, AXES[run.dim],
+                            absorbing_rows(scene, config))[2]
+    p = run.particles
+    stages = [(-np.inf, p.faces)] + list(p.released_faces or [])
+    run.scheme.stages = [(t, BondListOperator(bonds, p, faces, config.re)) for t, faces in stages]
+    run.scheme.op = run.scheme.stages[0][1]

@@ -55,13 +55,8 @@ def lattice_bonds(n: dict[str, int], l0: float, axes: tuple[str, ...], re: float
     with scipy's cKDTree, mps._reference.build_bonds)."""
     shape = tuple(n[a] for a in axes)
     shape3 = np.array((1,) * (3 - len(shape)) + shape, dtype=np.int64)
-    m = int(np.ceil(re))
-    grid = np.stack(np.meshgrid(*([np.arange(-m, m + 1)] * len(axes)), indexing="ij"), -1).reshape(-1, len(axes))
-    r2 = (grid ** 2).sum(1)
-    offsets = grid[(r2 > 0) & (np.sqrt(r2) < re * (1 - 1e-12))]
-    offsets = np.hstack([np.zeros((len(offsets), 3 - len(axes)), np.int64), offsets]).astype(np.int64)
-    strides = np.array([shape3[1] * shape3[2], shape3[2], 1])
-    offsets = np.ascontiguousarray(offsets[np.argsort(offsets @ strides, kind="stable")])
+    offsets = lattice_offsets(shape, re)
+    offsets = np.ascontiguousarray(np.hstack([np.zeros((len(offsets), 3 - len(axes)), np.int64), offsets]))
     N = int(np.prod(shape3))
     counts = np.zeros(N, np.int64)
     _kernels.count_lattice_bonds(shape3, offsets, counts)
@@ -71,6 +66,69 @@ def lattice_bonds(n: dict[str, int], l0: float, axes: tuple[str, ...], re: float
     dist, w = np.empty(nb_), np.empty(nb_)
     _kernels.fill_lattice_bonds(shape3, offsets, float(l0), float(re * l0), len(axes), indptr, indices, r0, dist, w)
     return Bonds(indptr, indices, r0, dist, w)
+
+
+def lattice_offsets(shape: tuple[int, ...], re: float) -> np.ndarray:
+    """The index offsets (K, d) of a lattice particle's neighbours closer than re l0, in the array
+    axes' order, sorted by ascending flat index on a lattice of this shape."""
+    d = len(shape)
+    m = int(np.ceil(re))
+    grid = np.stack(np.meshgrid(*([np.arange(-m, m + 1)] * d), indexing="ij"), -1).reshape(-1, d)
+    r2 = (grid ** 2).sum(1)
+    offsets = grid[(r2 > 0) & (np.sqrt(r2) < re * (1 - 1e-12))].astype(np.int64)
+    strides = np.cumprod((1,) + shape[:0:-1])[::-1]
+    return np.ascontiguousarray(offsets[np.argsort(offsets @ strides, kind="stable")])
+
+
+def inner_particles(shape: tuple[int, ...], reach: int) -> np.ndarray:
+    """Which particles of a lattice of this shape lie at least `reach` rows inside its box on every
+    axis (their neighbourhood is complete), as a boolean array of that shape."""
+    inner = np.zeros(shape, bool)
+    inner[tuple(slice(reach, max(size - reach, reach)) for size in shape)] = True
+    return inner
+
+
+def frame_bonds(n: dict[str, int], l0: float, axes: tuple[str, ...], re: float) -> Bonds:
+    """The rows of `lattice_bonds(n, l0, axes, re)` of the particles within reach of the lattice's
+    box (an offset leaves it), every other row empty: the rows a lattice stencil cannot apply, built
+    without the whole list (mps._lsmps). r0, |r0| and w as lattice_bonds forms them."""
+    shape = tuple(n[a] for a in axes)
+    off = lattice_offsets(shape, re)
+    frame = ~inner_particles(shape, int(np.abs(off).max()))
+    rows = np.flatnonzero(frame)
+    i_idx = np.stack(np.unravel_index(rows, shape), 1)                 # (F, d)
+    j_idx = i_idx[:, None, :] + off[None, :, :]                        # (F, K, d)
+    inside = np.all((j_idx >= 0) & (j_idx < np.array(shape)), axis=2)
+    counts = np.zeros(frame.size, np.int64)
+    counts[rows] = inside.sum(1)
+    indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    j_in = j_idx[inside]
+    i_in = np.repeat(i_idx, inside.sum(1), axis=0)
+    indices = np.ravel_multi_index(tuple(j_in.T), shape).astype(np.int64)
+    r0 = (j_in * l0 - i_in * l0)[:, ::-1].astype(float)                # position columns: the axes reversed
+    dist = np.sqrt((r0 ** 2).sum(1))
+    return Bonds(indptr, indices, np.ascontiguousarray(r0), dist, re * l0 / np.maximum(dist, 1e-300) - 1.0)
+
+
+def own_rows(bonds: Bonds, n: dict[str, int], axes: tuple[str, ...], re: float) -> Bonds:
+    """`bonds` with the rows a lattice stencil applies emptied: a lattice particle keeps its row
+    when it lies within reach of the box, when its row is not the full set of offsets in their
+    order (a crack cut or redirected a bond), and every particle beyond the lattice (a crack face's
+    copy) keeps its row."""
+    shape = tuple(n[a] for a in axes)
+    off = lattice_offsets(shape, re)
+    strides = np.cumprod((1,) + shape[:0:-1])[::-1]
+    N, K, reach = int(np.prod(shape)), len(off), int(np.abs(off).max())
+    counts = np.diff(bonds.indptr)
+    keep = np.ones(len(counts), bool)
+    candidates = np.flatnonzero(inner_particles(shape, reach).ravel() & (counts[:N] == K))
+    rows = bonds.indices[bonds.indptr[candidates][:, None] + np.arange(K)]
+    standard = np.all(rows == candidates[:, None] + (off @ strides)[None, :], axis=1)
+    keep[candidates[standard]] = False
+    kept = np.where(keep, counts, 0)
+    take = np.repeat(keep, counts)
+    return Bonds(np.concatenate([[0], np.cumsum(kept)]).astype(np.int64), bonds.indices[take], bonds.r0[take],
+                 bonds.dist[take], bonds.w[take])
 
 
 def interior_n0(dim: int, re: float) -> float:

@@ -25,11 +25,12 @@ def build_particles(scene: Scene, config: MPSConfig,
     dim, l0 = scene.dim, config.spacing
     dtype = np.dtype(config.dtype)
     width = absorbing_rows(scene, config)
+    rows_only = SCHEMES[config.scheme].stencil_rows
     layout, x0, bonds, face_copies, full, halo = place_particles(scene, config.layout, config.re, body_n, l0, AXES[dim],
-                                                                 width)
+                                                                 width, rows_only)
     counts = layout.counts if layout else {a: body_n[a] + halo.lo[a] + halo.hi[a] for a in AXES[dim]}
     stencil = (lattice_stencil(counts, l0, config.re, dtype)
-               if full and not scene.layers and SCHEMES[config.scheme].lattice_passes else None)
+               if (full or rows_only) and not scene.layers and SCHEMES[config.scheme].lattice_passes else None)
     mat = scene.material
     lam, mu, rho = mat.lam(dim), mat.mu, mat.rho
     mass = rho * l0 ** dim
@@ -52,8 +53,9 @@ def build_particles(scene: Scene, config: MPSConfig,
         kb = (2.0 / (1.0 / mu_i[i_of_b] + 1.0 / mu_i[bonds.indices]) / mu).astype(dtype)
         ks = 1
         mass_i = rho_i * l0 ** dim
-    n0_own = np.add.reduceat(bonds.w, bonds.indptr[:-1]) if bonds.n_bonds else np.zeros(len(x0))
-    n0 = np.full(len(x0), interior_n0(dim, config.re)) if config.n0 == "global" else n0_own
+    # a scheme with own rows only (lsmps) reads no n0: the full lattice's then
+    n0 = (np.full(len(x0), interior_n0(dim, config.re)) if config.n0 == "global" or rows_only else
+          np.add.reduceat(bonds.w, bonds.indptr[:-1]) if bonds.n_bonds else np.zeros(len(x0)))
     coef_a = (2 * dim / (rho_i * n0)).astype(dtype)
     N = len(x0)
     zeros = lambda *shape: np.zeros(shape, dtype)

@@ -35,10 +35,7 @@ import numpy as np
 from mpsfdm.shared.cracks import CrackNodes
 from scene import EDGES, Scene
 
-from . import _schemes
 from .cracks import face_copies
-from .schemes import Scheme, register
-from .state import Particles
 
 N_TAYLOR = 5  # (r_x, r_z, r_x^2/2, r_x r_z, r_z^2/2), each in units of l0
 
@@ -218,83 +215,3 @@ def node_volumes(faces: list, l0: float) -> np.ndarray:
     l0^2 / 2^(edges through the node); on the cell layout the cells' l0^2 (a face at depth 1/2
     bounds the cell)."""
     return l0 * l0 * 0.5 ** np.array([sum(face.depth == 0.0 for face in f) for f in faces], float)
-
-
-@register("lsmps")
-class LSMPS(Scheme):
-    """Least-squares MPS for small-strain elastodynamics (Tamai and Koshizuka 2014; mps.lsmps): the
-    Navier operator from a second-order least-squares fit per particle, the free faces' traction in
-    their particles' fits, and the hyperviscosity -zeta (l0/cp)^3 K^2 v (config.hyperviscosity).
-    A linear operator on the displacement, assembled once; the particles carry no rotation."""
-
-    dims, layers, lattice_bound, faces, layouts, lattice_passes, hyperviscous = (2,), False, False, True, ("node", "cell"), False, True
-    bytes_per_particle = {2: 11500}  # the fits' assembly and the sparse operators (measured, as Scheme's)
-
-    def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
-        super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)
-        self.frame, self.l0 = None, run.l0
-        b = run.bonds
-        # the weight is the square of the paper's eq. 12 (its first power leaves corner modes 6x
-        # more unstable: Im omega 1.0e-2 against 1.7e-3 cp/l0 on a free 24 x 10 plate)
-        w = (re * run.l0 / b.dist - 1.0) ** 2
-        dtype = run.pos.dtype
-        # one operator per stage of the edges: from t = 0, and after each release of a drive to free
-        self.stages = []
-        for t, faces in [(-np.inf, run.faces)] + list(run.released_faces or []):
-            op = assemble(b.indptr, b.indices, b.r0, w, run.l0, run.lam, run.mu, run.rho, faces)
-            self.stages.append((t, *(op[k].astype(dtype) for k in ("B", "D", "S"))))
-        _, self.B, self.D, self.S = self.stages[0]
-        cp = np.sqrt((run.lam + 2 * run.mu) / run.rho)
-        self.zeta = run.real(hyperviscosity * (run.l0 / cp) ** 3)
-        self.w = np.zeros_like(run.pos)      # K v
-        self.y = np.zeros_like(run.pos)      # u - zeta' K v
-        self.x0 = run.x0.astype(dtype)       # the positions start as these, so pos - x0 is the displacement
-        self.volume = node_volumes(run.faces, run.l0)
-
-    def at_time(self, t: float) -> None:
-        """The operator of the edges' stage at time t (a drive released to free changes its faces' fits)."""
-        if len(self.stages) > 1:  # a released drive: otherwise the one operator stays
-            _, self.B, self.D, self.S = [s for s in self.stages if t > s[0]][-1]
-
-    def pressures(self, run: Particles) -> None:
-        """w = K v, the hyperviscosity's operand (the strain energy reads the fits' gradients itself)."""
-        b = run.bonds
-        _schemes.lsmps_operator_2d(run.vel, b.indptr, b.indices, self.B, self.w)
-
-    def forces(self, run: Particles) -> None:
-        """a = K (u - zeta' K v); alpha stays zero."""
-        b = run.bonds
-        _schemes.lsmps_damped_displacement_2d(run.pos, self.x0, self.w, self.zeta, self.y)
-        _schemes.lsmps_operator_2d(self.y, b.indptr, b.indices, self.B, run.acc)
-
-    def gradient(self, run: Particles) -> np.ndarray:
-        """grad u per particle (n, 2, 2), [c, d] = d u_c / d x_d, from the same fits."""
-        b = run.bonds
-        g = np.zeros((len(run.pos), 2, 2))
-        _schemes.lsmps_gradient_2d(run.pos, self.x0, b.indptr, b.indices, self.D, g)
-        return g
-
-    def strain_energy(self, run: Particles) -> float:
-        """sum_i V_i sigma_i : eps_i / 2 with the nodes' trapezoidal volumes."""
-        g = self.gradient(run)
-        eps = 0.5 * (g + g.transpose(0, 2, 1))
-        tr = eps[:, 0, 0] + eps[:, 1, 1]
-        w = 0.5 * run.lam * tr ** 2 + run.mu * np.einsum("icd,icd->i", eps, eps)
-        return float(np.sum(self.volume * w * (1.0 if run.share is None else run.share)))
-
-    def volumetric_strain(self, run: Particles) -> np.ndarray:
-        """tr grad u of the particles' fits (on a free face the fit's, constrained to zero traction)."""
-        g = self.gradient(run)
-        return g[:, 0, 0] + g[:, 1, 1]
-
-    def rotation(self, run: Particles) -> np.ndarray:
-        """(d u_z/dx - d u_x/dz) / 2."""
-        g = self.gradient(run)
-        return 0.5 * (g[:, 1, 0] - g[:, 0, 1])
-
-    def force_response(self, i: int, direction: np.ndarray, mass: float) -> np.ndarray:
-        """A point force on a free face acts as the traction F / l0 on that face (through the face
-        particle's constrained fit); elsewhere as a body force F / m."""
-        if np.any(self.S[i]):
-            return self.S[i].astype(float) @ direction / self.l0
-        return direction / mass

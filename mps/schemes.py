@@ -39,6 +39,8 @@ class Scheme:
     cracks = True          # models cracks (mps.cracks)
     hyperviscous = False   # damps with config.hyperviscosity (mps.lsmps), which the stable dt must include
     lattice_passes = True  # runs the lattice row-stencil passes (mps._stencil*) where the bonds are the full lattice's
+    stencil_rows = False   # a stencil inside and own rows elsewhere on any lattice, cracked too (mps._lsmps): only those rows are built
+    frame_rows = {2: 4, 3: 7}  # rows of the lattice passes' structure-of-arrays frame per dimension
     # peak resident memory of a run per particle [bytes] (state, bonds, the neighbour build's
     # temporaries), measured as the rise of peak RSS over the process before the run (make bench's
     # scaling table: 3D 3080 B at 2.6e6 particles; tests/shared/test_work_memory.py keeps the work
@@ -51,8 +53,8 @@ class Scheme:
         hyperviscosity: the LSMPS stabilisation zeta."""
         self.re, self.hourglass, self.literal = re, hourglass, literal_pressure
         # the lattice passes' frame rows (x, z, cos, sin of the half angle; 3D: x, y, z, quaternion)
-        self.frame = (np.zeros((4 if run.dim == 2 else 7, len(run.x0)), run.pos.dtype)
-                      if run.stencil is not None else None)
+        rows = self.frame_rows.get(run.dim)
+        self.frame = np.zeros((rows, len(run.x0)), run.pos.dtype) if run.stencil is not None and rows else None
 
     def pressures(self, run: Particles) -> None:
         """p_i of eq. 10 (the half angles or the rotation matrices refreshed first)."""

@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[2]
 # every file that defines a numba function, relative to the project root
 KERNEL_SOURCES = ("mpsfdm/shared/jit.py", "fdm/_kernels.py", "fdm/_blocked.py", "fdm/_sweeps.py", "fdm/_wavefront.py", "fdm/_edges.py",
                   "fdm/_cracks.py", "mps/_kernels.py",
-                  "mps/_stencil.py", "mps/_stencil_3d.py", "mps/_stencil_remedies.py", "mps/_schemes.py", "mps/_edges.py",
+                  "mps/_stencil.py", "mps/_stencil_3d.py", "mps/_stencil_remedies.py", "mps/_schemes.py", "mps/_edges.py", "mps/_lsmps.py",
                   "mpsfdm/bench.py", "mpsfdm/ceiling.py")
 
 

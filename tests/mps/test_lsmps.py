@@ -243,7 +243,7 @@ def test_the_damped_stable_step_is_the_edge_of_the_step_stability():
 def test_the_scheme_applies_its_hyperviscosity():
     """The lsmps passes give a = K u - zeta (l0/cp)^3 K (K v) with the configured zeta: from random
     displacements and velocities, the accelerations at zeta = 0.05 less those at zeta = 0 equal
-    -zeta (l0/cp)^3 K (K v), K applied here from the scheme's own blocks (relative 1e-9)."""
+    -zeta (l0/cp)^3 K (K v), K applied here by the scheme's operator alone (relative 1e-9)."""
     s = replace(load_scene("uenishi2009"), boundaries=Boundaries(), receivers=Receivers())
     rng = np.random.default_rng(3)
     runs = [mps.MPSRun(s, mps.MPSConfig(spacing=0.01, scheme="lsmps", hyperviscosity=z)) for z in (0.0, 0.05)]
@@ -252,6 +252,11 @@ def test_the_scheme_applies_its_hyperviscosity():
         run.pos[:] = run.x0 + du
         run.vel[:] = v
         run.accelerations()
-    b, B = runs[1].bonds, runs[1].scheme.B
-    expected = -0.05 * (0.01 / s.material.cp(2)) ** 3 * _apply(b, B, _apply(b, B, v))
+    op = runs[1].scheme.op
+
+    def K(y):
+        out = np.zeros_like(y)
+        op.apply(y, out)
+        return out
+    expected = -0.05 * (0.01 / s.material.cp(2)) ** 3 * K(K(v))
     np.testing.assert_allclose(runs[1].acc - runs[0].acc, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())

@@ -66,13 +66,14 @@ def test_crack_on_the_mid_plane_keeps_the_symmetry(solver):
 @pytest.mark.parametrize("scheme", SCHEMES)
 def test_mps_full_length_crack_is_two_plates(scheme):
     """MPS, every scheme: the plate cracked along its whole length at z = 0.1 m has the bonds of the
-    two plates 0.10 m and 0.09 m thick, no more, and each particle moves as in the two plates run
+    two plates 0.10 m and 0.09 m thick, no more (the schemes that hold whole bond lists), and each particle moves as in the two plates run
     on their own, to rounding (the - face copies of the line take the lower plate's top row)."""
     cfg = _mps_config(scheme)
     cracked = MPSRun(_plain(PLATE, cracks=(Crack((0.0, 0.1), (1.0, 0.1)),)), cfg)
     lower = MPSRun(_plain(PLATE, geometry=Geometry(1.0, 0.1)), cfg)
     upper = MPSRun(_plain(PLATE, geometry=Geometry(1.0, 0.09)), cfg)
-    assert cracked.bonds.n_bonds == lower.bonds.n_bonds + upper.bonds.n_bonds
+    if not cracked.scheme.stencil_rows:  # lsmps holds only the rows its stencil cannot apply
+        assert cracked.bonds.n_bonds == lower.bonds.n_bonds + upper.bonds.n_bonds
     for run in (cracked, lower, upper):
         run.advance(150)
     u, z, n = cracked.displacement(), cracked.x0[:, 1], cracked.n_lattice

@@ -48,7 +48,7 @@ def test_the_lsmps_surface_force_is_the_traction_of_its_faces():
     shares, run, _ = _shares("cell", 1.55, scheme="lsmps")
     assert len(shares) == 2
     for i, a, _ in run.forces:
-        np.testing.assert_allclose(a, run.scheme.S[i] @ (0.5 * np.array([0.0, -1.0])) / run.l0, rtol=1e-12)
+        np.testing.assert_allclose(a, run.scheme.op.traction_response(i) @ (0.5 * np.array([0.0, -1.0])) / run.l0, rtol=1e-12)
 
 
 @pytest.mark.parametrize("scheme", ["paper", "corrected", "tlsph", "lsmps"])

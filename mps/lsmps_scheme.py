@@ -1,0 +1,146 @@
+"""The lsmps scheme (mps.lsmps's fits) as a registered scheme, its operator on the particle lattice.
+
+The operator K (a = K u) is assembled once per stage of the edges, in float64, as a constant
+stencil of 2 x 2 blocks per neighbour offset for the particles whose neighbourhood is complete and
+that have no face (one fit serves them all), and rows of their own for the others: the particles
+within reach of the lattice's box and those next to a crack (mps.bonds.frame_bonds and own_rows
+hold only these rows). The passes (mps._lsmps) apply both; the bond-list operator over every
+particle is the reference the tests hold this one to (mps._reference.BondListOperator).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import _lsmps, _schemes
+from .lsmps import assemble, node_volumes
+from .schemes import Scheme, register
+from .state import Particles
+
+
+def lsmps_weight(dist: np.ndarray, re: float, l0: float) -> np.ndarray:
+    """The fits' least-squares weight, the square of the paper's eq. 12 (its first power leaves
+    corner modes 6x more unstable: Im omega 1.0e-2 against 1.7e-3 cp/l0 on a free 24 x 10 plate)."""
+    return (re * l0 / dist - 1.0) ** 2
+
+
+def interior_blocks(run: Particles, re: float) -> dict[str, np.ndarray]:
+    """The operator's and the gradient's blocks per stencil offset of a particle with a complete
+    neighbourhood and no face (B (K, 2, 2), D (K, 2, 2, 2)), in float64."""
+    off = run.stencil.off
+    r0 = off[:, ::-1] * run.l0                         # (dz, dx) offsets -> (x, z) columns
+    dist = np.hypot(r0[:, 0], r0[:, 1])
+    K = len(off)
+    return assemble(np.array([0, K]), np.arange(K), r0, lsmps_weight(dist, re, run.l0), run.l0, run.lam, run.mu,
+                    run.rho, [[]])
+
+
+class LatticeOperator:
+    """K and the fits' displacement gradient of one stage of the edges: the interior stencil's
+    blocks (shared by every stage) and the own rows' blocks, with each own particle's acceleration
+    per unit face traction (S, zero off the faces)."""
+
+    def __init__(self, run: Particles, interior: dict[str, np.ndarray], faces: list, re: float):
+        b, st = run.bonds, run.stencil
+        dtype = run.pos.dtype
+        self.own = np.flatnonzero(np.diff(b.indptr)).astype(np.int64)
+        faced = np.flatnonzero([bool(f) for f in faces])
+        if not np.isin(faced, self.own).all():
+            raise AssertionError("a particle with a face has no row of its own")
+        self.indptr = np.append(b.indptr[self.own], b.indptr[-1]).astype(np.int64)
+        self.indices = b.indices
+        op = assemble(self.indptr, b.indices, b.r0, lsmps_weight(b.dist, re, run.l0), run.l0, run.lam, run.mu, run.rho,
+                      [faces[i] for i in self.own])
+        self.nz, self.nx, self.off = st.nz, st.nx, st.off
+        self.reach = int(np.abs(st.off).max())
+        self.B, self.B_own = interior["B"].astype(dtype), op["B"].astype(dtype)
+        self.D, self.D_own = interior["D"].reshape(-1, 4, 2), op["D"].reshape(-1, 4, 2)
+        self.S_own = op["S"]
+
+    def apply(self, y: np.ndarray, out: np.ndarray) -> None:
+        """out = K y (accelerations from a displacement-like field y (n, 2), in the state's dtype)."""
+        _lsmps.stencil_blocks_2d(y, self.nz, self.nx, self.off, self.reach, self.B, self.own, self.indptr, self.indices,
+                                 self.B_own, out)
+
+    def gradient(self, u: np.ndarray) -> np.ndarray:
+        """grad u per particle (n, 2, 2), [c, d] = d u_c / d x_d, of a float64 displacement u (n, 2)."""
+        g = np.zeros((len(u), 4))
+        _lsmps.stencil_blocks_2d(u, self.nz, self.nx, self.off, self.reach, self.D, self.own, self.indptr, self.indices,
+                                 self.D_own, g)
+        return g.reshape(-1, 2, 2)
+
+    def traction_response(self, i: int) -> np.ndarray:
+        """Particle i's acceleration per unit traction (x, z) on its face (2, 2) [m^2/kg]; zero off the faces."""
+        k = np.searchsorted(self.own, i)
+        return self.S_own[k] if k < len(self.own) and self.own[k] == i else np.zeros((2, 2))
+
+
+@register("lsmps")
+class LSMPS(Scheme):
+    """Least-squares MPS for small-strain elastodynamics (Tamai and Koshizuka 2014; mps.lsmps): the
+    Navier operator from a second-order least-squares fit per particle, the free faces' traction in
+    their particles' fits, and the hyperviscosity -zeta (l0/cp)^3 K^2 v (config.hyperviscosity).
+    A linear operator on the displacement, assembled once per stage; the particles carry no rotation."""
+
+    dims, layers, lattice_bound, faces, layouts, hyperviscous = (2,), False, False, True, ("node", "cell"), True
+    lattice_passes, stencil_rows, frame_rows = True, True, {}
+    bytes_per_particle = {2: 11500}  # peak run memory per particle (measured, as Scheme's)
+
+    def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
+        super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)
+        self.l0 = run.l0
+        dtype = run.pos.dtype
+        interior = interior_blocks(run, re)
+        # one operator per stage of the edges: from t = 0, and after each release of a drive to free
+        self.stages = [(t, LatticeOperator(run, interior, faces, re))
+                       for t, faces in [(-np.inf, run.faces)] + list(run.released_faces or [])]
+        self.op = self.stages[0][1]
+        cp = np.sqrt((run.lam + 2 * run.mu) / run.rho)
+        self.zeta = run.real(hyperviscosity * (run.l0 / cp) ** 3)
+        self.w = np.zeros_like(run.pos)      # K v
+        self.y = np.zeros_like(run.pos)      # u - zeta' K v
+        self.x0 = run.x0.astype(dtype)       # the positions start as these, so pos - x0 is the displacement
+        self.volume = node_volumes(run.faces, run.l0)
+
+    def at_time(self, t: float) -> None:
+        """The operator of the edges' stage at time t (a drive released to free changes its faces' fits)."""
+        if len(self.stages) > 1:  # a released drive: otherwise the one operator stays
+            self.op = [op for t0, op in self.stages if t > t0][-1]
+
+    def pressures(self, run: Particles) -> None:
+        """w = K v, the hyperviscosity's operand (the strain energy reads the fits' gradients itself)."""
+        self.op.apply(run.vel, self.w)
+
+    def forces(self, run: Particles) -> None:
+        """a = K (u - zeta' K v); alpha stays zero."""
+        _schemes.lsmps_damped_displacement_2d(run.pos, self.x0, self.w, self.zeta, self.y)
+        self.op.apply(self.y, run.acc)
+
+    def gradient(self, run: Particles) -> np.ndarray:
+        """grad u per particle (n, 2, 2), [c, d] = d u_c / d x_d, from the same fits, in double."""
+        return self.op.gradient(run.pos.astype(float) - self.x0)
+
+    def strain_energy(self, run: Particles) -> float:
+        """sum_i V_i sigma_i : eps_i / 2 with the nodes' trapezoidal volumes."""
+        g = self.gradient(run)
+        eps = 0.5 * (g + g.transpose(0, 2, 1))
+        tr = eps[:, 0, 0] + eps[:, 1, 1]
+        w = 0.5 * run.lam * tr ** 2 + run.mu * np.einsum("icd,icd->i", eps, eps)
+        return float(np.sum(self.volume * w * (1.0 if run.share is None else run.share)))
+
+    def volumetric_strain(self, run: Particles) -> np.ndarray:
+        """tr grad u of the particles' fits (on a free face the fit's, constrained to zero traction)."""
+        g = self.gradient(run)
+        return g[:, 0, 0] + g[:, 1, 1]
+
+    def rotation(self, run: Particles) -> np.ndarray:
+        """(d u_z/dx - d u_x/dz) / 2."""
+        g = self.gradient(run)
+        return 0.5 * (g[:, 1, 0] - g[:, 0, 1])
+
+    def force_response(self, i: int, direction: np.ndarray, mass: float) -> np.ndarray:
+        """A point force on a free face acts as the traction F / l0 on that face (through the face
+        particle's constrained fit); elsewhere as a body force F / m."""
+        S = self.op.traction_response(i)
+        if np.any(S):
+            return S @ direction / self.l0
+        return direction / mass
