@@ -4,11 +4,13 @@ On the reference lattice every particle whose neighbourhood is complete and that
 the same least-squares system, so its operator block per neighbour offset k is one matrix B_k for
 all of them: out_i = sum_k B_k (y_{i + off_k} - y_i). The particles within reach of the lattice's
 box (faces, corners, symmetry and absorbing rows, ghost rows) and those whose bonds a crack cut keep
-rows of their own in CSR form (mps.bonds.own_rows). Each kernel first applies the stencil to every
-particle at least `reach` rows and columns inside the box (unit-stride row slices, as the paper
-scheme's passes in mps._stencil), then overwrites the own-row particles from their rows. Blocks
-are (K, C, 2): C output components per 2-component input (C = 2 for the operator, 4 for the
-displacement gradient); accumulators have the output's dtype.
+rows of their own in CSR form (mps.bonds.own_rows). The kernel first applies the stencil to every
+particle at least `reach` rows and columns inside the box, then overwrites the own-row particles
+from their rows. The input field is read as structure-of-arrays rows (2, n), so that the stencil's
+loops run over unit-stride row slices with no index arithmetic, which LLVM vectorises (7x the
+same loop over an (n, 2) field, measured at 2e5 particles); blocks are (K, C, 2), C (even) output
+components per input pair (2 for the operator, 4 for the displacement gradient), taken two at a
+time; accumulators have the output's dtype.
 """
 from __future__ import annotations
 
@@ -22,27 +24,50 @@ from mpsfdm.shared.jit import kernel
 def stencil_blocks_2d(y, nz, nx, off, reach, blocks, own, own_indptr, own_indices, own_blocks, out):
     """out_i[c] = sum_k blocks[k, c, :] . (y_{i + off_k} - y_i) on the lattice's inner particles,
     then out_i[c] = sum_b own_blocks[b, c, :] . (y_j - y_i) over own particle own[p]'s bonds b
-    (own_indptr[p]:own_indptr[p + 1], neighbour own_indices[b])."""
+    (own_indptr[p]:own_indptr[p + 1], neighbour own_indices[b]); y (2, n) rows, out (n, C)."""
     C = out.shape[1]
-    m = nx - 2 * reach
+    m = max(nx - 2 * reach, 0)
     for iz in prange(reach, nz - reach):
-        acc = np.zeros((C, max(m, 0)), out.dtype)
+        acc = np.zeros((C, m), out.dtype)
         i0 = iz * nx + reach
+        xi, zi = y[0, i0:i0 + m], y[1, i0:i0 + m]
         for k in range(off.shape[0]):
             j0 = i0 + off[k, 0] * nx + off[k, 1]
-            for c in range(C):
-                b0, b1 = blocks[k, c, 0], blocks[k, c, 1]
-                a = acc[c]
+            xj, zj = y[0, j0:j0 + m], y[1, j0:j0 + m]
+            for c in range(0, C, 2):
+                b00, b01, b10, b11 = blocks[k, c, 0], blocks[k, c, 1], blocks[k, c + 1, 0], blocks[k, c + 1, 1]
+                a0, a1 = acc[c], acc[c + 1]
                 for t in range(m):
-                    a[t] += b0 * (y[j0 + t, 0] - y[i0 + t, 0]) + b1 * (y[j0 + t, 1] - y[i0 + t, 1])
+                    dx = xj[t] - xi[t]
+                    dz = zj[t] - zi[t]
+                    a0[t] += b00 * dx + b01 * dz
+                    a1[t] += b10 * dx + b11 * dz
         for c in range(C):
+            oc, ac = out[i0:i0 + m, c], acc[c]
             for t in range(m):
-                out[i0 + t, c] = acc[c, t]
+                oc[t] = ac[t]
     for p in prange(own.shape[0]):
         i = own[p]
         for c in range(C):
             s = 0.0
             for b in range(own_indptr[p], own_indptr[p + 1]):
                 j = own_indices[b]
-                s += own_blocks[b, c, 0] * (y[j, 0] - y[i, 0]) + own_blocks[b, c, 1] * (y[j, 1] - y[i, 1])
+                s += own_blocks[b, c, 0] * (y[0, j] - y[0, i]) + own_blocks[b, c, 1] * (y[1, j] - y[1, i])
             out[i, c] = s
+
+
+@kernel(parallel=True)
+def field_rows_2d(v, rows):
+    """rows[c, i] = v[i, c]: a field (n, 2) as the stencil's rows (2, n)."""
+    for i in prange(v.shape[0]):
+        rows[0, i] = v[i, 0]
+        rows[1, i] = v[i, 1]
+
+
+@kernel(parallel=True)
+def damped_displacement_rows_2d(pos, x0, w, zeta, rows):
+    """rows[c, i] = (pos - x0)[i, c] - zeta w[i, c]: the displacement the hyperviscous step applies
+    the operator to, as the stencil's rows."""
+    for i in prange(pos.shape[0]):
+        rows[0, i] = (pos[i, 0] - x0[i, 0]) - zeta * w[i, 0]
+        rows[1, i] = (pos[i, 1] - x0[i, 1]) - zeta * w[i, 1]

@@ -144,9 +144,10 @@ class BondListOperator:
         self.bonds, self.B, self.D, self.S = bonds, op["B"].astype(run.pos.dtype), op["D"], op["S"]
 
     def apply(self, y: np.ndarray, out: np.ndarray) -> None:
-        _schemes.lsmps_operator_2d(y, self.bonds.indptr, self.bonds.indices, self.B, out)
+        _schemes.lsmps_operator_2d(np.ascontiguousarray(y.T), self.bonds.indptr, self.bonds.indices, self.B, out)
 
     def gradient(self, u: np.ndarray) -> np.ndarray:
+        u = np.ascontiguousarray(u.T)
         g = np.zeros((len(u), 2, 2))
         _schemes.lsmps_gradient_2d(u, np.zeros_like(u), self.bonds.indptr, self.bonds.indices, self.D, g)
         return g

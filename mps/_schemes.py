@@ -149,7 +149,8 @@ def tlsph_energy_2d(F, lam, mu):
 @kernel(parallel=True)
 def lsmps_operator_2d(y, indptr, indices, B, out):
     """out_i = sum_j B_ij (y_j - y_i): the LSMPS operator (mps.lsmps) on a field y (n, 2), with the
-    2 x 2 blocks B (bonds, 2, 2) of the bonds in CSR order."""
+    2 x 2 blocks B (bonds, 2, 2) of the bonds in CSR order: the bond-list reference of the lattice
+    operator (mps._lsmps, mps._reference.BondListOperator)."""
     for i in prange(indptr.shape[0] - 1):
         yx, yz = y[i, 0], y[i, 1]
         ax = yx * 0.0
@@ -160,14 +161,6 @@ def lsmps_operator_2d(y, indptr, indices, B, out):
             ax += B[b, 0, 0] * dx + B[b, 0, 1] * dz
             az += B[b, 1, 0] * dx + B[b, 1, 1] * dz
         out[i, 0], out[i, 1] = ax, az
-
-
-@kernel(parallel=True)
-def lsmps_damped_displacement_2d(pos, x0, w, zeta, y):
-    """y = (pos - x0) - zeta w: the displacement the hyperviscous step applies the operator to."""
-    for i in prange(pos.shape[0]):
-        for c in range(2):
-            y[i, c] = (pos[i, c] - x0[i, c]) - zeta * w[i, c]
 
 
 @kernel(parallel=True)

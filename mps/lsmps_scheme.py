@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _lsmps, _schemes
+from . import _lsmps
 from .lsmps import assemble, node_volumes
 from .schemes import Scheme, register
 from .state import Particles
@@ -57,13 +57,13 @@ class LatticeOperator:
         self.S_own = op["S"]
 
     def apply(self, y: np.ndarray, out: np.ndarray) -> None:
-        """out = K y (accelerations from a displacement-like field y (n, 2), in the state's dtype)."""
+        """out (n, 2) = K y: accelerations from a displacement-like field given as rows y (2, n), in the state's dtype."""
         _lsmps.stencil_blocks_2d(y, self.nz, self.nx, self.off, self.reach, self.B, self.own, self.indptr, self.indices,
                                  self.B_own, out)
 
     def gradient(self, u: np.ndarray) -> np.ndarray:
-        """grad u per particle (n, 2, 2), [c, d] = d u_c / d x_d, of a float64 displacement u (n, 2)."""
-        g = np.zeros((len(u), 4))
+        """grad u per particle (n, 2, 2), [c, d] = d u_c / d x_d, of a float64 displacement given as rows u (2, n)."""
+        g = np.zeros((u.shape[1], 4))
         _lsmps.stencil_blocks_2d(u, self.nz, self.nx, self.off, self.reach, self.D, self.own, self.indptr, self.indices,
                                  self.D_own, g)
         return g.reshape(-1, 2, 2)
@@ -97,7 +97,7 @@ class LSMPS(Scheme):
         cp = np.sqrt((run.lam + 2 * run.mu) / run.rho)
         self.zeta = run.real(hyperviscosity * (run.l0 / cp) ** 3)
         self.w = np.zeros_like(run.pos)      # K v
-        self.y = np.zeros_like(run.pos)      # u - zeta' K v
+        self.rows = np.zeros((2, len(run.pos)), dtype)  # the operand as the stencil's rows: v, then u - zeta' K v
         self.x0 = run.x0.astype(dtype)       # the positions start as these, so pos - x0 is the displacement
         self.volume = node_volumes(run.faces, run.l0)
 
@@ -108,16 +108,17 @@ class LSMPS(Scheme):
 
     def pressures(self, run: Particles) -> None:
         """w = K v, the hyperviscosity's operand (the strain energy reads the fits' gradients itself)."""
-        self.op.apply(run.vel, self.w)
+        _lsmps.field_rows_2d(run.vel, self.rows)
+        self.op.apply(self.rows, self.w)
 
     def forces(self, run: Particles) -> None:
         """a = K (u - zeta' K v); alpha stays zero."""
-        _schemes.lsmps_damped_displacement_2d(run.pos, self.x0, self.w, self.zeta, self.y)
-        self.op.apply(self.y, run.acc)
+        _lsmps.damped_displacement_rows_2d(run.pos, self.x0, self.w, self.zeta, self.rows)
+        self.op.apply(self.rows, run.acc)
 
     def gradient(self, run: Particles) -> np.ndarray:
         """grad u per particle (n, 2, 2), [c, d] = d u_c / d x_d, from the same fits, in double."""
-        return self.op.gradient(run.pos.astype(float) - self.x0)
+        return self.op.gradient(np.ascontiguousarray((run.pos.astype(float) - self.x0).T))
 
     def strain_energy(self, run: Particles) -> float:
         """sum_i V_i sigma_i : eps_i / 2 with the nodes' trapezoidal volumes."""

@@ -175,7 +175,10 @@ def bench_mps(size: int, steps: int, threads: int, dtype: str = "float64", dim: 
         parts[name + "_s_per_step"] = best
     n, nbonds = len(run.x0), run.bonds.n_bonds
     itemsize = np.dtype(dtype).itemsize
-    if run.stencil is not None:  # lattice passes: the frame rows and p read, acc/alpha (and p) written
+    if run.scheme.stencil_rows:  # lsmps: K v (vel read, w written), y = u - zeta w (pos, x0, w read, y written),
+        # K y (y read, acc written), the update (acc, vel, pos, theta, omega, alpha read; vel, pos, theta, omega written)
+        bytes_step = n * (4 + 8 + 4 + 15) * itemsize
+    elif run.stencil is not None:  # lattice passes: the frame rows and p read, acc/alpha (and p) written
         frame = run.scheme.frame.shape[0]
         per_particle = (2 * frame + 2 * dim + 2 + (2 * dim + 2 if dim == 3 else 4)) * itemsize
         bytes_step = n * per_particle

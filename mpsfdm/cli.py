@@ -348,7 +348,7 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--order", type=int, choices=(2, 4), default=2)
     b.add_argument("--dim", type=int, choices=(2, 3), default=2)
     b.add_argument("--two-pass", action="store_true", help="FDM 2D: the per-step sweeps instead of the blocked stepper")
-    b.add_argument("--scheme", choices=("paper", "corrected", "tlsph"), default="paper", help="MPS scheme")
+    b.add_argument("--scheme", choices=("paper", "corrected", "tlsph", "lsmps"), default="paper", help="MPS scheme")
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=cmd_bench)
     return p

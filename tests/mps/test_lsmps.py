@@ -256,7 +256,7 @@ def test_the_scheme_applies_its_hyperviscosity():
 
     def K(y):
         out = np.zeros_like(y)
-        op.apply(y, out)
+        op.apply(np.ascontiguousarray(y.T), out)
         return out
     expected = -0.05 * (0.01 / s.material.cp(2)) ** 3 * K(K(v))
     np.testing.assert_allclose(runs[1].acc - runs[0].acc, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
