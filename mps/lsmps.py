@@ -84,20 +84,21 @@ def traction_rows(face: Face, lam: float, mu: float) -> np.ndarray:
 
 
 def assemble(indptr: np.ndarray, indices: np.ndarray, r0: np.ndarray, w: np.ndarray, l0: float, lam: float,
-             mu: float, rho: float, faces: list[list[Face]]) -> dict[str, np.ndarray]:
+             mu: float, rho: float, faces: list[tuple[Face, ...]]) -> dict[str, np.ndarray]:
     """The operator's blocks B (bonds, 2, 2) [1/s^2], the gradient blocks D (bonds, 2, 2, 2) with
     grad u_i[c, d] = sum_j D[c, d, e] (u_j - u_i)_e, and per particle the acceleration per unit
-    traction on its face, S (particles, 2, 2) [m^2/kg] (zero off the faces); faces[i] lists the
+    traction on its face, S (particles, 2, 2) [m^2/kg] (zero off the faces); faces[i] holds the
     Faces of particle i."""
     n = len(indptr) - 1
     i_of = np.repeat(np.arange(n), np.diff(indptr))
     P = taylor_basis(r0, l0) * w[:, None]                        # w p per bond
     A = np.zeros((n, N_TAYLOR, N_TAYLOR))
     np.add.at(A, i_of, P[:, :, None] * taylor_basis(r0, l0)[:, None, :])
-    # joint unknowns (x fit, z fit); one KKT system per particle with its traction rows
-    rows = [np.concatenate([traction_rows(face, lam, mu) for face in f] + [np.zeros((0, 10))])
-            for f in faces]
-    rows = [_independent(c) for c in rows]
+    # joint unknowns (x fit, z fit); one KKT system per particle with its traction rows, formed once
+    # per distinct set of faces (a few: the edges and corners)
+    kinds = {f: _independent(np.concatenate([traction_rows(face, lam, mu) for face in f] + [np.zeros((0, 10))]))
+             for f in set(map(tuple, faces))}
+    rows = [kinds[tuple(f)] for f in faces]
     kmax = max((len(c) for c in rows), default=0)
     size = 2 * N_TAYLOR + kmax
     KKT = np.zeros((n, size, size))
@@ -118,11 +119,12 @@ def assemble(indptr: np.ndarray, indices: np.ndarray, r0: np.ndarray, w: np.ndar
     G = np.array([[0, 1], [5, 6]])                                # grad u [c, d] = a[G[c, d]] / l0
     D = np.stack([cx[:, G], cz[:, G]], -1) / l0
     S = np.zeros((n, 2, 2))
-    for i, f in enumerate(faces):  # a unit traction component on the face: d = t l0 / mu on its rows
-        if any(face.components == "nt" for face in f):
-            k = len(rows[i])
-            T = _traction_to_rhs(f, rows[i], lam, mu) * l0 / mu   # (k, 2): d per unit traction component
-            S[i] = L @ (Mt[i, :, :k] @ T)
+    # a unit traction component on the face: d = t l0 / mu on its rows, (k, 2) per distinct set of faces
+    loads = {f: _traction_to_rhs(f, kinds[f], lam, mu) * l0 / mu for f in kinds if any(face.components == "nt" for face in f)}
+    for i, f in enumerate(faces):
+        T = loads.get(tuple(f))
+        if T is not None:
+            S[i] = L @ (Mt[i, :, :len(T)] @ T)
     return {"B": B, "D": D, "S": S}
 
 
@@ -163,7 +165,7 @@ def release_times(scene: Scene) -> list[float]:
 
 
 def free_faces(scene: Scene, x0: np.ndarray, l0: float, t: float = 0.0, layout: str = "node",
-               width: int = 0) -> list[list[Face]]:
+               width: int = 0) -> list[tuple[Face, ...]]:
     """Per particle, the Faces of the box edges it serves at time t. Node layout: the particles on
     an edge, with the components it prescribes: "nt" free (a drive released after its wavelet ended
     before t included), "t" or "n" the free component of a driven edge, "" where every component
@@ -174,7 +176,7 @@ def free_faces(scene: Scene, x0: np.ndarray, l0: float, t: float = 0.0, layout: 
     col = {"x": 0, "z": 1}
     cp = scene.material.cp(scene.dim)
     depth = 0.5 if layout == "cell" else 0.0
-    out = [[] for _ in range(len(x0))]
+    out = [()] * len(x0)  # one shared empty tuple: a particle without faces costs a pointer
     for name, b in scene.edges():
         axis, side = EDGES[name]
         normal = tuple(float((2 * side - 1) * (a == axis)) for a in ("x", "z"))
@@ -190,7 +192,7 @@ def free_faces(scene: Scene, x0: np.ndarray, l0: float, t: float = 0.0, layout: 
         beyond = width if b.kind == "absorbing" else 0  # the layer's outer end
         at = side * L[axis] + (2 * side - 1) * (beyond - depth) * l0
         for i in np.flatnonzero(np.isclose(x0[:, col[axis]], at, atol=1e-9 * l0)):
-            out[i].append(Face(normal, comps, depth))
+            out[i] += (Face(normal, comps, depth),)
     return out
 
 
@@ -205,8 +207,8 @@ def crack_faces(faces: list, cracks: list[CrackNodes], x0: np.ndarray, n_lattice
         up = tuple(float(a == c.normal) for a in ("x", "z"))
         down = tuple(-v for v in up)
         for k, i in enumerate(plus):
-            faces[i].append(Face(down, "nt"))
-            faces[start + k].append(Face(up, "nt"))
+            faces[i] += (Face(down, "nt"),)
+            faces[start + k] += (Face(up, "nt"),)
         start += len(plus)
 
 
@@ -214,4 +216,4 @@ def node_volumes(faces: list, l0: float) -> np.ndarray:
     """The particles' volumes [m^2 per unit thickness]: on the node layout the nodes' trapezoidal
     l0^2 / 2^(edges through the node); on the cell layout the cells' l0^2 (a face at depth 1/2
     bounds the cell)."""
-    return l0 * l0 * 0.5 ** np.array([sum(face.depth == 0.0 for face in f) for f in faces], float)
+    return l0 * l0 * 0.5 ** np.array([sum(face.depth == 0.0 for face in f) if f else 0 for f in faces], float)

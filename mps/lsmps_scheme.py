@@ -83,7 +83,9 @@ class LSMPS(Scheme):
 
     dims, layers, lattice_bound, faces, layouts, hyperviscous = (2,), False, False, True, ("node", "cell"), True
     lattice_passes, stencil_rows, frame_rows = True, True, {}
-    bytes_per_particle = {2: 11500}  # peak run memory per particle (measured, as Scheme's)
+    # peak run memory per particle (measured as Scheme.bytes_per_particle: 231 B at 1e6 particles, 229 B at 2e6,
+    # float64; the whole bond list and per-particle fits took 11.5 kB)
+    bytes_per_particle = {2: 240}
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)

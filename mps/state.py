@@ -48,7 +48,7 @@ class Particles:
     half: np.ndarray | None = None    # 2D, refreshed from theta by the passes that read it
     quat: np.ndarray | None = None    # 3D
     R: np.ndarray | None = None       # 3D, refreshed from quat by the passes that read it
-    faces: list | None = None         # per particle its box edges, for the schemes that read them (mps.lsmps.free_faces)
+    faces: list | None = None         # per particle a tuple of its faces, for the schemes that read them (mps.lsmps.free_faces)
     released_faces: list | None = None  # [(time, faces from then on)] after drives released to free
     inside: np.ndarray | None = None  # which particles lie in the body when a halo lies beyond it (mps.edges)
     share: np.ndarray | None = None  # each particle's share of the body in the energies when a halo lies beyond it

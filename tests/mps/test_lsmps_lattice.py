@@ -6,8 +6,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from catalogue import CATALOGUE
 from cases import LAMB_BLOCK, plain
+from catalogue import CATALOGUE
 
 import mps
 from mps._reference import use_bond_lists

@@ -12,7 +12,7 @@ CASES = {
     "fdm 2D": ("fdm", 2, {"order": 2}, (2000, 3000)),
     "fdm 3D": ("fdm", 3, {"order": 2}, (120, 180)),
     "mps 2D paper": ("mps", 2, {"scheme": "paper"}, (400, 700)),
-    "mps 2D lsmps": ("mps", 2, {"scheme": "lsmps"}, (150, 250)),
+    "mps 2D lsmps": ("mps", 2, {"scheme": "lsmps"}, (600, 1400)),
 }
 
 
