@@ -28,6 +28,7 @@ import numpy as np
 from fdm import FDMConfig, FDMRun
 from mps import MPSConfig, MPSRun
 from mps.bonds import lattice_bonds
+from mps.build import scheme_of
 from scene import Boundaries, Boundary, Crack, Geometry, Layer, Output, PointForce, Receivers, Scene, load_scene
 
 from .shared import machine
@@ -126,6 +127,11 @@ def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order
     if two_pass:
         run.use_stepper("two-pass")
     setup = time.perf_counter() - t0
+    assembly = math.inf
+    for _ in range(repeats if run.scheme.stencil_rows else 0):  # the lsmps operator's assembly, best of repeats
+        t0 = time.perf_counter()
+        scheme_of(run.particles, run.config, run.zeta)
+        assembly = min(assembly, time.perf_counter() - t0)
     jit, walls = _timed_steps(run, steps, repeats)
     wall = min(walls)
     points = size ** dim
@@ -161,6 +167,11 @@ def bench_mps(size: int, steps: int, threads: int, dtype: str = "float64", dim: 
         t0 = time.perf_counter()
         lattice_bonds(counts, l0, run.axes, run.config.re)
         builds.append(time.perf_counter() - t0)
+    assembly = math.inf
+    for _ in range(repeats if run.scheme.stencil_rows else 0):  # the lsmps operator's assembly, best of repeats
+        t0 = time.perf_counter()
+        scheme_of(run.particles, run.config, run.zeta)
+        assembly = min(assembly, time.perf_counter() - t0)
     jit, walls = _timed_steps(run, steps, repeats)
     wall = min(walls)
     parts = {}
@@ -189,7 +200,7 @@ def bench_mps(size: int, steps: int, threads: int, dtype: str = "float64", dim: 
             "mparticle_steps_per_s_range": [n * steps / max(walls) / 1e6, n * steps / wall / 1e6],
             "passes": "lattice" if run.stencil is not None else "bond list",
             "bond_evals_per_s": 2 * nbonds * steps / wall, "jit_s": jit, "neighbour_build_s": min(builds),
-            "setup_s": setup, "bytes_per_particle_step": bytes_step / n,
+            "setup_s": setup, "assembly_s": assembly if run.scheme.stencil_rows else None, "bytes_per_particle_step": bytes_step / n,
             "bond_bytes_per_particle": run.bonds.nbytes() / n, "peak_rss_mb": peak_rss_mb(), **parts}
 
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import multiprocessing
 import sys
 from concurrent.futures import ProcessPoolExecutor
@@ -18,6 +19,7 @@ from .ceiling import bench_rows_in_cache
 from .scaling import float32_cost, scaling_table
 from .shared import machine
 from .shared.schema import git_revision
+from .shared.timeloop import MEMORY_SHARE, available_memory
 
 GUARDED_BYTES = 64 << 20
 
@@ -143,9 +145,15 @@ def suite(out: Path, quick: bool = False) -> dict:
                b["mparticle_steps_per_s"] >= 20)
     # the second-order scheme against the paper scheme, both in float32, measured in this run
     ls = add(bench_mps(n2, s2, T, "float32", 2, "lsmps"))
+    add(bench_mps(n2, s2, T, "float64", 2, "lsmps"))
     share = ls["mparticle_steps_per_s"] / f32
-    target("MPS lsmps 2D float32 against the paper scheme's float32", f"{share:.2f}x ({ls['mparticle_steps_per_s']:.1f} M)",
-           ">= 0.5x", share >= 0.5)
+    lo, hi = ls["mparticle_steps_per_s_range"]
+    plo, phi = mps2["float32"]["mparticle_steps_per_s_range"]
+    target("MPS lsmps 2D float32 against the paper scheme's float32", f"{share:.2f}x ({lo / phi:.2f}-{hi / plo:.2f}; "
+           f"{ls['mparticle_steps_per_s']:.1f} M)", ">= 1.5x", share >= 1.5)
+    assembly = ls["assembly_s"] / (1000 * ls["wall_s"] / ls["steps"])
+    target(f"MPS lsmps 2D {ls['particles']:,} particles: the operator's assembly / a 1,000-step run (float32)",
+           f"{100 * assembly:.1f} %", "<= 10 %", assembly <= 0.1)
     target(f"neighbour build 2D {mps2['float64']['particles']:,} particles", f"{mps2['float64']['neighbour_build_s']:.3f} s",
            "<= 0.2 s", mps2["float64"]["neighbour_build_s"] <= 0.2)
     target(f"neighbour build 3D {mps3[1]['particles']:,} particles", f"{mps3[1]['neighbour_build_s']:.3f} s", "<= 1 s",
@@ -157,6 +165,15 @@ def suite(out: Path, quick: bool = False) -> dict:
                f"{100 * d:.3g} % of the float64 field (L2)", "measured", None)
     # scaling: rate and peak memory from about 1e4 points or particles to the largest run that fits
     res["scaling"] = scaling_table(T, quick)
+    lsmps_rows = [r for r in res["scaling"] if r.get("scheme") == "lsmps"]
+    at_1e6 = min(lsmps_rows, key=lambda r: abs(math.log(r["size"] / 1e6)))
+    per = at_1e6["run_rss_bytes"] / at_1e6["size"]
+    target(f"MPS lsmps 2D run memory per particle at {at_1e6['size']:.3g} particles (the scaling row nearest 1e6)",
+           f"{per:.0f} B", "<= 600 B", per <= 600)
+    largest = max(r["size"] for r in lsmps_rows)
+    fits = MEMORY_SHARE * available_memory() / (at_1e6["estimate_bytes"] / at_1e6["size"])
+    target("MPS lsmps 2D: the largest run that fits in the memory share (by its work estimate)",
+           f"{fits:.3g} particles (largest run measured {largest:.3g})", ">= 1e7", fits >= 1e7)
     # the guard's estimate is a target where the guard matters: runs of 64 MiB and more (below, a few
     # MiB of fixed per-run overhead, thread pools and small tables, dominate; the table shows them all)
     for r in (r for r in res["scaling"] if r["run_rss_bytes"] >= GUARDED_BYTES):

@@ -145,6 +145,16 @@ def test_bench_arguments(capsys):
         assert code == 2 and len(err) == 1 and field in err[0], err
 
 
+def test_bench_measures_every_mps_scheme(capsys):
+    """`mpsfdm bench mps --scheme S` runs every registered 2D scheme, lsmps on its lattice operator
+    (the stencil passes, its assembly timed), with a positive rate."""
+    for scheme in ("paper", "corrected", "tlsph", "lsmps"):
+        assert cli.main(["bench", "mps", "--scheme", scheme, "--size", "40", "--steps", "4", "--json"]) == 0
+        r = json.loads(capsys.readouterr().out)
+        assert r["scheme"] == scheme and r["mparticle_steps_per_s"] > 0
+        assert r["passes"] == "lattice" and (r["assembly_s"] is not None) == (scheme == "lsmps")
+
+
 def test_valid_but_unusual_runs(tmp_path, capsys):
     """A negative drive amplitude is a valid run (the blow-up guard uses |A|); a huge amplitude,
     a scene without a source and an unstable dt with check_stability = false run with a warning
