@@ -24,7 +24,7 @@ import xarray as xr
 from mps.edges import default_width
 from scene import load_scene
 
-from .common import PerMode, open_result
+from .common import PerMode, open_result, scene_cost
 from .sweep import Job, run_jobs
 from .text import figures_of
 
@@ -153,7 +153,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         m, c, k = names.index(name), CASES.index(case), ws.index(w)
         R[m, c, k] = reflection(case, test, open_result(files[ref_job]), w * SPACING[mode])
         if case == "P":
-            cost[m, k] = float(test.attrs["cpu_time_s"])
+            cost[m, k] = scene_cost(test)
     h = SPACING[mode]
     T, cp = _period(), _speeds()["P"]
     ds = xr.Dataset(

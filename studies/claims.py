@@ -33,7 +33,7 @@ from compare.claims import CLAIMS, LINES, case_errors, claim_measures, claims_of
 from mps.modes import corner_mode_zeta
 from scene import load_scene
 
-from .common import COST_MEASURE, PerMode, describe, open_result
+from .common import COST_MEASURE, PerMode, describe, open_result, scene_cost
 from .sweep import Job, run_jobs
 from .text import figures_of, table
 from .verdicts import TARGETS, Cell, empty_cell, ladder_cell, time_to_target
@@ -144,7 +144,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         for v in SCALARS:
             scalars[v][i, k] = float(values[v])
         error[i, k] = case_errors(values, ref)
-        cpu[i, k] = float(run.attrs["cpu_time_s"])
+        cpu[i, k] = scene_cost(run)
         kept[i, k] = energy_kept(run)
     dims = ("scheme", "spacing")
     ds = xr.Dataset({**{v: (dims + ("line",), a) for v, a in per_line.items()}, "shows_head_wave": (dims + ("line",), shows),
@@ -155,7 +155,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds = xr.merge([ds, ref_ds, _zeta_sweep(files, mode, ref)])
     ds.shows_head_wave.attrs["method"] = HEAD_WAVE_RULE
     ds.error.attrs["method"] = "; ".join(f"{c}: {m}" for c, m in CASES.items())
-    ds.cpu_time_s.attrs["method"] = COST_MEASURE + "; runs at h <= 0.005 m are the upper half (scene.symmetry)"
+    ds.cpu_time_s.attrs["method"] = COST_MEASURE + "; runs at h <= 0.005 m are the upper half (scene.symmetry), priced twice"
     ds.attrs.update(mode=mode, scene=SCENE, reference=f"FDM o4, courant 0.5, h = {REFERENCE[mode][-1]:g} m (upper half)",
                     reference_margin=REFERENCE_MARGIN, lsmps_zeta=corner_mode_zeta(load_scene(SCENE).material, "node", 2.1))
     return describe(ds, ATTRS)

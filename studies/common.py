@@ -46,7 +46,8 @@ REPEATS_VARIABLE = "MPSFDM_COST_REPEATS"  # python -m studies sets it per mode, 
 STUDY_VARIABLE = "MPSFDM_STUDY"  # python -m studies names the study whose runs a sweep records (studies.costs)
 S0_FREQUENCIES = (1.6, 1.8, 2.0)  # Hz, inside the plate_s0 burst's band: where S0 speeds are read
 COST_MEASURE = ("thread CPU time of the solver's time loop on one numba thread (time.thread_time), "
-                f"the minimum of up to {SHORT_RUN_REPEATS} repeats for runs under {SHORT_RUN_S:g} s")
+                f"the minimum of up to {SHORT_RUN_REPEATS} repeats for runs under {SHORT_RUN_S:g} s; "
+                "a run of the scene's upper half counts twice (the whole scene's points or particles)")
 
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -172,6 +173,15 @@ def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_o
                     study_key=key)
     write_atomic(ds, path)
     return path
+
+
+def scene_cost(ds: xr.Dataset) -> float:
+    """A run file's loop CPU [s] priced for the whole scene (COST_MEASURE): a run of the scene's
+    upper half (run_cached(half=True), its key names the model) counts twice, the whole scene
+    having twice its points or particles over the same steps, so that a ladder whose coarsest
+    level has no half keeps one cost measure along it."""
+    halved = "upper half" in json.loads(ds.attrs.get("study_key", "[]"))
+    return float(ds.attrs["cpu_time_s"]) * (2.0 if halved else 1.0)
 
 
 def plot_functions(module: object) -> list[str]:

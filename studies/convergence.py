@@ -26,7 +26,7 @@ from compare.exact import lamb_misfits
 from scene import load_scene
 
 from .claims import reference_jobs
-from .common import COST_MEASURE, S0_FREQUENCIES, PerMode, describe, loglog_order, open_result, slope_guides
+from .common import COST_MEASURE, S0_FREQUENCIES, PerMode, describe, loglog_order, open_result, scene_cost, slope_guides
 from .sweep import Job, run_jobs
 from .text import figures_of, measured, order_text, orders_text, table
 from .verdicts import Cell, ladder_cells
@@ -68,11 +68,11 @@ def _jobs(mode: str):
                 extra = {"courant": 0.4 * h / 0.02} if (scene == "plane_wave" and cfg.get("order") == 4) else {}
                 if scene == "lamb":  # a CPML of fixed thickness, 0.2 m, so that its reflections fall with h
                     extra["pml_width"] = round(LAMB_PML_THICKNESS / h)
-                jobs[(scene, name, h)] = Job(solver, scene, {**cfg, **extra, "spacing": h})
+                jobs[(scene, name, h)] = Job(solver, scene, {**cfg, **extra, "spacing": h}, half=True)
     refs = {}
     for scene in PLATES:  # (the reference, its run at twice the spacing); the paper plate's is the claims study's
         pair = reference_jobs(mode)[-1:-3:-1] if scene == "uenishi2009" else [
-            Job("fdm", scene, {"order": 4, "courant": 0.4, "spacing": h}) for h in (REFERENCE[mode], 2 * REFERENCE[mode])]
+            Job("fdm", scene, {"order": 4, "courant": 0.4, "spacing": h}, half=True) for h in (REFERENCE[mode], 2 * REFERENCE[mode])]
         refs[(scene, "fine")], refs[(scene, "coarse")] = pair
     return jobs, refs
 
@@ -122,7 +122,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
                 err[s, m, k] = window_error(run, ref[scene])
         else:
             err[s, m, k] = _exact_error(scene, run)
-        cost[s, m, k] = float(run.attrs["cpu_time_s"])
+        cost[s, m, k] = scene_cost(run)
     ds = xr.Dataset({"error": (("scene", "scheme", "spacing"), err), "cpu_time_s": (("scene", "scheme", "spacing"), cost),
                      "reference_self_error": (("scene",), ref_err)},
                     coords={"scene": list(SCENES), "scheme": names, "spacing": hs,

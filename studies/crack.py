@@ -28,7 +28,7 @@ from compare.picks import envelope_pick
 from scene import load_scene
 from scene.presets import GAUGE
 
-from .common import COST_MEASURE, PerMode, loglog_order, open_result, slope_guides
+from .common import COST_MEASURE, PerMode, loglog_order, open_result, scene_cost, slope_guides
 from .sweep import Job, run_jobs
 from .text import figures_of, fmt, order_text, orders_text, span, table
 from .verdicts import Cell, ladder_cells
@@ -116,7 +116,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
                 tip_ratio[s, m, k, :tips] = np.abs(g).max(axis=1) / ref_tip
                 tip_conc[s, m, k, :tips] = np.abs(g).max(axis=1) / np.abs(g_plain).max(axis=1)
                 tip_trace[s, m, k, :tips] = [np.interp(t_plot, t, x) for x in g]
-                cost[s, m, k] = float(run.attrs["cpu_time_s"])
+                cost[s, m, k] = scene_cost(run)
                 if not (name == "FDM o2" and h == h_ref):
                     err[s, m, k] = window_error(run, ref)
     order = np.array([[loglog_order(hs, err[s, m]) for m in range(len(names))] for s in range(len(SCENES))])

@@ -29,7 +29,7 @@ from compare.picks import peak_pick
 from scene import Scene, load_scene
 from scene.parts import RICKER_CORNER
 
-from .common import COST_MEASURE, PerMode, loglog_order, open_result, slope_guides
+from .common import COST_MEASURE, PerMode, loglog_order, open_result, scene_cost, slope_guides
 from .sweep import Job, run_jobs
 from .text import figures_of, fmt, order_text, orders_text, table
 from .verdicts import Cell, ladder_cells
@@ -123,7 +123,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         times, values = rayleigh_picks(sc, run, run.trace_uz.values)
         t_err[m, k] = times - exact_picks[0]
         amp[m, k] = values / exact_picks[1]
-        cost[m, k] = float(run.attrs["cpu_time_s"])
+        cost[m, k] = scene_cost(run)
     surface = np.isclose(np.array(receivers)[:, 1], sc.geometry.Lz)
     worst = np.nanmax(np.where(surface[None, None, :, None], peak, np.nan), axis=(2, 3)) if np.isfinite(peak).any() \
         else np.full(shape[:2], np.nan)

@@ -29,7 +29,7 @@ from mps import MPSConfig
 from mps.strip import s0_phase_speed
 from scene import load_scene
 
-from .common import S0_FREQUENCIES, PerMode, loglog_order, open_result, slope_guides
+from .common import S0_FREQUENCIES, PerMode, loglog_order, open_result, scene_cost, slope_guides
 from .convergence import REFERENCE
 from .lamb import SCENE as LAMB_SCENE
 from .lamb import SPACINGS as LAMB_SPACINGS
@@ -66,12 +66,12 @@ def jobs(mode: str) -> tuple[dict, Job]:
     for v in variants(mode):
         for lay in LAYOUTS:
             for h in SPACINGS[mode]:
-                out[("plate", v, lay, h)] = Job("mps", PLATE, _cfg(VARIANTS[v], lay, h))
+                out[("plate", v, lay, h)] = Job("mps", PLATE, _cfg(VARIANTS[v], lay, h), half=True)
     for v in LAMB_SCHEMES:
         for lay in LAYOUTS:
             for h in LAMB_MPS[mode]:
                 out[("lamb", v, lay, h)] = Job("mps", LAMB_SCENE, _cfg(LAMB_SCHEMES[v], lay, h))
-    reference = Job("fdm", PLATE, {"order": 4, "courant": 0.4, "spacing": REFERENCE[mode]})
+    reference = Job("fdm", PLATE, {"order": 4, "courant": 0.4, "spacing": REFERENCE[mode]}, half=True)
     return out, reference
 
 
@@ -92,7 +92,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         i, j = names.index(v), LAYOUTS.index(lay)
         if kind == "plate" and ref is not None:
             plate_err[i, j, hs.index(h)] = window_error(run, ref)
-            cost[i, j, hs.index(h)] = float(run.attrs["cpu_time_s"])
+            cost[i, j, hs.index(h)] = scene_cost(run)
         elif kind == "lamb":
             lamb_err[i, j, lamb_hs.index(h)] = float(np.max(lamb_misfits(run, "peak")[np.r_[surface, surface]]))
     sc = load_scene("plate_s0")

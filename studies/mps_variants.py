@@ -61,9 +61,9 @@ def zeta_jobs(mode: str) -> tuple[dict[tuple[float, float], Job], Job]:
     """The lsmps runs of the hyperviscosity sweep and their reference; the scene's own zeta is left
     out of the config, so that its runs are the convergence and layouts studies' runs."""
     zetas, rule = sweep_zetas()
-    out = {(z, h): Job("mps", ZETA_SCENE, {"scheme": "lsmps", **({} if z == rule else {"hyperviscosity": z}), "spacing": h})
+    out = {(z, h): Job("mps", ZETA_SCENE, {"scheme": "lsmps", **({} if z == rule else {"hyperviscosity": z}), "spacing": h}, half=True)
            for z in zetas for h in ZETA_SPACINGS[mode]}
-    return out, Job("fdm", ZETA_SCENE, {"order": 4, "courant": 0.4, "spacing": SMOOTH_REFERENCE[mode]})
+    return out, Job("fdm", ZETA_SCENE, {"order": 4, "courant": 0.4, "spacing": SMOOTH_REFERENCE[mode]}, half=True)
 COLUMNS = ("error", "energy_error_top", "pick_error_top_5", "amplitude_top_5", "rise_lag_top_5", "focus_ratio",
            "focus_shortfall", "top_deficit", "top_1_deficit", "interior_deficit", "s0_worst_error",
            "static_edge_ratio", "static_corner_ratio", "stable_courant", "ns_per_particle_step")
@@ -95,8 +95,8 @@ ATTRS = {  # what each result variable is (units, long_name)
 
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
-    plate = {name: Job("mps", "uenishi2009", cfg) for name, cfg in VARIANTS.items()}
-    guided = {name: Job("mps", "plate_s0", cfg) for name, cfg in VARIANTS.items()}
+    plate = {name: Job("mps", "uenishi2009", cfg, half=True) for name, cfg in VARIANTS.items()}
+    guided = {name: Job("mps", "plate_s0", cfg, half=True) for name, cfg in VARIANTS.items()}
     zeta_runs, zeta_ref = zeta_jobs(mode)
     reference = reference_jobs(mode)[-1]  # the claims study's reference (the finest level of its ladder)
     files = run_jobs(outdir, [reference, zeta_ref] + list(plate.values()) + list(guided.values()) + list(zeta_runs.values()),

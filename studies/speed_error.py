@@ -55,8 +55,9 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds["time_to_target_extrapolated"] = (("scene", "scheme", "target"), extrapolated)
     ds = ds.assign_coords(target=list(TARGETS))
     ds.time_to_target_s.attrs.update(units="s", long_name="cost to reach the target error",
-                                     method="cheapest measured run reaching the error, else a log-log "
-                                            "extrapolation beyond the finest run (time_to_target_extrapolated = 1)")
+                                     method="log-log interpolation of cost against error between the two runs "
+                                            "that bracket the target, else a log-log extrapolation beyond the finest "
+                                            "run (time_to_target_extrapolated = 1)")
     ds.time_to_target_extrapolated.attrs.update(units="1", long_name="1: extrapolated beyond the finest run, not measured")
     ds.error.attrs.setdefault("units", "1")
     ds.error.attrs.setdefault("long_name", "error of the run (each scene's own measure, see method)")

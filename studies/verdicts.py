@@ -42,14 +42,21 @@ class Cell:
 
 
 def time_to_target(error: np.ndarray, cost: np.ndarray, target: float) -> tuple[float, bool]:
-    """(cost, extrapolated): the cheapest measured run with error <= target; otherwise, when the
-    finest two runs still improve, the log-log extrapolation along their segment (flagged);
+    """(cost, extrapolated), runs coarse to fine: the log-log interpolation of cost against error
+    between the first run with error <= target and the run before it (the coarsest run's cost when
+    it already reaches the target), so that the cost moves smoothly with the errors instead of
+    jumping by a level's cost ratio (8x in 2D) when an error crosses the target; otherwise, when
+    the finest two runs still improve, the log-log extrapolation along their segment (flagged);
     otherwise NaN."""
-    ok = np.isfinite(error) & np.isfinite(cost)
+    ok = np.isfinite(error) & np.isfinite(cost) & (error > 0)
     e, t = error[ok], cost[ok]
     hit = np.flatnonzero(e <= target)
     if hit.size:
-        return float(t[hit].min()), False
+        k = hit[0]
+        if k == 0 or t[k] <= t[k - 1]:
+            return float(t[k]), False
+        slope = np.log(t[k] / t[k - 1]) / np.log(e[k] / e[k - 1])
+        return float(t[k - 1] * (target / e[k - 1]) ** slope), False
     if e.size >= 2 and e[-1] < e[-2] and t[-1] > t[-2]:
         slope = np.log(t[-1] / t[-2]) / np.log(e[-1] / e[-2])
         return float(t[-1] * (target / e[-1]) ** slope), True

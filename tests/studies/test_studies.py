@@ -8,12 +8,15 @@ from studies.speed_error import time_to_target
 
 
 def test_time_to_target_measured_and_extrapolated():
-    """Errors 0.2, 0.05, 0.0125 at costs 1, 8, 64 (cost ~ error^-1.5): 10 % is first reached by the
-    run of cost 8 (measured, not flagged); 1 % lies beyond the finest run, so it is the log-log
-    extrapolation along the last segment, 64 (0.01/0.0125)^-1.5 = 89.44, flagged; a run that stops
-    improving gives no extrapolation."""
+    """Errors 0.2, 0.05, 0.0125 at costs 1, 8, 64 (cost ~ error^-1.5): 10 % lies between the first
+    two runs, so it is their log-log interpolation, (0.1/0.2)^-1.5 = 2.828 (not flagged); 20 % is
+    the coarsest run's own cost; 1 % lies beyond the finest run, so it is the log-log extrapolation
+    along the last segment, 64 (0.01/0.0125)^-1.5 = 89.44, flagged; a run that stops improving gives
+    no extrapolation."""
     e, c = np.array([0.2, 0.05, 0.0125]), np.array([1.0, 8.0, 64.0])
-    assert time_to_target(e, c, 0.10) == (8.0, False)
+    cost, flag = time_to_target(e, c, 0.10)
+    assert not flag and cost == pytest.approx(0.5 ** -1.5, rel=1e-12)
+    assert time_to_target(e, c, 0.2) == (1.0, False)
     cost, flag = time_to_target(e, c, 0.01)
     assert flag and cost == pytest.approx(64 * 0.8 ** -1.5, rel=1e-12)
     cost, flag = time_to_target(np.array([0.2, 0.05, 0.06]), c, 0.01)
