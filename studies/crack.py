@@ -54,8 +54,9 @@ def jobs(mode: str) -> dict[tuple[str, str, float, bool], Job]:
         for solver, cfg, name in METHODS:
             for h in SPACINGS[mode][solver]:
                 for cracked in (True, False):
+                    # the uncracked plate is its own mirror image: its upper half serves (scene.symmetry)
                     out[(scene, name, h, cracked)] = Job(solver, scene, {**cfg, "spacing": h},
-                                                         {} if cracked else UNCRACKED)
+                                                         {} if cracked else UNCRACKED, half=not cracked)
     return out
 
 
