@@ -26,7 +26,8 @@ def stable_dt(scene: Scene, config: MPSConfig) -> float:
 
     Paper scheme: omega_max is the larger of the highest frequency of the linearised equations
     over the Brillouin zone (`mps.dispersion`) and that of a free 16 x 16 block's operator by power
-    iteration (`_omega_max_numeric`), since free surfaces can carry faster modes than the interior.
+    iteration (`_omega_max_numeric`), since free surfaces can carry faster modes than the interior;
+    where they cannot (`lattice_bound_holds`, tested) the block is not run.
     With re = 2.1 and nu <= 0.45 it is the rotational (optical) mode at k = 0, omega^2 = 24 mu/(rho
     l0^2) in 2D and 3D, so dt_max = 0.408 l0/cs (0.764 l0/cp at nu = 0.3), tighter than any P-wave
     bound; at nu = 0.49 the block's surface modes are 5.4 % faster than the interior and set it.
@@ -35,14 +36,27 @@ def stable_dt(scene: Scene, config: MPSConfig) -> float:
     limits = []
     for m in scene.materials():
         w = 0.0
-        if SCHEMES[config.scheme].lattice_bound:
+        lattice = SCHEMES[config.scheme].lattice_bound
+        if lattice:
             w = _omega_max(scene.dim, config.re, config.spacing, m.rho, m.lam(scene.dim), m.mu, config.pressure == "pj")
-        if scene.dim == 2:
+        if scene.dim == 2 and not (lattice and lattice_bound_holds(m.nu, config)):
             w = max(w, _omega_max_numeric(m, config.spacing, config.re, config.scheme, config.n0, config.hourglass,
                                           pressure=config.pressure, layout=config.layout))
         limits.append(damped_limit(w, config.spacing / m.cp(scene.dim), hyperviscosity(scene, config))
                       if SCHEMES[config.scheme].hyperviscous else 2.0 / w)
     return min(limits)
+
+
+# the paper scheme's free block has no mode faster than the lattice's up to this Poisson ratio, with
+# the interior n0 at re = 2.1 (its highest mode 0.989-0.995 of the lattice bound, both layouts and
+# pressures; 0.996 at nu = 0.47, too close to call; 1.054 at 0.49; each particle's own n0: 1.028)
+BLOCK_FREE_NU = 0.45
+
+
+def lattice_bound_holds(nu: float, config: MPSConfig) -> bool:
+    """Whether the lattice's Brillouin-zone bound alone is the stable limit (the free block's power
+    iteration is then not run): n0 global, re = 2.1, nu <= BLOCK_FREE_NU."""
+    return config.n0 == "global" and config.re == 2.1 and nu <= BLOCK_FREE_NU
 
 
 def damped_limit(omega_max: float, l0_over_cp: float, zeta: float) -> float:

@@ -10,7 +10,8 @@ from mps import MPSConfig, MPSRun, _kernels, _reference, solve, stable_dt
 from mps._reference import build_bonds
 from mps.bonds import lattice, lattice_bonds
 from mps.dispersion import dynamical_matrix, phase_speeds
-from scene import Boundaries, Boundary, Geometry, Output, Receivers, Scene, load_scene
+from mps.timestep import _omega_max, _omega_max_numeric, lattice_bound_holds
+from scene import Boundaries, Boundary, Geometry, Material, Output, Receivers, Scene, load_scene
 
 MAT = load_scene("uenishi2009").material
 
@@ -150,6 +151,28 @@ def test_stability_limit(nu):
     assert out[0.99] < 5 and out[1.02] > 1e6
     if nu == 0.3:
         assert stable_dt(s, MPSConfig()) * MAT.cs() / 0.01 == pytest.approx(2 / np.sqrt(24), rel=1e-6)
+
+
+@pytest.mark.parametrize("layout", ["node", "cell"])
+@pytest.mark.parametrize("pressure", ["pij", "pj"])
+def test_the_lattice_bound_alone_is_the_limit_where_stable_dt_skips_the_block(layout, pressure):
+    """Where stable_dt leaves out the free block's power iteration (mps.timestep.lattice_bound_holds:
+    the paper scheme with the interior n0 at re = 2.1, nu <= 0.45), the block's highest mode lies
+    below the lattice's Brillouin-zone bound, at nu from 0 to 0.45 on both layouts and pressures;
+    at nu = 0.49 (p_ij) or with each particle's own n0 it does not, so there the block runs."""
+    for nu in (0.0, 0.15, 0.3, 0.4, 0.45):
+        m = Material(1000.0, 1000.0, nu)
+        assert lattice_bound_holds(nu, MPSConfig(layout=layout, pressure=pressure))
+        lattice = _omega_max(2, 2.1, 0.01, m.rho, m.lam(2), m.mu, pressure == "pj")
+        assert _omega_max_numeric(m, 0.01, 2.1, "paper", "global", 1.0, pressure=pressure, layout=layout) < lattice
+    m = Material(1000.0, 1000.0, 0.49)
+    faster = [_omega_max_numeric(m, 0.01, 2.1, "paper", "global", 1.0, pressure="pij", layout=layout),
+              _omega_max_numeric(Material(1000.0, 1000.0, 0.3), 0.01, 2.1, "paper", "local", 1.0, pressure=pressure,
+                                 layout=layout)]
+    lattices = [_omega_max(2, 2.1, 0.01, m.rho, m.lam(2), m.mu, False),
+                _omega_max(2, 2.1, 0.01, 1000.0, Material(1000.0, 1000.0, 0.3).lam(2), MAT.mu, pressure == "pj")]
+    assert all(f > lat for f, lat in zip(faster, lattices))
+    assert not lattice_bound_holds(0.49, MPSConfig()) and not lattice_bound_holds(0.3, MPSConfig(n0="local"))
 
 
 def test_energy_stays_bounded_in_a_closed_free_plate():
