@@ -9,6 +9,11 @@ class InputError(ValueError):
         self.field, self.problem, self.fix = field, problem, fix
         super().__init__(f"{field}: {problem}; {fix}")
 
+    def __reduce__(self):
+        # rebuilt from its three parts, so that a refusal in a worker process (the bench's scaling
+        # children, dask tasks) reaches the parent as itself instead of breaking the pool
+        return type(self), (self.field, self.problem, self.fix)
+
 
 class SceneError(InputError):
     """Bad scene input: geometry, material, edges, loads, receivers, outputs."""

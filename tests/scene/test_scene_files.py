@@ -1,10 +1,11 @@
 """The shipped scene files: each loads to its preset, and the scene reference (docs/scenes.md) is
 generated from the schema and complete."""
+import pickle
 from pathlib import Path
 
 import pytest
 
-from scene import PRESETS, load_scene, read_toml, scene_from_dict, scene_toml
+from scene import PRESETS, ConfigError, InputError, SceneError, load_scene, read_toml, scene_from_dict, scene_toml
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -32,3 +33,14 @@ def test_scene_reference_is_generated_and_complete():
                 sc.Receivers, sc.Line, sc.Output, sc.Layer, sc.Crack):
         missing = [f.name for f in dataclasses.fields(cls) if not field_docs(cls).get(f.name)]
         assert not missing, (cls.__name__, missing)
+
+
+def test_an_input_error_crosses_a_process_boundary_as_itself():
+    """A refusal raised in a worker process (the bench's scaling children, the sweeps' tasks) is
+    pickled back to the parent: each InputError class comes back as itself with its field, problem
+    and fix, so that the parent prints the one-line refusal instead of a broken process pool."""
+    for cls in (InputError, SceneError, ConfigError):
+        err = pickle.loads(pickle.dumps(cls("config.spacing", "must be positive", "use spacing > 0")))
+        assert type(err) is cls and (err.field, err.problem, err.fix) == ("config.spacing", "must be positive",
+                                                                           "use spacing > 0")
+        assert str(err) == "config.spacing: must be positive; use spacing > 0"
