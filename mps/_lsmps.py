@@ -57,14 +57,6 @@ def stencil_blocks_2d(y, nz, nx, off, reach, blocks, own, own_indptr, own_indice
 
 
 @kernel(parallel=True)
-def field_rows_2d(v, rows):
-    """rows[c, i] = v[i, c]: a field (n, 2) as the stencil's rows (2, n)."""
-    for i in prange(v.shape[0]):
-        rows[0, i] = v[i, 0]
-        rows[1, i] = v[i, 1]
-
-
-@kernel(parallel=True)
 def damped_displacement_rows_2d(pos, x0, w, zeta, rows):
     """rows[c, i] = (pos - x0)[i, c] - zeta w[i, c]: the displacement the hyperviscous step applies
     the operator to, as the stencil's rows."""

@@ -68,6 +68,15 @@ def lattice_frame_2d(pos, theta, frame):
 
 
 @kernel(parallel=True)
+def field_rows_2d(v, rows):
+    """rows[c, i] = v[i, c] for c < 2: a 2D field (n, 2) as structure-of-arrays rows (the positions
+    of the TLSPH lattice passes, the lsmps operand)."""
+    for i in prange(v.shape[0]):
+        rows[0, i] = v[i, 0]
+        rows[1, i] = v[i, 1]
+
+
+@kernel(parallel=True)
 def lattice_pressure_2d(frame, nz, nx, off, r0o, w_d, coef_p, p):
     """p_i = -lam d/n0 sum_j eps^n_ij w_ij (eq. 10), eps^n_ij = u_ij . r_ij/|r_ij| / |r0_ij| (eq. 9),
     u_ij = r_ij - R((theta_i + theta_j)/2) r0_ij (eqs. 2-3), over the neighbours inside the body."""

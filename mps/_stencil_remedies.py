@@ -16,14 +16,6 @@ from ._stencil import _bond_2d, _pair_rows_2d, _row_span
 # G_i = sum_k r_ij (x) g_k. The stress pass leaves F and A = P M^-T as (4, n) rows for the force pass.
 
 @kernel(parallel=True)
-def lattice_positions_2d(pos, frame):
-    """frame[:2, i] = (x_i, z_i)."""
-    for i in prange(pos.shape[0]):
-        frame[0, i] = pos[i, 0]
-        frame[1, i] = pos[i, 1]
-
-
-@kernel(parallel=True)
 def tlsph_lattice_stress_2d(frame, nz, nx, off, g, MinvT, lam, mu, F, A, p):
     """F_i, p_i = -lam tr(E_i) and A_i = P_i M_i^-T, P = F S, S = lam tr(E) I + 2 mu E (St Venant-Kirchhoff);
     F, A: (4, n) rows (a00, a01, a10, a11)."""

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _lsmps
+from . import _lsmps, _stencil
 from .lsmps import assemble, node_volumes
 from .schemes import Scheme, register
 from .state import Particles
@@ -110,7 +110,7 @@ class LSMPS(Scheme):
 
     def pressures(self, run: Particles) -> None:
         """w = K v, the hyperviscosity's operand (the strain energy reads the fits' gradients itself)."""
-        _lsmps.field_rows_2d(run.vel, self.rows)
+        _stencil.field_rows_2d(run.vel, self.rows)
         self.op.apply(self.rows, self.w)
 
     def forces(self, run: Particles) -> None:

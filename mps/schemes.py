@@ -194,7 +194,7 @@ class TLSPH(Scheme):
         """F_i, P_i (lattice: A_i = P_i M_i^-T) and p_i = -lam tr(E_i), eq. 10's measure."""
         b, st, real = run.bonds, run.stencil, run.real
         if st is not None:
-            _stencil_remedies.lattice_positions_2d(run.pos, self.frame)
+            _stencil.field_rows_2d(run.pos, self.frame)
             _stencil_remedies.tlsph_lattice_stress_2d(self.frame, st.nz, st.nx, st.off, self.g_k, self.MinvT,
                                                       real(run.lam), real(run.mu), self.F_rows, self.A_rows, run.p)
             return
