@@ -21,6 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import sparse
 
 from mpsfdm.shared.cracks import crack_nodes
 from scene import EDGES, Boundary, ConfigError, Scene, SceneError
@@ -53,7 +54,7 @@ class Layout:
     counts: dict[str, int]
     origin: dict[str, float]
     ghosts: list[Ghosts] = field(default_factory=list)
-    node_ops: dict[str, np.ndarray] = field(default_factory=dict)
+    node_ops: dict[str, sparse.csr_matrix] = field(default_factory=dict)
     rows: tuple[dict[str, int], dict[str, int]] = ({}, {})  # rows beyond the body per axis, (below, above)
 
 
@@ -108,7 +109,7 @@ def cell_layout(scene: Scene, body_n: dict[str, int], l0: float, axes: tuple[str
                 op[i, right], op[i, right + 1] = 1.5, -0.5
             else:
                 op[i, left], op[i, left - 1] = 1.5, -0.5
-        out.node_ops[a] = op
+        out.node_ops[a] = sparse.csr_matrix(op)  # two entries per node: applied as a dense matrix it cost 70 % of a cell run
     return out
 
 
@@ -144,8 +145,9 @@ def to_nodes(values: np.ndarray, layout: Layout, axes: tuple[str, ...]) -> np.nd
     """Per-particle values of a cell layout on the nodes (flat, array order `axes`)."""
     v = np.asarray(values, float).reshape(tuple(layout.counts[a] for a in axes))
     for k, a in enumerate(axes):
-        v = np.moveaxis(np.tensordot(layout.node_ops[a], v, axes=(1, k)), 0, k)
-    return v.ravel()
+        front = np.moveaxis(v, k, 0)
+        v = np.moveaxis((layout.node_ops[a] @ front.reshape(front.shape[0], -1)).reshape((-1,) + front.shape[1:]), 0, k)
+    return np.ascontiguousarray(v).ravel()
 
 
 def image_components(b: Boundary, normal: str, dim: int) -> tuple[int | None, list[int], list[int]]:
