@@ -63,3 +63,19 @@ def damped_displacement_rows_2d(pos, x0, w, zeta, rows):
     for i in prange(pos.shape[0]):
         rows[0, i] = (pos[i, 0] - x0[i, 0]) - zeta * w[i, 0]
         rows[1, i] = (pos[i, 1] - x0[i, 1]) - zeta * w[i, 1]
+
+
+@kernel(parallel=True)
+def listed_rows_2d(pos, x0, at, indptr, indices, blocks, out):
+    """out[p, c] = sum_b blocks[b, c, :] . (u_j - u_i), u = pos - x0, over the rows of the listed
+    particles i = at[p] (bonds indptr[p]:indptr[p + 1], neighbour indices[b]), in double: the fits'
+    gradient where only a few particles are read (the receivers)."""
+    for p in prange(at.shape[0]):
+        i = at[p]
+        uix, uiz = pos[i, 0] - x0[i, 0], pos[i, 1] - x0[i, 1]
+        for c in range(out.shape[1]):
+            s = 0.0
+            for b in range(indptr[p], indptr[p + 1]):
+                j = indices[b]
+                s += blocks[b, c, 0] * ((pos[j, 0] - x0[j, 0]) - uix) + blocks[b, c, 1] * ((pos[j, 1] - x0[j, 1]) - uiz)
+            out[p, c] = s

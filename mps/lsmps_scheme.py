@@ -55,6 +55,7 @@ class LatticeOperator:
         self.B, self.B_own = interior["B"].astype(dtype), op["B"].astype(dtype)
         self.D, self.D_own = interior["D"].reshape(-1, 4, 2), op["D"].reshape(-1, 4, 2)
         self.S_own = op["S"]
+        self._listed: dict[bytes, tuple] = {}  # rows_of per particle list (the receivers')
 
     def apply(self, y: np.ndarray, out: np.ndarray) -> None:
         """out (n, 2) = K y: accelerations from a displacement-like field given as rows y (2, n), in the state's dtype."""
@@ -67,6 +68,28 @@ class LatticeOperator:
         _lsmps.stencil_blocks_2d(u, self.nz, self.nx, self.off, self.reach, self.D, self.own, self.indptr, self.indices,
                                  self.D_own, g)
         return g.reshape(-1, 2, 2)
+
+    def rows_of(self, at: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(indptr, indices, gradient blocks) of the listed lattice particles' rows: an own
+        particle's own, any other's the stencil's offsets (for `listed_rows_2d`)."""
+        k = np.searchsorted(self.own, at)
+        mine = (k < len(self.own)) & (self.own[np.minimum(k, len(self.own) - 1)] == at)
+        flat = self.off[:, 0] * self.nx + self.off[:, 1]
+        parts = [(self.indices[self.indptr[q]:self.indptr[q + 1]], self.D_own[self.indptr[q]:self.indptr[q + 1]])
+                 if m else (i + flat, self.D) for i, q, m in zip(at, k, mine)]
+        counts = [len(ix) for ix, _ in parts]
+        return (np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
+                np.concatenate([ix for ix, _ in parts] + [np.zeros(0, np.int64)]).astype(np.int64),
+                np.concatenate([blk for _, blk in parts] + [np.zeros((0, 4, 2))]))
+
+    def gradient_at(self, pos: np.ndarray, x0: np.ndarray, at: np.ndarray) -> np.ndarray:
+        """grad u (len(at), 2, 2) of the listed particles alone, u = pos - x0 (the rows built once per list)."""
+        key = at.tobytes()
+        if key not in self._listed:
+            self._listed[key] = self.rows_of(at)
+        out = np.zeros((len(at), 4))
+        _lsmps.listed_rows_2d(pos, x0, at, *self._listed[key], out)
+        return out.reshape(-1, 2, 2)
 
     def traction_response(self, i: int) -> np.ndarray:
         """Particle i's acceleration per unit traction (x, z) on its face (2, 2) [m^2/kg]; zero off the faces."""
@@ -135,9 +158,9 @@ class LSMPS(Scheme):
         g = self.gradient(run)
         return g[:, 0, 0] + g[:, 1, 1]
 
-    def rotation(self, run: Particles) -> np.ndarray:
-        """(d u_z/dx - d u_x/dz) / 2."""
-        g = self.gradient(run)
+    def rotation(self, run: Particles, at: np.ndarray | None = None) -> np.ndarray:
+        """(d u_z/dx - d u_x/dz) / 2, of every particle or of the listed ones `at`."""
+        g = self.gradient(run) if at is None else self.op.gradient_at(run.pos, self.x0, at)
         return 0.5 * (g[:, 1, 0] - g[:, 0, 1])
 
     def force_response(self, i: int, direction: np.ndarray, mass: float) -> np.ndarray:

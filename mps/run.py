@@ -8,7 +8,7 @@ from typing import Callable
 
 import numpy as np
 
-from mpsfdm.shared.lattice import AXES, lattice_interpolator, node_counts, node_curl, symmetry_planes
+from mpsfdm.shared.lattice import AXES, node_counts, node_curl, symmetry_planes
 from mpsfdm.shared.timeloop import check_work, output_bytes
 from scene import EDGES, ConfigError, Scene
 
@@ -20,11 +20,10 @@ from .cracks import face_mean
 from .edges import Sponge, halo_rows, set_mirrors
 from .layout import set_ghosts, to_nodes
 from .modes import hyperviscosity
+from .receivers import COMPONENT, receiver_sampler
 from .schemes import SCHEMES
 from .sources import force_shares, plane_wave_start
 from .timestep import stable_dt, time_step
-
-COMPONENT = {"ux": "x", "uz": "z", "uy": "y"}  # output field -> displacement component
 
 # the particles' arrays under the names the diagnostics, studies and tests read
 STATE_NAMES = ("x0", "pos", "vel", "acc", "p", "omega", "alpha", "theta", "half", "quat", "R", "bonds", "r0", "dist", "w",
@@ -256,10 +255,11 @@ class MPSRun:
         return self._node_values(name).reshape(tuple(self.body_n[a] for a in self.axes))
 
     def receiver_traces(self, points: list[tuple[float, ...]]) -> tuple[list[str], Callable[[], dict]]:
-        idx, w = lattice_interpolator(points, self.l0, self.body_n, self.axes)
+        """The receivers' fields and their sampler (mps.receivers: it reads only the particles the
+        receivers' interpolation reaches)."""
         names = [f for f in ("ux", "uz", "uy", "rotation") if self._gives(f)]
         names += ["curl"] if "curl" in self.scene.output.fields else []
-        return names, lambda: {f: np.sum(w * self._node_values(f)[idx], axis=1) for f in names}
+        return names, receiver_sampler(self, points, names)
 
     def energy_start(self) -> tuple[float, float]:
         self.pressures()  # of the current state, for the strain energy

@@ -120,12 +120,14 @@ class Scheme:
         """The volumetric strain each particle sees after the pressure pass: -p / lam (eq. 10)."""
         return -run.p / run.lam
 
-    def rotation(self, run: Particles) -> np.ndarray:
-        """The particle rotation angle (2D) or the rotation angle of the quaternion (3D)."""
+    def rotation(self, run: Particles, at: np.ndarray | None = None) -> np.ndarray:
+        """The particle rotation angle (2D) or the rotation angle of the quaternion (3D), of every
+        particle or of the listed ones `at` (the receivers read a few)."""
+        at = slice(None) if at is None else at
         if run.dim == 2:
-            return run.theta.astype(float)
-        qv = np.linalg.norm(run.quat[:, :3], axis=1)
-        return 2 * np.arctan2(qv, np.abs(run.quat[:, 3]))
+            return run.theta[at].astype(float)
+        qv = np.linalg.norm(run.quat[at, :3], axis=1)
+        return 2 * np.arctan2(qv, np.abs(run.quat[at, 3]))
 
 
 register("paper")(Scheme)
@@ -216,9 +218,10 @@ class TLSPH(Scheme):
         return sum(s * float(_schemes.tlsph_energy_2d(np.ascontiguousarray(self.F[run.share == s]), run.lam, run.mu))
                    for s in (0.5, 1.0)) * run.l0 ** 2
 
-    def rotation(self, run: Particles) -> np.ndarray:
-        """The rotation of F's polar decomposition."""
-        return np.arctan2(self.F[:, 2] - self.F[:, 1], self.F[:, 0] + self.F[:, 3]).astype(float)
+    def rotation(self, run: Particles, at: np.ndarray | None = None) -> np.ndarray:
+        """The rotation of F's polar decomposition, of every particle or of the listed ones `at`."""
+        F = self.F if at is None else self.F[at]
+        return np.arctan2(F[:, 2] - F[:, 1], F[:, 0] + F[:, 3]).astype(float)
 
 
 def _inv2(M):

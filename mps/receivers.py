@@ -1,0 +1,80 @@
+"""The MPS receivers' sampler: a sparse map from the few particles the receivers read to the
+receiver points, so that a sample costs the receivers, not the body (sampled every step or two,
+the whole-body node fields took more than half of an lsmps run's loop: the fits' gradient of every
+particle for the rotation, at 70,965 particles on Lamb's half block)."""
+from __future__ import annotations
+
+import math
+from typing import Callable, Protocol
+
+import numpy as np
+from scipy import sparse
+
+from mpsfdm.shared.lattice import lattice_interpolator
+
+from .layout import Layout
+from .schemes import Scheme
+from .state import Particles
+
+COMPONENT = {"ux": "x", "uz": "z", "uy": "y"}  # output field -> displacement component
+
+
+class SampledRun(Protocol):
+    """What the sampler reads of an mps.MPSRun."""
+
+    x0: np.ndarray
+    pos: np.ndarray
+    l0: float
+    n_lattice: int
+    body_n: dict[str, int]
+    axes: tuple[str, ...]
+    layout: Layout | None
+    face_copies: np.ndarray
+    particles: Particles
+    scheme: Scheme
+
+    def column(self, axis: str) -> int: ...
+
+    def node_field(self, name: str) -> np.ndarray: ...
+
+
+def node_operator(run: SampledRun) -> sparse.csr_matrix:
+    """run.node_values as a sparse matrix (nodes, particles) of an mps.MPSRun: the cell layout's
+    per-axis node operators as one Kronecker product; on the node layout each lattice particle
+    its node, a duplicated crack node the mean of its two faces, then the body's nodes."""
+    n, m = len(run.x0), run.n_lattice
+    if run.layout is not None:
+        op = run.layout.node_ops[run.axes[0]]
+        for a in run.axes[1:]:
+            op = sparse.kron(op, run.layout.node_ops[a])
+        return sparse.hstack([op, sparse.csr_matrix((op.shape[0], n - m))]).tocsr()
+    copies = np.asarray(run.face_copies, np.int64)
+    vals = np.ones(m)
+    vals[copies] = 0.5
+    rows, cols = np.r_[np.arange(m), copies], np.r_[np.arange(m), m + np.arange(len(copies))]
+    op = sparse.csr_matrix((np.r_[vals, np.full(len(copies), 0.5)], (rows, cols)), shape=(m, n))
+    return op if run.particles.inside is None else op[run.particles.inside]
+
+
+def receiver_sampler(run: SampledRun, points: list[tuple[float, ...]], names: list[str]) -> Callable[[], dict[str, np.ndarray]]:
+    """The sampler of the fields `names` at reference points of an mps.MPSRun: displacements and
+    rotations from the particles the points' interpolation reaches (the scheme's rotation of those
+    alone); curl, a difference on the node grid, from the whole node field."""
+    idx, w = lattice_interpolator(points, run.l0, run.body_n, run.axes)
+    to_points = sparse.csr_matrix((w.ravel(), (np.repeat(np.arange(len(idx)), idx.shape[1]), idx.ravel())),
+                                  shape=(len(idx), math.prod(run.body_n.values()))) @ node_operator(run)
+    at = np.flatnonzero(np.diff(to_points.tocsc().indptr))  # the particles the points read
+    near = to_points[:, at].tocsr()
+
+    def sample() -> dict[str, np.ndarray]:
+        out = {}
+        for f in names:
+            if f == "curl":
+                out[f] = np.sum(w * run.node_field(f).ravel()[idx], axis=1)
+            elif f == "rotation":
+                out[f] = near @ run.scheme.rotation(run.particles, at)
+            else:
+                c = run.column(COMPONENT[f])
+                out[f] = near @ (run.pos[at, c] - run.x0[at, c])
+        return out
+    return sample

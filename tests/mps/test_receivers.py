@@ -1,0 +1,57 @@
+"""The MPS receivers' sampler (mps.receivers) against the whole-field path it replaces: the node
+fields of every particle (run.node_values) interpolated at the receivers (lattice_interpolator)."""
+import numpy as np
+import pytest
+
+import mps
+from mps.receivers import node_operator
+from mpsfdm.shared.lattice import lattice_interpolator
+from scene import load_scene
+from scene.symmetry import mirror_half
+
+CASES = [("uenishi2009_smooth", dict(scheme=s, layout=lay), 0.01) for s in ("paper", "corrected", "tlsph", "lsmps")
+         for lay in ("node", "cell")]
+CASES += [("crack_internal", dict(scheme="paper"), 0.01), ("crack_notch", dict(scheme="lsmps"), 0.01),
+          ("lamb_half_block", dict(scheme="lsmps"), 0.05), ("lamb_half_block", dict(scheme="paper", layout="cell"), 0.05)]
+
+
+def _perturbed(scene, cfg, h, seed=1):
+    run = mps.MPSRun(scene, mps.MPSConfig(spacing=h, **cfg))
+    rng = np.random.default_rng(seed)
+    run.pos[:] = run.x0 + 1e-4 * rng.standard_normal(run.pos.shape)
+    if run.theta is not None:
+        run.theta[:] = 1e-3 * rng.standard_normal(run.theta.shape)
+    run.accelerations()  # TLSPH's deformation gradient, read by its rotation
+    return run
+
+
+@pytest.mark.parametrize("name, cfg, h", CASES)
+def test_the_sampler_gives_the_whole_field_interpolation(name, cfg, h):
+    """From random displacements and rotations, every receiver field the sampler gives (ux, uz,
+    the scheme's rotation of the particles it reads, curl) equals the whole node field interpolated
+    at the receivers, to rounding (1e-14 of the field's largest value): node and cell layouts, every
+    scheme, cracked plates (their face copies) and the half block's symmetry halo."""
+    scene = load_scene(name)
+    run = _perturbed(scene, cfg, h)
+    points = list(scene.receivers.coordinates())
+    names, sample = run.receiver_traces(points)
+    idx, w = lattice_interpolator(points, run.l0, run.body_n, run.axes)
+    got = sample()
+    for f in names:
+        want = np.sum(w * run.node_field(f).ravel()[idx], axis=1)
+        np.testing.assert_allclose(got[f], want, rtol=0, atol=1e-14 * np.abs(want).max(), err_msg=f)
+
+
+@pytest.mark.parametrize("name, cfg, h", CASES[::3] + [("uenishi2009_smooth", dict(scheme="paper"), 0.005)])
+def test_the_node_operator_is_node_values(name, cfg, h):
+    """node_operator(run) @ v equals run.node_values(v) for random per-particle values (to
+    rounding): the crack nodes' face means, the cell layout's Kronecker product of its per-axis
+    operators, the body's nodes out of a symmetry halo (the smooth plate's half at 5 mm)."""
+    scene = load_scene(name)
+    if h == 0.005:
+        scene = mirror_half(scene, h)
+        assert scene is not None and any(b.kind == "symmetry" for _, b in scene.edges())
+    run = mps.MPSRun(scene, mps.MPSConfig(spacing=h, **cfg))
+    v = np.random.default_rng(2).standard_normal(len(run.x0))
+    np.testing.assert_allclose(node_operator(run) @ v, run.node_values(v), rtol=0, atol=1e-14)
+
