@@ -127,11 +127,6 @@ def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order
     if two_pass:
         run.use_stepper("two-pass")
     setup = time.perf_counter() - t0
-    assembly = math.inf
-    for _ in range(repeats if run.scheme.stencil_rows else 0):  # the lsmps operator's assembly, best of repeats
-        t0 = time.perf_counter()
-        scheme_of(run.particles, run.config, run.zeta)
-        assembly = min(assembly, time.perf_counter() - t0)
     jit, walls = _timed_steps(run, steps, repeats)
     wall = min(walls)
     points = size ** dim

@@ -145,6 +145,12 @@ def test_bench_arguments(capsys):
         assert code == 2 and len(err) == 1 and field in err[0], err
 
 
+def test_bench_measures_the_fdm(capsys):
+    """`mpsfdm bench fdm` (2D, order 2, the kernels the other tests compile) runs, with a positive rate."""
+    assert cli.main(["bench", "fdm", "--size", "64", "--steps", "4", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["mpts_per_s"] > 0
+
+
 def test_bench_measures_every_mps_scheme(capsys):
     """`mpsfdm bench mps --scheme S` runs every registered 2D scheme, lsmps on its lattice operator
     (the stencil passes, its assembly timed), with a positive rate."""
