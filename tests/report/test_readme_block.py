@@ -62,3 +62,19 @@ def test_a_rewrite_without_a_bench_keeps_the_bench_lines_with_their_commit(tmp_p
     write_readme_block(readme, {"lamb": ds}, lamb_matrix(ds), [])
     text = readme.read_text()
     assert bench in text and "old verdict" not in text
+
+
+def test_a_bench_without_devito_keeps_the_old_devito_line(tmp_path):
+    """A rewrite with a bench that ran without Devito replaces the largest-runs line and keeps the
+    old block's Devito line (it names the make-bench commit it came from), in the block's order."""
+    ds = _lamb({"FDM o2": [0.06, 0.015, 0.00375], "MPS paper": [0.32, 0.16, 0.08]})
+    readme = tmp_path / "README.md"
+    devito = "- 3D FDM against Devito (target 2.5x; make bench at commit abc1234): 200^3 order 2 float32 1.10x."
+    readme.write_text(f"{BEGIN}\n- Largest runs that fit here (old).\n{devito}\n{END}\n")
+    bench = {"git": "def5678", "machine": {"cpu_model": "Test CPU", "cpus": 2, "memory_bytes": 24 << 30},
+             "scaling": [{"solver": "fdm", "dim": 2, "size": 1.6e8, "run_rss_bytes": 6.5 * 2**30, "largest_that_fits": True}],
+             "targets": []}
+    write_readme_block(readme, {"lamb": ds}, lamb_matrix(ds), [], bench)
+    text = readme.read_text()
+    assert "(old)" not in text and "FDM 2D 1.6e+08 points" in text and devito in text
+    assert text.index("Largest runs that fit here") < text.index(devito)
