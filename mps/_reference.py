@@ -17,8 +17,7 @@ from . import _schemes
 from .bonds import Bonds, weight
 from .build import absorbing_rows
 from .layout import place_particles
-from .lsmps import assemble
-from .lsmps_scheme import lsmps_weight
+from .lsmps import assemble, lsmps_weight
 
 
 def _pairs(x0, re):

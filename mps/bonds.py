@@ -166,13 +166,8 @@ def lattice_stencil(n: dict[str, int], l0: float, re: float, dtype: np.typing.DT
     n has no "y"."""
     axes = ("z", "y", "x") if "y" in n else ("z", "x")
     m = int(np.ceil(re))
-    off = np.stack(np.meshgrid(*([np.arange(-m, m + 1)] * len(axes)), indexing="ij"), -1).reshape(-1, len(axes))
-    r = np.sqrt((off ** 2).sum(1))
-    keep = (r > 0) & (r < re * (1 - 1e-12))
-    off, r = off[keep], r[keep]
-    strides = np.cumprod([1] + [n[a] for a in axes[:0:-1]])[::-1]
-    order = np.argsort(off @ strides, kind="stable")
-    off, r = off[order], r[order] * l0
+    off = lattice_offsets(tuple(n[a] for a in axes), re)
+    r = np.sqrt((off ** 2).sum(1)) * l0
     w = re * l0 / r - 1.0
     columns = off[:, ::-1] if len(axes) == 2 else off[:, [2, 1, 0]]  # (x, z) or (x, y, z)
     cast = lambda a: np.ascontiguousarray(a, dtype=dtype)

@@ -12,15 +12,9 @@ from __future__ import annotations
 import numpy as np
 
 from . import _lsmps, _stencil
-from .lsmps import assemble, node_volumes
+from .lsmps import assemble, lsmps_weight, node_volumes
 from .schemes import Scheme, register
 from .state import Particles
-
-
-def lsmps_weight(dist: np.ndarray, re: float, l0: float) -> np.ndarray:
-    """The fits' least-squares weight, the square of the paper's eq. 12 (its first power leaves
-    corner modes 6x more unstable: Im omega 1.0e-2 against 1.7e-3 cp/l0 on a free 24 x 10 plate)."""
-    return (re * l0 / dist - 1.0) ** 2
 
 
 def interior_blocks(run: Particles, re: float) -> dict[str, np.ndarray]:

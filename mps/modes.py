@@ -24,7 +24,7 @@ from mpsfdm.shared.lattice import AXES
 from scene import Boundaries, Geometry, Material, Scene
 
 from .bonds import lattice_bonds
-from .lsmps import assemble, free_faces
+from .lsmps import assemble, free_faces, lsmps_weight
 
 PLATE = (24, 10)        # particles along x and z of the analysed free plate
 GROWTH_FLOOR = 1e-6     # max Re(s) l0/cp of the rigid-body modes by rounding
@@ -42,7 +42,7 @@ def scaled_spectrum(nu: float, plane: str, layout: str, re: float) -> np.ndarray
                   geometry=Geometry(Lx=float(nx - 1 + cell), Lz=float(nz - 1 + cell)))
     bonds = lattice_bonds({"z": nz, "x": nx}, 1.0, AXES[2], re)
     x0 = np.stack(np.meshgrid(np.arange(nx, dtype=float), np.arange(nz, dtype=float)), -1).reshape(-1, 2) + 0.5 * cell
-    op = assemble(bonds.indptr, bonds.indices, bonds.r0, (re / bonds.dist - 1.0) ** 2, 1.0, mat.lam(2), mat.mu, mat.rho,
+    op = assemble(bonds.indptr, bonds.indices, bonds.r0, lsmps_weight(bonds.dist, re, 1.0), 1.0, mat.lam(2), mat.mu, mat.rho,
                   free_faces(scene, x0, 1.0, layout=layout))
     n = len(x0)
     K = np.zeros((2 * n, 2 * n))

@@ -1,9 +1,13 @@
 """The studies' own measurements on inputs with known answers: time to a target error, the
 stability criterion and its bisected limit."""
+import json
+
 import numpy as np
 import pytest
+import xarray as xr
 
 from studies import stability
+from studies.common import scene_cost
 from studies.speed_error import time_to_target
 
 
@@ -91,3 +95,12 @@ def test_study_results_are_written_cf_clean(tmp_path):
     assert cf_problems(path) == []
     ds["bare"] = ("scheme", [1.0, 2.0])
     assert "bare: no units" in cf_problems(save_result(ds, tmp_path, "demo2"))
+
+
+def test_a_half_models_cost_counts_twice():
+    """studies.common.scene_cost prices a run of the scene's upper half (its key names the model) at
+    twice its loop CPU, and any other run at its own; a file without a key is a whole run."""
+    half = xr.Dataset(attrs={"cpu_time_s": 1.5, "study_key": json.dumps(["mps", "uenishi2009", {}, {}, "upper half", "t"])})
+    whole = xr.Dataset(attrs={"cpu_time_s": 1.5, "study_key": json.dumps(["mps", "uenishi2009", {}, {}, "t"])})
+    assert scene_cost(half) == 3.0 and scene_cost(whole) == 1.5
+    assert scene_cost(xr.Dataset(attrs={"cpu_time_s": 2.0})) == 2.0
