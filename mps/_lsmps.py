@@ -1,4 +1,4 @@
-"""The LSMPS operator (mps.lsmps) on the particle lattice: a constant stencil inside, own rows at the edges.
+"""The LSMPS operator (mps.lsmps) on the particle lattice, 2D and 3D: a constant stencil inside, own rows at the edges.
 
 On the reference lattice every particle whose neighbourhood is complete and that has no face fits
 the same least-squares system, so its operator block per neighbour offset k is one matrix B_k for
@@ -78,4 +78,71 @@ def listed_rows_2d(pos, x0, at, indptr, indices, blocks, out):
             for b in range(indptr[p], indptr[p + 1]):
                 j = indices[b]
                 s += blocks[b, c, 0] * ((pos[j, 0] - x0[j, 0]) - uix) + blocks[b, c, 1] * ((pos[j, 1] - x0[j, 1]) - uiz)
+            out[p, c] = s
+
+
+@kernel(parallel=True)
+def stencil_blocks_3d(y, nz, ny, nx, off, reach, blocks, own, own_indptr, own_indices, own_blocks, out):
+    """The 3D form of stencil_blocks_2d: y (3, n) rows of a (z, y, x) lattice, off (K, 3) in the
+    array axes' order, blocks (K, C, 3); the stencil runs along the x rows of every (z, y) line at
+    least `reach` inside the box, then the own rows overwrite their particles."""
+    C = out.shape[1]
+    m = max(nx - 2 * reach, 0)
+    plane = ny * nx
+    for iz in prange(reach, nz - reach):
+        acc = np.zeros((C, m), out.dtype)
+        for iy in range(reach, ny - reach):
+            acc[:] = 0.0
+            i0 = iz * plane + iy * nx + reach
+            xi, yi, zi = y[0, i0:i0 + m], y[1, i0:i0 + m], y[2, i0:i0 + m]
+            for k in range(off.shape[0]):
+                j0 = i0 + off[k, 0] * plane + off[k, 1] * nx + off[k, 2]
+                xj, yj, zj = y[0, j0:j0 + m], y[1, j0:j0 + m], y[2, j0:j0 + m]
+                for c in range(C):
+                    b0, b1, b2 = blocks[k, c, 0], blocks[k, c, 1], blocks[k, c, 2]
+                    a = acc[c]
+                    for t in range(m):
+                        a[t] += b0 * (xj[t] - xi[t]) + b1 * (yj[t] - yi[t]) + b2 * (zj[t] - zi[t])
+            for c in range(C):
+                oc, ac = out[i0:i0 + m, c], acc[c]
+                for t in range(m):
+                    oc[t] = ac[t]
+    for p in prange(own.shape[0]):
+        i = own[p]
+        for c in range(C):
+            s = 0.0
+            for b in range(own_indptr[p], own_indptr[p + 1]):
+                j = own_indices[b]
+                s += (own_blocks[b, c, 0] * (y[0, j] - y[0, i]) + own_blocks[b, c, 1] * (y[1, j] - y[1, i])
+                      + own_blocks[b, c, 2] * (y[2, j] - y[2, i]))
+            out[i, c] = s
+
+
+@kernel(parallel=True)
+def field_rows_3d(field, rows):
+    """rows[c, i] = field[i, c] for a (n, 3) field: the 3D stencil's operand."""
+    for i in prange(field.shape[0]):
+        rows[0, i], rows[1, i], rows[2, i] = field[i, 0], field[i, 1], field[i, 2]
+
+
+@kernel(parallel=True)
+def damped_displacement_rows_3d(pos, x0, w, zeta, rows):
+    """The 3D form of damped_displacement_rows_2d."""
+    for i in prange(pos.shape[0]):
+        for c in range(3):
+            rows[c, i] = (pos[i, c] - x0[i, c]) - zeta * w[i, c]
+
+
+@kernel(parallel=True)
+def listed_rows_3d(pos, x0, at, indptr, indices, blocks, out):
+    """The 3D form of listed_rows_2d: blocks (bonds, C, 3)."""
+    for p in prange(at.shape[0]):
+        i = at[p]
+        ui0, ui1, ui2 = pos[i, 0] - x0[i, 0], pos[i, 1] - x0[i, 1], pos[i, 2] - x0[i, 2]
+        for c in range(out.shape[1]):
+            s = 0.0
+            for b in range(indptr[p], indptr[p + 1]):
+                j = indices[b]
+                s += (blocks[b, c, 0] * ((pos[j, 0] - x0[j, 0]) - ui0) + blocks[b, c, 1] * ((pos[j, 1] - x0[j, 1]) - ui1)
+                      + blocks[b, c, 2] * ((pos[j, 2] - x0[j, 2]) - ui2))
             out[p, c] = s

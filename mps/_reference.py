@@ -143,13 +143,25 @@ class BondListOperator:
         self.bonds, self.B, self.D, self.S = bonds, op["B"].astype(run.pos.dtype), op["D"], op["S"]
 
     def apply(self, y: np.ndarray, out: np.ndarray) -> None:
-        _schemes.lsmps_operator_2d(np.ascontiguousarray(y.T), self.bonds.indptr, self.bonds.indices, self.B, out)
+        if len(y) == 2:
+            _schemes.lsmps_operator_2d(np.ascontiguousarray(y.T), self.bonds.indptr, self.bonds.indices, self.B, out)
+        else:
+            out[:] = self._sum(self.B, y.T)
 
     def gradient(self, u: np.ndarray) -> np.ndarray:
         u = np.ascontiguousarray(u.T)
+        if u.shape[1] == 3:
+            return self._sum(self.D, u)
         g = np.zeros((len(u), 2, 2))
         _schemes.lsmps_gradient_2d(u, np.zeros_like(u), self.bonds.indptr, self.bonds.indices, self.D, g)
         return g
+
+    def _sum(self, blocks: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """sum_j blocks_ij (u_j - u_i) per particle, in numpy (the 3D reference)."""
+        i_of = np.repeat(np.arange(len(u)), np.diff(self.bonds.indptr))
+        out = np.zeros((len(u),) + blocks.shape[1:-1])
+        np.add.at(out, i_of, np.einsum("b...e,be->b...", blocks, u[self.bonds.indices] - u[i_of]))
+        return out
 
     def traction_response(self, i: int) -> np.ndarray:
         return self.S[i]

@@ -16,10 +16,12 @@ is first-order accurate on one-sided neighbourhoods and second-order inside, and
 second order overall (a boundary closure one order below the interior keeps the global order).
 The acceleration is Navier's,
 
-    rho a = (lam + 2 mu) grad div u - mu curl curl u
-          = ((lam + 2 mu) H_x,xx + mu H_x,zz + (lam + mu) H_z,xz,  (lam + 2 mu) H_z,zz + mu H_z,xx + (lam + mu) H_x,xz),
+    rho a = (lam + 2 mu) grad div u - mu curl curl u,   rho a_c = mu sum_e H_c,ee + (lam + mu) sum_e H_e,ce,
 
-linear in the neighbours' differences: a_i = sum_j B_ij (u_j - u_i) + sum_loads g_i T, 2 x 2 blocks B_ij assembled once.
+linear in the neighbours' differences: a_i = sum_j B_ij (u_j - u_i) + sum_loads g_i T, d x d blocks
+B_ij assembled once. 2D and 3D alike: the basis has 5 terms in 2D and 9 in 3D (10 with the constant,
+which the differences cancel); a free face constrains d traction components (n and the tangents), a
+3D edge or corner the union of its faces' rows, with the dependent rows dropped.
 
 The operator K (a = K u) is not symmetric. On a lattice strip its spectrum is real; at corners a
 few surface modes are weakly unstable (Im omega up to 2e-3 cp/l0), so the scheme adds the
@@ -37,15 +39,34 @@ from scene import EDGES, Scene
 
 from .cracks import face_copies
 
-N_TAYLOR = 5  # (r_x, r_z, r_x^2/2, r_x r_z, r_z^2/2), each in units of l0
+COLUMNS = {2: ("x", "z"), 3: ("x", "y", "z")}  # the position columns per dimension
+
+
+def hessian_pairs(dim: int) -> list[tuple[int, int]]:
+    """The Taylor basis's quadratic terms as column pairs (a, b), a <= b: (x x, x z, z z) in 2D,
+    (x x, x y, x z, y y, y z, z z) in 3D."""
+    return [(a, b) for a in range(dim) for b in range(a, dim)]
+
+
+def n_taylor(dim: int) -> int:
+    """Terms of the second-order Taylor basis without the constant: 5 in 2D, 9 in 3D (the
+    constant, the tenth term in 3D, cancels in the neighbours' differences)."""
+    return dim + len(hessian_pairs(dim))
+
+
+def hessian_index(dim: int, a: int, b: int) -> int:
+    """The basis index of the Hessian entry H[a, b] (symmetric)."""
+    return dim + hessian_pairs(dim).index((min(a, b), max(a, b)))
 
 
 class Face(NamedTuple):
-    """One face of a particle: its outward normal, the traction components it prescribes ("nt"
-    free, "t" or "n" the free component of a driven edge, "" none), and its distance from the
-    particle along the normal in units of l0 (0 on the node layout, 1/2 on the cell layout)."""
+    """One face of a particle: its outward normal, the traction components it prescribes, and its
+    distance from the particle along the normal in units of l0 (0 on the node layout, 1/2 on the
+    cell layout). The components: "n" the normal traction, "t" every tangential one, an axis letter
+    the tangential one along that axis ("nt" free; "t" or "n" plus axes the free components of a
+    driven edge; "" none)."""
 
-    normal: tuple[float, float]
+    normal: tuple[float, ...]
     components: str
     depth: float = 0.0
 
@@ -57,89 +78,120 @@ def lsmps_weight(dist: np.ndarray, re: float, l0: float) -> np.ndarray:
 
 
 def taylor_basis(r: np.ndarray, l0: float) -> np.ndarray:
-    """The second-order Taylor basis of each offset r [m] (n, 2) in units of l0, (n, 5)."""
-    rx, rz = r[:, 0] / l0, r[:, 1] / l0
-    return np.column_stack([rx, rz, 0.5 * rx * rx, rx * rz, 0.5 * rz * rz])
+    """The second-order Taylor basis of each offset r [m] (n, d) in units of l0, (n, n_taylor(d)):
+    the offsets, then r_a r_b per hessian_pairs, halved where a = b."""
+    s = r / l0
+    quad = [s[:, a] * s[:, b] * (0.5 if a == b else 1.0) for a, b in hessian_pairs(r.shape[1])]
+    return np.column_stack([s] + quad)
+
+
+def _tangents(normal: np.ndarray) -> np.ndarray:
+    """Unit tangents of a face (d - 1, d): (-n_z, n_x) in 2D; in 3D the orthonormal complement of n."""
+    if len(normal) == 2:
+        return np.array([[-normal[1], normal[0]]])
+    return np.linalg.svd(normal[None, :])[2][1:]
+
+
+def component_directions(face: Face) -> np.ndarray:
+    """The unit directions (rows, d) of the traction components a face prescribes, one per row of
+    traction_rows, in its order."""
+    n = np.array(face.normal, float)
+    out = []
+    for ch in face.components:
+        if ch == "n":
+            out.append(n[None, :])
+        elif ch == "t":
+            out.append(_tangents(n))
+        else:
+            out.append(np.eye(len(n))[[COLUMNS[len(n)].index(ch)]])
+    return np.concatenate(out + [np.zeros((0, len(n)))])
 
 
 def traction_rows(face: Face, lam: float, mu: float) -> np.ndarray:
-    """Rows c with c . a = (sigma(g) n) l0 / mu for the fit's unknowns a = (x fit, z fit) (10): the
-    traction's components along the normal ("n") and the tangent ("t") that a face prescribes, with
-    the gradient taken on the face, g + H d for a face at d = depth l0 n from the particle (the
-    fit's Taylor expansion, so that a face off the particle keeps the fit's order)."""
-    nx, nz = face.normal
-    dx, dz = face.depth * nx, face.depth * nz
-    # l0 times du_c/dx and du_c/dz on the face from the fit of component c (offset 0 for x, 5 for z):
-    # a[0] + a[2] dx + a[3] dz and a[1] + a[3] dx + a[4] dz in units of l0
-    ddx, ddz = np.zeros(5), np.zeros(5)
-    ddx[[0, 2, 3]] = (1.0, dx, dz)
-    ddz[[1, 3, 4]] = (1.0, dx, dz)
-    zero = np.zeros(5)
-    uxx, uxz = np.concatenate([ddx, zero]), np.concatenate([ddz, zero])
-    uzx, uzz = np.concatenate([zero, ddx]), np.concatenate([zero, ddz])
-    lam_, l2m = lam / mu, (lam + 2 * mu) / mu
-    tx = (l2m * nx) * uxx + (lam_ * nx) * uzz + nz * (uxz + uzx)
-    tz = nx * (uxz + uzx) + (lam_ * nz) * uxx + (l2m * nz) * uzz
-    components = face.components
-    rows = []
-    if "n" in components:
-        rows.append(nx * tx + nz * tz)
-    if "t" in components:
-        rows.append(-nz * tx + nx * tz)
-    return np.array(rows).reshape(-1, 10)
+    """Rows c with c . a = (t . sigma(g) n) l0 / mu for the fit's unknowns a (d fits of n_taylor(d)
+    terms), one per prescribed direction t (component_directions), with the gradient taken on the
+    face, g + H d for a face at d = depth l0 n from the particle (the fit's Taylor expansion, so
+    that a face off the particle keeps the fit's order)."""
+    n = np.array(face.normal, float)
+    dim, nt = len(n), n_taylor(len(n))
+    depth = face.depth * n
+    # l0 du_c/dx_e on the face as a row over the unknowns: a_c[e] + sum_f H_c[e, f] depth_f
+    grad = np.zeros((dim, dim, dim * nt))
+    for c in range(dim):
+        for e in range(dim):
+            grad[c, e, c * nt + e] = 1.0
+            for f in range(dim):
+                grad[c, e, c * nt + hessian_index(dim, e, f)] += depth[f]
+    div = np.einsum("ccr->r", grad)
+    # sigma n / mu = (lam/mu) div n + (g + g^T) n
+    traction = (lam / mu) * n[:, None] * div[None, :] + np.einsum("cer,e->cr", grad, n) + np.einsum("ecr,e->cr", grad, n)
+    return component_directions(face) @ traction
+
+
+def navier_rows(lam: float, mu: float, dim: int = 2) -> np.ndarray:
+    """rho l0^2 a = L . a_fit (d, d n_taylor(d)): Navier's rho a_c = mu sum_e H_c[e, e] + (lam + mu)
+    sum_e H_e[c, e] from the fit's Hessian entries."""
+    nt = n_taylor(dim)
+    L = np.zeros((dim, dim * nt))
+    for c in range(dim):
+        for e in range(dim):
+            L[c, c * nt + hessian_index(dim, e, e)] += mu
+            L[c, e * nt + hessian_index(dim, c, e)] += lam + mu
+    return L
+
+
+BOND_CHUNK = 1 << 16  # bonds per gather of the per-particle maps (bounds the assembly's temporaries)
 
 
 def assemble(indptr: np.ndarray, indices: np.ndarray, r0: np.ndarray, w: np.ndarray, l0: float, lam: float,
              mu: float, rho: float, faces: list[tuple[Face, ...]]) -> dict[str, np.ndarray]:
-    """The operator's blocks B (bonds, 2, 2) [1/s^2], the gradient blocks D (bonds, 2, 2, 2) with
-    grad u_i[c, d] = sum_j D[c, d, e] (u_j - u_i)_e, and per particle the acceleration per unit
-    traction on its face, S (particles, 2, 2) [m^2/kg] (zero off the faces); faces[i] holds the
-    Faces of particle i."""
-    n = len(indptr) - 1
+    """The operator's blocks B (bonds, d, d) [1/s^2], the gradient blocks D (bonds, d, d, d) with
+    grad u_i[c, e] = sum_j D[c, e, f] (u_j - u_i)_f, and per particle the acceleration per unit
+    traction on its face, S (particles, d, d) [m^(d-1)/kg] (zero off the faces); faces[i] holds the
+    Faces of particle i; d from r0's columns."""
+    n, dim = len(indptr) - 1, r0.shape[1]
+    nt = n_taylor(dim)
+    nu = dim * nt                                                # the joint unknowns (one fit per component)
     i_of = np.repeat(np.arange(n), np.diff(indptr))
-    P = taylor_basis(r0, l0) * w[:, None]                        # w p per bond
-    A = np.zeros((n, N_TAYLOR, N_TAYLOR))
-    np.add.at(A, i_of, P[:, :, None] * taylor_basis(r0, l0)[:, None, :])
-    # joint unknowns (x fit, z fit); one KKT system per particle with its traction rows, formed once
-    # per distinct set of faces (a few: the edges and corners)
-    kinds = {f: _independent(np.concatenate([traction_rows(face, lam, mu) for face in f] + [np.zeros((0, 10))]))
+    basis = taylor_basis(r0, l0)
+    P = basis * w[:, None]                                       # w p per bond
+    A = np.zeros((n, nt, nt))
+    np.add.at(A, i_of, P[:, :, None] * basis[:, None, :])
+    # one KKT system per particle with its traction rows, formed once per distinct set of faces (a
+    # few: the faces, edges and corners)
+    kinds = {f: _independent(np.concatenate([traction_rows(face, lam, mu) for face in f] + [np.zeros((0, nu))]))
              for f in set(map(tuple, faces))}
     rows = [kinds[tuple(f)] for f in faces]
     kmax = max((len(c) for c in rows), default=0)
-    size = 2 * N_TAYLOR + kmax
-    KKT = np.zeros((n, size, size))
-    KKT[:, :N_TAYLOR, :N_TAYLOR] = A
-    KKT[:, N_TAYLOR:2 * N_TAYLOR, N_TAYLOR:2 * N_TAYLOR] = A
+    KKT = np.zeros((n, nu + kmax, nu + kmax))
+    for c in range(dim):
+        KKT[:, c * nt:(c + 1) * nt, c * nt:(c + 1) * nt] = A
     for i, c in enumerate(rows):
         k = len(c)
-        KKT[i, 10:10 + k, :10], KKT[i, :10, 10:10 + k] = c, c.T
-        KKT[i, 10 + k:, 10 + k:] = np.eye(kmax - k)  # unused multipliers: 1 * lambda = 0
+        KKT[i, nu:nu + k, :nu], KKT[i, :nu, nu:nu + k] = c, c.T
+        KKT[i, nu + k:, nu + k:] = np.eye(kmax - k)  # unused multipliers: 1 * lambda = 0
     inv = np.linalg.inv(KKT)
-    M = inv[:, :10, :10]                                          # a = M b
-    Mt = inv[:, :10, 10:]                                         # a = Mt d, d = the constraints' right sides
-    # per bond: a = M_i (b_x, b_z), b_c = sum_j w p_j du_c  ->  da/d(du_x) = M_i[:, :5] w p, da/d(du_z) = M_i[:, 5:] w p
-    cx = np.einsum("bkl,bl->bk", M[i_of, :, :N_TAYLOR], P)
-    cz = np.einsum("bkl,bl->bk", M[i_of, :, N_TAYLOR:], P)
-    L = navier_rows(lam, mu) / (rho * l0 * l0)                   # acceleration from a (2, 10)
-    B = np.stack([np.stack([cx @ L[0], cz @ L[0]], -1), np.stack([cx @ L[1], cz @ L[1]], -1)], 1)
-    G = np.array([[0, 1], [5, 6]])                                # grad u [c, d] = a[G[c, d]] / l0
-    D = np.stack([cx[:, G], cz[:, G]], -1) / l0
-    S = np.zeros((n, 2, 2))
-    # a unit traction component on the face: d = t l0 / mu on its rows, (k, 2) per distinct set of faces
+    del KKT
+    M = inv[:, :nu, :nu]                                         # a = M b, b = (sum_j w p du_c)_c
+    L = navier_rows(lam, mu, dim) / (rho * l0 * l0)              # acceleration from a
+    grad_rows = [c * nt + e for c in range(dim) for e in range(dim)]  # grad u [c, e] = a[c nt + e] / l0
+    # per particle and input component f: the acceleration and gradient maps of b_f (n, d, nt), (n, d d, nt)
+    LM = np.einsum("cu,nuv->ncv", L, M).reshape(n, dim, dim, nt)
+    GM = M[:, grad_rows, :].reshape(n, dim * dim, dim, nt) / l0
+    B, D = np.empty((len(indices), dim, dim)), np.empty((len(indices), dim * dim, dim))
+    for s in range(0, len(indices), BOND_CHUNK):
+        b = slice(s, s + BOND_CHUNK)
+        B[b] = np.einsum("bcfv,bv->bcf", LM[i_of[b]], P[b])
+        D[b] = np.einsum("bgfv,bv->bgf", GM[i_of[b]], P[b])
+    S = np.zeros((n, dim, dim))
+    # a unit traction component on the face: right sides t l0 / mu on its rows, (k, d) per distinct set of faces
+    Mt = inv[:, :nu, nu:]                                        # a = Mt (the constraints' right sides)
     loads = {f: _traction_to_rhs(f, kinds[f], lam, mu) * l0 / mu for f in kinds if any(face.components == "nt" for face in f)}
     for i, f in enumerate(faces):
         T = loads.get(tuple(f))
         if T is not None:
             S[i] = L @ (Mt[i, :, :len(T)] @ T)
-    return {"B": B, "D": D, "S": S}
-
-
-def navier_rows(lam: float, mu: float) -> np.ndarray:
-    """rho l0^2 a = L . a_fit: the Navier acceleration from the fit's unknowns (Hessian entries a[2:5], a[7:10])."""
-    L = np.zeros((2, 10))
-    L[0, [2, 4, 8]] = (lam + 2 * mu, mu, lam + mu)
-    L[1, [9, 7, 3]] = (lam + 2 * mu, mu, lam + mu)
-    return L
+    return {"B": B, "D": D.reshape(-1, dim, dim, dim), "S": S}
 
 
 def _independent(c: np.ndarray) -> np.ndarray:
@@ -151,17 +203,13 @@ def _independent(c: np.ndarray) -> np.ndarray:
 
 
 def _traction_to_rhs(faces: list, basis_rows: np.ndarray, lam: float, mu: float) -> np.ndarray:
-    """(k, 2): the right sides of the orthonormalised constraint rows per unit traction component
-    (x, z) of a load on the particle's first free face (both traction components prescribed)."""
-    raw, per = [], []
+    """(k, d): the right sides of the orthonormalised constraint rows per unit traction component
+    of a load on the particle's first free face (every traction component prescribed)."""
     loaded = next((k for k, face in enumerate(faces) if face.components == "nt"), None)
-    for k, face in enumerate(faces):
-        for c, row in zip(face.components, traction_rows(face, lam, mu)):
-            raw.append(row)
-            nx, nz = face.normal
-            per.append(([nx, nz] if c == "n" else [-nz, nx]) if k == loaded else [0.0, 0.0])
-    coef, *_ = np.linalg.lstsq(np.array(raw).T, basis_rows.T, rcond=None)  # basis_rows = coef.T @ raw
-    return coef.T @ np.array(per)
+    raw = np.concatenate([traction_rows(face, lam, mu) for face in faces])
+    per = np.concatenate([component_directions(face) * (k == loaded) for k, face in enumerate(faces)])
+    coef, *_ = np.linalg.lstsq(raw.T, basis_rows.T, rcond=None)  # basis_rows = coef.T @ raw
+    return coef.T @ per
 
 
 def release_times(scene: Scene) -> list[float]:
@@ -172,32 +220,34 @@ def release_times(scene: Scene) -> list[float]:
 
 def free_faces(scene: Scene, x0: np.ndarray, l0: float, t: float = 0.0, layout: str = "node",
                width: int = 0) -> list[tuple[Face, ...]]:
-    """Per particle, the Faces of the box edges it serves at time t. Node layout: the particles on
-    an edge, with the components it prescribes: "nt" free (a drive released after its wavelet ended
-    before t included), "t" or "n" the free component of a driven edge, "" where every component
-    is prescribed. Cell layout: the outer row l0/2 inside each free edge, at depth 1/2 (driven and
-    fixed edges act through their ghost rows, mps.layout). A symmetry edge has no face (its mirror
+    """Per particle, the Faces of the box edges (3D: faces) it serves at time t. Node layout: the
+    particles on an edge, with the components it prescribes: "nt" free (a drive released after its
+    wavelet ended before t included), the free components of a driven edge ("t" driven normally;
+    "n" and the other tangent's axis driven tangentially), "" where every component is prescribed.
+    Cell layout: the outer row l0/2 inside each free edge, at depth 1/2 (driven and fixed edges act
+    through their ghost rows, mps.layout). A symmetry edge has no face (its mirror
     rows continue the body, mps.edges); an absorbing edge's layer, `width` rows, ends in a free face."""
-    L = {"x": scene.geometry.Lx, "z": scene.geometry.Lz}
-    col = {"x": 0, "z": 1}
+    L = {"x": scene.geometry.Lx, "y": scene.geometry.Ly, "z": scene.geometry.Lz}
+    columns = COLUMNS[scene.dim]
     cp = scene.material.cp(scene.dim)
     depth = 0.5 if layout == "cell" else 0.0
     out = [()] * len(x0)  # one shared empty tuple: a particle without faces costs a pointer
     for name, b in scene.edges():
         axis, side = EDGES[name]
-        normal = tuple(float((2 * side - 1) * (a == axis)) for a in ("x", "z"))
+        normal = tuple(float((2 * side - 1) * (a == axis)) for a in columns)
         released = b.kind == "driven" and b.after == "free" and t > b.wavelet.end_time(cp)
         if b.kind in ("free", "absorbing") or released:
             comps = "nt"
         elif layout == "cell" or b.kind == "symmetry":
             continue
         elif b.kind == "driven" and b.others == "free":
-            comps = "t" if b.driven_axis(axis) == axis else "n"
+            driven = b.driven_axis(axis)
+            comps = "t" if driven == axis else "n" + "".join(a for a in columns if a not in (axis, driven))
         else:
             comps = ""
         beyond = width if b.kind == "absorbing" else 0  # the layer's outer end
         at = side * L[axis] + (2 * side - 1) * (beyond - depth) * l0
-        for i in np.flatnonzero(np.isclose(x0[:, col[axis]], at, atol=1e-9 * l0)):
+        for i in np.flatnonzero(np.isclose(x0[:, columns.index(axis)], at, atol=1e-9 * l0)):
             out[i] += (Face(normal, comps, depth),)
     return out
 
@@ -218,8 +268,8 @@ def crack_faces(faces: list, cracks: list[CrackNodes], x0: np.ndarray, n_lattice
         start += len(plus)
 
 
-def node_volumes(faces: list, l0: float) -> np.ndarray:
-    """The particles' volumes [m^2 per unit thickness]: on the node layout the nodes' trapezoidal
-    l0^2 / 2^(edges through the node); on the cell layout the cells' l0^2 (a face at depth 1/2
-    bounds the cell)."""
-    return l0 * l0 * 0.5 ** np.array([sum(face.depth == 0.0 for face in f) if f else 0 for f in faces], float)
+def node_volumes(faces: list, l0: float, dim: int = 2) -> np.ndarray:
+    """The particles' volumes [m^d; per unit thickness in 2D]: on the node layout the nodes'
+    trapezoidal l0^d / 2^(faces through the node); on the cell layout the cells' l0^d (a face at
+    depth 1/2 bounds the cell)."""
+    return l0 ** dim * 0.5 ** np.array([sum(face.depth == 0.0 for face in f) if f else 0 for f in faces], float)

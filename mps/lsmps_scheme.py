@@ -1,7 +1,7 @@
 """The lsmps scheme (mps.lsmps's fits) as a registered scheme, its operator on the particle lattice.
 
 The operator K (a = K u) is assembled once per stage of the edges, in float64, as a constant
-stencil of 2 x 2 blocks per neighbour offset for the particles whose neighbourhood is complete and
+stencil of d x d blocks per neighbour offset for the particles whose neighbourhood is complete and
 that have no face (one fit serves them all), and rows of their own for the others: the particles
 within reach of the lattice's box and those next to a crack (mps.bonds.frame_bonds and own_rows
 hold only these rows). The passes (mps._lsmps) apply both; the bond-list operator over every
@@ -19,10 +19,10 @@ from .state import Particles
 
 def interior_blocks(run: Particles, re: float) -> dict[str, np.ndarray]:
     """The operator's and the gradient's blocks per stencil offset of a particle with a complete
-    neighbourhood and no face (B (K, 2, 2), D (K, 2, 2, 2)), in float64."""
+    neighbourhood and no face (B (K, d, d), D (K, d, d, d)), in float64."""
     off = run.stencil.off
-    r0 = off[:, ::-1] * run.l0                         # (dz, dx) offsets -> (x, z) columns
-    dist = np.hypot(r0[:, 0], r0[:, 1])
+    r0 = off[:, ::-1] * run.l0                         # (dz, dx) or (dz, dy, dx) offsets -> (x, z) or (x, y, z) columns
+    dist = np.sqrt((r0 ** 2).sum(1))
     K = len(off)
     return assemble(np.array([0, K]), np.arange(K), r0, lsmps_weight(dist, re, run.l0), run.l0, run.lam, run.mu,
                     run.rho, [[]])
@@ -35,7 +35,7 @@ class LatticeOperator:
 
     def __init__(self, run: Particles, interior: dict[str, np.ndarray], faces: list, re: float):
         b, st = run.bonds, run.stencil
-        dtype = run.pos.dtype
+        dtype, self.dim = run.pos.dtype, run.dim
         self.own = np.flatnonzero(np.diff(b.indptr)).astype(np.int64)
         faced = np.flatnonzero([bool(f) for f in faces])
         if not np.isin(faced, self.own).all():
@@ -44,51 +44,56 @@ class LatticeOperator:
         self.indices = b.indices
         op = assemble(self.indptr, b.indices, b.r0, lsmps_weight(b.dist, re, run.l0), run.l0, run.lam, run.mu, run.rho,
                       [faces[i] for i in self.own])
-        self.nz, self.nx, self.off = st.nz, st.nx, st.off
+        self.shape = (st.nz, st.nx) if self.dim == 2 else (st.nz, st.ny, st.nx)
+        self.off = st.off
         self.reach = int(np.abs(st.off).max())
+        d = self.dim
         self.B, self.B_own = interior["B"].astype(dtype), op["B"].astype(dtype)
-        self.D, self.D_own = interior["D"].reshape(-1, 4, 2), op["D"].reshape(-1, 4, 2)
+        self.D, self.D_own = interior["D"].reshape(-1, d * d, d), op["D"].reshape(-1, d * d, d)
         self.S_own = op["S"]
         self._listed: dict[bytes, tuple] = {}  # rows_of per particle list (the receivers')
 
+    def _blocks(self, y: np.ndarray, blocks: np.ndarray, own_blocks: np.ndarray, out: np.ndarray) -> None:
+        """out = the stencil's and the own rows' blocks applied to the rows y (d, n)."""
+        kernel = _lsmps.stencil_blocks_2d if self.dim == 2 else _lsmps.stencil_blocks_3d
+        kernel(y, *self.shape, self.off, self.reach, blocks, self.own, self.indptr, self.indices, own_blocks, out)
+
     def apply(self, y: np.ndarray, out: np.ndarray) -> None:
-        """out (n, 2) = K y: accelerations from a displacement-like field given as rows y (2, n), in the state's dtype."""
-        _lsmps.stencil_blocks_2d(y, self.nz, self.nx, self.off, self.reach, self.B, self.own, self.indptr, self.indices,
-                                 self.B_own, out)
+        """out (n, d) = K y: accelerations from a displacement-like field given as rows y (d, n), in the state's dtype."""
+        self._blocks(y, self.B, self.B_own, out)
 
     def gradient(self, u: np.ndarray) -> np.ndarray:
-        """grad u per particle (n, 2, 2), [c, d] = d u_c / d x_d, of a float64 displacement given as rows u (2, n)."""
-        g = np.zeros((u.shape[1], 4))
-        _lsmps.stencil_blocks_2d(u, self.nz, self.nx, self.off, self.reach, self.D, self.own, self.indptr, self.indices,
-                                 self.D_own, g)
-        return g.reshape(-1, 2, 2)
+        """grad u per particle (n, d, d), [c, e] = d u_c / d x_e, of a float64 displacement given as rows u (d, n)."""
+        g = np.zeros((u.shape[1], self.dim ** 2))
+        self._blocks(u, self.D, self.D_own, g)
+        return g.reshape(-1, self.dim, self.dim)
 
     def rows_of(self, at: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(indptr, indices, gradient blocks) of the listed lattice particles' rows: an own
         particle's own, any other's the stencil's offsets (for `listed_rows_2d`)."""
         k = np.searchsorted(self.own, at)
         mine = (k < len(self.own)) & (self.own[np.minimum(k, len(self.own) - 1)] == at)
-        flat = self.off[:, 0] * self.nx + self.off[:, 1]
+        flat = self.off @ np.cumprod((1,) + self.shape[:0:-1])[::-1]
         parts = [(self.indices[self.indptr[q]:self.indptr[q + 1]], self.D_own[self.indptr[q]:self.indptr[q + 1]])
                  if m else (i + flat, self.D) for i, q, m in zip(at, k, mine)]
         counts = [len(ix) for ix, _ in parts]
         return (np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
                 np.concatenate([ix for ix, _ in parts] + [np.zeros(0, np.int64)]).astype(np.int64),
-                np.concatenate([blk for _, blk in parts] + [np.zeros((0, 4, 2))]))
+                np.concatenate([blk for _, blk in parts] + [np.zeros((0, self.dim ** 2, self.dim))]))
 
     def gradient_at(self, pos: np.ndarray, x0: np.ndarray, at: np.ndarray) -> np.ndarray:
-        """grad u (len(at), 2, 2) of the listed particles alone, u = pos - x0 (the rows built once per list)."""
+        """grad u (len(at), d, d) of the listed particles alone, u = pos - x0 (the rows built once per list)."""
         key = at.tobytes()
         if key not in self._listed:
             self._listed[key] = self.rows_of(at)
-        out = np.zeros((len(at), 4))
-        _lsmps.listed_rows_2d(pos, x0, at, *self._listed[key], out)
-        return out.reshape(-1, 2, 2)
+        out = np.zeros((len(at), self.dim ** 2))
+        (_lsmps.listed_rows_2d if self.dim == 2 else _lsmps.listed_rows_3d)(pos, x0, at, *self._listed[key], out)
+        return out.reshape(-1, self.dim, self.dim)
 
     def traction_response(self, i: int) -> np.ndarray:
-        """Particle i's acceleration per unit traction (x, z) on its face (2, 2) [m^2/kg]; zero off the faces."""
+        """Particle i's acceleration per unit traction on its face (d, d) [m^(d-1)/kg]; zero off the faces."""
         k = np.searchsorted(self.own, i)
-        return self.S_own[k] if k < len(self.own) and self.own[k] == i else np.zeros((2, 2))
+        return self.S_own[k] if k < len(self.own) and self.own[k] == i else np.zeros((self.dim, self.dim))
 
 
 @register("lsmps")
@@ -98,11 +103,11 @@ class LSMPS(Scheme):
     their particles' fits, and the hyperviscosity -zeta (l0/cp)^3 K^2 v (config.hyperviscosity).
     A linear operator on the displacement, assembled once per stage; the particles carry no rotation."""
 
-    dims, layers, lattice_bound, faces, layouts, hyperviscous = (2,), False, False, True, ("node", "cell"), True
+    dims, layers, lattice_bound, faces, layouts, hyperviscous = (2, 3), False, False, True, ("node", "cell"), True
     lattice_passes, stencil_rows, frame_rows = True, True, {}
     # peak run memory per particle (measured as Scheme.bytes_per_particle: 231 B at 1e6 particles, 229 B at 2e6,
     # float64; the whole bond list and per-particle fits took 11.5 kB)
-    bytes_per_particle = {2: 240}
+    bytes_per_particle = {2: 240, 3: 700}
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)
@@ -116,9 +121,10 @@ class LSMPS(Scheme):
         cp = np.sqrt((run.lam + 2 * run.mu) / run.rho)
         self.zeta = run.real(hyperviscosity * (run.l0 / cp) ** 3)
         self.w = np.zeros_like(run.pos)      # K v
-        self.rows = np.zeros((2, len(run.pos)), dtype)  # the operand as the stencil's rows: v, then u - zeta' K v
+        self.rows = np.zeros((run.dim, len(run.pos)), dtype)  # the operand as the stencil's rows: v, then u - zeta' K v
         self.x0 = run.x0.astype(dtype)       # the positions start as these, so pos - x0 is the displacement
-        self.volume = node_volumes(run.faces, run.l0)
+        self.volume = node_volumes(run.faces, run.l0, run.dim)
+        self.dim = run.dim
 
     def at_time(self, t: float) -> None:
         """The operator of the edges' stage at time t (a drive released to free changes its faces' fits)."""
@@ -127,40 +133,44 @@ class LSMPS(Scheme):
 
     def pressures(self, run: Particles) -> None:
         """w = K v, the hyperviscosity's operand (the strain energy reads the fits' gradients itself)."""
-        _stencil.field_rows_2d(run.vel, self.rows)
+        (_stencil.field_rows_2d if self.dim == 2 else _lsmps.field_rows_3d)(run.vel, self.rows)
         self.op.apply(self.rows, self.w)
 
     def forces(self, run: Particles) -> None:
         """a = K (u - zeta' K v); alpha stays zero."""
-        _lsmps.damped_displacement_rows_2d(run.pos, self.x0, self.w, self.zeta, self.rows)
+        kernel = _lsmps.damped_displacement_rows_2d if self.dim == 2 else _lsmps.damped_displacement_rows_3d
+        kernel(run.pos, self.x0, self.w, self.zeta, self.rows)
         self.op.apply(self.rows, run.acc)
 
     def gradient(self, run: Particles) -> np.ndarray:
-        """grad u per particle (n, 2, 2), [c, d] = d u_c / d x_d, from the same fits, in double."""
+        """grad u per particle (n, d, d), [c, e] = d u_c / d x_e, from the same fits, in double."""
         return self.op.gradient(np.ascontiguousarray((run.pos.astype(float) - self.x0).T))
 
     def strain_energy(self, run: Particles) -> float:
         """sum_i V_i sigma_i : eps_i / 2 with the nodes' trapezoidal volumes."""
         g = self.gradient(run)
         eps = 0.5 * (g + g.transpose(0, 2, 1))
-        tr = eps[:, 0, 0] + eps[:, 1, 1]
+        tr = np.trace(eps, axis1=1, axis2=2)
         w = 0.5 * run.lam * tr ** 2 + run.mu * np.einsum("icd,icd->i", eps, eps)
         return float(np.sum(self.volume * w * (1.0 if run.share is None else run.share)))
 
     def volumetric_strain(self, run: Particles) -> np.ndarray:
         """tr grad u of the particles' fits (on a free face the fit's, constrained to zero traction)."""
-        g = self.gradient(run)
-        return g[:, 0, 0] + g[:, 1, 1]
+        return np.trace(self.gradient(run), axis1=1, axis2=2)
 
     def rotation(self, run: Particles, at: np.ndarray | None = None) -> np.ndarray:
-        """(d u_z/dx - d u_x/dz) / 2, of every particle or of the listed ones `at`."""
+        """(d u_z/dx - d u_x/dz) / 2 in 2D, |curl u| / 2 in 3D (the angle, as the paper scheme's
+        quaternion gives it), of every particle or of the listed ones `at`."""
         g = self.gradient(run) if at is None else self.op.gradient_at(run.pos, self.x0, at)
-        return 0.5 * (g[:, 1, 0] - g[:, 0, 1])
+        if self.dim == 2:
+            return 0.5 * (g[:, 1, 0] - g[:, 0, 1])
+        curl = np.stack([g[:, 2, 1] - g[:, 1, 2], g[:, 0, 2] - g[:, 2, 0], g[:, 1, 0] - g[:, 0, 1]], 1)
+        return 0.5 * np.linalg.norm(curl, axis=1)
 
     def force_response(self, i: int, direction: np.ndarray, mass: float) -> np.ndarray:
-        """A point force on a free face acts as the traction F / l0 on that face (through the face
-        particle's constrained fit); elsewhere as a body force F / m."""
+        """A point force on a free face acts as the traction F / l0^(d-1) on that face (through the
+        face particle's constrained fit: per unit thickness in 2D); elsewhere as a body force F / m."""
         S = self.op.traction_response(i)
         if np.any(S):
-            return S @ direction / self.l0
+            return S @ direction / self.l0 ** (self.dim - 1)
         return direction / mass

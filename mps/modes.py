@@ -21,37 +21,38 @@ from functools import lru_cache
 import numpy as np
 
 from mpsfdm.shared.lattice import AXES
-from scene import Boundaries, Geometry, Material, Scene
+from scene import Boundaries, Boundary, Geometry, Material, Scene
 
-from .bonds import lattice_bonds
+from .bonds import lattice, lattice_bonds
 from .lsmps import assemble, free_faces, lsmps_weight
 
-PLATE = (24, 10)        # particles along x and z of the analysed free plate
+PLATE = {2: (24, 10), 3: (10, 6, 6)}  # particles along x and z (3D: x, y, z) of the analysed free plate
 GROWTH_FLOOR = 1e-6     # max Re(s) l0/cp of the rigid-body modes by rounding
 MARGIN = 1.5            # the rule's value over the analysed plate's smallest zeta
 ZETA_GRID = np.geomspace(1e-5, 0.2, 121)  # up to the config's limit
 
 
 @lru_cache(maxsize=32)
-def scaled_spectrum(nu: float, plane: str, layout: str, re: float) -> np.ndarray:
-    """Eigenvalues of K (l0/cp)^2 of a free PLATE plate (l0 = 1, unit density and stiffness)."""
-    nx, nz = PLATE
+def scaled_spectrum(nu: float, plane: str, layout: str, re: float, dim: int = 2) -> np.ndarray:
+    """Eigenvalues of K (l0/cp)^2 of a free PLATE[dim] plate (l0 = 1, unit density and stiffness)."""
+    counts = dict(zip(("x", "z") if dim == 2 else ("x", "y", "z"), PLATE[dim]))
     cell = layout == "cell"
     mat = Material(1.0, 1.0, nu, plane)
-    scene = Scene(name="corner_modes", material=mat, duration=1.0, boundaries=Boundaries(),
-                  geometry=Geometry(Lx=float(nx - 1 + cell), Lz=float(nz - 1 + cell)))
-    bonds = lattice_bonds({"z": nz, "x": nx}, 1.0, AXES[2], re)
-    x0 = np.stack(np.meshgrid(np.arange(nx, dtype=float), np.arange(nz, dtype=float)), -1).reshape(-1, 2) + 0.5 * cell
-    op = assemble(bonds.indptr, bonds.indices, bonds.r0, lsmps_weight(bonds.dist, re, 1.0), 1.0, mat.lam(2), mat.mu, mat.rho,
-                  free_faces(scene, x0, 1.0, layout=layout))
+    lengths = {f"L{a}": float(k - 1 + cell) for a, k in counts.items()}
+    free = Boundaries() if dim == 2 else Boundaries(front=Boundary(), back=Boundary())
+    scene = Scene(name="corner_modes", material=mat, duration=1.0, boundaries=free, geometry=Geometry(**lengths))
+    bonds = lattice_bonds(counts, 1.0, AXES[dim], re)
+    x0 = lattice(counts, 1.0, AXES[dim]) + 0.5 * cell
+    op = assemble(bonds.indptr, bonds.indices, bonds.r0, lsmps_weight(bonds.dist, re, 1.0), 1.0, mat.lam(dim), mat.mu,
+                  mat.rho, free_faces(scene, x0, 1.0, layout=layout))
     n = len(x0)
-    K = np.zeros((2 * n, 2 * n))
+    K = np.zeros((dim * n, dim * n))
     i_of = np.repeat(np.arange(n), np.diff(bonds.indptr))
-    for c in range(2):
-        for e in range(2):
-            np.add.at(K, (2 * i_of + c, 2 * bonds.indices + e), op["B"][:, c, e])
-            np.add.at(K, (2 * i_of + c, 2 * i_of + e), -op["B"][:, c, e])
-    return np.linalg.eigvals(K) / mat.cp(2) ** 2
+    for c in range(dim):
+        for e in range(dim):
+            np.add.at(K, (dim * i_of + c, dim * bonds.indices + e), op["B"][:, c, e])
+            np.add.at(K, (dim * i_of + c, dim * i_of + e), -op["B"][:, c, e])
+    return np.linalg.eigvals(K) / mat.cp(dim) ** 2
 
 
 def growth(lam: np.ndarray, zeta: float) -> float:
@@ -62,10 +63,10 @@ def growth(lam: np.ndarray, zeta: float) -> float:
     return float(np.maximum(((-c + root) / 2).real, ((-c - root) / 2).real).max())
 
 
-def corner_mode_zeta(material: Material, layout: str, re: float) -> float:
+def corner_mode_zeta(material: Material, layout: str, re: float, dim: int = 2) -> float:
     """MARGIN times the smallest zeta of ZETA_GRID that leaves no mode of the analysed plate growing
     faster than GROWTH_FLOOR, capped at the grid's end (the config's limit)."""
-    lam = scaled_spectrum(round(material.nu, 12), material.plane, layout, round(re, 12))
+    lam = scaled_spectrum(round(material.nu, 12), material.plane if dim == 2 else "strain", layout, round(re, 12), dim)
     for zeta in ZETA_GRID:
         if growth(lam, zeta) < GROWTH_FLOOR:
             return float(min(MARGIN * zeta, ZETA_GRID[-1]))
@@ -77,4 +78,4 @@ def hyperviscosity(scene: Scene, config: object) -> float:
     the other schemes have no hyperviscosity)."""
     if config.hyperviscosity is not None:
         return float(config.hyperviscosity)
-    return corner_mode_zeta(scene.material, config.layout, config.re) if config.scheme == "lsmps" else 0.0
+    return corner_mode_zeta(scene.material, config.layout, config.re, scene.dim) if config.scheme == "lsmps" else 0.0

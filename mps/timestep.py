@@ -7,7 +7,7 @@ from functools import lru_cache
 import numpy as np
 
 from mpsfdm.shared.lattice import node_counts
-from scene import Boundaries, ConfigError, Geometry, Scene
+from scene import Boundaries, Boundary, ConfigError, Geometry, Scene
 
 from .build import build_particles, scheme_of
 from .config import MPSConfig
@@ -39,9 +39,9 @@ def stable_dt(scene: Scene, config: MPSConfig) -> float:
         lattice = SCHEMES[config.scheme].lattice_bound
         if lattice:
             w = _omega_max(scene.dim, config.re, config.spacing, m.rho, m.lam(scene.dim), m.mu, config.pressure == "pj")
-        if scene.dim == 2 and not (lattice and lattice_bound_holds(m.nu, config)):
+        if not (lattice and (scene.dim == 3 or lattice_bound_holds(m.nu, config))):
             w = max(w, _omega_max_numeric(m, config.spacing, config.re, config.scheme, config.n0, config.hourglass,
-                                          pressure=config.pressure, layout=config.layout))
+                                          pressure=config.pressure, layout=config.layout, dim=scene.dim))
         limits.append(damped_limit(w, config.spacing / m.cp(scene.dim), hyperviscosity(scene, config))
                       if SCHEMES[config.scheme].hyperviscous else 2.0 / w)
     return min(limits)
@@ -68,28 +68,37 @@ def damped_limit(omega_max: float, l0_over_cp: float, zeta: float) -> float:
     return (-zeta * y ** 3 + math.sqrt(zeta ** 2 * y ** 6 + 4.0)) / omega_max
 
 
+# sides of the free block of _omega_max_numeric per dimension (3D: 1,000 particles)
+BLOCK_SIDE = {2: 16, 3: 10}
+
+
 @lru_cache(maxsize=64)
-def _omega_max_numeric(material, l0, re, scheme, n0, hourglass, n_side=16, iterations=400, pressure="pij", layout="node"):
+def _omega_max_numeric(material, l0, re, scheme, n0, hourglass, iterations=400, pressure="pij", layout="node", dim=2):
     """Largest |eigenvalue|^(1/2) of the linearised map y -> -(acc, alpha)(x0 + y) (translations
-    and rotations; the mass and inertia are inside the accelerations), by power iteration on a
-    free n_side x n_side block of the layout at amplitude 1e-7 l0."""
-    block = Scene(name="omega_max_block", material=material, duration=1.0, boundaries=Boundaries(),
-                  geometry=Geometry(Lx=(n_side - 1) * l0, Lz=(n_side - 1) * l0))
+    and, in 2D, rotations; the mass and inertia are inside the accelerations), by power iteration
+    on a free block of BLOCK_SIDE[dim] particles a side of the layout at amplitude 1e-7 l0. In 3D
+    only a scheme whose particles carry no rotation (lsmps) reaches it: the paper scheme's 3D
+    bound is the lattice's."""
+    side = (BLOCK_SIDE[dim] - 1) * l0
+    faces = Boundaries() if dim == 2 else Boundaries(front=Boundary(), back=Boundary())
+    block = Scene(name="omega_max_block", material=material, duration=1.0, boundaries=faces,
+                  geometry=Geometry(Lx=side, Lz=side, Ly=side if dim == 3 else None))
     cfg = MPSConfig(spacing=l0, re=re, scheme=scheme, n0=n0, hourglass=hourglass, pressure=pressure,
                     check_stability=False, dt=1.0, layout=layout)
     _, run, _, _ = build_particles(block, cfg, node_counts(block, l0))
     scheme = scheme_of(run, cfg, 0.0)  # the power iteration has no velocity for a hyperviscosity to damp
     rng = np.random.default_rng(0)
-    y = rng.standard_normal((len(run.x0), 3))
+    y = rng.standard_normal((len(run.x0), dim + (dim == 2)))
     amp = 1e-7 * l0
     lam_est = 0.0
     for _ in range(iterations):
         y /= np.linalg.norm(y)
-        run.pos[:] = run.x0 + amp * y[:, :2]
-        run.theta[:] = amp / l0 * y[:, 2]
+        run.pos[:] = run.x0 + amp * y[:, :dim]
+        if dim == 2:
+            run.theta[:] = amp / l0 * y[:, 2]
         scheme.pressures(run)
         scheme.forces(run)
-        Ay = -np.concatenate([run.acc, (run.alpha * l0)[:, None]], 1) / amp
+        Ay = -(np.concatenate([run.acc, (run.alpha * l0)[:, None]], 1) if dim == 2 else run.acc) / amp
         lam_est = float(np.dot(Ay.ravel(), y.ravel()))
         y = Ay
     return math.sqrt(abs(lam_est))

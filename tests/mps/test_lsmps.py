@@ -191,10 +191,10 @@ def test_settings_the_scheme_cannot_serve_are_refused_with_the_key_named(change,
 
 
 def test_scenes_the_scheme_cannot_serve_are_refused_with_the_key_named():
-    """A 3D scene and a layered body: refused naming config.scheme, before any work."""
-    plate = load_scene("uenishi2009")
-    layered = replace(plate, layers=(Layer("z", 0.0, 0.09, Material(2000.0, 1e4, 0.25)),))
-    cases = [load_scene("uenishi2009_3d"), layered]
+    """A layered body, 2D and 3D: refused naming config.scheme, before any work (a 3D crack the
+    scene itself refuses)."""
+    layer = (Layer("z", 0.0, 0.09, Material(2000.0, 1e4, 0.25)),)
+    cases = [replace(load_scene(name), layers=layer) for name in ("uenishi2009", "uenishi2009_3d")]
     for scene in cases:
         with pytest.raises(ConfigError) as err:
             mps.MPSRun(scene, mps.MPSConfig(spacing=0.01 if scene.dim == 2 else 0.02, scheme="lsmps"))

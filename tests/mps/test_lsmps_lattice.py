@@ -14,7 +14,7 @@ from mps._reference import use_bond_lists
 from mps.bonds import frame_bonds, lattice_bonds, own_rows
 from scene import Boundary, ConfigError, SceneError
 
-SCENES = [(label, scene) for label, scene, *_ in CATALOGUE if scene.dim == 2 and not scene.layers]
+SCENES = [(label, scene) for label, scene, *_ in CATALOGUE if not scene.layers]
 _released = next(s for label, s in SCENES if "released" in label)
 SCENES += [("Lamb's block", plain(LAMB_BLOCK)),  # and a held drive meeting a symmetry edge, which the cell layout serves
            ("2D symmetry edge and a held drive", replace(_released, boundaries=replace(
