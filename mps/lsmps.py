@@ -140,7 +140,7 @@ def navier_rows(lam: float, mu: float, dim: int = 2) -> np.ndarray:
     return L
 
 
-BOND_CHUNK = 1 << 16  # bonds per gather of the per-particle maps (bounds the assembly's temporaries)
+PARTICLE_CHUNK = 1024  # particles per block of the assembly (bounds its temporaries: ~30 MB in 3D)
 
 
 def assemble(indptr: np.ndarray, indices: np.ndarray, r0: np.ndarray, w: np.ndarray, l0: float, lam: float,
@@ -148,50 +148,69 @@ def assemble(indptr: np.ndarray, indices: np.ndarray, r0: np.ndarray, w: np.ndar
     """The operator's blocks B (bonds, d, d) [1/s^2], the gradient blocks D (bonds, d, d, d) with
     grad u_i[c, e] = sum_j D[c, e, f] (u_j - u_i)_f, and per particle the acceleration per unit
     traction on its face, S (particles, d, d) [m^(d-1)/kg] (zero off the faces); faces[i] holds the
-    Faces of particle i; d from r0's columns."""
+    Faces of particle i; d from r0's columns. Assembled PARTICLE_CHUNK particles at a time."""
+    n, dim = len(indptr) - 1, r0.shape[1]
+    nu = dim * n_taylor(dim)                                     # the joint unknowns (one fit per component)
+    # the traction rows and unit loads of each distinct set of faces (a few: the faces, edges and corners)
+    sets = sorted(set(map(tuple, faces)))
+    kind_of = np.array([sets.index(f) for f in map(tuple, faces)] if len(sets) > 1 else [0] * n, np.int64)
+    rows = [_independent(np.concatenate([traction_rows(face, lam, mu) for face in f] + [np.zeros((0, nu))])) for f in sets]
+    loads = [_traction_to_rhs(f, c, lam, mu) * l0 / mu if any(face.components == "nt" for face in f) else None
+             for f, c in zip(sets, rows)]
+    L = navier_rows(lam, mu, dim) / (rho * l0 * l0)              # acceleration from the fit's unknowns
+    B, D = np.empty((len(indices), dim, dim)), np.empty((len(indices), dim * dim, dim))
+    S = np.zeros((n, dim, dim))
+    for p0 in range(0, n, PARTICLE_CHUNK):
+        p = slice(p0, min(n, p0 + PARTICLE_CHUNK))
+        b = slice(indptr[p.start], indptr[p.stop])
+        local = indptr[p.start:p.stop + 1] - indptr[p.start]
+        B[b], D[b], S[p] = _assembled_block(local, r0[b], w[b], l0, L, kind_of[p], rows, loads)
+    return {"B": B, "D": D.reshape(-1, dim, dim, dim), "S": S}
+
+
+def _assembled_block(indptr: np.ndarray, r0: np.ndarray, w: np.ndarray, l0: float, L: np.ndarray, kind_of: np.ndarray,
+                     rows: list[np.ndarray], loads: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(B, D, S) of a block of particles with their bonds (indptr local to the block), each
+    particle's constraint rows and unit loads those of its set of faces kind_of."""
     n, dim = len(indptr) - 1, r0.shape[1]
     nt = n_taylor(dim)
-    nu = dim * nt                                                # the joint unknowns (one fit per component)
+    nu = dim * nt
     i_of = np.repeat(np.arange(n), np.diff(indptr))
     basis = taylor_basis(r0, l0)
     P = basis * w[:, None]                                       # w p per bond
-    A = np.zeros((n, nt, nt))
-    np.add.at(A, i_of, P[:, :, None] * basis[:, None, :])
-    # one KKT system per particle with its traction rows, formed once per distinct set of faces (a
-    # few: the faces, edges and corners)
-    kinds = {f: _independent(np.concatenate([traction_rows(face, lam, mu) for face in f] + [np.zeros((0, nu))]))
-             for f in set(map(tuple, faces))}
-    rows = [kinds[tuple(f)] for f in faces]
-    kmax = max((len(c) for c in rows), default=0)
+    counts = np.diff(indptr)
+    if not counts.all():
+        raise ValueError("a particle without bonds has no fit")
+    A = np.add.reduceat(P[:, :, None] * basis[:, None, :], indptr[:-1], axis=0)  # rows are contiguous (CSR)
+    # one KKT system per particle: the fits' normal equations and its faces' traction rows
+    kmax = max(len(rows[k]) for k in np.unique(kind_of))
     KKT = np.zeros((n, nu + kmax, nu + kmax))
     for c in range(dim):
         KKT[:, c * nt:(c + 1) * nt, c * nt:(c + 1) * nt] = A
-    for i, c in enumerate(rows):
-        k = len(c)
-        KKT[i, nu:nu + k, :nu], KKT[i, :nu, nu:nu + k] = c, c.T
-        KKT[i, nu + k:, nu + k:] = np.eye(kmax - k)  # unused multipliers: 1 * lambda = 0
+    for k in np.unique(kind_of):
+        at, c = kind_of == k, rows[k]
+        m = len(c)
+        KKT[at, nu:nu + m, :nu], KKT[at, :nu, nu:nu + m] = c, c.T
+        KKT[at, nu + m:, nu + m:] = np.eye(kmax - m)  # unused multipliers: 1 * lambda = 0
     inv = np.linalg.inv(KKT)
-    del KKT
     M = inv[:, :nu, :nu]                                         # a = M b, b = (sum_j w p du_c)_c
-    L = navier_rows(lam, mu, dim) / (rho * l0 * l0)              # acceleration from a
     grad_rows = [c * nt + e for c in range(dim) for e in range(dim)]  # grad u [c, e] = a[c nt + e] / l0
-    # per particle and input component f: the acceleration and gradient maps of b_f (n, d, nt), (n, d d, nt)
+    # per particle and input component f: the acceleration and gradient maps of b_f
     LM = np.einsum("cu,nuv->ncv", L, M).reshape(n, dim, dim, nt)
     GM = M[:, grad_rows, :].reshape(n, dim * dim, dim, nt) / l0
-    B, D = np.empty((len(indices), dim, dim)), np.empty((len(indices), dim * dim, dim))
-    for s in range(0, len(indices), BOND_CHUNK):
-        b = slice(s, s + BOND_CHUNK)
-        B[b] = np.einsum("bcfv,bv->bcf", LM[i_of[b]], P[b])
-        D[b] = np.einsum("bgfv,bv->bgf", GM[i_of[b]], P[b])
+    # per particle its bonds' P padded to the longest row, then batched products (no per-bond gather of the maps)
+    slot = np.arange(len(P)) - indptr[i_of]
+    padded = np.zeros((n, counts.max(), nt))
+    padded[i_of, slot] = P
+    B = np.matmul(padded, LM.reshape(n, dim * dim, nt).transpose(0, 2, 1))[i_of, slot].reshape(-1, dim, dim)
+    D = np.matmul(padded, GM.reshape(n, dim ** 3, nt).transpose(0, 2, 1))[i_of, slot].reshape(-1, dim * dim, dim)
+    # a unit traction component on the face: right sides t l0 / mu on its rows (k, d); a = Mt (right sides)
     S = np.zeros((n, dim, dim))
-    # a unit traction component on the face: right sides t l0 / mu on its rows, (k, d) per distinct set of faces
-    Mt = inv[:, :nu, nu:]                                        # a = Mt (the constraints' right sides)
-    loads = {f: _traction_to_rhs(f, kinds[f], lam, mu) * l0 / mu for f in kinds if any(face.components == "nt" for face in f)}
-    for i, f in enumerate(faces):
-        T = loads.get(tuple(f))
-        if T is not None:
-            S[i] = L @ (Mt[i, :, :len(T)] @ T)
-    return {"B": B, "D": D.reshape(-1, dim, dim, dim), "S": S}
+    for k in np.unique(kind_of):
+        if loads[k] is not None:
+            at = kind_of == k
+            S[at] = np.einsum("cu,nuk,kd->ncd", L, inv[at, :nu, nu:nu + len(loads[k])], loads[k])
+    return B, D, S
 
 
 def _independent(c: np.ndarray) -> np.ndarray:

@@ -197,7 +197,7 @@ def test_scenes_the_scheme_cannot_serve_are_refused_with_the_key_named():
     cases = [replace(load_scene(name), layers=layer) for name in ("uenishi2009", "uenishi2009_3d")]
     for scene in cases:
         with pytest.raises(ConfigError) as err:
-            mps.MPSRun(scene, mps.MPSConfig(spacing=0.01 if scene.dim == 2 else 0.02, scheme="lsmps"))
+            mps.MPSRun(scene, mps.MPSConfig(spacing=0.01, scheme="lsmps"))
         assert err.value.field == "config.scheme"
 
 
