@@ -107,7 +107,10 @@ class LSMPS(Scheme):
     lattice_passes, stencil_rows, frame_rows = True, True, {}
     # peak run memory per particle (measured as Scheme.bytes_per_particle: 231 B at 1e6 particles, 229 B at 2e6,
     # float64; the whole bond list and per-particle fits took 11.5 kB)
-    bytes_per_particle = {2: 240, 3: 700}
+    # 3D: 384 B per particle and 11.1 kB more per particle within reach of the box (its own rows' bonds and
+    # B and D blocks, float64), fitted to the measured 3.40 / 1.97 / 1.62 kB per particle at 40^3 / 80^3 / 100^3
+    bytes_per_particle = {2: 240, 3: 390}
+    frame_bytes_per_particle = {3: 11200}
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)

@@ -36,10 +36,17 @@ def work_estimate(scene: Scene, config: MPSConfig, dt: float | None = None) -> t
         dt = config.dt if config.dt is not None else config.courant * config.spacing / scene.fastest_cp()
     body_n = node_counts(scene, config.spacing)
     lo, hi = halo_rows(scene, config.re, absorbing_rows(scene, config))
-    particles = math.prod(body_n[a] + lo[a] + hi[a] for a in body_n)
+    counts = [body_n[a] + lo[a] + hi[a] for a in body_n]
+    particles = math.prod(counts)
     steps = math.ceil(scene.duration / dt)
-    per = SCHEMES[config.scheme].bytes_per_particle
-    return particles * per.get(scene.dim, max(per.values())) + output_bytes(scene, dt, math.prod(body_n.values()), steps), steps
+    scheme = SCHEMES[config.scheme]
+    per = scheme.bytes_per_particle
+    state = particles * per.get(scene.dim, max(per.values()))
+    if scene.dim in scheme.frame_bytes_per_particle:  # the rows of their own of the particles within reach of the box
+        reach = math.ceil(config.re) - 1  # the lattice offsets are shorter than re
+        frame = particles - math.prod(max(n - 2 * reach, 0) for n in counts)
+        state += frame * scheme.frame_bytes_per_particle[scene.dim]
+    return state + output_bytes(scene, dt, math.prod(body_n.values()), steps), steps
 
 
 class MPSRun:

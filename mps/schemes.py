@@ -46,6 +46,7 @@ class Scheme:
     # scaling table: 3D 3080 B at 2.6e6 particles; tests/shared/test_work_memory.py keeps the work
     # estimate within 20 % of it)
     bytes_per_particle = {2: 1200, 3: 3100}
+    frame_bytes_per_particle: dict[int, int] = {}  # per dimension, the added bytes of a particle within reach of the box
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         """re: the influence radius [l0]; hourglass: the hourglass coefficient (TLSPH);

@@ -28,7 +28,7 @@ from scene import load_scene
 from .bench import _square_scene
 
 CASES = (("fdm", 2, {"order": 2}), ("fdm", 3, {"order": 2}), ("mps", 2, {"scheme": "paper"}),
-         ("mps", 2, {"scheme": "lsmps"}), ("mps", 3, {"scheme": "paper"}))
+         ("mps", 2, {"scheme": "lsmps"}), ("mps", 3, {"scheme": "paper"}), ("mps", 3, {"scheme": "lsmps"}))
 START_POINTS = 1e4
 GROWTH = 4.0
 TIME_CAP_S = 300.0      # the longest a single size may be predicted to take (set-up and timed steps)

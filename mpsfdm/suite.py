@@ -154,6 +154,18 @@ def suite(out: Path, quick: bool = False) -> dict:
     assembly = ls["assembly_s"] / (1000 * ls["wall_s"] / ls["steps"])
     target(f"MPS lsmps 2D {ls['particles']:,} particles: the operator's assembly / a 1,000-step run (float32)",
            f"{100 * assembly:.1f} %", "<= 10 %", assembly <= 0.1)
+    # lsmps in 3D beside the paper scheme's 3D rows above, both in float32
+    ls3 = add(bench_mps(n3m, s3m, T, "float32", 3, "lsmps"))
+    add(bench_mps(n3m, s3m, T, "float64", 3, "lsmps"))
+    p3 = next(r for r in mps3 if r["dtype"] == "float32")
+    lo, hi = ls3["mparticle_steps_per_s_range"]
+    plo, phi = p3["mparticle_steps_per_s_range"]
+    share3 = ls3["mparticle_steps_per_s"] / p3["mparticle_steps_per_s"]
+    target("MPS lsmps 3D float32 against the paper scheme's 3D float32", f"{share3:.2f}x ({lo / phi:.2f}-{hi / plo:.2f}; "
+           f"{ls3['mparticle_steps_per_s']:.1f} M)", "measured", None)
+    assembly3 = ls3["assembly_s"] / (1000 * ls3["wall_s"] / ls3["steps"])
+    target(f"MPS lsmps 3D {ls3['particles']:,} particles: the operator's assembly / a 1,000-step run (float32)",
+           f"{100 * assembly3:.1f} %", "measured", None)
     target(f"neighbour build 2D {mps2['float64']['particles']:,} particles", f"{mps2['float64']['neighbour_build_s']:.3f} s",
            "<= 0.2 s", mps2["float64"]["neighbour_build_s"] <= 0.2)
     target(f"neighbour build 3D {mps3[1]['particles']:,} particles", f"{mps3[1]['neighbour_build_s']:.3f} s", "<= 1 s",
@@ -165,7 +177,7 @@ def suite(out: Path, quick: bool = False) -> dict:
                f"{100 * d:.3g} % of the float64 field (L2)", "measured", None)
     # scaling: rate and peak memory from about 1e4 points or particles to the largest run that fits
     res["scaling"] = scaling_table(T, quick)
-    lsmps_rows = [r for r in res["scaling"] if r.get("scheme") == "lsmps"]
+    lsmps_rows = [r for r in res["scaling"] if r.get("scheme") == "lsmps" and r["dim"] == 2]
     at_1e6 = min(lsmps_rows, key=lambda r: abs(math.log(r["size"] / 1e6)))
     per = at_1e6["run_rss_bytes"] / at_1e6["size"]
     target(f"MPS lsmps 2D run memory per particle at {at_1e6['size']:.3g} particles (the scaling row nearest 1e6)",
@@ -174,6 +186,12 @@ def suite(out: Path, quick: bool = False) -> dict:
     fits = MEMORY_SHARE * available_memory() / (at_1e6["estimate_bytes"] / at_1e6["size"])
     target("MPS lsmps 2D: the largest run that fits in the memory share (by its work estimate)",
            f"{fits:.3g} particles (largest run measured {largest:.3g})", ">= 1e7", fits >= 1e7)
+    rows3 = [r for r in res["scaling"] if r.get("scheme") == "lsmps" and r["dim"] == 3]
+    if rows3:
+        big = max(rows3, key=lambda r: r["size"])
+        fits3 = MEMORY_SHARE * available_memory() / (big["estimate_bytes"] / big["size"])
+        target("MPS lsmps 3D: run memory per particle at its largest scaling row, and the largest run that fits",
+               f"{big['run_rss_bytes'] / big['size']:.0f} B at {big['size']:.3g}; about {fits3:.3g} particles fit", "measured", None)
     # the guard's estimate is a target where the guard matters: runs of 64 MiB and more (below, a few
     # MiB of fixed per-run overhead, thread pools and small tables, dominate; the table shows them all)
     for r in (r for r in res["scaling"] if r["run_rss_bytes"] >= GUARDED_BYTES):
