@@ -3,16 +3,19 @@ and corners; mps.lsmps_scheme on the 3D lattice): its fits against exact quadrat
 here from polynomial coefficients (independent of mps.lsmps), the traction-free condition of its
 faces, edges and corners, the corner modes' hyperviscosity from an exact modal analysis, a long run,
 the point force as a face traction, and plane strain realised in 3D against the 2D exact solution."""
+from dataclasses import replace
 from itertools import product
 
 import numpy as np
 import pytest
 
+import mps
+from compare.exact import lamb_reference
 from mps.bonds import lattice, lattice_bonds
 from mps.lsmps import assemble, free_faces
 from mps.modes import corner_mode_zeta
 from mpsfdm.shared.lattice import AXES
-from scene import Boundaries, Boundary, Geometry, Material, Scene, load_scene
+from scene import Boundaries, Boundary, Geometry, Material, PointForce, Receivers, Scene, load_scene
 
 MAT = Material(1000.0, 1000.0, 0.3)
 LAM, MU, RHO = MAT.lam(3), MAT.mu, MAT.rho
@@ -195,3 +198,57 @@ def test_the_3d_zeta_removes_the_corner_modes_growth_and_half_of_it_does_not(lay
     assert _growth(0.3, 0.0, (10, 6, 6)) > 1e-3
     assert _growth(0.3, zeta, (10, 6, 6)) < 1e-6 and _growth(0.3, zeta, (13, 7, 7)) < 1e-6
     assert _growth(0.3, zeta / 2, (10, 6, 6)) > 1e-6
+
+
+def test_a_long_free_box_run_stays_bounded():
+    """A free 3D box (11 x 7 x 7 particles) from seeded noise, 4000 steps at the default Courant
+    number with the 3D rule's zeta: max |v| does not grow (the stability study's criterion). With
+    zeta = 0 its corner modes grow: the same run without the hyperviscosity exceeds the bound."""
+    scene, *_ = _box((11, 7, 7))
+    scene = replace(scene, receivers=Receivers())
+    grown = []
+    for zeta in (None, 0.0):
+        run = mps.MPSRun(scene, mps.MPSConfig(spacing=0.01, scheme="lsmps", hyperviscosity=zeta, check_stability=zeta is None))
+        run.seed_noise(np.random.default_rng(0))
+        run.advance(2000)
+        mid = run.max_speed()
+        run.advance(2000)
+        grown.append(run.max_speed() / mid)
+    assert grown[0] <= 1.5 < grown[1], grown
+
+
+def extruded(scene2: Scene, h: float, rows: int = 4) -> Scene:
+    """A 2D line-load scene as plane strain in 3D: extruded in y over `rows` spacings between
+    symmetry faces (whose mirrors make the lattice infinite in y), its line load F as a point force
+    F h on every node of the load line, the receivers on the middle node line."""
+    f = scene2.forces[0]
+    wav = replace(f.wavelet, amplitude=f.wavelet.amplitude * h)
+    forces = tuple(PointForce(f.x, f.z, wav, y=k * h, fx=f.fx, fz=f.fz) for k in range(rows + 1))
+    rec = Receivers(points=tuple((x, z, rows // 2 * h) for x, z in scene2.receivers.points), interval=scene2.receivers.interval)
+    faces = replace(scene2.boundaries, front=Boundary("symmetry"), back=Boundary("symmetry"))
+    return replace(scene2, geometry=replace(scene2.geometry, Ly=rows * h), forces=forces, receivers=rec, boundaries=faces)
+
+
+def _peak_misfits(ds, exact):
+    """max |d - d_exact| / max |d_exact| per receiver trace, ux then uz."""
+    size = lambda a: np.abs(a).max(axis=1)
+    return np.concatenate([size(ds[f"trace_{c}"].values - e) / size(e) for c, e in zip(("ux", "uz"), exact)])
+
+
+@pytest.mark.slow
+def test_plane_strain_in_3d_reproduces_the_2d_exact_solution():
+    """Lamb's half block (the line load on its symmetry plane) extruded in y between symmetry faces
+    is plane strain: lsmps 3D, its load a point force on every node of the load line (a face
+    traction F / l0^2 through the face particles' fits), against Lamb's exact solution (compare.exact,
+    independent of the solvers) at 10 points per S wavelength: the worst surface misfit within 10 %
+    of lsmps 2D's at the same spacing (measured 7.55 % against 7.33 %, 1.03x), so the 3D faces,
+    edges and point-force traction carry the 2D scheme's accuracy."""
+    s2 = load_scene("lamb_half_block")
+    h = 0.0125
+    d2 = mps.solve(s2, mps.MPSConfig(spacing=h, scheme="lsmps"))
+    exact = lamb_reference(d2)
+    d3 = mps.solve(extruded(s2, h), mps.MPSConfig(spacing=h, scheme="lsmps"))
+    surface = np.isclose([z for _, z in s2.receivers.points], s2.geometry.Lz)
+    pick = np.r_[surface, surface]
+    worst2, worst3 = _peak_misfits(d2, exact)[pick].max(), _peak_misfits(d3, exact)[pick].max()
+    assert worst2 < 0.08 and abs(worst3 / worst2 - 1) < 0.1, (worst2, worst3)

@@ -1,13 +1,14 @@
 """The lsmps operator on the lattice (mps.lsmps_scheme, mps._lsmps: a constant stencil inside, own
 rows at faces, corners, halos and cracks) against the bond-list operator over every particle's
-whole bond list (mps._reference.use_bond_lists), on every 2D scene of the solvers' catalogue that
-lsmps models and on Lamb's block, both layouts; and the rows it builds against the whole list's."""
+whole bond list (mps._reference.use_bond_lists), on every scene of the solvers' catalogue that
+lsmps models (2D and 3D), on Lamb's block and on a 3D box with absorbing faces, both layouts; and
+the rows it builds against the whole list's."""
 from dataclasses import replace
 
 import numpy as np
 import pytest
 from cases import LAMB_BLOCK, plain
-from catalogue import CATALOGUE
+from catalogue import ABSORBING, CATALOGUE
 
 import mps
 from mps._reference import use_bond_lists
@@ -16,7 +17,10 @@ from scene import Boundary, ConfigError, SceneError
 
 SCENES = [(label, scene) for label, scene, *_ in CATALOGUE if not scene.layers]
 _released = next(s for label, s in SCENES if "released" in label)
-SCENES += [("Lamb's block", plain(LAMB_BLOCK)),  # and a held drive meeting a symmetry edge, which the cell layout serves
+_box = next(s for label, s in SCENES if label == "3D box, force")
+# and a held drive meeting a symmetry edge, which the cell layout serves
+SCENES += [("Lamb's block", plain(LAMB_BLOCK)),
+           ("3D absorbing faces and a force", replace(_box, boundaries=replace(ABSORBING, back=Boundary("free")))),
            ("2D symmetry edge and a held drive", replace(_released, boundaries=replace(
                _released.boundaries, top=replace(_released.boundaries.top, after="hold"), right=Boundary("free"))))]
 
@@ -41,8 +45,9 @@ def test_the_rows_built_without_the_whole_list_are_its_rows(n):
 
 
 def _runs(scene, layout, dtype):
+    # absorbing layers 5 rows wide (the scene default, 1.75 wavelengths, would make the 3D box's halo 20x its body)
     config = mps.MPSConfig(spacing=0.01 if scene.geometry.Lx < 2 else 0.05, scheme="lsmps", layout=layout, dtype=dtype,
-                           courant=0.3)
+                           courant=0.3, absorbing_width=5)
     try:
         runs = [mps.MPSRun(scene, config) for _ in range(2)]
     except (ConfigError, SceneError):
@@ -79,7 +84,7 @@ def test_the_lattice_operator_gives_the_bond_lists_fields(layout):
             scale = float(np.abs(b - (want.x0 if name == "pos" else 0.0)).max())
             np.testing.assert_allclose(a, b, rtol=0, atol=1e-10 * scale, err_msg=f"{label}: {name}")
         met.append(label)
-    assert len(met) >= 5, met
+    assert len(met) >= 5 and sum(label.startswith("3D") for label in met) >= 2, met
 
 
 def test_the_lattice_operator_in_float32_stays_at_float32_rounding():
