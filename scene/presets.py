@@ -152,6 +152,20 @@ def uenishi2009_3d() -> Scene:
                    output=Output(snapshot_times=s.output.snapshot_times[:3]))
 
 
+@preset("uenishi2009_3d_smooth", "the 3D slab with the smooth (sin^4-windowed) drive, for order tests in 3D",
+        spacing=0.01, courant=0.5)
+def uenishi2009_3d_smooth() -> Scene:
+    """The slab until the whole drive has entered it (0.55 s, three crossings of its 0.19 m section),
+    with every displacement component at three times that both the MPS's and the order-4 FDM's
+    steps reach exactly at 0.01 m and its halvings (whole multiples of 4 dt at Courant 0.5 = 5 dt at 0.4)."""
+    s = uenishi2009_3d()
+    step = 4 * 0.5 * 0.01 / PAPER_MATERIAL.cp(2)
+    times = tuple(round(k * step, 10) for k in (12, 22, 32))
+    return replace(s, name="uenishi2009_3d_smooth", duration=times[-1],
+                   boundaries=replace(s.boundaries, left=uenishi2009_smooth().boundaries.left),
+                   output=Output(snapshot_times=times, fields=("ux", "uz", "uy")))
+
+
 @preset("plane_wave_3d", "the plane P pulse in a 3D bar between mirror walls", spacing=0.01, courant=0.5)
 def plane_wave_3d() -> Scene:
     s = plane_wave()

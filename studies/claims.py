@@ -48,7 +48,7 @@ METHODS = {"FDM o2": ("fdm", {"order": 2}), "FDM o4": ("fdm", {"order": 4}),
            "MPS tlsph": ("mps", {"scheme": "tlsph"}), "MPS tlsph cell": ("mps", {"scheme": "tlsph", "layout": "cell"}),
            "MPS lsmps": ("mps", {"scheme": "lsmps"}), "MPS lsmps cell": ("mps", {"scheme": "lsmps", "layout": "cell"})}
 SPACINGS = PerMode(smoke=(0.01, 0.005), quick=(0.01, 0.005, 0.0025), full=(0.01, 0.005, 0.0025, 0.00125))
-REFERENCE = PerMode(smoke=(0.005, 0.0025, 0.00125), full=(0.005, 0.0025, 0.00125, 0.000625, 0.0003125))
+REFERENCE = PerMode(smoke=(0.005, 0.0025, 0.00125), quick=(0.0025, 0.00125, 0.000625), full=(0.005, 0.0025, 0.00125, 0.000625, 0.0003125))
 REFERENCE_CONFIG = {"order": 4}  # the preset's courant 0.5
 REFERENCE_MARGIN = 10.0  # a reference resolves an error at least this many times its own uncertainty
 CASES = {"head waves": "the curl around the head-wave arrival on top_1/3/5 against the reference's (relative L2)",

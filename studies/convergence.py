@@ -4,6 +4,8 @@ Scenes and references:
 * uenishi2009 (the paper's kinked drive) and uenishi2009_smooth: relative L2 of u over all paper
   snapshots against the finest order-4 FDM run (for uenishi2009 the claims study's reference, the
   finest level of its ladder), whose own error is estimated from its run at twice the spacing;
+* uenishi2009_3d_smooth (the 3D slab with the smooth drive, FDM o4 and lsmps only): the same
+  measure over its three snapshots, against a 3D order-4 FDM run at half the finest spacing;
 * plate_s0: the worst |c/c_S0 - 1| of the guided wave's phase velocity over 1.6, 1.8 and 2.0 Hz
   against the exact Rayleigh-Lamb root, for both methods;
 * lamb (FDM only: its absorbing edges are a CPML 0.2 m thick at every spacing, which an MPS sponge
@@ -42,13 +44,20 @@ PLANE_SPACINGS = PerMode(quick=[0.02, 0.01, 0.005], full=[0.02, 0.01, 0.005, 0.0
 LAMB_SPACINGS = PerMode(smoke=[0.02, 0.01], quick=[0.01, 0.005], full=[0.01, 0.005, 0.0025])
 METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}, "FDM o4"), ("mps", {}, "MPS"),
            ("mps", {"scheme": "lsmps"}, "MPS lsmps"))
-PLATES = ("uenishi2009", "uenishi2009_smooth")
+# the 3D slab: the order-4 FDM and lsmps (the smoke mode leaves it out)
+SLAB = "uenishi2009_3d_smooth"
+SLAB_SPACINGS = PerMode(smoke=[], quick=[0.01, 0.005], full=[0.01, 0.005, 0.0025])
+SLAB_REFERENCE = PerMode(smoke=None, quick=0.0025, full=0.00125)
+SLAB_METHODS = ("FDM o4", "MPS lsmps")
+PLATES = ("uenishi2009", "uenishi2009_smooth", SLAB)
 SCENES = PLATES + ("plate_s0", "lamb", "plane_wave")
 FDM_ONLY = ("lamb",)
 LAMB_PML_THICKNESS = 0.2  # m
 
 
 def _spacings(scene: str, mode: str):
+    if scene == SLAB:
+        return SLAB_SPACINGS[mode]
     if scene == "plate_s0":
         return S0_SPACINGS[mode]
     if scene == "plane_wave":
@@ -62,7 +71,7 @@ def _jobs(mode: str):
     jobs = {}
     for scene in SCENES:
         for solver, cfg, name in METHODS:
-            if solver == "mps" and scene in FDM_ONLY:
+            if (solver == "mps" and scene in FDM_ONLY) or (scene == SLAB and name not in SLAB_METHODS):
                 continue
             for h in _spacings(scene, mode):
                 extra = {"courant": 0.4 * h / 0.02} if (scene == "plane_wave" and cfg.get("order") == 4) else {}
@@ -71,8 +80,11 @@ def _jobs(mode: str):
                 jobs[(scene, name, h)] = Job(solver, scene, {**cfg, **extra, "spacing": h}, half=True)
     refs = {}
     for scene in PLATES:  # (the reference, its run at twice the spacing); the paper plate's is the claims study's
+        finest = SLAB_REFERENCE[mode] if scene == SLAB else REFERENCE[mode]
+        if finest is None:
+            continue
         pair = reference_jobs(mode)[-1:-3:-1] if scene == "uenishi2009" else [
-            Job("fdm", scene, {"order": 4, "courant": 0.4, "spacing": h}, half=True) for h in (REFERENCE[mode], 2 * REFERENCE[mode])]
+            Job("fdm", scene, {"order": 4, "courant": 0.4, "spacing": h}, half=True) for h in (finest, 2 * finest)]
         refs[(scene, "fine")], refs[(scene, "coarse")] = pair
     return jobs, refs
 
@@ -108,6 +120,8 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ref_err = np.full(len(SCENES), np.nan)
     ref = {}
     for s, scene in enumerate(PLATES):
+        if (scene, "fine") not in refs:
+            continue
         fine, half = (files.get(refs[(scene, level)]) for level in ("fine", "coarse"))
         if fine is not None and half is not None:
             ref[scene] = open_result(fine)
