@@ -98,6 +98,15 @@ def stencil_blocks_3d(y, nz, ny, nx, off, reach, blocks, own, own_indptr, own_in
             for k in range(off.shape[0]):
                 j0 = i0 + off[k, 0] * plane + off[k, 1] * nx + off[k, 2]
                 xj, yj, zj = y[0, j0:j0 + m], y[1, j0:j0 + m], y[2, j0:j0 + m]
+                if C == 3:  # the operator: the three components in one sweep, each difference formed once
+                    b = blocks[k]
+                    a0, a1, a2 = acc[0], acc[1], acc[2]
+                    for t in range(m):
+                        dx, dy, dz = xj[t] - xi[t], yj[t] - yi[t], zj[t] - zi[t]
+                        a0[t] += b[0, 0] * dx + b[0, 1] * dy + b[0, 2] * dz
+                        a1[t] += b[1, 0] * dx + b[1, 1] * dy + b[1, 2] * dz
+                        a2[t] += b[2, 0] * dx + b[2, 1] * dy + b[2, 2] * dz
+                    continue
                 for c in range(C):
                     b0, b1, b2 = blocks[k, c, 0], blocks[k, c, 1], blocks[k, c, 2]
                     a = acc[c]
@@ -109,12 +118,23 @@ def stencil_blocks_3d(y, nz, ny, nx, off, reach, blocks, own, own_indptr, own_in
                     oc[t] = ac[t]
     for p in prange(own.shape[0]):
         i = own[p]
+        yi0, yi1, yi2 = y[0, i], y[1, i], y[2, i]
+        if C == 3:  # each neighbour read once for the three components (the frame's rows are random access)
+            s0 = s1 = s2 = 0.0
+            for b in range(own_indptr[p], own_indptr[p + 1]):
+                j = own_indices[b]
+                d0, d1, d2 = y[0, j] - yi0, y[1, j] - yi1, y[2, j] - yi2
+                ob = own_blocks[b]
+                s0 += ob[0, 0] * d0 + ob[0, 1] * d1 + ob[0, 2] * d2
+                s1 += ob[1, 0] * d0 + ob[1, 1] * d1 + ob[1, 2] * d2
+                s2 += ob[2, 0] * d0 + ob[2, 1] * d1 + ob[2, 2] * d2
+            out[i, 0], out[i, 1], out[i, 2] = s0, s1, s2
+            continue
         for c in range(C):
             s = 0.0
             for b in range(own_indptr[p], own_indptr[p + 1]):
                 j = own_indices[b]
-                s += (own_blocks[b, c, 0] * (y[0, j] - y[0, i]) + own_blocks[b, c, 1] * (y[1, j] - y[1, i])
-                      + own_blocks[b, c, 2] * (y[2, j] - y[2, i]))
+                s += own_blocks[b, c, 0] * (y[0, j] - yi0) + own_blocks[b, c, 1] * (y[1, j] - yi1) + own_blocks[b, c, 2] * (y[2, j] - yi2)
             out[i, c] = s
 
 

@@ -235,20 +235,37 @@ def _peak_misfits(ds, exact):
     return np.concatenate([size(ds[f"trace_{c}"].values - e) / size(e) for c, e in zip(("ux", "uz"), exact)])
 
 
-@pytest.mark.slow
-def test_plane_strain_in_3d_reproduces_the_2d_exact_solution():
-    """Lamb's half block (the line load on its symmetry plane) extruded in y between symmetry faces
-    is plane strain: lsmps 3D, its load a point force on every node of the load line (a face
-    traction F / l0^2 through the face particles' fits), against Lamb's exact solution (compare.exact,
-    independent of the solvers) at 10 points per S wavelength: the worst surface misfit within 10 %
-    of lsmps 2D's at the same spacing (measured 7.55 % against 7.33 %, 1.03x), so the 3D faces,
-    edges and point-force traction carry the 2D scheme's accuracy."""
+def _plane_strain_misfits(h: float) -> tuple[float, float]:
+    """The worst surface misfits of lsmps 2D and 3D (Lamb's half block, extruded) at spacing h
+    against Lamb's exact solution."""
     s2 = load_scene("lamb_half_block")
-    h = 0.0125
     d2 = mps.solve(s2, mps.MPSConfig(spacing=h, scheme="lsmps"))
     exact = lamb_reference(d2)
     d3 = mps.solve(extruded(s2, h), mps.MPSConfig(spacing=h, scheme="lsmps"))
     surface = np.isclose([z for _, z in s2.receivers.points], s2.geometry.Lz)
     pick = np.r_[surface, surface]
-    worst2, worst3 = _peak_misfits(d2, exact)[pick].max(), _peak_misfits(d3, exact)[pick].max()
-    assert worst2 < 0.08 and abs(worst3 / worst2 - 1) < 0.1, (worst2, worst3)
+    return float(_peak_misfits(d2, exact)[pick].max()), float(_peak_misfits(d3, exact)[pick].max())
+
+
+@pytest.mark.slow
+def test_plane_strain_in_3d_reproduces_the_2d_exact_solution():
+    """Lamb's half block (the line load on its symmetry plane) extruded in y between symmetry faces
+    is plane strain: lsmps 3D, its load a point force on every node of the load line (a face
+    traction F / l0^2 through the face particles' fits), against Lamb's exact solution (compare.exact,
+    independent of the solvers): the worst surface misfit within 10 % of lsmps 2D's at the same
+    spacing, here 5 points per S wavelength (measured 21.3 % against 20.1 %, 1.06x; at 10 and 20
+    points 7.55 / 2.21 % against 7.33 / 2.18 %, the full test below), so the 3D faces, edges and
+    point-force traction carry the 2D scheme's accuracy."""
+    worst2, worst3 = _plane_strain_misfits(0.025)
+    assert worst2 < 0.22 and abs(worst3 / worst2 - 1) < 0.1, (worst2, worst3)
+
+
+@pytest.mark.full
+def test_plane_strain_in_3d_converges_at_the_2d_order():
+    """The extruded Lamb half block at 10 and 20 points per S wavelength (0.92 M particles with the
+    mirror rows at 20): lsmps 3D's worst surface misfit within 10 % of lsmps 2D's at each spacing
+    and its order between them within 0.1 of 2D's (measured 1.77 against 1.75; the 2D order rises
+    to 1.92 from 20 to 40 points in the Lamb study)."""
+    (a2, a3), (b2, b3) = _plane_strain_misfits(0.0125), _plane_strain_misfits(0.00625)
+    assert abs(a3 / a2 - 1) < 0.1 and abs(b3 / b2 - 1) < 0.1, (a2, a3, b2, b3)
+    assert abs(np.log2(a3 / b3) - np.log2(a2 / b2)) < 0.1, (a2, a3, b2, b3)
