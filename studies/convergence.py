@@ -153,13 +153,19 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
 def plot(ds: xr.Dataset) -> Figure:
     import matplotlib.pyplot as plt
     n = ds.sizes["scene"]
-    fig, axes = plt.subplots(1, n, figsize=(3.3 * n, 4.2))
+    cols = (n + 1) // 2
+    fig, grid = plt.subplots(2, cols, figsize=(3.3 * cols, 8.4))
+    axes = grid.ravel()
+    for ax in axes[n:]:
+        ax.set_axis_off()
+    colours = {m: f"C{k}" for k, m in enumerate(ds.scheme.values)}  # one colour per method in every panel
     for ax, sc in zip(axes, ds.scene.values):
         for m in ds.scheme.values:
             e = ds.error.sel({"scene": sc, "scheme": m})
             if np.isfinite(e).sum() < 1:
                 continue
-            ax.loglog(ds.spacing, e, "o-", ms=4, label=f"{m} ({float(ds.slope.sel({'scene': sc, 'scheme': m})):.2f})")
+            ax.loglog(ds.spacing, e, "o-", ms=4, color=colours[m],
+                      label=f"{m} ({float(ds.slope.sel({'scene': sc, 'scheme': m})):.2f})")
         hs = ds.spacing.values
         E = ds.error.sel(scene=sc).values
         measured = hs[np.isfinite(E).any(axis=0)]
