@@ -4,7 +4,8 @@ On the reference lattice every particle whose neighbourhood is complete and that
 the same least-squares system, so its operator block per neighbour offset k is one matrix B_k for
 all of them: out_i = sum_k B_k (y_{i + off_k} - y_i). The particles within reach of the lattice's
 box (faces, corners, symmetry and absorbing rows, ghost rows) and those whose bonds a crack cut keep
-rows of their own in CSR form (mps.bonds.own_rows). The kernel first applies the stencil to every
+rows of their own (mps.bonds.own_rows), stored once per kind of row (the same faces and neighbour
+offsets give the same fit) as neighbour offsets j - i. The kernel first applies the stencil to every
 particle at least `reach` rows and columns inside the box, then overwrites the own-row particles
 from their rows. The input field is read as structure-of-arrays rows (2, n), so that the stencil's
 loops run over unit-stride row slices with no index arithmetic, which LLVM vectorises (7x the
@@ -21,10 +22,11 @@ from mpsfdm.shared.jit import kernel
 
 
 @kernel(parallel=True)
-def stencil_blocks_2d(y, nz, nx, off, reach, blocks, own, own_indptr, own_indices, own_blocks, out):
+def stencil_blocks_2d(y, nz, nx, off, reach, blocks, own, kind, kind_indptr, kind_offsets, own_blocks, out):
     """out_i[c] = sum_k blocks[k, c, :] . (y_{i + off_k} - y_i) on the lattice's inner particles,
-    then out_i[c] = sum_b own_blocks[b, c, :] . (y_j - y_i) over own particle own[p]'s bonds b
-    (own_indptr[p]:own_indptr[p + 1], neighbour own_indices[b]); y (2, n) rows, out (n, C)."""
+    then out_i[c] = sum_b own_blocks[b, c, :] . (y_j - y_i) over the rows b of own particle own[p]'s
+    kind q = kind[p] (kind_indptr[q]:kind_indptr[q + 1], neighbour j = i + kind_offsets[b]); y (2, n)
+    rows, out (n, C)."""
     C = out.shape[1]
     m = max(nx - 2 * reach, 0)
     for iz in prange(reach, nz - reach):
@@ -48,10 +50,11 @@ def stencil_blocks_2d(y, nz, nx, off, reach, blocks, own, own_indptr, own_indice
                 oc[t] = ac[t]
     for p in prange(own.shape[0]):
         i = own[p]
+        q = kind[p]
         for c in range(C):
             s = 0.0
-            for b in range(own_indptr[p], own_indptr[p + 1]):
-                j = own_indices[b]
+            for b in range(kind_indptr[q], kind_indptr[q + 1]):
+                j = i + kind_offsets[b]
                 s += own_blocks[b, c, 0] * (y[0, j] - y[0, i]) + own_blocks[b, c, 1] * (y[1, j] - y[1, i])
             out[i, c] = s
 
@@ -82,7 +85,7 @@ def listed_rows_2d(pos, x0, at, indptr, indices, blocks, out):
 
 
 @kernel(parallel=True)
-def stencil_blocks_3d(y, nz, ny, nx, off, reach, blocks, own, own_indptr, own_indices, own_blocks, out):
+def stencil_blocks_3d(y, nz, ny, nx, off, reach, blocks, own, kind, kind_indptr, kind_offsets, own_blocks, out):
     """The 3D form of stencil_blocks_2d: y (3, n) rows of a (z, y, x) lattice, off (K, 3) in the
     array axes' order, blocks (K, C, 3); the stencil runs along the x rows of every (z, y) line at
     least `reach` inside the box, then the own rows overwrite their particles."""
@@ -118,11 +121,12 @@ def stencil_blocks_3d(y, nz, ny, nx, off, reach, blocks, own, own_indptr, own_in
                     oc[t] = ac[t]
     for p in prange(own.shape[0]):
         i = own[p]
+        q = kind[p]
         yi0, yi1, yi2 = y[0, i], y[1, i], y[2, i]
-        if C == 3:  # each neighbour read once for the three components (the frame's rows are random access)
+        if C == 3:  # each neighbour read once for the three components
             s0 = s1 = s2 = 0.0
-            for b in range(own_indptr[p], own_indptr[p + 1]):
-                j = own_indices[b]
+            for b in range(kind_indptr[q], kind_indptr[q + 1]):
+                j = i + kind_offsets[b]
                 d0, d1, d2 = y[0, j] - yi0, y[1, j] - yi1, y[2, j] - yi2
                 ob = own_blocks[b]
                 s0 += ob[0, 0] * d0 + ob[0, 1] * d1 + ob[0, 2] * d2
@@ -132,8 +136,8 @@ def stencil_blocks_3d(y, nz, ny, nx, off, reach, blocks, own, own_indptr, own_in
             continue
         for c in range(C):
             s = 0.0
-            for b in range(own_indptr[p], own_indptr[p + 1]):
-                j = own_indices[b]
+            for b in range(kind_indptr[q], kind_indptr[q + 1]):
+                j = i + kind_offsets[b]
                 s += own_blocks[b, c, 0] * (y[0, j] - yi0) + own_blocks[b, c, 1] * (y[1, j] - yi1) + own_blocks[b, c, 2] * (y[2, j] - yi2)
             out[i, c] = s
 

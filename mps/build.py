@@ -59,12 +59,14 @@ def build_particles(scene: Scene, config: MPSConfig,
     coef_a = (2 * dim / (rho_i * n0)).astype(dtype)
     N = len(x0)
     zeros = lambda *shape: np.zeros(shape, dtype)
+    # the bond passes' r0, |r0| and w in the run's dtype (a scheme with own rows only assembles from the bonds' own)
+    bond_copies = [zeros(0, *a.shape[1:]) if rows_only else a.astype(dtype) for a in (bonds.r0, bonds.dist, bonds.w)]
     rotations = (dict(theta=zeros(N), half=zeros(N, 2)) if dim == 2 else
                  dict(quat=np.tile(np.array([0.0, 0.0, 0.0, 1.0], dtype), (N, 1)), R=zeros(N, 9)))
     omega = zeros(N) if dim == 2 else zeros(N, 3)
     particles = Particles(
         dim, l0, x0, x0.astype(dtype).copy(), zeros(N, dim), zeros(N, dim), zeros(N), omega, np.zeros_like(omega),
-        bonds, bonds.r0.astype(dtype), bonds.dist.astype(dtype), bonds.w.astype(dtype), stencil, lam, mu, rho, mat.E,
+        bonds, *bond_copies, stencil, lam, mu, rho, mat.E,
         mass, mass_i, lam_i, kb, ks, (-lam_i * dim / n0).astype(dtype), coef_a,
         (coef_a * mu * mass / inertia).astype(dtype), **rotations)
     if SCHEMES[config.scheme].faces:

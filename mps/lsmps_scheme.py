@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _lsmps, _stencil
+from .bonds import Bonds
 from .lsmps import assemble, lsmps_weight, node_volumes
 from .schemes import Scheme, register
 from .state import Particles
@@ -40,10 +41,17 @@ class LatticeOperator:
         faced = np.flatnonzero([bool(f) for f in faces])
         if not np.isin(faced, self.own).all():
             raise AssertionError("a particle with a face has no row of its own")
-        self.indptr = np.append(b.indptr[self.own], b.indptr[-1]).astype(np.int64)
-        self.indices = b.indices
-        op = assemble(self.indptr, b.indices, b.r0, lsmps_weight(b.dist, re, run.l0), run.l0, run.lam, run.mu, run.rho,
-                      [faces[i] for i in self.own])
+        # own particles with the same faces and the same neighbours at the same offsets have the
+        # same fit: each such kind (a face away from its edges, an edge away from its corners, ...)
+        # is assembled and stored once, its rows as neighbour offsets j - i
+        reps, self.kind = row_kinds(b, self.own, faces, run.l0)
+        rep = self.own[reps]
+        counts = b.indptr[rep + 1] - b.indptr[rep]
+        self.kind_indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        bond = np.repeat(b.indptr[rep] - self.kind_indptr[:-1], counts) + np.arange(self.kind_indptr[-1])
+        self.kind_offsets = (b.indices[bond] - np.repeat(rep, counts)).astype(np.int64)
+        op = assemble(self.kind_indptr, self.kind_offsets, b.r0[bond], lsmps_weight(b.dist[bond], re, run.l0), run.l0,
+                      run.lam, run.mu, run.rho, [faces[i] for i in rep])
         self.shape = (st.nz, st.nx) if self.dim == 2 else (st.nz, st.ny, st.nx)
         self.off = st.off
         self.reach = int(np.abs(st.off).max())
@@ -56,7 +64,8 @@ class LatticeOperator:
     def _blocks(self, y: np.ndarray, blocks: np.ndarray, own_blocks: np.ndarray, out: np.ndarray) -> None:
         """out = the stencil's and the own rows' blocks applied to the rows y (d, n)."""
         kernel = _lsmps.stencil_blocks_2d if self.dim == 2 else _lsmps.stencil_blocks_3d
-        kernel(y, *self.shape, self.off, self.reach, blocks, self.own, self.indptr, self.indices, own_blocks, out)
+        kernel(y, *self.shape, self.off, self.reach, blocks, self.own, self.kind, self.kind_indptr, self.kind_offsets,
+               own_blocks, out)
 
     def apply(self, y: np.ndarray, out: np.ndarray) -> None:
         """out (n, d) = K y: accelerations from a displacement-like field given as rows y (d, n), in the state's dtype."""
@@ -74,8 +83,9 @@ class LatticeOperator:
         k = np.searchsorted(self.own, at)
         mine = (k < len(self.own)) & (self.own[np.minimum(k, len(self.own) - 1)] == at)
         flat = self.off @ np.cumprod((1,) + self.shape[:0:-1])[::-1]
-        parts = [(self.indices[self.indptr[q]:self.indptr[q + 1]], self.D_own[self.indptr[q]:self.indptr[q + 1]])
-                 if m else (i + flat, self.D) for i, q, m in zip(at, k, mine)]
+        rows = lambda q: slice(self.kind_indptr[self.kind[q]], self.kind_indptr[self.kind[q] + 1])
+        parts = [(i + self.kind_offsets[rows(q)], self.D_own[rows(q)]) if m else (i + flat, self.D)
+                 for i, q, m in zip(at, k, mine)]
         counts = [len(ix) for ix, _ in parts]
         return (np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
                 np.concatenate([ix for ix, _ in parts] + [np.zeros(0, np.int64)]).astype(np.int64),
@@ -93,7 +103,26 @@ class LatticeOperator:
     def traction_response(self, i: int) -> np.ndarray:
         """Particle i's acceleration per unit traction on its face (d, d) [m^(d-1)/kg]; zero off the faces."""
         k = np.searchsorted(self.own, i)
-        return self.S_own[k] if k < len(self.own) and self.own[k] == i else np.zeros((self.dim, self.dim))
+        return self.S_own[self.kind[k]] if k < len(self.own) and self.own[k] == i else np.zeros((self.dim, self.dim))
+
+
+def row_kinds(bonds: Bonds, own: np.ndarray, faces: list, l0: float) -> tuple[np.ndarray, np.ndarray]:
+    """(one representative per kind, as positions in `own`; the kind of every own particle): own
+    particles of one kind have the same faces and the same rows, neighbour offsets j - i and
+    reference vectors r0 in the same order, hence the same fit (r0 compared in half spacings, as
+    the lattice's offsets are whole ones whatever the rounding of the positions)."""
+    seen: dict[tuple, int] = {}
+    kind = np.empty(len(own), np.int32)
+    reps = []
+    steps = np.rint(2.0 * bonds.r0 / l0).astype(np.int64)
+    for p, i in enumerate(own):
+        rows = slice(bonds.indptr[i], bonds.indptr[i + 1])
+        key = (faces[i], (bonds.indices[rows] - i).tobytes(), steps[rows].tobytes())
+        k = seen.setdefault(key, len(seen))
+        if k == len(reps):
+            reps.append(p)
+        kind[p] = k
+    return np.array(reps, np.int64), kind
 
 
 @register("lsmps")
@@ -105,12 +134,12 @@ class LSMPS(Scheme):
 
     dims, layers, lattice_bound, faces, layouts, hyperviscous = (2, 3), False, False, True, ("node", "cell"), True
     lattice_passes, stencil_rows, frame_rows = True, True, {}
-    # peak run memory per particle (measured as Scheme.bytes_per_particle: 231 B at 1e6 particles, 229 B at 2e6,
-    # float64; the whole bond list and per-particle fits took 11.5 kB)
-    # 3D: 384 B per particle and 11.1 kB more per particle within reach of the box (its own rows' bonds and
-    # B and D blocks, float64), fitted to the measured 3.40 / 1.97 / 1.62 kB per particle at 40^3 / 80^3 / 100^3
-    bytes_per_particle = {2: 240, 3: 390}
-    frame_bytes_per_particle = {3: 11200}
+    # peak run memory per particle (measured as Scheme.bytes_per_particle, float64): 2D 216-218 B at 3.6e5-2e6
+    # particles (the whole bond list and per-particle fits took 11.5 kB); 3D 180 B per particle and 2.85 kB more
+    # per particle within reach of the box (its rows' bonds), fitted to the measured 953 / 587 B per particle at
+    # 40^3 / 80^3 (521 B at 100^3, 2 % above the fit); the own rows' blocks are stored once per kind of row
+    bytes_per_particle = {2: 220, 3: 180}
+    frame_bytes_per_particle = {3: 2850}
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)

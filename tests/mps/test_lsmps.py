@@ -6,6 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from modal import damped_growth
 
 import mps
 from compare.speeds import s0_dispersion
@@ -131,18 +132,7 @@ def _growth(nu, zeta, nx=24, nz=10, l0=0.01):
     eigenvalue lam of K gives s^2 + zeta' lam^2 s - lam = 0."""
     m = Material(1000.0, 1000.0, nu)
     _, b, x0, _, op = _plate(nx, nz, l0, material=m)
-    n = len(x0)
-    K = np.zeros((2 * n, 2 * n))
-    i_of = np.repeat(np.arange(n), np.diff(b.indptr))
-    for c in range(2):
-        for e in range(2):
-            np.add.at(K, (2 * i_of + c, 2 * b.indices + e), op["B"][:, c, e])
-            np.add.at(K, (2 * i_of + c, 2 * i_of + e), -op["B"][:, c, e])
-    lam = np.linalg.eigvals(K)
-    cp = m.cp(2)
-    c = zeta * (l0 / cp) ** 3 * lam ** 2
-    roots = np.concatenate([(-c + s * np.sqrt(c ** 2 + 4 * lam)) / 2 for s in (1, -1)])
-    return float(roots.real.max()) * l0 / cp
+    return damped_growth(b, op["B"], zeta, l0, m.cp(2))
 
 
 @pytest.mark.parametrize("nu", [0.3, 0.45])

@@ -8,6 +8,7 @@ from itertools import product
 
 import numpy as np
 import pytest
+from modal import damped_growth
 
 import mps
 from compare.exact import lamb_reference
@@ -173,18 +174,7 @@ def _growth(nu, zeta, n, l0=0.01):
     here from the operator's blocks: each eigenvalue lam of K gives s^2 + zeta' lam^2 s - lam = 0."""
     m = Material(1000.0, 1000.0, nu)
     _, b, x0, _, op = _box(n, l0, material=m)
-    N = len(x0)
-    K = np.zeros((3 * N, 3 * N))
-    i_of = np.repeat(np.arange(N), np.diff(b.indptr))
-    for c in range(3):
-        for e in range(3):
-            np.add.at(K, (3 * i_of + c, 3 * b.indices + e), op["B"][:, c, e])
-            np.add.at(K, (3 * i_of + c, 3 * i_of + e), -op["B"][:, c, e])
-    lam = np.linalg.eigvals(K)
-    cp = m.cp(3)
-    c = zeta * (l0 / cp) ** 3 * lam ** 2
-    roots = np.concatenate([(-c + s * np.sqrt(c ** 2 + 4 * lam)) / 2 for s in (1, -1)])
-    return float(roots.real.max()) * l0 / cp
+    return damped_growth(b, op["B"], zeta, l0, m.cp(3))
 
 
 @pytest.mark.parametrize("layout", ["node"])

@@ -13,7 +13,7 @@ CASES = {
     "fdm 3D": ("fdm", 3, {"order": 2}, (120, 180)),
     "mps 2D paper": ("mps", 2, {"scheme": "paper"}, (400, 700)),
     "mps 2D lsmps": ("mps", 2, {"scheme": "lsmps"}, (600, 1400)),
-    "mps 3D lsmps": ("mps", 3, {"scheme": "lsmps"}, (40, 90)),  # 3D: the frame rows counted apart
+    "mps 3D lsmps": ("mps", 3, {"scheme": "lsmps"}, (50, 90)),  # 3D: the frame rows counted apart
 }
 
 
