@@ -135,11 +135,12 @@ class LSMPS(Scheme):
     dims, layers, lattice_bound, faces, layouts, hyperviscous = (2, 3), False, False, True, ("node", "cell"), True
     lattice_passes, stencil_rows, frame_rows = True, True, {}
     # peak run memory per particle (measured as Scheme.bytes_per_particle, float64): 2D 216-218 B at 3.6e5-2e6
-    # particles (the whole bond list and per-particle fits took 11.5 kB); 3D 180 B per particle and 2.85 kB more
-    # per particle within reach of the box (its rows' bonds), fitted to the measured 953 / 587 B per particle at
-    # 40^3 / 80^3 (521 B at 100^3, 2 % above the fit); the own rows' blocks are stored once per kind of row
-    bytes_per_particle = {2: 220, 3: 180}
-    frame_bytes_per_particle = {3: 2850}
+    # particles (the whole bond list and per-particle fits took 11.5 kB); 3D 300 B per particle and 1.75 kB more
+    # per particle within reach of the box (its rows' bonds), fitted to make bench's scaling rows at 137^3 and 345^3
+    # (449 and 360 B per particle; 217^3 within 2 % of the fit, 40^3 and 80^3 0.81 and 0.94 of it); the own rows'
+    # blocks are stored once per kind of row
+    bytes_per_particle = {2: 220, 3: 300}
+    frame_bytes_per_particle = {3: 1750}
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)
