@@ -3,10 +3,11 @@ free-face constraint, its S0 guided wave against the Rayleigh-Lamb root, the sta
 spectrum with the hyperviscosity, and the settings it refuses."""
 import math
 from dataclasses import replace
+from functools import lru_cache
 
 import numpy as np
 import pytest
-from modal import damped_growth
+from modal import damped_growth, operator_eigenvalues
 
 import mps
 from compare.speeds import s0_dispersion
@@ -127,12 +128,16 @@ def test_s0_converges_at_second_order_on_the_free_strip():
     assert errors[1] < 1e-3, errors
 
 
+@lru_cache(maxsize=8)
+def _eigenvalues(nu, nx, nz, l0):
+    """The eigenvalues of K of a free nx x nz plate (computed once per plate)."""
+    _, b, _, _, op = _plate(nx, nz, l0, material=Material(1000.0, 1000.0, nu))
+    return operator_eigenvalues(b, op["B"])
+
+
 def _growth(nu, zeta, nx=24, nz=10, l0=0.01):
-    """max Re(s) l0 / cp over the modes of u'' = K u - zeta (l0/cp)^3 K^2 u' on a free plate: each
-    eigenvalue lam of K gives s^2 + zeta' lam^2 s - lam = 0."""
-    m = Material(1000.0, 1000.0, nu)
-    _, b, x0, _, op = _plate(nx, nz, l0, material=m)
-    return damped_growth(b, op["B"], zeta, l0, m.cp(2))
+    """max Re(s) l0 / cp over the modes of u'' = K u - zeta (l0/cp)^3 K^2 u' on a free plate (tests/helpers/modal.py)."""
+    return damped_growth(_eigenvalues(nu, nx, nz, l0), zeta, l0, Material(1000.0, 1000.0, nu).cp(2))
 
 
 @pytest.mark.parametrize("nu", [0.3, 0.45])

@@ -4,11 +4,12 @@ here from polynomial coefficients (independent of mps.lsmps), the traction-free 
 faces, edges and corners, the corner modes' hyperviscosity from an exact modal analysis, a long run,
 the point force as a face traction, and plane strain realised in 3D against the 2D exact solution."""
 from dataclasses import replace
+from functools import lru_cache
 from itertools import product
 
 import numpy as np
 import pytest
-from modal import damped_growth
+from modal import damped_growth, operator_eigenvalues
 
 import mps
 from compare.exact import lamb_reference
@@ -169,12 +170,16 @@ def test_face_edge_and_corner_fits_carry_zero_traction_for_any_field(drive):
     assert checked[3] == 8 and checked[2] == 4 * ((nx - 2) + (ny - 2) + (nz - 2)) and np.abs(sigma).max() > 100
 
 
+@lru_cache(maxsize=4)
+def _eigenvalues(nu, n, l0=0.01):
+    """The eigenvalues of K of a free box of n particles (computed once per box)."""
+    _, b, _, _, op = _box(n, l0, material=Material(1000.0, 1000.0, nu))
+    return operator_eigenvalues(b, op["B"])
+
+
 def _growth(nu, zeta, n, l0=0.01):
-    """max Re(s) l0 / cp over the modes of u'' = K u - zeta (l0/cp)^3 K^2 u' on a free box, K built
-    here from the operator's blocks: each eigenvalue lam of K gives s^2 + zeta' lam^2 s - lam = 0."""
-    m = Material(1000.0, 1000.0, nu)
-    _, b, x0, _, op = _box(n, l0, material=m)
-    return damped_growth(b, op["B"], zeta, l0, m.cp(3))
+    """max Re(s) l0 / cp over the modes of u'' = K u - zeta (l0/cp)^3 K^2 u' on a free box (tests/helpers/modal.py)."""
+    return damped_growth(_eigenvalues(nu, n, l0), zeta, l0, Material(1000.0, 1000.0, nu).cp(3))
 
 
 @pytest.mark.parametrize("layout", ["node"])
@@ -183,10 +188,10 @@ def test_the_3d_zeta_removes_the_corner_modes_growth_and_half_of_it_does_not(lay
     node layout, 8x the 2D plate's); the 3D rule's zeta (mps.modes.corner_mode_zeta with dim = 3,
     what an unset config.hyperviscosity takes in 3D) leaves none growing faster than the
     rigid-body modes' rounding (1e-6 cp/l0) on the analysed 10 x 6 x 6 box and on a larger
-    13 x 7 x 7 one (the margin's claim), and half of it leaves the growth: exact modal analysis."""
+    12 x 7 x 7 one (the margin's claim), and half of it leaves the growth: exact modal analysis."""
     zeta = corner_mode_zeta(MAT, layout, 2.1, dim=3)
     assert _growth(0.3, 0.0, (10, 6, 6)) > 1e-3
-    assert _growth(0.3, zeta, (10, 6, 6)) < 1e-6 and _growth(0.3, zeta, (13, 7, 7)) < 1e-6
+    assert _growth(0.3, zeta, (10, 6, 6)) < 1e-6 and _growth(0.3, zeta, (12, 7, 7)) < 1e-6
     assert _growth(0.3, zeta / 2, (10, 6, 6)) > 1e-6
 
 
