@@ -108,6 +108,20 @@ def test_the_plate_measures_converge_at_the_fdm_order(tmp_path):
         assert q[name]["asymptotic"] == 1 and abs(q[name]["observed_order"] - 2) < 0.15, (name, q[name])
 
 
+@pytest.mark.full
+def test_the_3d_slab_converges_at_second_order_with_lsmps(tmp_path):
+    """The 3D slab with the smooth drive (uenishi2009_3d_smooth; 34, 68, 137 points per wavelength)
+    with the order-4 FDM and lsmps 3D: both ladders are asymptotic and lsmps's traces and snapshots
+    converge at order >= 1.8 (measured 2.43 and 1.93; about 4 CPU minutes), and its finest
+    snapshot error estimate lies within 25 % of the convergence study's error against the 1.25 mm
+    FDM o4 run (0.0606 %; estimate 0.0626 %)."""
+    res = _result(tmp_path, "uenishi2009_3d_smooth", "--methods", "fdm:o4,mps:lsmps", "--ppw", "8,16,32", "--budget", "600")
+    q = res["methods"]["MPS lsmps"]["quantities"]
+    for name in ("traces", "snapshots"):
+        assert q[name]["asymptotic"] == 1 and q[name]["observed_order"] >= 1.8, (name, q[name])
+    assert abs(q["snapshots"]["estimated_error"][-1] / 6.06e-4 - 1) < 0.25, q["snapshots"]
+
+
 NO_OUTPUT = USER_SCENE.split("[receivers]")[0]  # the same block without its receivers
 
 
