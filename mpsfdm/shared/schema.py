@@ -1,18 +1,13 @@
 """The one Dataset schema both solvers write (CF-style units and long names), and atomic netCDF I/O."""
 from __future__ import annotations
 
-import contextlib
 import datetime
-import glob
 import json
 import os
-import signal
 import subprocess
 import tempfile
-import threading
 import time
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 import xarray as xr
@@ -20,6 +15,7 @@ import xarray as xr
 from scene import SceneError, scene_from_json
 
 from . import __version__  # mpsfdm.shared holds the version (pyproject reads it)
+from ._writing import remove_stale_temps, signals_deferred, temp_prefix, without_unloaded_dask
 from .timeloop import available_memory
 
 VARIABLES = {
@@ -140,49 +136,6 @@ def check_output_path(path: str | Path) -> bool:
     return p.exists()
 
 
-def _temp_prefix(path: Path, pid: int) -> str:
-    return f".{path.name}.{pid}."
-
-
-def _remove_stale_temps(path: Path) -> None:
-    """Temporary files that a killed writer (SIGKILL, power loss) left beside `path`: those whose
-    writer's process no longer exists are removed."""
-    for tmp in path.parent.glob(f".{glob.escape(path.name)}.*.tmp"):
-        pid = tmp.name[len(path.name) + 2:].split(".", 1)[0]
-        if not pid.isdigit() or int(pid) == os.getpid():
-            continue
-        try:
-            os.kill(int(pid), 0)
-        except ProcessLookupError:
-            tmp.unlink(missing_ok=True)
-        except PermissionError:  # a live process of another user
-            pass
-
-
-@contextlib.contextmanager
-def _signals_deferred() -> Iterator[None]:
-    """SIGINT and SIGTERM wait until the block is done, then act as they would have: raised inside
-    the netCDF library's write they would leave xarray's file lock held, and its own clean-up would
-    wait on it for ever. (Blocking the signals would not do: numba's threads would take them.)
-    Only the main thread can set handlers; elsewhere the block runs as it is."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught: list[int] = []
-    saved = {s: signal.signal(s, lambda signum, frame: caught.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for s, handler in saved.items():
-            signal.signal(s, handler)
-    if caught:
-        handler = saved[caught[0]]
-        if callable(handler):
-            handler(caught[0], None)
-        elif handler != signal.SIG_IGN:
-            os.kill(os.getpid(), caught[0])
-
-
 def write_atomic(ds: xr.Dataset, path: str | Path) -> Path:
     """Write netCDF4 to a temporary file beside `path`, then rename: no partial file survives a
     failure or an interrupt (SIGINT, and SIGTERM where the caller turns it into an exception, as
@@ -191,11 +144,11 @@ def write_atomic(ds: xr.Dataset, path: str | Path) -> Path:
     Concurrent writers of one path: the last rename wins."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    _remove_stale_temps(path)
-    fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(path, os.getpid()), suffix=".tmp", dir=path.parent)
+    remove_stale_temps(path)
+    fd, tmp = tempfile.mkstemp(prefix=temp_prefix(path, os.getpid()), suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
-        with _signals_deferred():
+        with signals_deferred(), without_unloaded_dask(ds):
             ds.to_netcdf(tmp, format="NETCDF4", engine="netcdf4", encoding=cf_encoding(ds))
         pause = float(os.environ.get("MPSFDM_TEST_WRITE_PAUSE", "0"))  # tests: a window to signal the writer
         if pause > 0:
