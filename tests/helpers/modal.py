@@ -1,5 +1,35 @@
-"""The exact modal analysis of an lsmps operator, built from its blocks (for the corner-mode tests)."""
+"""lsmps operators for the tests, from their blocks: a body's operator on its lattice, its action,
+and its exact modal analysis (the corner-mode tests)."""
 import numpy as np
+
+from mps.bonds import lattice, lattice_bonds
+from mps.lsmps import assemble, free_faces
+from mpsfdm.shared.lattice import AXES
+from scene import Boundaries, Geometry, Scene
+
+
+def lsmps_body(counts: dict, l0: float, material, layout: str, edges: dict, name: str = "lsmps_body"):
+    """(scene, bonds, x0, faces, operator blocks) of a free-standing body of `counts` particles per
+    axis ("x", "z"[, "y"]) with the given edges: on the nodes of a body (n - 1) l0 a side, or at
+    the cell centres of a body n l0 a side."""
+    dim = len(counts)
+    cell = layout == "cell"
+    scene = Scene(name=name, material=material, duration=1.0, boundaries=Boundaries(**edges),
+                  geometry=Geometry(**{f"L{a}": (k - 1 + cell) * l0 for a, k in counts.items()}))
+    b = lattice_bonds(counts, l0, AXES[dim], 2.1)
+    x0 = lattice(counts, l0, AXES[dim]) + 0.5 * cell * l0
+    faces = free_faces(scene, x0, l0, layout=layout)
+    op = assemble(b.indptr, b.indices, b.r0, (2.1 * l0 / b.dist - 1.0) ** 2, l0, material.lam(dim), material.mu,
+                  material.rho, faces)
+    return scene, b, x0, faces, op
+
+
+def apply_blocks(b, blocks: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """sum_j blocks_ij (u_j - u_i) per particle."""
+    i_of = np.repeat(np.arange(len(u)), np.diff(b.indptr))
+    out = np.zeros((len(u),) + blocks.shape[1:-1])
+    np.add.at(out, i_of, np.einsum("b...e,be->b...", blocks, u[b.indices] - u[i_of]))
+    return out
 
 
 def operator_eigenvalues(bonds, B: np.ndarray) -> np.ndarray:

@@ -7,17 +7,14 @@ from functools import lru_cache
 
 import numpy as np
 import pytest
-from modal import damped_growth, operator_eigenvalues
+from modal import apply_blocks, damped_growth, lsmps_body, operator_eigenvalues
 
 import mps
 from compare.speeds import s0_dispersion
-from mps.bonds import lattice_bonds
-from mps.lsmps import assemble, free_faces
 from mps.modes import corner_mode_zeta
 from mps.strip import s0_phase_speed
 from mps.timestep import damped_limit
-from mpsfdm.shared.lattice import AXES
-from scene import Boundaries, Boundary, ConfigError, Crack, Geometry, Layer, Material, Receivers, Scene, load_scene
+from scene import Boundaries, Boundary, ConfigError, Crack, Layer, Material, Receivers, load_scene
 
 MAT = Material(1000.0, 1000.0, 0.3)
 LAM, MU, RHO = MAT.lam(2), MAT.mu, MAT.rho
@@ -27,24 +24,10 @@ def _plate(nx, nz, l0=0.01, material=MAT, layout="node", **edges):
     """The operator of a plate nx x nz particles with the given edges (default free), and its
     particles: on the nodes of a (nx - 1) l0 x (nz - 1) l0 plate, or at the cell centres of an
     nx l0 x nz l0 plate (its faces l0/2 beyond the outer rows)."""
-    cell = layout == "cell"
-    scene = Scene(name="lsmps_plate", material=material, duration=1.0, boundaries=Boundaries(**edges),
-                  geometry=Geometry(Lx=(nx - 1 + cell) * l0, Lz=(nz - 1 + cell) * l0))
-    b = lattice_bonds({"z": nz, "x": nx}, l0, AXES[2], 2.1)
-    x0 = np.stack(np.meshgrid(np.arange(nx) * l0, np.arange(nz) * l0), -1).reshape(-1, 2) + 0.5 * cell * l0
-    faces = free_faces(scene, x0, l0, layout=layout)
-    op = assemble(b.indptr, b.indices, b.r0, (2.1 * l0 / b.dist - 1.0) ** 2, l0, material.lam(2), material.mu,
-                  material.rho, faces)
-    return scene, b, x0, faces, op
+    return lsmps_body({"x": nx, "z": nz}, l0, material, layout, edges, "lsmps_plate")
 
 
-def _apply(b, blocks, u):
-    """sum_j blocks_ij (u_j - u_i) per particle."""
-    i_of = np.repeat(np.arange(len(u)), np.diff(b.indptr))
-    du = u[b.indices] - u[i_of]
-    out = np.zeros((len(u),) + blocks.shape[1:-1])
-    np.add.at(out, i_of, np.einsum("b...e,be->b...", blocks, du))
-    return out
+_apply = apply_blocks
 
 
 def _navier(Hx, Hz):

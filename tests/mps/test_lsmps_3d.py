@@ -9,15 +9,12 @@ from itertools import product
 
 import numpy as np
 import pytest
-from modal import damped_growth, operator_eigenvalues
+from modal import apply_blocks, damped_growth, lsmps_body, operator_eigenvalues
 
 import mps
 from compare.exact import lamb_reference
-from mps.bonds import lattice, lattice_bonds
-from mps.lsmps import assemble, free_faces
 from mps.modes import corner_mode_zeta
-from mpsfdm.shared.lattice import AXES
-from scene import Boundaries, Boundary, Geometry, Material, PointForce, Receivers, Scene, load_scene
+from scene import Boundary, Material, PointForce, Receivers, Scene, load_scene
 
 MAT = Material(1000.0, 1000.0, 0.3)
 LAM, MU, RHO = MAT.lam(3), MAT.mu, MAT.rho
@@ -29,25 +26,11 @@ MONOMIALS = [e for e in product(range(3), repeat=3) if sum(e) <= 2]
 def _box(n=(7, 6, 5), l0=0.01, material=MAT, layout="node", **edges):
     """The operator of a box of n = (nx, ny, nz) particles with the given faces (default free), and
     its particles: on the nodes of a box (n - 1) l0 a side, or at the cell centres of a box n l0."""
-    cell = layout == "cell"
-    counts = dict(zip(("x", "y", "z"), n))
-    edges = {f: edges.get(f, Boundary()) for f in FACES}
-    scene = Scene(name="lsmps_box", material=material, duration=1.0, boundaries=Boundaries(**edges),
-                  geometry=Geometry(**{f"L{a}": (k - 1 + cell) * l0 for a, k in counts.items()}))
-    b = lattice_bonds(counts, l0, AXES[3], 2.1)
-    x0 = lattice(counts, l0, AXES[3]) + 0.5 * cell * l0
-    faces = free_faces(scene, x0, l0, layout=layout)
-    op = assemble(b.indptr, b.indices, b.r0, (2.1 * l0 / b.dist - 1.0) ** 2, l0, material.lam(3), material.mu,
-                  material.rho, faces)
-    return scene, b, x0, faces, op
+    faces = {f: edges.get(f, Boundary()) for f in FACES}
+    return lsmps_body(dict(zip(("x", "y", "z"), n)), l0, material, layout, faces, "lsmps_box")
 
 
-def _apply(b, blocks, u):
-    """sum_j blocks_ij (u_j - u_i) per particle."""
-    i_of = np.repeat(np.arange(len(u)), np.diff(b.indptr))
-    out = np.zeros((len(u),) + blocks.shape[1:-1])
-    np.add.at(out, i_of, np.einsum("b...e,be->b...", blocks, u[b.indices] - u[i_of]))
-    return out
+_apply = apply_blocks
 
 
 def _field(coef, x):
