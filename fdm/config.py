@@ -76,7 +76,7 @@ def stable_dt(scene: Scene, config: FDMConfig) -> float:
 def time_step(scene: Scene, config: FDMConfig, limit: float | None = None) -> float:
     """The run's dt: config.dt or courant h / cp (cp of the fastest material), checked against
     `stable_dt` (limit: that bound, where the caller has it already)."""
-    dt = config.dt if config.dt is not None else config.courant * config.spacing / scene.fastest_cp()
+    dt = config.dt if config.dt is not None else scene.courant_step(config.courant, config.spacing)
     limit = stable_dt(scene, config) if limit is None else limit
     if config.check_stability and dt > limit:
         raise ConfigError("config.dt", f"dt = {dt:.6g} s exceeds the stable limit {limit:.6g} s of the order-{config.order} "

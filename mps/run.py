@@ -33,7 +33,7 @@ STATE_NAMES = ("x0", "pos", "vel", "acc", "p", "omega", "alpha", "theta", "half"
 def work_estimate(scene: Scene, config: MPSConfig, dt: float | None = None) -> tuple[float, float]:
     """(bytes, steps) a run of the scene would take, from its sizes alone (nothing is built)."""
     if dt is None:
-        dt = config.dt if config.dt is not None else config.courant * config.spacing / scene.fastest_cp()
+        dt = config.dt if config.dt is not None else scene.courant_step(config.courant, config.spacing)
     body_n = node_counts(scene, config.spacing)
     lo, hi = halo_rows(scene, config.re, absorbing_rows(scene, config))
     counts = [body_n[a] + lo[a] + hi[a] for a in body_n]

@@ -108,7 +108,7 @@ def time_step(scene: Scene, config: MPSConfig, limit: float | None = None) -> fl
     """The run's dt: config.dt or courant l0 / cp (cp of the fastest material), checked against
     `stable_dt` when config.check_stability (limit: that bound, where the caller has it already)."""
     cp = scene.fastest_cp()
-    dt = config.dt if config.dt is not None else config.courant * config.spacing / cp
+    dt = config.dt if config.dt is not None else scene.courant_step(config.courant, config.spacing)
     if not config.check_stability:
         return dt
     limit = stable_dt(scene, config) if limit is None else limit

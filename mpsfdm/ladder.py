@@ -28,6 +28,7 @@ METHODS = {  # name: (solver, config, label)
 }
 DEFAULT_METHODS = ("fdm:o2", "fdm:o4", "mps:paper", "mps:lsmps")
 DEFAULT_PPW = (10.0, 20.0, 40.0)
+SNAP_SLACK = 4.0  # a ladder's dt may shrink up to this factor to land on every snapshot time (Scene.snapped_step)
 DEFAULT_BUDGET_S = 300.0          # CPU seconds: a few minutes on a laptop-class core
 FDM_PML_CELLS = 20                # the FDM's CPML at the coarsest level; it keeps its thickness in metres
 CALIBRATION_CPU_S = 0.2           # thread CPU time of the timed stretch that sizes each method's cost
@@ -74,25 +75,11 @@ def make_ladder(scene_name: str, scene: Scene, ppw: list[float], levels: int | N
     return Ladder(scene_name, tuple(h0 / r ** k for k in range(max(levels or 0, len(ppw)))), r, lam)
 
 
-def snapped_dt(scene: Scene, dt: float) -> float:
-    """The largest dt' <= dt on which every snapshot time falls on a step (to 1e-6 of a step), or
-    dt when no such dt' within a factor of four exists."""
-    times = [t for t in scene.output.snapshot_times if t > 0]
-    if not times:
-        return dt
-    t_ref = max(times)
-    n0 = math.ceil(t_ref / dt - 1e-9)
-    for n in range(n0, 4 * n0 + 1):
-        if all(abs(t * n / t_ref - round(t * n / t_ref)) < 1e-6 for t in times):
-            return t_ref / n
-    return dt
-
-
 def level_config(method: str, scene: Scene, h: float, level: int, ladder: Ladder) -> dict:
     solver, base, _ = METHODS[method]
     cfg = {**base, "spacing": h}
     courant = cfg.get("courant", 0.5)
-    cfg["dt"] = snapped_dt(scene, courant * h / scene.fastest_cp())
+    cfg["dt"] = scene.snapped_step(courant * h / scene.fastest_cp(), SNAP_SLACK)
     if solver == "fdm" and any(b.kind == "absorbing" for _, b in scene.edges()):
         cfg["pml_width"] = FDM_PML_CELLS * ladder.ratio ** level
     return cfg

@@ -178,6 +178,29 @@ class Scene:
     def fastest_cp(self) -> float:
         return max(m.cp(self.dim) for m in self.materials())
 
+    def courant_step(self, courant: float, spacing: float) -> float:
+        """A run's dt from its Courant number: courant h / cp (cp of the fastest material), shortened
+        to land on every snapshot time where a step within 10 % of it does (`snapped_step`): the
+        solvers record a snapshot at its nearest step, up to dt/2 off it otherwise, an error every
+        comparison of snapshots would count."""
+        return self.snapped_step(courant * spacing / self.fastest_cp(), 1.1)
+
+    def snapped_step(self, dt: float, slack: float) -> float:
+        """The largest dt' <= dt on which every snapshot time falls on a step (to 1e-6 of a step),
+        or dt when no such dt' >= dt / slack exists."""
+        times = [t for t in self.output.snapshot_times if t > 0]
+        if not times:
+            return dt
+        on_steps = lambda step: all(abs(t / step - round(t / step)) < 1e-6 for t in times)
+        if on_steps(dt):  # already on every time (to their rounding): kept as it is
+            return dt
+        t_ref = max(times)
+        n0 = math.ceil(t_ref / dt)
+        for n in range(n0, math.floor(slack * n0) + 1):
+            if all(abs(t * n / t_ref - round(t * n / t_ref)) < 1e-6 for t in times):
+                return t_ref / n
+        return dt
+
     def shortest_wavelength(self) -> float:
         """The shortest wavelength [m] the loading sends into the body: the slowest shear speed times
         the shortest period of any drive or force (Wavelet.shortest_period), and for a plane

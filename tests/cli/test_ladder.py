@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from mpsfdm.ladder import common_divisor, make_ladder, snapped_dt
+from mpsfdm.ladder import SNAP_SLACK, common_divisor, make_ladder
 from mpsfdm.verify import quantities_for
 from scene import ConfigError, Wavelet, load_scene
 
@@ -25,10 +25,12 @@ def test_the_time_step_lands_on_every_snapshot_time():
     """Snapshots at 0.1 s and 0.25 s with a stable dt of 0.04 s: the largest dt' <= 0.04 s of which
     both are whole multiples is 0.025 s; a scene without snapshot times keeps its dt."""
     sc = load_scene("plane_wave", {"output.snapshot_times": [0.1, 0.25]})
-    dt = snapped_dt(sc, 0.04)
+    dt = sc.snapped_step(0.04, SNAP_SLACK)
     assert dt == pytest.approx(0.025)
     assert all(abs(t / dt - round(t / dt)) < 1e-9 for t in (0.1, 0.25))
-    assert snapped_dt(load_scene("lamb"), 0.04) == 0.04
+    assert load_scene("lamb").snapped_step(0.04, SNAP_SLACK) == 0.04
+    # a solver's own dt shrinks by 10 % at most: here none lands on both, so 0.04 s stays
+    assert sc.snapped_step(0.04, 1.1) == 0.04
 
 
 def test_a_ladder_that_cannot_fit_in_memory_is_refused_before_any_timing(monkeypatch):
