@@ -100,3 +100,15 @@ def test_a_rickers_shortest_period_is_where_its_own_spectrum_falls_to_3_percent(
         above = peak + int(np.argmax(spec[peak:] < level * spec[peak]))
         f_c = np.interp(level * spec[peak], spec[above:above - 2:-1], f[above:above - 2:-1])
         assert w.shortest_period(1.0) == pytest.approx(1 / f_c, rel=2e-3)
+
+
+def test_a_solver_step_lands_on_the_paper_times():
+    """Scene.courant_step, the solvers' dt: at Courant 0.4 and h = 0.01 m (the studies' FDM o4,
+    whose step put the paper's snapshots dt/2 off their times) it is shortened by 1/26 to land on
+    every one; at Courant 0.5, whose steps are already on them, it is courant h / cp exactly."""
+    sc = load_scene("uenishi2009")
+    plain = lambda c: c * 0.01 / sc.fastest_cp()
+    dt = sc.courant_step(0.4, 0.01)
+    assert all(abs(t / dt - round(t / dt)) < 1e-6 for t in sc.output.snapshot_times)
+    assert dt == pytest.approx(plain(0.4) * 25 / 26, rel=1e-9)
+    assert sc.courant_step(0.5, 0.01) == plain(0.5)
