@@ -106,9 +106,15 @@ def lamb_reference(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:
 
 def lamb_misfits(ds: xr.Dataset, norm: str = "l2") -> np.ndarray:
     """Misfit of every receiver trace of a run of a line-load scene against `lamb_reference`: the
-    ux misfits of all receivers, then the uz ones. norm "l2": ||d - d_exact|| / ||d_exact||;
-    "peak": max |d - d_exact| / max |d_exact| (the peak-normalised misfit)."""
-    ux, uz = lamb_reference(ds)
+    ux misfits of all receivers, then the uz ones (`trace_misfits`)."""
+    return trace_misfits(ds, lamb_reference(ds), norm)
+
+
+def trace_misfits(ds: xr.Dataset, exact: tuple[np.ndarray, np.ndarray], norm: str = "l2") -> np.ndarray:
+    """Misfit of a run's ux and uz receiver traces against exact ones (receivers, times) on its
+    trace times: the ux misfits of all receivers, then the uz ones. norm "l2": ||d - d_exact|| /
+    ||d_exact||; "peak": max |d - d_exact| / max |d_exact| (the peak-normalised misfit)."""
+    ux, uz = exact
     if norm == "l2":
         size = lambda a: np.linalg.norm(a, axis=1)
     elif norm == "peak":

@@ -141,6 +141,7 @@ class BondListOperator:
         op = assemble(bonds.indptr, bonds.indices, bonds.r0, lsmps_weight(bonds.dist, re, run.l0), run.l0, run.lam,
                       run.mu, run.rho, faces)
         self.bonds, self.B, self.D, self.S = bonds, op["B"].astype(run.pos.dtype), op["D"], op["S"]
+        self.i_of = np.repeat(np.arange(len(bonds.indptr) - 1), np.diff(bonds.indptr))  # each bond's particle
 
     def apply(self, y: np.ndarray, out: np.ndarray) -> None:
         if len(y) == 2:
@@ -158,9 +159,8 @@ class BondListOperator:
 
     def _sum(self, blocks: np.ndarray, u: np.ndarray) -> np.ndarray:
         """sum_j blocks_ij (u_j - u_i) per particle, in numpy (the 3D reference)."""
-        i_of = np.repeat(np.arange(len(u)), np.diff(self.bonds.indptr))
         out = np.zeros((len(u),) + blocks.shape[1:-1])
-        np.add.at(out, i_of, np.einsum("b...e,be->b...", blocks, u[self.bonds.indices] - u[i_of]))
+        np.add.at(out, self.i_of, np.einsum("b...e,be->b...", blocks, u[self.bonds.indices] - u[self.i_of]))
         return out
 
     def traction_response(self, i: int) -> np.ndarray:

@@ -12,7 +12,7 @@ import pytest
 from modal import apply_blocks, damped_growth, lsmps_body, operator_eigenvalues
 
 import mps
-from compare.exact import lamb_reference
+from compare.exact import lamb_reference, trace_misfits
 from mps.modes import corner_mode_zeta
 from scene import Boundary, Material, PointForce, Receivers, Scene, load_scene
 
@@ -207,12 +207,6 @@ def extruded(scene2: Scene, h: float, rows: int = 4) -> Scene:
     return replace(scene2, geometry=replace(scene2.geometry, Ly=rows * h), forces=forces, receivers=rec, boundaries=faces)
 
 
-def _peak_misfits(ds, exact):
-    """max |d - d_exact| / max |d_exact| per receiver trace, ux then uz."""
-    size = lambda a: np.abs(a).max(axis=1)
-    return np.concatenate([size(ds[f"trace_{c}"].values - e) / size(e) for c, e in zip(("ux", "uz"), exact)])
-
-
 def _plane_strain_misfits(h: float) -> tuple[float, float]:
     """The worst surface misfits of lsmps 2D and 3D (Lamb's half block, extruded) at spacing h
     against Lamb's exact solution."""
@@ -222,7 +216,7 @@ def _plane_strain_misfits(h: float) -> tuple[float, float]:
     d3 = mps.solve(extruded(s2, h), mps.MPSConfig(spacing=h, scheme="lsmps"))
     surface = np.isclose([z for _, z in s2.receivers.points], s2.geometry.Lz)
     pick = np.r_[surface, surface]
-    return float(_peak_misfits(d2, exact)[pick].max()), float(_peak_misfits(d3, exact)[pick].max())
+    return float(trace_misfits(d2, exact, "peak")[pick].max()), float(trace_misfits(d3, exact, "peak")[pick].max())
 
 
 @pytest.mark.slow
