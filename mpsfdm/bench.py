@@ -32,7 +32,7 @@ from mps.build import scheme_of
 from scene import Boundaries, Boundary, Crack, Geometry, Layer, Output, PointForce, Receivers, Scene, load_scene
 
 from .shared import machine
-from .shared.jit import kernel
+from .shared.jit import kernel, on_threads
 
 
 # ---- machine ------------------------------------------------------------------------------------
@@ -114,11 +114,11 @@ def fdm_blocked_bytes_per_point(run: FDMRun) -> float:
     return per_block / T
 
 
+@on_threads
 def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order: int = 2, dim: int = 2,
               two_pass: bool = False, repeats: int = 3, **config: object) -> dict:
     """The solver's stepper (2D: blocked; 3D: the wavefront; two_pass: the two-pass loop instead),
     best of `repeats`. Wavefront traffic: each state array read and written once per block."""
-    nb.set_num_threads(threads)
     h = 0.01
     t0 = time.perf_counter()
     # no outputs are asked for, so no displacement is kept: v and sigma only, as in Devito's operator
@@ -146,12 +146,12 @@ def bench_fdm(size: int, steps: int, threads: int, dtype: str = "float64", order
 
 
 # ---- MPS ------------------------------------------------------------------------------------------
+@on_threads
 def bench_mps(size: int, steps: int, threads: int, dtype: str = "float64", dim: int = 2, scheme: str = "paper",
               repeats: int = 3) -> dict:
     """size = particles per side; best of `repeats` runs of `steps` steps (and their range), each pass
     timed apart, and the neighbour build (mps.bonds.lattice_bonds, best of three) apart from the rest
     of the set-up."""
-    nb.set_num_threads(threads)
     l0 = 0.01
     t0 = time.perf_counter()
     run = MPSRun(_square_scene(size, dim, l0), MPSConfig(spacing=l0, dtype=dtype, scheme=scheme))

@@ -7,7 +7,6 @@ from __future__ import annotations
 from dataclasses import replace
 from types import SimpleNamespace
 
-import numba as nb
 import numpy as np
 
 from fdm import FDMConfig, FDMRun
@@ -17,7 +16,7 @@ from fdm.steppers import WAVEFRONT_CACHE_SHARE
 
 from .bench import _square_scene, _timed_steps
 from .shared import machine
-from .shared.jit import kernel
+from .shared.jit import kernel, on_threads
 
 
 @kernel()
@@ -34,6 +33,7 @@ def _row_sweeps(vx, vy, vz, sxx, syy, szz, sxy, sxz, syz, n_steps, coef, real, o
                   G, Nz, Ny, Nx, order2)
 
 
+@on_threads
 def bench_rows_in_cache(size: int, steps: int, threads: int, dtype: str = "float64", order: int = 2,
                         repeats: int = 5) -> dict:
     """The ceiling of the 3D wavefront's row work: its row kernels (velocity_3d, stress_3d, one
@@ -41,7 +41,6 @@ def bench_rows_in_cache(size: int, steps: int, threads: int, dtype: str = "float
     wavefront's share of this machine's last-level cache (fdm.steppers.WAVEFRONT_CACHE_SHARE), so
     that no field leaves the cache; no edge rules. No temporal blocking of these rows can step
     faster than this; best of `repeats`, and the range."""
-    nb.set_num_threads(threads)
     h = 0.01
     plane = 9 * (size + 2 * G) ** 2 * np.dtype(dtype).itemsize
     nz = max(2 * threads, int(WAVEFRONT_CACHE_SHARE * machine.caches().l3 // plane) - 2 * G)

@@ -10,8 +10,7 @@ import time
 from dataclasses import dataclass
 from fractions import Fraction
 
-import numba as nb
-
+from mpsfdm.shared.jit import numba_threads
 from mpsfdm.shared.lattice import node_counts
 from mpsfdm.shared.timeloop import MEMORY_SHARE, available_memory
 from scene import ConfigError, InputError, Scene, make_config
@@ -94,9 +93,7 @@ def calibrate(method: str, scene_name: str, scene: Scene, cfg: dict) -> float:
     run (warm kernels, at least CALIBRATION_CPU_S of thread CPU time)."""
     module = SOLVERS[METHODS[method][0]]
     run = module.make_run(scene, make_config(scene_name, module.Config, cfg))
-    threads = nb.get_num_threads()
-    nb.set_num_threads(1)
-    try:
+    with numba_threads(1):
         run.warm_up()
         steps, cpu, k = 0, 0.0, 4
         while cpu < CALIBRATION_CPU_S and steps < 10_000:
@@ -105,8 +102,6 @@ def calibrate(method: str, scene_name: str, scene: Scene, cfg: dict) -> float:
             cpu += time.thread_time() - t0
             steps += k
             k *= 2
-    finally:
-        nb.set_num_threads(threads)
     return cpu / steps / body_nodes(scene, cfg["spacing"])
 
 

@@ -13,7 +13,6 @@ import resource
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-import numba as nb
 import numpy as np
 
 import fdm
@@ -22,6 +21,7 @@ from fdm import FDMConfig
 from fdm import solve as fdm_solve
 from mps import MPSConfig
 from mps import solve as mps_solve
+from mpsfdm.shared.jit import on_threads
 from mpsfdm.shared.timeloop import MEMORY_SHARE, available_memory
 from scene import load_scene
 
@@ -74,11 +74,11 @@ def estimate(solver: str, dim: int, n: int, config: dict) -> float:
     return SOLVERS[solver].work_estimate(_square_scene(n, dim, SPACING), _config(solver, config))[0]
 
 
+@on_threads
 def measure(solver: str, dim: int, n: int, config: dict, threads: int) -> dict:
     """In this process: kernels compiled on a tiny run first (their memory is the baseline), then
     the size-n run built and stepped for TIMED_S; rate per point (particle) step, peak RSS, its
     rise over the baseline, and the work estimate."""
-    nb.set_num_threads(threads)
     module = SOLVERS[solver]
     tiny = module.make_run(_square_scene(16, dim, SPACING), _config(solver, config))
     tiny.warm_up()

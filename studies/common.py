@@ -11,7 +11,6 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numba as nb
 import numpy as np
 import xarray as xr
 from numpy.typing import ArrayLike
@@ -19,6 +18,7 @@ from numpy.typing import ArrayLike
 import fdm
 import mps
 from mpsfdm.shared import __version__
+from mpsfdm.shared.jit import numba_threads
 from mpsfdm.shared.schema import CONVENTIONS, COORD_CF, git_revision, write_atomic
 from mpsfdm.shared.unfold import unfold_half
 from scene import PRESETS, ConfigError, SceneError, load_scene, make_config
@@ -159,16 +159,12 @@ def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_o
     scene, cfg = load_scene(scene_name, scene_overrides or {}), make_config(scene_name, module.Config, config)
     upper = _upper_half(solver, scene_name, config, scene_overrides) if half else None
     solve = (lambda: module.solve(scene, cfg)) if upper is None else (lambda: unfold_half(module.solve(upper, cfg), scene, cfg.spacing))
-    threads = nb.get_num_threads()
-    nb.set_num_threads(1)  # the cost measure: the time loop's thread CPU time on one thread
-    try:
+    with numba_threads(1):  # the cost measure: the time loop's thread CPU time on one thread
         ds = solve()
         cpu = [float(ds.attrs["cpu_time_s"])]
         repeats = int(os.environ.get(REPEATS_VARIABLE, SHORT_RUN_REPEATS))
         while len(cpu) < repeats and sum(cpu) < SHORT_RUN_S:  # short runs: the minimum of repeats
             cpu.append(float(solve().attrs["cpu_time_s"]))
-    finally:
-        nb.set_num_threads(threads)
     ds.attrs.update(cpu_time_s=min(cpu), cpu_time_repeats=len(cpu), cpu_time_spread=max(cpu) / min(cpu) - 1,
                     study_key=key)
     write_atomic(ds, path)

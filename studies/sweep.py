@@ -19,8 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterator
 
-import numba as nb
-
+from mpsfdm.shared.jit import numba_threads
 from scene import load_scene, make_config
 from scene.symmetry import mirror_half
 
@@ -50,8 +49,8 @@ def _run(outdir: str, job: Job) -> tuple[str | None, str | None, float]:
 
 def _one_thread(fn: Callable, *args: object) -> object:
     """fn(*args) with numba on one thread: a worker's task shares no core with the other workers."""
-    nb.set_num_threads(1)
-    return fn(*args)
+    with numba_threads(1):
+        return fn(*args)
 
 
 def scheduler_address(explicit: str | None = None) -> str | None:

@@ -9,10 +9,13 @@ Import this module (kernel files do, through `kernel`) before any kernel is deco
 """
 from __future__ import annotations
 
+import functools
 import hashlib
+import inspect
 import os
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterator
 
 import numba as nb
 
@@ -66,3 +69,28 @@ def kernel(**options: object) -> Callable:
     that numba's default puts before every division, which would otherwise keep LLVM from
     vectorising a loop that divides."""
     return nb.njit(cache=True, **{"error_model": "numpy", **options})
+
+
+@contextmanager
+def numba_threads(n: int) -> Iterator[None]:
+    """numba's parallel kernels on n threads inside the block, the caller's count restored after:
+    numba's count is per calling thread and outlives the call that set it, and a process left on
+    more threads than its share of the cores (a test worker after an in-process bench) waits at every
+    parallel region's barrier for a core another process holds (a 1 s test took 180 s that way)."""
+    before = nb.get_num_threads()
+    nb.set_num_threads(n)
+    try:
+        yield
+    finally:
+        nb.set_num_threads(before)
+
+
+def on_threads(fn: Callable) -> Callable:
+    """fn run inside numba_threads(threads), `threads` being fn's own argument of that name."""
+    signature = inspect.signature(fn)
+
+    @functools.wraps(fn)
+    def wrapped(*args: object, **kwargs: object) -> object:
+        with numba_threads(signature.bind(*args, **kwargs).arguments["threads"]):
+            return fn(*args, **kwargs)
+    return wrapped
