@@ -71,7 +71,14 @@ $(STUDIES): %: $(RESULTS)/%/result.nc
 
 # build/report/index.html for the full mode, build/report/<mode>/index.html for REPORT=quick or smoke
 REPORT_HTML := $(BUILD)/report/$(if $(filter full,$(REPORT)),,$(REPORT)/)index.html
-report: $(foreach s,$(STUDIES),$(RESULTS)/$(s)/result.nc)
+# every study's runs first, in one sweep (studies/prefetch.py): the studies then find them in the
+# run cache, and no study's own sweep ends on one busy worker while the others wait
+PREFETCHED := $(RESULTS)/runs/prefetched
+$(PREFETCHED): $(STAMP) $(wildcard studies/*.py) $(STUDY_SRC)
+	$(BIN)/python -m studies.prefetch --mode $(REPORT) --out $(RESULTS)
+	touch $@
+
+report: $(PREFETCHED) $(foreach s,$(STUDIES),$(RESULTS)/$(s)/result.nc)
 	$(BIN)/python -m report --studies $(RESULTS) --out $(REPORT_HTML)
 
 bench: $(STAMP)

@@ -1,4 +1,4 @@
-"""The half of a scene that is mirror-symmetric about its horizontal mid-plane z = Lz/2.
+"""The half of a scene (2D or 3D) that is mirror-symmetric about its horizontal mid-plane z = Lz/2.
 
 A scene whose body, edges, loads and material are their own mirror images about z = Lz/2 has
 displacements with ux even and uz odd about that plane; its upper half, with a symmetry edge in
@@ -31,17 +31,17 @@ def _same_force(f: PointForce, g: PointForce, Lz: float) -> bool:
 
 
 def symmetric_about_mid_plane(scene: Scene) -> bool:
-    """Whether the scene is its own mirror image about z = Lz/2 (2D, one material, no cracks or plane
-    waves): equal bottom and top edges of a kind that images (free, fixed or absorbing), left and
-    right edges driven along x if at all, and forces in mirror pairs or on the plane along it."""
-    if scene.dim != 2 or scene.layers or scene.cracks or scene.plane_waves:
+    """Whether the scene is its own mirror image about z = Lz/2 (2D or 3D, one material, no cracks or
+    plane waves): equal bottom and top edges of a kind that images (free, fixed or absorbing), the
+    other edges (faces) driven along their normal if at all and none a symmetry edge, and forces
+    in mirror pairs or on the plane along it."""
+    if scene.layers or scene.cracks or scene.plane_waves:
         return False
     b = scene.boundaries
     if b.bottom != b.top or b.bottom.kind not in ("free", "fixed", "absorbing"):
         return False
-    if any(e.kind == "driven" and e.driven_axis("x") != "x" for e in (b.left, b.right)):
-        return False
-    if any(e.kind == "symmetry" for e in (b.left, b.right)):
+    sides = (b.left, b.right) + ((b.front, b.back) if scene.dim == 3 else ())
+    if any((e.kind == "driven" and e.direction != "normal") or e.kind == "symmetry" for e in sides):
         return False
     Lz = scene.geometry.Lz
     mid = 0.5 * Lz
@@ -61,9 +61,9 @@ def mirror_half(scene: Scene, spacing: float) -> Scene | None:
     if not symmetric_about_mid_plane(scene) or not _plane_row(Lz, spacing):
         return None
     mid = 0.5 * Lz
-    points = tuple((x, abs(z - mid)) for x, z in scene.receivers.coordinates())
+    points = tuple((p[0], abs(p[1] - mid)) + tuple(p[2:]) for p in scene.receivers.coordinates())
     forces = tuple(replace(f, z=f.z - mid) for f in scene.forces if f.z >= mid - 1e-9 * Lz)
-    return replace(scene, name=f"{scene.name}_upper_half", geometry=Geometry(Lx=scene.geometry.Lx, Lz=mid),
+    return replace(scene, name=f"{scene.name}_upper_half", geometry=replace(scene.geometry, Lz=mid),
                    boundaries=replace(scene.boundaries, bottom=Boundary("symmetry")), forces=forces,
                    receivers=Receivers(points=points, interval=scene.receivers.interval))
 

@@ -6,7 +6,7 @@ import sys
 import time
 from pathlib import Path
 
-from .common import MODES, REPEATS_VARIABLE, SHORT_RUN_REPEATS, STUDY_VARIABLE, plot_functions, save_result
+from .common import MODES, STUDY_VARIABLE, plot_functions, save_result, set_cost_repeats
 from .registry import NAMES
 from .sweep import requests_path
 
@@ -20,8 +20,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="dask scheduler address, or 'serial' (default: MPSFDM_SCHEDULER, else a LocalCluster)")
     args = p.parse_args(argv)
     out = Path(args.out)
-    # the cost's repeats of short runs serve the full mode's speed figures; quick runs are timed once
-    os.environ[REPEATS_VARIABLE] = str(SHORT_RUN_REPEATS if args.mode == "full" else 1)
+    set_cost_repeats(args.mode)
     mod = importlib.import_module(f"studies.{args.study}")
     start, cpu = time.monotonic(), time.process_time()
     print(f"study {args.study} ({args.mode}) ...", flush=True)

@@ -139,9 +139,14 @@ def reflection(case: str, test: xr.Dataset, ref: xr.Dataset, width_m: float) -> 
     return float(np.abs(a[:n] - b[:n])[echo].max() / np.abs(b[:n])[near].max())
 
 
+def runs(mode: str) -> list[Job]:
+    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
+    return list(jobs(mode).values())
+
+
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     todo = jobs(mode)
-    files = run_jobs(outdir, list(todo.values()), scheduler)
+    files = run_jobs(outdir, runs(mode), scheduler)
     names, ws = [m[2] for m in methods(mode)], widths(mode)
     R = np.full((len(names), len(CASES), len(ws)), np.nan)
     cost = np.full((len(names), len(ws)), np.nan)

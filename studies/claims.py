@@ -122,9 +122,14 @@ def _zeta_sweep(files: dict, mode: str, ref: dict[str, np.ndarray]) -> xr.Datase
                       coords={"zeta": list(ZETAS), "claim": list(CLAIMS), "case": list(CASES)})
 
 
+def runs(mode: str) -> list[Job]:
+    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
+    return list(method_jobs(mode).values()) + reference_jobs(mode) + list(zeta_jobs(mode).values())
+
+
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     jobs = method_jobs(mode)
-    files = run_jobs(outdir, list(jobs.values()) + reference_jobs(mode) + list(zeta_jobs(mode).values()), scheduler)
+    files = run_jobs(outdir, runs(mode), scheduler)
     ref, ref_ds = _reference(files, mode)
     names, hs = list(METHODS), list(SPACINGS[mode])
     shape = (len(names), len(hs))

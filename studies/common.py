@@ -50,6 +50,12 @@ COST_MEASURE = ("thread CPU time of the solver's time loop on one numba thread (
                 "a run of the scene's upper half counts twice (the whole scene's points or particles)")
 
 
+def set_cost_repeats(mode: str) -> None:
+    """The repeats of short runs for this mode, in the environment that dask workers inherit: the
+    full mode's speed figures take the minimum of repeats; quick and smoke runs are timed once."""
+    os.environ[REPEATS_VARIABLE] = str(SHORT_RUN_REPEATS if mode == "full" else 1)
+
+
 ROOT = Path(__file__).resolve().parent.parent
 
 

@@ -110,9 +110,15 @@ ATTRS = {  # what each result variable is (units, long_name)
 }
 
 
+def runs(mode: str) -> list[Job]:
+    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
+    jobs, refs = _jobs(mode)
+    return list(jobs.values()) + list(refs.values())
+
+
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     jobs, refs = _jobs(mode)
-    files = run_jobs(outdir, list(jobs.values()) + list(refs.values()), scheduler)
+    files = run_jobs(outdir, runs(mode), scheduler)
     hs = sorted({h for (_, _, h) in jobs}, reverse=True)
     names = [m[2] for m in METHODS]
     err = np.full((len(SCENES), len(names), len(hs)), np.nan)

@@ -67,9 +67,14 @@ def gauge_strain(ds: xr.Dataset, n_tips: int) -> np.ndarray:
     return np.stack([(ux[first + 2 * k + 1] - ux[first + 2 * k]) / (2 * GAUGE) for k in range(n_tips)])
 
 
+def runs(mode: str) -> list[Job]:
+    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
+    return list(jobs(mode).values())
+
+
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     todo = jobs(mode)
-    files = run_jobs(outdir, list(todo.values()), scheduler)
+    files = run_jobs(outdir, runs(mode), scheduler)
     names = [m[2] for m in METHODS]
     hs = sorted({h for v in SPACINGS[mode].values() for h in v}, reverse=True)
     h_ref = min(SPACINGS[mode]["fdm"])

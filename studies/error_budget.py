@@ -63,6 +63,16 @@ def _bulk_speeds(cfg: dict, material, k: float, l0: float) -> tuple[float, float
     return phase_speeds(k, (1.0, 0.0), 2, re, l0, material.rho, material.lam(2), material.mu, cfg.get("pressure") == "pj")
 
 
+def variant_jobs() -> dict[str, Job]:
+    """Each MPS variant's run on the S0 line at the paper's spacing."""
+    return {name: Job("mps", SCENE, {**cfg, "spacing": PAPER_L0}) for name, cfg in VARIANTS.items()}
+
+
+def runs(mode: str) -> list[Job]:
+    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
+    return list(variant_jobs().values())
+
+
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     sc = load_scene(SCENE)
     m, T = sc.material, sc.geometry.Lz
@@ -82,8 +92,8 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     order_scene = np.array([[_order(hs, err_scene[v, :, f]) for f in range(len(freqs))] for v in range(len(names))])
     order_filled = np.array([[_order(hs, err_filled[v, :, f]) for f in range(len(freqs))] for v in range(len(names))])
 
-    jobs = {name: Job("mps", SCENE, {**cfg, "spacing": PAPER_L0}) for name, cfg in VARIANTS.items()}
-    files = run_jobs(outdir, list(jobs.values()), scheduler)
+    jobs = variant_jobs()
+    files = run_jobs(outdir, runs(mode), scheduler)
     kp = int(np.argmin(np.abs(hs - PAPER_L0)))
     budget = np.full((len(names), len(PARTS), len(freqs)), np.nan)
     line_err = np.full((len(names), len(freqs)), np.nan)

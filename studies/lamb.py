@@ -85,9 +85,14 @@ def rayleigh_picks(sc: Scene, ds: xr.Dataset, traces: np.ndarray) -> tuple[np.nd
     return times, values
 
 
+def runs(mode: str) -> list[Job]:
+    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
+    return list(jobs(mode).values())
+
+
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     todo = jobs(mode)
-    files = run_jobs(outdir, list(todo.values()), scheduler)
+    files = run_jobs(outdir, runs(mode), scheduler)
     names = [m[2] for m in METHODS]
     hs = SPACINGS[mode]
     sc = load_scene(SCENE)

@@ -75,9 +75,15 @@ def jobs(mode: str) -> tuple[dict, Job]:
     return out, reference
 
 
+def runs(mode: str) -> list[Job]:
+    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
+    todo, reference = jobs(mode)
+    return list(todo.values()) + [reference]
+
+
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     todo, reference = jobs(mode)
-    files = run_jobs(outdir, list(todo.values()) + [reference], scheduler)
+    files = run_jobs(outdir, runs(mode), scheduler)
     names, hs, lamb_hs = variants(mode), SPACINGS[mode], LAMB_MPS[mode]
     plate_err = np.full((len(names), len(LAYOUTS), len(hs)), np.nan)
     lamb_err = np.full((len(names), len(LAYOUTS), len(lamb_hs)), np.nan)

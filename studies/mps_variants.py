@@ -94,13 +94,24 @@ ATTRS = {  # what each result variable is (units, long_name)
 }
 
 
+def variant_jobs() -> tuple[dict[str, Job], dict[str, Job]]:
+    """Each variant on the paper plate and on the S0 line (their upper halves)."""
+    return ({name: Job("mps", "uenishi2009", cfg, half=True) for name, cfg in VARIANTS.items()},
+            {name: Job("mps", "plate_s0", cfg, half=True) for name, cfg in VARIANTS.items()})
+
+
+def runs(mode: str) -> list[Job]:
+    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
+    plate, guided = variant_jobs()
+    zeta_runs, zeta_ref = zeta_jobs(mode)
+    return [reference_jobs(mode)[-1], zeta_ref] + list(plate.values()) + list(guided.values()) + list(zeta_runs.values())
+
+
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
-    plate = {name: Job("mps", "uenishi2009", cfg, half=True) for name, cfg in VARIANTS.items()}
-    guided = {name: Job("mps", "plate_s0", cfg, half=True) for name, cfg in VARIANTS.items()}
+    plate, guided = variant_jobs()
     zeta_runs, zeta_ref = zeta_jobs(mode)
     reference = reference_jobs(mode)[-1]  # the claims study's reference (the finest level of its ladder)
-    files = run_jobs(outdir, [reference, zeta_ref] + list(plate.values()) + list(guided.values()) + list(zeta_runs.values()),
-                     scheduler)
+    files = run_jobs(outdir, runs(mode), scheduler)
     ref = open_result(files[reference])
     scene = load_scene("uenishi2009")
     thickness = load_scene("plate_s0").geometry.Lz

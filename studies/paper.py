@@ -63,11 +63,16 @@ ATTRS = {  # what each result variable is (units, long_name)
 }
 
 
+def runs(mode: str) -> list[Job]:
+    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
+    return list(methods(mode).values())
+
+
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     jobs = methods(mode)
-    files = run_jobs(outdir, list(jobs.values()), scheduler)
-    runs = {name: open_result(files[job]) for name, job in jobs.items()}
-    mps_run, fdm_run, ref = runs[ROLES["mps"]], runs[ROLES["paper_fdm"]], runs[ROLES["reference"]]
+    files = run_jobs(outdir, runs(mode), scheduler)
+    loaded = {name: open_result(files[job]) for name, job in jobs.items()}
+    mps_run, fdm_run, ref = loaded[ROLES["mps"]], loaded[ROLES["paper_fdm"]], loaded[ROLES["reference"]]
     norms = error_norms(mps_run, fdm_run)
     dfc = boundary_deficit(mps_run, fdm_run)
     scene = load_scene("uenishi2009")
@@ -81,7 +86,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     picks = {}
     for m, name in enumerate(names):
         for k, line in enumerate(LINES):
-            hw = picks[(name, line)] = head_wave_picks(runs[name], line)
+            hw = picks[(name, line)] = head_wave_picks(loaded[name], line)
             pick_err[m, k] = float(hw.mean_abs_error)
             amp[m, k] = float(hw.amplitude_ratio)
             first_pick[m, k] = float(hw.pick[0])
@@ -96,7 +101,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds["first_pick"] = (("run", "line"), first_pick, {"units": "s"})
     ds["head_rise_lag"] = (("run", "line"), rise, {"units": "s", "method": "median time from the curl pick to the "
                                                    "first lobe's peak (compare.picks.first_lobe_lag)"})
-    focus = {n: focusing(runs[n]) for n in names}
+    focus = {n: focusing(loaded[n]) for n in names}
     ref_ratio = float(focus[ROLES["reference"]].ratio)
     for v in ("peak", "mid_peak", "surface_peak", "ratio"):
         ds[f"focus_{v}"] = (("run",), np.array([float(focus[n][v]) for n in names]), dict(focus[names[0]][v].attrs))
@@ -104,8 +109,8 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
                              {"units": "1", "long_name": "1 - focus_ratio / the reference's"})
     ds["too_little_focusing"] = (("run",), (ds.focus_shortfall.values > FOCUS_SHORTFALL).astype("int8"),
                                  {"method": FOCUS_RULE})
-    ds["window_error_vs_reference"] = (("run",), np.array([window_error(runs[n], ref) for n in names]))
-    ds["cpu_time_s"] = (("run",), np.array([float(runs[n].attrs["cpu_time_s"]) for n in names]), {"units": "s", "method": COST_MEASURE})
+    ds["window_error_vs_reference"] = (("run",), np.array([window_error(loaded[n], ref) for n in names]))
+    ds["cpu_time_s"] = (("run",), np.array([float(loaded[n].attrs["cpu_time_s"]) for n in names]), {"units": "s", "method": COST_MEASURE})
     edge, corner = surface_ratios(patch)
     ds["static_edge_ratio"] = ((), edge)
     ds["static_corner_ratio"] = ((), corner)
@@ -119,7 +124,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     shown = [ROLES[r] for r in ("mps", "lsmps", "paper_fdm", "reference")]
     on_grid = lambda run: run.sel(x=mps_run.x, z=mps_run.z, method="nearest")
     for c in ("ux", "uz"):
-        ds[f"snapshot_{c}"] = (("shown", "snapshot_time", "z", "x"), np.stack([on_grid(runs[n])[c].values for n in shown]),
+        ds[f"snapshot_{c}"] = (("shown", "snapshot_time", "z", "x"), np.stack([on_grid(loaded[n])[c].values for n in shown]),
                                {"units": "m", "long_name": f"{c} of the paper figures"})
     ds = ds.assign_coords(shown=shown, snapshot_time=("snapshot_time", mps_run.time.values, {"units": "s"}),
                           x=mps_run.x, z=mps_run.z)

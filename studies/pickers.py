@@ -28,7 +28,7 @@ from compare.picks import envelope_pick, head_wave_time, rotation_traces
 
 from .common import open_result
 from .paper import methods
-from .sweep import run_jobs
+from .sweep import Job, run_jobs
 from .text import figures_of, table
 
 if TYPE_CHECKING:
@@ -81,9 +81,14 @@ def picks(ds: xr.Dataset, line: str) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return x[keep], head_wave_time(x[keep], d, cp, cs), np.array(out)
 
 
+def runs(mode: str) -> list[Job]:
+    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
+    return list(methods(mode).values())
+
+
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     jobs = methods(mode)
-    files = run_jobs(outdir, list(jobs.values()), scheduler)
+    files = run_jobs(outdir, runs(mode), scheduler)
     names = [n for n, job in jobs.items() if job in files]
     first = open_result(files[jobs[names[0]]])
     x0, _, _ = picks(first, LINES[0])

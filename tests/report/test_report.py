@@ -1,6 +1,7 @@
 """The report from the smoke mode's runs (the smallest that fill every section, figure and verdict
 cell; the quick mode is `make report REPORT=quick`): the page has each section, figure and cell."""
 import importlib
+import json
 import os
 import re
 import subprocess
@@ -11,21 +12,27 @@ import xarray as xr
 from browser import browser_problems, require_browser
 
 from report.__main__ import main as report_main
-from studies.common import plot_functions
+from studies.common import cached_path, plot_functions
+from studies.prefetch import report_runs
 from studies.registry import NAMES as STUDIES
+from studies.sweep import requests_path
 from studies.verdicts import LEVELS
 
-# the quick studies in waves of parallel processes, longest first: convergence and lamb compute the
-# runs that layouts, mps_variants and speed_error reuse (so no run is computed twice at once)
+# the studies in waves of parallel processes after the prefetch computed their runs: speed_error
+# reads the convergence and lamb studies' results
 STUDY_WAVES = (("convergence", "lamb", "claims"), ("mps_variants", "layouts", "absorbing", "error_budget", "stability", "crack",
                                          "paper", "pickers", "speed_error"))
 
 
 def run_studies(out, mode: str = "smoke") -> None:
-    """Every study of STUDY_WAVES as `python -m studies` processes, as many at a time as there are
-    cores and each on one numba thread, each wave after the one before; a failure is reported with
-    the study's output."""
+    """The report's runs in one sweep (`python -m studies.prefetch`, as make report does), then every
+    study of STUDY_WAVES as `python -m studies` processes, as many at a time as there are cores and
+    each on one numba thread, each wave after the one before; a failure is reported with the
+    study's output."""
     assert sorted(s for w in STUDY_WAVES for s in w) == sorted(STUDIES)
+    prefetch = subprocess.run([sys.executable, "-m", "studies.prefetch", "--mode", mode, "--out", str(out)],
+                              capture_output=True, text=True)
+    assert prefetch.returncode == 0, prefetch.stdout[-3000:] + prefetch.stderr[-3000:]
     for wave in STUDY_WAVES:
         pending, running = list(wave), []
         while pending or running:
@@ -42,9 +49,10 @@ def run_studies(out, mode: str = "smoke") -> None:
 @pytest.mark.slow
 @pytest.mark.long
 def test_smoke_report_has_every_section_figure_and_cell(tmp_path):
-    """Runs every study in smoke mode (as `python -m studies` processes, one per core; each study's
-    runs in-process: tests/studies/test_sweep.py covers the dask path), builds the HTML, and checks
-    that each section is there with every figure its study plots (one per plot* function), that
+    """Runs every study in smoke mode (the report's runs in one dask sweep, studies.prefetch, then
+    the studies as `python -m studies` processes, one per core), checks that the prefetch computed
+    every run any study read (a study's `runs` that left one out fails here), builds the HTML, and
+    checks that each section is there with every figure its study plots (one per plot* function), that
     every study with verdicts gives a cell per case and method with a verdict in words and a
     level, plus the convergence, head-wave, stability and scheme findings; every result file keeps
     the CF rules (mpsfdm.shared.cf), and the page its structure rules (page_problems) and renders
@@ -52,6 +60,10 @@ def test_smoke_report_has_every_section_figure_and_cell(tmp_path):
     window (tests/helpers/browser.py)."""
     from mpsfdm.shared.cf import cf_problems
     run_studies(tmp_path)
+    # the prefetch computed every run a study read: none computed by a study's own sweep
+    prefetched = {cached_path(tmp_path, j.solver, j.scene, j.config, j.overrides, j.half).name for j in report_runs("smoke")}
+    read = {f for s in STUDIES if requests_path(tmp_path, s).exists() for f in json.loads(requests_path(tmp_path, s).read_text())}
+    assert read and read <= prefetched, sorted(read - prefetched)
     figures = 0
     for s in STUDIES:
         assert cf_problems(tmp_path / s / "result.nc") == [], s

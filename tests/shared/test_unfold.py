@@ -9,7 +9,7 @@ import pytest
 import fdm
 import mps
 from mpsfdm.shared.unfold import unfold_half
-from scene import Boundary, PointForce, Wavelet, load_scene
+from scene import Boundary, Geometry, Line, PointForce, Receivers, Scene, Wavelet, load_scene
 from scene.symmetry import mirror_half
 
 H = 0.005
@@ -18,6 +18,39 @@ METHODS = {"fdm o2": (fdm, fdm.FDMConfig(spacing=H)), "fdm o4": (fdm, fdm.FDMCon
            "mps paper node": (mps, mps.MPSConfig(spacing=H)),
            "mps tlsph cell": (mps, mps.MPSConfig(spacing=H, scheme="tlsph", layout="cell")),
            "mps lsmps node": (mps, mps.MPSConfig(spacing=H, scheme="lsmps"))}
+
+
+def _slab() -> Scene:
+    """The 3D smooth slab, shortened (0.4 x 0.08 x 0.16 m) so that 0.02 m puts a node plane on its
+    mid-plane, with receiver lines on the top face, across the mid-plane and on the bottom face."""
+    slab = load_scene("uenishi2009_3d_smooth", {"duration": 0.3, "output.snapshot_times": [0.15, 0.3]})
+    lines = tuple(Line(start=(0.0, z, y), end=(0.4, z, y), n=21, name=name)
+                  for name, z, y in (("top", 0.16, 0.04), ("middle", 0.08, 0.02), ("bottom", 0.0, 0.06)))
+    return replace(slab, geometry=Geometry(Lx=0.4, Lz=0.16, Ly=0.08), receivers=Receivers(lines=lines, points=((0.2, 0.03, 0.05),)))
+
+
+def _same_runs(whole, half) -> None:
+    for c in whole.coords:
+        assert np.array_equal(whole[c].values, half[c].values), c
+    assert set(whole.data_vars) == set(half.data_vars)
+    for v in whole.data_vars:
+        peak = float(np.abs(whole[v]).max())
+        assert peak > 0, v
+        np.testing.assert_allclose(half[v].values, whole[v].values, atol=1e-9 * peak, rtol=0, err_msg=v)
+    assert half.attrs["scene"] == whole.attrs["scene"] and "upper half" in half.attrs["model"]
+
+
+@pytest.mark.parametrize("method", ["fdm o4", "mps lsmps node"])
+def test_an_unfolded_half_run_equals_the_whole_run_in_3d(method):
+    """Exact in 3D (mirror symmetry about z = Lz/2, the studies' 3D slab): the driven face meets the
+    symmetry face along an edge, the free front and back faces meet it along edges and corners;
+    run whole and as its upper half, unfolded, the same coordinates, receivers (lines on the top
+    face, across the mid-plane, on the bottom face, a point below the plane) and every variable to
+    1e-9 of its peak."""
+    module, cfg = METHODS[method]
+    cfg = replace(cfg, spacing=0.02)
+    slab = _slab()
+    _same_runs(module.solve(slab, cfg), unfold_half(module.solve(mirror_half(slab, 0.02), cfg), slab, 0.02))
 
 
 @pytest.mark.parametrize("method", list(METHODS))
@@ -31,16 +64,7 @@ def test_an_unfolded_half_run_equals_the_whole_run(method):
     FDM's mirrored receiver weights without the normal component's sign, or the MPS's plane row
     counted whole in the energies breaks it (each seen failing)."""
     module, cfg = METHODS[method]
-    whole = module.solve(PLATE, cfg)
-    half = unfold_half(module.solve(mirror_half(PLATE, H), cfg), PLATE, H)
-    for c in whole.coords:
-        assert np.array_equal(whole[c].values, half[c].values), c
-    assert set(whole.data_vars) == set(half.data_vars)
-    for v in whole.data_vars:
-        peak = float(np.abs(whole[v]).max())
-        assert peak > 0, v
-        np.testing.assert_allclose(half[v].values, whole[v].values, atol=1e-9 * peak, rtol=0, err_msg=v)
-    assert half.attrs["scene"] == whole.attrs["scene"] and "upper half" in half.attrs["model"]
+    _same_runs(module.solve(PLATE, cfg), unfold_half(module.solve(mirror_half(PLATE, H), cfg), PLATE, H))
 
 
 def test_only_a_scene_that_is_its_own_mirror_image_has_a_half():
@@ -55,6 +79,10 @@ def test_only_a_scene_that_is_its_own_mirror_image_has_a_half():
     ricker = Wavelet("ricker", amplitude=1.0, period=0.2)
     up = PointForce(x=0.5, z=0.15, wavelet=ricker, fx=0.3, fz=1.0)
     assert mirror_half(replace(PLATE, forces=(up,)), H) is None
+    slab = _slab()  # 3D: a face driven tangentially (along z) or a symmetry face beside the plane breaks it
+    assert mirror_half(slab, 0.02) is not None and mirror_half(slab, 0.03) is None
+    for face in (replace(slab.boundaries.left, direction="tangential"), Boundary("symmetry")):
+        assert mirror_half(replace(slab, boundaries=replace(slab.boundaries, front=face)), 0.02) is None
     pair = replace(PLATE, forces=(up, replace(up, z=0.04, fz=-1.0)))
     half = mirror_half(pair, H)
     assert len(half.forces) == 1 and half.forces[0].z == pytest.approx(0.15 - 0.095)
