@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from .parts import Boundary, Geometry, PointForce, Receivers
+from .parts import Boundary, PointForce, Receivers
 from .scene import Scene
 
 
