@@ -2,7 +2,17 @@
 documented limit (a stability map from random noise), plus long runs with their energy drift, a
 drive of amplitude l0 (large rotations), a plate three particles thick, the corners of the closed
 plate, a material interface (the lower half of the plate 10x stiffer, scene layers), and a long run
-in a box with four absorbing edges, whose energy inside must fall and never grow."""
+in a box with four absorbing edges, whose energy inside must fall and never grow.
+
+In 3D (the rows "fdm 3D" and "mps lsmps 3D") the same cases on bodies extruded in y (`extruded`:
+free front and back faces, absorbing ones for the absorbing box), smaller so that a row costs
+about what a 2D row does: the map on a free 0.1 x 0.05 x 0.05 m box (11 x 6 x 6 particles, where
+the faces' edges and corners are most of the body), the long run on a 0.3 m slab 0.05 m deep with
+a tenth of the 2D steps (full mode), the drive of amplitude l0 and the thin plate on 0.5 m slabs
+0.05 m deep, the absorbing box 0.4 m a side at 0.04 m with a tenth of the 2D steps (full mode). The 3D
+drive's measure is max |ux| on the receiver line (the FDM's curl traces are 2D only).
+
+Over 300 lines: the map, the hard cases in 2D and 3D, and their report text read as one."""
 from __future__ import annotations
 
 from dataclasses import replace
@@ -14,7 +24,7 @@ import xarray as xr
 
 from compare import energy_drift
 from mpsfdm.shared.timeloop import SolverDiverged
-from scene import Boundary, ConfigError, Layer, Output, Receivers, load_scene
+from scene import Boundary, ConfigError, Layer, Output, Receivers, Scene, SceneError, load_scene
 
 from .common import SOLVERS, PerMode
 from .sweep import map_calls
@@ -40,15 +50,50 @@ CRITERION = (f"unstable when max|v| grows more than 10^{GROWTH_LIMIT:g} over the
              "over the first half (a blow-up that has saturated), or overflows; the first half lets transients pass")
 
 
-# the runs the study compares: solver package and config settings (the MPS rows are schemes)
-RUNS = {"fdm": ("fdm", {}), "mps": ("mps", {}), "mps lsmps": ("mps", {"scheme": "lsmps"})}
+# the runs the study compares: solver package, config settings (the MPS rows are schemes), dimension
+RUNS = {"fdm": ("fdm", {}, 2), "mps": ("mps", {}, 2), "mps lsmps": ("mps", {"scheme": "lsmps"}, 2),
+        "fdm 3D": ("fdm", {}, 3), "mps lsmps 3D": ("mps", {"scheme": "lsmps"}, 3)}
+DEPTH_3D = 0.05  # m: the y extent of the 3D bodies (6 particles at 0.01 m)
+# the 3D long run (its drive ends after 130 steps) and the 3D absorbing box (50, 60, 100 P crossings)
+LONG_3D = PerMode(smoke=2000, quick=2500, full=10000)
+ABSORBING_STEPS_3D = PerMode(smoke=2000, quick=2500, full=4000)
 
 
 def _config(solver: str, **settings: object) -> tuple[object, object]:
     """(the solver package, its config with the run's own settings and `settings`)."""
-    package, own = RUNS[solver]
+    package, own, _ = RUNS[solver]
     module = SOLVERS[package]
     return module, module.Config(**own, **settings)
+
+
+def extruded(s: Scene, depth: float, faces: str = "free") -> Scene:
+    """The 2D scene `s` as a 3D body `depth` deep in y: front and back faces of kind `faces`, forces
+    and receivers on the mid-plane y = depth / 2 (no curl traces: they are 2D only)."""
+    mid = 0.5 * depth
+    lines = tuple(replace(ln, start=(*ln.start, mid), end=(*ln.end, mid)) for ln in s.receivers.lines)
+    receivers = replace(s.receivers, points=tuple((*p, mid) for p in s.receivers.points), lines=lines)
+    return replace(s, geometry=replace(s.geometry, Ly=depth), forces=tuple(replace(f, y=mid) for f in s.forces),
+                   receivers=receivers, output=replace(s.output, fields=tuple(f for f in s.output.fields if f != "curl")),
+                   boundaries=replace(s.boundaries, front=Boundary(faces), back=Boundary(faces)))
+
+
+def _body(s: Scene, dim: int, Lx: float | None = None, Lz: float | None = None, faces: str = "free") -> Scene:
+    """The case's 2D scene `s` in 2D; in 3D the same scene shortened to Lx x Lz (where given) and
+    extruded DEPTH_3D deep (the absorbing box: as deep as it is wide)."""
+    if dim == 2:
+        return s
+    g = s.geometry
+    Lx, Lz = Lx or g.Lx, Lz or g.Lz
+    inside = lambda p: p[0] <= Lx + 1e-12 and p[1] <= Lz + 1e-12
+    lines = []
+    for ln in s.receivers.lines:  # the receivers of a line that the shorter body still holds
+        step = [(b - a) / max(1, ln.n - 1) for a, b in zip(ln.start, ln.end)]
+        n = sum(inside([a + k * d for a, d in zip(ln.start, step)]) for k in range(ln.n))
+        if n:
+            lines.append(replace(ln, end=tuple(a + (n - 1) * d for a, d in zip(ln.start, step)), n=n))
+    receivers = replace(s.receivers, points=tuple(p for p in s.receivers.points if inside(p)), lines=tuple(lines))
+    s = replace(s, geometry=replace(g, Lx=Lx, Lz=Lz), receivers=receivers)
+    return extruded(s, g.Lx if faces == "absorbing" else DEPTH_3D, faces)
 
 
 def _growth(solver: str, nu: float, factor: float, steps: int) -> float:
@@ -58,6 +103,7 @@ def _growth(solver: str, nu: float, factor: float, steps: int) -> float:
     s = load_scene("uenishi2009")
     s = replace(s, material=replace(s.material, nu=nu), receivers=Receivers(), output=Output(),
                 boundaries=replace(s.boundaries, left=Boundary("free")))
+    s = _body(s, RUNS[solver][2], Lx=0.1, Lz=0.05)
     module, cfg = _config(solver, check_stability=False)
     run = module.Run(s, replace(cfg, dt=factor * module.stable_dt(s, cfg)))
     run.seed_noise(np.random.default_rng(0))
@@ -92,13 +138,13 @@ def measured_limit(solver: str, nu: float, steps: int, bisections: int) -> float
     return hi
 
 
-def long_run_drift(module: object, cfg: object, steps: int) -> float:
+def long_run_drift(module: object, cfg: object, steps: int, dim: int = 2) -> float:
     """(E_end - E_start) / E_start of the closed plate (driven at the left edge, then held) over
     `steps` steps at courant 0.5 and l0 = 0.01 m, from the end of its drive; NaN if it blows up."""
-    s = load_scene("closed_plate")
-    dt = 0.5 * 0.01 / s.material.cp(2)
+    s = _body(load_scene("closed_plate"), dim, Lx=0.3)
+    dt = 0.5 * 0.01 / s.material.cp(s.dim)
     s = replace(s, duration=steps * dt, output=Output(energy=True, energy_interval=200 * dt))
-    T = s.boundaries.left.wavelet.resolved_period(s.material.cp(2))
+    T = s.boundaries.left.wavelet.resolved_period(s.material.cp(s.dim))
     try:
         ds = module.solve(s, cfg)
     except SolverDiverged:
@@ -106,17 +152,21 @@ def long_run_drift(module: object, cfg: object, steps: int) -> float:
     return energy_drift(ds, after=T + 0.05)
 
 
-def absorbing_box_energy(module: object, cfg: object, steps: int) -> tuple[float, float]:
+def absorbing_box_energy(module: object, cfg: object, steps: int, dim: int = 2) -> tuple[float, float]:
     """(max_t (E(t) - min_{t' <= t} E(t')) / max E, E_end / max E) of the energy inside a 0.4 m
     box with four absorbing edges after its Ricker force (T = 0.2 s, at the centre) has ended, over
-    `steps` steps at l0 = 0.02 m and courant 0.5; (NaN, NaN) if it blows up."""
+    `steps` steps at l0 = 0.02 m and courant 0.5; (NaN, NaN) if it blows up. In 3D: six absorbing
+    faces, l0 = 0.04 m (11^3 particles) and the FDM's CPML 10 cells deep (the energy sampled 100
+    times), at a cost like the 2D box's."""
     s = load_scene("lamb_block", {"geometry.Lx": 0.4, "geometry.Lz": 0.4, "forces.0.x": 0.2, "forces.0.z": 0.2,
                                   "forces.0.wavelet.period": 0.2, "receivers.points": [],
                                   **{f"boundaries.{e}.kind": "absorbing" for e in ("left", "right", "bottom", "top")}})
-    dt = 0.5 * 0.02 / s.material.cp(2)
-    s = replace(s, duration=steps * dt, output=Output(energy=True, energy_interval=max(1, steps // 400) * dt))
+    s = _body(s, dim, faces="absorbing")
+    h, samples, thinner = (0.02, 400, {}) if dim == 2 else (0.04, 100, {"pml_width": 10} if hasattr(cfg, "pml_width") else {})
+    dt = 0.5 * h / s.material.cp(s.dim)
+    s = replace(s, duration=steps * dt, output=Output(energy=True, energy_interval=max(1, steps // samples) * dt))
     try:
-        ds = module.solve(s, replace(cfg, spacing=0.02, courant=0.5))
+        ds = module.solve(s, replace(cfg, spacing=h, courant=0.5, **thinner))
     except SolverDiverged:
         return np.nan, np.nan
     E = (ds.kinetic_energy + ds.strain_energy).values[ds.energy_time.values > 0.6]  # after the force
@@ -129,38 +179,46 @@ def _hard_case(solver: str, case: str, mode: str):
     """(completed without blow-up, metric, what the metric is) for one hard case."""
     module, cfg = _config(solver)
     solve = module.solve
+    dim = RUNS[solver][2]
+    flat = dim == 2
     if case == "long_run_energy_drift":
-        drift = long_run_drift(module, cfg, LONG[mode])
+        steps = (LONG if flat else LONG_3D)[mode]
+        drift = long_run_drift(module, cfg, steps, dim)
         if not np.isfinite(drift):
             return False, np.nan, "blew up"
-        return True, drift, f"(E_end - E_start)/E_start over {LONG[mode]} steps"
+        return True, drift, f"(E_end - E_start)/E_start over {steps} steps"
     if case == "absorbing_box_energy":
-        rise, final = absorbing_box_energy(module, cfg, ABSORBING_STEPS[mode])
+        steps = (ABSORBING_STEPS if flat else ABSORBING_STEPS_3D)[mode]
+        rise, final = absorbing_box_energy(module, cfg, steps, dim)
         if not np.isfinite(rise):
             return False, np.nan, "blew up"
-        return True, rise, (f"largest rise of the energy inside over an earlier value, over its peak, in {ABSORBING_STEPS[mode]} "
-                            f"steps of a 0.4 m box with four absorbing edges (final / peak {final:.1e})")
+        return True, rise, (f"largest rise of the energy inside over an earlier value, over its peak, in {steps} "
+                            f"steps of a 0.4 m box with {'four absorbing edges' if flat else 'six absorbing faces'} "
+                            f"(final / peak {final:.1e})")
     if case == "drive_amplitude_l0":
-        s = load_scene("uenishi2009", {"boundaries.left.wavelet.amplitude": 0.01})
+        s = _body(load_scene("uenishi2009", {"boundaries.left.wavelet.amplitude": 0.01}), dim, Lx=0.5)
         try:
             ds = solve(s, cfg)
         except SolverDiverged:
             return False, np.nan, "blew up"
+        if not flat:  # the FDM's curl traces are 2D only: in 3D both rows give the displacement
+            return True, float(np.abs(ds.trace_ux).max()), "max |ux| [m] on the receiver line (drive amplitude = l0)"
         rot = ds.trace_rotation if "trace_rotation" in ds else ds.trace_curl
         return True, float(np.abs(rot).max()), "max |rotation| [rad] on the receiver lines (drive amplitude = l0)"
     s = load_scene("uenishi2009")
     s = replace(s, receivers=Receivers(), output=Output(energy=True, energy_interval=0.02))
+    unit = "J/m" if flat else "J"
     if case == "interface_10x_stiffer":
-        s = replace(s, layers=(Layer("z", 0.0, 0.09, replace(s.material, E=10 * s.material.E)),))
-        what = "max energy [J/m] with the lower half 10x stiffer"
+        s = _body(replace(s, layers=(Layer("z", 0.0, 0.09, replace(s.material, E=10 * s.material.E)),)), dim, Lx=0.5)
+        what = f"max energy [{unit}] with the lower half 10x stiffer"
     else:
-        s = replace(s, geometry=replace(s.geometry, Lz=0.02))
-        what = "max energy [J/m] of the paper drive in a 0.02 m (3-particle) plate"
+        s = _body(replace(s, geometry=replace(s.geometry, Lz=0.02)), dim, Lx=0.5)
+        what = f"max energy [{unit}] of the paper drive in a 0.02 m (3-particle) plate"
     try:
         ds = solve(s, cfg)
     except SolverDiverged:
         return False, np.nan, "blew up"
-    except ConfigError:  # a case the scheme does not model (layers for lsmps)
+    except (ConfigError, SceneError):  # a case the scheme or solver does not model (layers for lsmps, in 3D)
         return NOT_MODELLED, np.nan, what
     E = (ds.kinetic_energy + ds.strain_energy).values
     return bool(np.all(np.isfinite(E))), float(E.max()), what
@@ -189,7 +247,9 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     cases = map_calls(_hard_case, [(sv, case, mode) for sv in solvers for case in CASES], scheduler)
     done = np.array([c[0] for c in cases], "int8").reshape(len(solvers), len(CASES))
     metric = np.array([c[1] for c in cases], float).reshape(len(solvers), len(CASES))
-    what = [c[2] for c in cases[:len(CASES)]]
+    first_of_dim = {RUNS[sv][2]: k for k, sv in reversed(list(enumerate(solvers)))}  # each dimension's first row
+    what = [" / ".join(f"{dim}D: {cases[k * len(CASES) + c][2]}" for dim, k in sorted(first_of_dim.items()))
+            for c in range(len(CASES))]
     ds["case_completed"] = (("solver", "case"), done, {"units": "1", "long_name": "1: the hard case ran to its end, "
                                                        f"0: it blew up, {NOT_MODELLED}: the scheme does not model it"})
     ds["case_metric"] = (("solver", "case"), metric, {"units": "1", "long_name": "the hard case's own measure (see method)"})
@@ -202,8 +262,12 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
 
 def plot(ds: xr.Dataset) -> Figure:
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, len(ds.solver), figsize=(5.5 * len(ds.solver), 3.8))
-    for ax, solver in zip(axes, ds.solver.values):
+    cols = min(3, len(ds.solver))
+    rows = -(-len(ds.solver) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.5 * cols, 3.8 * rows), squeeze=False)
+    for ax in axes.flat[len(ds.solver):]:
+        ax.set_visible(False)
+    for ax, solver in zip(axes.flat, ds.solver.values):
         g = ds.growth.sel(solver=solver).values
         shown = np.where(np.isfinite(g), np.clip(g, -1, 3), 3)
         im = ax.imshow(shown, origin="lower", aspect="auto", cmap="magma", vmin=-1, vmax=3,

@@ -46,6 +46,30 @@ def test_growth_criterion_separates_the_fdm_limit():
     assert stability._growth("fdm", 0.3, 1.01, 400) > 10 * stability.GROWTH_LIMIT
 
 
+def test_growth_criterion_separates_the_3d_fdm_limit(monkeypatch):
+    """The 3D rows' map runs on the 3D box (11 x 6 x 6 nodes at 0.01 m, every face free), and there
+    the FDM's documented 3D limit is the limit: stable at 0.99 of it, far above the mark at 1.05 over
+    400 steps (at 1.01 the one growing mode of so small a box needs more steps than that)."""
+    import fdm
+    built = []
+    monkeypatch.setattr(fdm, "Run", lambda scene, cfg, make=fdm.Run: built.append(scene) or make(scene, cfg))
+    assert stability._growth("fdm 3D", 0.3, 0.99, 400) < stability.GROWTH_LIMIT
+    assert stability._growth("fdm 3D", 0.3, 1.05, 400) > 10 * stability.GROWTH_LIMIT
+    g = built[0].geometry
+    assert (g.Lx, g.Lz, g.Ly) == (0.1, 0.05, stability.DEPTH_3D) and all(b.kind == "free" for _, b in built[0].edges())
+
+
+def test_the_3d_bodies_are_the_2d_scenes_extruded():
+    """extruded: the 2D scene as a body `depth` deep with free (or absorbing) front and back faces,
+    its forces and receivers (points and lines) on the mid-plane y = depth / 2."""
+    from scene import load_scene
+    s = stability.extruded(load_scene("lamb_block"), 0.4, "absorbing")
+    assert s.dim == 3 and s.geometry.Ly == 0.4 and s.boundaries.front.kind == s.boundaries.back.kind == "absorbing"
+    assert all(f.y == 0.2 for f in s.forces) and all(p[2] == 0.2 for p in s.receivers.coordinates())
+    plate = stability.extruded(load_scene("uenishi2009"), 0.05)
+    assert plate.boundaries.front.kind == "free" and {p[2] for p in plate.receivers.coordinates()} == {0.025}
+
+
 def _fake_results(folder, cost, verdict):
     import xarray as xr
     sizes = {"speed_error": {"cpu_time_s": (("run",), cost), "time_to_target_s": (("run",), 2 * cost)},
