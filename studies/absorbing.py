@@ -140,7 +140,6 @@ def reflection(case: str, test: xr.Dataset, ref: xr.Dataset, width_m: float) -> 
 
 
 def runs(mode: str) -> list[Job]:
-    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
     return list(jobs(mode).values())
 
 

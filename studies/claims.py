@@ -123,12 +123,10 @@ def _zeta_sweep(files: dict, mode: str, ref: dict[str, np.ndarray]) -> xr.Datase
 
 
 def runs(mode: str) -> list[Job]:
-    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
     return list(method_jobs(mode).values()) + reference_jobs(mode) + list(zeta_jobs(mode).values())
 
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
-    jobs = method_jobs(mode)
     files = run_jobs(outdir, runs(mode), scheduler)
     ref, ref_ds = _reference(files, mode)
     names, hs = list(METHODS), list(SPACINGS[mode])
@@ -137,7 +135,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     shows = np.zeros(shape + (len(LINES),), "int8")
     scalars = {v: np.full(shape, np.nan) for v in SCALARS}
     error, cpu, kept = np.full(shape + (len(CASES),), np.nan), np.full(shape, np.nan), np.full(shape, np.nan)
-    for (name, h), job in jobs.items():
+    for (name, h), job in method_jobs(mode).items():
         if job not in files:
             continue
         run = open_result(files[job])

@@ -111,7 +111,6 @@ ATTRS = {  # what each result variable is (units, long_name)
 
 
 def runs(mode: str) -> list[Job]:
-    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
     jobs, refs = _jobs(mode)
     return list(jobs.values()) + list(refs.values())
 

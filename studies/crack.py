@@ -68,7 +68,6 @@ def gauge_strain(ds: xr.Dataset, n_tips: int) -> np.ndarray:
 
 
 def runs(mode: str) -> list[Job]:
-    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
     return list(jobs(mode).values())
 
 

@@ -69,7 +69,6 @@ def variant_jobs() -> dict[str, Job]:
 
 
 def runs(mode: str) -> list[Job]:
-    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
     return list(variant_jobs().values())
 
 

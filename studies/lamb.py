@@ -86,7 +86,6 @@ def rayleigh_picks(sc: Scene, ds: xr.Dataset, traces: np.ndarray) -> tuple[np.nd
 
 
 def runs(mode: str) -> list[Job]:
-    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
     return list(jobs(mode).values())
 
 

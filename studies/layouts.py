@@ -76,7 +76,6 @@ def jobs(mode: str) -> tuple[dict, Job]:
 
 
 def runs(mode: str) -> list[Job]:
-    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
     todo, reference = jobs(mode)
     return list(todo.values()) + [reference]
 

@@ -101,7 +101,6 @@ def variant_jobs() -> tuple[dict[str, Job], dict[str, Job]]:
 
 
 def runs(mode: str) -> list[Job]:
-    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
     plate, guided = variant_jobs()
     zeta_runs, zeta_ref = zeta_jobs(mode)
     return [reference_jobs(mode)[-1], zeta_ref] + list(plate.values()) + list(guided.values()) + list(zeta_runs.values())

@@ -64,7 +64,6 @@ ATTRS = {  # what each result variable is (units, long_name)
 
 
 def runs(mode: str) -> list[Job]:
-    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
     return list(methods(mode).values())
 
 

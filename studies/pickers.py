@@ -82,7 +82,6 @@ def picks(ds: xr.Dataset, line: str) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 
 def runs(mode: str) -> list[Job]:
-    """Every run compute reads (studies.prefetch computes the report's runs in one sweep)."""
     return list(methods(mode).values())
 
 

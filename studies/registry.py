@@ -2,7 +2,9 @@
 answers. `python -m studies`, the report (report/__main__.py) and the Makefile (through
 `python3 studies/registry.py make`, stdlib only) read it. A study is the module studies/<name>.py
 with compute(outdir, mode, scheduler) -> Dataset, its plot*(ds) -> Figure functions, and its
-report text: section(ds, findings, sections, studies) and matrix(ds) -> [studies.verdicts.Cell]."""
+report text: section(ds, findings, sections, studies) and matrix(ds) -> [studies.verdicts.Cell]; a
+study whose compute reads runs lists them in runs(mode) -> [studies.sweep.Job] (studies.prefetch
+computes the report's runs in one sweep from these lists)."""
 from __future__ import annotations
 
 import sys
