@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterator
 
+import numpy as np
+
 from mpsfdm.shared.jit import numba_threads
 from scene import load_scene, make_config
 from scene.symmetry import mirror_half
@@ -147,39 +149,56 @@ def schedule(todo: list[Job], work: dict[Job, float]) -> list[Job]:
     return firsts + [j for j in ordered if j not in set(firsts)]
 
 
+def affine_price(done: list[tuple[float, float]]) -> tuple[float, float]:
+    """(a, b) >= 0 of seconds = a + b work over finished runs (seconds, work), least squares of the
+    relative misfit (a small run weighs as much as a large one); a rate alone (a = 0) while the
+    runs do not span two sizes."""
+    seconds, work = (np.array(v, float) for v in zip(*done))
+    rate = seconds.sum() / max(work.sum(), 1e-300)
+    if len(done) < 2 or work.max() <= 1.01 * work.min():
+        return 0.0, rate
+    rows = np.stack([np.ones_like(work), work], 1) / seconds[:, None]
+    a, b = np.linalg.lstsq(rows, np.ones_like(work), rcond=None)[0]
+    if a < 0 or b < 0:  # one term alone fits better than a negative one
+        return (0.0, rate) if a < 0 else (float(np.median(seconds)), 0.0)
+    return float(a), float(b)
+
+
 class Progress:
     """One line per finished run: runs done of total, and the time left once it can be measured.
 
-    The time left is the work still to do (job_work) priced at the seconds per unit of work that
-    the finished runs of the same kind (job_kind) took, over the workers: a particle run costs
-    many times an FDM run of the same size, so sizes alone cannot price it. Until every kind
-    still to run has had a run finish, the line says which kinds it waits for instead of a guess."""
+    The time left is the work still to do (job_work) priced by the finished runs of the same kind
+    (job_kind), over the workers: a particle run costs many times an FDM run of the same size, so
+    sizes alone cannot price it. A kind's price is seconds = a + b work, fitted to its finished
+    runs in relative terms (`affine_price`): a run's set-up, kernel loading and file write cost
+    seconds whatever its size, so a rate per unit work taken from the large runs, which the sweep
+    runs first, priced the small last runs at a third of their time. Until every kind still to run
+    has had a run finish, the line says which kinds it waits for instead of a guess."""
 
     def __init__(self, todo: list[Job], workers: int = 1, work: dict | None = None):
         self.work = work if work is not None else {j: job_work(j) for j in todo}
         self.kind = {j: job_kind(j) for j in todo}
         self.left = set(todo)
         self.workers = max(1, workers)
-        self.spent: dict[tuple, list[float]] = {}   # kind -> [seconds, work] of its finished runs
+        self.spent: dict[tuple, list[tuple[float, float]]] = {}   # kind -> (seconds, work) of its finished runs
         self.n, self.start = 0, time.monotonic()
 
     def estimate(self) -> float | None:
         """Seconds left, or None while a kind still to run has no finished run to price it."""
         cost = 0.0
         for j in self.left:
-            seconds, work = self.spent.get(self.kind[j], (0.0, 0.0))
-            if work <= 0:
+            done = self.spent.get(self.kind[j])
+            if not done:
                 return None
-            cost += self.work[j] * seconds / work
+            a, b = affine_price(done)
+            cost += a + b * self.work[j]
         return cost / min(self.workers, max(1, len(self.left)))
 
     def finished(self, job: Job, seconds: float) -> None:
         """`job` finished after `seconds` of its own (its worker's) time."""
         self.n += 1
         self.left.discard(job)
-        spent = self.spent.setdefault(self.kind[job], [0.0, 0.0])
-        spent[0] += seconds
-        spent[1] += self.work[job]
+        self.spent.setdefault(self.kind[job], []).append((seconds, self.work[job]))
         elapsed = time.monotonic() - self.start
         left = self.estimate()
         if not self.left:

@@ -59,6 +59,39 @@ def test_progress_prices_the_work_left_by_the_runs_that_finished(monkeypatch, ca
     assert checked
 
 
+def _replayed_errors(jobs, work, cost, monkeypatch, start_share: float, stop_share: float) -> list[float]:
+    """Progress over `jobs` on one worker with a clock that advances by each run's cost: the
+    estimate's relative error at each finished run while the true time left lies between
+    stop_share and start_share of the total."""
+    now = [0.0]
+    monkeypatch.setattr(sweep.time, "monotonic", lambda: now[0])
+    progress = sweep.Progress(jobs, workers=1, work=work)
+    total, spent, errors = sum(cost.values()), 0.0, []
+    for j in sweep.schedule(jobs, work):
+        now[0] += cost[j]
+        spent += cost[j]
+        progress.finished(j, cost[j])
+        if stop_share * total <= total - spent <= start_share * total:
+            errors.append(progress.estimate() / (total - spent) - 1)
+    return errors
+
+
+def test_progress_prices_the_runs_fixed_costs(monkeypatch, capsys):
+    """Runs that cost a fixed part beside their size (set-up, kernel loading, the file's write: 3 s
+    an FDM run, 5 s a particle run, plus 1 and 20 s per unit of work), sizes log-uniform over
+    0.001-50, so that the sweep's last runs are small: from half the true cost spent until a
+    twentieth is left, every estimate is within 30 % of the true time left. (Priced by a rate per
+    unit of work alone, as before, the same sweep's estimate fell to 0.22 of the truth; the full
+    report's prefetch said "about 103 s left" with 304 s to go.)"""
+    rng = np.random.default_rng(7)
+    jobs = [Job("fdm", f"f{k}", {"order": 2}) for k in range(40)] + [Job("mps", f"m{k}", {"scheme": "lsmps"}) for k in range(40)]
+    work = {j: float(np.exp(rng.uniform(np.log(0.001), np.log(50)))) for j in jobs}
+    cost = {j: (5.0 + 20.0 * work[j]) if j.solver == "mps" else (3.0 + work[j]) for j in jobs}
+    errors = _replayed_errors(jobs, work, cost, monkeypatch, 0.5, 0.05)
+    capsys.readouterr()
+    assert errors and max(abs(e) for e in errors) <= 0.3, errors
+
+
 def test_a_sweep_cluster_has_no_dashboard_unless_asked(monkeypatch, capsys):
     """Two sweeps side by side: neither starts a dashboard (so neither warns that port 8787 is
     taken) unless MPSFDM_DASHBOARD asks for one."""
