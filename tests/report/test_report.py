@@ -25,12 +25,15 @@ STUDY_WAVES = (("convergence", "lamb", "claims"), ("mps_variants", "layouts", "a
 
 
 def run_studies(out, mode: str = "smoke") -> None:
-    """The report's runs in one sweep (`python -m studies.prefetch`, as make report does), then every
+    """The report's runs in one sweep (`python -m studies.prefetch`, as make report does, here in one
+    process: with a dask cluster the test took 4 min 49 s of CPU against 3 min 40 s in one process,
+    the same wall time alone, and the suite's cores are shared; tests/studies/test_sweep.py covers
+    the dask path), then every
     study of STUDY_WAVES as `python -m studies` processes, as many at a time as there are cores and
     each on one numba thread, each wave after the one before; a failure is reported with the
     study's output."""
     assert sorted(s for w in STUDY_WAVES for s in w) == sorted(STUDIES)
-    prefetch = subprocess.run([sys.executable, "-m", "studies.prefetch", "--mode", mode, "--out", str(out)],
+    prefetch = subprocess.run([sys.executable, "-m", "studies.prefetch", "--mode", mode, "--out", str(out), "--scheduler", "serial"],
                               capture_output=True, text=True)
     assert prefetch.returncode == 0, prefetch.stdout[-3000:] + prefetch.stderr[-3000:]
     for wave in STUDY_WAVES:
@@ -49,7 +52,7 @@ def run_studies(out, mode: str = "smoke") -> None:
 @pytest.mark.slow
 @pytest.mark.long
 def test_smoke_report_has_every_section_figure_and_cell(tmp_path):
-    """Runs every study in smoke mode (the report's runs in one dask sweep, studies.prefetch, then
+    """Runs every study in smoke mode (the report's runs in one sweep, studies.prefetch, then
     the studies as `python -m studies` processes, one per core), checks that the prefetch computed
     every run any study read (a study's `runs` that left one out fails here), builds the HTML, and
     checks that each section is there with every figure its study plots (one per plot* function), that
