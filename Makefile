@@ -76,6 +76,7 @@ REPORT_HTML := $(BUILD)/report/$(if $(filter full,$(REPORT)),,$(REPORT)/)index.h
 PREFETCHED := $(RESULTS)/runs/prefetched
 $(PREFETCHED): $(STAMP) $(wildcard studies/*.py) $(STUDY_SRC)
 	$(BIN)/python -m studies.prefetch --mode $(REPORT) --out $(RESULTS)
+	@mkdir -p $(dir $@)
 	touch $@
 
 report: $(PREFETCHED) $(foreach s,$(STUDIES),$(RESULTS)/$(s)/result.nc)
