@@ -139,8 +139,9 @@ def measured_limit(solver: str, nu: float, steps: int, bisections: int) -> float
 
 
 def long_run_drift(module: object, cfg: object, steps: int, dim: int = 2) -> float:
-    """(E_end - E_start) / E_start of the closed plate (driven at the left edge, then held) over
-    `steps` steps at courant 0.5 and l0 = 0.01 m, from the end of its drive; NaN if it blows up."""
+    """(E_end - E_start) / E_start of the closed plate (driven at the left edge, then held; in 3D
+    0.3 m long and DEPTH_3D deep) over `steps` steps at courant 0.5 and l0 = 0.01 m, from the end of
+    its drive; NaN if it blows up."""
     s = _body(load_scene("closed_plate"), dim, Lx=0.3)
     dt = 0.5 * 0.01 / s.material.cp(s.dim)
     s = replace(s, duration=steps * dt, output=Output(energy=True, energy_interval=200 * dt))

@@ -185,13 +185,10 @@ class Progress:
 
     def estimate(self) -> float | None:
         """Seconds left, or None while a kind still to run has no finished run to price it."""
-        cost = 0.0
-        for j in self.left:
-            done = self.spent.get(self.kind[j])
-            if not done:
-                return None
-            a, b = affine_price(done)
-            cost += a + b * self.work[j]
+        if any(self.kind[j] not in self.spent for j in self.left):
+            return None
+        price = {kind: affine_price(done) for kind, done in self.spent.items()}  # one fit per kind, not per run left
+        cost = sum(price[self.kind[j]][0] + price[self.kind[j]][1] * self.work[j] for j in self.left)
         return cost / min(self.workers, max(1, len(self.left)))
 
     def finished(self, job: Job, seconds: float) -> None:
