@@ -144,6 +144,11 @@ def build_halo(scene: Scene, counts: dict[str, int], lo: dict[str, int], hi: dic
         first, last = lo[axis], counts[axis] - 1 - hi[axis]  # the body's outer rows
         rows = lambda i: np.take(flat, i, axis=k).ravel()
         if kind == "symmetry":
+            need = 2 * reach(re) + (0 if cell else 1)  # the mirror rows' partners lie inside the body
+            if last - first + 1 < need:
+                raise SceneError(f"boundaries.{name}.kind", f"a symmetry edge mirrors {need} rows of the body, and it is "
+                                 f"{last - first + 1} rows deep along {axis} at spacing {l0:g} m",
+                                 f"make the body at least {need - (0 if cell else 1)} spacings deep along {axis}, or use a finer spacing")
             pairs = [] if cell else [(first if side == 0 else last,) * 2]  # the node layout's plane row
             for j in range(1, 2 * reach(re) + 1):
                 inner = j - 1 if cell else j

@@ -196,3 +196,16 @@ def test_refusals_name_the_key():
     cracked = replace(_box(0.4, 0.3, [], right="absorbing"), cracks=(Crack((0.2, 0.1), (0.2, 0.2)),))
     with pytest.raises(SceneError, match="cracks"):
         MPSRun(cracked, mps.MPSConfig(spacing=0.02))
+
+
+@pytest.mark.parametrize("layout", ["node", "cell"])
+def test_a_body_thinner_than_its_mirror_rows_is_refused_with_the_edge_named(layout):
+    """A symmetry edge's mirror rows take their partners from the body (2 reach rows, and the node
+    layout's plane row): a half block 3 spacings deep along the mirror's normal is refused naming
+    boundaries.left.kind (it failed with an IndexError in the halo's build), 4 spacings run."""
+    s = load_scene("lamb_half_block")
+    thin = lambda Lx: replace(s, geometry=replace(s.geometry, Lx=Lx), receivers=replace(s.receivers, points=()),
+                              boundaries=replace(s.boundaries, right=Boundary("free")))
+    with pytest.raises(SceneError, match="boundaries.left.kind"):
+        mps.MPSRun(thin(0.0375), mps.MPSConfig(spacing=0.0125, layout=layout))
+    mps.MPSRun(thin(0.05), mps.MPSConfig(spacing=0.0125, layout=layout))
