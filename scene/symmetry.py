@@ -16,6 +16,12 @@ from dataclasses import replace
 from .parts import Boundary, PointForce, Receivers
 from .scene import Scene
 
+# spacings from the plane within which a mirrored pair of forces is not served by the half: the
+# sources' spread over the nodes (the order-4 FDM's reaches two nodes) crosses the plane, and the
+# half then differs from the whole run (by 16-41 % at 0.5 h for every method, 2.5-3.1 % at 1.6 h
+# for the FDM o4; exact from 2.6 h: generated pairs in 2D and 3D)
+NEAR_PLANE = 3.0
+
 
 def _plane_row(Lz: float, spacing: float) -> bool:
     half = Lz / (2.0 * spacing)
@@ -56,11 +62,14 @@ def symmetric_about_mid_plane(scene: Scene) -> bool:
 
 def mirror_half(scene: Scene, spacing: float) -> Scene | None:
     """The upper half of a scene symmetric about z = Lz/2 (z' = z - Lz/2, a symmetry edge at z' = 0),
-    or None when the scene is not symmetric or the plane is not a node row at `spacing`."""
+    or None when the scene is not symmetric, the plane is not a node row at `spacing`, or a force
+    off the plane lies within NEAR_PLANE spacings of it."""
     Lz = scene.geometry.Lz
     if not symmetric_about_mid_plane(scene) or not _plane_row(Lz, spacing):
         return None
     mid = 0.5 * Lz
+    if any(1e-9 * Lz < abs(f.z - mid) < NEAR_PLANE * spacing for f in scene.forces):
+        return None
     points = tuple((p[0], abs(p[1] - mid)) + tuple(p[2:]) for p in scene.receivers.coordinates())
     forces = tuple(replace(f, z=f.z - mid) for f in scene.forces if f.z >= mid - 1e-9 * Lz)
     return replace(scene, name=f"{scene.name}_upper_half", geometry=replace(scene.geometry, Lz=mid),

@@ -89,3 +89,20 @@ def test_only_a_scene_that_is_its_own_mirror_image_has_a_half():
     points = PLATE.receivers.coordinates()
     assert [p[0] for p in half.receivers.points] == [p[0] for p in points]
     np.testing.assert_allclose([p[1] for p in half.receivers.points], [abs(p[1] - 0.095) for p in points])
+
+
+def test_a_force_pair_near_the_plane_runs_whole():
+    """A mirrored pair of forces 1.6 spacings from the plane: the order-4 FDM's spread of each force
+    crosses it and the half differed from the whole run by 3 %, so mirror_half gives no half there;
+    at 3.2 spacings the half is exact (1e-9 of the peak)."""
+    w = Wavelet("ricker", amplitude=1.0, period=0.25)
+    def pair(dz):
+        up = PointForce(x=0.048, z=0.1 + dz, wavelet=w, fx=0.3, fz=1.0)
+        return replace(PLATE, geometry=Geometry(Lx=0.2, Lz=0.2), boundaries=replace(PLATE.boundaries, left=Boundary("free")),
+                       forces=(up, replace(up, z=0.1 - dz, fz=-1.0)), receivers=Receivers(), duration=0.4)
+    assert mirror_half(pair(1.6 * 0.02), 0.02) is None
+    cfg = fdm.FDMConfig(spacing=0.02, order=4, courant=0.4)
+    whole, s = fdm.solve(pair(3.2 * 0.02), cfg), pair(3.2 * 0.02)
+    half = unfold_half(fdm.solve(mirror_half(s, 0.02), cfg), s, 0.02)
+    for v in ("ux", "uz"):
+        np.testing.assert_allclose(half[v].values, whole[v].values, atol=1e-9 * float(np.abs(whole[v]).max()), rtol=0)
