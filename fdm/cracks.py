@@ -112,18 +112,29 @@ class CrackFaces:
                                    c.lo, c.hi, c.first, c.last, free[0], free[1], c.open_lo, c.open_hi, plate, l2m, lam, mu)
 
     # ---- outputs -------------------------------------------------------------------------------
+    def averaged_nodes(self, name: str, origin: dict[str, int]) -> list[tuple[int, int, np.ndarray]]:
+        """(crack number, the crack line's node row, its tangential node columns) on the grid's
+        nodes, of each crack whose duplicated nodes node_mean averages for this field."""
+        return [(k, origin[c.normal] + c.line, origin[c.tangent] + np.arange(c.first, c.last + 1))
+                for k, c in enumerate(self.cracks)
+                if name in (VELOCITY_NAME[c.tangent], DISPLACEMENT_NAME[c.tangent]) and c.last >= c.first]
+
+    def averages(self, name: str, nodes: np.ndarray, origin: dict[str, int]) -> bool:
+        """Whether node_mean changes the field at any of these grid nodes (rows of node indices)."""
+        mask = np.zeros(tuple(self.grid.n[a] for a in self.grid.axes), bool)
+        for k, row, col in self.averaged_nodes(name, origin):
+            (mask if self.cracks[k].normal == "z" else mask.T)[row, col] = True
+        return bool(mask[tuple(np.asarray(nodes).T)].any())
+
     def node_mean(self, name: str, nodes: np.ndarray, origin: dict[str, int]) -> np.ndarray:
         """A body node field with the tangential velocity or displacement on duplicated nodes replaced
         by the mean of the two faces (the normal component's node value already straddles the line)."""
-        for c, m in zip(self.cracks, self.minus):
-            if name not in (VELOCITY_NAME[c.tangent], DISPLACEMENT_NAME[c.tangent]) or c.last < c.first:
-                continue
-            minus = m["vt" if name.startswith("v") else "ut"]
+        for k, row, col in self.averaged_nodes(name, origin):
+            c, minus = self.cracks[k], self.minus[k]["vt" if name.startswith("v") else "ut"]
             t0 = G + origin[c.tangent]
             i = np.arange(c.first, c.last + 1)
             face_m = 0.5 * (minus[t0 + i - 1] + minus[t0 + i])
             view = nodes if c.normal == "z" else nodes.T
-            row, col = origin[c.normal] + c.line, origin[c.tangent] + i
             view[row, col] = 0.5 * (view[row, col] + face_m)
         return nodes
 

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing
+from scipy import sparse
 
 from mpsfdm.shared.lattice import AXES
 from scene import Scene
@@ -85,30 +86,57 @@ class Grid:
         return out
 
     # ---- outputs ------------------------------------------------------------------------------
+    def node_taps(self, name: str) -> tuple[str | None, list[tuple[int, np.ndarray]]]:
+        """(the axis a field is staggered along, or None; [(d, w_d)]): its value on integer node i
+        along that axis is sum_d w_d[i] f[G + i + d] (one set of taps for node_values and
+        node_operator). (1/2, 1/2) at order 2 and (-1/16, 9/16, 9/16, -1/16) at order 4, falling
+        back to (1/2, 1/2) on non-mirror edge planes where the outer ghost is not a true image."""
+        assert len(self.stagger[name]) <= 1, "node values interpolate along one staggered axis only"
+        if not self.stagger[name]:
+            return None, []
+        (a,) = self.stagger[name]
+        N = self.n[a]
+        use4 = np.full(N, self.order == 4)
+        use4[0] &= self.mirror[(a, 0)]
+        use4[-1] &= self.mirror[(a, 1)]
+        fourth = {-2: -1 / 16, -1: 9 / 16, 0: 9 / 16, 1: -1 / 16}
+        second = {-2: 0.0, -1: 0.5, 0: 0.5, 1: 0.0}
+        taps = [(d, np.where(use4, fourth[d], second[d])) for d in (-2, -1, 0, 1)]
+        return a, [(d, w) for d, w in taps if w.any()]
+
     def node_values(self, f: np.ndarray, name: str) -> np.ndarray:
-        """A field on the integer nodes (valid region). Half-staggered fields are interpolated with
-        (1/2, 1/2) at order 2 and (-1/16, 9/16, 9/16, -1/16) at order 4, falling back to (1/2, 1/2)
-        on non-mirror edge planes where the outer ghost is not a true image."""
-        out = f[tuple(slice(G, G + self.n[a]) for a in self.axes)].astype(float)
-        assert len(self.stagger[name]) <= 1, "node_values interpolates along one staggered axis only"
-        for a in self.stagger[name]:
-            ax, N = self.axis_index[a], self.n[a]
-
-            def shifted(d):
-                idx = [slice(G, G + self.n[b]) for b in self.axes]
-                idx[ax] = slice(G + d, G + N + d)
-                return f[tuple(idx)].astype(float)
-
-            second = 0.5 * (shifted(-1) + shifted(0))
-            if self.order == 4:
-                fourth = (9.0 * (shifted(-1) + shifted(0)) - (shifted(-2) + shifted(1))) / 16.0
-                shape = [1] * self.dim
-                shape[ax] = -1
-                use4 = np.ones(N, dtype=bool)
-                use4[0], use4[-1] = self.mirror[(a, 0)], self.mirror[(a, 1)]
-                second = np.where(use4.reshape(shape), fourth, second)
-            out = second
+        """A field on the integer nodes (valid region), staggered fields interpolated by node_taps."""
+        axis, taps = self.node_taps(name)
+        if axis is None:
+            return f[tuple(slice(G, G + self.n[a]) for a in self.axes)].astype(float)
+        ax, N = self.axis_index[axis], self.n[axis]
+        shape = [1] * self.dim
+        shape[ax] = -1
+        out = np.zeros(tuple(self.n[a] for a in self.axes))
+        for d, w in taps:
+            idx = [slice(G, G + self.n[b]) for b in self.axes]
+            idx[ax] = slice(G + d, G + N + d)
+            out += w.reshape(shape) * f[tuple(idx)]
         return out
+
+    def node_operator(self, name: str, nodes: np.ndarray) -> sparse.csr_matrix:
+        """Sparse (len(nodes), padded points): row k gives node_values(f, name) at the integer node
+        nodes[k] (a grid index per axis, in axis order) from f.ravel()."""
+        axis, taps = self.node_taps(name)
+        nodes = np.asarray(nodes, np.int64).reshape(len(nodes), self.dim)
+        if axis is None:
+            taps = [(0, np.ones(self.n[self.axes[0]]))]
+            axis = self.axes[0]
+        ax = self.axis_index[axis]
+        rows, cols, vals = [], [], []
+        for d, w in taps:
+            at = nodes + G
+            at[:, ax] += d
+            rows.append(np.arange(len(nodes)))
+            cols.append(np.ravel_multi_index(tuple(at.T), self.shape))
+            vals.append(w[nodes[:, ax]])
+        return sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                                 shape=(len(nodes), int(np.prod(self.shape))))
 
     def quadrature_weights(self, name: str) -> np.ndarray:
         """Trapezoidal cell weights [m^d] of a field's valid points (half weight on edge planes)."""

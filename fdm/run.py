@@ -6,7 +6,16 @@ from typing import Callable
 
 import numpy as np
 
-from mpsfdm.shared.lattice import fold_mirrors, lattice_interpolator, node_counts, node_curl, symmetry_planes, tensor_weights, weight_table
+from mpsfdm.shared.lattice import (
+    curl_operator,
+    fold_mirrors,
+    lattice_interpolator,
+    node_counts,
+    node_curl,
+    symmetry_planes,
+    tensor_weights,
+    weight_table,
+)
 from mpsfdm.shared.timeloop import check_work
 from scene import EDGES, Scene, SceneError
 
@@ -203,17 +212,29 @@ class FDMRun:
 
     def receiver_traces(self, points: list[tuple[float, ...]]) -> tuple[list[str], Callable[[], dict]]:
         rec_op = self.receiver_operator(points)
-        curl_op = (lattice_interpolator(points, self.h, self.body_n, self.grid.axes)
-                   if "curl" in self.scene.output.fields else None)
+        curl = self.curl_sampler(points) if "curl" in self.scene.output.fields else None
 
         def traces():
             out = {name: np.sum(w * self.F[name].ravel()[idx], axis=1) for name, (idx, w) in rec_op.items()}
-            if curl_op is not None:
-                idx, w = curl_op
-                curl = node_curl(self.node_field("ux"), self.node_field("uz"), self.h, symmetry_planes(self.scene))
-                out["curl"] = np.sum(w * curl.ravel()[idx], axis=1)
+            if curl is not None:
+                out["curl"] = curl()
             return out
-        return list(rec_op) + (["curl"] if curl_op is not None else []), traces
+        return list(rec_op) + (["curl"] if curl is not None else []), traces
+
+    def curl_sampler(self, points: list[tuple[float, ...]]) -> Callable[[], np.ndarray]:
+        """The curl at the points (mpsfdm.shared.lattice.node_curl of the node displacements): from
+        the few staggered values its nodes read (curl_operator, Grid.node_operator), or from the
+        whole node fields where those nodes include a crack's averaged ones (node_mean)."""
+        idx, w = lattice_interpolator(points, self.h, self.body_n, self.grid.axes)
+        planes = symmetry_planes(self.scene)
+        shape = tuple(self.body_n[a] for a in self.grid.axes)
+        of = dict(zip(("ux", "uz"), curl_operator(idx, w, shape, self.h, planes)))
+        nodes = {k: np.flatnonzero(np.diff(op.tocsc().indptr)) for k, op in of.items()}
+        grid_nodes = {k: np.stack(np.unravel_index(v, shape), 1) + [self.origin[a] for a in self.grid.axes] for k, v in nodes.items()}
+        if self.cracks is not None and any(self.cracks.averages(k, grid_nodes[k], self.origin) for k in of):
+            return lambda: np.sum(w * node_curl(self.node_field("ux"), self.node_field("uz"), self.h, planes).ravel()[idx], axis=1)
+        ops = {k: (of[k][:, nodes[k]] @ self.grid.node_operator(k, grid_nodes[k])).tocsr() for k in of}
+        return lambda: ops["ux"] @ self.F["ux"].ravel() + ops["uz"] @ self.F["uz"].ravel()
 
     def energy_start(self) -> tuple[float, dict]:
         """The strain energy of sigma^n and a copy of v^{n-1/2}."""

@@ -10,7 +10,8 @@ from typing import Callable, Protocol
 import numpy as np
 from scipy import sparse
 
-from mpsfdm.shared.lattice import lattice_interpolator
+from mpsfdm.shared.lattice import curl_operator, lattice_interpolator, symmetry_planes
+from scene import Scene
 
 from .layout import Layout
 from .schemes import Scheme
@@ -22,6 +23,7 @@ COMPONENT = {"ux": "x", "uz": "z", "uy": "y"}  # output field -> displacement co
 class SampledRun(Protocol):
     """What the sampler reads of an mps.MPSRun."""
 
+    scene: Scene
     x0: np.ndarray
     pos: np.ndarray
     l0: float
@@ -59,18 +61,26 @@ def node_operator(run: SampledRun) -> sparse.csr_matrix:
 def receiver_sampler(run: SampledRun, points: list[tuple[float, ...]], names: list[str]) -> Callable[[], dict[str, np.ndarray]]:
     """The sampler of the fields `names` at reference points of an mps.MPSRun: displacements and
     rotations from the particles the points' interpolation reaches (the scheme's rotation of those
-    alone); curl, a difference on the node grid, from the whole node field."""
+    alone); curl, a difference on the node grid, from the particles its nodes read
+    (mpsfdm.shared.lattice.curl_operator)."""
     idx, w = lattice_interpolator(points, run.l0, run.body_n, run.axes)
+    nodes = node_operator(run)
     to_points = sparse.csr_matrix((w.ravel(), (np.repeat(np.arange(len(idx)), idx.shape[1]), idx.ravel())),
-                                  shape=(len(idx), math.prod(run.body_n.values()))) @ node_operator(run)
+                                  shape=(len(idx), math.prod(run.body_n.values()))) @ nodes
     at = np.flatnonzero(np.diff(to_points.tocsc().indptr))  # the particles the points read
     near = to_points[:, at].tocsr()
+    if "curl" in names:  # the curl's differences reach the next nodes: their own particles
+        shape = tuple(run.body_n[a] for a in run.axes)
+        of_ux, of_uz = (op @ nodes for op in curl_operator(idx, w, shape, run.l0, symmetry_planes(run.scene)))
+        curl_at = np.flatnonzero(np.diff((abs(of_ux) + abs(of_uz)).tocsc().indptr))
+        curl_x, curl_z = of_ux[:, curl_at].tocsr(), of_uz[:, curl_at].tocsr()
 
     def sample() -> dict[str, np.ndarray]:
         out = {}
         for f in names:
             if f == "curl":
-                out[f] = np.sum(w * run.node_field(f).ravel()[idx], axis=1)
+                cx, cz = run.column("x"), run.column("z")
+                out[f] = curl_x @ (run.pos[curl_at, cx] - run.x0[curl_at, cx]) + curl_z @ (run.pos[curl_at, cz] - run.x0[curl_at, cz])
             elif f == "rotation":
                 out[f] = near @ run.scheme.rotation(run.particles, at)
             else:

@@ -284,7 +284,8 @@ class Output:
     energy_interval : energy sampling interval [s]; 0 samples every step
 
     "curl" (2D) adds receiver traces of the local rotation (du_z/dx - du_x/dz)/2 computed by both
-    solvers with one operator from their node displacements (`mpsfdm.shared.lattice.node_curl`)."""
+    solvers with one operator from their node displacements (`mpsfdm.shared.lattice.node_curl`;
+    sampled at the receivers from the nodes they read, `curl_operator`)."""
 
     snapshot_times: tuple[float, ...] = ()
     snapshot_steps: tuple[int, ...] = ()

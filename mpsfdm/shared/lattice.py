@@ -6,6 +6,7 @@ import math
 from typing import Callable
 
 import numpy as np
+from scipy import sparse
 
 from scene import EDGES, Scene, SceneError
 
@@ -119,6 +120,49 @@ def node_curl(ux: np.ndarray, uz: np.ndarray, h: float, mirrored: tuple[tuple[st
             fields[c] = np.concatenate([image, f] if side == 0 else [f, image], axis=k)
     curl = 0.5 * (np.gradient(fields["z"], h, axis=1, edge_order=2) - np.gradient(fields["x"], h, axis=0, edge_order=2))
     return curl[pad[0][0]:curl.shape[0] - pad[0][1], pad[1][0]:curl.shape[1] - pad[1][1]]
+
+
+def _gradient_terms(i: np.ndarray, n: int, lo: bool, hi: bool) -> tuple[np.ndarray, np.ndarray]:
+    """(nodes, coefficients), each (len(i), 3), of numpy.gradient(edge_order=2) along an axis of n
+    nodes at the nodes i, times the spacing, as node_curl takes it: with a mirror row of the even
+    image beyond a symmetry plane (lo: at node 0, hi: at node n - 1), the image of node 1 (n - 2)."""
+    m = n + lo + hi
+    if m < 3:
+        raise ValueError(f"a derivative along {n} nodes needs 3 (numpy.gradient, edge_order=2)")
+    j = np.asarray(i) + lo  # in the mirror-padded row
+    nodes = np.stack([j - 1, j, j + 1], 1)
+    coef = np.tile([-0.5, 0.0, 0.5], (len(j), 1))
+    first, last = j == 0, j == m - 1
+    nodes[first], coef[first] = [0, 1, 2], [-1.5, 2.0, -0.5]
+    nodes[last], coef[last] = [m - 3, m - 2, m - 1], [0.5, -2.0, 1.5]
+    nodes -= lo
+    if lo:
+        nodes[nodes < 0] = 1
+    if hi:
+        nodes[nodes > n - 1] = n - 2
+    return nodes, coef
+
+
+def curl_operator(idx: np.ndarray, w: np.ndarray, shape: tuple[int, int], h: float,
+                  mirrored: tuple[tuple[str, int], ...] = ()) -> tuple[sparse.csr_matrix, sparse.csr_matrix]:
+    """(of_ux, of_uz), sparse (points, nodes): of_ux @ ux.ravel() + of_uz @ uz.ravel() is the curl
+    of node_curl(ux, uz, h, mirrored) interpolated by (idx, w) (`lattice_interpolator`) on (z, x)
+    node arrays of `shape`, to rounding, from the few nodes the receivers' windows and differences
+    reach: a sample costs the receivers, not the body (the whole field's curl every step took 4x
+    the FDM o4's own steps on the paper plate at 1.25 mm)."""
+    nz, nx = shape
+    row = np.repeat(np.arange(len(idx)), idx.shape[1])
+    iz, ix = np.unravel_index(idx.ravel(), shape)
+    planes = set(mirrored)
+    out = []
+    for along, sign in (("z", -0.5), ("x", 0.5)):  # d ux/dz, then d uz/dx
+        n = nz if along == "z" else nx
+        k, c = _gradient_terms(iz if along == "z" else ix, n, (along, 0) in planes, (along, 1) in planes)
+        cols = (np.ravel_multi_index((k, np.repeat(ix[:, None], 3, 1)), shape) if along == "z"
+                else np.ravel_multi_index((np.repeat(iz[:, None], 3, 1), k), shape))
+        vals = sign / h * c * w.ravel()[:, None]
+        out.append(sparse.csr_matrix((vals.ravel(), (np.repeat(row, 3), cols.ravel())), shape=(len(idx), nz * nx)))
+    return out[0], out[1]
 
 
 def symmetry_planes(scene: Scene) -> tuple[tuple[str, int], ...]:

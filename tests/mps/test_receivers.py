@@ -25,13 +25,19 @@ def _perturbed(scene, cfg, h, seed=1):
     return run
 
 
-@pytest.mark.parametrize("name, cfg, h", CASES)
+HALF = "uenishi2009_smooth half"  # the plate's upper half at 5 mm: receivers on its symmetry edge
+HALF_CASES = [(HALF, dict(scheme=s, layout=lay), 0.005) for s in ("paper", "lsmps") for lay in ("node", "cell")]
+
+
+@pytest.mark.parametrize("name, cfg, h", CASES + HALF_CASES)
 def test_the_sampler_gives_the_whole_field_interpolation(name, cfg, h):
     """From random displacements and rotations, every receiver field the sampler gives (ux, uz,
-    the scheme's rotation of the particles it reads, curl) equals the whole node field interpolated
-    at the receivers, to rounding (1e-14 of the field's largest value): node and cell layouts, every
-    scheme, cracked plates (their face copies) and the half block's symmetry halo."""
-    scene = load_scene(name)
+    the scheme's rotation of the particles it reads, curl from the few particles its differences
+    reach) equals the whole node field interpolated at the receivers, to rounding (1e-14 of the
+    field's largest value): node and cell layouts, every scheme, cracked plates (their face
+    copies), the half block's symmetry halo and the half plate's mid-plane receivers (the curl's
+    difference across the plane)."""
+    scene = mirror_half(load_scene("uenishi2009_smooth"), h) if name == HALF else load_scene(name)
     run = _perturbed(scene, cfg, h)
     points = list(scene.receivers.coordinates())
     names, sample = run.receiver_traces(points)
