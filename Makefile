@@ -17,7 +17,7 @@ $(BUILD)/studies.mk: studies/registry.py
 	$(PY) studies/registry.py make > $@
 STUDY_SRC := $(wildcard scene/*.py fdm/*.py mps/*.py compare/*.py mpsfdm/shared/*.py)
 
-.PHONY: all help setup lint test test-quick test-full report paper bench coverage clean $(STUDIES)
+.PHONY: all help setup lint test test-quick test-full report studies paper bench coverage clean $(STUDIES)
 
 all: test
 
@@ -29,6 +29,7 @@ help:
 	@echo "                   REPORT=quick: build/report/quick/index.html; REPORT=smoke: the smallest runs,"
 	@echo "                   build/report/smoke/index.html; the modes never share results)"
 	@echo "make STUDY         one study into build/studies/REPORT/STUDY: $(STUDIES)"
+	@echo "make studies       every study (make -j runs them side by side; make report runs JOBS = the cores at once)"
 	@echo "make bench         FDM and MPS throughput (Devito when the bench extra is installed) -> build/bench/bench.json"
 	@echo "make coverage      verify's error band over a drawn corpus of exact cases -> build/coverage/coverage.md"
 	@echo "make setup | lint | clean"
@@ -79,8 +80,14 @@ $(PREFETCHED): $(STAMP) $(wildcard studies/*.py) $(STUDY_SRC)
 	@mkdir -p $(dir $@)
 	touch $@
 
-report: $(PREFETCHED) $(foreach s,$(STUDIES),$(RESULTS)/$(s)/result.nc)
+# then the studies, as many at once as the machine has cores (they read the run cache; the order
+# between them is studies.mk's), then the page
+JOBS ?= $(shell nproc 2>/dev/null || echo 1)
+report: $(PREFETCHED)
+	$(MAKE) --no-print-directory -j$(JOBS) studies
 	$(BIN)/python -m report --studies $(RESULTS) --out $(REPORT_HTML)
+
+studies: $(foreach s,$(STUDIES),$(RESULTS)/$(s)/result.nc)
 
 bench: $(STAMP)
 	$(BIN)/python -m mpsfdm.suite --out $(BUILD)/bench/bench.json

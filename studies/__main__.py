@@ -6,7 +6,7 @@ import sys
 import time
 from pathlib import Path
 
-from .common import MODES, STUDY_VARIABLE, plot_functions, save_result, set_cost_repeats
+from .common import MODES, STUDY_VARIABLE, plot_functions, save_result
 from .registry import NAMES
 from .sweep import requests_path
 
@@ -20,7 +20,6 @@ def main(argv: list[str] | None = None) -> int:
                    help="dask scheduler address, or 'serial' (default: MPSFDM_SCHEDULER, else a LocalCluster)")
     args = p.parse_args(argv)
     out = Path(args.out)
-    set_cost_repeats(args.mode)
     mod = importlib.import_module(f"studies.{args.study}")
     start, cpu = time.monotonic(), time.process_time()
     print(f"study {args.study} ({args.mode}) ...", flush=True)

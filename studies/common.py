@@ -6,7 +6,6 @@ import datetime
 import functools
 import hashlib
 import json
-import os
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -20,6 +19,7 @@ import mps
 from mpsfdm.shared import __version__
 from mpsfdm.shared.jit import numba_threads
 from mpsfdm.shared.schema import CONVENTIONS, COORD_CF, git_revision, write_atomic
+from mpsfdm.shared.timeloop import COST_BLOCKS
 from mpsfdm.shared.unfold import unfold_half
 from scene import PRESETS, ConfigError, SceneError, load_scene, make_config
 from scene.symmetry import mirror_half
@@ -40,20 +40,24 @@ class PerMode(dict):
         raise KeyError(mode)
 
 SOLVERS = {"fdm": fdm, "mps": mps}  # each has solve(scene, config) and its Config class
-SHORT_RUN_S = 3.0        # runs whose time loop takes less CPU than this are repeated ...
-SHORT_RUN_REPEATS = 3    # ... up to this many times (full mode; quick mode runs once), and the minimum is kept
-REPEATS_VARIABLE = "MPSFDM_COST_REPEATS"  # python -m studies sets it per mode, so that dask workers see it too
 STUDY_VARIABLE = "MPSFDM_STUDY"  # python -m studies names the study whose runs a sweep records (studies.costs)
 S0_FREQUENCIES = (1.6, 1.8, 2.0)  # Hz, inside the plate_s0 burst's band: where S0 speeds are read
-COST_MEASURE = ("thread CPU time of the solver's time loop on one numba thread (time.thread_time), "
-                f"the minimum of up to {SHORT_RUN_REPEATS} repeats for runs under {SHORT_RUN_S:g} s; "
+COST_MEASURE = ("thread CPU time of the solver's time loop on one numba thread (time.thread_time), priced as the median "
+                f"of its {COST_BLOCKS} equal blocks of steps (each block the same work timed again) times the steps; "
                 "a run of the scene's upper half counts twice (the whole scene's points or particles)")
 
 
-def set_cost_repeats(mode: str) -> None:
-    """The repeats of short runs for this mode, in the environment that dask workers inherit: the
-    full mode's speed figures take the minimum of repeats; quick and smoke runs are timed once."""
-    os.environ[REPEATS_VARIABLE] = str(SHORT_RUN_REPEATS if mode == "full" else 1)
+RANGE = {m: f"the cost measure priced by each run's {w} block instead of the median" for m, w in (("low", "fastest"), ("high", "slowest"))}
+
+
+def loop_cost(attrs: dict) -> tuple[float, float, float]:
+    """(cost, lowest, highest) [s] of a run's time loop from its Dataset attributes (COST_MEASURE):
+    the median thread CPU per step of its blocks times its steps, and the same priced by its
+    fastest and by its slowest block (how far the cost moves between the repeats)."""
+    blocks = np.atleast_1d(np.asarray(attrs["cpu_per_step_blocks_s"], float))
+    if not attrs["n_steps"]:
+        return (float(attrs["cpu_time_s"]),) * 3
+    return tuple(float(f(blocks)) * int(attrs["n_steps"]) for f in (np.median, np.min, np.max))
 
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -167,23 +171,23 @@ def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_o
     solve = (lambda: module.solve(scene, cfg)) if upper is None else (lambda: unfold_half(module.solve(upper, cfg), scene, cfg.spacing))
     with numba_threads(1):  # the cost measure: the time loop's thread CPU time on one thread
         ds = solve()
-        cpu = [float(ds.attrs["cpu_time_s"])]
-        repeats = int(os.environ.get(REPEATS_VARIABLE, SHORT_RUN_REPEATS))
-        while len(cpu) < repeats and sum(cpu) < SHORT_RUN_S:  # short runs: the minimum of repeats
-            cpu.append(float(solve().attrs["cpu_time_s"]))
-    ds.attrs.update(cpu_time_s=min(cpu), cpu_time_repeats=len(cpu), cpu_time_spread=max(cpu) / min(cpu) - 1,
-                    study_key=key)
+    cost, low, high = loop_cost(ds.attrs)
+    ds.attrs.update(cpu_time_loop_s=float(ds.attrs["cpu_time_s"]), cpu_time_s=cost, cpu_time_range_s=np.array([low, high]),
+                    cpu_time_repeats=len(np.atleast_1d(ds.attrs["cpu_per_step_blocks_s"])), study_key=key)
     write_atomic(ds, path)
     return path
 
 
-def scene_cost(ds: xr.Dataset) -> float:
-    """A run file's loop CPU [s] priced for the whole scene (COST_MEASURE): a run of the scene's
-    upper half (run_cached(half=True), its key names the model) counts twice, the whole scene
-    having twice its points or particles over the same steps, so that a ladder whose coarsest
-    level has no half keeps one cost measure along it."""
+def scene_cost(ds: xr.Dataset, measure: str = "median") -> float:
+    """A run file's loop CPU [s] priced for the whole scene (COST_MEASURE; measure "low" or "high":
+    priced by its fastest or slowest block instead): a run of the scene's upper half
+    (run_cached(half=True), its key names the model) counts twice, the whole scene having twice its
+    points or particles over the same steps, so that a ladder whose coarsest level has no half keeps
+    one cost measure along it."""
     halved = "upper half" in json.loads(ds.attrs.get("study_key", "[]"))
-    return float(ds.attrs["cpu_time_s"]) * (2.0 if halved else 1.0)
+    cost = float(ds.attrs["cpu_time_s"]) if measure == "median" else float(
+        np.atleast_1d(ds.attrs["cpu_time_range_s"])[("low", "high").index(measure)])
+    return cost * (2.0 if halved else 1.0)
 
 
 def plot_functions(module: object) -> list[str]:

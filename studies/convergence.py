@@ -28,7 +28,7 @@ from compare.exact import lamb_misfits
 from scene import load_scene
 
 from .claims import reference_jobs
-from .common import COST_MEASURE, S0_FREQUENCIES, PerMode, describe, loglog_order, open_result, scene_cost, slope_guides
+from .common import COST_MEASURE, RANGE, S0_FREQUENCIES, PerMode, describe, loglog_order, open_result, scene_cost, slope_guides
 from .sweep import Job, run_jobs
 from .text import figures_of, measured, order_text, orders_text, table
 from .verdicts import Cell, ladder_cells
@@ -122,6 +122,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     names = [m[2] for m in METHODS]
     err = np.full((len(SCENES), len(names), len(hs)), np.nan)
     cost = np.full_like(err, np.nan)
+    cost_range = {m: np.full_like(err, np.nan) for m in RANGE}
     ref_err = np.full(len(SCENES), np.nan)
     ref = {}
     for s, scene in enumerate(PLATES):
@@ -142,8 +143,12 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         else:
             err[s, m, k] = _exact_error(scene, run)
         cost[s, m, k] = scene_cost(run)
+        for r in RANGE:
+            cost_range[r][s, m, k] = scene_cost(run, r)
     ds = xr.Dataset({"error": (("scene", "scheme", "spacing"), err), "cpu_time_s": (("scene", "scheme", "spacing"), cost),
-                     "reference_self_error": (("scene",), ref_err)},
+                     "reference_self_error": (("scene",), ref_err),
+                     **{f"cpu_time_{r}_s": (("scene", "scheme", "spacing"), cost_range[r], {"units": "s", "method": RANGE[r]})
+                        for r in RANGE}},
                     coords={"scene": list(SCENES), "scheme": names, "spacing": hs,
                             "solver": ("scheme", [m[0] for m in METHODS])})
     slope = np.array([[loglog_order(hs, err[s, m]) for m in range(len(names))] for s in range(len(SCENES))])

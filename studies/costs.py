@@ -2,12 +2,11 @@
 summed time-loop CPU, the largest of them, the runs it shares with other studies, and the study's
 own wall time. `python -m studies.costs build/studies/full` prints the table; the report shows it.
 
-A run's loop CPU is its cpu_time_s (one thread, time.thread_time) times its repeats: the minimum of
-the repeats times their count, a lower bound of what its loops took. A run two studies read is
-computed once (the run cache under <studies>/runs), so the table counts it under each study that
-reads it and once in the total. Studies that call the solvers directly (map_calls: the stability
-study's growth and limit runs, the error budget's parts) have no run files for those calls: their
-time is in the study's wall time only.
+A run's loop CPU is the thread CPU its time loop took on one thread (cpu_time_loop_s,
+time.thread_time). A run two studies read is computed once (the run cache under <studies>/runs), so
+the table counts it under each study that reads it and once in the total. Studies that call the
+solvers directly (map_calls: the stability study's growth and limit runs, the error budget's parts)
+have no run files for those calls: their time is in the study's wall time only.
 """
 from __future__ import annotations
 
@@ -32,7 +31,7 @@ def run_costs(studies: Path) -> dict[str, dict]:
                 continue
             with xr.open_dataset(studies / "runs" / f) as ds:
                 a = ds.attrs
-                out[f] = {"cpu": float(a["cpu_time_s"]) * int(a.get("cpu_time_repeats", 1)), "solver": a["solver"],
+                out[f] = {"cpu": float(a.get("cpu_time_loop_s", a["cpu_time_s"])), "solver": a["solver"],
                           "scene": json.loads(a["scene"]).get("name", "?"), "config": a["config"]}
     return out
 

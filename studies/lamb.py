@@ -29,7 +29,7 @@ from compare.picks import peak_pick
 from scene import Scene, load_scene
 from scene.parts import RICKER_CORNER
 
-from .common import COST_MEASURE, PerMode, loglog_order, open_result, scene_cost, slope_guides
+from .common import COST_MEASURE, RANGE, PerMode, loglog_order, open_result, scene_cost, slope_guides
 from .sweep import Job, run_jobs
 from .text import figures_of, fmt, order_text, orders_text, table
 from .verdicts import Cell, ladder_cells
@@ -100,6 +100,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     peak, l2 = np.full(shape + (2,), np.nan), np.full(shape + (2,), np.nan)
     t_err, amp = np.full(shape, np.nan), np.full(shape, np.nan)
     cost = np.full(shape[:2], np.nan)
+    cost_range = {r: np.full(shape[:2], np.nan) for r in RANGE}
     t_plot = np.arange(0.0, sc.duration + 1e-9, PLOT_DT)
     traces = np.full(shape + (len(t_plot),), np.nan)
     exact_trace = np.full((len(receivers), len(t_plot)), np.nan)
@@ -128,6 +129,8 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         t_err[m, k] = times - exact_picks[0]
         amp[m, k] = values / exact_picks[1]
         cost[m, k] = scene_cost(run)
+        for r in RANGE:
+            cost_range[r][m, k] = scene_cost(run, r)
     surface = np.isclose(np.array(receivers)[:, 1], sc.geometry.Lz)
     worst = np.nanmax(np.where(surface[None, None, :, None], peak, np.nan), axis=(2, 3)) if np.isfinite(peak).any() \
         else np.full(shape[:2], np.nan)
@@ -138,6 +141,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         {"misfit_peak": (dims + ("component",), peak), "misfit_l2": (dims + ("component",), l2),
          "worst_surface_misfit": (("scheme", "spacing"), worst), "rayleigh_time_error": (dims, t_err),
          "rayleigh_amplitude_ratio": (dims, amp), "cpu_time_s": (("scheme", "spacing"), cost),
+         **{f"cpu_time_{r}_s": (("scheme", "spacing"), cost_range[r], {"units": "s", "method": RANGE[r]}) for r in RANGE},
          "trace_uz": (dims + ("time",), traces), "exact_uz": (("receiver", "time"), exact_trace),
          "order": (("scheme",), slope), "symmetry_check": (("scheme",), symmetry)},
         coords={"scheme": names, "spacing": hs, "receiver": np.arange(len(receivers)), "component": list(COMPONENTS),

@@ -17,7 +17,7 @@ import sys
 import time
 from pathlib import Path
 
-from .common import MODES, set_cost_repeats
+from .common import MODES
 from .registry import NAMES
 from .sweep import Job, run_jobs
 
@@ -39,7 +39,6 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scheduler", default=None,
                    help="dask scheduler address, or 'serial' (default: MPSFDM_SCHEDULER, else a LocalCluster)")
     args = p.parse_args(argv)
-    set_cost_repeats(args.mode)  # as python -m studies sets it: a run's cost measure is its study's
     start = time.monotonic()
     jobs = report_runs(args.mode)
     print(f"the report's runs ({args.mode}): {len(jobs)} runs of {len(NAMES)} studies ...", flush=True)

@@ -1,7 +1,8 @@
 """Cost against error for every convergence run, and the cost each method needs to reach 10 %, 3 %
-and 1 % error. Cost is the time loop's thread CPU time on one numba thread (studies.common:
-the minimum of repeats for short runs), which time-slicing by other processes on a shared machine
-does not inflate the way wall time in a sweep is inflated."""
+and 1 % error. Cost is the time loop's thread CPU time on one numba thread (studies.common: the
+median of the loop's equal blocks of steps), which time-slicing by other processes on a shared
+machine does not inflate the way wall time in a sweep is inflated; each cost and ratio is given
+too as every run's fastest and slowest block would price it, how far it moves between repeats."""
 from __future__ import annotations
 
 import platform
@@ -11,6 +12,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import xarray as xr
 
+from mpsfdm.shared.timeloop import COST_BLOCKS
+
 from .common import COST_MEASURE
 from .text import figures_of, fmt, measured
 from .verdicts import time_to_target
@@ -19,6 +22,10 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 TARGETS = (0.10, 0.03, 0.01)
+COSTS = {"median": "cpu_time_s", "low": "cpu_time_low_s", "high": "cpu_time_high_s"}  # studies.common.scene_cost's measures
+TO_TARGET = {m: "time_to_target_s" if m == "median" else f"time_to_target_{m}_s" for m in COSTS}
+# the cost-ratio targets to 1 % error of the lattice-lsmps issue (the cheapest particle scheme over the cheapest FDM)
+RATIO_TARGETS = {"lamb_half_block": 5.0, "plate_s0": 4.0, "uenishi2009_smooth": 1.5}
 
 
 def errors_and_costs(outdir: Path) -> xr.Dataset:
@@ -26,13 +33,13 @@ def errors_and_costs(outdir: Path) -> xr.Dataset:
     and of the Lamb study's runs (its scene, studies.lamb.SCENE: the worst peak-normalised surface misfit),
     on the union of their schemes and spacings (coarse to fine)."""
     conv = xr.load_dataset(Path(outdir) / "convergence" / "result.nc")
-    parts = [conv[["error", "cpu_time_s"]]]
+    parts = [conv[["error", *COSTS.values()]]]
     solver = dict(zip(conv.scheme.values.tolist(), conv.solver.values.tolist()))
     lamb_file = Path(outdir) / "lamb" / "result.nc"
     if lamb_file.exists():
         lamb = xr.load_dataset(lamb_file)
         solver.update(zip(lamb.scheme.values.tolist(), lamb.solver.values.tolist()))
-        parts.append(xr.Dataset({"error": lamb.worst_surface_misfit, "cpu_time_s": lamb.cpu_time_s})
+        parts.append(xr.Dataset({"error": lamb.worst_surface_misfit, **{c: lamb[c] for c in COSTS.values()}})
                      .expand_dims(scene=[str(lamb.attrs["scene"])]))
     parts = [p.drop_vars([c for c in ("solver", "points_per_wavelength") if c in p.coords]) for p in parts]
     merged = xr.concat(parts, dim="scene", join="outer")
@@ -44,14 +51,17 @@ def errors_and_costs(outdir: Path) -> xr.Dataset:
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
     conv = errors_and_costs(outdir)
     shape = (conv.sizes["scene"], conv.sizes["scheme"], len(TARGETS))
-    need, extrapolated = np.full(shape, np.nan), np.zeros(shape, dtype="int8")
+    need = {m: np.full(shape, np.nan) for m in COSTS}
+    extrapolated = np.zeros(shape, dtype="int8")
     for s in range(shape[0]):
         for m in range(shape[1]):
             for k, target in enumerate(TARGETS):
-                need[s, m, k], extrapolated[s, m, k] = time_to_target(conv.error[s, m].values,
-                                                                      conv.cpu_time_s[s, m].values, target)
-    ds = conv[["error", "cpu_time_s"]].copy()
-    ds["time_to_target_s"] = (("scene", "scheme", "target"), need)
+                for measure, var in COSTS.items():
+                    need[measure][s, m, k], flag = time_to_target(conv.error[s, m].values, conv[var][s, m].values, target)
+                    extrapolated[s, m, k] = max(extrapolated[s, m, k], flag)
+    ds = conv[["error", *COSTS.values()]].copy()
+    for measure in COSTS:
+        ds[TO_TARGET[measure]] = (("scene", "scheme", "target"), need[measure])
     ds["time_to_target_extrapolated"] = (("scene", "scheme", "target"), extrapolated)
     ds = ds.assign_coords(target=list(TARGETS))
     ds.time_to_target_s.attrs.update(units="s", long_name="cost to reach the target error",
@@ -112,12 +122,24 @@ def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: 
                         "(~: extrapolated beyond the finest run; -: not reached) - " + " | ".join(said) + ".")
     text = (f"Cost: {ds.attrs.get('cost_measure', '?')}; machine: {ds.attrs.get('machine', '?')}, "
             f"{ds.attrs.get('threads', '?')} thread. " + ds.time_to_target_s.attrs.get("method", ""))
-    ratio_rows = [[sc, m] + r for sc, per in ratios.items() for m, r in per.items()]
+    ranges = ratio_ranges(ds)
+    ratio_rows = [[sc, m] + [f"{x} ({span})" if span else x for x, span in zip(r, ranges[sc][m])]
+                  for sc, per in ratios.items() for m, r in per.items()]
+    moves = [hi / lo - 1 for per in ratio_values(ds).values() for v in per.values() for r, lo, hi in zip(*v[:3]) if np.isfinite(r)]
+    if moves:
+        findings.append(f"Between the repeats of every run's loop (its {COST_BLOCKS} equal blocks of steps, the fastest against "
+                        f"the slowest), each cost ratio moves by {min(moves):.1%} to {max(moves):.1%} (median "
+                        f"{float(np.median(moves)):.1%}); the ratios' tables give each one's range.")
     caption = ("Error against cost: lower left is better. " + (f"To {ds.target.values[-1]:.0%} the particle schemes cost, "
                "in multiples of the cheapest FDM: " + " | ".join(said) + "." if said else ""))
+    judged = target_rows(ds)
+    if judged:
+        findings.append(f"Cost-ratio targets to {ds.target.values[-1]:.0%}: " + "; ".join(f"{r[0]} {r[2]} against at most {r[3]}: "
+                                                                                   f"{r[4]}" for r in judged[1:]) + ".")
     sections.append(dict(id="speed", title="Speed against error (Pareto)", text=text,
                          tables=[[["scene", "scheme"] + [f"CPU time to {t:.0%} [s]" for t in ds.target.values]] + rows,
-                                 [["scene", "MPS scheme"] + [f"cost to {t:.0%} / the FDM's" for t in ds.target.values]] + ratio_rows],
+                                 [["scene", "MPS scheme"] + [f"cost to {t:.0%} / the FDM's (range between repeats)"
+                                                             for t in ds.target.values]] + ratio_rows] + ([judged] if judged else []),
                          images=figures_of(studies / "speed_error", {"plot": caption})))
 
 
@@ -136,17 +158,21 @@ def headline(ds: xr.Dataset, ratios: dict[str, dict[str, list[str]]]) -> str:
             continue
         best = min(reached, key=cost.get)
         paper = next((m for m in PAPER_SCHEMES if m in per and m != best), None)
-        parts.append(f"{sc}: {best} {per[best][k]}" + (f" (the paper's scheme {per[paper][k]})" if paper else ""))
+        span = ratio_ranges(ds)[sc][best][k]
+        parts.append(f"{sc}: {best} {per[best][k]}" + (f" ({span} between repeats)" if span else "")
+                     + (f" (the paper's scheme {per[paper][k]})" if paper else ""))
     return (f"Headline: to reach {ds.target.values[k]:.0%} error the cheapest particle scheme costs, in multiples of the "
             "cheapest FDM's CPU time on the same scene (~: extrapolated beyond the finest run), " + "; ".join(parts) + ".")
 
 
-def cost_ratios(ds: xr.Dataset) -> dict[str, dict[str, list[str]]]:
-    """{scene: {MPS scheme: [cost to each target over the cheapest FDM's, '~' when either is
-    extrapolated, '-' when either is not reached]}} for the scenes that both solvers ran."""
+def ratio_values(ds: xr.Dataset) -> dict[str, dict[str, tuple[np.ndarray, ...]]]:
+    """{scene: {MPS scheme: (ratio, low, high, extrapolated) per target}}: cost to each target over
+    the cheapest FDM's (NaN where either is not reached; extrapolated where either is), and the
+    ratio with the MPS runs priced by their fastest block and the FDM's by its slowest, and the
+    reverse (how far it moves between the loops' repeated blocks), for the scenes both solvers ran."""
     out = {}
     for sc in ds.scene.values:
-        cost = lambda m: ds.time_to_target_s.sel(scene=sc, scheme=m).values
+        cost = lambda m, measure="median": ds[TO_TARGET[measure]].sel(scene=sc, scheme=m).values
         flag = lambda m: ds.time_to_target_extrapolated.sel(scene=sc, scheme=m).values.astype(bool)
         fdm = [m for m in ds.scheme.values if str(ds.solver.sel(scheme=m).values) == "fdm" and np.isfinite(cost(m)).any()]
         mps = [m for m in ds.scheme.values if str(ds.solver.sel(scheme=m).values) == "mps" and np.isfinite(cost(m)).any()]
@@ -155,9 +181,44 @@ def cost_ratios(ds: xr.Dataset) -> dict[str, dict[str, list[str]]]:
         costs = np.stack([cost(m) for m in fdm])
         # the cheapest FDM per target; a target no FDM reached stays NaN (and prints '-')
         pick = np.argmin(np.where(np.isfinite(costs), costs, np.inf), axis=0)
-        best = np.take_along_axis(costs, pick[None], 0)[0]
-        best_flag = np.stack([flag(m) for m in fdm])[pick, np.arange(len(best))]
-        out[str(sc)] = {str(m): ["-" if not (np.isfinite(c) and np.isfinite(b)) else ("~" if f or bf else "") + f"{c / b:.3g}x"
-                                 for c, b, f, bf in zip(cost(m), best, flag(m), best_flag)] for m in mps}
+        best = {measure: np.take_along_axis(np.stack([cost(m, measure) for m in fdm]), pick[None], 0)[0]
+                for measure in COSTS if TO_TARGET[measure] in ds}
+        best_flag = np.stack([flag(m) for m in fdm])[pick, np.arange(len(pick))]
+        out[str(sc)] = {str(m): (cost(m) / best["median"],
+                                 cost(m, "low") / best["high"] if "low" in best else cost(m) / best["median"],
+                                 cost(m, "high") / best["low"] if "low" in best else cost(m) / best["median"],
+                                 flag(m) | best_flag) for m in mps}
     return out
 
+
+def target_rows(ds: xr.Dataset) -> list[list[str]]:
+    """The cost-ratio targets (RATIO_TARGETS) judged on the cheapest particle scheme to the finest
+    target error, with the range between repeats: met at every repeat (the slowest blocks' ratio
+    meets it), met at the median only, missed at the median, or missed at every repeat; a header
+    row first, nothing when no target's scene was run."""
+    values, k = ratio_values(ds), len(ds.target.values) - 1
+    rows = []
+    for sc, limit in RATIO_TARGETS.items():
+        reached = {m: v for m, v in values.get(sc, {}).items() if np.isfinite(v[0][k])}
+        if not reached:
+            continue
+        m = min(reached, key=lambda q: reached[q][0][k])
+        ratio, low, high, flag = (v[k] for v in reached[m])
+        verdict = ("met at every repeat" if high <= limit else "met at the median, not at every repeat" if ratio <= limit
+                   else "missed at every repeat" if low > limit else "missed at the median, met at the fastest repeats")
+        rows.append([sc, m, ("~" if flag else "") + f"{ratio:.3g}x ({low:.3g}-{high:.3g})", f"{limit:g}x", verdict])
+    return [["scene", "cheapest MPS scheme", f"cost to {ds.target.values[k]:.0%} / the FDM's (range)", "target", "verdict"]] + rows \
+        if rows else []
+
+
+def cost_ratios(ds: xr.Dataset) -> dict[str, dict[str, list[str]]]:
+    """{scene: {MPS scheme: [cost to each target over the cheapest FDM's, '~' when either is
+    extrapolated, '-' when either is not reached]}} for the scenes that both solvers ran."""
+    return {sc: {m: ["-" if not np.isfinite(r) else ("~" if f else "") + f"{r:.3g}x" for r, f in zip(v[0], v[3])]
+                 for m, v in per.items()} for sc, per in ratio_values(ds).items()}
+
+
+def ratio_ranges(ds: xr.Dataset) -> dict[str, dict[str, list[str]]]:
+    """As cost_ratios, each ratio's range between repeats ('low-high', ratio_values)."""
+    return {sc: {m: ["" if not np.isfinite(r) else f"{lo:.3g}-{hi:.3g}" for r, lo, hi in zip(*v[:3])]
+                 for m, v in per.items()} for sc, per in ratio_values(ds).items()}

@@ -99,9 +99,10 @@ def simulate(run: Run, show_progress: bool = False) -> xr.Dataset:
 
     run.warm_up()
     stops = record.stops() | {e + run.energy_lag for e in esteps}
-    wall, cpu = drive(run.solver, run, sched.n_steps, stops, on_stop, run.guarded, run.guard_limit(), show_progress)
+    wall, cpu, per_step = drive(run.solver, run, sched.n_steps, stops, on_stop, run.guarded, run.guard_limit(), show_progress)
     return build_dataset(
         run.solver, to_json(scene), json.dumps(asdict(run.config), sort_keys=True), run.node_coords(),
         *record.outputs(scene),
-        {"n_steps": sched.n_steps, "dt": run.dt, "wall_time_s": wall, "cpu_time_s": cpu, "threads": nb.get_num_threads(),
+        {"n_steps": sched.n_steps, "dt": run.dt, "wall_time_s": wall, "cpu_time_s": cpu, "cpu_per_step_blocks_s": np.asarray(per_step),
+         "threads": nb.get_num_threads(),
          **run.attributes()})

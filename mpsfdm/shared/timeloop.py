@@ -154,17 +154,24 @@ def check_finite(solver: str, arrays: list[np.ndarray], step: int, dt: float, li
 GUARD_EVERY = 50  # steps between blow-up checks (and always at the last step)
 
 
+COST_BLOCKS = 5  # the loop's steps in this many equal blocks, each timed: the cost measure's repeats
+
+
 def drive(solver: str, run: Stepper, n_steps: int, stops: set[int], on_stop: Callable[[int], None],
-          guarded: Callable[[], list], limit: float, show_progress: bool) -> tuple[float, float]:
+          guarded: Callable[[], list], limit: float, show_progress: bool) -> tuple[float, float, list[float]]:
     """The time loop both solvers use: advance `run` (attributes n and dt, method advance(k)) from
     its step 0 to n_steps in stretches that end at every step in `stops` and every GUARD_EVERY
     steps; call on_stop(n) at step 0 and at the end of each stretch (samples, energy); check the
     arrays of guarded() with `check_finite` every GUARD_EVERY steps and at the end. Returns the
-    loop's (wall time, thread CPU time) [s], on_stop(0) included."""
-    ends = set(range(GUARD_EVERY, n_steps, GUARD_EVERY)) | {int(s) for s in stops} | {n_steps}
+    loop's (wall time, thread CPU time) [s], on_stop(0) included, and the thread CPU per step of
+    each of COST_BLOCKS equal blocks of steps (fewer for a shorter loop): the same work timed
+    again in each, so that their median prices the loop however the machine varied meanwhile."""
+    blocks = sorted({round(b * n_steps / COST_BLOCKS) for b in range(1, COST_BLOCKS + 1)} - {0})
+    ends = set(range(GUARD_EVERY, n_steps, GUARD_EVERY)) | {int(s) for s in stops} | {n_steps} | set(blocks)
     ends = np.array(sorted(e for e in ends if 0 < e <= n_steps))
     bar = progress(n_steps, show_progress, solver)
     t0, cpu0 = time.perf_counter(), time.thread_time()
+    marks = [(0, cpu0)]  # (step, thread CPU) at each block's end
     on_stop(0)
     while run.n < n_steps:
         n = run.n
@@ -172,12 +179,14 @@ def drive(solver: str, run: Stepper, n_steps: int, stops: set[int], on_stop: Cal
         on_stop(run.n)
         if run.n % GUARD_EVERY == 0 or run.n == n_steps:
             check_finite(solver, guarded(), run.n, run.dt, limit)
+        if run.n == blocks[len(marks) - 1]:
+            marks.append((run.n, time.thread_time()))
         if bar is not None:
             bar.update(run.n - n)
     wall, cpu = time.perf_counter() - t0, time.thread_time() - cpu0
     if bar is not None:
         bar.close()
-    return wall, cpu
+    return wall, cpu, [(c1 - c0) / (n1 - n0) for (n0, c0), (n1, c1) in zip(marks, marks[1:])] or [0.0]
 
 
 def progress(total: int, enabled: bool, desc: str) -> object | None:

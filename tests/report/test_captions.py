@@ -8,7 +8,7 @@ from matplotlib.figure import Figure
 
 from studies.absorbing import section as absorbing_section
 from studies.crack import section as crack_section
-from studies.speed_error import cost_ratios
+from studies.speed_error import cost_ratios, target_rows
 from studies.speed_error import section as speed_section
 
 
@@ -50,6 +50,32 @@ def test_a_target_no_fdm_reaches_prints_a_dash(tmp_path: Path):
     ladders) gives '-' for it; the other targets keep their ratios (it raised 'All-NaN slice')."""
     ds = _speed({"FDM o2": [0.5, 1.0, np.nan], "FDM o4": [0.2, np.nan, np.nan], "MPS lsmps": [1.0, 10.0, 40.0]})
     assert cost_ratios(ds) == {"lamb_block": {"MPS lsmps": ["5x", "10x", "-"]}}
+
+
+def test_the_ratios_range_between_repeats_is_stated(tmp_path: Path):
+    """Each ratio's range between repeats: the MPS cost priced by its runs' fastest blocks over the
+    FDM's by its slowest, and the reverse. MPS 10 s (9-12), cheapest FDM 2 s (1.8-2.5) to 1 %: 5x
+    with 3.6-6.67 in the ratio table and the headline, and a finding of how far the ratios move;
+    on Lamb's half block the issue's 5x target is judged on that range (met at every repeat, at
+    the median only, missed at the median, missed at every repeat)."""
+    _figure(tmp_path / "speed_error")
+    ds = _speed({"FDM o4": [0.2, 0.5, 2.0], "MPS lsmps": [1.0, 4.0, 10.0]})
+    for measure, scale in (("low", {"FDM o4": 0.9, "MPS lsmps": 0.9}), ("high", {"FDM o4": 1.25, "MPS lsmps": 1.2})):
+        ds[f"time_to_target_{measure}_s"] = ds.time_to_target_s * xr.DataArray([scale[m] for m in ds.scheme.values],
+                                                                                  dims="scheme", coords={"scheme": ds.scheme})
+    findings, sections = [], []
+    speed_section(ds, findings, sections, tmp_path)
+    assert "MPS lsmps 5x (3.6-6.67 between repeats)" in findings[0], findings[0]
+    assert ["lamb_block", "MPS lsmps", "5x (3.6-6.67)", "8x (5.76-10.7)", "5x (3.6-6.67)"] in sections[0]["tables"][1]
+    assert any("each cost ratio moves by" in f for f in findings)
+    # the issue's target on Lamb's half block (at most 5x): judged with the range
+    for mps_cost, verdict in ((10.0, "met at the median, not at every repeat"), (20.0, "missed at every repeat"),
+                              (7.0, "met at every repeat"), (12.0, "missed at the median, met at the fastest repeats")):
+        lamb = ds.copy(deep=True).assign_coords(scene=["lamb_half_block"])
+        for var in ("time_to_target_s", "time_to_target_low_s", "time_to_target_high_s"):
+            lamb[var].loc[dict(scheme="MPS lsmps", target=0.01)] *= mps_cost / 10.0
+        rows = target_rows(lamb)
+        assert rows[1][:2] == ["lamb_half_block", "MPS lsmps"] and rows[1][3:] == ["5x", verdict], rows
 
 
 def test_the_crack_caption_states_the_measured_orders(tmp_path: Path):

@@ -156,7 +156,6 @@ def test_the_cost_table_counts_each_studys_runs_and_the_shared_ones_once(tmp_pat
     both: each study's row has two runs, one of them shared, with the CPU of its own runs; the total
     counts the three distinct runs once; a run outside any study records nothing."""
     from studies.costs import cost_rows
-    monkeypatch.setenv("MPSFDM_COST_REPEATS", "1")  # each run's CPU is its one time loop
     shared, a, b = Job("mps", "uenishi2009", {}), Job("fdm", "uenishi2009", {"order": 2}), Job("fdm", "uenishi2009", {"order": 4})
     for study, jobs in (("paper", [a, shared]), ("claims", [b, shared])):
         monkeypatch.setenv("MPSFDM_STUDY", study)
@@ -164,7 +163,7 @@ def test_the_cost_table_counts_each_studys_runs_and_the_shared_ones_once(tmp_pat
     monkeypatch.delenv("MPSFDM_STUDY")
     run_jobs(tmp_path, [Job("fdm", "uenishi2009", {"order": 2, "courant": 0.4})], "serial")
     rows = {r[0]: r for r in cost_rows(tmp_path)}
-    cpu = {j: float(xr.load_dataset(cached_path(tmp_path, j.solver, j.scene, j.config)).attrs["cpu_time_s"]) for j in (a, b, shared)}
+    cpu = {j: float(xr.load_dataset(cached_path(tmp_path, j.solver, j.scene, j.config)).attrs["cpu_time_loop_s"]) for j in (a, b, shared)}
     assert rows["paper"][1:4] == [2, pytest.approx(cpu[a] + cpu[shared], rel=1e-9), 1]
     assert rows["claims"][1:4] == [2, pytest.approx(cpu[b] + cpu[shared], rel=1e-9), 1]
     assert rows["all (each run once)"][1] == 3 and rows["all (each run once)"][3] == 1
