@@ -175,7 +175,9 @@ def cf_encoding(ds: xr.Dataset) -> dict[str, dict]:
         if var.dtype.kind in "US" or var.dtype == object:
             enc["dtype"] = "S1"
         elif var.size >= COMPRESS_FROM:
-            enc.update(zlib=True, complevel=4)
+            # level 1 with the byte shuffle: the 3D slab's 173 MB of fields in 1.49 s to 45 MB, where
+            # level 4 took 2.17 s for 44 MB (a run's write is part of every sweep's wall time)
+            enc.update(zlib=True, complevel=1, shuffle=True)
         if enc:
             out[name] = enc
     return out
