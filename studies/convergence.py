@@ -147,7 +147,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
             cost_range[r][s, m, k] = scene_cost(run, r)
     ds = xr.Dataset({"error": (("scene", "scheme", "spacing"), err), "cpu_time_s": (("scene", "scheme", "spacing"), cost),
                      "reference_self_error": (("scene",), ref_err),
-                     **{f"cpu_time_{r}_s": (("scene", "scheme", "spacing"), cost_range[r], {"units": "s", "method": RANGE[r]})
+                     **{f"cpu_time_{r}_s": (("scene", "scheme", "spacing"), cost_range[r], {"units": "s", "long_name": RANGE[r]})
                         for r in RANGE}},
                     coords={"scene": list(SCENES), "scheme": names, "spacing": hs,
                             "solver": ("scheme", [m[0] for m in METHODS])})

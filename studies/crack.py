@@ -45,18 +45,28 @@ METHODS = (("fdm", {"order": 2}, "FDM o2"), ("mps", {"scheme": "paper"}, "MPS pa
 BEHIND = 3  # the first receiver behind the crack: three ahead (x = 0.2 m), then six behind
 N_BEHIND = 6
 PLOT_DT = 0.004  # s: the common time axis of the stored traces
-UNCRACKED = {"cracks": []}
+def uncracked_overrides() -> dict:
+    """The uncracked plate both cracked scenes compare with: the crack_internal preset without its
+    crack, with the receivers of both scenes (the scenes differ only in the crack and its tip
+    gauges), so that one run per method and spacing serves both (`plain_for`)."""
+    points = list(dict.fromkeys(tuple(p) for s in SCENES for p in load_scene(s).receivers.points))
+    return {"cracks": [], "receivers.points": [list(p) for p in points]}
+
+
+def plain_for(plain: xr.Dataset, scene: str) -> xr.Dataset:
+    """The shared uncracked run's receivers in the order of `scene`'s own."""
+    at = {(round(float(x), 9), round(float(z), 9)): k for k, (x, z) in enumerate(zip(plain.receiver_x.values, plain.receiver_z.values))}
+    return plain.isel(receiver=[at[(round(p[0], 9), round(p[1], 9))] for p in load_scene(scene).receivers.points])
 
 
 def jobs(mode: str) -> dict[tuple[str, str, float, bool], Job]:
-    out = {}
+    out, uncracked = {}, uncracked_overrides()
     for scene in SCENES:
         for solver, cfg, name in METHODS:
             for h in SPACINGS[mode][solver]:
-                for cracked in (True, False):
-                    # the uncracked plate is its own mirror image: its upper half serves (scene.symmetry)
-                    out[(scene, name, h, cracked)] = Job(solver, scene, {**cfg, "spacing": h},
-                                                         {} if cracked else UNCRACKED, half=not cracked)
+                out[(scene, name, h, True)] = Job(solver, scene, {**cfg, "spacing": h})
+                # the uncracked plate is its own mirror image: its upper half serves (scene.symmetry)
+                out[(scene, name, h, False)] = Job(solver, SCENES[0], {**cfg, "spacing": h}, uncracked, half=True)
     return out
 
 
@@ -68,7 +78,7 @@ def gauge_strain(ds: xr.Dataset, n_tips: int) -> np.ndarray:
 
 
 def runs(mode: str) -> list[Job]:
-    return list(jobs(mode).values())
+    return list(dict.fromkeys(jobs(mode).values()))
 
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
@@ -85,7 +95,8 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     tip_ratio, tip_conc = np.full(shape + (n_tips,), np.nan), np.full(shape + (n_tips,), np.nan)
     scattered = np.full(shape + (N_BEHIND, len(t_plot)), np.nan)
     tip_trace = np.full(shape + (n_tips, len(t_plot)), np.nan)
-    opened = lambda key: open_result(files[todo[key]]) if todo[key] in files else None
+    opened = lambda key: (None if todo[key] not in files else open_result(files[todo[key]]) if key[3]
+                          else plain_for(open_result(files[todo[key]]), key[0]))
     # each method against itself at half the spacing: a convergence measure that favours no method
     # (against the finest FDM, the FDM's own runs approach their reference as h -> h_ref)
     step_diff = np.full(shape, np.nan)

@@ -141,7 +141,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         {"misfit_peak": (dims + ("component",), peak), "misfit_l2": (dims + ("component",), l2),
          "worst_surface_misfit": (("scheme", "spacing"), worst), "rayleigh_time_error": (dims, t_err),
          "rayleigh_amplitude_ratio": (dims, amp), "cpu_time_s": (("scheme", "spacing"), cost),
-         **{f"cpu_time_{r}_s": (("scheme", "spacing"), cost_range[r], {"units": "s", "method": RANGE[r]}) for r in RANGE},
+         **{f"cpu_time_{r}_s": (("scheme", "spacing"), cost_range[r], {"units": "s", "long_name": RANGE[r]}) for r in RANGE},
          "trace_uz": (dims + ("time",), traces), "exact_uz": (("receiver", "time"), exact_trace),
          "order": (("scheme",), slope), "symmetry_check": (("scheme",), symmetry)},
         coords={"scheme": names, "spacing": hs, "receiver": np.arange(len(receivers)), "component": list(COMPONENTS),

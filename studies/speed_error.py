@@ -14,7 +14,7 @@ import xarray as xr
 
 from mpsfdm.shared.timeloop import COST_BLOCKS
 
-from .common import COST_MEASURE
+from .common import COST_MEASURE, RANGE
 from .text import figures_of, fmt, measured
 from .verdicts import time_to_target
 
@@ -68,6 +68,8 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
                                      method="log-log interpolation of cost against error between the two runs "
                                             "that bracket the target, else a log-log extrapolation beyond the finest "
                                             "run (time_to_target_extrapolated = 1)")
+    for measure in ("low", "high"):
+        ds[TO_TARGET[measure]].attrs.update(units="s", long_name=f"cost to reach the target error, {RANGE[measure]}")
     ds.time_to_target_extrapolated.attrs.update(units="1", long_name="1: extrapolated beyond the finest run, not measured")
     ds.error.attrs.setdefault("units", "1")
     ds.error.attrs.setdefault("long_name", "error of the run (each scene's own measure, see method)")
