@@ -81,10 +81,14 @@ $(PREFETCHED): $(STAMP) $(wildcard studies/*.py) $(STUDY_SRC)
 	touch $@
 
 # then the studies, as many at once as the machine has cores (they read the run cache; the order
-# between them is studies.mk's), then the page
-JOBS ?= $(shell nproc 2>/dev/null || echo 1)
+# between them is studies.mk's), each on its share of the cores: OpenBLAS's and numba's threads
+# spin at their barriers, and a study's two threads beside another study's (or the stability
+# study's two dask workers) took layouts from 87 s to over 6 min in the full build
+CORES := $(shell nproc 2>/dev/null || echo 1)
+JOBS ?= $(CORES)
+SHARE := $(shell echo $$(( $(CORES) / $(JOBS) > 1 ? $(CORES) / $(JOBS) : 1 )))
 report: $(PREFETCHED)
-	$(MAKE) --no-print-directory -j$(JOBS) studies
+	OPENBLAS_NUM_THREADS=$(SHARE) OMP_NUM_THREADS=$(SHARE) NUMBA_NUM_THREADS=$(SHARE) $(MAKE) --no-print-directory -j$(JOBS) studies
 	$(BIN)/python -m report --studies $(RESULTS) --out $(REPORT_HTML)
 
 studies: $(foreach s,$(STUDIES),$(RESULTS)/$(s)/result.nc)

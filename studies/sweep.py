@@ -135,9 +135,16 @@ def job_work(job: Job) -> float:
 
 
 def job_kind(job: Job) -> tuple:
-    """Runs whose cost per unit of work (job_work) is alike: one solver and scheme or order."""
+    """Runs whose cost per unit of work (job_work) is alike: one solver and scheme or order, and
+    whether the body has cracks (the MPS's cracked runs take its bond-list passes, 2-3x the
+    lattice passes' cost per particle-step: priced as one kind, the full prefetch's first cracked
+    paper-scheme run raised its estimate from 2802 to 4287 s left)."""
+    try:
+        cracked = "cracked" if load_scene(job.scene, job.overrides or {}).cracks else ""
+    except Exception:  # a job that cannot be loaded still runs (and reports its own error)
+        cracked = ""
     return (job.solver, job.config.get("scheme", "paper") if job.solver == "mps" else job.config.get("order", 2),
-            job.config.get("layout", ""), job.config.get("dtype", ""))
+            job.config.get("layout", ""), job.config.get("dtype", ""), cracked)
 
 
 def schedule(todo: list[Job], work: dict[Job, float]) -> list[Job]:

@@ -76,6 +76,14 @@ def _replayed_errors(jobs, work, cost, monkeypatch, start_share: float, stop_sha
     return errors
 
 
+def test_cracked_runs_are_their_own_kind():
+    """A cracked plate's MPS run is priced apart from the uncracked plate's of the same scheme (its
+    bond-list passes cost 2-3x per particle-step); the same scene without its cracks is not."""
+    from studies.sweep import job_kind
+    cracked, plain = Job("mps", "crack_notch", {"scheme": "paper"}), Job("mps", "crack_notch", {"scheme": "paper"}, {"cracks": []})
+    assert job_kind(cracked) != job_kind(plain) == job_kind(Job("mps", "uenishi2009_smooth", {"scheme": "paper"}))
+
+
 def test_progress_prices_the_runs_fixed_costs(monkeypatch, capsys):
     """Runs that cost a fixed part beside their size (set-up, kernel loading, the file's write: 3 s
     an FDM run, 5 s a particle run, plus 1 and 20 s per unit of work), sizes log-uniform over
