@@ -127,11 +127,11 @@ def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: 
     ranges = ratio_ranges(ds)
     ratio_rows = [[sc, m] + [f"{x} ({span})" if span else x for x, span in zip(r, ranges[sc][m])]
                   for sc, per in ratios.items() for m, r in per.items()]
-    moves = [hi / lo - 1 for per in ratio_values(ds).values() for v in per.values() for r, lo, hi in zip(*v[:3]) if np.isfinite(r)]
+    moves = [hi / lo - 1 for per in ratio_values(ds).values() for v in per.values() for r, lo, hi, f in zip(*v) if np.isfinite(r) and not f]
     if moves:
         findings.append(f"Between the repeats of every run's loop (its {COST_BLOCKS} equal blocks of steps, the fastest against "
-                        f"the slowest), each cost ratio moves by {min(moves):.1%} to {max(moves):.1%} (median "
-                        f"{float(np.median(moves)):.1%}); the ratios' tables give each one's range.")
+                        f"the slowest), each measured cost ratio (none extrapolated) moves by {min(moves):.1%} to {max(moves):.1%} "
+                        f"from its low to its high end (median {float(np.median(moves)):.1%}); the ratios' tables give each one's range.")
     caption = ("Error against cost: lower left is better. " + (f"To {ds.target.values[-1]:.0%} the particle schemes cost, "
                "in multiples of the cheapest FDM: " + " | ".join(said) + "." if said else ""))
     judged = target_rows(ds)
@@ -186,10 +186,12 @@ def ratio_values(ds: xr.Dataset) -> dict[str, dict[str, tuple[np.ndarray, ...]]]
         best = {measure: np.take_along_axis(np.stack([cost(m, measure) for m in fdm]), pick[None], 0)[0]
                 for measure in COSTS if TO_TARGET[measure] in ds}
         best_flag = np.stack([flag(m) for m in fdm])[pick, np.arange(len(pick))]
-        out[str(sc)] = {str(m): (cost(m) / best["median"],
-                                 cost(m, "low") / best["high"] if "low" in best else cost(m) / best["median"],
-                                 cost(m, "high") / best["low"] if "low" in best else cost(m) / best["median"],
-                                 flag(m) | best_flag) for m in mps}
+        out[str(sc)] = {}
+        for m in mps:
+            ratio = cost(m) / best["median"]
+            ends = (cost(m, "low") / best["high"], cost(m, "high") / best["low"]) if "low" in best else (ratio, ratio)
+            # an extrapolated cost moves with the slope the two finest runs give it, so the ends can cross
+            out[str(sc)][str(m)] = (ratio, np.fmin(*ends), np.fmax(*ends), flag(m) | best_flag)
     return out
 
 

@@ -67,7 +67,7 @@ def test_the_ratios_range_between_repeats_is_stated(tmp_path: Path):
     speed_section(ds, findings, sections, tmp_path)
     assert "MPS lsmps 5x (3.6-6.67 between repeats)" in findings[0], findings[0]
     assert ["lamb_block", "MPS lsmps", "5x (3.6-6.67)", "8x (5.76-10.7)", "5x (3.6-6.67)"] in sections[0]["tables"][1]
-    assert any("each cost ratio moves by" in f for f in findings)
+    assert any("each measured cost ratio (none extrapolated) moves by 85.2% to 85.2%" in f for f in findings)
     # the target on Lamb's half block (at most 5x): judged with the range
     for mps_cost, verdict in ((10.0, "met at the median, not at every repeat"), (20.0, "missed at every repeat"),
                               (7.0, "met at every repeat"), (12.0, "missed at the median, met at the fastest repeats")):
