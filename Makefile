@@ -91,7 +91,10 @@ report: $(PREFETCHED)
 	OPENBLAS_NUM_THREADS=$(SHARE) OMP_NUM_THREADS=$(SHARE) NUMBA_NUM_THREADS=$(SHARE) $(MAKE) --no-print-directory -j$(JOBS) studies
 	$(BIN)/python -m report --studies $(RESULTS) --out $(REPORT_HTML)
 
-studies: $(foreach s,$(STUDIES),$(RESULTS)/$(s)/result.nc)
+# the stability study first: its own solver calls (not runs, so not prefetched) make it the
+# longest after the prefetch, and the others then run beside it
+FIRST_STUDY := stability
+studies: $(foreach s,$(FIRST_STUDY) $(filter-out $(FIRST_STUDY),$(STUDIES)),$(RESULTS)/$(s)/result.nc)
 
 bench: $(STAMP)
 	$(BIN)/python -m mpsfdm.suite --out $(BUILD)/bench/bench.json
