@@ -44,7 +44,8 @@ STUDY_VARIABLE = "MPSFDM_STUDY"  # python -m studies names the study whose runs 
 S0_FREQUENCIES = (1.6, 1.8, 2.0)  # Hz, inside the plate_s0 burst's band: where S0 speeds are read
 COST_MEASURE = ("thread CPU time of the solver's time loop on one numba thread (time.thread_time), priced as the median "
                 f"of its {COST_BLOCKS} equal blocks of steps (each block the same work timed again) times the steps; "
-                "a run of the scene's upper half counts twice (the whole scene's points or particles)")
+                "a run of the scene's upper half counts twice (the whole scene's points or particles); its fastest and slowest "
+                "blocks give a range within the run, which does not bound how far the cost moves between two builds")
 
 
 RANGE = {m: f"the cost measure priced by each run's {w} block instead of the median" for m, w in (("low", "fastest"), ("high", "slowest"))}
