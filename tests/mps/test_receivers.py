@@ -1,5 +1,7 @@
 """The MPS receivers' sampler (mps.receivers) against the whole-field path it replaces: the node
 fields of every particle (run.node_values) interpolated at the receivers (lattice_interpolator)."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -61,3 +63,28 @@ def test_the_node_operator_is_node_values(name, cfg, h):
     v = np.random.default_rng(2).standard_normal(len(run.x0))
     np.testing.assert_allclose(node_operator(run) @ v, run.node_values(v), rtol=0, atol=1e-14)
 
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_sampler_on_generated_cases(seed):
+    """Coverage over 8 drawn cases: the smooth plate (whole or its half at 5 mm) or the half block
+    (a symmetry edge), a scheme and layout drawn, curl among the fields, eight receivers anywhere in
+    the body (off the nodes, corners too): every sampled field equals the whole node field
+    interpolated there, to 1e-14 of its largest value."""
+    rng = np.random.default_rng(seed)
+    name = ["uenishi2009_smooth", HALF, "lamb_half_block"][seed % 3]
+    h = {"uenishi2009_smooth": 0.01, HALF: 0.005, "lamb_half_block": 0.05}[name]
+    base = mirror_half(load_scene("uenishi2009_smooth"), h) if name == HALF else load_scene(name)
+    g = base.geometry
+    points = tuple((float(rng.uniform(0, g.Lx)), float(rng.uniform(0, g.Lz))) for _ in range(6)) + ((0.0, g.Lz), (g.Lx, 0.0))
+    scene = replace(base, receivers=replace(base.receivers, points=points, lines=()),
+                    output=replace(base.output, fields=("ux", "uz", "curl")))
+    cfg = dict(scheme=str(rng.choice(["paper", "corrected", "tlsph", "lsmps"])), layout=str(rng.choice(["node", "cell"])))
+    run = _perturbed(scene, cfg, h, seed)
+    names, sample = run.receiver_traces(list(points))
+    assert "curl" in names
+    idx, w = lattice_interpolator(list(points), run.l0, run.body_n, run.axes)
+    got = sample()
+    for f in names:
+        want = np.sum(w * run.node_field(f).ravel()[idx], axis=1)
+        np.testing.assert_allclose(got[f], want, rtol=0, atol=1e-14 * np.abs(want).max(), err_msg=f"{f} {cfg}")
