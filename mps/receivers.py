@@ -74,12 +74,12 @@ def receiver_sampler(run: SampledRun, points: list[tuple[float, ...]], names: li
         of_ux, of_uz = (op @ nodes for op in curl_operator(idx, w, shape, run.l0, symmetry_planes(run.scene)))
         curl_at = np.flatnonzero(np.diff((abs(of_ux) + abs(of_uz)).tocsc().indptr))
         curl_x, curl_z = of_ux[:, curl_at].tocsr(), of_uz[:, curl_at].tocsr()
+        cx, cz = run.column("x"), run.column("z")
 
     def sample() -> dict[str, np.ndarray]:
         out = {}
         for f in names:
             if f == "curl":
-                cx, cz = run.column("x"), run.column("z")
                 out[f] = curl_x @ (run.pos[curl_at, cx] - run.x0[curl_at, cx]) + curl_z @ (run.pos[curl_at, cz] - run.x0[curl_at, cz])
             elif f == "rotation":
                 out[f] = near @ run.scheme.rotation(run.particles, at)

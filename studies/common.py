@@ -172,9 +172,7 @@ def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_o
     solve = (lambda: module.solve(scene, cfg)) if upper is None else (lambda: unfold_half(module.solve(upper, cfg), scene, cfg.spacing))
     with numba_threads(1):  # the cost measure: the time loop's thread CPU time on one thread
         ds = solve()
-    cost, low, high = loop_cost(ds.attrs)
-    ds.attrs.update(cpu_time_loop_s=float(ds.attrs["cpu_time_s"]), cpu_time_s=cost, cpu_time_range_s=np.array([low, high]),
-                    cpu_time_repeats=len(np.atleast_1d(ds.attrs["cpu_per_step_blocks_s"])), study_key=key)
+    ds.attrs.update(cpu_time_loop_s=float(ds.attrs["cpu_time_s"]), cpu_time_s=loop_cost(ds.attrs)[0], study_key=key)
     write_atomic(ds, path)
     return path
 
@@ -186,8 +184,7 @@ def scene_cost(ds: xr.Dataset, measure: str = "median") -> float:
     points or particles over the same steps, so that a ladder whose coarsest level has no half keeps
     one cost measure along it."""
     halved = "upper half" in json.loads(ds.attrs.get("study_key", "[]"))
-    cost = float(ds.attrs["cpu_time_s"]) if measure == "median" else float(
-        np.atleast_1d(ds.attrs["cpu_time_range_s"])[("low", "high").index(measure)])
+    cost = float(ds.attrs["cpu_time_s"]) if measure == "median" else loop_cost(ds.attrs)[("median", "low", "high").index(measure)]
     return cost * (2.0 if halved else 1.0)
 
 

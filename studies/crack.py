@@ -45,6 +45,8 @@ METHODS = (("fdm", {"order": 2}, "FDM o2"), ("mps", {"scheme": "paper"}, "MPS pa
 BEHIND = 3  # the first receiver behind the crack: three ahead (x = 0.2 m), then six behind
 N_BEHIND = 6
 PLOT_DT = 0.004  # s: the common time axis of the stored traces
+
+
 def uncracked_overrides() -> dict:
     """The uncracked plate both cracked scenes compare with: the crack_internal preset without its
     crack, with the receivers of both scenes (the scenes differ only in the crack and its tip
@@ -78,6 +80,8 @@ def gauge_strain(ds: xr.Dataset, n_tips: int) -> np.ndarray:
 
 
 def runs(mode: str) -> list[Job]:
+    """Every run compute reads, each once (the uncracked runs serve both scenes; studies.prefetch
+    computes the report's runs in one sweep)."""
     return list(dict.fromkeys(jobs(mode).values()))
 
 

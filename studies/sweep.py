@@ -147,13 +147,16 @@ def job_kind(job: Job) -> tuple:
             job.config.get("layout", ""), job.config.get("dtype", ""), cracked)
 
 
-def schedule(todo: list[Job], work: dict[Job, float]) -> list[Job]:
-    """The order to run: the largest run of each kind (job_kind) first, so that every kind is
-    priced early (Progress), then the rest largest first, so that the last runs are short."""
+def schedule(todo: list[Job], work: dict[Job, float], kind: dict[Job, tuple] | None = None) -> list[Job]:
+    """The order to run: the largest run of each kind (job_kind, or the kinds given, as Progress
+    holds them) first, so that every kind is priced early (Progress), then the rest largest first,
+    so that the last runs are short."""
+    kind = kind if kind is not None else {j: job_kind(j) for j in todo}
     ordered = sorted(todo, key=lambda j: -work[j])
-    firsts = list({job_kind(j): j for j in reversed(ordered)}.values())[::-1]
+    firsts = list({kind[j]: j for j in reversed(ordered)}.values())[::-1]
     firsts.sort(key=lambda j: -work[j])
-    return firsts + [j for j in ordered if j not in set(firsts)]
+    first = set(firsts)
+    return firsts + [j for j in ordered if j not in first]
 
 
 def affine_price(done: list[tuple[float, float]]) -> tuple[float, float]:
@@ -226,7 +229,7 @@ def run_jobs(outdir: Path, jobs: list[Job], scheduler: str | None = None) -> dic
     with cluster_client(scheduler, len(todo)) as client:
         workers = 1 if client is None else len(client.scheduler_info()["workers"])
         progress = Progress(todo, workers)
-        todo = schedule(todo, progress.work)
+        todo = schedule(todo, progress.work, progress.kind)
         if client is None:
             for j in todo:
                 results[j] = _run(str(outdir), j)

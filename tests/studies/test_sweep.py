@@ -176,3 +176,18 @@ def test_the_cost_table_counts_each_studys_runs_and_the_shared_ones_once(tmp_pat
     assert rows["claims"][1:4] == [2, pytest.approx(cpu[b] + cpu[shared], rel=1e-9), 1]
     assert rows["all (each run once)"][1] == 3 and rows["all (each run once)"][3] == 1
     assert rows["pickers"][1] == 0
+
+
+def test_scene_cost_prices_a_run_by_its_blocks(tmp_path):
+    """A run file's cost (studies.common.scene_cost) is its loop's median block per step times its
+    steps, its low and high ends the fastest and slowest block's, each twice that for the scene's
+    upper half; the reference is the file's own block times, not loop_cost."""
+    from studies.common import scene_cost
+    whole, half = Job("fdm", "uenishi2009_smooth", {"spacing": 0.005}), Job("fdm", "uenishi2009_smooth", {"spacing": 0.005}, half=True)
+    files = run_jobs(tmp_path, [whole, half], "serial")
+    for job, factor in ((whole, 1.0), (half, 2.0)):
+        ds = xr.load_dataset(files[job])
+        blocks, n = np.asarray(ds.attrs["cpu_per_step_blocks_s"]), int(ds.attrs["n_steps"])
+        assert len(blocks) == 5 and blocks.min() < blocks.max()
+        for measure, want in (("median", np.median(blocks)), ("low", blocks.min()), ("high", blocks.max())):
+            assert scene_cost(ds, measure) == pytest.approx(factor * want * n, rel=1e-12), measure
