@@ -166,13 +166,16 @@ def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_o
     path = _path(outdir, solver, scene_name, key)
     if cached_run_ok(path, key):
         return path
+    started, started_cpu = time.perf_counter(), time.thread_time()
     module = SOLVERS[solver]
     scene, cfg = load_scene(scene_name, scene_overrides or {}), make_config(scene_name, module.Config, config)
     upper = _upper_half(solver, scene_name, config, scene_overrides) if half else None
     solve = (lambda: module.solve(scene, cfg)) if upper is None else (lambda: unfold_half(module.solve(upper, cfg), scene, cfg.spacing))
     with numba_threads(1):  # the cost measure: the time loop's thread CPU time on one thread
         ds = solve()
-    ds.attrs.update(cpu_time_loop_s=float(ds.attrs["cpu_time_s"]), cpu_time_s=loop_cost(ds.attrs)[0], study_key=key)
+    # the job's own CPU and wall (scene, set-up, compiling, loop, unfolding; not the file's write)
+    ds.attrs.update(cpu_time_loop_s=float(ds.attrs["cpu_time_s"]), cpu_time_s=loop_cost(ds.attrs)[0], study_key=key,
+                    job_cpu_s=time.thread_time() - started_cpu, job_wall_s=time.perf_counter() - started)
     write_atomic(ds, path)
     return path
 

@@ -4,7 +4,10 @@ own wall time. `python -m studies.costs build/studies/full` prints the table; th
 
 A run's loop CPU is the thread CPU its time loop took on one thread (cpu_time_loop_s,
 time.thread_time). A run two studies read is computed once (the run cache under <studies>/runs), so
-the table counts it under each study that reads it and once in the total. Studies that call the
+the table counts it under each study that reads it and once in the total. A run's set-up CPU is the
+thread CPU of its job beyond its loop (loading the scene, building the grid or the particles and their
+operators, compiling a kernel the cache does not hold yet, unfolding a half), the file's write not
+included. Studies that call the
 solvers directly (map_calls: the stability study's growth and limit runs, the error budget's parts)
 have no run files for those calls: their time is in the study's wall time only.
 """
@@ -31,14 +34,16 @@ def run_costs(studies: Path) -> dict[str, dict]:
                 continue
             with xr.open_dataset(studies / "runs" / f) as ds:
                 a = ds.attrs
-                out[f] = {"cpu": float(a.get("cpu_time_loop_s", a["cpu_time_s"])), "solver": a["solver"],
+                loop = float(a.get("cpu_time_loop_s", a["cpu_time_s"]))
+                out[f] = {"cpu": loop, "setup": float(a.get("job_cpu_s", loop)) - loop, "solver": a["solver"],
                           "scene": json.loads(a["scene"]).get("name", "?"), "config": a["config"]}
     return out
 
 
 def cost_rows(studies: Path) -> list[list]:
     """Per study: runs read, their loop CPU [s], the runs shared with another study and their CPU,
-    the largest run and its CPU, the study's wall time [s]; then the total over distinct runs."""
+    the largest run and its CPU, the study's wall time [s], its runs' CPU beyond their loops (scene,
+    set-up, compiling, unfolding: job_cpu_s - cpu_time_loop_s) [s]; then the total over distinct runs."""
     costs = run_costs(studies)
     lists = {n: json.loads(requests_path(studies, n).read_text()) for n in NAMES if requests_path(studies, n).exists()}
     readers: dict[str, int] = {}
@@ -57,14 +62,15 @@ def cost_rows(studies: Path) -> list[list]:
         big = max(files, key=lambda f: costs[f]["cpu"], default=None)
         biggest = (f"{costs[big]['solver']} {costs[big]['scene']} {_short(costs[big]['config'])}" if big else "-")
         rows.append([name, len(files), sum(costs[f]["cpu"] for f in files), len(shared), sum(costs[f]["cpu"] for f in shared),
-                     biggest, costs[big]["cpu"] if big else float("nan"), wall])
+                     biggest, costs[big]["cpu"] if big else float("nan"), wall, sum(costs[f]["setup"] for f in files)])
     rows.append(["all (each run once)", len(costs), sum(c["cpu"] for c in costs.values()),
                  sum(1 for f in readers if readers[f] > 1 and f in costs), float("nan"), "-", float("nan"),
-                 sum(r[-1] for r in rows if r[-1] == r[-1])])
+                 sum(r[-2] for r in rows if r[-2] == r[-2]), sum(c["setup"] for c in costs.values())])
     return rows
 
 
-HEADER = ["study", "runs read", "loop CPU [s]", "shared runs", "their CPU [s]", "largest run", "its CPU [s]", "study wall [s]"]
+HEADER = ["study", "runs read", "loop CPU [s]", "shared runs", "their CPU [s]", "largest run", "its CPU [s]", "study wall [s]",
+          "set-up CPU [s]"]
 
 
 def _short(config_json: str) -> str:

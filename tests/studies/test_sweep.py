@@ -162,7 +162,8 @@ def test_a_half_job_writes_the_whole_scenes_run_at_half_the_work(tmp_path):
 def test_the_cost_table_counts_each_studys_runs_and_the_shared_ones_once(tmp_path, monkeypatch):
     """Two studies (by the variable python -m studies sets) read an FDM run each and one MPS run
     both: each study's row has two runs, one of them shared, with the CPU of its own runs; the total
-    counts the three distinct runs once; a run outside any study records nothing."""
+    counts the three distinct runs once; a run outside any study records nothing; the set-up column
+    sums each run's job CPU beyond its loop."""
     from studies.costs import cost_rows
     shared, a, b = Job("mps", "uenishi2009", {}), Job("fdm", "uenishi2009", {"order": 2}), Job("fdm", "uenishi2009", {"order": 4})
     for study, jobs in (("paper", [a, shared]), ("claims", [b, shared])):
@@ -176,6 +177,11 @@ def test_the_cost_table_counts_each_studys_runs_and_the_shared_ones_once(tmp_pat
     assert rows["claims"][1:4] == [2, pytest.approx(cpu[b] + cpu[shared], rel=1e-9), 1]
     assert rows["all (each run once)"][1] == 3 and rows["all (each run once)"][3] == 1
     assert rows["pickers"][1] == 0
+    setup = {j: (lambda a: float(a["job_cpu_s"]) - float(a["cpu_time_loop_s"]))(
+        xr.load_dataset(cached_path(tmp_path, j.solver, j.scene, j.config)).attrs) for j in (a, b, shared)}
+    assert all(v > 0 for v in setup.values())  # at least the scene's load and the grid or particles
+    assert rows["paper"][-1] == pytest.approx(setup[a] + setup[shared], rel=1e-9)
+    assert rows["all (each run once)"][-1] == pytest.approx(sum(setup.values()), rel=1e-9)
 
 
 def test_scene_cost_prices_a_run_by_its_blocks(tmp_path):
