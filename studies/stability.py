@@ -36,7 +36,8 @@ if TYPE_CHECKING:
 NUS = PerMode(smoke=[0.2, 0.49], quick=[0.2, 0.3, 0.49], full=[0.2, 0.3, 0.4, 0.45, 0.49])
 FACTORS = PerMode(quick=[0.5, 0.99, 1.01, 1.1], full=[0.5, 0.9, 0.99, 1.01, 1.05, 1.1])
 STEPS = PerMode(smoke=400, quick=800, full=4000)
-BISECTIONS = PerMode(smoke=2, quick=4, full=9)   # the measured limit's bracket shrinks from 0.8-1.6 to 0.8/2^n
+# the measured limit's resolution: the width its bracket shrinks to (0.8 / 2^9 in the full mode)
+RESOLUTION = PerMode(smoke=0.2, quick=0.05, full=0.0015625)
 LONG = PerMode(smoke=2000, quick=5000, full=100000)
 # the absorbing box: 50, 125 and 1000 P crossings of its body
 ABSORBING_STEPS = PerMode(smoke=2000, quick=5000, full=40000)
@@ -120,16 +121,26 @@ def _growth(solver: str, nu: float, factor: float, steps: int) -> float:
     return float(max(np.log10(end / mid), np.log10(mid / start) - FIRST_HALF_ALLOWANCE))
 
 
-def measured_limit(solver: str, nu: float, steps: int, bisections: int) -> float:
-    """The smallest dt / documented limit found unstable by CRITERION, bisected in [0.8, 1.6]
-    (doubling the upper end while it is still stable); finite runs see growth only above the true
-    limit, so this bounds it from above by at most the bracket's width."""
-    lo, hi = 0.8, 1.6
-    while not _growth(solver, nu, hi, steps) > GROWTH_LIMIT:
-        lo, hi = hi, 2 * hi
-        if hi > 10:
+def map_bracket(factors: list[float], growth: np.ndarray) -> tuple[float, float | None]:
+    """(lo, hi): the smallest dt factor the map found unstable by CRITERION and the largest stable
+    one below it (0 if none); (the largest factor, None) when the map found none unstable."""
+    unstable = [f for f, g in zip(factors, growth) if g > GROWTH_LIMIT]
+    if not unstable:
+        return max(factors), None
+    hi = min(unstable)
+    return max([f for f, g in zip(factors, growth) if f < hi and g <= GROWTH_LIMIT], default=0.0), hi
+
+
+def measured_limit(solver: str, nu: float, steps: int, resolution: float, lo: float, hi: float | None) -> float:
+    """The smallest dt / documented limit found unstable by CRITERION, bisected from the growth
+    map's bracket [lo, hi] (map_bracket; hi None: doubled from lo until unstable) until it is at
+    most `resolution` wide; finite runs see growth only above the true limit, so this bounds it
+    from above by at most the bracket's width."""
+    while hi is None:
+        lo, hi = (lo, 2 * lo) if _growth(solver, nu, 2 * lo, steps) > GROWTH_LIMIT else (2 * lo, None)
+        if hi is None and lo > 5:
             return np.nan
-    for _ in range(bisections):
+    while hi - lo > resolution * (1 + 1e-9):  # (a halving to exactly the resolution is done)
         mid = 0.5 * (lo + hi)
         if _growth(solver, nu, mid, steps) > GROWTH_LIMIT:
             hi = mid
@@ -231,15 +242,19 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     # every probe is independent: the map of growth rates and the bisections run as one sweep
     grid = [(sv, nu, f, steps) for sv in solvers for nu in nus for f in facs]
     growth = np.array(map_calls(_growth, grid, scheduler)).reshape(len(solvers), len(nus), len(facs))
-    limit = np.array(map_calls(measured_limit, [(sv, nu, steps, BISECTIONS[mode]) for sv in solvers for nu in nus],
+    # each limit bisected from the map's own bracket: no probe repeats what the map ran
+    brackets = [map_bracket(facs, growth[i, k]) for i in range(len(solvers)) for k in range(len(nus))]
+    limit = np.array(map_calls(measured_limit, [(sv, nu, steps, RESOLUTION[mode], *brackets[i * len(nus) + k])
+                                                for i, sv in enumerate(solvers) for k, nu in enumerate(nus)],
                                scheduler)).reshape(len(solvers), len(nus))
     ds = xr.Dataset({"growth": (("solver", "nu", "dt_factor"), growth,
                                 {"units": "1", "long_name": "log10 growth of max|v| over the second half of the run",
                                  "method": CRITERION}),
                      "measured_limit": (("solver", "nu"), limit,
                                         {"units": "1", "long_name": "measured stable dt / documented stable_dt",
-                                         "method": f"bisection with {BISECTIONS[mode]} halvings of [0.8, 1.6] "
-                                                   f"(resolution {0.8 / 2 ** BISECTIONS[mode]:.4f}), {steps} steps each"})},
+                                         "method": "bisection of the growth map's bracket (the smallest unstable dt factor "
+                                                   f"and the largest stable one below it) to a width of {RESOLUTION[mode]:.4f}, "
+                                                   f"{steps} steps each"})},
                     coords={"solver": list(solvers), "nu": nus, "dt_factor": facs})
     ds["stable"] = (ds.growth <= GROWTH_LIMIT).astype("int8")
     ds.stable.attrs.update(units="1", long_name="1: stable by the criterion", method=CRITERION)

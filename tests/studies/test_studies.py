@@ -28,14 +28,26 @@ def test_time_to_target_measured_and_extrapolated():
 
 
 def test_bisected_limit_brackets_a_known_threshold(monkeypatch):
-    """With a growth that is unstable exactly above dt = 1.0413 x the limit, the bisection returns
-    a factor above 1.0413 and within its stated resolution 0.8 / 2^n of it; a threshold above the
-    first bracket (2.3) is found after the bracket is widened."""
-    for threshold in (1.0413, 2.3):
-        monkeypatch.setattr(stability, "_growth", lambda s, nu, f, steps, th=threshold: np.inf if f > th else 0.0)
-        lim = stability.measured_limit("fdm", 0.3, 10, 9)
-        width = 0.8 if threshold < 1.6 else 1.6  # the bracket [0.8, 1.6], or [1.6, 3.2] once widened
-        assert threshold < lim <= threshold + width / 2 ** 9 + 1e-12
+    """With a growth that is unstable exactly above a threshold (1.0413, 2.3, 0.3 and 40 generated
+    ones in 0.2-3 x the limit), the map's bracket (map_bracket over the full mode's factors) is the
+    map's own neighbours of the threshold, and the bisection from it returns a factor above the
+    threshold and within the stated resolution of it, without probing a factor the map ran, in no
+    more probes than halving the bracket to that width takes (plus one per doubling above the map)."""
+    facs = stability.FACTORS["full"]
+    res = stability.RESOLUTION["full"]
+    for threshold in (1.0413, 2.3, 0.3, *np.random.default_rng(1).uniform(0.2, 3.0, 40)):
+        probes = []
+        fake = lambda s, nu, f, steps, th=threshold: probes.append(f) or (np.inf if f > th else 0.0)
+        monkeypatch.setattr(stability, "_growth", fake)
+        lo, hi = stability.map_bracket(facs, np.array([fake("fdm", 0.3, f, 10) for f in facs]))
+        above = [f for f in facs if f > threshold]
+        assert (lo, hi) == ((max([f for f in facs if f <= threshold], default=0.0), min(above)) if above else (max(facs), None))
+        probes.clear()
+        lim = stability.measured_limit("fdm", 0.3, 10, res, lo, hi)
+        assert threshold < lim <= threshold + res + 1e-12
+        doublings = 0 if hi is not None else np.ceil(np.log2(threshold / lo))
+        width = hi - lo if hi is not None else lo * 2 ** (doublings - 1)
+        assert len(probes) <= doublings + np.ceil(np.log2(width / res)) and not set(probes) & set(facs), probes
 
 
 def test_growth_criterion_separates_the_fdm_limit():
