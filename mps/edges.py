@@ -162,8 +162,8 @@ def build_halo(scene: Scene, counts: dict[str, int], lo: dict[str, int], hi: dic
                 depth -= 0.5  # the cell layout's edge is the face l0/2 beyond its outer row
             rate += np.where(depth > 0, d_max * (np.clip(depth, 0, None) / width) ** POWER, 0.0)
     halo.share = halo.inside.astype(float)
-    for m in halo.mirrors:
-        halo.share[m.ghost[m.plane == 1]] = 0.5
+    for m in halo.mirrors:  # a plane row's own share, a quarter where two planes meet
+        halo.share[m.ghost[m.plane == 1]] *= 0.5
     halo.damped = np.flatnonzero(rate.ravel() > 0)
     halo.rate = rate.ravel()[halo.damped]
     return halo

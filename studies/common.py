@@ -20,9 +20,9 @@ from mpsfdm.shared import __version__
 from mpsfdm.shared.jit import numba_threads
 from mpsfdm.shared.schema import CONVENTIONS, COORD_CF, git_revision, write_atomic
 from mpsfdm.shared.timeloop import COST_BLOCKS
-from mpsfdm.shared.unfold import unfold_half
+from mpsfdm.shared.unfold import unfold_model
 from scene import PRESETS, ConfigError, SceneError, load_scene, make_config
-from scene.symmetry import mirror_half
+from scene.symmetry import PLANE_NAMES, mirror_model
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -44,7 +44,8 @@ STUDY_VARIABLE = "MPSFDM_STUDY"  # python -m studies names the study whose runs 
 S0_FREQUENCIES = (1.6, 1.8, 2.0)  # Hz, inside the plate_s0 burst's band: where S0 speeds are read
 COST_MEASURE = ("thread CPU time of the solver's time loop on one numba thread (time.thread_time), priced as the median "
                 f"of its {COST_BLOCKS} equal blocks of steps (each block the same work timed again) times the steps; "
-                "a run of the scene's upper half counts twice (the whole scene's points or particles); its fastest and slowest "
+                "a run of the scene's upper half counts twice (the whole scene's points or particles), of its quarter (3D) four "
+                "times; its fastest and slowest "
                 "blocks give a range within the run, which does not bound how far the cost moves between two builds")
 
 
@@ -104,22 +105,25 @@ def package_modules(package: Path) -> list[Path]:
     return sorted(seen)
 
 
-def _upper_half(solver: str, scene_name: str, config: dict, scene_overrides: dict | None):
-    """The scene's upper half at the run's spacing (scene.symmetry.mirror_half), or None; None too for
-    a scene or config that does not build (the run then reports why, with its parameters)."""
+def _mirror_model(solver: str, scene_name: str, config: dict, scene_overrides: dict | None):
+    """(the scene's mirror model at the run's spacing, its steps) (scene.symmetry.mirror_model), or
+    None when the scene has no half there, or does not build (the run then reports why, with its
+    parameters)."""
     module = SOLVERS[solver]
     try:
         scene, cfg = load_scene(scene_name, scene_overrides or {}), make_config(scene_name, module.Config, config)
     except (SceneError, ConfigError):
         return None
-    return mirror_half(scene, cfg.spacing)
+    model, steps = mirror_model(scene, cfg.spacing)
+    return (model, steps) if steps else None
 
 
 def _key(solver, scene_name, config, scene_overrides, half=False) -> str:
     # a scene file's key holds its text, so that an edited file is run again
     text = [] if scene_name in PRESETS else [hashlib.sha1(Path(scene_name).read_bytes()).hexdigest()]
     # a half job where the scene has no half at that spacing is the whole run, and shares its file
-    model = ["upper half"] if half and _upper_half(solver, scene_name, config, scene_overrides) is not None else []
+    mirrored = _mirror_model(solver, scene_name, config, scene_overrides) if half else None
+    model = [PLANE_NAMES[axis] for axis, _ in mirrored[1]] if mirrored else []
     return json.dumps([solver, scene_name, *text, config, scene_overrides or {}, *model, code_tag(solver)], sort_keys=True)
 
 
@@ -159,9 +163,10 @@ def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_o
                half: bool = False) -> Path:
     """Run (or reuse) one solver run; the file name hashes every parameter, so a rerun skips
     finished runs and a killed sweep loses nothing that completed; a damaged file is recomputed.
-    half: run the scene's upper half where it is its own mirror image at the run's spacing
-    (scene.symmetry.mirror_half) and unfold it into the whole scene's Dataset (equal to rounding,
-    at about half the cost, which the file's cpu_time_s states); the whole scene elsewhere."""
+    half: run the scene's mirror model where it is its own mirror image at the run's spacing (its
+    upper half, in 3D its quarter where it is symmetric about y = Ly/2 too: scene.symmetry.mirror_model)
+    and unfold it into the whole scene's Dataset (equal to rounding, at about half or a quarter of
+    the cost, which the file's cpu_time_s states); the whole scene elsewhere."""
     key = _key(solver, scene_name, config, scene_overrides, half)
     path = _path(outdir, solver, scene_name, key)
     if cached_run_ok(path, key):
@@ -169,8 +174,9 @@ def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_o
     started, started_cpu = time.perf_counter(), time.thread_time()
     module = SOLVERS[solver]
     scene, cfg = load_scene(scene_name, scene_overrides or {}), make_config(scene_name, module.Config, config)
-    upper = _upper_half(solver, scene_name, config, scene_overrides) if half else None
-    solve = (lambda: module.solve(scene, cfg)) if upper is None else (lambda: unfold_half(module.solve(upper, cfg), scene, cfg.spacing))
+    mirrored = _mirror_model(solver, scene_name, config, scene_overrides) if half else None
+    solve = (lambda: module.solve(scene, cfg)) if mirrored is None else (
+        lambda: unfold_model(module.solve(mirrored[0], cfg), mirrored[1], cfg.spacing))
     with numba_threads(1):  # the cost measure: the time loop's thread CPU time on one thread
         ds = solve()
     # the job's own CPU and wall (scene, set-up, compiling, loop, unfolding; not the file's write)
@@ -183,12 +189,12 @@ def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_o
 def scene_cost(ds: xr.Dataset, measure: str = "median") -> float:
     """A run file's loop CPU [s] priced for the whole scene (COST_MEASURE; measure "low" or "high":
     priced by its fastest or slowest block instead): a run of the scene's upper half
-    (run_cached(half=True), its key names the model) counts twice, the whole scene having twice its
-    points or particles over the same steps, so that a ladder whose coarsest level has no half keeps
-    one cost measure along it."""
-    halved = "upper half" in json.loads(ds.attrs.get("study_key", "[]"))
+    (run_cached(half=True), its key names the model) counts twice, of its quarter four times, the
+    whole scene having that many times its points or particles over the same steps, so that a
+    ladder whose coarsest level has no half keeps one cost measure along it."""
+    halves = sum(1 for part in json.loads(ds.attrs.get("study_key", "[]")) if part in PLANE_NAMES.values())
     cost = float(ds.attrs["cpu_time_s"]) if measure == "median" else loop_cost(ds.attrs)[("median", "low", "high").index(measure)]
-    return cost * (2.0 if halved else 1.0)
+    return cost * 2.0 ** halves
 
 
 def plot_functions(module: object) -> list[str]:

@@ -5,7 +5,9 @@ Scenes and references:
   snapshots against the finest order-4 FDM run (for uenishi2009 the claims study's reference, the
   finest level of its ladder), whose own error is estimated from its run at twice the spacing;
 * uenishi2009_3d_smooth (the 3D slab with the smooth drive, FDM o4 and lsmps only): the same
-  measure over its three snapshots, against a 3D order-4 FDM run at half the finest spacing;
+  measure over its three snapshots, against a 3D order-4 FDM run at half the finest spacing; the
+  slab is its own mirror image about z = Lz/2 and y = Ly/2, so its runs at 5 mm and finer are its
+  quarter (scene.symmetry.mirror_model), unfolded;
 * plate_s0: the worst |c/c_S0 - 1| of the guided wave's phase velocity over 1.6, 1.8 and 2.0 Hz
   against the exact Rayleigh-Lamb root, for both methods;
 * lamb (FDM only: its absorbing edges are a CPML 0.2 m thick at every spacing, which an MPS sponge

@@ -23,7 +23,7 @@ import numpy as np
 
 from mpsfdm.shared.jit import numba_threads
 from scene import load_scene, make_config
-from scene.symmetry import mirror_half
+from scene.symmetry import mirror_model
 
 from .common import SOLVERS, STUDY_VARIABLE, cached_path, cached_run_ok, run_cached
 
@@ -34,7 +34,7 @@ class Job:
     scene: str
     config: dict = field(default_factory=dict)
     overrides: dict = field(default_factory=dict)
-    half: bool = False  # the scene's upper half where it is its own mirror image (common.run_cached)
+    half: bool = False  # the scene's mirror model (its upper half; in 3D its quarter) where it has one (common.run_cached)
 
     def __hash__(self):
         return hash(repr(self))
@@ -127,8 +127,7 @@ def job_work(job: Job) -> float:
     try:
         module = SOLVERS[job.solver]
         scene, cfg = load_scene(job.scene, job.overrides or {}), make_config(job.scene, module.Config, job.config)
-        upper = mirror_half(scene, cfg.spacing) if job.half else None
-        need, steps = module.work_estimate(scene if upper is None else upper, cfg)
+        need, steps = module.work_estimate(mirror_model(scene, cfg.spacing)[0] if job.half else scene, cfg)
         return max(need * steps, 1.0)
     except Exception:  # a job that cannot be sized still runs (and reports its own error)
         return 1.0

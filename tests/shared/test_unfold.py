@@ -8,9 +8,9 @@ import pytest
 
 import fdm
 import mps
-from mpsfdm.shared.unfold import unfold_half
+from mpsfdm.shared.unfold import unfold_half, unfold_model
 from scene import Boundary, Geometry, Line, PointForce, Receivers, Scene, Wavelet, load_scene
-from scene.symmetry import mirror_half
+from scene.symmetry import mirror_half, mirror_model
 
 H = 0.005
 PLATE = load_scene("uenishi2009_smooth", {"duration": 0.4, "output.snapshot_times": [0.2, 0.4]})
@@ -79,16 +79,74 @@ def test_only_a_scene_that_is_its_own_mirror_image_has_a_half():
     ricker = Wavelet("ricker", amplitude=1.0, period=0.2)
     up = PointForce(x=0.5, z=0.15, wavelet=ricker, fx=0.3, fz=1.0)
     assert mirror_half(replace(PLATE, forces=(up,)), H) is None
-    slab = _slab()  # 3D: a face driven tangentially (along z) or a symmetry face beside the plane breaks it
+    slab = _slab()  # 3D: a face driven tangentially (along z) breaks it, a symmetry face beside the plane does not
     assert mirror_half(slab, 0.02) is not None and mirror_half(slab, 0.03) is None
-    for face in (replace(slab.boundaries.left, direction="tangential"), Boundary("symmetry")):
-        assert mirror_half(replace(slab, boundaries=replace(slab.boundaries, front=face)), 0.02) is None
+    tangential = replace(slab.boundaries.left, direction="tangential")
+    assert mirror_half(replace(slab, boundaries=replace(slab.boundaries, front=tangential)), 0.02) is None
+    assert mirror_half(replace(slab, boundaries=replace(slab.boundaries, front=Boundary("symmetry"))), 0.02) is not None
     pair = replace(PLATE, forces=(up, replace(up, z=0.04, fz=-1.0)))
     half = mirror_half(pair, H)
     assert len(half.forces) == 1 and half.forces[0].z == pytest.approx(0.15 - 0.095)
     points = PLATE.receivers.coordinates()
     assert [p[0] for p in half.receivers.points] == [p[0] for p in points]
     np.testing.assert_allclose([p[1] for p in half.receivers.points], [abs(p[1] - 0.095) for p in points])
+
+
+def _box() -> Scene:
+    """The 3D smooth slab shortened to 0.3 x 0.16 x 0.16 m (a node plane on both mid-planes at
+    0.02 m, five rows in each quarter, as the MPS's mirror rows need), with energies, receiver lines
+    in front of, on and behind the plane y = Ly/2, below and above z = Lz/2, and two points."""
+    slab = load_scene("uenishi2009_3d_smooth", {"duration": 0.25, "output.snapshot_times": [0.12, 0.25]})
+    lines = tuple(Line(start=(0.0, z, y), end=(0.3, z, y), n=16, name=name)
+                  for name, z, y in (("top", 0.16, 0.08), ("front", 0.12, 0.0), ("back", 0.02, 0.14), ("inside", 0.09, 0.05)))
+    return replace(slab, geometry=Geometry(Lx=0.3, Lz=0.16, Ly=0.16), receivers=Receivers(lines=lines, points=((0.15, 0.03, 0.11),)),
+                   output=replace(slab.output, energy=True, energy_interval=0.05))
+
+
+QUARTER_METHODS = {"fdm o2": (fdm, fdm.FDMConfig(spacing=0.02)), "fdm o4": (fdm, fdm.FDMConfig(spacing=0.02, order=4, courant=0.4)),
+                   "mps paper node": (mps, mps.MPSConfig(spacing=0.02)),
+                   "mps lsmps node": (mps, mps.MPSConfig(spacing=0.02, scheme="lsmps")),
+                   "mps lsmps cell": (mps, mps.MPSConfig(spacing=0.02, scheme="lsmps", layout="cell"))}
+
+
+@pytest.mark.parametrize("method", list(QUARTER_METHODS))
+def test_an_unfolded_quarter_run_equals_the_whole_run_in_3d(method):
+    """Exact in 3D about both mid-planes (mirror_model: the upper half, then its back half): the
+    driven face meets both symmetry faces, the symmetry faces meet each other along a line; run
+    whole and as its quarter, unfolded, the same coordinates, receivers (in front of, on and behind
+    y = Ly/2, below and above z = Lz/2) and every variable to 1e-9 of its peak, the energies
+    included (the line where the planes meet at a quarter of its weight). An even uy in the
+    y-unfolding, or the MPS's plane rows at half weight where the planes meet, breaks it (each
+    seen failing)."""
+    module, cfg = QUARTER_METHODS[method]
+    box = _box()
+    quarter, steps = mirror_model(box, 0.02)
+    assert [a for a, _ in steps] == ["z", "y"] and quarter.geometry.Ly == pytest.approx(0.08) and quarter.geometry.Lz == pytest.approx(0.08)
+    unfolded = unfold_model(module.solve(quarter, cfg), steps, 0.02)
+    _same_runs(module.solve(box, cfg), unfolded)
+    assert "back half" in unfolded.attrs["model"] and "(upper half and back half, unfolded)" in unfolded.attrs["title"]
+
+
+def test_the_mirror_model_takes_only_the_halves_a_scene_has():
+    """mirror_model halves a scene only across the planes it is its own image about at that spacing:
+    the 2D plate once (z), the 3D box twice, once (z) where its front and back faces differ, once
+    (y) where its top is fixed and its bottom free, not at all where neither plane is a node plane;
+    a force pair mirrored in y keeps its back force; the y-half's receivers are |y - Ly/2|."""
+    assert [a for a, _ in mirror_model(PLATE, H)[1]] == ["z"]
+    box = _box()
+    assert [a for a, _ in mirror_model(box, 0.02)[1]] == ["z", "y"] and mirror_model(box, 0.03)[1] == []
+    fixed_back = replace(box, boundaries=replace(box.boundaries, back=Boundary("fixed")))
+    assert [a for a, _ in mirror_model(fixed_back, 0.02)[1]] == ["z"]
+    fixed_top = replace(box, boundaries=replace(box.boundaries, top=Boundary("fixed")))
+    assert [a for a, _ in mirror_model(fixed_top, 0.02)[1]] == ["y"]
+    w = Wavelet("ricker", amplitude=1.0, period=0.2)
+    f = PointForce(x=0.15, z=0.08, y=0.15, wavelet=w, fx=0.3, fz=0.0, fy=1.0)
+    pair = replace(box, forces=(f, replace(f, y=0.01, fy=-1.0)))
+    half = mirror_half(pair, 0.02, "y")
+    assert len(half.forces) == 1 and half.forces[0].y == pytest.approx(0.07)
+    assert mirror_half(replace(box, forces=(f,)), 0.02, "y") is None
+    np.testing.assert_allclose([p[2] for p in mirror_half(box, 0.02, "y").receivers.coordinates()],
+                               [abs(p[2] - 0.08) for p in box.receivers.coordinates()])
 
 
 def test_a_force_pair_near_the_plane_runs_whole():
