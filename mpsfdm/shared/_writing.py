@@ -1,6 +1,7 @@
 """The atomic netCDF write's helpers (mpsfdm.shared.schema.write_atomic): the temporary file's name
 and the removal of a killed writer's, signals deferred over the write, and dask's distributed
-scheduler hidden from a plain-array write."""
+scheduler hidden from a plain-array write; xarray's test for dask arrays answered without
+importing dask (lazy_dask_array_test)."""
 from __future__ import annotations
 
 import contextlib
@@ -13,6 +14,7 @@ from pathlib import Path
 from typing import Iterator
 
 import xarray as xr
+from xarray.namedarray import pycompat
 
 
 def temp_prefix(path: Path, pid: int) -> str:
@@ -69,3 +71,25 @@ def without_unloaded_dask(ds: xr.Dataset) -> Iterator[None]:
     finally:
         for name in (n for n in hide if n in sys.modules and sys.modules[n] is None):
             del sys.modules[name]
+
+
+class _DaskArraysOnceImported:
+    """xarray's record of the dask duck-array module (xarray.namedarray.pycompat) until dask.array is
+    imported: no object is a dask array before that, so its array type is the empty tuple; from
+    then on xarray's own record, built at the first question."""
+
+    def __getattr__(self, name: str):
+        if "dask.array" in sys.modules or name not in ("type", "version"):
+            real = pycompat.DuckArrayModule("dask")
+            pycompat._cached_duck_array_modules["dask"] = real
+            return getattr(real, name)
+        return () if name == "type" else pycompat.Version("0.0.0")
+
+
+def lazy_dask_array_test() -> None:
+    """xarray imports dask.array the first time it builds a Variable, only to ask whether the data is
+    a dask array (0.4 s of a small run); answered from whether dask.array is imported instead. Left
+    alone where the xarray version keeps no such record, or has made it already."""
+    cache = getattr(pycompat, "_cached_duck_array_modules", None)
+    if isinstance(cache, dict) and hasattr(pycompat, "DuckArrayModule") and "dask" not in cache:
+        cache["dask"] = _DaskArraysOnceImported()

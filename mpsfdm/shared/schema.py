@@ -15,8 +15,10 @@ import xarray as xr
 from scene import SceneError, scene_from_json
 
 from . import __version__  # mpsfdm.shared holds the version (pyproject reads it)
-from ._writing import remove_stale_temps, signals_deferred, temp_prefix, without_unloaded_dask
+from ._writing import lazy_dask_array_test, remove_stale_temps, signals_deferred, temp_prefix, without_unloaded_dask
 from .timeloop import available_memory
+
+lazy_dask_array_test()
 
 VARIABLES = {
     "ux": ("m", "horizontal displacement (along x)"),
