@@ -32,10 +32,9 @@ from compare.speeds import s0_dispersion
 from mps import MPSConfig
 from mps.dispersion import phase_speeds
 from mps.schemes import SCHEMES
-from mps.strip import s0_phase_speed
 from scene import load_scene
 
-from .common import S0_FREQUENCIES, PerMode, loglog_order, open_result, slope_guides
+from .common import S0_FREQUENCIES, PerMode, loglog_order, open_result, slope_guides, strip_speeds
 from .mps_variants import VARIANTS
 from .sweep import Job, run_jobs
 from .text import figures_of, table
@@ -82,7 +81,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     speed = np.full((len(names), len(hs), len(freqs)), np.nan)
     for v, cfg in enumerate(VARIANTS.values()):
         for k, h in enumerate(hs):
-            speed[v, k] = s0_phase_speed(m, MPSConfig(spacing=float(h), **cfg), round(T / h) + 1, freqs)
+            speed[v, k] = strip_speeds(outdir, m, MPSConfig(spacing=float(h), **cfg), round(T / h) + 1, freqs)
     exact_scene = s0_dispersion(freqs, T, cp, cs)
     overhang = np.array([0.0 if SCHEMES[cfg.get("scheme", "paper")].faces else 1.0 for cfg in VARIANTS.values()])
     exact_filled = np.array([[s0_dispersion(freqs, T + o * h, cp, cs) for h in hs] for o in overhang])

@@ -26,10 +26,9 @@ from compare import window_error
 from compare.exact import lamb_misfits
 from compare.speeds import s0_dispersion
 from mps import MPSConfig
-from mps.strip import s0_phase_speed
 from scene import load_scene
 
-from .common import S0_FREQUENCIES, PerMode, loglog_order, open_result, scene_cost, slope_guides
+from .common import S0_FREQUENCIES, PerMode, loglog_order, open_result, scene_cost, slope_guides, strip_speeds
 from .convergence import REFERENCE
 from .lamb import SCENE as LAMB_SCENE
 from .lamb import SPACINGS as LAMB_SPACINGS
@@ -110,7 +109,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         for k, h in enumerate(strip_hs):
             cells = round(T / h)
             for j, rows in enumerate((cells + 1, cells)):  # node layout, cell layout
-                s0_err[i, j, k] = s0_phase_speed(m, MPSConfig(spacing=h, layout=LAYOUTS[j], **cfg), rows, freqs) / exact - 1
+                s0_err[i, j, k] = strip_speeds(outdir, m, MPSConfig(spacing=h, layout=LAYOUTS[j], **cfg), rows, freqs) / exact - 1
     worst_s0 = np.max(np.abs(s0_err), axis=3)
     orders = {"plate": (plate_err, hs), "s0": (worst_s0, strip_hs), "lamb": (lamb_err, lamb_hs)}
     order = {k: np.array([[loglog_order(x, e[i, j]) for j in range(len(LAYOUTS))] for i in range(len(names))])

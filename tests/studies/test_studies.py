@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from scene import load_scene
 from studies import stability
 from studies.common import scene_cost
 from studies.speed_error import time_to_target
@@ -140,3 +141,25 @@ def test_a_half_models_cost_counts_twice():
     whole = xr.Dataset(attrs={"cpu_time_s": 1.5, "study_key": json.dumps(["mps", "uenishi2009", {}, {}, "t"])})
     assert scene_cost(half) == 3.0 and scene_cost(whole) == 1.5
     assert scene_cost(xr.Dataset(attrs={"cpu_time_s": 2.0})) == 2.0
+
+
+def test_strip_speeds_are_solved_once_per_inputs(tmp_path, monkeypatch):
+    """studies.common.strip_speeds: the S0 strip speeds equal mps.strip.s0_phase_speed's; the same
+    node strip asked as the layouts study asks (layout named) and as the error budget does (the
+    default layout, a numpy spacing) is solved once and read back equal; another layout or spacing
+    is solved anew."""
+    from mps import MPSConfig
+    from mps.strip import s0_phase_speed
+    from studies import common
+    m = load_scene("plate_s0").material
+    calls = []
+    monkeypatch.setattr(common, "s0_phase_speed", lambda *a: calls.append(a) or s0_phase_speed(*a))
+    freqs = np.array(common.S0_FREQUENCIES)
+    first = common.strip_speeds(tmp_path, m, MPSConfig(spacing=0.02, layout="node"), 11, freqs)
+    again = common.strip_speeds(tmp_path, m, MPSConfig(spacing=float(np.float64(0.02))), 11, freqs)
+    np.testing.assert_array_equal(first, again)
+    np.testing.assert_allclose(first, s0_phase_speed(m, MPSConfig(spacing=0.02), 11, freqs), rtol=1e-14)
+    assert len(calls) == 1
+    common.strip_speeds(tmp_path, m, MPSConfig(spacing=0.02, layout="cell"), 10, freqs)
+    common.strip_speeds(tmp_path, m, MPSConfig(spacing=0.025), 9, freqs)
+    assert len(calls) == 3 and len(list((tmp_path / "runs" / "strips").glob("*.nc"))) == 3
