@@ -160,6 +160,6 @@ def test_strip_speeds_are_solved_once_per_inputs(tmp_path, monkeypatch):
     np.testing.assert_array_equal(first, again)
     np.testing.assert_allclose(first, s0_phase_speed(m, MPSConfig(spacing=0.02), 11, freqs), rtol=1e-14)
     assert len(calls) == 1
-    common.strip_speeds(tmp_path, m, MPSConfig(spacing=0.02, layout="cell"), 10, freqs)
+    common.strip_speeds(tmp_path, m, MPSConfig(spacing=0.02, layout="cell"), 11, freqs)  # same rows, other layout
     common.strip_speeds(tmp_path, m, MPSConfig(spacing=0.025), 9, freqs)
     assert len(calls) == 3 and len(list((tmp_path / "runs" / "strips").glob("*.nc"))) == 3
