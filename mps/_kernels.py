@@ -42,18 +42,51 @@ def _relative_2d(pos, half, i, j, r0, b):
     return rx - (c * r0[b, 0] - s * r0[b, 1]), rz - (s * r0[b, 0] + c * r0[b, 1]), rx, rz, c, s
 
 
+@nb.njit(inline="always")
+def _pressure_row_2d(pos, half, i, indptr, indices, r0, dist, w):
+    """sum_j eps^n_ij w_ij over particle i's bond row (eqs. 9-10, without the coefficient)."""
+    acc = 0.0
+    for b in range(indptr[i], indptr[i + 1]):
+        j = indices[b]
+        ux, uz, rx, rz, _, _ = _relative_2d(pos, half, i, j, r0, b)
+        rl = math.sqrt(rx * rx + rz * rz)
+        acc += (ux * rx + uz * rz) / (rl * dist[b]) * w[b]
+    return acc
+
+
 @kernel(parallel=True)
 def pressure_2d(pos, half, indptr, indices, r0, dist, w, coef_p, p):
     """p_i = -lam d/n0 sum_j eps^n_ij w_ij (eq. 10), eps^n_ij = u_ij . r_ij/|r_ij| / |r0_ij| (eq. 9),
     u_ij = r_ij - R((theta_i + theta_j)/2) r0_ij (eqs. 2-3)."""
     for i in prange(pos.shape[0]):
-        acc = 0.0
-        for b in range(indptr[i], indptr[i + 1]):
-            j = indices[b]
-            ux, uz, rx, rz, _, _ = _relative_2d(pos, half, i, j, r0, b)
-            rl = math.sqrt(rx * rx + rz * rz)
-            acc += (ux * rx + uz * rz) / (rl * dist[b]) * w[b]
-        p[i] = coef_p[i] * acc
+        p[i] = coef_p[i] * _pressure_row_2d(pos, half, i, indptr, indices, r0, dist, w)
+
+
+@kernel(parallel=True)
+def pressure_rows_2d(rows, pos, half, indptr, indices, r0, dist, w, coef_p, p):
+    """pressure_2d for the listed particles only (the rows a lattice pass cannot apply: a crack's)."""
+    for q in prange(rows.shape[0]):
+        i = rows[q]
+        p[i] = coef_p[i] * _pressure_row_2d(pos, half, i, indptr, indices, r0, dist, w)
+
+
+@nb.njit(inline="always")
+def _force_row_2d(pos, half, p, i, indptr, indices, r0, dist, w, two_mu, kb, ks, literal_pj):
+    """(sum_j of a_i's bond terms along x and z, sum_j of the torque's) over particle i's bond row."""
+    ax = 0.0
+    az = 0.0
+    tq = 0.0
+    for b in range(indptr[i], indptr[i + 1]):
+        j = indices[b]
+        ux, uz, rx, rz, _, _ = _relative_2d(pos, half, i, j, r0, b)
+        rl = math.sqrt(rx * rx + rz * rz)
+        wr2 = kb[b * ks] * w[b] / (dist[b] * dist[b])
+        pij = p[j] if literal_pj else 0.5 * (p[i] + p[j])
+        pf = pij * w[b] / (dist[b] * rl)
+        ax += two_mu * ux * wr2 - pf * rx
+        az += two_mu * uz * wr2 - pf * rz
+        tq += (ux * rz - uz * rx) * wr2
+    return ax, az, tq
 
 
 @kernel(parallel=True)
@@ -65,19 +98,18 @@ def force_2d(pos, half, p, indptr, indices, r0, dist, w, coef_a, coef_r, two_mu,
     p_ij = (p_i + p_j)/2, or p_j when literal_pj.
     """
     for i in prange(pos.shape[0]):
-        ax = 0.0
-        az = 0.0
-        tq = 0.0
-        for b in range(indptr[i], indptr[i + 1]):
-            j = indices[b]
-            ux, uz, rx, rz, _, _ = _relative_2d(pos, half, i, j, r0, b)
-            rl = math.sqrt(rx * rx + rz * rz)
-            wr2 = kb[b * ks] * w[b] / (dist[b] * dist[b])
-            pij = p[j] if literal_pj else 0.5 * (p[i] + p[j])
-            pf = pij * w[b] / (dist[b] * rl)
-            ax += two_mu * ux * wr2 - pf * rx
-            az += two_mu * uz * wr2 - pf * rz
-            tq += (ux * rz - uz * rx) * wr2
+        ax, az, tq = _force_row_2d(pos, half, p, i, indptr, indices, r0, dist, w, two_mu, kb, ks, literal_pj)
+        acc[i, 0] = coef_a[i] * ax
+        acc[i, 1] = coef_a[i] * az
+        alpha[i] = -coef_r[i] * tq
+
+
+@kernel(parallel=True)
+def force_rows_2d(rows, pos, half, p, indptr, indices, r0, dist, w, coef_a, coef_r, two_mu, kb, ks, literal_pj, acc, alpha):
+    """force_2d for the listed particles only (the rows a lattice pass cannot apply: a crack's)."""
+    for q in prange(rows.shape[0]):
+        i = rows[q]
+        ax, az, tq = _force_row_2d(pos, half, p, i, indptr, indices, r0, dist, w, two_mu, kb, ks, literal_pj)
         acc[i, 0] = coef_a[i] * ax
         acc[i, 1] = coef_a[i] * az
         alpha[i] = -coef_r[i] * tq

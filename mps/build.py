@@ -26,11 +26,14 @@ def build_particles(scene: Scene, config: MPSConfig,
     dtype = np.dtype(config.dtype)
     width = absorbing_rows(scene, config)
     rows_only = SCHEMES[config.scheme].stencil_rows
-    layout, x0, bonds, face_copies, full, halo = place_particles(scene, config.layout, config.re, body_n, l0, AXES[dim],
-                                                                 width, rows_only)
+    layout, x0, bonds, face_copies, full, halo, changed = place_particles(scene, config.layout, config.re, body_n, l0,
+                                                                          AXES[dim], width, rows_only)
     counts = layout.counts if layout else {a: body_n[a] + halo.lo[a] + halo.hi[a] for a in AXES[dim]}
+    # a cracked body runs the lattice passes too where its scheme applies its changed rows after them
+    cut_rows = changed if changed is not None and dim in SCHEMES[config.scheme].cut_rows else None
     stencil = (lattice_stencil(counts, l0, config.re, dtype)
-               if (full or rows_only) and not scene.layers and SCHEMES[config.scheme].lattice_passes else None)
+               if (full or rows_only or cut_rows is not None) and not scene.layers and SCHEMES[config.scheme].lattice_passes
+               else None)
     mat = scene.material
     lam, mu, rho = mat.lam(dim), mat.mu, mat.rho
     mass = rho * l0 ** dim
@@ -81,6 +84,7 @@ def build_particles(scene: Scene, config: MPSConfig,
             crack_faces(faces, cracks, x0, n_lattice, l0)
     particles.inside = None if halo.empty else halo.inside
     particles.share = None if halo.empty else halo.share
+    particles.cut_rows = cut_rows
     return layout, particles, face_copies, halo
 
 

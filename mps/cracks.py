@@ -72,6 +72,21 @@ def cracked_bonds(bonds: Bonds, x0: np.ndarray, copies: np.ndarray, cracks: list
     return x, Bonds(indptr, np.ascontiguousarray(ij[:, 1]), r0, dist, w)
 
 
+def changed_rows(full: Bonds, cracked: Bonds, n_lattice: int) -> np.ndarray:
+    """The particles whose bond row in `cracked` differs from their row in the full lattice's
+    `full` (a bond cut, or one to a face copy added), and every face copy (index >= n_lattice):
+    the rows a lattice pass cannot apply, exactly."""
+    length_full = np.diff(full.indptr)
+    length_cut = np.diff(cracked.indptr)
+    changed = length_full != length_cut[:n_lattice]
+    i = np.repeat(np.arange(n_lattice), length_full)
+    same_length = ~changed[i]
+    b = np.flatnonzero(same_length)
+    at = cracked.indptr[i[b]] + (b - full.indptr[i[b]])
+    changed[np.unique(i[b[cracked.indices[at] != full.indices[b]]])] = True
+    return np.concatenate([np.flatnonzero(changed), np.arange(n_lattice, len(length_cut))]).astype(np.int64)
+
+
 def face_mean(values: np.ndarray, n_lattice: int, copies: np.ndarray) -> np.ndarray:
     """Per-particle values on the lattice nodes: the lattice particles', with the mean of the two
     faces on duplicated crack nodes (their - face copies follow the lattice)."""

@@ -27,7 +27,7 @@ from mpsfdm.shared.cracks import crack_nodes
 from scene import EDGES, Boundary, ConfigError, Scene, SceneError
 
 from .bonds import Bonds, frame_bonds, lattice, lattice_bonds, own_rows
-from .cracks import cracked_bonds, face_copies
+from .cracks import changed_rows, cracked_bonds, face_copies
 from .edges import Halo, build_halo, check_halo, halo_rows, reach
 from .state import Particles
 
@@ -114,12 +114,14 @@ def cell_layout(scene: Scene, body_n: dict[str, int], l0: float, axes: tuple[str
 
 
 def place_particles(scene: Scene, layout: str, re: float, body_n: dict[str, int], l0: float, axes: tuple[str, ...],
-                    width: int, rows_only: bool = False) -> tuple[Layout | None, np.ndarray, Bonds, np.ndarray, bool, Halo]:
+                    width: int, rows_only: bool = False
+                    ) -> tuple[Layout | None, np.ndarray, Bonds, np.ndarray, bool, Halo, np.ndarray | None]:
     """(the cell layout or None for the node layout, reference positions, bonds, the lattice
     particles whose - face copies follow the lattice on duplicated crack nodes, whether the bonds
     are the full lattice's: no crack cut one and none added a particle, the halo beyond the
-    symmetry and absorbing edges with `width` layer rows, mps.edges). rows_only: only the rows a
-    lattice stencil cannot apply (mps.bonds.frame_bonds, own_rows), the others empty."""
+    symmetry and absorbing edges with `width` layer rows, mps.edges, and on a cracked body the
+    particles whose bond rows the cracks changed, mps.cracks.changed_rows, else None). rows_only:
+    only the rows a lattice stencil cannot apply (mps.bonds.frame_bonds, own_rows), the others empty."""
     check_halo(scene)
     lo, hi = halo_rows(scene, re, width)
     cells = cell_layout(scene, body_n, l0, axes, re, (lo, hi)) if layout == "cell" else None
@@ -130,15 +132,16 @@ def place_particles(scene: Scene, layout: str, re: float, body_n: dict[str, int]
     x0 += np.array([origin[c] for c in (("x", "z") if len(axes) == 2 else ("x", "y", "z"))])
     halo = build_halo(scene, counts, *(cells.rows if cells else (lo, hi)), axes, cells is not None, l0, re, width)
     if rows_only and not scene.cracks:  # the whole list is never built
-        return cells, x0, frame_bonds(counts, l0, axes, re), np.zeros(0, np.int64), True, halo
+        return cells, x0, frame_bonds(counts, l0, axes, re), np.zeros(0, np.int64), True, halo, None
     bonds = lattice_bonds(counts, l0, axes, re)
-    full, copies = bonds.n_bonds, np.zeros(0, np.int64)
+    full, copies, changed = bonds.n_bonds, np.zeros(0, np.int64), None
     if scene.cracks:
         cracks = crack_nodes(scene, l0, body_n)
         copies = face_copies(x0, cracks, l0)
-        x0, bonds = cracked_bonds(bonds, x0, copies, cracks, l0, re)
+        lattice_rows, (x0, bonds) = bonds, cracked_bonds(bonds, x0, copies, cracks, l0, re)
+        changed = changed_rows(lattice_rows, bonds, len(lattice_rows.indptr) - 1)
     whole = bonds.n_bonds == full and not len(copies)
-    return cells, x0, own_rows(bonds, counts, axes, re) if rows_only else bonds, copies, whole, halo
+    return cells, x0, own_rows(bonds, counts, axes, re) if rows_only else bonds, copies, whole, halo, changed
 
 
 def to_nodes(values: np.ndarray, layout: Layout, axes: tuple[str, ...]) -> np.ndarray:

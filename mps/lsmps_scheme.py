@@ -133,7 +133,7 @@ class LSMPS(Scheme):
     A linear operator on the displacement, assembled once per stage; the particles carry no rotation."""
 
     dims, layers, lattice_bound, faces, layouts, hyperviscous = (2, 3), False, False, True, ("node", "cell"), True
-    lattice_passes, stencil_rows, frame_rows = True, True, {}
+    lattice_passes, stencil_rows, frame_rows, cut_rows = True, True, {}, ()
     # peak run memory per particle (measured as Scheme.bytes_per_particle, float64): 2D 216-218 B at 3.6e5-2e6
     # particles (the whole bond list and per-particle fits took 11.5 kB); 3D 300 B per particle and 1.75 kB more
     # per particle within reach of the box (its rows' bonds), fitted to make bench's scaling rows at 137^3 and 345^3

@@ -40,6 +40,7 @@ class Scheme:
     hyperviscous = False   # damps with config.hyperviscosity (mps.lsmps), which the stable dt must include
     lattice_passes = True  # runs the lattice row-stencil passes (mps._stencil*) where the bonds are the full lattice's
     stencil_rows = False   # a stencil inside and own rows elsewhere on any lattice, cracked too (mps._lsmps): only those rows are built
+    cut_rows = (2,)        # dimensions where a cracked body runs the lattice passes, then its changed rows' bond passes
     frame_rows = {2: 4, 3: 7}  # rows of the lattice passes' structure-of-arrays frame per dimension
     # peak resident memory of a run per particle [bytes] (state, bonds, the neighbour build's
     # temporaries), measured as the rise of peak RSS over the process before the run (make bench's
@@ -63,6 +64,10 @@ class Scheme:
         if st is not None and run.dim == 2:
             _stencil.lattice_frame_2d(run.pos, run.theta, self.frame)
             _stencil.lattice_pressure_2d(self.frame, st.nz, st.nx, st.off, st.r0, st.w_d, run.coef_p, run.p)
+            if run.cut_rows is not None:  # a crack's rows from their own bonds, over the lattice's values
+                _kernels.half_angles(run.theta, run.half)
+                _kernels.pressure_rows_2d(run.cut_rows, run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w,
+                                          run.coef_p, run.p)
         elif st is not None:
             _stencil_3d.lattice_frame_3d(run.pos, run.quat, self.frame)
             _stencil_3d.lattice_pressure_3d(self.frame, st.nz, st.ny, st.nx, st.off, st.r0, st.w_d, st.column_mask,
@@ -82,6 +87,10 @@ class Scheme:
             if run.dim == 2:
                 _stencil.lattice_force_2d(self.frame, run.p, st.nz, st.nx, st.off, st.r0, w_p, st.w_d2, run.coef_a,
                                           run.coef_r, run.real(2 * run.mu), literal, run.acc, run.alpha)
+                if run.cut_rows is not None:
+                    _kernels.force_rows_2d(run.cut_rows, run.pos, run.half, run.p, b.indptr, b.indices, run.r0, run.dist,
+                                           run.w, run.coef_a, run.coef_r, run.real(2 * run.mu), run.kb, run.ks, literal,
+                                           run.acc, run.alpha)
             else:
                 _stencil_3d.lattice_force_3d(self.frame, run.p, st.nz, st.ny, st.nx, st.off, st.r0, w_p, st.w_d2,
                                              st.column_mask, st.lo_dx, run.coef_a, run.coef_r, run.real(2 * run.mu),
@@ -138,7 +147,7 @@ register("paper")(Scheme)
 class Corrected(Scheme):
     """The paper's bonds with the pressure and its gradient renormalised by L_i (mps._schemes)."""
 
-    dims, layers, lattice_bound = (2,), False, False
+    dims, layers, lattice_bound, cut_rows = (2,), False, False, ()
     bytes_per_particle = {2: 2000}  # the bond lists and per-bond kernels (measured, as above)
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
@@ -172,7 +181,7 @@ class Corrected(Scheme):
 class TLSPH(Scheme):
     """Total-Lagrangian SPH with hourglass control (Ganzenmueller 2015; mps._schemes)."""
 
-    dims, layers, lattice_bound = (2,), False, False
+    dims, layers, lattice_bound, cut_rows = (2,), False, False, ()
     bytes_per_particle = {2: 2000}  # the bond lists and per-bond kernels (measured, as above)
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):

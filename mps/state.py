@@ -52,6 +52,7 @@ class Particles:
     released_faces: list | None = None  # [(time, faces from then on)] after drives released to free
     inside: np.ndarray | None = None  # which particles lie in the body when a halo lies beyond it (mps.edges)
     share: np.ndarray | None = None  # each particle's share of the body in the energies when a halo lies beyond it
+    cut_rows: np.ndarray | None = None  # a cracked body's rows its lattice passes cannot apply (mps.cracks.changed_rows)
 
     @property
     def real(self) -> type:

@@ -156,3 +156,53 @@ def test_lattice_passes_equal_the_bond_list_passes(scheme, dtype, rtol):
         out.append([run.p.astype(float), run.acc.astype(float)] + ([run.alpha.astype(float)] if scheme != "tlsph" else []))
     for a, b in zip(*out):
         np.testing.assert_allclose(a, b, rtol=rtol, atol=rtol * np.abs(b).max())
+
+
+def _cracked_cases():
+    """The two cracked presets and 6 generated cracked blocks (a vertical or horizontal crack, an
+    interior one or a notch from a face, at generated node positions, lengths and spacings)."""
+    from scene import Crack
+    cases = [("crack_internal", load_scene("crack_internal"), 0.01), ("crack_notch", load_scene("crack_notch"), 0.01)]
+    rng = np.random.default_rng(11)
+    block = replace(PLATE, geometry=replace(PLATE.geometry, Lx=0.2, Lz=0.12), boundaries=replace(PLATE.boundaries, left=Boundary("free")),
+                    receivers=Receivers(), output=Output())
+    for k in range(6):
+        h = (0.01, 0.005)[k % 2]
+        nx, nz = round(0.2 / h), round(0.12 / h)
+        if k % 3 == 0:   # vertical, interior
+            x, z0 = int(rng.integers(3, nx - 3)), int(rng.integers(2, nz // 2))
+            crack = Crack(start=(x * h, z0 * h), end=(x * h, (z0 + int(rng.integers(2, nz // 2 - 1))) * h))
+        elif k % 3 == 1:  # horizontal, interior
+            z, x0 = int(rng.integers(3, nz - 3)), int(rng.integers(2, nx // 2))
+            crack = Crack(start=(x0 * h, z * h), end=((x0 + int(rng.integers(2, nx // 2 - 1))) * h, z * h))
+        else:            # a notch down from the top face
+            x = int(rng.integers(3, nx - 3))
+            crack = Crack(start=(x * h, 0.12), end=(x * h, (nz - int(rng.integers(2, nz // 2))) * h))
+        cases.append((f"block {k}", replace(block, cracks=(crack,)), h))
+    return cases
+
+
+@pytest.mark.parametrize("variant", [{}, {"pressure": "pj"}, {"n0": "local"}])
+@pytest.mark.parametrize("dtype, rtol", [("float64", 1e-11), ("float32", 2e-4)])
+def test_a_cracked_bodys_lattice_passes_equal_its_bond_list_passes(variant, dtype, rtol):
+    """On a cracked body the paper scheme runs the lattice passes, then the bond passes of the rows
+    the cracks changed (mps.cracks.changed_rows: cut bonds, bonds to the face copies, the copies
+    themselves) over their result; its pressures, accelerations and angular accelerations equal
+    the bond-list passes over the whole cracked bond list (float64 to rounding, float32 to its own)
+    on the two cracked presets and 6 generated cracked blocks, randomly deformed and rotated. A
+    changed row left out (the first one), or the rows' pass run before the lattice pass, breaks it
+    (each seen failing)."""
+    for name, scene, h in _cracked_cases():
+        out = []
+        for lattice in (True, False):
+            run = MPSRun(scene, MPSConfig(spacing=h, dtype=dtype, **variant))
+            assert run.stencil is not None and len(run.particles.cut_rows) > 0, name
+            if not lattice:
+                run.stencil = None
+            rng = np.random.default_rng(5)
+            run.pos += (1e-5 * rng.standard_normal(run.pos.shape)).astype(dtype)
+            run.theta[:] = 1e-3 * rng.standard_normal(len(run.theta))
+            run.accelerations()
+            out.append([run.p.astype(float), run.acc.astype(float), run.alpha.astype(float)])
+        for a, b in zip(*out):
+            np.testing.assert_allclose(a, b, rtol=rtol, atol=rtol * np.abs(b).max(), err_msg=name)
