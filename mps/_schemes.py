@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 
+import numba as nb
 from numba import prange
 
 from mpsfdm.shared.jit import kernel
@@ -36,38 +37,64 @@ from mpsfdm.shared.jit import kernel
 from ._kernels import _relative_2d
 
 
+@nb.njit(inline="always")
+def _corrected_pressure_row_2d(pos, half, i, indptr, indices, r0, dist, w, L):
+    acc = 0.0
+    for b in range(indptr[i], indptr[i + 1]):
+        j = indices[b]
+        ux, uz, _, _, c, s = _relative_2d(pos, half, i, j, r0, b)
+        lx = L[i, 0] * r0[b, 0] + L[i, 1] * r0[b, 1]
+        lz = L[i, 2] * r0[b, 0] + L[i, 3] * r0[b, 1]
+        acc += w[b] * (ux * (c * lx - s * lz) + uz * (s * lx + c * lz)) / (dist[b] * dist[b])
+    return acc
+
+
 @kernel(parallel=True)
 def corrected_pressure_2d(pos, half, indptr, indices, r0, dist, w, L, lam, p):
     for i in prange(pos.shape[0]):
-        acc = 0.0
-        for b in range(indptr[i], indptr[i + 1]):
-            j = indices[b]
-            ux, uz, _, _, c, s = _relative_2d(pos, half, i, j, r0, b)
-            lx = L[i, 0] * r0[b, 0] + L[i, 1] * r0[b, 1]
-            lz = L[i, 2] * r0[b, 0] + L[i, 3] * r0[b, 1]
-            acc += w[b] * (ux * (c * lx - s * lz) + uz * (s * lx + c * lz)) / (dist[b] * dist[b])
-        p[i] = -lam * acc
+        p[i] = -lam * _corrected_pressure_row_2d(pos, half, i, indptr, indices, r0, dist, w, L)
+
+
+@kernel(parallel=True)
+def corrected_pressure_rows_2d(rows, pos, half, indptr, indices, r0, dist, w, L, lam, p):
+    """corrected_pressure_2d for the listed particles only (a crack's changed rows)."""
+    for q in prange(rows.shape[0]):
+        i = rows[q]
+        p[i] = -lam * _corrected_pressure_row_2d(pos, half, i, indptr, indices, r0, dist, w, L)
+
+
+@nb.njit(inline="always")
+def _corrected_force_row_2d(pos, half, p, i, indptr, indices, r0, dist, w, L, coef_a, coef_r, two_mu, inv_rho, acc, alpha):
+    ax = 0.0
+    az = 0.0
+    tq = 0.0
+    for b in range(indptr[i], indptr[i + 1]):
+        j = indices[b]
+        ux, uz, rx, rz, c, s = _relative_2d(pos, half, i, j, r0, b)
+        wr2 = w[b] / (dist[b] * dist[b])
+        # (p_i L_i + p_j L_j) r0_ij, then rotated by the bond's mean rotation
+        mx = (p[i] * L[i, 0] + p[j] * L[j, 0]) * r0[b, 0] + (p[i] * L[i, 1] + p[j] * L[j, 1]) * r0[b, 1]
+        mz = (p[i] * L[i, 2] + p[j] * L[j, 2]) * r0[b, 0] + (p[i] * L[i, 3] + p[j] * L[j, 3]) * r0[b, 1]
+        ax += coef_a[i] * two_mu * ux * wr2 - inv_rho * wr2 * (c * mx - s * mz)
+        az += coef_a[i] * two_mu * uz * wr2 - inv_rho * wr2 * (s * mx + c * mz)
+        tq += (ux * rz - uz * rx) * wr2
+    acc[i, 0] = ax
+    acc[i, 1] = az
+    alpha[i] = -coef_r[i] * tq
 
 
 @kernel(parallel=True)
 def corrected_force_2d(pos, half, p, indptr, indices, r0, dist, w, L, coef_a, coef_r, two_mu, inv_rho, acc, alpha):
     for i in prange(pos.shape[0]):
-        ax = 0.0
-        az = 0.0
-        tq = 0.0
-        for b in range(indptr[i], indptr[i + 1]):
-            j = indices[b]
-            ux, uz, rx, rz, c, s = _relative_2d(pos, half, i, j, r0, b)
-            wr2 = w[b] / (dist[b] * dist[b])
-            # (p_i L_i + p_j L_j) r0_ij, then rotated by the bond's mean rotation
-            mx = (p[i] * L[i, 0] + p[j] * L[j, 0]) * r0[b, 0] + (p[i] * L[i, 1] + p[j] * L[j, 1]) * r0[b, 1]
-            mz = (p[i] * L[i, 2] + p[j] * L[j, 2]) * r0[b, 0] + (p[i] * L[i, 3] + p[j] * L[j, 3]) * r0[b, 1]
-            ax += coef_a[i] * two_mu * ux * wr2 - inv_rho * wr2 * (c * mx - s * mz)
-            az += coef_a[i] * two_mu * uz * wr2 - inv_rho * wr2 * (s * mx + c * mz)
-            tq += (ux * rz - uz * rx) * wr2
-        acc[i, 0] = ax
-        acc[i, 1] = az
-        alpha[i] = -coef_r[i] * tq
+        _corrected_force_row_2d(pos, half, p, i, indptr, indices, r0, dist, w, L, coef_a, coef_r, two_mu, inv_rho, acc, alpha)
+
+
+@kernel(parallel=True)
+def corrected_force_rows_2d(rows, pos, half, p, indptr, indices, r0, dist, w, L, coef_a, coef_r, two_mu, inv_rho, acc, alpha):
+    """corrected_force_2d for the listed particles only (a crack's changed rows)."""
+    for q in prange(rows.shape[0]):
+        _corrected_force_row_2d(pos, half, p, rows[q], indptr, indices, r0, dist, w, L, coef_a, coef_r, two_mu, inv_rho,
+                                acc, alpha)
 
 
 @kernel(parallel=True)

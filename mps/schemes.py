@@ -147,7 +147,7 @@ register("paper")(Scheme)
 class Corrected(Scheme):
     """The paper's bonds with the pressure and its gradient renormalised by L_i (mps._schemes)."""
 
-    dims, layers, lattice_bound, cut_rows = (2,), False, False, ()
+    dims, layers, lattice_bound = (2,), False, False
     bytes_per_particle = {2: 2000}  # the bond lists and per-bond kernels (measured, as above)
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
@@ -161,6 +161,10 @@ class Corrected(Scheme):
             _stencil.lattice_frame_2d(run.pos, run.theta, self.frame)
             _stencil_remedies.corrected_lattice_pressure_2d(self.frame, st.nz, st.nx, st.off, st.r0, st.w_d2,
                                                             self.L_rows, run.real(run.lam), run.p)
+            if run.cut_rows is not None:  # a crack's rows from their own bonds, over the lattice's values
+                _kernels.half_angles(run.theta, run.half)
+                _schemes.corrected_pressure_rows_2d(run.cut_rows, run.pos, run.half, b.indptr, b.indices, run.r0, run.dist,
+                                                    run.w, self.L, run.lam, run.p)
             return
         _kernels.half_angles(run.theta, run.half)
         _schemes.corrected_pressure_2d(run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w,
@@ -172,6 +176,10 @@ class Corrected(Scheme):
             _stencil_remedies.corrected_lattice_force_2d(self.frame, run.p, st.nz, st.nx, st.off, st.r0, st.w_d2,
                                                          self.L_rows, run.coef_a, run.coef_r, real(2 * run.mu),
                                                          real(1.0 / run.rho), run.acc, run.alpha)
+            if run.cut_rows is not None:
+                _schemes.corrected_force_rows_2d(run.cut_rows, run.pos, run.half, run.p, b.indptr, b.indices, run.r0,
+                                                 run.dist, run.w, self.L, run.coef_a, run.coef_r, 2 * run.mu, 1.0 / run.rho,
+                                                 run.acc, run.alpha)
             return
         _schemes.corrected_force_2d(run.pos, run.half, run.p, b.indptr, b.indices, run.r0, run.dist, run.w,
                                     self.L, run.coef_a, run.coef_r, 2 * run.mu, 1.0 / run.rho, run.acc, run.alpha)

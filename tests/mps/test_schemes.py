@@ -182,10 +182,10 @@ def _cracked_cases():
     return cases
 
 
-@pytest.mark.parametrize("variant", [{}, {"pressure": "pj"}, {"n0": "local"}])
+@pytest.mark.parametrize("variant", [{}, {"pressure": "pj"}, {"n0": "local"}, {"scheme": "corrected"}])
 @pytest.mark.parametrize("dtype, rtol", [("float64", 1e-11), ("float32", 2e-4)])
 def test_a_cracked_bodys_lattice_passes_equal_its_bond_list_passes(variant, dtype, rtol):
-    """On a cracked body the paper scheme runs the lattice passes, then the bond passes of the rows
+    """On a cracked body the paper and corrected schemes run the lattice passes, then the bond passes of the rows
     the cracks changed (mps.cracks.changed_rows: cut bonds, bonds to the face copies, the copies
     themselves) over their result; its pressures, accelerations and angular accelerations equal
     the bond-list passes over the whole cracked bond list (float64 to rounding, float32 to its own)
