@@ -97,66 +97,85 @@ def corrected_force_rows_2d(rows, pos, half, p, indptr, indices, r0, dist, w, L,
                                 acc, alpha)
 
 
-@kernel(parallel=True)
-def tlsph_stress_2d(pos, indptr, indices, gt, lam, mu, F, P, p):
-    """F_i = sum_j r_ij (x) gt_ij (gt = M_i^-T g_ij, precomputed), the PK1 stress P_i = F_i S_i and
-    p_i = -lam tr(E_i), eq. 10's pressure measure (for outputs and the patch check)."""
-    for i in prange(pos.shape[0]):
-        f00 = f01 = f10 = f11 = 0.0
-        for b in range(indptr[i], indptr[i + 1]):
-            j = indices[b]
-            rx = pos[j, 0] - pos[i, 0]
-            rz = pos[j, 1] - pos[i, 1]
-            f00 += rx * gt[b, 0]
-            f01 += rx * gt[b, 1]
-            f10 += rz * gt[b, 0]
-            f11 += rz * gt[b, 1]
-        F[i, 0], F[i, 1], F[i, 2], F[i, 3] = f00, f01, f10, f11
-        e00 = 0.5 * (f00 * f00 + f10 * f10 - 1.0)
-        e01 = 0.5 * (f00 * f01 + f10 * f11)
-        e11 = 0.5 * (f01 * f01 + f11 * f11 - 1.0)
-        tr = e00 + e11
-        p[i] = -lam * tr
-        s00 = lam * tr + 2.0 * mu * e00
-        s01 = 2.0 * mu * e01
-        s11 = lam * tr + 2.0 * mu * e11
-        P[i, 0] = f00 * s00 + f01 * s01
-        P[i, 1] = f00 * s01 + f01 * s11
-        P[i, 2] = f10 * s00 + f11 * s01
-        P[i, 3] = f10 * s01 + f11 * s11
+@nb.njit(inline="always")
+def _tlsph_stress_row_2d(pos, i, indptr, indices, gt, MinvT, lam, mu, F, A, p):
+    f00 = f01 = f10 = f11 = 0.0
+    for b in range(indptr[i], indptr[i + 1]):
+        j = indices[b]
+        rx = pos[j, 0] - pos[i, 0]
+        rz = pos[j, 1] - pos[i, 1]
+        f00 += rx * gt[b, 0]
+        f01 += rx * gt[b, 1]
+        f10 += rz * gt[b, 0]
+        f11 += rz * gt[b, 1]
+    F[i, 0], F[i, 1], F[i, 2], F[i, 3] = f00, f01, f10, f11
+    e00 = 0.5 * (f00 * f00 + f10 * f10 - 1.0)
+    e01 = 0.5 * (f00 * f01 + f10 * f11)
+    e11 = 0.5 * (f01 * f01 + f11 * f11 - 1.0)
+    tr = e00 + e11
+    p[i] = -lam * tr
+    s00 = lam * tr + 2.0 * mu * e00
+    s01 = 2.0 * mu * e01
+    s11 = lam * tr + 2.0 * mu * e11
+    p00, p01 = f00 * s00 + f01 * s01, f00 * s01 + f01 * s11
+    p10, p11 = f10 * s00 + f11 * s01, f10 * s01 + f11 * s11
+    m0, m1, m2, m3 = MinvT[i, 0], MinvT[i, 1], MinvT[i, 2], MinvT[i, 3]
+    A[i, 0] = p00 * m0 + p01 * m2
+    A[i, 1] = p00 * m1 + p01 * m3
+    A[i, 2] = p10 * m0 + p11 * m2
+    A[i, 3] = p10 * m1 + p11 * m3
 
 
 @kernel(parallel=True)
-def tlsph_force_2d(pos, F, P, indptr, indices, r0, dist, g, kern, MinvT, inv_rho, hg, acc):
-    """a_i = (1/rho) sum_j (P_i M_i^-T + P_j M_j^-T) g_ij + hourglass force; hg = alpha E V / (2 rho),
-    kern = W(|r0_ij|) per bond."""
+def tlsph_stress_2d(pos, indptr, indices, gt, MinvT, lam, mu, F, A, p):
+    """F_i = sum_j r_ij (x) gt_ij (gt = M_i^-T g_ij, precomputed), the PK1 stress P_i = F_i S_i as
+    A_i = P_i M_i^-T (what the force pass reads) and p_i = -lam tr(E_i), eq. 10's pressure measure
+    (for outputs and the patch check)."""
     for i in prange(pos.shape[0]):
-        ax = 0.0
-        az = 0.0
-        # A_i = P_i M_i^-T
-        a00 = P[i, 0] * MinvT[i, 0] + P[i, 1] * MinvT[i, 2]
-        a01 = P[i, 0] * MinvT[i, 1] + P[i, 1] * MinvT[i, 3]
-        a10 = P[i, 2] * MinvT[i, 0] + P[i, 3] * MinvT[i, 2]
-        a11 = P[i, 2] * MinvT[i, 1] + P[i, 3] * MinvT[i, 3]
-        for b in range(indptr[i], indptr[i + 1]):
-            j = indices[b]
-            b00 = P[j, 0] * MinvT[j, 0] + P[j, 1] * MinvT[j, 2]
-            b01 = P[j, 0] * MinvT[j, 1] + P[j, 1] * MinvT[j, 3]
-            b10 = P[j, 2] * MinvT[j, 0] + P[j, 3] * MinvT[j, 2]
-            b11 = P[j, 2] * MinvT[j, 1] + P[j, 3] * MinvT[j, 3]
-            ax += inv_rho * ((a00 + b00) * g[b, 0] + (a01 + b01) * g[b, 1])
-            az += inv_rho * ((a10 + b10) * g[b, 0] + (a11 + b11) * g[b, 1])
-            rx = pos[j, 0] - pos[i, 0]
-            rz = pos[j, 1] - pos[i, 1]
-            rl = math.sqrt(rx * rx + rz * rz)
-            ex = (F[i, 0] + F[j, 0]) * r0[b, 0] + (F[i, 1] + F[j, 1]) * r0[b, 1] - 2.0 * rx
-            ez = (F[i, 2] + F[j, 2]) * r0[b, 0] + (F[i, 3] + F[j, 3]) * r0[b, 1] - 2.0 * rz
-            delta = (ex * rx + ez * rz) / rl
-            coef = hg * kern[b] / (dist[b] * dist[b]) * delta / rl
-            ax -= coef * rx
-            az -= coef * rz
-        acc[i, 0] = ax
-        acc[i, 1] = az
+        _tlsph_stress_row_2d(pos, i, indptr, indices, gt, MinvT, lam, mu, F, A, p)
+
+
+@kernel(parallel=True)
+def tlsph_stress_rows_2d(rows, pos, indptr, indices, gt, MinvT, lam, mu, F, A, p):
+    """tlsph_stress_2d for the listed particles only (a crack's changed rows)."""
+    for q in prange(rows.shape[0]):
+        _tlsph_stress_row_2d(pos, rows[q], indptr, indices, gt, MinvT, lam, mu, F, A, p)
+
+
+@nb.njit(inline="always")
+def _tlsph_force_row_2d(pos, F, A, i, indptr, indices, r0, dist, g, kern, inv_rho, hg, acc):
+    ax = 0.0
+    az = 0.0
+    for b in range(indptr[i], indptr[i + 1]):
+        j = indices[b]
+        ax += inv_rho * ((A[i, 0] + A[j, 0]) * g[b, 0] + (A[i, 1] + A[j, 1]) * g[b, 1])
+        az += inv_rho * ((A[i, 2] + A[j, 2]) * g[b, 0] + (A[i, 3] + A[j, 3]) * g[b, 1])
+        rx = pos[j, 0] - pos[i, 0]
+        rz = pos[j, 1] - pos[i, 1]
+        rl = math.sqrt(rx * rx + rz * rz)
+        ex = (F[i, 0] + F[j, 0]) * r0[b, 0] + (F[i, 1] + F[j, 1]) * r0[b, 1] - 2.0 * rx
+        ez = (F[i, 2] + F[j, 2]) * r0[b, 0] + (F[i, 3] + F[j, 3]) * r0[b, 1] - 2.0 * rz
+        delta = (ex * rx + ez * rz) / rl
+        coef = hg * kern[b] / (dist[b] * dist[b]) * delta / rl
+        ax -= coef * rx
+        az -= coef * rz
+    acc[i, 0] = ax
+    acc[i, 1] = az
+
+
+@kernel(parallel=True)
+def tlsph_force_2d(pos, F, A, indptr, indices, r0, dist, g, kern, inv_rho, hg, acc):
+    """a_i = (1/rho) sum_j (A_i + A_j) g_ij + hourglass force, A = P M^-T (tlsph_stress_2d);
+    hg = alpha E V / (2 rho), kern = W(|r0_ij|) per bond."""
+    for i in prange(pos.shape[0]):
+        _tlsph_force_row_2d(pos, F, A, i, indptr, indices, r0, dist, g, kern, inv_rho, hg, acc)
+
+
+@kernel(parallel=True)
+def tlsph_force_rows_2d(rows, pos, F, A, indptr, indices, r0, dist, g, kern, inv_rho, hg, acc):
+    """tlsph_force_2d for the listed particles only (a crack's changed rows)."""
+    for q in prange(rows.shape[0]):
+        _tlsph_force_row_2d(pos, F, A, rows[q], indptr, indices, r0, dist, g, kern, inv_rho, hg, acc)
 
 
 @kernel(parallel=True)

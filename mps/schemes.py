@@ -189,7 +189,7 @@ class Corrected(Scheme):
 class TLSPH(Scheme):
     """Total-Lagrangian SPH with hourglass control (Ganzenmueller 2015; mps._schemes)."""
 
-    dims, layers, lattice_bound, cut_rows = (2,), False, False, ()
+    dims, layers, lattice_bound = (2,), False, False
     bytes_per_particle = {2: 2000}  # the bond lists and per-bond kernels (measured, as above)
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
@@ -197,37 +197,42 @@ class TLSPH(Scheme):
         dtype, N = run.pos.dtype, len(run.x0)
         kern, g, MinvT, gt = tlsph_setup(run.bonds, N, run.l0, re)
         self.kern_w, self.g, self.MinvT, self.gt = (a.astype(dtype) for a in (kern, g, MinvT, gt))
-        self.F_rows = np.zeros((4, N), dtype)  # F as (4, n) rows for the lattice passes; self.F is its (n, 4) view
-        self.F = self.F_rows.T
-        self.P = np.zeros((N, 4), dtype)
+        # F and A = P M^-T as (4, n) rows for the lattice passes; self.F and self.A are their (n, 4) views
+        self.F_rows, self.A_rows = np.zeros((4, N), dtype), np.zeros((4, N), dtype)
+        self.F, self.A = self.F_rows.T, self.A_rows.T
         self.hg = hourglass * run.E * run.l0 ** 2 / (2.0 * run.rho)
         self.frame = None
-        if run.stencil is not None:  # the offsets' g_k and W/|r0|^2, and A = P M^-T rows (mps._stencil_remedies)
+        if run.stencil is not None:  # the offsets' g_k and W/|r0|^2 (mps._stencil_remedies)
             r0 = run.stencil.off[:, ::-1] * run.l0
             d = np.hypot(r0[:, 0], r0[:, 1])
             W, g = kernel_gradients(r0, d, run.l0, re)
             self.g_k, self.hk = np.ascontiguousarray(g, dtype), np.ascontiguousarray(W / d ** 2, dtype)
-            self.A_rows = np.zeros((4, N), dtype)
             self.frame = np.zeros((2, N), dtype)
 
     def pressures(self, run: Particles) -> None:
-        """F_i, P_i (lattice: A_i = P_i M_i^-T) and p_i = -lam tr(E_i), eq. 10's measure."""
+        """F_i, A_i = P_i M_i^-T and p_i = -lam tr(E_i), eq. 10's measure."""
         b, st, real = run.bonds, run.stencil, run.real
         if st is not None:
             _stencil.field_rows_2d(run.pos, self.frame)
             _stencil_remedies.tlsph_lattice_stress_2d(self.frame, st.nz, st.nx, st.off, self.g_k, self.MinvT,
                                                       real(run.lam), real(run.mu), self.F_rows, self.A_rows, run.p)
+            if run.cut_rows is not None:  # a crack's rows from their own bonds, over the lattice's values
+                _schemes.tlsph_stress_rows_2d(run.cut_rows, run.pos, b.indptr, b.indices, self.gt, self.MinvT, run.lam,
+                                              run.mu, self.F, self.A, run.p)
             return
-        _schemes.tlsph_stress_2d(run.pos, b.indptr, b.indices, self.gt, run.lam, run.mu, self.F, self.P, run.p)
+        _schemes.tlsph_stress_2d(run.pos, b.indptr, b.indices, self.gt, self.MinvT, run.lam, run.mu, self.F, self.A, run.p)
 
     def forces(self, run: Particles) -> None:
         b, st, real = run.bonds, run.stencil, run.real
         if st is not None:
             _stencil_remedies.tlsph_lattice_force_2d(self.frame, self.F_rows, self.A_rows, st.nz, st.nx, st.off, st.r0,
                                                      self.g_k, self.hk, real(1.0 / run.rho), real(self.hg), run.acc)
+            if run.cut_rows is not None:
+                _schemes.tlsph_force_rows_2d(run.cut_rows, run.pos, self.F, self.A, b.indptr, b.indices, run.r0, run.dist,
+                                             self.g, self.kern_w, 1.0 / run.rho, self.hg, run.acc)
             return
-        _schemes.tlsph_force_2d(run.pos, self.F, self.P, b.indptr, b.indices, run.r0, run.dist, self.g,
-                                self.kern_w, self.MinvT, 1.0 / run.rho, self.hg, run.acc)
+        _schemes.tlsph_force_2d(run.pos, self.F, self.A, b.indptr, b.indices, run.r0, run.dist, self.g,
+                                self.kern_w, 1.0 / run.rho, self.hg, run.acc)
 
     def strain_energy(self, run: Particles) -> float:
         """St Venant-Kirchhoff energy (the hourglass force's own small energy is not counted)."""

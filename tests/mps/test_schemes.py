@@ -182,10 +182,11 @@ def _cracked_cases():
     return cases
 
 
-@pytest.mark.parametrize("variant", [{}, {"pressure": "pj"}, {"n0": "local"}, {"scheme": "corrected"}])
+@pytest.mark.parametrize("variant", [{}, {"pressure": "pj"}, {"n0": "local"}, {"scheme": "corrected"}, {"scheme": "tlsph"},
+                                     {"scheme": "tlsph", "hourglass": 10.0}])
 @pytest.mark.parametrize("dtype, rtol", [("float64", 1e-11), ("float32", 2e-4)])
 def test_a_cracked_bodys_lattice_passes_equal_its_bond_list_passes(variant, dtype, rtol):
-    """On a cracked body the paper and corrected schemes run the lattice passes, then the bond passes of the rows
+    """On a cracked body the paper, corrected and tlsph schemes run the lattice passes, then the bond passes of the rows
     the cracks changed (mps.cracks.changed_rows: cut bonds, bonds to the face copies, the copies
     themselves) over their result; its pressures, accelerations and angular accelerations equal
     the bond-list passes over the whole cracked bond list (float64 to rounding, float32 to its own)
@@ -203,6 +204,7 @@ def test_a_cracked_bodys_lattice_passes_equal_its_bond_list_passes(variant, dtyp
             run.pos += (1e-5 * rng.standard_normal(run.pos.shape)).astype(dtype)
             run.theta[:] = 1e-3 * rng.standard_normal(len(run.theta))
             run.accelerations()
-            out.append([run.p.astype(float), run.acc.astype(float), run.alpha.astype(float)])
+            rotations = [run.alpha.astype(float)] if "tlsph" not in variant.values() else []  # tlsph: no particle rotations
+            out.append([run.p.astype(float), run.acc.astype(float)] + rotations)
         for a, b in zip(*out):
             np.testing.assert_allclose(a, b, rtol=rtol, atol=rtol * np.abs(b).max(), err_msg=name)
