@@ -133,6 +133,24 @@ def test_energy_stays_bounded(scheme):
     assert abs(E[-q:].mean() - E[:q].mean()) / E.mean() < 1e-2
 
 
+def _lattice_and_bond_list_passes(scene, config: MPSConfig, seed: int) -> list[list[np.ndarray]]:
+    """[p, acc, alpha (not tlsph's)] after one set of passes on the lattice and on the bond lists,
+    from the same random deformation and rotations."""
+    out = []
+    for lattice in (True, False):
+        run = MPSRun(scene, config)
+        assert run.stencil is not None
+        if not lattice:
+            run.stencil = None
+        rng = np.random.default_rng(seed)
+        run.pos += (1e-5 * rng.standard_normal(run.pos.shape)).astype(config.dtype)
+        run.theta[:] = 1e-3 * rng.standard_normal(len(run.theta))
+        run.accelerations()
+        rotations = [run.alpha.astype(float)] if config.scheme != "tlsph" else []  # tlsph: no particle rotations
+        out.append([run.p.astype(float), run.acc.astype(float)] + rotations)
+    return out
+
+
 @pytest.mark.parametrize("scheme", ("paper",) + REMEDIES)
 @pytest.mark.parametrize("dtype, rtol", [("float64", 1e-11), ("float32", 2e-4)])
 def test_lattice_passes_equal_the_bond_list_passes(scheme, dtype, rtol):
@@ -143,18 +161,7 @@ def test_lattice_passes_equal_the_bond_list_passes(scheme, dtype, rtol):
     into the 1e-3 strains)."""
     scene = replace(PLATE, geometry=replace(PLATE.geometry, Lx=0.08, Lz=0.06),
                     boundaries=replace(PLATE.boundaries, left=Boundary("free")), receivers=Receivers(), output=Output())
-    out = []
-    for lattice in (True, False):
-        run = MPSRun(scene, MPSConfig(spacing=0.01, scheme=scheme, dtype=dtype))
-        assert run.stencil is not None
-        if not lattice:
-            run.stencil = None
-        rng = np.random.default_rng(3)
-        run.pos += (1e-5 * rng.standard_normal(run.pos.shape)).astype(dtype)
-        run.theta[:] = 1e-3 * rng.standard_normal(len(run.theta))
-        run.accelerations()
-        out.append([run.p.astype(float), run.acc.astype(float)] + ([run.alpha.astype(float)] if scheme != "tlsph" else []))
-    for a, b in zip(*out):
+    for a, b in zip(*_lattice_and_bond_list_passes(scene, MPSConfig(spacing=0.01, scheme=scheme, dtype=dtype), 3)):
         np.testing.assert_allclose(a, b, rtol=rtol, atol=rtol * np.abs(b).max())
 
 
@@ -194,17 +201,7 @@ def test_a_cracked_bodys_lattice_passes_equal_its_bond_list_passes(variant, dtyp
     changed row left out (the first one), or the rows' pass run before the lattice pass, breaks it
     (each seen failing)."""
     for name, scene, h in _cracked_cases():
-        out = []
-        for lattice in (True, False):
-            run = MPSRun(scene, MPSConfig(spacing=h, dtype=dtype, **variant))
-            assert run.stencil is not None and len(run.particles.cut_rows) > 0, name
-            if not lattice:
-                run.stencil = None
-            rng = np.random.default_rng(5)
-            run.pos += (1e-5 * rng.standard_normal(run.pos.shape)).astype(dtype)
-            run.theta[:] = 1e-3 * rng.standard_normal(len(run.theta))
-            run.accelerations()
-            rotations = [run.alpha.astype(float)] if "tlsph" not in variant.values() else []  # tlsph: no particle rotations
-            out.append([run.p.astype(float), run.acc.astype(float)] + rotations)
-        for a, b in zip(*out):
+        config = MPSConfig(spacing=h, dtype=dtype, **variant)
+        assert len(MPSRun(scene, config).particles.cut_rows) > 0, name
+        for a, b in zip(*_lattice_and_bond_list_passes(scene, config, 5)):
             np.testing.assert_allclose(a, b, rtol=rtol, atol=rtol * np.abs(b).max(), err_msg=name)
