@@ -239,7 +239,7 @@ class TLSPH(Scheme):
         if run.share is None:
             return float(_schemes.tlsph_energy_2d(self.F, run.lam, run.mu)) * run.l0 ** 2
         return sum(s * float(_schemes.tlsph_energy_2d(np.ascontiguousarray(self.F[run.share == s]), run.lam, run.mu))
-                   for s in (0.5, 1.0)) * run.l0 ** 2
+                   for s in np.unique(run.share[run.share > 0])) * run.l0 ** 2  # 1, 1/2 on a plane, 1/4 where two meet
 
     def rotation(self, run: Particles, at: np.ndarray | None = None) -> np.ndarray:
         """The rotation of F's polar decomposition, of every particle or of the listed ones `at`."""

@@ -195,10 +195,12 @@ def strip_speeds(outdir: Path, material: object, config: mps.MPSConfig, rows: in
     source = hashlib.sha1((ROOT / "mps" / "strip.py").read_bytes()).hexdigest()[:10]
     key = json.dumps([repr(material), repr(config), int(rows), freqs, code_tag("mps"), source])
     path = Path(outdir) / "runs" / "strips" / f"s0_{hashlib.sha1(key.encode()).hexdigest()[:12]}.nc"
-    if path.exists():
+    try:
         with xr.open_dataset(path) as ds:
             if ds.attrs.get("key") == key:
                 return ds.speed.values.copy()
+    except Exception:  # none yet, or a damaged one (a truncated write): solve it again
+        pass
     speeds = s0_phase_speed(material, config, rows, freqs)
     path.parent.mkdir(parents=True, exist_ok=True)
     write_atomic(xr.Dataset({"speed": ("frequency", speeds, {"units": "m s-1", "long_name": "S0 phase speed of the strip"})},

@@ -127,6 +127,24 @@ def test_an_unfolded_quarter_run_equals_the_whole_run_in_3d(method):
     assert "back half" in unfolded.attrs["model"] and "(upper half and back half, unfolded)" in unfolded.attrs["title"]
 
 
+@pytest.mark.parametrize("method", ["fdm o2", "mps paper node", "mps tlsph node", "mps lsmps node"])
+def test_a_half_whose_symmetry_edges_meet_equals_the_whole_run(method):
+    """Exact in 2D where the half's mid-plane meets another symmetry edge at a corner: the smooth
+    plate 0.3 m long, driven at its left edge, a symmetry right edge that the wave reaches, run
+    whole and as its upper half, every variable to 1e-9 of its peak, the energies included (the
+    corner particle at a quarter of its weight, tlsph's energy summed over every share). The
+    corner at half weight, or tlsph's energy over the shares 1 and 1/2 only, breaks it (each seen
+    failing)."""
+    module, cfg = {**METHODS, "mps tlsph node": (mps, mps.MPSConfig(spacing=H, scheme="tlsph"))}[method]
+    lines = tuple(Line(start=(0.0, z), end=(0.3, z), n=16, name=f"z{k}") for k, z in enumerate((0.19, 0.15, 0.095, 0.0)))
+    plate = replace(PLATE, geometry=replace(PLATE.geometry, Lx=0.3), receivers=Receivers(lines=lines),
+                    boundaries=replace(PLATE.boundaries, right=Boundary("symmetry")),
+                    output=replace(PLATE.output, energy=True, energy_interval=0.05))
+    half = mirror_half(plate, H)
+    assert half.boundaries.right.kind == half.boundaries.bottom.kind == "symmetry"
+    _same_runs(module.solve(plate, cfg), unfold_half(module.solve(half, cfg), plate, H))
+
+
 def test_the_mirror_model_takes_only_the_halves_a_scene_has():
     """mirror_model halves a scene only across the planes it is its own image about at that spacing:
     the 2D plate once (z), the 3D box twice, once (z) where its front and back faces differ, once

@@ -163,3 +163,7 @@ def test_strip_speeds_are_solved_once_per_inputs(tmp_path, monkeypatch):
     common.strip_speeds(tmp_path, m, MPSConfig(spacing=0.02, layout="cell"), 11, freqs)  # same rows, other layout
     common.strip_speeds(tmp_path, m, MPSConfig(spacing=0.025), 9, freqs)
     assert len(calls) == 3 and len(list((tmp_path / "runs" / "strips").glob("*.nc"))) == 3
+    for f in (tmp_path / "runs" / "strips").glob("*.nc"):  # a damaged file is solved again, not a stop
+        f.write_bytes(f.read_bytes()[:40])
+    np.testing.assert_array_equal(common.strip_speeds(tmp_path, m, MPSConfig(spacing=0.02), 11, freqs), first)
+    assert len(calls) == 4
