@@ -16,7 +16,6 @@ from numpy.typing import ArrayLike
 
 import fdm
 import mps
-from mps.strip import s0_phase_speed
 from mpsfdm.shared import __version__
 from mpsfdm.shared.jit import numba_threads
 from mpsfdm.shared.schema import CONVENTIONS, COORD_CF, git_revision, write_atomic
@@ -185,27 +184,6 @@ def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_o
                     job_cpu_s=time.thread_time() - started_cpu, job_wall_s=time.perf_counter() - started)
     write_atomic(ds, path)
     return path
-
-
-def strip_speeds(outdir: Path, material: object, config: mps.MPSConfig, rows: int, freqs: ArrayLike) -> np.ndarray:
-    """mps.strip.s0_phase_speed, cached under <outdir>/runs/strips by every input and the source it
-    runs (the package's modules and mps/strip.py): the layouts and error-budget studies ask for the
-    same node-layout strips, and each is solved once per report."""
-    freqs = [float(f) for f in np.atleast_1d(freqs)]
-    source = hashlib.sha1((ROOT / "mps" / "strip.py").read_bytes()).hexdigest()[:10]
-    key = json.dumps([repr(material), repr(config), int(rows), freqs, code_tag("mps"), source])
-    path = Path(outdir) / "runs" / "strips" / f"s0_{hashlib.sha1(key.encode()).hexdigest()[:12]}.nc"
-    try:
-        with xr.open_dataset(path) as ds:
-            if ds.attrs.get("key") == key:
-                return ds.speed.values.copy()
-    except Exception:  # none yet, or a damaged one (a truncated write): solve it again
-        pass
-    speeds = s0_phase_speed(material, config, rows, freqs)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    write_atomic(xr.Dataset({"speed": ("frequency", speeds, {"units": "m s-1", "long_name": "S0 phase speed of the strip"})},
-                            coords={"frequency": ("frequency", freqs, {"units": "Hz"})}, attrs={"key": key}), path)
-    return speeds
 
 
 def scene_cost(ds: xr.Dataset, measure: str = "median") -> float:

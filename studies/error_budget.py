@@ -34,8 +34,9 @@ from mps.dispersion import phase_speeds
 from mps.schemes import SCHEMES
 from scene import load_scene
 
-from .common import S0_FREQUENCIES, PerMode, loglog_order, open_result, slope_guides, strip_speeds
+from .common import S0_FREQUENCIES, PerMode, loglog_order, open_result, slope_guides
 from .mps_variants import VARIANTS
+from .strips import strip_speeds
 from .sweep import Job, run_jobs
 from .text import figures_of, table
 

@@ -28,12 +28,13 @@ from compare.speeds import s0_dispersion
 from mps import MPSConfig
 from scene import load_scene
 
-from .common import S0_FREQUENCIES, PerMode, loglog_order, open_result, scene_cost, slope_guides, strip_speeds
+from .common import S0_FREQUENCIES, PerMode, loglog_order, open_result, scene_cost, slope_guides
 from .convergence import REFERENCE
 from .lamb import SCENE as LAMB_SCENE
 from .lamb import SPACINGS as LAMB_SPACINGS
 from .lamb import points_per_wavelength
 from .mps_variants import VARIANTS
+from .strips import strip_speeds
 from .sweep import Job, run_jobs
 from .text import figures_of, order_text, table
 

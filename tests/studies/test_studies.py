@@ -144,26 +144,26 @@ def test_a_half_models_cost_counts_twice():
 
 
 def test_strip_speeds_are_solved_once_per_inputs(tmp_path, monkeypatch):
-    """studies.common.strip_speeds: the S0 strip speeds equal mps.strip.s0_phase_speed's; the same
+    """studies.strips.strip_speeds: the S0 strip speeds equal mps.strip.s0_phase_speed's; the same
     node strip asked as the layouts study asks (layout named) and as the error budget does (the
     default layout, a numpy spacing) is solved once and read back equal; another layout or spacing
     is solved anew."""
     from mps import MPSConfig
     from mps.strip import s0_phase_speed
-    from studies import common
+    from studies import common, strips
     m = load_scene("plate_s0").material
     calls = []
-    monkeypatch.setattr(common, "s0_phase_speed", lambda *a: calls.append(a) or s0_phase_speed(*a))
+    monkeypatch.setattr(strips, "s0_phase_speed", lambda *a: calls.append(a) or s0_phase_speed(*a))
     freqs = np.array(common.S0_FREQUENCIES)
-    first = common.strip_speeds(tmp_path, m, MPSConfig(spacing=0.02, layout="node"), 11, freqs)
-    again = common.strip_speeds(tmp_path, m, MPSConfig(spacing=float(np.float64(0.02))), 11, freqs)
+    first = strips.strip_speeds(tmp_path, m, MPSConfig(spacing=0.02, layout="node"), 11, freqs)
+    again = strips.strip_speeds(tmp_path, m, MPSConfig(spacing=float(np.float64(0.02))), 11, freqs)
     np.testing.assert_array_equal(first, again)
     np.testing.assert_allclose(first, s0_phase_speed(m, MPSConfig(spacing=0.02), 11, freqs), rtol=1e-14)
     assert len(calls) == 1
-    common.strip_speeds(tmp_path, m, MPSConfig(spacing=0.02, layout="cell"), 11, freqs)  # same rows, other layout
-    common.strip_speeds(tmp_path, m, MPSConfig(spacing=0.025), 9, freqs)
+    strips.strip_speeds(tmp_path, m, MPSConfig(spacing=0.02, layout="cell"), 11, freqs)  # same rows, other layout
+    strips.strip_speeds(tmp_path, m, MPSConfig(spacing=0.025), 9, freqs)
     assert len(calls) == 3 and len(list((tmp_path / "runs" / "strips").glob("*.nc"))) == 3
     for f in (tmp_path / "runs" / "strips").glob("*.nc"):  # a damaged file is solved again, not a stop
         f.write_bytes(f.read_bytes()[:40])
-    np.testing.assert_array_equal(common.strip_speeds(tmp_path, m, MPSConfig(spacing=0.02), 11, freqs), first)
+    np.testing.assert_array_equal(strips.strip_speeds(tmp_path, m, MPSConfig(spacing=0.02), 11, freqs), first)
     assert len(calls) == 4
