@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from scene import ConfigError
+from scene import ConfigError, Scene, SceneError
 
 from .layout import LAYOUTS
 from .schemes import SCHEMES
@@ -83,3 +83,26 @@ class MPSConfig:
             raise ConfigError("config.dt", f"must be > 0, got {self.dt}", "give a positive time step")
         if not self.courant > 0:
             raise ConfigError("config.courant", f"must be > 0, got {self.courant}", "give a positive Courant number")
+
+
+def refuse_unserved(scene: Scene, config: MPSConfig) -> None:
+    """One line naming the setting a scheme does not serve, before any work: the dimension, the
+    layout, the Poisson's ratio it is measured unstable at (max_nu), cracks."""
+    scheme = SCHEMES[config.scheme]
+    if scene.dim not in scheme.dims:
+        raise ConfigError("config.scheme", f"the {config.scheme!r} scheme is {'/'.join(map(str, scheme.dims))}D only",
+                          f"use one of {sorted(k for k, v in SCHEMES.items() if scene.dim in v.dims)} for this scene")
+    if config.layout not in scheme.layouts:
+        raise ConfigError("config.layout", f"the {config.scheme!r} scheme runs on the {' or '.join(scheme.layouts)} "
+                          "layout", f"use layout = \"{scheme.layouts[0]}\" or another scheme")
+    limit = scheme.max_nu.get(scene.dim)
+    for k, m in enumerate(scene.materials()):
+        if limit is not None and m.nu >= limit:
+            others = sorted(n for n, v in SCHEMES.items() if scene.dim in v.dims and n != config.scheme)
+            raise SceneError("material.nu" if k == 0 else f"layers.{k - 1}.material.nu",
+                             f"{m.nu:g}: the {config.scheme!r} scheme in {scene.dim}D grows from noise below its stable "
+                             f"step from nu = {limit:g} (the stability study)",
+                             f"use nu < {limit:g}, another scheme ({', '.join(others)}) or the FDM")
+    if scene.cracks and not scheme.cracks:
+        raise ConfigError("config.scheme", f"the {config.scheme!r} scheme does not model cracks",
+                          f"use one of {sorted(k for k, v in SCHEMES.items() if v.cracks)} for a cracked scene")

@@ -134,6 +134,9 @@ class LSMPS(Scheme):
 
     dims, layers, lattice_bound, faces, layouts, hyperviscous = (2, 3), False, False, True, ("node", "cell"), True
     lattice_passes, stencil_rows, frame_rows, cut_rows = True, True, {}, ()
+    # in 3D, free bodies grow from noise below the documented stable step from nu = 0.45 (the stability
+    # study's map: unstable at 0.9 of it at nu = 0.45, at 0.5 of it at 0.49; stable up to it at nu = 0.4)
+    max_nu = {3: 0.45}
     # peak run memory per particle (measured as Scheme.bytes_per_particle, float64): 2D 216-218 B at 3.6e5-2e6
     # particles (the whole bond list and per-particle fits took 11.5 kB); 3D 300 B per particle and 1.75 kB more
     # per particle within reach of the box (its rows' bonds), fitted to make bench's scaling rows at 137^3 and 345^3

@@ -10,12 +10,12 @@ import numpy as np
 
 from mpsfdm.shared.lattice import AXES, node_counts, node_curl, symmetry_planes
 from mpsfdm.shared.timeloop import check_work, output_bytes
-from scene import EDGES, ConfigError, Scene
+from scene import EDGES, Scene
 
 from . import _kernels
 from .bonds import interior_n0
 from .build import absorbing_rows, build_particles, scheme_of
-from .config import MPSConfig
+from .config import MPSConfig, refuse_unserved
 from .cracks import face_mean
 from .edges import Sponge, halo_rows, set_mirrors
 from .layout import set_ghosts, to_nodes
@@ -58,16 +58,7 @@ class MPSRun:
 
     def __init__(self, scene: Scene, config: MPSConfig):
         self.scene, self.config, self.dim = scene, config, scene.dim
-        scheme = SCHEMES[config.scheme]
-        if scene.dim not in scheme.dims:
-            raise ConfigError("config.scheme", f"the {config.scheme!r} scheme is {'/'.join(map(str, scheme.dims))}D only",
-                              f"use one of {sorted(k for k, v in SCHEMES.items() if scene.dim in v.dims)} for this scene")
-        if config.layout not in scheme.layouts:
-            raise ConfigError("config.layout", f"the {config.scheme!r} scheme runs on the {' or '.join(scheme.layouts)} "
-                              "layout", f"use layout = \"{scheme.layouts[0]}\" or another scheme")
-        if scene.cracks and not scheme.cracks:
-            raise ConfigError("config.scheme", f"the {config.scheme!r} scheme does not model cracks",
-                              f"use one of {sorted(k for k, v in SCHEMES.items() if v.cracks)} for a cracked scene")
+        refuse_unserved(scene, config)
         self.l0 = config.spacing
         self.axes = AXES[self.dim]
         self.body_n = node_counts(scene, self.l0)  # particles per axis (the FDM's body nodes)

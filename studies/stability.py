@@ -106,7 +106,10 @@ def _growth(solver: str, nu: float, factor: float, steps: int) -> float:
                 boundaries=replace(s.boundaries, left=Boundary("free")))
     s = _body(s, RUNS[solver][2], Lx=0.1, Lz=0.05)
     module, cfg = _config(solver, check_stability=False)
-    run = module.Run(s, replace(cfg, dt=factor * module.stable_dt(s, cfg)))
+    try:
+        run = module.Run(s, replace(cfg, dt=factor * module.stable_dt(s, cfg)))
+    except (ConfigError, SceneError):  # a Poisson's ratio the scheme refuses (mps max_nu): not modelled
+        return np.nan
     run.seed_noise(np.random.default_rng(0))
     start = run.max_speed()
     with np.errstate(all="ignore"):
@@ -242,11 +245,13 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     # every probe is independent: the map of growth rates and the bisections run as one sweep
     grid = [(sv, nu, f, steps) for sv in solvers for nu in nus for f in facs]
     growth = np.array(map_calls(_growth, grid, scheduler)).reshape(len(solvers), len(nus), len(facs))
-    # each limit bisected from the map's own bracket: no probe repeats what the map ran
-    brackets = [map_bracket(facs, growth[i, k]) for i in range(len(solvers)) for k in range(len(nus))]
-    limit = np.array(map_calls(measured_limit, [(sv, nu, steps, RESOLUTION[mode], *brackets[i * len(nus) + k])
-                                                for i, sv in enumerate(solvers) for k, nu in enumerate(nus)],
-                               scheduler)).reshape(len(solvers), len(nus))
+    # each limit bisected from the map's own bracket: no probe repeats what the map ran; none where
+    # the scheme refuses the Poisson's ratio (a map row of NaN)
+    modelled = ~np.isnan(growth).all(axis=2)
+    probes = [(sv, nu, steps, RESOLUTION[mode], *map_bracket(facs, growth[i, k]))
+              for i, sv in enumerate(solvers) for k, nu in enumerate(nus) if modelled[i, k]]
+    limit = np.full((len(solvers), len(nus)), np.nan)
+    limit[modelled] = map_calls(measured_limit, probes, scheduler)
     ds = xr.Dataset({"growth": (("solver", "nu", "dt_factor"), growth,
                                 {"units": "1", "long_name": "log10 growth of max|v| over the second half of the run",
                                  "method": CRITERION}),
@@ -256,8 +261,9 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
                                                    f"and the largest stable one below it) to a width of {RESOLUTION[mode]:.4f}, "
                                                    f"{steps} steps each"})},
                     coords={"solver": list(solvers), "nu": nus, "dt_factor": facs})
-    ds["stable"] = (ds.growth <= GROWTH_LIMIT).astype("int8")
-    ds.stable.attrs.update(units="1", long_name="1: stable by the criterion", method=CRITERION)
+    ds["stable"] = xr.where(ds.growth.isnull(), NOT_MODELLED, ds.growth <= GROWTH_LIMIT).astype("int8")
+    ds.stable.attrs.update(units="1", long_name=f"1: stable by the criterion, 0: unstable, {NOT_MODELLED}: the scheme "
+                           "refuses this Poisson's ratio (mps max_nu)", method=CRITERION)
     ds["unstable_below_limit"] = ((ds.stable == 0) & (ds.dt_factor < 1.0)).any("dt_factor").astype("int8")
     ds.unstable_below_limit.attrs.update(units="1", long_name="1: some dt below the documented limit is unstable")
     cases = map_calls(_hard_case, [(sv, case, mode) for sv in solvers for case in CASES], scheduler)
@@ -285,16 +291,18 @@ def plot(ds: xr.Dataset) -> Figure:
         ax.set_visible(False)
     for ax, solver in zip(axes.flat, ds.solver.values):
         g = ds.growth.sel(solver=solver).values
-        shown = np.where(np.isfinite(g), np.clip(g, -1, 3), 3)
+        shown = np.ma.masked_invalid(np.where(np.isinf(g), 3, np.clip(g, -1, 3)))  # refused cells blank
         im = ax.imshow(shown, origin="lower", aspect="auto", cmap="magma", vmin=-1, vmax=3,
                        extent=[-0.5, len(ds.dt_factor) - 0.5, -0.5, len(ds.nu) - 0.5])
         ax.set_xticks(range(len(ds.dt_factor)), [f"{f:g}" for f in ds.dt_factor.values])
-        ax.set_yticks(range(len(ds.nu)), [f"{n:g}\n(limit {m:.3f})" for n, m in
-                                          zip(ds.nu.values, ds.measured_limit.sel(solver=solver).values)], fontsize=7)
+        refused = (ds.stable.sel(solver=solver) == NOT_MODELLED).all("dt_factor").values
+        ax.set_yticks(range(len(ds.nu)), [f"{n:g}\n(refused)" if r else f"{n:g}\n(limit {m:.3f})" for n, m, r in
+                                          zip(ds.nu.values, ds.measured_limit.sel(solver=solver).values, refused)], fontsize=7)
         for i in range(len(ds.nu)):
             for j in range(len(ds.dt_factor)):
-                ax.text(j, i, "ok" if bool(ds.stable.sel(solver=solver)[i, j]) else "X", ha="center", va="center", color="c")
-        ax.set_title(f"{solver}: log10 growth over the second half (X: > {GROWTH_LIMIT:g})", fontsize=9)
+                mark = {1: "ok", 0: "X", NOT_MODELLED: "-"}[int(ds.stable.sel(solver=solver)[i, j])]
+                ax.text(j, i, mark, ha="center", va="center", color="c" if mark != "-" else "k")
+        ax.set_title(f"{solver}: log10 growth over the second half (X: > {GROWTH_LIMIT:g}, -: refused)", fontsize=9)
         ax.set_xlabel("dt / documented limit")
         ax.set_ylabel("nu (measured limit / documented)")
         fig.colorbar(im, ax=ax, label="log10 growth (clipped to [-1, 3])")
@@ -308,8 +316,10 @@ def plot(ds: xr.Dataset) -> Figure:
 def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: Path) -> None:
     for sv in ds.solver.values:
         lim = ds.measured_limit.sel(solver=sv).values
+        refused = (ds.stable.sel(solver=sv) == NOT_MODELLED).all("dt_factor").values
         findings.append(f"Stability ({sv}): measured limit / documented limit "
-                        + ", ".join(f"{x:.3f} at nu = {nu:g}" for x, nu in zip(lim, ds.nu.values))
+                        + ", ".join(f"refused at nu = {nu:g}" if r else f"{x:.3f} at nu = {nu:g}"
+                                    for x, nu, r in zip(lim, ds.nu.values, refused))
                         + f" ({ds.measured_limit.attrs.get('method', '')}); runs unstable below the documented limit: "
                         + (", ".join(f"nu = {nu:g}" for nu in ds.nu.values[ds.unstable_below_limit.sel(solver=sv).values == 1])
                            or "none")

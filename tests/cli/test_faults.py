@@ -7,6 +7,7 @@ import subprocess
 import sys
 import time
 import tracemalloc
+from dataclasses import replace
 from pathlib import Path
 
 import netCDF4
@@ -14,8 +15,10 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from mps import MPSConfig, MPSRun
 from mpsfdm import cli
 from mpsfdm.shared.schema import write_atomic
+from scene import load_scene
 
 LONG_NAME = "a" * 300 + ".nc"
 # (arguments after "run SCENE --solver fdm --out OUT", text the one line must contain); OUT is
@@ -364,3 +367,17 @@ def test_a_signal_inside_the_library_write_waits_until_it_has_finished(tmp_path,
     finally:
         signal.signal(signal.SIGTERM, old)
     assert finished and sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_a_poissons_ratio_a_scheme_does_not_serve_is_refused(tmp_path, capsys):
+    """lsmps in 3D grows from noise below its documented step from nu = 0.45 (the stability study's
+    map): a 3D lsmps run at 0.45 is refused with one line naming material.nu, exit 2 and no file,
+    before any work; at 0.44, and in 2D at 0.45, the same run is not refused by this rule."""
+    out = tmp_path / "run.nc"
+    code, err = _main(["run", "uenishi2009_3d_smooth", "--solver", "mps", "--out", str(out), "--quiet",
+                       "--set", "scheme=lsmps", "--set", "material.nu=0.45"], capsys)
+    assert code == 2 and len(err) == 1 and "material.nu" in err[0] and "nu < 0.45" in err[0], err
+    assert _left_files(tmp_path) == []
+    slab, plate = load_scene("uenishi2009_3d_smooth"), load_scene("uenishi2009")
+    MPSRun(replace(slab, material=replace(slab.material, nu=0.44)), MPSConfig(spacing=0.01, scheme="lsmps"))
+    MPSRun(replace(plate, material=replace(plate.material, nu=0.45)), MPSConfig(spacing=0.01, scheme="lsmps"))

@@ -135,11 +135,12 @@ def test_energy_stays_bounded(scheme):
 
 def _lattice_and_bond_list_passes(scene, config: MPSConfig, seed: int) -> list[list[np.ndarray]]:
     """[p, acc, alpha (not tlsph's)] after one set of passes on the lattice and on the bond lists,
-    from the same random deformation and rotations."""
+    from the same random deformation and rotations (a cracked scene's lattice run with its changed
+    rows)."""
     out = []
     for lattice in (True, False):
         run = MPSRun(scene, config)
-        assert run.stencil is not None
+        assert run.stencil is not None and (not scene.cracks or len(run.particles.cut_rows) > 0)
         if not lattice:
             run.stencil = None
         rng = np.random.default_rng(seed)
@@ -201,7 +202,5 @@ def test_a_cracked_bodys_lattice_passes_equal_its_bond_list_passes(variant, dtyp
     changed row left out (the first one), or the rows' pass run before the lattice pass, breaks it
     (each seen failing)."""
     for name, scene, h in _cracked_cases():
-        config = MPSConfig(spacing=h, dtype=dtype, **variant)
-        assert len(MPSRun(scene, config).particles.cut_rows) > 0, name
-        for a, b in zip(*_lattice_and_bond_list_passes(scene, config, 5)):
+        for a, b in zip(*_lattice_and_bond_list_passes(scene, MPSConfig(spacing=h, dtype=dtype, **variant), 5)):
             np.testing.assert_allclose(a, b, rtol=rtol, atol=rtol * np.abs(b).max(), err_msg=name)
