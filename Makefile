@@ -91,10 +91,12 @@ report: $(PREFETCHED)
 	OPENBLAS_NUM_THREADS=$(SHARE) OMP_NUM_THREADS=$(SHARE) NUMBA_NUM_THREADS=$(SHARE) $(MAKE) --no-print-directory -j$(JOBS) studies
 	$(BIN)/python -m report --studies $(RESULTS) --out $(REPORT_HTML)
 
-# the stability study first: its own solver calls (not runs, so not prefetched) make it the
-# longest after the prefetch, and the others then run beside it
-FIRST_STUDY := stability
-studies: $(foreach s,$(FIRST_STUDY) $(filter-out $(FIRST_STUDY),$(STUDIES)),$(RESULTS)/$(s)/result.nc)
+# the longest first, so that no long study starts last beside an idle core: stability (its own
+# solver calls, not runs, so not prefetched), then the analysis-heavy layouts, mps_variants and
+# convergence (study walls 305, 131, 97 and 93 s side by side in the clean full build of f78c611,
+# where mps_variants, taken in registry order, started last and ran alone for its last 80 s)
+FIRST_STUDIES := stability layouts mps_variants convergence
+studies: $(foreach s,$(FIRST_STUDIES) $(filter-out $(FIRST_STUDIES),$(STUDIES)),$(RESULTS)/$(s)/result.nc)
 
 bench: $(STAMP)
 	$(BIN)/python -m mpsfdm.suite --out $(BUILD)/bench/bench.json
