@@ -58,6 +58,8 @@ class Scheme:
         # the lattice passes' frame rows (x, z, cos, sin of the half angle; 3D: x, y, z, quaternion)
         rows = self.frame_rows.get(run.dim)
         self.frame = np.zeros((rows, len(run.x0)), run.pos.dtype) if run.stencil is not None and rows else None
+        # a crack's rows passes read the half angles the 2D frame already holds (rows 2, 3), as (n, 2)
+        self.frame_half = self.frame[2:4].T if self.frame is not None and run.dim == 2 else None
 
     def pressures(self, run: Particles) -> None:
         """p_i of eq. 10 (the half angles or the rotation matrices refreshed first)."""
@@ -66,8 +68,7 @@ class Scheme:
             _stencil.lattice_frame_2d(run.pos, run.theta, self.frame)
             _stencil.lattice_pressure_2d(self.frame, st.nz, st.nx, st.off, st.r0, st.w_d, run.coef_p, run.p)
             if run.cut_rows is not None:  # a crack's rows from their own bonds, over the lattice's values
-                _kernels.half_angles(run.theta, run.half)
-                _kernels.pressure_rows_2d(run.cut_rows, run.pos, run.half, b.indptr, b.indices, run.r0, run.dist, run.w,
+                _kernels.pressure_rows_2d(run.cut_rows, run.pos, self.frame_half, b.indptr, b.indices, run.r0, run.dist, run.w,
                                           run.coef_p, run.p)
         elif st is not None:
             _stencil_3d.lattice_frame_3d(run.pos, run.quat, self.frame)
@@ -89,7 +90,7 @@ class Scheme:
                 _stencil.lattice_force_2d(self.frame, run.p, st.nz, st.nx, st.off, st.r0, w_p, st.w_d2, run.coef_a,
                                           run.coef_r, run.real(2 * run.mu), literal, run.acc, run.alpha)
                 if run.cut_rows is not None:
-                    _kernels.force_rows_2d(run.cut_rows, run.pos, run.half, run.p, b.indptr, b.indices, run.r0, run.dist,
+                    _kernels.force_rows_2d(run.cut_rows, run.pos, self.frame_half, run.p, b.indptr, b.indices, run.r0, run.dist,
                                            run.w, run.coef_a, run.coef_r, run.real(2 * run.mu), run.kb, run.ks, literal,
                                            run.acc, run.alpha)
             else:
@@ -163,8 +164,7 @@ class Corrected(Scheme):
             _stencil_remedies.corrected_lattice_pressure_2d(self.frame, st.nz, st.nx, st.off, st.r0, st.w_d2,
                                                             self.L_rows, run.real(run.lam), run.p)
             if run.cut_rows is not None:  # a crack's rows from their own bonds, over the lattice's values
-                _kernels.half_angles(run.theta, run.half)
-                _schemes.corrected_pressure_rows_2d(run.cut_rows, run.pos, run.half, b.indptr, b.indices, run.r0, run.dist,
+                _schemes.corrected_pressure_rows_2d(run.cut_rows, run.pos, self.frame_half, b.indptr, b.indices, run.r0, run.dist,
                                                     run.w, self.L, run.lam, run.p)
             return
         _kernels.half_angles(run.theta, run.half)
@@ -178,7 +178,7 @@ class Corrected(Scheme):
                                                          self.L_rows, run.coef_a, run.coef_r, real(2 * run.mu),
                                                          real(1.0 / run.rho), run.acc, run.alpha)
             if run.cut_rows is not None:
-                _schemes.corrected_force_rows_2d(run.cut_rows, run.pos, run.half, run.p, b.indptr, b.indices, run.r0,
+                _schemes.corrected_force_rows_2d(run.cut_rows, run.pos, self.frame_half, run.p, b.indptr, b.indices, run.r0,
                                                  run.dist, run.w, self.L, run.coef_a, run.coef_r, 2 * run.mu, 1.0 / run.rho,
                                                  run.acc, run.alpha)
             return
@@ -202,7 +202,7 @@ class TLSPH(Scheme):
         self.F_rows, self.A_rows = np.zeros((4, N), dtype), np.zeros((4, N), dtype)
         self.F, self.A = self.F_rows.T, self.A_rows.T
         self.hg = hourglass * run.E * run.l0 ** 2 / (2.0 * run.rho)
-        self.frame = None
+        self.frame = self.frame_half = None
         if run.stencil is not None:  # the offsets' g_k and W/|r0|^2 (mps._stencil_remedies)
             r0 = run.stencil.off[:, ::-1] * run.l0
             d = np.hypot(r0[:, 0], r0[:, 1])
