@@ -143,6 +143,14 @@ def test_a_half_models_cost_counts_twice():
     assert scene_cost(xr.Dataset(attrs={"cpu_time_s": 2.0})) == 2.0
 
 
+def test_a_quarter_models_cost_counts_four_times():
+    """A 3D run of the scene's quarter (its key names both halves, scene.symmetry.PLANE_NAMES) is
+    priced at four times its loop CPU, the whole slab having four times its points."""
+    quarter = xr.Dataset(attrs={"cpu_time_s": 1.5, "study_key": json.dumps(
+        ["fdm", "uenishi2009_3d_smooth", {}, {}, "upper half", "back half", "t"])})
+    assert scene_cost(quarter) == 6.0
+
+
 def test_strip_speeds_are_solved_once_per_inputs(tmp_path, monkeypatch):
     """studies.strips.strip_speeds: the S0 strip speeds equal mps.strip.s0_phase_speed's; the same
     node strip asked as the layouts study asks (layout named) and as the error budget does (the
