@@ -9,8 +9,8 @@ import pytest
 import fdm
 import mps
 from mpsfdm.shared.unfold import unfold_half, unfold_model
-from scene import Boundary, Geometry, Line, PointForce, Receivers, Scene, Wavelet, load_scene
-from scene.symmetry import mirror_half, mirror_model
+from scene import Boundary, Geometry, Line, Material, PointForce, Receivers, Scene, Wavelet, load_scene
+from scene.symmetry import NEAR_PLANE, mirror_half, mirror_model
 
 H = 0.005
 PLATE = load_scene("uenishi2009_smooth", {"duration": 0.4, "output.snapshot_times": [0.2, 0.4]})
@@ -143,6 +143,40 @@ def test_a_half_whose_symmetry_edges_meet_equals_the_whole_run(method):
     half = mirror_half(plate, H)
     assert half.boundaries.right.kind == half.boundaries.bottom.kind == "symmetry"
     _same_runs(module.solve(plate, cfg), unfold_half(module.solve(half, cfg), plate, H))
+
+
+def _generated_box(rng: np.random.Generator) -> Scene:
+    """A free 3D box (a node plane on both mid-planes at 0.02 m) of a drawn material, with a drawn
+    Ricker force and its three mirror images about y = Ly/2 and z = Lz/2, off the nodes and at least
+    NEAR_PLANE spacings from the planes, and six receivers drawn anywhere in the box."""
+    h = 0.02
+    Lx, Lz, Ly = (2 * h * int(rng.integers(5, 8)) for _ in range(3))
+    mat = Material(rho=float(rng.uniform(800, 3000)), E=float(rng.uniform(500, 3000)), nu=float(rng.uniform(0.15, 0.4)))
+    x, z, y = rng.uniform(0.2, 0.8) * Lx, Lz / 2 + rng.uniform(NEAR_PLANE + 0.2, 4.5) * h, Ly / 2 + rng.uniform(NEAR_PLANE + 0.2, 4.5) * h
+    f = PointForce(x=x, z=z, y=y, wavelet=Wavelet("ricker", amplitude=1.0, period=float(rng.uniform(0.15, 0.3))),
+                   fx=float(rng.uniform(-1, 1)), fz=float(rng.uniform(-1, 1)), fy=float(rng.uniform(-1, 1)))
+    forces = (f, replace(f, y=Ly - y, fy=-f.fy), replace(f, z=Lz - z, fz=-f.fz), replace(f, y=Ly - y, z=Lz - z, fy=-f.fy, fz=-f.fz))
+    points = tuple((float(a), float(b), float(c)) for a, b, c in rng.uniform(0, 1, (6, 3)) * [Lx, Lz, Ly])
+    box = _box()
+    return replace(box, material=mat, geometry=Geometry(Lx=Lx, Lz=Lz, Ly=Ly), forces=forces, duration=0.3,
+                   boundaries=replace(box.boundaries, left=Boundary("free")), receivers=Receivers(points=points),
+                   output=replace(box.output, snapshot_times=(0.3,)))
+
+
+@pytest.mark.parametrize("method", ["fdm o2", "mps paper node", "mps lsmps node"])
+def test_unfolded_quarters_equal_whole_runs_on_generated_boxes(method):
+    """Coverage beyond the pinned box: 4 generated free boxes (drawn sizes, materials, a drawn Ricker
+    force off the nodes with its three mirror images, drawn receivers between the nodes): each run
+    whole and as its quarter, unfolded, every variable to 1e-9 of its peak, energies included. A
+    half-spacing error in the y-half's force shift fails all three methods here and none of the
+    pinned box's cases (which have no force)."""
+    module, cfg = QUARTER_METHODS[method]
+    rng = np.random.default_rng(17)
+    for _ in range(4):
+        box = _generated_box(rng)
+        quarter, steps = mirror_model(box, 0.02)
+        assert [a for a, _ in steps] == ["z", "y"] and len(quarter.forces) == 1
+        _same_runs(module.solve(box, cfg), unfold_model(module.solve(quarter, cfg), steps, 0.02))
 
 
 def test_the_mirror_model_takes_only_the_halves_a_scene_has():
