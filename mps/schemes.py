@@ -43,6 +43,7 @@ class Scheme:
     cut_rows = (2,)        # dimensions where a cracked body runs the lattice passes, then its changed rows' bond passes
     max_nu: dict[int, float] = {}  # per dimension, the Poisson's ratio from which the scheme is refused (measured unstable)
     frame_rows = {2: 4, 3: 7}  # rows of the lattice passes' structure-of-arrays frame per dimension
+    sum_rows = 3           # rows of the 2D lattice passes' scratch sums
     # peak resident memory of a run per particle [bytes] (state, bonds, the neighbour build's
     # temporaries), measured as the rise of peak RSS over the process before the run (make bench's
     # scaling table: 3D 3080 B at 2.6e6 particles; tests/shared/test_work_memory.py keeps the work
@@ -60,6 +61,8 @@ class Scheme:
         self.frame = np.zeros((rows, len(run.x0)), run.pos.dtype) if run.stencil is not None and rows else None
         # a crack's rows passes read the half angles the 2D frame already holds (rows 2, 3), as (n, 2)
         self.frame_half = self.frame[2:4].T if self.frame is not None and run.dim == 2 else None
+        # the 2D lattice passes' sums before their coefficients (mps._stencil: a and alpha)
+        self.sums = np.zeros((self.sum_rows, len(run.x0)), run.pos.dtype) if self.frame_half is not None else None
 
     def pressures(self, run: Particles) -> None:
         """p_i of eq. 10 (the half angles or the rotation matrices refreshed first)."""
@@ -88,7 +91,7 @@ class Scheme:
             w_p = st.w_d if literal else st.w_dh
             if run.dim == 2:
                 _stencil.lattice_force_2d(self.frame, run.p, st.nz, st.nx, st.off, st.r0, w_p, st.w_d2, run.coef_a,
-                                          run.coef_r, run.real(2 * run.mu), literal, run.acc, run.alpha)
+                                          run.coef_r, run.real(2 * run.mu), literal, self.sums, run.acc, run.alpha)
                 if run.cut_rows is not None:
                     _kernels.force_rows_2d(run.cut_rows, run.pos, self.frame_half, run.p, b.indptr, b.indices, run.r0, run.dist,
                                            run.w, run.coef_a, run.coef_r, run.real(2 * run.mu), run.kb, run.ks, literal,
@@ -151,6 +154,7 @@ class Corrected(Scheme):
 
     dims, layers, lattice_bound = (2,), False, False
     bytes_per_particle = {2: 2000}  # the bond lists and per-bond kernels (measured, as above)
+    sum_rows = 5           # the force pass's elastic, pressure and torque sums
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)
@@ -176,7 +180,7 @@ class Corrected(Scheme):
         if st is not None:
             _stencil_remedies.corrected_lattice_force_2d(self.frame, run.p, st.nz, st.nx, st.off, st.r0, st.w_d2,
                                                          self.L_rows, run.coef_a, run.coef_r, real(2 * run.mu),
-                                                         real(1.0 / run.rho), run.acc, run.alpha)
+                                                         real(1.0 / run.rho), self.sums, run.acc, run.alpha)
             if run.cut_rows is not None:
                 _schemes.corrected_force_rows_2d(run.cut_rows, run.pos, self.frame_half, run.p, b.indptr, b.indices, run.r0,
                                                  run.dist, run.w, self.L, run.coef_a, run.coef_r, 2 * run.mu, 1.0 / run.rho,
@@ -192,6 +196,7 @@ class TLSPH(Scheme):
 
     dims, layers, lattice_bound = (2,), False, False
     bytes_per_particle = {2: 2000}  # the bond lists and per-bond kernels (measured, as above)
+    sum_rows = 2           # the force pass's sums of a
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)
@@ -227,7 +232,7 @@ class TLSPH(Scheme):
         b, st, real = run.bonds, run.stencil, run.real
         if st is not None:
             _stencil_remedies.tlsph_lattice_force_2d(self.frame, self.F_rows, self.A_rows, st.nz, st.nx, st.off, st.r0,
-                                                     self.g_k, self.hk, real(1.0 / run.rho), real(self.hg), run.acc)
+                                                     self.g_k, self.hk, real(1.0 / run.rho), real(self.hg), self.sums, run.acc)
             if run.cut_rows is not None:
                 _schemes.tlsph_force_rows_2d(run.cut_rows, run.pos, self.F, self.A, b.indptr, b.indices, run.r0, run.dist,
                                              self.g, self.kern_w, 1.0 / run.rho, self.hg, run.acc)
