@@ -22,28 +22,39 @@ from mpsfdm.shared.jit import kernel
 
 
 @kernel(parallel=True)
-def stencil_blocks_2d(y, nz, nx, off, reach, blocks, own, kind, kind_indptr, kind_offsets, own_blocks, out):
+def stencil_blocks_2d(y, nz, nx, off, reach, blocks, even, own, kind, kind_indptr, kind_offsets, own_blocks, out):
     """out_i[c] = sum_k blocks[k, c, :] . (y_{i + off_k} - y_i) on the lattice's inner particles,
     then out_i[c] = sum_b own_blocks[b, c, :] . (y_j - y_i) over the rows b of own particle own[p]'s
     kind q = kind[p] (kind_indptr[q]:kind_indptr[q + 1], neighbour j = i + kind_offsets[b]); y (2, n)
-    rows, out (n, C)."""
+    rows, out (n, C). even: off and blocks are the forward half of an even stencil (B_-k = B_k, the
+    second-derivative operator on a symmetric neighbourhood), applied as
+    sum_k B_k (y_{i + off_k} + y_{i - off_k} - 2 y_i): one block product per pair of offsets."""
     C = out.shape[1]
     m = max(nx - 2 * reach, 0)
+    two = y.dtype.type(2.0)
     for iz in prange(reach, nz - reach):
         acc = np.zeros((C, m), out.dtype)
         i0 = iz * nx + reach
         xi, zi = y[0, i0:i0 + m], y[1, i0:i0 + m]
         for k in range(off.shape[0]):
-            j0 = i0 + off[k, 0] * nx + off[k, 1]
-            xj, zj = y[0, j0:j0 + m], y[1, j0:j0 + m]
+            d = off[k, 0] * nx + off[k, 1]
+            xj, zj = y[0, i0 + d:i0 + d + m], y[1, i0 + d:i0 + d + m]
+            xl, zl = y[0, i0 - d:i0 - d + m], y[1, i0 - d:i0 - d + m]  # the mirror offset's (read when even)
             for c in range(0, C, 2):
                 b00, b01, b10, b11 = blocks[k, c, 0], blocks[k, c, 1], blocks[k, c + 1, 0], blocks[k, c + 1, 1]
                 a0, a1 = acc[c], acc[c + 1]
-                for t in range(m):
-                    dx = xj[t] - xi[t]
-                    dz = zj[t] - zi[t]
-                    a0[t] += b00 * dx + b01 * dz
-                    a1[t] += b10 * dx + b11 * dz
+                if even:
+                    for t in range(m):
+                        dx = (xj[t] + xl[t]) - two * xi[t]
+                        dz = (zj[t] + zl[t]) - two * zi[t]
+                        a0[t] += b00 * dx + b01 * dz
+                        a1[t] += b10 * dx + b11 * dz
+                else:
+                    for t in range(m):
+                        dx = xj[t] - xi[t]
+                        dz = zj[t] - zi[t]
+                        a0[t] += b00 * dx + b01 * dz
+                        a1[t] += b10 * dx + b11 * dz
         for c in range(C):
             oc, ac = out[i0:i0 + m, c], acc[c]
             for t in range(m):
@@ -85,11 +96,13 @@ def listed_rows_2d(pos, x0, at, indptr, indices, blocks, out):
 
 
 @kernel(parallel=True)
-def stencil_blocks_3d(y, nz, ny, nx, off, reach, blocks, own, kind, kind_indptr, kind_offsets, own_blocks, out):
+def stencil_blocks_3d(y, nz, ny, nx, off, reach, blocks, even, own, kind, kind_indptr, kind_offsets, own_blocks, out):
     """The 3D form of stencil_blocks_2d: y (3, n) rows of a (z, y, x) lattice, off (K, 3) in the
     array axes' order, blocks (K, C, 3); the stencil runs along the x rows of every (z, y) line at
-    least `reach` inside the box, then the own rows overwrite their particles."""
+    least `reach` inside the box, then the own rows overwrite their particles. even: as in 2D (the
+    operator, C = 3, only)."""
     C = out.shape[1]
+    two = y.dtype.type(2.0)
     m = max(nx - 2 * reach, 0)
     plane = ny * nx
     for iz in prange(reach, nz - reach):
@@ -99,8 +112,21 @@ def stencil_blocks_3d(y, nz, ny, nx, off, reach, blocks, own, kind, kind_indptr,
             i0 = iz * plane + iy * nx + reach
             xi, yi, zi = y[0, i0:i0 + m], y[1, i0:i0 + m], y[2, i0:i0 + m]
             for k in range(off.shape[0]):
-                j0 = i0 + off[k, 0] * plane + off[k, 1] * nx + off[k, 2]
+                d = off[k, 0] * plane + off[k, 1] * nx + off[k, 2]
+                j0, l0 = i0 + d, i0 - d
                 xj, yj, zj = y[0, j0:j0 + m], y[1, j0:j0 + m], y[2, j0:j0 + m]
+                if C == 3 and even:  # the operator's pair of offsets +-k in one block product
+                    xl, yl, zl = y[0, l0:l0 + m], y[1, l0:l0 + m], y[2, l0:l0 + m]
+                    b = blocks[k]
+                    a0, a1, a2 = acc[0], acc[1], acc[2]
+                    for t in range(m):
+                        dx = (xj[t] + xl[t]) - two * xi[t]
+                        dy = (yj[t] + yl[t]) - two * yi[t]
+                        dz = (zj[t] + zl[t]) - two * zi[t]
+                        a0[t] += b[0, 0] * dx + b[0, 1] * dy + b[0, 2] * dz
+                        a1[t] += b[1, 0] * dx + b[1, 1] * dy + b[1, 2] * dz
+                        a2[t] += b[2, 0] * dx + b[2, 1] * dy + b[2, 2] * dz
+                    continue
                 if C == 3:  # the operator: the three components in one sweep, each difference formed once
                     b = blocks[k]
                     a0, a1, a2 = acc[0], acc[1], acc[2]

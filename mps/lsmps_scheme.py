@@ -29,6 +29,21 @@ def interior_blocks(run: Particles, re: float) -> dict[str, np.ndarray]:
                     run.rho, [[]])
 
 
+def even_half(off: np.ndarray, B: np.ndarray, dtype: np.typing.DTypeLike) -> tuple[np.ndarray, np.ndarray | None]:
+    """(the forward offsets' indices, their blocks (B_k + B_-k)/2) when the interior stencil is even
+    (B_-k = B_k to 1e-12 of the largest block: K holds only second derivatives, and the lattice's
+    neighbourhood is symmetric), else (those indices, None). The mirror of offset k is offset K-1-k
+    (the offsets are sorted by flat index and symmetric)."""
+    flat = off @ np.cumprod((1,) + (10 ** 6,) * (off.shape[1] - 1))[::-1]
+    forward = np.flatnonzero(flat > 0)
+    mirror = len(off) - 1 - forward
+    if not np.array_equal(off[mirror], -off[forward]):
+        return forward, None
+    if np.abs(B[mirror] - B[forward]).max() > 1e-12 * np.abs(B).max():
+        return forward, None
+    return forward, np.ascontiguousarray(0.5 * (B[forward] + B[mirror]), dtype=dtype)
+
+
 class LatticeOperator:
     """K and the fits' displacement gradient of one stage of the edges: the interior stencil's
     blocks (shared by every stage) and the own rows' blocks, with each own particle's acceleration
@@ -58,18 +73,25 @@ class LatticeOperator:
         d = self.dim
         self.B, self.B_own = interior["B"].astype(dtype), op["B"].astype(dtype)
         self.D, self.D_own = interior["D"].reshape(-1, d * d, d), op["D"].reshape(-1, d * d, d)
+        forward, self.B_even = even_half(st.off, interior["B"], dtype)
+        self.off_forward = np.ascontiguousarray(st.off[forward])
         self.S_own = op["S"]
         self._listed: dict[bytes, tuple] = {}  # rows_of per particle list (the receivers')
 
-    def _blocks(self, y: np.ndarray, blocks: np.ndarray, own_blocks: np.ndarray, out: np.ndarray) -> None:
-        """out = the stencil's and the own rows' blocks applied to the rows y (d, n)."""
+    def _blocks(self, y: np.ndarray, blocks: np.ndarray, own_blocks: np.ndarray, out: np.ndarray, even: bool = False) -> None:
+        """out = the stencil's and the own rows' blocks applied to the rows y (d, n); even: blocks
+        are the forward half of an even stencil (self.B_even)."""
         kernel = _lsmps.stencil_blocks_2d if self.dim == 2 else _lsmps.stencil_blocks_3d
-        kernel(y, *self.shape, self.off, self.reach, blocks, self.own, self.kind, self.kind_indptr, self.kind_offsets,
+        off = self.off_forward if even else self.off
+        kernel(y, *self.shape, off, self.reach, blocks, even, self.own, self.kind, self.kind_indptr, self.kind_offsets,
                own_blocks, out)
 
     def apply(self, y: np.ndarray, out: np.ndarray) -> None:
         """out (n, d) = K y: accelerations from a displacement-like field given as rows y (d, n), in the state's dtype."""
-        self._blocks(y, self.B, self.B_own, out)
+        if self.B_even is not None:
+            self._blocks(y, self.B_even, self.B_own, out, even=True)
+        else:
+            self._blocks(y, self.B, self.B_own, out)
 
     def gradient(self, u: np.ndarray) -> np.ndarray:
         """grad u per particle (n, d, d), [c, e] = d u_c / d x_e, of a float64 displacement given as rows u (d, n)."""

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Callable, Iterator
 
 import numpy as np
+from numba.core import event as numba_event
 
 from mpsfdm.shared.jit import numba_threads
 from scene import load_scene, make_config
@@ -40,13 +41,36 @@ class Job:
         return hash(repr(self))
 
 
-def _run(outdir: str, job: Job) -> tuple[str | None, str | None, float]:
-    """(file, None, seconds) or (None, the error, seconds): seconds of this run's own time."""
-    start = time.monotonic()
-    try:
-        return str(run_cached(Path(outdir), job.solver, job.scene, job.config, job.overrides, job.half)), None, time.monotonic() - start
-    except Exception as err:  # reported with the job's parameters; the sweep goes on
-        return None, f"{type(err).__name__}: {err}", time.monotonic() - start
+class CompileTimer(numba_event.Listener):
+    """The seconds numba spends compiling while installed (`with numba_event.install_listener(
+    "numba:compile", timer)`): the outermost compile events only, since a kernel's compile holds
+    those of the functions it calls. Cache loads are not compiles and are not counted."""
+
+    def __init__(self) -> None:
+        self.depth, self.seconds, self._start = 0, 0.0, 0.0
+
+    def on_start(self, event: numba_event.Event) -> None:
+        if self.depth == 0:
+            self._start = time.perf_counter()
+        self.depth += 1
+
+    def on_end(self, event: numba_event.Event) -> None:
+        self.depth -= 1
+        if self.depth == 0:
+            self.seconds += time.perf_counter() - self._start
+
+
+def _run(outdir: str, job: Job) -> tuple[str | None, str | None, float, float]:
+    """(file, None, seconds, compiling) or (None, the error, seconds, compiling): seconds of this
+    run's own time, and the part of them numba spent compiling (the first run of a kernel family
+    on a cold cache; no later run pays it again)."""
+    start, timer = time.monotonic(), CompileTimer()
+    with numba_event.install_listener("numba:compile", timer):
+        try:
+            path, err = str(run_cached(Path(outdir), job.solver, job.scene, job.config, job.overrides, job.half)), None
+        except Exception as exc:  # reported with the job's parameters; the sweep goes on
+            path, err = None, f"{type(exc).__name__}: {exc}"
+    return path, err, time.monotonic() - start, timer.seconds
 
 
 def _one_thread(fn: Callable, *args: object) -> object:
@@ -181,8 +205,11 @@ class Progress:
     sizes alone cannot price it. A kind's price is seconds = a + b work, fitted to its finished
     runs in relative terms (`affine_price`): a run's set-up, kernel loading and file write cost
     seconds whatever its size, so a rate per unit work taken from the large runs, which the sweep
-    runs first, priced the small last runs at a third of their time. Until every kind still to run
-    has had a run finish, the line says which kinds it waits for instead of a guess."""
+    runs first, priced the small last runs at a third of their time. A run is priced without the
+    seconds numba spent compiling in it: on a cold cache the first run of each kind compiles its
+    kernels, which no later run does again (priced with them, a clean build's prefetch overshot
+    by up to 82 %). Until every kind still to run has had a run finish, the line says which kinds
+    it waits for instead of a guess."""
 
     def __init__(self, todo: list[Job], workers: int = 1, work: dict | None = None):
         self.work = work if work is not None else {j: job_work(j) for j in todo}
@@ -200,11 +227,12 @@ class Progress:
         cost = sum(price[self.kind[j]][0] + price[self.kind[j]][1] * self.work[j] for j in self.left)
         return cost / min(self.workers, max(1, len(self.left)))
 
-    def finished(self, job: Job, seconds: float) -> None:
-        """`job` finished after `seconds` of its own (its worker's) time."""
+    def finished(self, job: Job, seconds: float, compiling: float = 0.0) -> None:
+        """`job` finished after `seconds` of its own (its worker's) time, `compiling` of them in
+        numba's compiler."""
         self.n += 1
         self.left.discard(job)
-        self.spent.setdefault(self.kind[job], []).append((seconds, self.work[job]))
+        self.spent.setdefault(self.kind[job], []).append((max(seconds - compiling, 1e-3), self.work[job]))
         elapsed = time.monotonic() - self.start
         left = self.estimate()
         if not self.left:
@@ -232,16 +260,16 @@ def run_jobs(outdir: Path, jobs: list[Job], scheduler: str | None = None) -> dic
         if client is None:
             for j in todo:
                 results[j] = _run(str(outdir), j)
-                progress.finished(j, results[j][2])
+                progress.finished(j, *results[j][2:])
         else:
             from dask.distributed import as_completed
             futures = {client.submit(_one_thread, _run, str(outdir), j, pure=False): j for j in todo}
             for fut in as_completed(futures):
                 results[futures[fut]] = fut.result()
-                progress.finished(futures[fut], results[futures[fut]][2])
+                progress.finished(futures[fut], *results[futures[fut]][2:])
     out = {}
     for j in dict.fromkeys(jobs):
-        path, err, _ = results.get(j, (str(cached_path(outdir, j.solver, j.scene, j.config, j.overrides, j.half)), None, 0.0))
+        path, err = results.get(j, (str(cached_path(outdir, j.solver, j.scene, j.config, j.overrides, j.half)), None))[:2]
         if err:
             print(f"  FAILED {j.solver} {j.scene} config={j.config} overrides={j.overrides}: {err}", file=sys.stderr)
         else:

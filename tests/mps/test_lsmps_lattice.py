@@ -109,3 +109,22 @@ def test_only_the_rows_the_stencil_cannot_apply_are_built():
     crun = mps.MPSRun(cracked, mps.MPSConfig(spacing=0.01, scheme="lsmps"))
     frame = crun.stencil.nz * crun.stencil.nx - (crun.stencil.nz - 4) * (crun.stencil.nx - 4)
     assert len(crun.scheme.op.own) > frame + len(crun.face_copies)
+
+
+@pytest.mark.parametrize("dims, layout", [(2, "node"), (2, "cell"), (3, "node")])
+def test_the_even_stencil_is_the_whole_stencil(dims, layout):
+    """The interior operator holds only second derivatives, so on the lattice's symmetric
+    neighbourhood its blocks are even (B_-k = B_k) and K applies them once per pair of offsets
+    (mps._lsmps, `even`); that path is the one the runs take (B_even set), and it gives the whole
+    stencil's K y to rounding (1e-12 of the largest value) on random fields, including where the
+    own rows take over. The test above holds the runs to the bond lists through this path too.
+    y_i counted once instead of twice in the even sum fails both (seen)."""
+    scene = next(s for label, s in SCENES if label == ("3D box, force" if dims == 3 else "Lamb's block"))
+    run = mps.MPSRun(scene, mps.MPSConfig(spacing=0.01 if scene.geometry.Lx < 2 else 0.05, scheme="lsmps", layout=layout))
+    op = run.scheme.op
+    assert op.B_even is not None and len(op.B_even) == len(op.off) // 2
+    y = np.random.default_rng(2).standard_normal((dims, len(run.x0)))
+    even, whole = np.zeros((len(run.x0), dims)), np.zeros((len(run.x0), dims))
+    op.apply(y, even)
+    op._blocks(y, op.B, op.B_own, whole)
+    np.testing.assert_allclose(even, whole, rtol=0, atol=1e-12 * np.abs(whole).max())

@@ -1,11 +1,13 @@
 """The dask sweep: runs on a LocalCluster, skips finished runs, reports failures without stopping."""
 import os
+import time
 from pathlib import Path
 
 import numba
 import numpy as np
 import pytest
 import xarray as xr
+from numba.core import event
 
 from studies import sweep
 from studies.common import cached_path
@@ -98,6 +100,59 @@ def test_progress_prices_the_runs_fixed_costs(monkeypatch, capsys):
     errors = _replayed_errors(jobs, work, cost, monkeypatch, 0.5, 0.05)
     capsys.readouterr()
     assert errors and max(abs(e) for e in errors) <= 0.3, errors
+
+
+def test_progress_prices_runs_without_their_compiling(monkeypatch, capsys):
+    """On a cold cache the first run of each kind compiles its kernels (here 60 s for the particle
+    kind, 40 s for the FDM one: runs of 1 and 20 s per unit of work, sizes 1-8, as above), which
+    no later run pays again. Told the compile seconds, every estimate from the moment each kind has
+    been priced until a tenth is left is within 30 % of the true time left; priced with the compile
+    (Progress.finished without it) the same sweep is off by more than 30 % there (seen)."""
+    rng = np.random.default_rng(3)
+    jobs = [Job("fdm", f"f{k}", {"order": 2}) for k in range(10)] + [Job("mps", f"m{k}", {"scheme": "lsmps"}) for k in range(10)]
+    work = {j: float(rng.uniform(1, 8)) for j in jobs}
+    order = sweep.schedule(jobs, work)
+    compiling = {next(j for j in order if j.solver == s): c for s, c in (("mps", 60.0), ("fdm", 40.0))}
+    cost = {j: work[j] * (20.0 if j.solver == "mps" else 1.0) + compiling.get(j, 0.0) for j in jobs}
+    errors = {}
+    for told in (True, False):
+        now, spent, total = [0.0], 0.0, sum(cost.values())
+        monkeypatch.setattr(sweep.time, "monotonic", lambda: now[0])
+        progress = sweep.Progress(jobs, workers=1, work=work)
+        errors[told] = []
+        for j in order:
+            now[0] += cost[j]
+            spent += cost[j]
+            progress.finished(j, cost[j], compiling.get(j, 0.0) if told else 0.0)
+            left = progress.estimate()
+            if left is not None and total - spent >= 0.1 * total:
+                errors[told].append(left / (total - spent) - 1)
+    capsys.readouterr()
+    assert errors[True] and max(abs(e) for e in errors[True]) <= 0.3, errors[True]
+    assert max(abs(e) for e in errors[False]) > 0.3, errors[False]
+
+
+def test_the_compile_timer_counts_compiles_once_and_not_cache_loads():
+    """sweep.CompileTimer, as _run installs it: a new kernel that calls another new one is counted
+    once (its compile holds its callee's), within the first call's time; a second call, which
+    compiles nothing, adds nothing."""
+    @numba.njit
+    def inner(x):
+        return np.sin(x) * 2.0
+
+    @numba.njit
+    def outer(x):
+        return inner(x) + np.cos(x).sum()
+
+    timer = sweep.CompileTimer()
+    with event.install_listener("numba:compile", timer):
+        t0 = time.perf_counter()
+        outer(np.ones(3))
+        first = time.perf_counter() - t0
+        counted = timer.seconds
+        outer(np.ones(3))
+    assert 0.05 < counted <= first, (counted, first)
+    assert timer.seconds == counted and timer.depth == 0
 
 
 def test_a_sweep_cluster_has_no_dashboard_unless_asked(monkeypatch, capsys):
