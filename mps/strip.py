@@ -91,27 +91,97 @@ def symmetric_basis(rows: int) -> np.ndarray:
     return np.array(out).T
 
 
+def reduced_blocks(K: np.ndarray, basis: np.ndarray) -> np.ndarray:
+    """basis.T K_d basis per column offset d: the blocks of A(k) on the symmetric motions, formed
+    once per strip (A(k) is then a phase-weighted sum of small matrices)."""
+    return np.einsum("ia,dij,jb->dab", basis, K, basis, optimize=True)
+
+
+def bloch_matrix(Kb: np.ndarray, k: float, l0: float) -> np.ndarray:
+    """A(k) = sum_d K_d exp(-i k d l0) on the symmetric motions."""
+    reach = (Kb.shape[0] - 1) // 2
+    return np.tensordot(np.exp(-1j * k * l0 * np.arange(-reach, reach + 1)), Kb, 1)
+
+
+def s0_mode(A: np.ndarray, uniform: np.ndarray) -> tuple[complex, np.ndarray]:
+    """(eigenvalue, unit eigenvector) of A's S0 mode: of its eigenmodes, the one most like a uniform
+    ux across the thickness (S0 at these frequencies; a scheme's spurious low modes, such as
+    TLSPH's hourglass modes, are not)."""
+    eig, vec = np.linalg.eig(A)
+    vec /= np.linalg.norm(vec, axis=0)
+    best = int(np.argmax(np.abs(uniform @ vec)))
+    return complex(eig[best]), vec[:, best]
+
+
+def matrix_scale(A: np.ndarray) -> float:
+    """|A|_1, the scale of an eigenvalue's rounding."""
+    return float(np.abs(A).sum(axis=0).max())
+
+
+def followed_mode(A: np.ndarray, value: complex, vec: np.ndarray) -> tuple[complex, np.ndarray] | None:
+    """The eigenpair of A nearest the pair (value, vec) of a nearby A, by Rayleigh-quotient inverse
+    iteration (each step one linear solve, against the full eigendecomposition's ~10x), or None when
+    it does not settle in 8 steps: to 1e-13 of |A|, the rounding any method leaves in an eigenvalue
+    of A (S0's is ~1e-10 of |A| on the finest strips, so it carries ~1e-6 relative rounding
+    whichever way it is found). It can settle on another mode; s0_phase_speed checks the root it
+    finds against s0_mode."""
+    eye, scale = np.eye(len(A)), matrix_scale(A)
+    for _ in range(8):
+        try:
+            x = np.linalg.solve(A - value * eye, vec)
+        except np.linalg.LinAlgError:  # value is an eigenvalue to rounding
+            return value, vec
+        vec = x / np.linalg.norm(x)
+        new = complex(np.vdot(vec, A @ vec))
+        if abs(new - value) <= 1e-13 * scale:
+            return new, vec
+        value = new
+    return None
+
+
 def s0_omega(K: np.ndarray, basis: np.ndarray, k: float, l0: float) -> float:
-    """omega [rad/s] of the S0 branch at wavenumber k [rad/m]: of the symmetric eigenmodes of A(k),
-    the one most like a uniform ux across the thickness (S0 at these frequencies; a scheme's
-    spurious low modes, such as TLSPH's hourglass modes, are not)."""
-    reach = (K.shape[0] - 1) // 2
-    A = sum(K[d + reach] * np.exp(-1j * k * d * l0) for d in range(-reach, reach + 1))
-    eig, vec = np.linalg.eig(basis.T @ A @ basis)
+    """omega [rad/s] of the S0 branch at wavenumber k [rad/m] (s0_mode of A(k))."""
     uniform = basis.T @ np.tile([1.0, 0.0, 0.0], basis.shape[0] // 3)
-    likeness = np.abs(uniform @ vec) / np.linalg.norm(vec, axis=0)
-    return math.sqrt(max(float(eig[np.argmax(likeness)].real), 0.0))
+    value, _ = s0_mode(bloch_matrix(reduced_blocks(K, basis), k, l0), uniform)
+    return math.sqrt(max(value.real, 0.0))
 
 
 def s0_phase_speed(material: Material, config: MPSConfig, rows: int, freqs: ArrayLike) -> np.ndarray:
-    """S0 phase speed [m/s] of a free strip of `rows` particle rows at `freqs` [Hz]."""
+    """S0 phase speed [m/s] of a free strip of `rows` particle rows at `freqs` [Hz]. The root of
+    omega_S0(k) = 2 pi f is found with the S0 mode followed from the last wavenumber tried
+    (followed_mode) inside a bracket 10 % either side of the last speed (of S0's low-frequency limit
+    at first; the whole range of speeds when that holds no root), s0_mode where nothing was
+    followed and at the root: where the followed mode is not S0 there, the root is found again with
+    s0_mode throughout."""
     K = column_blocks(material, config, rows)
     basis = symmetric_basis(rows)
+    Kb = reduced_blocks(K, basis)
+    uniform = basis.T @ np.tile([1.0, 0.0, 0.0], basis.shape[0] // 3)
     cp, cs, l0 = material.cp(2), material.cs(), config.spacing
+    last: list = []  # the last (k, value, vec, |A|) evaluated
+
+    def omega2(k: float, follow: bool) -> float:
+        A = bloch_matrix(Kb, k, l0)
+        pair = followed_mode(A, *last[1:3]) if follow and last and abs(k - last[0]) < 0.25 * k else None
+        last[:] = (k, *(pair or s0_mode(A, uniform)), matrix_scale(A))
+        return last[1].real
+
     out = []
+    speed = 2 * cs * math.sqrt(1 - (cs / cp) ** 2)  # S0's low-frequency limit: the first guess
     for f in np.atleast_1d(np.asarray(freqs, float)):
         w = 2 * math.pi * f
-        g = lambda k: s0_omega(K, basis, k, l0) - w
-        k = brentq(g, w / (1.5 * cp), min(w / (0.3 * cs), 0.5 * math.pi / l0), xtol=1e-13 * w / cs)
-        out.append(w / k)
+        near = (w / speed / 1.1, w / speed * 1.1)  # within 10 % of the guess, else the whole range
+        wide = (w / (1.5 * cp), min(w / (0.3 * cs), 0.5 * math.pi / l0))
+        for follow in (True, False):
+            bracket = near if (omega2(near[0], follow) - w * w) * (omega2(near[1], follow) - w * w) < 0 else wide
+            try:
+                k = brentq(lambda k: omega2(k, follow) - w * w, *bracket, xtol=1e-10 * w / cs)
+            except ValueError:  # no root in the whole range: the followed mode was not S0
+                if follow:
+                    continue
+                raise
+            if not follow or abs(omega2(k, True) - omega2(k, False)) <= 1e-11 * last[3]:  # followed, then s0_mode's
+                break
+        speed = w / k
+        out.append(speed)
     return np.array(out)

@@ -1,11 +1,12 @@
 """The S0 speed of the particle strip from its Bloch-periodic eigenproblem (mps/strip.py)."""
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 import mps
 from compare import guided_wave_speeds
 from compare.speeds import s0_dispersion
-from mps import MPSConfig
+from mps import MPSConfig, strip
 from mps.strip import s0_phase_speed, symmetric_basis
 from scene import load_scene
 
@@ -62,3 +63,39 @@ def test_eigen_s0_agrees_with_the_line_measurement_of_a_transient_run():
     eigen = s0_phase_speed(MAT, MPSConfig(spacing=0.01), round(T / 0.01) + 1, FREQS)
     line = guided_wave_speeds(mps.solve(SCENE, MPSConfig(spacing=0.01)), "middle", FREQS, T).phase_velocity.values
     assert np.all(np.abs(line / eigen - 1) < 6e-3), line / eigen - 1
+
+
+def _eigen_root(cfg, rows, f):
+    """The S0 root by the whole eigendecomposition at every wavenumber (strip.s0_omega) over the
+    whole range of speeds: the reference for the followed mode."""
+    K, basis, w = strip.column_blocks(MAT, cfg, rows), symmetric_basis(rows), 2 * np.pi * f
+    k = brentq(lambda k: strip.s0_omega(K, basis, k, cfg.spacing) - w, w / (1.5 * MAT.cp(2)),
+               min(w / (0.3 * MAT.cs()), 0.5 * np.pi / cfg.spacing), xtol=1e-13 * w / MAT.cs())
+    return w / k
+
+
+@pytest.mark.parametrize("scheme", ["paper", "corrected", "tlsph", "lsmps"])
+def test_the_followed_s0_root_is_the_eigendecompositions_root(scheme):
+    """s0_phase_speed follows the S0 mode by inverse iteration between wavenumbers; its speeds equal
+    the roots found with the whole eigendecomposition at every wavenumber to 1e-9 (measured
+    1e-13-2e-11 on the finest strips), each scheme, both layouts."""
+    for layout, rows in (("node", 20), ("cell", 19)):
+        cfg = MPSConfig(spacing=0.01, scheme=scheme, layout=layout)
+        speeds = s0_phase_speed(MAT, cfg, rows, FREQS)
+        np.testing.assert_allclose(speeds, [_eigen_root(cfg, rows, f) for f in FREQS], rtol=1e-9, atol=0)
+
+
+def test_a_followed_mode_that_is_not_s0_is_caught_at_the_root(monkeypatch):
+    """When the inverse iteration settles on another symmetric mode (forced here: it returns the
+    eigenpair next above S0's), the check at the root against the whole eigendecomposition finds it
+    and the root is found again: the speeds are still S0's. Without that check they are not (seen)."""
+    def another_mode(A, value, vec):
+        eig, vecs = np.linalg.eig(A)
+        s0 = strip.s0_mode(A, strip.symmetric_basis(20).T @ np.tile([1.0, 0.0, 0.0], 20))[0]
+        above = np.flatnonzero(eig.real > s0.real * (1 + 1e-6))
+        j = above[np.argmin(eig.real[above])]
+        return complex(eig[j]), vecs[:, j] / np.linalg.norm(vecs[:, j])
+
+    cfg = MPSConfig(spacing=0.01)
+    monkeypatch.setattr(strip, "followed_mode", another_mode)
+    np.testing.assert_allclose(s0_phase_speed(MAT, cfg, 20, FREQS), [_eigen_root(cfg, 20, f) for f in FREQS], rtol=1e-9)
