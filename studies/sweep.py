@@ -158,16 +158,18 @@ def job_work(job: Job) -> float:
 
 
 def job_kind(job: Job) -> tuple:
-    """Runs whose cost per unit of work (job_work) is alike: one solver and scheme or order, and
-    whether the body has cracks (the MPS's cracked runs take its bond-list passes, 2-3x the
-    lattice passes' cost per particle-step: priced as one kind, the full prefetch's first cracked
-    paper-scheme run raised its estimate from 2802 to 4287 s left)."""
+    """Runs whose cost per unit of work (job_work) is alike: one solver and scheme or order, the
+    dimension, and whether the body has cracks (the MPS's cracked runs take its bond-list passes,
+    2-3x the lattice passes' cost per particle-step: priced as one kind, the full prefetch's first
+    cracked paper-scheme run raised its estimate from 2802 to 4287 s left; a 3D run costs 7-12x a
+    2D one per unit of work, FDM o4 and lsmps alike, in the clean build of c8cc18a)."""
     try:
-        cracked = "cracked" if load_scene(job.scene, job.overrides or {}).cracks else ""
+        scene = load_scene(job.scene, job.overrides or {})
+        cracked, dim = ("cracked" if scene.cracks else ""), f"{scene.dim}D"
     except Exception:  # a job that cannot be loaded still runs (and reports its own error)
-        cracked = ""
+        cracked, dim = "", ""
     return (job.solver, job.config.get("scheme", "paper") if job.solver == "mps" else job.config.get("order", 2),
-            job.config.get("layout", ""), job.config.get("dtype", ""), cracked)
+            job.config.get("layout", ""), job.config.get("dtype", ""), cracked, dim)
 
 
 def schedule(todo: list[Job], work: dict[Job, float], kind: dict[Job, tuple] | None = None) -> list[Job]:
@@ -217,14 +219,29 @@ class Progress:
         self.left = set(todo)
         self.workers = max(1, workers)
         self.spent: dict[tuple, list[tuple[float, float]]] = {}   # kind -> (seconds, work) of its finished runs
+        self.seconds: dict[Job, float] = {}                        # each finished run's priced seconds
         self.n, self.start = 0, time.monotonic()
 
     def estimate(self) -> float | None:
-        """Seconds left, or None while a kind still to run has no finished run to price it."""
+        """Seconds left, or None while a kind still to run has no finished run to price it. A run
+        left is priced by the finished runs of its kind on the same scene where there are any (their
+        own fit, or with one run its kind's fixed part and the rest per unit of work), else by its
+        kind's fit: a scene can cost per unit of work what its size does not say (the receivers
+        sampled every step that keep the FDM from blocking its steps cost the Lamb scenes 3-25x the
+        plate's per unit of work)."""
         if any(self.kind[j] not in self.spent for j in self.left):
             return None
         price = {kind: affine_price(done) for kind, done in self.spent.items()}  # one fit per kind, not per run left
-        cost = sum(price[self.kind[j]][0] + price[self.kind[j]][1] * self.work[j] for j in self.left)
+        own: dict[tuple, list[tuple[float, float]]] = {}
+        for j, seconds in self.seconds.items():
+            own.setdefault((self.kind[j], j.scene), []).append((seconds, self.work[j]))
+        for (kind, scene), done in own.items():
+            if len(done) == 1:
+                a = min(price[kind][0], done[0][0])
+                own[kind, scene] = (a, (done[0][0] - a) / done[0][1])
+            else:
+                own[kind, scene] = affine_price(done)
+        cost = sum(a + b * self.work[j] for j in self.left for a, b in [own.get((self.kind[j], j.scene), price[self.kind[j]])])
         return cost / min(self.workers, max(1, len(self.left)))
 
     def finished(self, job: Job, seconds: float, compiling: float = 0.0) -> None:
@@ -232,7 +249,8 @@ class Progress:
         numba's compiler."""
         self.n += 1
         self.left.discard(job)
-        self.spent.setdefault(self.kind[job], []).append((max(seconds - compiling, 1e-3), self.work[job]))
+        self.seconds[job] = max(seconds - compiling, 1e-3)
+        self.spent.setdefault(self.kind[job], []).append((self.seconds[job], self.work[job]))
         elapsed = time.monotonic() - self.start
         left = self.estimate()
         if not self.left:

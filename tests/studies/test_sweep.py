@@ -86,6 +86,30 @@ def test_cracked_runs_are_their_own_kind():
     assert job_kind(cracked) != job_kind(plain) == job_kind(Job("mps", "uenishi2009_smooth", {"scheme": "paper"}))
 
 
+def test_3d_runs_are_their_own_kind():
+    """A 3D run is priced apart from the 2D runs of the same solver and scheme or order (7-12x their
+    cost per unit of work in a clean build)."""
+    from studies.sweep import job_kind
+    for solver, config in (("fdm", {"order": 4}), ("mps", {"scheme": "lsmps"})):
+        assert job_kind(Job(solver, "uenishi2009_3d_smooth", config)) != job_kind(Job(solver, "uenishi2009_smooth", config))
+
+
+def test_progress_prices_each_scene_of_a_kind_by_its_own_runs(monkeypatch, capsys):
+    """Two scenes of one kind, one costing 10x the other per unit of work (as the FDM's Lamb scenes,
+    whose receivers sampled every step keep it from blocking its steps, against the plate), 15
+    runs each of sizes 1-8 and 0.5 s fixed: from half the true cost spent until a tenth is left,
+    every estimate is within 30 % of the true time left. Priced by the kind's fit alone (each
+    scene's own runs left out), the same sweep is off by more than 30 % there (seen: up to 267 %)."""
+    rng = np.random.default_rng(11)
+    jobs = [Job("fdm", scene, {"order": 2, "spacing": k}) for scene in ("fast_scene", "slow_scene") for k in range(15)]
+    work = {j: float(rng.uniform(1, 8)) for j in jobs}
+    cost = {j: 0.5 + work[j] * (10.0 if j.scene == "slow_scene" else 1.0) for j in jobs}
+    assert len({sweep.job_kind(j) for j in jobs}) == 1
+    errors = _replayed_errors(jobs, work, cost, monkeypatch, 0.5, 0.1)
+    capsys.readouterr()
+    assert errors and max(abs(e) for e in errors) <= 0.3, errors
+
+
 def test_progress_prices_the_runs_fixed_costs(monkeypatch, capsys):
     """Runs that cost a fixed part beside their size (set-up, kernel loading, the file's write: 3 s
     an FDM run, 5 s a particle run, plus 1 and 20 s per unit of work), sizes log-uniform over
