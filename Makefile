@@ -92,10 +92,11 @@ report: $(PREFETCHED)
 	$(BIN)/python -m report --studies $(RESULTS) --out $(REPORT_HTML)
 
 # the longest first, so that no long study starts last beside an idle core: stability (its own
-# solver calls, not runs, so not prefetched), then the analysis-heavy layouts, mps_variants and
-# convergence (study walls 305, 131, 97 and 93 s side by side in the clean full build of f78c611,
-# where mps_variants, taken in registry order, started last and ran alone for its last 80 s)
-FIRST_STUDIES := stability layouts mps_variants convergence
+# solver calls, not runs, so not prefetched), then claims, which mps_variants needs, then the
+# analysis-heavy mps_variants, layouts and convergence (in the clean full build of c8cc18a, with
+# claims not named here, make started convergence before mps_variants, which then ran alone for
+# its last 70 s: study walls stability 249, layouts 111, convergence 107, mps_variants 75, claims 41 s)
+FIRST_STUDIES := stability claims mps_variants layouts convergence
 studies: $(foreach s,$(FIRST_STUDIES) $(filter-out $(FIRST_STUDIES),$(STUDIES)),$(RESULTS)/$(s)/result.nc)
 
 bench: $(STAMP)

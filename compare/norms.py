@@ -26,11 +26,31 @@ def same_scene(a: xr.Dataset, b: xr.Dataset) -> None:
         raise SchemaError(f"the two runs are of different scenes (they differ in {diff}); compare runs of one scene")
 
 
+def sub_grid(fine: np.ndarray, coarse: np.ndarray) -> slice | None:
+    """The slice of the coordinates `fine` (ascending, uniform) that are the coordinates `coarse`
+    to 1e-9 of fine's spacing (a finer grid whose nodes include the coarser one's), or None."""
+    if len(fine) < 2 or len(coarse) < 2:
+        return None
+    h = float(fine[1] - fine[0])
+    start, step = round(float(coarse[0] - fine[0]) / h), round(float(coarse[1] - coarse[0]) / h)
+    index = start + step * np.arange(len(coarse))
+    if start < 0 or step < 1 or index[-1] >= len(fine) or not np.allclose(fine[index], coarse, rtol=0, atol=1e-9 * abs(h)):
+        return None
+    return slice(start, int(index[-1]) + 1, step)
+
+
+def _nearest(times: np.ndarray, wanted: list[float]) -> np.ndarray | slice:
+    """Indices of the times nearest each wanted one (slice(None) when that is every time, in order)."""
+    index = np.array([int(np.argmin(np.abs(times - t))) for t in wanted], dtype=np.int64)
+    return slice(None) if np.array_equal(index, np.arange(len(times))) else index
+
+
 def common_points(a: xr.Dataset, b: xr.Dataset, var: str) -> tuple[xr.DataArray, xr.DataArray]:
     """Both runs' `var` on the coarser run's reference points and the snapshot times they share.
 
-    The finer run is interpolated linearly (xarray.interp) onto the coarser run's nodes; times are
-    matched to within half the larger time step."""
+    The finer run is interpolated linearly (xarray.interp) onto the coarser run's nodes, or read at
+    them where its grid holds them (sub_grid: what linear interpolation gives there, without its
+    cost); times are matched to within half the larger time step."""
     for ds in (a, b):
         if var not in ds:
             raise SchemaError(f"variable {var!r} is missing from a {ds.attrs.get('solver', '?')} run; "
@@ -41,10 +61,14 @@ def common_points(a: xr.Dataset, b: xr.Dataset, var: str) -> tuple[xr.DataArray,
     times = [t for t in coarse.time.values if np.min(np.abs(fine.time.values - t)) <= tol]
     if not times:
         raise SchemaError("the two runs share no snapshot time; give both the same output.snapshot_times")
-    fc = coarse[var].sel(time=times, method="nearest")
-    ff = fine[var].sel(time=times, method="nearest").assign_coords(time=fc.time)
+    fc = coarse[var].isel(time=_nearest(coarse.time.values, times))
+    ff = fine[var].isel(time=_nearest(fine.time.values, times)).assign_coords(time=fc.time)
     if not all(fine.sizes[d] == coarse.sizes[d] and np.allclose(fine[d], coarse[d], rtol=0, atol=1e-12) for d in spatial):
-        ff = ff.interp({d: coarse[d] for d in spatial})
+        nodes = {d: sub_grid(fine[d].values, coarse[d].values) for d in spatial}
+        if all(s is not None for s in nodes.values()):
+            ff = ff.isel(nodes).assign_coords({d: coarse[d] for d in spatial})
+        else:
+            ff = ff.interp({d: coarse[d] for d in spatial})
     return (fc, ff) if coarse is a else (ff, fc)
 
 

@@ -6,7 +6,7 @@ import xarray as xr
 
 from compare import energy_drift, envelope_pick, error_norms, head_wave_picks, head_wave_time
 from compare.focusing import focusing
-from compare.norms import energy_norm_error, trace_error, window_error
+from compare.norms import common_points, energy_norm_error, sub_grid, trace_error, window_error
 from compare.picks import first_lobe_lag, peak_pick
 from compare.speeds import line_group_velocity, line_phase_velocity, rayleigh_lamb_symmetric, s0_dispersion, s0_group_velocity
 from compare.strain import boundary_deficit
@@ -60,6 +60,36 @@ def test_norms_are_zero_against_itself_and_scale_exactly():
     mixed = synthetic_run(lambda X, Z, t: scale(t) * wave(X, Z, t), lambda X, Z, t: scale(t) * 0.5 * wave(Z, X, t))
     n1, n2 = (sum(float((c.sel(time=t) ** 2).sum()) for c in (ref.ux, ref.uz)) for t in (t1, t2))
     assert window_error(mixed, ref) == pytest.approx(np.sqrt((d ** 2 * n1 + 4 * d ** 2 * n2) / (n1 + n2)), rel=1e-10)
+
+
+def _grid_run(h, nz, nx, z0=0.0, x0=0.0, times=(0.1, 0.2)):
+    """A shared-schema run of ux = wave, uz = wave(Z, X) on nz x nx nodes of spacing h from (z0, x0)."""
+    z, x = z0 + np.arange(nz) * h, x0 + np.arange(nx) * h
+    Z, X = np.meshgrid(z, x, indexing="ij")
+    snaps = {"ux": np.array([wave(X, Z, t) for t in times]), "uz": np.array([wave(Z, X, t) for t in times])}
+    return build_dataset("fdm", to_json(SCENE), "{}", {"z": z, "x": x}, np.array(times), snaps, None, None,
+                         {"dt": 0.004, "n_steps": 100, "wall_time_s": 0.0, "spacing": h})
+
+
+def test_a_finer_grid_is_read_at_the_coarser_grids_nodes():
+    """common_points on a finer grid whose nodes hold the coarser one's (h/2, h/4, and a finer grid
+    reaching past the coarse one on both sides) gives the field at the coarse nodes exactly, as
+    linear interpolation would, at the snapshot times both hold (the finer run has one more); a
+    finer grid offset by a third of its spacing (no common nodes) is interpolated, as xarray.interp
+    gives it. An off-by-one in the nodes' start, or a stride of one, fails it (seen)."""
+    coarse = _grid_run(H, 20, 101)
+    for fine in (_grid_run(H / 2, 39, 201, times=(0.1, 0.15, 0.2)), _grid_run(H / 4, 77, 401),
+                 _grid_run(H / 2, 43, 205, z0=-2 * H / 2, x0=-2 * H / 2)):
+        for var in ("ux", "uz"):
+            c, f = common_points(coarse, fine, var)
+            assert f.shape == c.shape and list(f.time.values) == [0.1, 0.2]
+            np.testing.assert_allclose(f.values, c.values, rtol=0, atol=1e-15)
+    shifted = _grid_run(H / 2, 38, 200, z0=H / 6, x0=H / 6)
+    assert sub_grid(shifted.x.values, coarse.x.values) is None
+    c, f = common_points(coarse, shifted, "ux")
+    interior = {"z": coarse.z[1:-1], "x": coarse.x[1:-1]}
+    np.testing.assert_allclose(f.sel(interior).values, shifted.ux.interp(interior).values, rtol=0, atol=1e-18)
+    assert window_error(_grid_run(H / 4, 77, 401), coarse) == 0.0
 
 
 def test_energy_norm_sees_a_gradient_error_that_l2_underweights():
