@@ -3,7 +3,7 @@
 A study computes its runs in its own sweep, and the studies run one after another (make), so each
 sweep ends with one worker finishing its last run while the others wait, and runs two studies
 read are computed by whichever comes first. Here the union of the runs every study's compute
-reads (its `runs(mode)`) goes into one sweep, the largest first (studies.sweep.schedule), into the
+reads (its `runs(mode)`) goes into one sweep, the largest first (studies.progress.schedule), into the
 run cache the studies then read; a study's own sweep finds its runs done. Nothing finished is
 computed again (the run cache's keys), so after an edit only the runs it touches are computed.
 The stability study's growth and limit calls and other direct solver calls are not runs; they stay

@@ -9,6 +9,7 @@ import pytest
 import xarray as xr
 from numba.core import event
 
+from studies import progress as time_left
 from studies import sweep
 from studies.common import cached_path
 from studies.sweep import Job, run_jobs
@@ -31,7 +32,7 @@ def test_sweep_runs_skips_and_survives_a_failure(tmp_path, capsys):
 
 
 def test_progress_prices_the_work_left_by_the_runs_that_finished(monkeypatch, capsys):
-    """A sweep of runs of known cost (studies.sweep.Progress): FDM runs at 1 s and particle runs at
+    """A sweep of runs of known cost (studies.time_left.Progress): FDM runs at 1 s and particle runs at
     20 s per unit of work, sizes 1-8, run in the sweep's order (the largest of each kind first,
     then largest first) on one worker with a clock that advances
     by each run's cost. Before a particle run has finished the line says it waits for one instead
@@ -42,9 +43,9 @@ def test_progress_prices_the_work_left_by_the_runs_that_finished(monkeypatch, ca
     work = {j: float(rng.uniform(1, 8)) for j in jobs}
     cost = {j: work[j] * (20.0 if j.solver == "mps" else 1.0) for j in jobs}
     now = [0.0]
-    monkeypatch.setattr(sweep.time, "monotonic", lambda: now[0])
-    progress = sweep.Progress(jobs, workers=1, work=work)
-    order = sweep.schedule(jobs, work)
+    monkeypatch.setattr(time_left.time, "monotonic", lambda: now[0])
+    progress = time_left.Progress(jobs, workers=1, work=work)
+    order = time_left.schedule(jobs, work)
     total, spent, checked = sum(cost.values()), 0.0, False
     for k, j in enumerate(order):
         now[0] += cost[j]
@@ -66,10 +67,10 @@ def _replayed_errors(jobs, work, cost, monkeypatch, start_share: float, stop_sha
     estimate's relative error at each finished run while the true time left lies between
     stop_share and start_share of the total."""
     now = [0.0]
-    monkeypatch.setattr(sweep.time, "monotonic", lambda: now[0])
-    progress = sweep.Progress(jobs, workers=1, work=work)
+    monkeypatch.setattr(time_left.time, "monotonic", lambda: now[0])
+    progress = time_left.Progress(jobs, workers=1, work=work)
     total, spent, errors = sum(cost.values()), 0.0, []
-    for j in sweep.schedule(jobs, work):
+    for j in time_left.schedule(jobs, work):
         now[0] += cost[j]
         spent += cost[j]
         progress.finished(j, cost[j])
@@ -81,17 +82,17 @@ def _replayed_errors(jobs, work, cost, monkeypatch, start_share: float, stop_sha
 def test_cracked_runs_are_their_own_kind():
     """A cracked plate's MPS run is priced apart from the uncracked plate's of the same scheme (its
     bond-list passes cost 2-3x per particle-step); the same scene without its cracks is not."""
-    from studies.sweep import job_kind
     cracked, plain = Job("mps", "crack_notch", {"scheme": "paper"}), Job("mps", "crack_notch", {"scheme": "paper"}, {"cracks": []})
-    assert job_kind(cracked) != job_kind(plain) == job_kind(Job("mps", "uenishi2009_smooth", {"scheme": "paper"}))
+    kind = time_left.job_kind
+    assert kind(cracked) != kind(plain) == kind(Job("mps", "uenishi2009_smooth", {"scheme": "paper"}))
 
 
 def test_3d_runs_are_their_own_kind():
     """A 3D run is priced apart from the 2D runs of the same solver and scheme or order (7-12x their
     cost per unit of work in a clean build)."""
-    from studies.sweep import job_kind
     for solver, config in (("fdm", {"order": 4}), ("mps", {"scheme": "lsmps"})):
-        assert job_kind(Job(solver, "uenishi2009_3d_smooth", config)) != job_kind(Job(solver, "uenishi2009_smooth", config))
+        kind = time_left.job_kind
+        assert kind(Job(solver, "uenishi2009_3d_smooth", config)) != kind(Job(solver, "uenishi2009_smooth", config))
 
 
 def test_progress_prices_each_scene_of_a_kind_by_its_own_runs(monkeypatch, capsys):
@@ -104,7 +105,7 @@ def test_progress_prices_each_scene_of_a_kind_by_its_own_runs(monkeypatch, capsy
     jobs = [Job("fdm", scene, {"order": 2, "spacing": k}) for scene in ("fast_scene", "slow_scene") for k in range(15)]
     work = {j: float(rng.uniform(1, 8)) for j in jobs}
     cost = {j: 0.5 + work[j] * (10.0 if j.scene == "slow_scene" else 1.0) for j in jobs}
-    assert len({sweep.job_kind(j) for j in jobs}) == 1
+    assert len({time_left.job_kind(j) for j in jobs}) == 1
     errors = _replayed_errors(jobs, work, cost, monkeypatch, 0.5, 0.1)
     capsys.readouterr()
     assert errors and max(abs(e) for e in errors) <= 0.3, errors
@@ -135,14 +136,14 @@ def test_progress_prices_runs_without_their_compiling(monkeypatch, capsys):
     rng = np.random.default_rng(3)
     jobs = [Job("fdm", f"f{k}", {"order": 2}) for k in range(10)] + [Job("mps", f"m{k}", {"scheme": "lsmps"}) for k in range(10)]
     work = {j: float(rng.uniform(1, 8)) for j in jobs}
-    order = sweep.schedule(jobs, work)
+    order = time_left.schedule(jobs, work)
     compiling = {next(j for j in order if j.solver == s): c for s, c in (("mps", 60.0), ("fdm", 40.0))}
     cost = {j: work[j] * (20.0 if j.solver == "mps" else 1.0) + compiling.get(j, 0.0) for j in jobs}
     errors = {}
     for told in (True, False):
         now, spent, total = [0.0], 0.0, sum(cost.values())
-        monkeypatch.setattr(sweep.time, "monotonic", lambda: now[0])
-        progress = sweep.Progress(jobs, workers=1, work=work)
+        monkeypatch.setattr(time_left.time, "monotonic", lambda: now[0])
+        progress = time_left.Progress(jobs, workers=1, work=work)
         errors[told] = []
         for j in order:
             now[0] += cost[j]
@@ -157,7 +158,7 @@ def test_progress_prices_runs_without_their_compiling(monkeypatch, capsys):
 
 
 def test_the_compile_timer_counts_compiles_once_and_not_cache_loads():
-    """sweep.CompileTimer, as _run installs it: a new kernel that calls another new one is counted
+    """time_left.CompileTimer, as _run installs it: a new kernel that calls another new one is counted
     once (its compile holds its callee's), within the first call's time; a second call, which
     compiles nothing, adds nothing."""
     @numba.njit
@@ -168,7 +169,7 @@ def test_the_compile_timer_counts_compiles_once_and_not_cache_loads():
     def outer(x):
         return inner(x) + np.cos(x).sum()
 
-    timer = sweep.CompileTimer()
+    timer = time_left.CompileTimer()
     with event.install_listener("numba:compile", timer):
         t0 = time.perf_counter()
         outer(np.ones(3))
@@ -233,7 +234,7 @@ def test_a_half_job_writes_the_whole_scenes_run_at_half_the_work(tmp_path):
     assert "upper half" in b.attrs["model"] and "model" not in a.attrs
     for v in ("trace_ux", "trace_uz", "trace_curl", "ux", "uz"):
         np.testing.assert_allclose(b[v].values, a[v].values, atol=1e-9 * float(np.abs(a[v]).max()), rtol=0)
-    assert sweep.job_work(half) < sweep.job_work(whole)  # the traces' memory is the same, the grid's half
+    assert time_left.job_work(half) < time_left.job_work(whole)  # the traces' memory is the same, the grid's half
     paper = Job("fdm", "uenishi2009_smooth", {"spacing": 0.01}, short, True)
     assert "model" not in xr.load_dataset(run_jobs(tmp_path, [paper], "serial")[paper]).attrs
 
