@@ -3,12 +3,15 @@ kind early, the price of a kind fitted to its finished runs, and the seconds num
 in a run, which no later run pays again."""
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 from numba.core import event as numba_event
 
+from mpsfdm.shared.lattice import node_counts
+from mpsfdm.shared.timeloop import output_bytes
 from scene import load_scene, make_config
 from scene.symmetry import mirror_model
 
@@ -47,13 +50,17 @@ class CompileTimer(numba_event.Listener):
 
 
 def job_work(job: Job) -> float:
-    """A job's size for the time-left estimate: its memory estimate times its step count
-    (the solver's work_estimate; 1 when the job cannot be sized)."""
+    """A job's size for the time-left estimate: its state's memory (the solver's work_estimate less
+    the snapshots and traces it keeps, which cost memory but next to no time) times its step count;
+    1 when the job cannot be sized. With the outputs counted, the paper plate's runs (snapshots
+    of the whole body) seemed 3x cheaper per unit of work than Lamb's block of the same kind."""
     try:
         module = SOLVERS[job.solver]
         scene, cfg = load_scene(job.scene, job.overrides or {}), make_config(job.scene, module.Config, job.config)
-        need, steps = module.work_estimate(mirror_model(scene, cfg.spacing)[0] if job.half else scene, cfg)
-        return max(need * steps, 1.0)
+        model = mirror_model(scene, cfg.spacing)[0] if job.half else scene
+        need, steps = module.work_estimate(model, cfg)
+        outputs = output_bytes(model, model.duration / steps, math.prod(node_counts(model, cfg.spacing).values()), steps)
+        return max((need - outputs) * steps, 1.0)
     except Exception:  # a job that cannot be sized still runs (and reports its own error)
         return 1.0
 

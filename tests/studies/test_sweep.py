@@ -111,6 +111,18 @@ def test_progress_prices_each_scene_of_a_kind_by_its_own_runs(monkeypatch, capsy
     assert errors and max(abs(e) for e in errors) <= 0.3, errors
 
 
+def test_a_runs_work_leaves_out_its_outputs():
+    """job_work sizes a run by its state, not by the snapshots and traces it keeps: the paper
+    plate's run with 40 more whole-body snapshots has the same work as without them (to 1e-9),
+    while its work estimate's memory grows by their bytes; a 4x finer spacing has about 4^2 x 4
+    the work. Counting the outputs (as before) fails the first (seen)."""
+    plain = Job("mps", "uenishi2009", {"spacing": 0.005})
+    snapshots = Job("mps", "uenishi2009", {"spacing": 0.005}, {"output.snapshot_steps": list(range(1, 41))})
+    assert time_left.job_work(snapshots) == pytest.approx(time_left.job_work(plain), rel=1e-9)
+    fine = time_left.job_work(Job("mps", "uenishi2009", {"spacing": 0.00125}))
+    assert 40 < fine / time_left.job_work(plain) < 90
+
+
 def test_progress_prices_the_runs_fixed_costs(monkeypatch, capsys):
     """Runs that cost a fixed part beside their size (set-up, kernel loading, the file's write: 3 s
     an FDM run, 5 s a particle run, plus 1 and 20 s per unit of work), sizes log-uniform over
