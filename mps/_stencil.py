@@ -127,6 +127,27 @@ def _is_forward(off, k):
 
 
 @nb.njit(inline="always")
+def _chunk_pairs(c, colour, nz, off):
+    """How many (row, offset) pairs chunk c of one colour holds: its rows (CHUNK_ROWS, fewer in the
+    last) times the offsets, row by row (_forward_span)."""
+    first = (2 * c + colour) * CHUNK_ROWS
+    return (min(nz, first + CHUNK_ROWS) - first) * off.shape[0]
+
+
+@nb.njit(inline="always")
+def _forward_span(q, c, colour, off, nz, nx):
+    """(k, m, i0, j0) of pair q of chunk c of one colour: offset k, and the m pairs (flat index of
+    i and of j at the first) it makes from the pair's row when k is a forward offset (m <= 0: none,
+    or not forward). The one rule of the passes' order: chunk by chunk, row by row, offset by offset."""
+    K = off.shape[0]
+    iz, k = (2 * c + colour) * CHUNK_ROWS + q // K, q % K
+    if not _is_forward(off, k):
+        return k, 0, 0, 0
+    _, m, i0, j0 = _row_span(off, k, iz, nz, nx)
+    return k, m, i0, j0
+
+
+@nb.njit(inline="always")
 def _add_both_ends(sums, i0, j0, b, sign_j, m):
     """sums[i0 + t] += b[t] and sums[j0 + t] += sign_j b[t], t < m (sign_j = 1: a symmetric bond
     term, -1: antisymmetric; two loops, so that a j end that overlaps the i end, dz = 0, does not
@@ -149,20 +170,16 @@ def lattice_pressure_2d(frame, nz, nx, off, r0o, w_d, coef_p, p):
     for colour in range(2):
         for c in prange(_chunks(nz, colour)):
             b = np.empty(nx, frame.dtype)
-            first = (2 * c + colour) * CHUNK_ROWS
-            for iz in range(first, min(nz, first + CHUNK_ROWS)):
-                for k in range(off.shape[0]):
-                    if not _is_forward(off, k):
-                        continue
-                    lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
-                    if m <= 0:
-                        continue
-                    xi, xj, zi, zj, ci, cj, si, sj = _pair_rows_2d(frame, i0, j0, m)
-                    r0x, r0z, wk = r0o[k, 0], r0o[k, 1], w_d[k]
-                    for t in range(m):
-                        ux, uz, rx, rz, _, _ = _bond_2d(xi, xj, zi, zj, ci, cj, si, sj, t, r0x, r0z)
-                        b[t] = (ux * rx + uz * rz) / math.sqrt(rx * rx + rz * rz) * wk
-                    _add_both_ends(p, i0, j0, b, 1.0, m)
+            for pair in range(_chunk_pairs(c, colour, nz, off)):
+                k, m, i0, j0 = _forward_span(pair, c, colour, off, nz, nx)
+                if m <= 0:
+                    continue
+                xi, xj, zi, zj, ci, cj, si, sj = _pair_rows_2d(frame, i0, j0, m)
+                r0x, r0z, wk = r0o[k, 0], r0o[k, 1], w_d[k]
+                for t in range(m):
+                    ux, uz, rx, rz, _, _ = _bond_2d(xi, xj, zi, zj, ci, cj, si, sj, t, r0x, r0z)
+                    b[t] = (ux * rx + uz * rz) / math.sqrt(rx * rx + rz * rz) * wk
+                _add_both_ends(p, i0, j0, b, 1.0, m)
     for i in prange(n):
         p[i] *= coef_p[i]
 
@@ -187,35 +204,31 @@ def lattice_force_2d(frame, p, nz, nx, off, r0o, w_p, w_d2, coef_a, coef_r, two_
             bt = np.empty(nx, frame.dtype)
             qx = np.empty(nx, frame.dtype)
             qz = np.empty(nx, frame.dtype)
-            first = (2 * c + colour) * CHUNK_ROWS
-            for iz in range(first, min(nz, first + CHUNK_ROWS)):
-                for k in range(off.shape[0]):
-                    if not _is_forward(off, k):
-                        continue
-                    lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
-                    if m <= 0:
-                        continue
-                    xi, xj, zi, zj, ci, cj, si, sj = _pair_rows_2d(frame, i0, j0, m)
-                    r0x, r0z, wp, wd2 = r0o[k, 0], r0o[k, 1], w_p[k], w_d2[k]
-                    for t in range(m):
-                        ux, uz, rx, rz, _, _ = _bond_2d(xi, xj, zi, zj, ci, cj, si, sj, t, r0x, r0z)
-                        q = wp / math.sqrt(rx * rx + rz * rz)
-                        bx[t] = two_mu * ux * wd2
-                        bz[t] = two_mu * uz * wd2
-                        bt[t] = (ux * rz - uz * rx) * wd2
-                        qx[t] = q * rx
-                        qz[t] = q * rz
-                    _add_both_ends(tq, i0, j0, bt, 1.0, m)
-                    pi, pj = p[i0:i0 + m], p[j0:j0 + m]
-                    axi, azi, axj, azj = ax[i0:i0 + m], az[i0:i0 + m], ax[j0:j0 + m], az[j0:j0 + m]
-                    for t in range(m):  # i end: p_ij = p_j (literal) or p_i + p_j
-                        pij = pj[t] if literal_pj else pi[t] + pj[t]
-                        axi[t] += bx[t] - pij * qx[t]
-                        azi[t] += bz[t] - pij * qz[t]
-                    for t in range(m):  # j end: u and r change sign; p_ji = p_i (literal) or p_i + p_j
-                        pji = pi[t] if literal_pj else pi[t] + pj[t]
-                        axj[t] += pji * qx[t] - bx[t]
-                        azj[t] += pji * qz[t] - bz[t]
+            for pair in range(_chunk_pairs(c, colour, nz, off)):
+                k, m, i0, j0 = _forward_span(pair, c, colour, off, nz, nx)
+                if m <= 0:
+                    continue
+                xi, xj, zi, zj, ci, cj, si, sj = _pair_rows_2d(frame, i0, j0, m)
+                r0x, r0z, wp, wd2 = r0o[k, 0], r0o[k, 1], w_p[k], w_d2[k]
+                for t in range(m):
+                    ux, uz, rx, rz, _, _ = _bond_2d(xi, xj, zi, zj, ci, cj, si, sj, t, r0x, r0z)
+                    q = wp / math.sqrt(rx * rx + rz * rz)
+                    bx[t] = two_mu * ux * wd2
+                    bz[t] = two_mu * uz * wd2
+                    bt[t] = (ux * rz - uz * rx) * wd2
+                    qx[t] = q * rx
+                    qz[t] = q * rz
+                _add_both_ends(tq, i0, j0, bt, 1.0, m)
+                pi, pj = p[i0:i0 + m], p[j0:j0 + m]
+                axi, azi, axj, azj = ax[i0:i0 + m], az[i0:i0 + m], ax[j0:j0 + m], az[j0:j0 + m]
+                for t in range(m):  # i end: p_ij = p_j (literal) or p_i + p_j
+                    pij = pj[t] if literal_pj else pi[t] + pj[t]
+                    axi[t] += bx[t] - pij * qx[t]
+                    azi[t] += bz[t] - pij * qz[t]
+                for t in range(m):  # j end: u and r change sign; p_ji = p_i (literal) or p_i + p_j
+                    pji = pi[t] if literal_pj else pi[t] + pj[t]
+                    axj[t] += pji * qx[t] - bx[t]
+                    azj[t] += pji * qz[t] - bz[t]
     for i in prange(n):
         acc[i, 0] = coef_a[i] * ax[i]
         acc[i, 1] = coef_a[i] * az[i]

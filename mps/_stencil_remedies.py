@@ -9,7 +9,7 @@ from numba import prange
 
 from mpsfdm.shared.jit import kernel
 
-from ._stencil import CHUNK_ROWS, _add_both_ends, _bond_2d, _chunks, _is_forward, _pair_rows_2d, _row_span
+from ._stencil import _add_both_ends, _bond_2d, _chunk_pairs, _chunks, _forward_span, _pair_rows_2d, _row_span
 
 # ---- TLSPH (mps._schemes, Ganzenmueller 2015) on the lattice ---------------------------------------
 # g_ij = V W'(|r0|) r0/|r0| and W(|r0|)/|r0|^2 depend on the offset only (g[k], hk[k]); M_i^-T is
@@ -82,31 +82,27 @@ def tlsph_lattice_force_2d(frame, F, A, nz, nx, off, r0o, g, hk, inv_rho, hg, su
         for chunk in prange(_chunks(nz, colour)):
             bx = np.empty(nx, frame.dtype)
             bz = np.empty(nx, frame.dtype)
-            first = (2 * chunk + colour) * CHUNK_ROWS
-            for iz in range(first, min(nz, first + CHUNK_ROWS)):
-                for k in range(off.shape[0]):
-                    if not _is_forward(off, k):
-                        continue
-                    lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
-                    if m <= 0:
-                        continue
-                    xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
-                    A0i, A0j, A1i, A1j = A[0, i0:i0 + m], A[0, j0:j0 + m], A[1, i0:i0 + m], A[1, j0:j0 + m]
-                    A2i, A2j, A3i, A3j = A[2, i0:i0 + m], A[2, j0:j0 + m], A[3, i0:i0 + m], A[3, j0:j0 + m]
-                    F0i, F0j, F1i, F1j = F[0, i0:i0 + m], F[0, j0:j0 + m], F[1, i0:i0 + m], F[1, j0:j0 + m]
-                    F2i, F2j, F3i, F3j = F[2, i0:i0 + m], F[2, j0:j0 + m], F[3, i0:i0 + m], F[3, j0:j0 + m]
-                    g0, g1, r0x, r0z, c = g[k, 0], g[k, 1], r0o[k, 0], r0o[k, 1], hg * hk[k]
-                    for t in range(m):
-                        rx = xj[t] - xi[t]
-                        rz = zj[t] - zi[t]
-                        rl2 = rx * rx + rz * rz
-                        ex = (F0i[t] + F0j[t]) * r0x + (F1i[t] + F1j[t]) * r0z - two * rx
-                        ez = (F2i[t] + F2j[t]) * r0x + (F3i[t] + F3j[t]) * r0z - two * rz
-                        hgf = c * (ex * rx + ez * rz) / rl2
-                        bx[t] = inv_rho * ((A0i[t] + A0j[t]) * g0 + (A1i[t] + A1j[t]) * g1) - hgf * rx
-                        bz[t] = inv_rho * ((A2i[t] + A2j[t]) * g0 + (A3i[t] + A3j[t]) * g1) - hgf * rz
-                    _add_both_ends(sums[0], i0, j0, bx, -1.0, m)
-                    _add_both_ends(sums[1], i0, j0, bz, -1.0, m)
+            for pair in range(_chunk_pairs(chunk, colour, nz, off)):
+                k, m, i0, j0 = _forward_span(pair, chunk, colour, off, nz, nx)
+                if m <= 0:
+                    continue
+                xi, xj, zi, zj = X[i0:i0 + m], X[j0:j0 + m], Z[i0:i0 + m], Z[j0:j0 + m]
+                A0i, A0j, A1i, A1j = A[0, i0:i0 + m], A[0, j0:j0 + m], A[1, i0:i0 + m], A[1, j0:j0 + m]
+                A2i, A2j, A3i, A3j = A[2, i0:i0 + m], A[2, j0:j0 + m], A[3, i0:i0 + m], A[3, j0:j0 + m]
+                F0i, F0j, F1i, F1j = F[0, i0:i0 + m], F[0, j0:j0 + m], F[1, i0:i0 + m], F[1, j0:j0 + m]
+                F2i, F2j, F3i, F3j = F[2, i0:i0 + m], F[2, j0:j0 + m], F[3, i0:i0 + m], F[3, j0:j0 + m]
+                g0, g1, r0x, r0z, c = g[k, 0], g[k, 1], r0o[k, 0], r0o[k, 1], hg * hk[k]
+                for t in range(m):
+                    rx = xj[t] - xi[t]
+                    rz = zj[t] - zi[t]
+                    rl2 = rx * rx + rz * rz
+                    ex = (F0i[t] + F0j[t]) * r0x + (F1i[t] + F1j[t]) * r0z - two * rx
+                    ez = (F2i[t] + F2j[t]) * r0x + (F3i[t] + F3j[t]) * r0z - two * rz
+                    hgf = c * (ex * rx + ez * rz) / rl2
+                    bx[t] = inv_rho * ((A0i[t] + A0j[t]) * g0 + (A1i[t] + A1j[t]) * g1) - hgf * rx
+                    bz[t] = inv_rho * ((A2i[t] + A2j[t]) * g0 + (A3i[t] + A3j[t]) * g1) - hgf * rz
+                _add_both_ends(sums[0], i0, j0, bx, -1.0, m)
+                _add_both_ends(sums[1], i0, j0, bz, -1.0, m)
     for i in prange(n):
         acc[i, 0] = sums[0, i]
         acc[i, 1] = sums[1, i]
@@ -153,32 +149,28 @@ def corrected_lattice_force_2d(frame, p, nz, nx, off, r0o, w_d2, L, coef_a, coef
     for colour in range(2):
         for chunk in prange(_chunks(nz, colour)):
             b = np.empty((5, nx), frame.dtype)
-            first = (2 * chunk + colour) * CHUNK_ROWS
-            for iz in range(first, min(nz, first + CHUNK_ROWS)):
-                for k in range(off.shape[0]):
-                    if not _is_forward(off, k):
-                        continue
-                    lo, m, i0, j0 = _row_span(off, k, iz, nz, nx)
-                    if m <= 0:
-                        continue
-                    xi, xj, zi, zj, ci, cj, si, sj = _pair_rows_2d(frame, i0, j0, m)
-                    pi, pj = p[i0:i0 + m], p[j0:j0 + m]
-                    L0i, L0j, L1i, L1j = L[0, i0:i0 + m], L[0, j0:j0 + m], L[1, i0:i0 + m], L[1, j0:j0 + m]
-                    L2i, L2j, L3i, L3j = L[2, i0:i0 + m], L[2, j0:j0 + m], L[3, i0:i0 + m], L[3, j0:j0 + m]
-                    b0, b1, b2, b3, b4 = b[0], b[1], b[2], b[3], b[4]
-                    r0x, r0z, wk = r0o[k, 0], r0o[k, 1], w_d2[k]
-                    for t in range(m):
-                        ux, uz, rx, rz, c, s = _bond_2d(xi, xj, zi, zj, ci, cj, si, sj, t, r0x, r0z)
-                        mx = (pi[t] * L0i[t] + pj[t] * L0j[t]) * r0x + (pi[t] * L1i[t] + pj[t] * L1j[t]) * r0z
-                        mz = (pi[t] * L2i[t] + pj[t] * L2j[t]) * r0x + (pi[t] * L3i[t] + pj[t] * L3j[t]) * r0z
-                        b0[t] = two_mu * ux * wk
-                        b1[t] = two_mu * uz * wk
-                        b2[t] = wk * (c * mx - s * mz)
-                        b3[t] = wk * (s * mx + c * mz)
-                        b4[t] = (ux * rz - uz * rx) * wk
-                    for c in range(4):
-                        _add_both_ends(sums[c], i0, j0, b[c], -1.0, m)
-                    _add_both_ends(sums[4], i0, j0, b4, 1.0, m)
+            for pair in range(_chunk_pairs(chunk, colour, nz, off)):
+                k, m, i0, j0 = _forward_span(pair, chunk, colour, off, nz, nx)
+                if m <= 0:
+                    continue
+                xi, xj, zi, zj, ci, cj, si, sj = _pair_rows_2d(frame, i0, j0, m)
+                pi, pj = p[i0:i0 + m], p[j0:j0 + m]
+                L0i, L0j, L1i, L1j = L[0, i0:i0 + m], L[0, j0:j0 + m], L[1, i0:i0 + m], L[1, j0:j0 + m]
+                L2i, L2j, L3i, L3j = L[2, i0:i0 + m], L[2, j0:j0 + m], L[3, i0:i0 + m], L[3, j0:j0 + m]
+                b0, b1, b2, b3, b4 = b[0], b[1], b[2], b[3], b[4]
+                r0x, r0z, wk = r0o[k, 0], r0o[k, 1], w_d2[k]
+                for t in range(m):
+                    ux, uz, rx, rz, c, s = _bond_2d(xi, xj, zi, zj, ci, cj, si, sj, t, r0x, r0z)
+                    mx = (pi[t] * L0i[t] + pj[t] * L0j[t]) * r0x + (pi[t] * L1i[t] + pj[t] * L1j[t]) * r0z
+                    mz = (pi[t] * L2i[t] + pj[t] * L2j[t]) * r0x + (pi[t] * L3i[t] + pj[t] * L3j[t]) * r0z
+                    b0[t] = two_mu * ux * wk
+                    b1[t] = two_mu * uz * wk
+                    b2[t] = wk * (c * mx - s * mz)
+                    b3[t] = wk * (s * mx + c * mz)
+                    b4[t] = (ux * rz - uz * rx) * wk
+                for c in range(4):
+                    _add_both_ends(sums[c], i0, j0, b[c], -1.0, m)
+                _add_both_ends(sums[4], i0, j0, b4, 1.0, m)
     for i in prange(n):
         acc[i, 0] = coef_a[i] * sums[0, i] - inv_rho * sums[2, i]
         acc[i, 1] = coef_a[i] * sums[1, i] - inv_rho * sums[3, i]
