@@ -93,9 +93,9 @@ report: $(PREFETCHED)
 
 # the longest first, so that no long study starts last beside an idle core: stability (its own
 # solver calls, not runs, so not prefetched), then claims, which mps_variants needs, then the
-# analysis-heavy mps_variants, layouts and convergence (in the clean full build of c8cc18a, with
-# claims not named here, make started convergence before mps_variants, which then ran alone for
-# its last 70 s: study walls stability 249, layouts 111, convergence 107, mps_variants 75, claims 41 s)
+# analysis-heavy mps_variants, layouts and convergence; make may still take the others before
+# mps_variants while it waits for claims (clean full build of 7fc4be1: stability 218 s on one
+# core, the other eleven studies 253 s on the other, mps_variants last)
 FIRST_STUDIES := stability claims mps_variants layouts convergence
 studies: $(foreach s,$(FIRST_STUDIES) $(filter-out $(FIRST_STUDIES),$(STUDIES)),$(RESULTS)/$(s)/result.nc)
 
