@@ -95,7 +95,7 @@ report: $(PREFETCHED)
 # solver calls, not runs, so not prefetched), then claims, which mps_variants needs, then the
 # analysis-heavy mps_variants, layouts and convergence; make may still take the others before
 # mps_variants while it waits for claims (clean full build of 7fc4be1: stability 218 s on one
-# core, the other eleven studies 253 s on the other, mps_variants last)
+# core, the other eleven about 250 s on the other, mps_variants last)
 FIRST_STUDIES := stability claims mps_variants layouts convergence
 studies: $(foreach s,$(FIRST_STUDIES) $(filter-out $(FIRST_STUDIES),$(STUDIES)),$(RESULTS)/$(s)/result.nc)
 
