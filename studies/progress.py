@@ -92,18 +92,23 @@ def schedule(todo: list[Job], work: dict[Job, float], kind: dict[Job, tuple] | N
     return firsts + [j for j in ordered if j not in first]
 
 
+SPAN = 3.0  # the spread of work over which a fixed part per run is fitted (affine_price)
+
+
 def affine_price(done: list[tuple[float, float]]) -> tuple[float, float]:
     """(a, b) >= 0 of seconds = a + b work over finished runs (seconds, work), least squares of the
     relative misfit (a small run weighs as much as a large one); a rate alone (a = 0) while the
-    runs do not span two sizes."""
+    runs' work spans less than a factor SPAN, or where the fit's slope is negative (noise: a fixed
+    part fitted to two large runs, or a flat price from a smaller run that took longer, priced every
+    small run left like a large one: build C's prefetch said 871 s left with 297 s to go)."""
     seconds, work = (np.array(v, float) for v in zip(*done))
     rate = seconds.sum() / max(work.sum(), 1e-300)
-    if len(done) < 2 or work.max() <= 1.01 * work.min():
+    if len(done) < 2 or work.max() < SPAN * work.min():
         return 0.0, rate
     rows = np.stack([np.ones_like(work), work], 1) / seconds[:, None]
     a, b = np.linalg.lstsq(rows, np.ones_like(work), rcond=None)[0]
-    if a < 0 or b < 0:  # one term alone fits better than a negative one
-        return (0.0, rate) if a < 0 else (float(np.median(seconds)), 0.0)
+    if a < 0 or b < 0:  # one term alone: the rate
+        return 0.0, rate
     return float(a), float(b)
 
 

@@ -123,6 +123,20 @@ def test_a_runs_work_leaves_out_its_outputs():
     assert 40 < fine / time_left.job_work(plain) < 90
 
 
+def test_a_kinds_price_has_no_fixed_part_it_cannot_measure():
+    """affine_price fits a fixed part per run only over runs whose work spans a factor SPAN or more,
+    and never a flat price: two large runs (the first two of MPS paper 2D in build C's prefetch,
+    the smaller one slower by noise, or faster by a little, and a 3.7x smaller one that took
+    longer) price a run 700x smaller at their rate, not at ~30 s or at a 14 s fixed part as the old
+    fit did (its flat median and the fit over any spread, each seen failing); runs
+    of 0.5 s fixed and 1 s per unit over sizes 0.01-8 give the fixed part back."""
+    for smaller in ((40.0, 6.51e11), (25.0, 6.51e11), (30.0, 2.0e11)):
+        a, b = time_left.affine_price([(26.6, 7.48e11), smaller])
+        assert a == 0.0 and a + b * 1e9 < 0.1, (smaller, a, b)
+    a, b = time_left.affine_price([(0.5 + w, w) for w in (8.0, 3.0, 0.5, 0.01)])
+    assert a == pytest.approx(0.5, rel=1e-9) and b == pytest.approx(1.0, rel=1e-9)
+
+
 def test_progress_prices_the_runs_fixed_costs(monkeypatch, capsys):
     """Runs that cost a fixed part beside their size (set-up, kernel loading, the file's write: 3 s
     an FDM run, 5 s a particle run, plus 1 and 20 s per unit of work), sizes log-uniform over
