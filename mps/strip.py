@@ -103,6 +103,11 @@ def bloch_matrix(Kb: np.ndarray, k: float, l0: float) -> np.ndarray:
     return np.tensordot(np.exp(-1j * k * l0 * np.arange(-reach, reach + 1)), Kb, 1)
 
 
+def uniform_ux(basis: np.ndarray) -> np.ndarray:
+    """A uniform ux across the thickness in the symmetric basis: what S0 is most like (s0_mode)."""
+    return basis.T @ np.tile([1.0, 0.0, 0.0], basis.shape[0] // 3)
+
+
 def s0_mode(A: np.ndarray, uniform: np.ndarray) -> tuple[complex, np.ndarray]:
     """(eigenvalue, unit eigenvector) of A's S0 mode: of its eigenmodes, the one most like a uniform
     ux across the thickness (S0 at these frequencies; a scheme's spurious low modes, such as
@@ -141,7 +146,7 @@ def followed_mode(A: np.ndarray, value: complex, vec: np.ndarray) -> tuple[compl
 
 def s0_omega(K: np.ndarray, basis: np.ndarray, k: float, l0: float) -> float:
     """omega [rad/s] of the S0 branch at wavenumber k [rad/m] (s0_mode of A(k))."""
-    uniform = basis.T @ np.tile([1.0, 0.0, 0.0], basis.shape[0] // 3)
+    uniform = uniform_ux(basis)
     value, _ = s0_mode(bloch_matrix(reduced_blocks(K, basis), k, l0), uniform)
     return math.sqrt(max(value.real, 0.0))
 
@@ -156,7 +161,7 @@ def s0_phase_speed(material: Material, config: MPSConfig, rows: int, freqs: Arra
     K = column_blocks(material, config, rows)
     basis = symmetric_basis(rows)
     Kb = reduced_blocks(K, basis)
-    uniform = basis.T @ np.tile([1.0, 0.0, 0.0], basis.shape[0] // 3)
+    uniform = uniform_ux(basis)
     cp, cs, l0 = material.cp(2), material.cs(), config.spacing
     last: list = []  # the last (k, value, vec, |A|) evaluated
 

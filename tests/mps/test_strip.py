@@ -91,7 +91,7 @@ def test_a_followed_mode_that_is_not_s0_is_caught_at_the_root(monkeypatch):
     and the root is found again: the speeds are still S0's. Without that check they are not (seen)."""
     def another_mode(A, value, vec):
         eig, vecs = np.linalg.eig(A)
-        s0 = strip.s0_mode(A, strip.symmetric_basis(20).T @ np.tile([1.0, 0.0, 0.0], 20))[0]
+        s0 = strip.s0_mode(A, strip.uniform_ux(strip.symmetric_basis(20)))[0]
         above = np.flatnonzero(eig.real > s0.real * (1 + 1e-6))
         j = above[np.argmin(eig.real[above])]
         return complex(eig[j]), vecs[:, j] / np.linalg.norm(vecs[:, j])
