@@ -15,10 +15,68 @@ time; accumulators have the output's dtype.
 """
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 from numba import prange
 
 from mpsfdm.shared.jit import kernel
+
+
+@nb.njit(inline="always")
+def _operator_row_2d(y, i0, m, nx, off, blocks, even, a0, a1):
+    """a0, a1 (m) += the operator's (C = 2) stencil over the lattice row of m particles from i0:
+    both components in one sweep, its coefficients in registers; an even stencil takes two pairs of
+    offsets per sweep, so that the accumulators are read and written half as often (per particle at
+    2.8e5 particles: 5.6 ns with a loop over component pairs, 3.4 in one sweep per pair, 2.6 with two
+    pairs per sweep)."""
+    two = y.dtype.type(2.0)
+    xi, zi = y[0, i0:i0 + m], y[1, i0:i0 + m]
+    K = off.shape[0]
+    first = 0
+    if even:
+        for k in range(0, K - 1, 2):
+            d, e = off[k, 0] * nx + off[k, 1], off[k + 1, 0] * nx + off[k + 1, 1]
+            xj, zj, xl, zl = y[0, i0 + d:i0 + d + m], y[1, i0 + d:i0 + d + m], y[0, i0 - d:i0 - d + m], y[1, i0 - d:i0 - d + m]
+            xp, zp, xq, zq = y[0, i0 + e:i0 + e + m], y[1, i0 + e:i0 + e + m], y[0, i0 - e:i0 - e + m], y[1, i0 - e:i0 - e + m]
+            b00, b01, b10, b11 = blocks[k, 0, 0], blocks[k, 0, 1], blocks[k, 1, 0], blocks[k, 1, 1]
+            c00, c01, c10, c11 = blocks[k + 1, 0, 0], blocks[k + 1, 0, 1], blocks[k + 1, 1, 0], blocks[k + 1, 1, 1]
+            for t in range(m):
+                x2, z2 = two * xi[t], two * zi[t]
+                dx, dz = (xj[t] + xl[t]) - x2, (zj[t] + zl[t]) - z2
+                ex, ez = (xp[t] + xq[t]) - x2, (zp[t] + zq[t]) - z2
+                a0[t] += (b00 * dx + b01 * dz) + (c00 * ex + c01 * ez)
+                a1[t] += (b10 * dx + b11 * dz) + (c10 * ex + c11 * ez)
+        first = K - K % 2
+    for k in range(first, K):  # the odd pair of an even stencil, or every offset of a whole one
+        d = off[k, 0] * nx + off[k, 1]
+        xj, zj = y[0, i0 + d:i0 + d + m], y[1, i0 + d:i0 + d + m]
+        b00, b01, b10, b11 = blocks[k, 0, 0], blocks[k, 0, 1], blocks[k, 1, 0], blocks[k, 1, 1]
+        if even:
+            xl, zl = y[0, i0 - d:i0 - d + m], y[1, i0 - d:i0 - d + m]
+            for t in range(m):
+                dx = (xj[t] + xl[t]) - two * xi[t]
+                dz = (zj[t] + zl[t]) - two * zi[t]
+                a0[t] += b00 * dx + b01 * dz
+                a1[t] += b10 * dx + b11 * dz
+        else:
+            for t in range(m):
+                dx = xj[t] - xi[t]
+                dz = zj[t] - zi[t]
+                a0[t] += b00 * dx + b01 * dz
+                a1[t] += b10 * dx + b11 * dz
+
+
+@nb.njit(inline="always")
+def _own_operator_row_2d(y, i, lo, hi, kind_offsets, own_blocks):
+    """The operator (C = 2) of own particle i from its kind's rows lo:hi, each neighbour read once."""
+    yi0, yi1 = y[0, i], y[1, i]
+    s0 = s1 = 0.0
+    for b in range(lo, hi):
+        j = i + kind_offsets[b]
+        d0, d1 = y[0, j] - yi0, y[1, j] - yi1
+        s0 += own_blocks[b, 0, 0] * d0 + own_blocks[b, 0, 1] * d1
+        s1 += own_blocks[b, 1, 0] * d0 + own_blocks[b, 1, 1] * d1
+    return s0, s1
 
 
 @kernel(parallel=True)
@@ -35,6 +93,13 @@ def stencil_blocks_2d(y, nz, nx, off, reach, blocks, even, own, kind, kind_indpt
     for iz in prange(reach, nz - reach):
         acc = np.zeros((C, m), out.dtype)
         i0 = iz * nx + reach
+        if C == 2:
+            _operator_row_2d(y, i0, m, nx, off, blocks, even, acc[0], acc[1])
+            o, a0, a1 = out[i0:i0 + m], acc[0], acc[1]
+            for t in range(m):  # both components of a particle stored together
+                o[t, 0] = a0[t]
+                o[t, 1] = a1[t]
+            continue
         xi, zi = y[0, i0:i0 + m], y[1, i0:i0 + m]
         for k in range(off.shape[0]):
             d = off[k, 0] * nx + off[k, 1]
@@ -62,6 +127,9 @@ def stencil_blocks_2d(y, nz, nx, off, reach, blocks, even, own, kind, kind_indpt
     for p in prange(own.shape[0]):
         i = own[p]
         q = kind[p]
+        if C == 2:
+            out[i, 0], out[i, 1] = _own_operator_row_2d(y, i, kind_indptr[q], kind_indptr[q + 1], kind_offsets, own_blocks)
+            continue
         for c in range(C):
             s = 0.0
             for b in range(kind_indptr[q], kind_indptr[q + 1]):
@@ -73,7 +141,8 @@ def stencil_blocks_2d(y, nz, nx, off, reach, blocks, even, own, kind, kind_indpt
 @kernel(parallel=True)
 def damped_displacement_rows_2d(pos, x0, w, zeta, rows):
     """rows[c, i] = (pos - x0)[i, c] - zeta w[i, c]: the displacement the hyperviscous step applies
-    the operator to, as the stencil's rows."""
+    the operator to, as the stencil's rows (formed in the stencil's row loop instead, it measured no
+    faster: 1.83 against 1.80 ms at 2.8e5 particles, 0.34 against 0.31 at 7e4)."""
     for i in prange(pos.shape[0]):
         rows[0, i] = (pos[i, 0] - x0[i, 0]) - zeta * w[i, 0]
         rows[1, i] = (pos[i, 1] - x0[i, 1]) - zeta * w[i, 1]
@@ -87,12 +156,12 @@ def listed_rows_2d(pos, x0, at, indptr, indices, blocks, out):
     for p in prange(at.shape[0]):
         i = at[p]
         uix, uiz = pos[i, 0] - x0[i, 0], pos[i, 1] - x0[i, 1]
-        for c in range(out.shape[1]):
-            s = 0.0
-            for b in range(indptr[p], indptr[p + 1]):
-                j = indices[b]
-                s += blocks[b, c, 0] * ((pos[j, 0] - x0[j, 0]) - uix) + blocks[b, c, 1] * ((pos[j, 1] - x0[j, 1]) - uiz)
-            out[p, c] = s
+        out[p, :] = 0.0
+        for b in range(indptr[p], indptr[p + 1]):  # each neighbour's displacement read once for every component
+            j = indices[b]
+            dx, dz = (pos[j, 0] - x0[j, 0]) - uix, (pos[j, 1] - x0[j, 1]) - uiz
+            for c in range(out.shape[1]):
+                out[p, c] += blocks[b, c, 0] * dx + blocks[b, c, 1] * dz
 
 
 @kernel(parallel=True)
@@ -189,10 +258,9 @@ def listed_rows_3d(pos, x0, at, indptr, indices, blocks, out):
     for p in prange(at.shape[0]):
         i = at[p]
         ui0, ui1, ui2 = pos[i, 0] - x0[i, 0], pos[i, 1] - x0[i, 1], pos[i, 2] - x0[i, 2]
-        for c in range(out.shape[1]):
-            s = 0.0
-            for b in range(indptr[p], indptr[p + 1]):
-                j = indices[b]
-                s += (blocks[b, c, 0] * ((pos[j, 0] - x0[j, 0]) - ui0) + blocks[b, c, 1] * ((pos[j, 1] - x0[j, 1]) - ui1)
-                      + blocks[b, c, 2] * ((pos[j, 2] - x0[j, 2]) - ui2))
-            out[p, c] = s
+        out[p, :] = 0.0
+        for b in range(indptr[p], indptr[p + 1]):
+            j = indices[b]
+            d0, d1, d2 = (pos[j, 0] - x0[j, 0]) - ui0, (pos[j, 1] - x0[j, 1]) - ui1, (pos[j, 2] - x0[j, 2]) - ui2
+            for c in range(out.shape[1]):
+                out[p, c] += blocks[b, c, 0] * d0 + blocks[b, c, 1] * d1 + blocks[b, c, 2] * d2

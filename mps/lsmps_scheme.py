@@ -155,7 +155,7 @@ class LSMPS(Scheme):
     A linear operator on the displacement, assembled once per stage; the particles carry no rotation."""
 
     dims, layers, lattice_bound, faces, layouts, hyperviscous = (2, 3), False, False, True, ("node", "cell"), True
-    lattice_passes, stencil_rows, frame_rows, cut_rows = True, True, {}, ()
+    lattice_passes, stencil_rows, frame_rows, cut_rows, rotates = True, True, {}, (), False
     # in 3D, free bodies grow from noise below the documented stable step from nu = 0.45 (the stability
     # study's map: unstable at 0.9 of it at nu = 0.45, at 0.5 of it at 0.49; stable up to it at nu = 0.4)
     max_nu = {3: 0.45}

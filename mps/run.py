@@ -171,7 +171,9 @@ class MPSRun:
 
     def update(self, dt: float) -> None:
         """The symplectic Euler update with the current accelerations (dt = 0 changes nothing)."""
-        if self.dim == 2:
+        if not self.scheme.rotates:
+            _kernels.advance_translation(self.pos, self.vel, self.acc, self.real(dt))
+        elif self.dim == 2:
             _kernels.advance_2d(self.pos, self.vel, self.theta, self.omega, self.acc, self.alpha, self.real(dt))
         else:
             _kernels.advance_3d(self.pos, self.vel, self.quat, self.omega, self.acc, self.alpha, self.real(dt))

@@ -37,6 +37,7 @@ class Scheme:
     faces = False          # reads the particles' box faces (mps.lsmps.free_faces)
     layouts = ("node", "cell")  # the particle layouts it runs on (mps.layout)
     cracks = True          # models cracks (mps.cracks)
+    rotates = True         # its particles carry a rotation (theta, quaternion) that the step advances
     hyperviscous = False   # damps with config.hyperviscosity (mps.lsmps), which the stable dt must include
     lattice_passes = True  # runs the lattice row-stencil passes (mps._stencil*) where the bonds are the full lattice's
     stencil_rows = False   # a stencil inside and own rows elsewhere on any lattice, cracked too (mps._lsmps): only those rows are built
