@@ -149,22 +149,6 @@ def damped_displacement_rows_2d(pos, x0, w, zeta, rows):
 
 
 @kernel(parallel=True)
-def listed_rows_2d(pos, x0, at, indptr, indices, blocks, out):
-    """out[p, c] = sum_b blocks[b, c, :] . (u_j - u_i), u = pos - x0, over the rows of the listed
-    particles i = at[p] (bonds indptr[p]:indptr[p + 1], neighbour indices[b]), in double: the fits'
-    gradient where only a few particles are read (the receivers)."""
-    for p in prange(at.shape[0]):
-        i = at[p]
-        uix, uiz = pos[i, 0] - x0[i, 0], pos[i, 1] - x0[i, 1]
-        out[p, :] = 0.0
-        for b in range(indptr[p], indptr[p + 1]):  # each neighbour's displacement read once for every component
-            j = indices[b]
-            dx, dz = (pos[j, 0] - x0[j, 0]) - uix, (pos[j, 1] - x0[j, 1]) - uiz
-            for c in range(out.shape[1]):
-                out[p, c] += blocks[b, c, 0] * dx + blocks[b, c, 1] * dz
-
-
-@kernel(parallel=True)
 def stencil_blocks_3d(y, nz, ny, nx, off, reach, blocks, even, own, kind, kind_indptr, kind_offsets, own_blocks, out):
     """The 3D form of stencil_blocks_2d: y (3, n) rows of a (z, y, x) lattice, off (K, 3) in the
     array axes' order, blocks (K, C, 3); the stencil runs along the x rows of every (z, y) line at
@@ -253,14 +237,19 @@ def damped_displacement_rows_3d(pos, x0, w, zeta, rows):
 
 
 @kernel(parallel=True)
-def listed_rows_3d(pos, x0, at, indptr, indices, blocks, out):
-    """The 3D form of listed_rows_2d: blocks (bonds, C, 3)."""
-    for p in prange(at.shape[0]):
-        i = at[p]
-        ui0, ui1, ui2 = pos[i, 0] - x0[i, 0], pos[i, 1] - x0[i, 1], pos[i, 2] - x0[i, 2]
-        out[p, :] = 0.0
-        for b in range(indptr[p], indptr[p + 1]):
-            j = indices[b]
-            d0, d1, d2 = (pos[j, 0] - x0[j, 0]) - ui0, (pos[j, 1] - x0[j, 1]) - ui1, (pos[j, 2] - x0[j, 2]) - ui2
-            for c in range(out.shape[1]):
-                out[p, c] += blocks[b, c, 0] * d0 + blocks[b, c, 1] * d1 + blocks[b, c, 2] * d2
+def strain_energy_sum(g, lam, mu, weight):
+    """sum_i weight_i (lam tr(eps_i)^2 / 2 + mu eps_i : eps_i), eps_i = (G_i + G_i^T) / 2 with G_i the
+    d x d gradient stored row-major in g[i] (n, d * d); a parallel reduction (the same in numpy
+    took 380 us at 7.8e3 particles, as long as two lsmps steps)."""
+    d = int(np.sqrt(g.shape[1]) + 0.5)
+    total = 0.0
+    for i in prange(g.shape[0]):
+        tr = 0.0
+        ee = 0.0
+        for c in range(d):
+            tr += g[i, c * d + c]
+            for e in range(d):
+                s = 0.5 * (g[i, c * d + e] + g[i, e * d + c])
+                ee += s * s
+        total += weight[i] * (0.5 * lam * tr * tr + mu * ee)
+    return total

@@ -10,6 +10,7 @@ particle is the reference the tests hold this one to (mps._reference.BondListOpe
 from __future__ import annotations
 
 import numpy as np
+from scipy import sparse
 
 from . import _lsmps, _stencil
 from .bonds import Bonds
@@ -76,7 +77,7 @@ class LatticeOperator:
         forward, self.B_even = even_half(st.off, interior["B"], dtype)
         self.off_forward = np.ascontiguousarray(st.off[forward])
         self.S_own = op["S"]
-        self._listed: dict[bytes, tuple] = {}  # rows_of per particle list (the receivers')
+        self._listed: dict[bytes, tuple] = {}  # curl_rows per particle list (the receivers')
 
     def _blocks(self, y: np.ndarray, blocks: np.ndarray, own_blocks: np.ndarray, out: np.ndarray, even: bool = False) -> None:
         """out = the stencil's and the own rows' blocks applied to the rows y (d, n); even: blocks
@@ -101,7 +102,7 @@ class LatticeOperator:
 
     def rows_of(self, at: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(indptr, indices, gradient blocks) of the listed lattice particles' rows: an own
-        particle's own, any other's the stencil's offsets (for `listed_rows_2d`)."""
+        particle's own, any other's the stencil's offsets (for curl_rows)."""
         k = np.searchsorted(self.own, at)
         mine = (k < len(self.own)) & (self.own[np.minimum(k, len(self.own) - 1)] == at)
         flat = self.off @ np.cumprod((1,) + self.shape[:0:-1])[::-1]
@@ -113,14 +114,28 @@ class LatticeOperator:
                 np.concatenate([ix for ix, _ in parts] + [np.zeros(0, np.int64)]).astype(np.int64),
                 np.concatenate([blk for _, blk in parts] + [np.zeros((0, self.dim ** 2, self.dim))]))
 
-    def gradient_at(self, pos: np.ndarray, x0: np.ndarray, at: np.ndarray) -> np.ndarray:
-        """grad u (len(at), d, d) of the listed particles alone, u = pos - x0 (the rows built once per list)."""
+    def curl_rows(self, at: np.ndarray) -> tuple[np.ndarray, sparse.csr_matrix]:
+        """(read, M): curl u of the listed particles is M @ (u[read]).ravel(), u = pos - x0; M has a row
+        per particle in 2D (d u_z/dx - d u_x/dz) and three in 3D, from the fits' gradient rows combined
+        once per list (the receivers sample it every few steps)."""
         key = at.tobytes()
         if key not in self._listed:
-            self._listed[key] = self.rows_of(at)
-        out = np.zeros((len(at), self.dim ** 2))
-        (_lsmps.listed_rows_2d if self.dim == 2 else _lsmps.listed_rows_3d)(pos, x0, at, *self._listed[key], out)
-        return out.reshape(-1, self.dim, self.dim)
+            indptr, indices, D = self.rows_of(at)  # D (bonds, d * d, d): [c * d + e] = d u_c / d x_e
+            d = self.dim
+            pairs = [(1, 0, 0, 1)] if d == 2 else [(2, 1, 1, 2), (0, 2, 2, 0), (1, 0, 0, 1)]
+            C = np.stack([D[:, a * d + b] - D[:, c * d + e] for a, b, c, e in pairs], 1)  # (bonds, k, d)
+            owner = np.repeat(np.arange(len(at)), np.diff(indptr))
+            read, col = np.unique(np.concatenate([at, indices]), return_inverse=True)
+            i_col, j_col = col[:len(at)][owner], col[len(at):]
+            k = len(pairs)
+            rows = np.broadcast_to((owner * k)[:, None, None] + np.arange(k)[None, :, None], C.shape)
+            comp = np.arange(d)[None, None, :]
+            # (u_j - u_i) per bond: +C at j's component column, -C at i's
+            cols = np.concatenate([(j_col[:, None, None] * d + comp), (i_col[:, None, None] * d + comp)])
+            M = sparse.csr_matrix((np.concatenate([C, -C]).ravel(), (np.concatenate([rows, rows]).ravel(),
+                                   np.broadcast_to(cols, (2 * len(C), k, d)).ravel())), shape=(len(at) * k, len(read) * d))
+            self._listed[key] = (read, M)
+        return self._listed[key]
 
     def traction_response(self, i: int) -> np.ndarray:
         """Particle i's acceleration per unit traction on its face (d, d) [m^(d-1)/kg]; zero off the faces."""
@@ -182,6 +197,7 @@ class LSMPS(Scheme):
         self.rows = np.zeros((run.dim, len(run.pos)), dtype)  # the operand as the stencil's rows: v, then u - zeta' K v
         self.x0 = run.x0.astype(dtype)       # the positions start as these, so pos - x0 is the displacement
         self.volume = node_volumes(run.faces, run.l0, run.dim)
+        self.energy_weight = self.volume * (1.0 if run.share is None else run.share)  # V_i times the body's share
         self.dim = run.dim
 
     def at_time(self, t: float) -> None:
@@ -207,10 +223,7 @@ class LSMPS(Scheme):
     def strain_energy(self, run: Particles) -> float:
         """sum_i V_i sigma_i : eps_i / 2 with the nodes' trapezoidal volumes."""
         g = self.gradient(run)
-        eps = 0.5 * (g + g.transpose(0, 2, 1))
-        tr = np.trace(eps, axis1=1, axis2=2)
-        w = 0.5 * run.lam * tr ** 2 + run.mu * np.einsum("icd,icd->i", eps, eps)
-        return float(np.sum(self.volume * w * (1.0 if run.share is None else run.share)))
+        return float(_lsmps.strain_energy_sum(g.reshape(len(g), -1), float(run.lam), float(run.mu), self.energy_weight))
 
     def volumetric_strain(self, run: Particles) -> np.ndarray:
         """tr grad u of the particles' fits (on a free face the fit's, constrained to zero traction)."""
@@ -219,11 +232,23 @@ class LSMPS(Scheme):
     def rotation(self, run: Particles, at: np.ndarray | None = None) -> np.ndarray:
         """(d u_z/dx - d u_x/dz) / 2 in 2D, |curl u| / 2 in 3D (the angle, as the paper scheme's
         quaternion gives it), of every particle or of the listed ones `at`."""
-        g = self.gradient(run) if at is None else self.op.gradient_at(run.pos, self.x0, at)
-        if self.dim == 2:
-            return 0.5 * (g[:, 1, 0] - g[:, 0, 1])
-        curl = np.stack([g[:, 2, 1] - g[:, 1, 2], g[:, 0, 2] - g[:, 2, 0], g[:, 1, 0] - g[:, 0, 1]], 1)
-        return 0.5 * np.linalg.norm(curl, axis=1)
+        if at is None:
+            g = self.gradient(run)
+            curl = g[:, 1, 0] - g[:, 0, 1] if self.dim == 2 else np.stack(
+                [g[:, 2, 1] - g[:, 1, 2], g[:, 0, 2] - g[:, 2, 0], g[:, 1, 0] - g[:, 0, 1]], 1)
+        else:
+            read, M = self.op.curl_rows(at)
+            curl = M @ (np.take(run.pos, read, 0) - np.take(self.x0, read, 0)).ravel()
+            curl = curl if self.dim == 2 else curl.reshape(-1, 3)
+        return 0.5 * curl if self.dim == 2 else 0.5 * np.linalg.norm(curl, axis=1)
+
+    def linear_rotation(self, at: np.ndarray) -> tuple[np.ndarray, sparse.csr_matrix] | None:
+        """(read, R): the rotation of the listed particles is R @ (u[read]).ravel() where it is linear
+        in the displacement (2D), so that a sampler can fold it into its own map; None in 3D."""
+        if self.dim != 2:
+            return None
+        read, M = self.op.curl_rows(at)
+        return read, 0.5 * M
 
     def force_response(self, i: int, direction: np.ndarray, mass: float) -> np.ndarray:
         """A point force on a free face acts as the traction F / l0^(d-1) on that face (through the

@@ -62,29 +62,50 @@ def receiver_sampler(run: SampledRun, points: list[tuple[float, ...]], names: li
     """The sampler of the fields `names` at reference points of an mps.MPSRun: displacements and
     rotations from the particles the points' interpolation reaches (the scheme's rotation of those
     alone); curl, a difference on the node grid, from the particles its nodes read
-    (mpsfdm.shared.lattice.curl_operator)."""
+    (mpsfdm.shared.lattice.curl_operator). Every field linear in the displacement (the
+    displacements, curl, and the rotation where the scheme's is linear) comes from one sparse map of
+    one gather, u = pos - x0 of the particles read (a sample of the plate's 525 receivers: 4 gathers and
+    6 sparse products took 110-140 us, as long as an lsmps step at 7.8e3 particles)."""
     idx, w = lattice_interpolator(points, run.l0, run.body_n, run.axes)
     nodes = node_operator(run)
     to_points = sparse.csr_matrix((w.ravel(), (np.repeat(np.arange(len(idx)), idx.shape[1]), idx.ravel())),
                                   shape=(len(idx), math.prod(run.body_n.values()))) @ nodes
     at = np.flatnonzero(np.diff(to_points.tocsc().indptr))  # the particles the points read
     near = to_points[:, at].tocsr()
+    dim = len(run.axes)
+    # the linear fields' maps: (name, the particles it reads, its matrix over those particles x components)
+    blocks = [(f, at, sparse.kron(near, np.eye(dim)[run.column(COMPONENT[f])][None, :])) for f in names if f in COMPONENT]
+    linear = run.scheme.linear_rotation(at) if "rotation" in names else None
+    if linear is not None:
+        blocks.append(("rotation", linear[0], near @ linear[1]))
     if "curl" in names:  # the curl's differences reach the next nodes: their own particles
         shape = tuple(run.body_n[a] for a in run.axes)
         of_ux, of_uz = (op @ nodes for op in curl_operator(idx, w, shape, run.l0, symmetry_planes(run.scene)))
         curl_at = np.flatnonzero(np.diff((abs(of_ux) + abs(of_uz)).tocsc().indptr))
-        curl_x, curl_z = of_ux[:, curl_at].tocsr(), of_uz[:, curl_at].tocsr()
-        cx, cz = run.column("x"), run.column("z")
+        ex, ez = (np.eye(dim)[run.column(a)][None, :] for a in ("x", "z"))
+        blocks.append(("curl", curl_at, sparse.kron(of_ux[:, curl_at], ex) + sparse.kron(of_uz[:, curl_at], ez)))
+    read = np.unique(np.concatenate([cols for _, cols, _ in blocks] + [np.zeros(0, np.int64)])).astype(np.int64)
+    maps, bounds, start = [], {}, 0
+    for f, cols, M in blocks:
+        where = (np.searchsorted(read, cols)[:, None] * dim + np.arange(dim)).ravel()  # cols x components -> read x components
+        maps.append(_columns_to(M, where, len(read) * dim))
+        bounds[f] = (start, start + M.shape[0])
+        start += M.shape[0]
+    L = sparse.vstack(maps).tocsr() if maps else None
+    other = [f for f in names if f not in bounds]  # the rotation where it is not linear
 
     def sample() -> dict[str, np.ndarray]:
         out = {}
-        for f in names:
-            if f == "curl":
-                out[f] = curl_x @ (run.pos[curl_at, cx] - run.x0[curl_at, cx]) + curl_z @ (run.pos[curl_at, cz] - run.x0[curl_at, cz])
-            elif f == "rotation":
-                out[f] = near @ run.scheme.rotation(run.particles, at)
-            else:
-                c = run.column(COMPONENT[f])
-                out[f] = near @ (run.pos[at, c] - run.x0[at, c])
-        return out
+        if L is not None:
+            y = L @ (np.take(run.pos, read, 0) - np.take(run.x0, read, 0)).ravel()  # take: 10x a fancy index's speed here
+            out.update((f, y[a:b]) for f, (a, b) in bounds.items())
+        for f in other:
+            out[f] = near @ run.scheme.rotation(run.particles, at)
+        return {f: out[f] for f in names}
     return sample
+
+
+def _columns_to(M: sparse.spmatrix, where: np.ndarray, n: int) -> sparse.csr_matrix:
+    """M (rows, len(where)) with its column c moved to column where[c] of n."""
+    M = sparse.coo_matrix(M)
+    return sparse.csr_matrix((M.data, (M.row, where[M.col])), shape=(M.shape[0], n))

@@ -145,6 +145,12 @@ class Scheme:
         qv = np.linalg.norm(run.quat[at, :3], axis=1)
         return 2 * np.arctan2(qv, np.abs(run.quat[at, 3]))
 
+    def linear_rotation(self, at: np.ndarray) -> tuple[np.ndarray, object] | None:
+        """(read, R) where the rotation of the listed particles is R @ (u[read]).ravel() (a sparse
+        map of the displacement, which a sampler may fold into its own); None: it is not (here:
+        the particles' own rotation state)."""
+        return None
+
 
 register("paper")(Scheme)
 

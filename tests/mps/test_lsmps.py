@@ -238,3 +238,18 @@ def test_the_scheme_applies_its_hyperviscosity():
         return out
     expected = -0.05 * (0.01 / s.material.cp(2)) ** 3 * K(K(v))
     np.testing.assert_allclose(runs[1].acc - runs[0].acc, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("name", ["plane_wave", "plane_wave_3d"])
+def test_a_travelling_plane_wave_carries_equal_kinetic_and_strain_energy(name):
+    """A P pulse u = f(x - cp t) between mirror walls carries as much kinetic as strain energy at
+    every instant (rho v^2 / 2 = (lambda + 2 mu) (du/dx)^2 / 2 pointwise): lsmps's strain energy (its
+    fits' gradients, the nodes' volumes, lambda and mu) against its kinetic energy, at 10 instants
+    while the pulse stays clear of the walls. Measured 0.3-0.5 % apart at 0.01 m (the fits'
+    discretisation error); halving mu in the energy's sum gives 17 % (seen)."""
+    s = load_scene(name)
+    s = replace(s, output=replace(s.output, energy=True, energy_interval=s.duration / 10, snapshot_times=()))
+    ds = mps.solve(s, mps.MPSConfig(spacing=0.01, scheme="lsmps"))
+    ke, se = ds.kinetic_energy.values, ds.strain_energy.values
+    assert len(ke) >= 10 and np.all(ke > 0)
+    assert np.abs(se - ke).max() / (se + ke).min() < 1e-2, (se - ke) / (se + ke)
