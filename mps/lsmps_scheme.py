@@ -193,7 +193,6 @@ class LSMPS(Scheme):
         self.op = self.stages[0][1]
         cp = np.sqrt((run.lam + 2 * run.mu) / run.rho)
         self.zeta = run.real(hyperviscosity * (run.l0 / cp) ** 3)
-        self.w = np.zeros_like(run.pos)      # K v
         self.rows = np.zeros((run.dim, len(run.pos)), dtype)  # the operand as the stencil's rows: v, then u - zeta' K v
         self.x0 = run.x0.astype(dtype)       # the positions start as these, so pos - x0 is the displacement
         self.volume = node_volumes(run.faces, run.l0, run.dim)
@@ -206,14 +205,16 @@ class LSMPS(Scheme):
             self.op = [op for t0, op in self.stages if t > t0][-1]
 
     def pressures(self, run: Particles) -> None:
-        """w = K v, the hyperviscosity's operand (the strain energy reads the fits' gradients itself)."""
+        """K v into run.acc, the hyperviscosity's operand (the strain energy reads the fits' gradients
+        itself). acc holds it until the force pass overwrites it: one state-sized array fewer in the
+        step's traffic, which at 2.8e5 particles then fits the L3 cache."""
         (_stencil.field_rows_2d if self.dim == 2 else _lsmps.field_rows_3d)(run.vel, self.rows)
-        self.op.apply(self.rows, self.w)
+        self.op.apply(self.rows, run.acc)
 
     def forces(self, run: Particles) -> None:
-        """a = K (u - zeta' K v); alpha stays zero."""
+        """a = K (u - zeta' K v), K v read from run.acc (the pressure pass's); alpha stays zero."""
         kernel = _lsmps.damped_displacement_rows_2d if self.dim == 2 else _lsmps.damped_displacement_rows_3d
-        kernel(run.pos, self.x0, self.w, self.zeta, self.rows)
+        kernel(run.pos, self.x0, run.acc, self.zeta, self.rows)
         self.op.apply(self.rows, run.acc)
 
     def gradient(self, run: Particles) -> np.ndarray:
