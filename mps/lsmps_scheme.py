@@ -194,7 +194,7 @@ class LSMPS(Scheme):
         cp = np.sqrt((run.lam + 2 * run.mu) / run.rho)
         self.zeta = run.real(hyperviscosity * (run.l0 / cp) ** 3)
         self.rows = np.zeros((run.dim, len(run.pos)), dtype)  # the operand as the stencil's rows: v, then u - zeta' K v
-        self.x0 = run.x0.astype(dtype)       # the positions start as these, so pos - x0 is the displacement
+        self.x0 = run.x0.astype(dtype, copy=False)  # the positions start as these, so pos - x0 is the displacement
         self.volume = node_volumes(run.faces, run.l0, run.dim)
         self.energy_weight = self.volume * (1.0 if run.share is None else run.share)  # V_i times the body's share
         self.dim = run.dim

@@ -54,7 +54,10 @@ COORD_CF = {"x": {"axis": "X"}, "y": {"axis": "Y"}, "z": {"axis": "Z", "positive
             "time": {"standard_name": "time", "axis": "T"}, "trace_time": {"standard_name": "time"},
             "energy_time": {"standard_name": "time"}}
 CONVENTIONS = "CF-1.10"
-COMPRESS_FROM = 4096  # values: variables at least this large are written zlib-compressed
+COMPRESS_FROM = 4096  # values: variables at least this large are written zlib-compressed ...
+# ... in a file of at least this many bytes of data: below it, compressing costs more time than the disk
+# saves (a small plate run's 4.9 MB: 90-120 ms to write at level 1, 2.8 MB on disk; 20 ms uncompressed)
+COMPRESS_FILES_FROM = 8 * 2 ** 20
 REQUIRED_ATTRS = ("solver", "scene", "config", "dt", "n_steps")
 
 
@@ -168,15 +171,16 @@ def write_atomic(ds: xr.Dataset, path: str | Path) -> Path:
 def cf_encoding(ds: xr.Dataset) -> dict[str, dict]:
     """netCDF encoding for CF-clean files: no _FillValue on coordinates, strings as fixed-length
     character arrays (CF has no variable-length strings before 1.11 for most checkers), zlib on
-    the large variables."""
+    the large variables of a large file."""
     out = {}
+    large = ds.nbytes >= COMPRESS_FILES_FROM
     for name, var in ds.variables.items():
         enc = {}
         if name in ds.coords:
             enc["_FillValue"] = None
         if var.dtype.kind in "US" or var.dtype == object:
             enc["dtype"] = "S1"
-        elif var.size >= COMPRESS_FROM:
+        elif var.size >= COMPRESS_FROM and large:
             # level 1 with the byte shuffle: the 3D slab's 173 MB of fields in 1.49 s to 45 MB, where
             # level 4 took 2.17 s for 44 MB (a run's write is part of every sweep's wall time)
             enc.update(zlib=True, complevel=1, shuffle=True)
