@@ -21,6 +21,10 @@ from numba import prange
 
 from mpsfdm.shared.jit import kernel
 
+# own particles in a run of at least this many of one kind are taken as a stencil along it (vectorised);
+# shorter runs (a face across x: one particle per kind and row) one particle at a time
+RUN_FROM = 4
+
 
 @nb.njit(inline="always")
 def _operator_row_2d(y, i0, m, nx, off, blocks, even, a0, a1):
@@ -79,13 +83,32 @@ def _own_operator_row_2d(y, i, lo, hi, kind_offsets, own_blocks):
     return s0, s1
 
 
+@nb.njit(inline="always")
+def _own_run_2d(y, i0, L, lo, hi, kind_offsets, own_blocks, a0, a1):
+    """a0, a1 (L) += the operator (C = 2) of the run of L own particles i0 ... i0 + L - 1 of one
+    kind (rows lo:hi): a face's row along x applies its kind's blocks as a stencil, unit stride."""
+    xi, zi = y[0, i0:i0 + L], y[1, i0:i0 + L]
+    for b in range(lo, hi):
+        o = kind_offsets[b]
+        xj, zj = y[0, i0 + o:i0 + o + L], y[1, i0 + o:i0 + o + L]
+        b00, b01, b10, b11 = own_blocks[b, 0, 0], own_blocks[b, 0, 1], own_blocks[b, 1, 0], own_blocks[b, 1, 1]
+        for t in range(L):
+            dx = xj[t] - xi[t]
+            dz = zj[t] - zi[t]
+            a0[t] += b00 * dx + b01 * dz
+            a1[t] += b10 * dx + b11 * dz
+
+
 @kernel(parallel=True)
-def stencil_blocks_2d(y, nz, nx, off, reach, blocks, even, own, kind, kind_indptr, kind_offsets, own_blocks, out):
+def stencil_blocks_2d(y, nz, nx, off, reach, blocks, even, run_start, run_len, run_kind, kind_indptr, kind_offsets,
+                      own_blocks, out):
     """out_i[c] = sum_k blocks[k, c, :] . (y_{i + off_k} - y_i) on the lattice's inner particles,
-    then out_i[c] = sum_b own_blocks[b, c, :] . (y_j - y_i) over the rows b of own particle own[p]'s
-    kind q = kind[p] (kind_indptr[q]:kind_indptr[q + 1], neighbour j = i + kind_offsets[b]); y (2, n)
-    rows, out (n, C). even: off and blocks are the forward half of an even stencil (B_-k = B_k, the
-    second-derivative operator on a symmetric neighbourhood), applied as
+    then out_i[c] = sum_b own_blocks[b, c, :] . (y_j - y_i) over the rows b of an own particle's
+    kind q (kind_indptr[q]:kind_indptr[q + 1], neighbour j = i + kind_offsets[b]), the own particles
+    given as runs of consecutive particles of one kind (run_start[r] ... + run_len[r] - 1, kind
+    run_kind[r]), a run of RUN_FROM or more taken as a stencil along it; y (2, n) rows, out (n, C).
+    even: off and blocks are the forward half of an even stencil (B_-k = B_k, the second-derivative
+    operator on a symmetric neighbourhood), applied as
     sum_k B_k (y_{i + off_k} + y_{i - off_k} - 2 y_i): one block product per pair of offsets."""
     C = out.shape[1]
     m = max(nx - 2 * reach, 0)
@@ -124,18 +147,27 @@ def stencil_blocks_2d(y, nz, nx, off, reach, blocks, even, own, kind, kind_indpt
             oc, ac = out[i0:i0 + m, c], acc[c]
             for t in range(m):
                 oc[t] = ac[t]
-    for p in prange(own.shape[0]):
-        i = own[p]
-        q = kind[p]
-        if C == 2:
-            out[i, 0], out[i, 1] = _own_operator_row_2d(y, i, kind_indptr[q], kind_indptr[q + 1], kind_offsets, own_blocks)
+    for r in prange(run_start.shape[0]):
+        i0, L, q = run_start[r], run_len[r], run_kind[r]
+        lo, hi = kind_indptr[q], kind_indptr[q + 1]
+        if C == 2 and L >= RUN_FROM:
+            acc = np.zeros((2, L), out.dtype)
+            _own_run_2d(y, i0, L, lo, hi, kind_offsets, own_blocks, acc[0], acc[1])
+            o, a0, a1 = out[i0:i0 + L], acc[0], acc[1]
+            for t in range(L):
+                o[t, 0] = a0[t]
+                o[t, 1] = a1[t]
             continue
-        for c in range(C):
-            s = 0.0
-            for b in range(kind_indptr[q], kind_indptr[q + 1]):
-                j = i + kind_offsets[b]
-                s += own_blocks[b, c, 0] * (y[0, j] - y[0, i]) + own_blocks[b, c, 1] * (y[1, j] - y[1, i])
-            out[i, c] = s
+        for i in range(i0, i0 + L):
+            if C == 2:
+                out[i, 0], out[i, 1] = _own_operator_row_2d(y, i, lo, hi, kind_offsets, own_blocks)
+                continue
+            for c in range(C):
+                s = 0.0
+                for b in range(lo, hi):
+                    j = i + kind_offsets[b]
+                    s += own_blocks[b, c, 0] * (y[0, j] - y[0, i]) + own_blocks[b, c, 1] * (y[1, j] - y[1, i])
+                out[i, c] = s
 
 
 @kernel(parallel=True)
@@ -149,7 +181,8 @@ def damped_displacement_rows_2d(pos, x0, w, zeta, rows):
 
 
 @kernel(parallel=True)
-def stencil_blocks_3d(y, nz, ny, nx, off, reach, blocks, even, own, kind, kind_indptr, kind_offsets, own_blocks, out):
+def stencil_blocks_3d(y, nz, ny, nx, off, reach, blocks, even, run_start, run_len, run_kind, kind_indptr, kind_offsets,
+                      own_blocks, out):
     """The 3D form of stencil_blocks_2d: y (3, n) rows of a (z, y, x) lattice, off (K, 3) in the
     array axes' order, blocks (K, C, 3); the stencil runs along the x rows of every (z, y) line at
     least `reach` inside the box, then the own rows overwrite their particles. even: as in 2D (the
@@ -198,27 +231,45 @@ def stencil_blocks_3d(y, nz, ny, nx, off, reach, blocks, even, own, kind, kind_i
                 oc, ac = out[i0:i0 + m, c], acc[c]
                 for t in range(m):
                     oc[t] = ac[t]
-    for p in prange(own.shape[0]):
-        i = own[p]
-        q = kind[p]
-        yi0, yi1, yi2 = y[0, i], y[1, i], y[2, i]
-        if C == 3:  # each neighbour read once for the three components
-            s0 = s1 = s2 = 0.0
-            for b in range(kind_indptr[q], kind_indptr[q + 1]):
-                j = i + kind_offsets[b]
-                d0, d1, d2 = y[0, j] - yi0, y[1, j] - yi1, y[2, j] - yi2
+    for r in prange(run_start.shape[0]):
+        i0, L, q = run_start[r], run_len[r], run_kind[r]
+        lo, hi = kind_indptr[q], kind_indptr[q + 1]
+        if C == 3 and L >= RUN_FROM:  # a run as a stencil along x, as in 2D
+            acc = np.zeros((3, L), out.dtype)
+            xi, yi, zi = y[0, i0:i0 + L], y[1, i0:i0 + L], y[2, i0:i0 + L]
+            a0, a1, a2 = acc[0], acc[1], acc[2]
+            for b in range(lo, hi):
+                o = i0 + kind_offsets[b]
+                xj, yj, zj = y[0, o:o + L], y[1, o:o + L], y[2, o:o + L]
                 ob = own_blocks[b]
-                s0 += ob[0, 0] * d0 + ob[0, 1] * d1 + ob[0, 2] * d2
-                s1 += ob[1, 0] * d0 + ob[1, 1] * d1 + ob[1, 2] * d2
-                s2 += ob[2, 0] * d0 + ob[2, 1] * d1 + ob[2, 2] * d2
-            out[i, 0], out[i, 1], out[i, 2] = s0, s1, s2
+                for t in range(L):
+                    dx, dy, dz = xj[t] - xi[t], yj[t] - yi[t], zj[t] - zi[t]
+                    a0[t] += ob[0, 0] * dx + ob[0, 1] * dy + ob[0, 2] * dz
+                    a1[t] += ob[1, 0] * dx + ob[1, 1] * dy + ob[1, 2] * dz
+                    a2[t] += ob[2, 0] * dx + ob[2, 1] * dy + ob[2, 2] * dz
+            for t in range(L):
+                out[i0 + t, 0], out[i0 + t, 1], out[i0 + t, 2] = a0[t], a1[t], a2[t]
             continue
-        for c in range(C):
-            s = 0.0
-            for b in range(kind_indptr[q], kind_indptr[q + 1]):
-                j = i + kind_offsets[b]
-                s += own_blocks[b, c, 0] * (y[0, j] - yi0) + own_blocks[b, c, 1] * (y[1, j] - yi1) + own_blocks[b, c, 2] * (y[2, j] - yi2)
-            out[i, c] = s
+        for i in range(i0, i0 + L):
+            yi0, yi1, yi2 = y[0, i], y[1, i], y[2, i]
+            if C == 3:  # each neighbour read once for the three components
+                s0 = s1 = s2 = 0.0
+                for b in range(lo, hi):
+                    j = i + kind_offsets[b]
+                    d0, d1, d2 = y[0, j] - yi0, y[1, j] - yi1, y[2, j] - yi2
+                    ob = own_blocks[b]
+                    s0 += ob[0, 0] * d0 + ob[0, 1] * d1 + ob[0, 2] * d2
+                    s1 += ob[1, 0] * d0 + ob[1, 1] * d1 + ob[1, 2] * d2
+                    s2 += ob[2, 0] * d0 + ob[2, 1] * d1 + ob[2, 2] * d2
+                out[i, 0], out[i, 1], out[i, 2] = s0, s1, s2
+                continue
+            for c in range(C):
+                s = 0.0
+                for b in range(lo, hi):
+                    j = i + kind_offsets[b]
+                    s += (own_blocks[b, c, 0] * (y[0, j] - yi0) + own_blocks[b, c, 1] * (y[1, j] - yi1)
+                          + own_blocks[b, c, 2] * (y[2, j] - yi2))
+                out[i, c] = s
 
 
 @kernel(parallel=True)

@@ -77,6 +77,10 @@ class LatticeOperator:
         forward, self.B_even = even_half(st.off, interior["B"], dtype)
         self.off_forward = np.ascontiguousarray(st.off[forward])
         self.S_own = op["S"]
+        # the own particles as runs of consecutive particles of one kind (a face's row along x): start, length, kind
+        cut = np.flatnonzero((np.diff(self.own) != 1) | (np.diff(self.kind) != 0)) + 1
+        first = np.concatenate([[0], cut]).astype(np.int64)[:len(self.own)]
+        self.runs = (self.own[first], np.diff(np.concatenate([first, [len(self.own)]])).astype(np.int64), self.kind[first])
         self._listed: dict[bytes, tuple] = {}  # curl_rows per particle list (the receivers')
 
     def _blocks(self, y: np.ndarray, blocks: np.ndarray, own_blocks: np.ndarray, out: np.ndarray, even: bool = False) -> None:
@@ -84,8 +88,7 @@ class LatticeOperator:
         are the forward half of an even stencil (self.B_even)."""
         kernel = _lsmps.stencil_blocks_2d if self.dim == 2 else _lsmps.stencil_blocks_3d
         off = self.off_forward if even else self.off
-        kernel(y, *self.shape, off, self.reach, blocks, even, self.own, self.kind, self.kind_indptr, self.kind_offsets,
-               own_blocks, out)
+        kernel(y, *self.shape, off, self.reach, blocks, even, *self.runs, self.kind_indptr, self.kind_offsets, own_blocks, out)
 
     def apply(self, y: np.ndarray, out: np.ndarray) -> None:
         """out (n, d) = K y: accelerations from a displacement-like field given as rows y (d, n), in the state's dtype."""
