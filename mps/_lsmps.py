@@ -5,13 +5,13 @@ the same least-squares system, so its operator block per neighbour offset k is o
 all of them: out_i = sum_k B_k (y_{i + off_k} - y_i). The particles within reach of the lattice's
 box (faces, corners, symmetry and absorbing rows, ghost rows) and those whose bonds a crack cut keep
 rows of their own (mps.bonds.own_rows), stored once per kind of row (the same faces and neighbour
-offsets give the same fit) as neighbour offsets j - i. The kernel first applies the stencil to every
-particle at least `reach` rows and columns inside the box, then overwrites the own-row particles
-from their rows. The input field is read as structure-of-arrays rows (2, n), so that the stencil's
-loops run over unit-stride row slices with no index arithmetic, which LLVM vectorises (7x the
-same loop over an (n, 2) field, measured at 2e5 particles); blocks are (K, C, 2), C (even) output
-components per input pair (2 for the operator, 4 for the displacement gradient), taken two at a
-time; accumulators have the output's dtype.
+offsets give the same fit) as neighbour offsets j - i. The kernel applies the stencil to every
+particle at least `reach` rows and columns inside the box, then overwrites the own particles from
+their rows, a run of consecutive ones of one kind (a face's row) as a stencil along it. The input
+is read as structure-of-arrays rows (2, n), so that the loops run over unit-stride row slices,
+which LLVM vectorises (7x the same loop over an (n, 2) field at 2e5 particles); blocks are
+(K, C, 2), C output components per input pair (2 for the operator, 4 for the displacement
+gradient); accumulators have the output's dtype.
 """
 from __future__ import annotations
 
@@ -21,9 +21,7 @@ from numba import prange
 
 from mpsfdm.shared.jit import kernel
 
-# own particles in a run of at least this many of one kind are taken as a stencil along it (vectorised);
-# shorter runs (a face across x: one particle per kind and row) one particle at a time
-RUN_FROM = 4
+RUN_FROM = 4  # own particles in a run of this many of one kind or more: a stencil along it (vectorised)
 
 
 @nb.njit(inline="always")
@@ -85,8 +83,7 @@ def _own_operator_row_2d(y, i, lo, hi, kind_offsets, own_blocks):
 
 @nb.njit(inline="always")
 def _own_run_2d(y, i0, L, lo, hi, kind_offsets, own_blocks, a0, a1):
-    """a0, a1 (L) += the operator (C = 2) of the run of L own particles i0 ... i0 + L - 1 of one
-    kind (rows lo:hi): a face's row along x applies its kind's blocks as a stencil, unit stride."""
+    """a0, a1 (L) += the operator (C = 2) of L own particles i0 ... of one kind (rows lo:hi) at unit stride."""
     xi, zi = y[0, i0:i0 + L], y[1, i0:i0 + L]
     for b in range(lo, hi):
         o = kind_offsets[b]
@@ -172,9 +169,8 @@ def stencil_blocks_2d(y, nz, nx, off, reach, blocks, even, run_start, run_len, r
 
 @kernel(parallel=True)
 def damped_displacement_rows_2d(pos, x0, w, zeta, rows):
-    """rows[c, i] = (pos - x0)[i, c] - zeta w[i, c]: the displacement the hyperviscous step applies
-    the operator to, as the stencil's rows (formed in the stencil's row loop instead, it measured no
-    faster: 1.83 against 1.80 ms at 2.8e5 particles, 0.34 against 0.31 at 7e4)."""
+    """rows[c, i] = (pos - x0)[i, c] - zeta w[i, c]: the hyperviscous step's operand as the stencil's
+    rows (formed in the stencil's row loop instead: no faster, 1.83 against 1.80 ms at 2.8e5 particles)."""
     for i in prange(pos.shape[0]):
         rows[0, i] = (pos[i, 0] - x0[i, 0]) - zeta * w[i, 0]
         rows[1, i] = (pos[i, 1] - x0[i, 1]) - zeta * w[i, 1]
@@ -289,14 +285,12 @@ def damped_displacement_rows_3d(pos, x0, w, zeta, rows):
 
 @kernel(parallel=True)
 def strain_energy_sum(g, lam, mu, weight):
-    """sum_i weight_i (lam tr(eps_i)^2 / 2 + mu eps_i : eps_i), eps_i = (G_i + G_i^T) / 2 with G_i the
-    d x d gradient stored row-major in g[i] (n, d * d); a parallel reduction (the same in numpy
-    took 380 us at 7.8e3 particles, as long as two lsmps steps)."""
+    """sum_i weight_i (lam tr(eps_i)^2 / 2 + mu eps_i : eps_i), eps_i = (G_i + G_i^T) / 2, G_i the d x d
+    gradient row-major in g[i] (n, d * d) (in numpy: 380 us at 7.8e3 particles, two lsmps steps)."""
     d = int(np.sqrt(g.shape[1]) + 0.5)
     total = 0.0
     for i in prange(g.shape[0]):
-        tr = 0.0
-        ee = 0.0
+        tr = ee = 0.0
         for c in range(d):
             tr += g[i, c * d + c]
             for e in range(d):
