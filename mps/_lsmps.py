@@ -197,26 +197,26 @@ def stencil_blocks_3d(y, nz, ny, nx, off, reach, blocks, even, run_start, run_le
                 d = off[k, 0] * plane + off[k, 1] * nx + off[k, 2]
                 j0, l0 = i0 + d, i0 - d
                 xj, yj, zj = y[0, j0:j0 + m], y[1, j0:j0 + m], y[2, j0:j0 + m]
-                if C == 3 and even:  # the operator's pair of offsets +-k in one block product
-                    xl, yl, zl = y[0, l0:l0 + m], y[1, l0:l0 + m], y[2, l0:l0 + m]
-                    b = blocks[k]
+                if C == 3:  # the operator: the three components in one sweep, its nine coefficients in registers
+                    b00, b01, b02 = blocks[k, 0, 0], blocks[k, 0, 1], blocks[k, 0, 2]
+                    b10, b11, b12 = blocks[k, 1, 0], blocks[k, 1, 1], blocks[k, 1, 2]
+                    b20, b21, b22 = blocks[k, 2, 0], blocks[k, 2, 1], blocks[k, 2, 2]
                     a0, a1, a2 = acc[0], acc[1], acc[2]
-                    for t in range(m):
-                        dx = (xj[t] + xl[t]) - two * xi[t]
-                        dy = (yj[t] + yl[t]) - two * yi[t]
-                        dz = (zj[t] + zl[t]) - two * zi[t]
-                        a0[t] += b[0, 0] * dx + b[0, 1] * dy + b[0, 2] * dz
-                        a1[t] += b[1, 0] * dx + b[1, 1] * dy + b[1, 2] * dz
-                        a2[t] += b[2, 0] * dx + b[2, 1] * dy + b[2, 2] * dz
-                    continue
-                if C == 3:  # the operator: the three components in one sweep, each difference formed once
-                    b = blocks[k]
-                    a0, a1, a2 = acc[0], acc[1], acc[2]
-                    for t in range(m):
-                        dx, dy, dz = xj[t] - xi[t], yj[t] - yi[t], zj[t] - zi[t]
-                        a0[t] += b[0, 0] * dx + b[0, 1] * dy + b[0, 2] * dz
-                        a1[t] += b[1, 0] * dx + b[1, 1] * dy + b[1, 2] * dz
-                        a2[t] += b[2, 0] * dx + b[2, 1] * dy + b[2, 2] * dz
+                    if even:  # the pair of offsets +-k in one block product
+                        xl, yl, zl = y[0, l0:l0 + m], y[1, l0:l0 + m], y[2, l0:l0 + m]
+                        for t in range(m):
+                            dx = (xj[t] + xl[t]) - two * xi[t]
+                            dy = (yj[t] + yl[t]) - two * yi[t]
+                            dz = (zj[t] + zl[t]) - two * zi[t]
+                            a0[t] += b00 * dx + b01 * dy + b02 * dz
+                            a1[t] += b10 * dx + b11 * dy + b12 * dz
+                            a2[t] += b20 * dx + b21 * dy + b22 * dz
+                    else:
+                        for t in range(m):
+                            dx, dy, dz = xj[t] - xi[t], yj[t] - yi[t], zj[t] - zi[t]
+                            a0[t] += b00 * dx + b01 * dy + b02 * dz
+                            a1[t] += b10 * dx + b11 * dy + b12 * dz
+                            a2[t] += b20 * dx + b21 * dy + b22 * dz
                     continue
                 for c in range(C):
                     b0, b1, b2 = blocks[k, c, 0], blocks[k, c, 1], blocks[k, c, 2]
