@@ -50,22 +50,30 @@ def _operator_row_2d(y, i0, m, nx, off, blocks, even, a0, a1):
                 a1[t] += (b10 * dx + b11 * dz) + (c10 * ex + c11 * ez)
         first = K - K % 2
     for k in range(first, K):  # the odd pair of an even stencil, or every offset of a whole one
-        d = off[k, 0] * nx + off[k, 1]
-        xj, zj = y[0, i0 + d:i0 + d + m], y[1, i0 + d:i0 + d + m]
-        b00, b01, b10, b11 = blocks[k, 0, 0], blocks[k, 0, 1], blocks[k, 1, 0], blocks[k, 1, 1]
-        if even:
-            xl, zl = y[0, i0 - d:i0 - d + m], y[1, i0 - d:i0 - d + m]
-            for t in range(m):
-                dx = (xj[t] + xl[t]) - two * xi[t]
-                dz = (zj[t] + zl[t]) - two * zi[t]
-                a0[t] += b00 * dx + b01 * dz
-                a1[t] += b10 * dx + b11 * dz
-        else:
-            for t in range(m):
-                dx = xj[t] - xi[t]
-                dz = zj[t] - zi[t]
-                a0[t] += b00 * dx + b01 * dz
-                a1[t] += b10 * dx + b11 * dz
+        _offset_2d(y, i0, m, off[k, 0] * nx + off[k, 1], blocks[k, 0, 0], blocks[k, 0, 1], blocks[k, 1, 0], blocks[k, 1, 1],
+                   even, a0, a1)
+
+
+@nb.njit(inline="always")
+def _offset_2d(y, i0, m, d, b00, b01, b10, b11, even, a0, a1):
+    """a0, a1 (m) += one 2 x 2 block applied to the differences at flat offset d (even: +-d) of the
+    lattice row of m particles from i0."""
+    two = y.dtype.type(2.0)
+    xi, zi = y[0, i0:i0 + m], y[1, i0:i0 + m]
+    xj, zj = y[0, i0 + d:i0 + d + m], y[1, i0 + d:i0 + d + m]
+    if even:
+        xl, zl = y[0, i0 - d:i0 - d + m], y[1, i0 - d:i0 - d + m]
+        for t in range(m):
+            dx = (xj[t] + xl[t]) - two * xi[t]
+            dz = (zj[t] + zl[t]) - two * zi[t]
+            a0[t] += b00 * dx + b01 * dz
+            a1[t] += b10 * dx + b11 * dz
+    else:
+        for t in range(m):
+            dx = xj[t] - xi[t]
+            dz = zj[t] - zi[t]
+            a0[t] += b00 * dx + b01 * dz
+            a1[t] += b10 * dx + b11 * dz
 
 
 @nb.njit(inline="always")
@@ -109,7 +117,6 @@ def stencil_blocks_2d(y, nz, nx, off, reach, blocks, even, run_start, run_len, r
     sum_k B_k (y_{i + off_k} + y_{i - off_k} - 2 y_i): one block product per pair of offsets."""
     C = out.shape[1]
     m = max(nx - 2 * reach, 0)
-    two = y.dtype.type(2.0)
     for iz in prange(reach, nz - reach):
         acc = np.zeros((C, m), out.dtype)
         i0 = iz * nx + reach
@@ -120,26 +127,10 @@ def stencil_blocks_2d(y, nz, nx, off, reach, blocks, even, run_start, run_len, r
                 o[t, 0] = a0[t]
                 o[t, 1] = a1[t]
             continue
-        xi, zi = y[0, i0:i0 + m], y[1, i0:i0 + m]
         for k in range(off.shape[0]):
-            d = off[k, 0] * nx + off[k, 1]
-            xj, zj = y[0, i0 + d:i0 + d + m], y[1, i0 + d:i0 + d + m]
-            xl, zl = y[0, i0 - d:i0 - d + m], y[1, i0 - d:i0 - d + m]  # the mirror offset's (read when even)
-            for c in range(0, C, 2):
-                b00, b01, b10, b11 = blocks[k, c, 0], blocks[k, c, 1], blocks[k, c + 1, 0], blocks[k, c + 1, 1]
-                a0, a1 = acc[c], acc[c + 1]
-                if even:
-                    for t in range(m):
-                        dx = (xj[t] + xl[t]) - two * xi[t]
-                        dz = (zj[t] + zl[t]) - two * zi[t]
-                        a0[t] += b00 * dx + b01 * dz
-                        a1[t] += b10 * dx + b11 * dz
-                else:
-                    for t in range(m):
-                        dx = xj[t] - xi[t]
-                        dz = zj[t] - zi[t]
-                        a0[t] += b00 * dx + b01 * dz
-                        a1[t] += b10 * dx + b11 * dz
+            for c in range(0, C, 2):  # the output components two at a time
+                _offset_2d(y, i0, m, off[k, 0] * nx + off[k, 1], blocks[k, c, 0], blocks[k, c, 1], blocks[k, c + 1, 0],
+                           blocks[k, c + 1, 1], even, acc[c], acc[c + 1])
         for c in range(C):
             oc, ac = out[i0:i0 + m, c], acc[c]
             for t in range(m):
