@@ -138,6 +138,9 @@ def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: 
     if judged:
         findings.append(f"Cost-ratio targets to {ds.target.values[-1]:.0%}: " + "; ".join(f"{r[0]} {r[2]} against at most {r[3]}: "
                                                                                    f"{r[4]}" for r in judged[1:]) + ".")
+        bounds = miss_bounds(ds)
+        if bounds:
+            findings.append("What bounds each target missed: " + "; ".join(bounds) + ".")
     sections.append(dict(id="speed", title="Speed against error (Pareto)", text=text,
                          tables=[[["scene", "scheme"] + [f"CPU time to {t:.0%} [s]" for t in ds.target.values]] + rows,
                                  [["scene", "MPS scheme"] + [f"cost to {t:.0%} / the FDM's (range between repeats)"
@@ -213,6 +216,36 @@ def target_rows(ds: xr.Dataset) -> list[list[str]]:
         rows.append([sc, m, ("~" if flag else "") + f"{ratio:.3g}x ({low:.3g}-{high:.3g})", f"{limit:g}x", verdict])
     return [["scene", "cheapest MPS scheme", f"cost to {ds.target.values[k]:.0%} / the FDM's (range)", "target", "verdict"]] + rows \
         if rows else []
+
+
+def miss_bounds(ds: xr.Dataset) -> list[str]:
+    """What bounds each cost-ratio target missed at the median: at the spacings where the cheapest
+    particle scheme and the FDM cheapest to the finest target both ran, the range of their runs'
+    cost ratio at equal spacing and of their error ratio, and which of the two exceeds the target:
+    the cost at equal spacing alone, or it with the finer spacing a larger error needs."""
+    values, k, out = ratio_values(ds), len(ds.target.values) - 1, []
+    for row in target_rows(ds)[1:]:
+        sc, m, limit = row[0], row[1], RATIO_TARGETS[row[0]]
+        if values[sc][m][0][k] <= limit:
+            continue
+        at = dict(scene=sc, target=ds.target.values[k])
+        fdm = [q for q in ds.scheme.values if str(ds.solver.sel(scheme=q).values) == "fdm"
+               and np.isfinite(float(ds.time_to_target_s.sel(scheme=q, **at)))]
+        f = min(fdm, key=lambda q: float(ds.time_to_target_s.sel(scheme=q, **at)))
+        e = ds.error.sel(scene=sc, scheme=[m, f]).values
+        c = ds.cpu_time_s.sel(scene=sc, scheme=[m, f]).values
+        both = np.isfinite(e).all(0) & np.isfinite(c).all(0)
+        if not both.any():
+            continue
+        cost, err = c[0, both] / c[1, both], e[0, both] / e[1, both]
+        why = ("its cost at equal spacing alone exceeds the target" if cost.min() > limit else
+               "its cost at equal spacing and the finer spacing its larger error needs together exceed the target"
+               if err.min() > 1 else "its cost at equal spacing bounds the ratio")
+        out.append(f"{sc} (target {limit:g}x): at the {both.sum()} spacings both ran "
+                   f"({fmt(float(ds.spacing.values[both].max()))}-{fmt(float(ds.spacing.values[both].min()))} m), "
+                   f"{m}'s run costs {cost.min():.2g}-{cost.max():.2g}x the {f}'s and its error is "
+                   f"{err.min():.2g}-{err.max():.2g}x the FDM's: {why}")
+    return out
 
 
 def cost_ratios(ds: xr.Dataset) -> dict[str, dict[str, list[str]]]:

@@ -7,7 +7,7 @@ import pytest
 import xarray as xr
 
 from scene import load_scene
-from studies import stability
+from studies import speed_error, stability
 from studies.common import scene_cost
 from studies.speed_error import time_to_target
 
@@ -182,3 +182,24 @@ def test_a_refused_poissons_ratio_is_not_modelled_in_the_map():
     map's growth is NaN (not modelled) rather than a blow-up or a crash; at 0.3 it is a number."""
     assert np.isnan(stability._growth("mps lsmps 3D", 0.49, 1.0, 10))
     assert np.isfinite(stability._growth("mps lsmps 3D", 0.3, 1.0, 10))
+
+
+def test_a_missed_cost_target_names_what_bounds_it(tmp_path):
+    """speed_error.miss_bounds on a constructed ladder of known costs and errors (second-order
+    errors, FDM o2 and MPS lsmps on Lamb's half block, target 5x): the particle runs cost 6x the
+    FDM's at every spacing with the same error, so the cost at equal spacing alone exceeds the
+    target, stated with the 6x and 1x ranges; with a 2x error and 3x cost, the two together. The
+    numbers come from the ladder, not through the code under test."""
+    h = np.array([0.0125, 0.00625, 0.003125])
+    for cost_ratio, err_ratio, why in ((6.0, 1.0, "alone exceeds"), (3.0, 2.0, "together exceed")):
+        err = np.stack([0.5 * (h / 0.0125) ** 2, 0.5 * err_ratio * (h / 0.0125) ** 2])
+        cpu = np.stack([(0.0125 / h) ** 3, cost_ratio * (0.0125 / h) ** 3])
+        conv = xr.Dataset({"error": (("scene", "scheme", "spacing"), err[None]),
+                           **{v: (("scene", "scheme", "spacing"), cpu[None]) for v in speed_error.COSTS.values()}},
+                          coords={"scene": ["lamb_half_block"], "scheme": ["FDM o2", "MPS lsmps"], "spacing": h,
+                                  "solver": ("scheme", ["fdm", "mps"])})
+        (tmp_path / "convergence").mkdir(exist_ok=True)
+        conv.to_netcdf(tmp_path / "convergence" / "result.nc")
+        (said,) = speed_error.miss_bounds(speed_error.compute(tmp_path))
+        assert f"costs {cost_ratio:.2g}-{cost_ratio:.2g}x the FDM o2's" in said, said
+        assert f"error is {err_ratio:.2g}-{err_ratio:.2g}x" in said and why in said, said
