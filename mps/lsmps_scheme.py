@@ -177,13 +177,13 @@ class LSMPS(Scheme):
     # in 3D, free bodies grow from noise below the documented stable step from nu = 0.45 (the stability
     # study's map: unstable at 0.9 of it at nu = 0.45, at 0.5 of it at 0.49; stable up to it at nu = 0.4)
     max_nu = {3: 0.45}
-    # peak run memory per particle (measured as Scheme.bytes_per_particle, float64): 2D 216-218 B at 3.6e5-2e6
-    # particles (the whole bond list and per-particle fits took 11.5 kB); 3D 300 B per particle and 1.75 kB more
-    # per particle within reach of the box (its rows' bonds), fitted to make bench's scaling rows at 137^3 and 345^3
-    # (449 and 360 B per particle; 217^3 within 2 % of the fit, 40^3 and 80^3 0.81 and 0.94 of it); the own rows'
-    # blocks are stored once per kind of row
-    bytes_per_particle = {2: 220, 3: 300}
-    frame_bytes_per_particle = {3: 1750}
+    # peak run memory per particle (measured as Scheme.bytes_per_particle, float64, make bench's scaling rows):
+    # 2D 162-189 B at 6.4e5-4.1e7 particles (the whole bond list and per-particle fits took 11.5 kB); 3D 185 B per
+    # particle and 2.8 kB more per particle within reach of the box (its rows' bonds), fitted to the rows at 54^3 to
+    # 345^3 (792 to 296 B per particle overall; every row within 5 % of the fit); the own rows' blocks are stored
+    # once per kind of row
+    bytes_per_particle = {2: 180, 3: 185}
+    frame_bytes_per_particle = {3: 2790}
 
     def __init__(self, run: Particles, re: float, hourglass: float, literal_pressure: bool, hyperviscosity: float = 0.0):
         super().__init__(run, re, hourglass, literal_pressure, hyperviscosity)
