@@ -129,8 +129,8 @@ def advance_2d(pos, vel, theta, omega, acc, alpha, dt):
 @kernel(parallel=True)
 def advance_translation(pos, vel, acc, dt):
     """Symplectic Euler (eq. 14) of the positions alone, any dimension: a scheme whose particles
-    carry no rotation (lsmps) leaves the rotation arrays alone (0.58 against 0.65 ms at 2.8e5
-    particles in 2D)."""
+    carry no rotation (lsmps) leaves the rotation arrays alone (0.30-0.58 against 0.65 ms at 2.8e5
+    particles in 2D, one thread)."""
     for i in prange(pos.shape[0]):
         for c in range(pos.shape[1]):
             vel[i, c] += acc[i, c] * dt

@@ -198,8 +198,8 @@ class LSMPS(Scheme):
         self.zeta = run.real(hyperviscosity * (run.l0 / cp) ** 3)
         self.rows = np.zeros((run.dim, len(run.pos)), dtype)  # the operand as the stencil's rows: v, then u - zeta' K v
         self.x0 = run.x0.astype(dtype, copy=False)  # the positions start as these, so pos - x0 is the displacement
-        self.volume = node_volumes(run.faces, run.l0, run.dim)
-        self.energy_weight = self.volume * (1.0 if run.share is None else run.share)  # V_i times the body's share
+        # the strain energy's weight per particle: its node's trapezoidal volume times its share of the body
+        self.energy_weight = node_volumes(run.faces, run.l0, run.dim) * (1.0 if run.share is None else run.share)
         self.dim = run.dim
 
     def at_time(self, t: float) -> None:

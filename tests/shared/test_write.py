@@ -5,6 +5,12 @@ dask.array imported to build one, while dask arrays stay dask arrays."""
 import subprocess
 import sys
 
+import netCDF4
+import numpy as np
+import xarray as xr
+
+from mpsfdm.shared.schema import COMPRESS_FILES_FROM, COMPRESS_FROM, write_atomic
+
 SCRIPT = """
 import sys
 import numpy as np, xarray as xr
@@ -48,3 +54,15 @@ def test_a_plain_dataset_imports_no_dask_array_and_dask_arrays_stay_dask(tmp_pat
     array, masked or not, is still seen as one (kept lazy, its mask filled)."""
     r = subprocess.run([sys.executable, "-c", DASK_TEST, str(tmp_path / "a.nc")], capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr[-2000:]
+
+
+def test_only_a_large_file_is_written_compressed(tmp_path):
+    """write_atomic compresses (zlib, read back from the file's own variable filters) the large
+    variables of a file holding at least COMPRESS_FILES_FROM bytes of data, and nothing in a
+    smaller file, whose values come back equal either way."""
+    for n, compressed in ((COMPRESS_FROM, False), (COMPRESS_FILES_FROM // 8 + 1, True)):
+        values = np.linspace(0.0, 1.0, n)
+        path = write_atomic(xr.Dataset({"u": (("t",), values)}), tmp_path / f"{n}.nc")
+        with netCDF4.Dataset(path) as nc:
+            assert bool(nc["u"].filters()["zlib"]) is compressed, (n, nc["u"].filters())
+        np.testing.assert_array_equal(xr.load_dataset(path).u.values, values)
