@@ -170,6 +170,15 @@ def headline(ds: xr.Dataset, ratios: dict[str, dict[str, list[str]]]) -> str:
             "cheapest FDM's CPU time on the same scene (~: extrapolated beyond the finest run), " + "; ".join(parts) + ".")
 
 
+def reached_by(ds: xr.Dataset, sc: str, solver: str) -> tuple[list[str], np.ndarray]:
+    """The schemes of one solver that reach some target on scene sc, and their costs to each
+    target [scheme, target] (NaN where not reached)."""
+    cost = {str(m): ds.time_to_target_s.sel(scene=sc, scheme=m).values for m in ds.scheme.values
+            if str(ds.solver.sel(scheme=m).values) == solver}
+    names = [m for m, c in cost.items() if np.isfinite(c).any()]
+    return names, np.stack([cost[m] for m in names]) if names else np.zeros((0, ds.sizes["target"]))
+
+
 def ratio_values(ds: xr.Dataset) -> dict[str, dict[str, tuple[np.ndarray, ...]]]:
     """{scene: {MPS scheme: (ratio, low, high, extrapolated) per target}}: cost to each target over
     the cheapest FDM's (NaN where either is not reached; extrapolated where either is), and the
@@ -179,11 +188,9 @@ def ratio_values(ds: xr.Dataset) -> dict[str, dict[str, tuple[np.ndarray, ...]]]
     for sc in ds.scene.values:
         cost = lambda m, measure="median": ds[TO_TARGET[measure]].sel(scene=sc, scheme=m).values
         flag = lambda m: ds.time_to_target_extrapolated.sel(scene=sc, scheme=m).values.astype(bool)
-        fdm = [m for m in ds.scheme.values if str(ds.solver.sel(scheme=m).values) == "fdm" and np.isfinite(cost(m)).any()]
-        mps = [m for m in ds.scheme.values if str(ds.solver.sel(scheme=m).values) == "mps" and np.isfinite(cost(m)).any()]
+        (fdm, costs), (mps, _) = reached_by(ds, sc, "fdm"), reached_by(ds, sc, "mps")
         if not fdm or not mps:
             continue
-        costs = np.stack([cost(m) for m in fdm])
         # the cheapest FDM per target; a target no FDM reached stays NaN (and prints '-')
         pick = np.argmin(np.where(np.isfinite(costs), costs, np.inf), axis=0)
         best = {measure: np.take_along_axis(np.stack([cost(m, measure) for m in fdm]), pick[None], 0)[0]
@@ -228,10 +235,8 @@ def miss_bounds(ds: xr.Dataset) -> list[str]:
         sc, m, limit = row[0], row[1], RATIO_TARGETS[row[0]]
         if values[sc][m][0][k] <= limit:
             continue
-        at = dict(scene=sc, target=ds.target.values[k])
-        fdm = [q for q in ds.scheme.values if str(ds.solver.sel(scheme=q).values) == "fdm"
-               and np.isfinite(float(ds.time_to_target_s.sel(scheme=q, **at)))]
-        f = min(fdm, key=lambda q: float(ds.time_to_target_s.sel(scheme=q, **at)))
+        fdm, costs = reached_by(ds, sc, "fdm")
+        f = fdm[int(np.argmin(np.where(np.isfinite(costs[:, k]), costs[:, k], np.inf)))]
         e = ds.error.sel(scene=sc, scheme=[m, f]).values
         c = ds.cpu_time_s.sel(scene=sc, scheme=[m, f]).values
         both = np.isfinite(e).all(0) & np.isfinite(c).all(0)
