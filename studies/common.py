@@ -49,6 +49,13 @@ COST_MEASURE = ("thread CPU time of the solver's time loop on one numba thread (
                 "blocks give a range within the run, which does not bound how far the cost moves between two builds")
 
 
+# lsmps's Courant number (cp dt / l0) where a study prices it against the FDM: 0.70 of its stable limit in 2D
+# (1.00 with its hyperviscosity, mps.timestep.damped_limit) as the FDM o2's courant 0.5 is 0.71 of its 0.707,
+# and 0.82 of its 0.86 in 3D as the 3D FDM runs are at 0.81-0.87 of theirs; the schemes' default 0.5 would
+# take it 1.4x the steps for 3 % less error on Lamb's block (measured at 6.25 and 3.125 mm)
+LSMPS_COURANT = 0.7
+
+
 RANGE = {m: f"the cost measure priced by each run's {w} block instead of the median" for m, w in (("low", "fastest"), ("high", "slowest"))}
 
 
@@ -195,6 +202,12 @@ def scene_cost(ds: xr.Dataset, measure: str = "median") -> float:
     halves = sum(1 for part in json.loads(ds.attrs.get("study_key", "[]")) if part in PLANE_NAMES.values())
     cost = float(ds.attrs["cpu_time_s"]) if measure == "median" else loop_cost(ds.attrs)[("median", "low", "high").index(measure)]
     return cost * 2.0 ** halves
+
+
+def step_fraction(ds: xr.Dataset) -> float:
+    """A run file's time step over its solver's stable limit (its dt and stable_dt attributes; NaN
+    where the run did not check its stability)."""
+    return float(ds.attrs["dt"]) / float(ds.attrs.get("stable_dt", np.nan))
 
 
 def plot_functions(module: object) -> list[str]:

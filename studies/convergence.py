@@ -30,7 +30,19 @@ from compare.exact import lamb_misfits
 from scene import load_scene
 
 from .claims import reference_jobs
-from .common import COST_MEASURE, RANGE, S0_FREQUENCIES, PerMode, describe, loglog_order, open_result, scene_cost, slope_guides
+from .common import (
+    COST_MEASURE,
+    LSMPS_COURANT,
+    RANGE,
+    S0_FREQUENCIES,
+    PerMode,
+    describe,
+    loglog_order,
+    open_result,
+    scene_cost,
+    slope_guides,
+    step_fraction,
+)
 from .sweep import Job, run_jobs
 from .text import figures_of, measured, order_text, orders_text, table
 from .verdicts import Cell, ladder_cells
@@ -45,7 +57,7 @@ PLANE_SPACINGS = PerMode(quick=[0.02, 0.01, 0.005], full=[0.02, 0.01, 0.005, 0.0
 # from 0.01 m (11 points per Rayleigh wavelength at 2.5 f0): the asymptotic range (smoke: below it)
 LAMB_SPACINGS = PerMode(smoke=[0.02, 0.01], quick=[0.01, 0.005], full=[0.01, 0.005, 0.0025])
 METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}, "FDM o4"), ("mps", {}, "MPS"),
-           ("mps", {"scheme": "lsmps"}, "MPS lsmps"))
+           ("mps", {"scheme": "lsmps", "courant": LSMPS_COURANT}, "MPS lsmps"))
 # the 3D slab: the order-4 FDM and lsmps (the smoke mode leaves it out)
 SLAB = "uenishi2009_3d_smooth"
 SLAB_SPACINGS = PerMode(smoke=[], quick=[0.01, 0.005], full=[0.01, 0.005, 0.0025])
@@ -109,6 +121,7 @@ ATTRS = {  # what each result variable is (units, long_name)
     "error": ("1", "error against the reference (see method)"),
     "reference_self_error": ("1", "the reference's own error, from its run at twice the spacing"),
     "slope": ("1", "log-log slope of the error against spacing"),
+    "step_fraction": ("1", "the run's time step over its solver's stable limit"),
 }
 
 
@@ -125,6 +138,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     err = np.full((len(SCENES), len(names), len(hs)), np.nan)
     cost = np.full_like(err, np.nan)
     cost_range = {m: np.full_like(err, np.nan) for m in RANGE}
+    fraction = np.full_like(err, np.nan)
     ref_err = np.full(len(SCENES), np.nan)
     ref = {}
     for s, scene in enumerate(PLATES):
@@ -144,10 +158,11 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
                 err[s, m, k] = window_error(run, ref[scene])
         else:
             err[s, m, k] = _exact_error(scene, run)
-        cost[s, m, k] = scene_cost(run)
+        cost[s, m, k], fraction[s, m, k] = scene_cost(run), step_fraction(run)
         for r in RANGE:
             cost_range[r][s, m, k] = scene_cost(run, r)
     ds = xr.Dataset({"error": (("scene", "scheme", "spacing"), err), "cpu_time_s": (("scene", "scheme", "spacing"), cost),
+                     "step_fraction": (("scene", "scheme", "spacing"), fraction),
                      "reference_self_error": (("scene",), ref_err),
                      **{f"cpu_time_{r}_s": (("scene", "scheme", "spacing"), cost_range[r], {"units": "s", "long_name": RANGE[r]})
                         for r in RANGE}},

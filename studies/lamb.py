@@ -29,7 +29,7 @@ from compare.picks import peak_pick
 from scene import Scene, load_scene
 from scene.parts import RICKER_CORNER
 
-from .common import COST_MEASURE, RANGE, PerMode, loglog_order, open_result, scene_cost, slope_guides
+from .common import COST_MEASURE, LSMPS_COURANT, RANGE, PerMode, loglog_order, open_result, scene_cost, slope_guides, step_fraction
 from .sweep import Job, run_jobs
 from .text import figures_of, fmt, order_text, orders_text, table
 from .verdicts import Cell, ladder_cells
@@ -47,7 +47,7 @@ MPS_FINEST = PerMode(smoke=0.025, quick=0.0125, full=0.003125)  # the quick mode
 PLOT_DT = 0.005  # s: the common time axis of the stored traces (each run samples at its own dt)
 METHODS = (("fdm", {"order": 2}, "FDM o2"), ("fdm", {"order": 4, "courant": 0.4}, "FDM o4"),
            ("mps", {"scheme": "paper"}, "MPS paper"), ("mps", {"scheme": "corrected"}, "MPS corrected"),
-           ("mps", {"scheme": "tlsph"}, "MPS tlsph"), ("mps", {"scheme": "lsmps"}, "MPS lsmps"))
+           ("mps", {"scheme": "tlsph"}, "MPS tlsph"), ("mps", {"scheme": "lsmps", "courant": LSMPS_COURANT}, "MPS lsmps"))
 COMPONENTS = ("ux", "uz")
 
 
@@ -99,7 +99,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     shape = (len(names), len(hs), len(receivers))
     peak, l2 = np.full(shape + (2,), np.nan), np.full(shape + (2,), np.nan)
     t_err, amp = np.full(shape, np.nan), np.full(shape, np.nan)
-    cost = np.full(shape[:2], np.nan)
+    cost, fraction = np.full(shape[:2], np.nan), np.full(shape[:2], np.nan)
     cost_range = {r: np.full(shape[:2], np.nan) for r in RANGE}
     t_plot = np.arange(0.0, sc.duration + 1e-9, PLOT_DT)
     traces = np.full(shape + (len(t_plot),), np.nan)
@@ -128,7 +128,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         times, values = rayleigh_picks(sc, run, run.trace_uz.values)
         t_err[m, k] = times - exact_picks[0]
         amp[m, k] = values / exact_picks[1]
-        cost[m, k] = scene_cost(run)
+        cost[m, k], fraction[m, k] = scene_cost(run), step_fraction(run)
         for r in RANGE:
             cost_range[r][m, k] = scene_cost(run, r)
     surface = np.isclose(np.array(receivers)[:, 1], sc.geometry.Lz)
@@ -141,6 +141,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
         {"misfit_peak": (dims + ("component",), peak), "misfit_l2": (dims + ("component",), l2),
          "worst_surface_misfit": (("scheme", "spacing"), worst), "rayleigh_time_error": (dims, t_err),
          "rayleigh_amplitude_ratio": (dims, amp), "cpu_time_s": (("scheme", "spacing"), cost),
+         "step_fraction": (("scheme", "spacing"), fraction, {"units": "1", "long_name": "time step over the solver's stable limit"}),
          **{f"cpu_time_{r}_s": (("scheme", "spacing"), cost_range[r], {"units": "s", "long_name": RANGE[r]}) for r in RANGE},
          "trace_uz": (dims + ("time",), traces), "exact_uz": (("receiver", "time"), exact_trace),
          "order": (("scheme",), slope), "symmetry_check": (("scheme",), symmetry)},

@@ -6,9 +6,11 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from mps.config import MPSConfig
+from mps.timestep import stable_dt
 from scene import load_scene
-from studies import speed_error, stability
-from studies.common import scene_cost
+from studies import convergence, lamb, speed_error, stability
+from studies.common import LSMPS_COURANT, scene_cost
 from studies.speed_error import time_to_target
 
 
@@ -203,3 +205,32 @@ def test_a_missed_cost_target_names_what_bounds_it(tmp_path):
         (said,) = speed_error.miss_bounds(speed_error.compute(tmp_path))
         assert f"costs {cost_ratio:.2g}-{cost_ratio:.2g}x the FDM o2's" in said, said
         assert f"error is {err_ratio:.2g}-{err_ratio:.2g}x" in said and why in said, said
+
+
+def test_lsmps_priced_runs_keep_inside_their_stable_step():
+    """The convergence and Lamb studies run lsmps at LSMPS_COURANT (0.7) where they price it
+    against the FDM: on every scene and layout they run it on, that step is at most 0.85 of the
+    damped stable limit mps.timestep.stable_dt gives at the coarsest spacing (in 2D 0.70 of 1.00,
+    in 3D 0.82 of 0.86), so no run rests on the limit's last digits; and each such job asks for it."""
+    jobs = [j for j in convergence.runs("full") + lamb.runs("full") if j.config.get("scheme") == "lsmps"]
+    assert jobs and all(j.config["courant"] == LSMPS_COURANT for j in jobs)
+    for name in sorted({j.scene for j in jobs}):
+        sc = load_scene(name)
+        h = max(j.config["spacing"] for j in jobs if j.scene == name)
+        limit = stable_dt(sc, MPSConfig(spacing=h, scheme="lsmps")) * sc.fastest_cp() / h
+        assert LSMPS_COURANT <= 0.85 * limit, (name, limit)
+
+
+def test_each_methods_time_step_is_stated_from_its_runs(tmp_path):
+    """speed_error's text states each scheme's time step over its stable limit as the range of its
+    runs' step_fraction (a constructed ladder: FDM o2 at 0.71 throughout, lsmps at 0.70 and 0.82)."""
+    h = np.array([0.01, 0.005])
+    frac = np.array([[0.71, 0.71], [0.70, 0.82]])
+    conv = xr.Dataset({"error": (("scene", "scheme", "spacing"), np.full((1, 2, 2), 0.05)),
+                       "step_fraction": (("scene", "scheme", "spacing"), frac[None]),
+                       **{v: (("scene", "scheme", "spacing"), np.ones((1, 2, 2))) for v in speed_error.COSTS.values()}},
+                      coords={"scene": ["plate_s0"], "scheme": ["FDM o2", "MPS lsmps"], "spacing": h,
+                              "solver": ("scheme", ["fdm", "mps"])})
+    (tmp_path / "convergence").mkdir()
+    conv.to_netcdf(tmp_path / "convergence" / "result.nc")
+    assert speed_error.step_fractions(speed_error.compute(tmp_path)) == ["FDM o2 0.71", "MPS lsmps 0.70-0.82"]
