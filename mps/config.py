@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from scene import ConfigError, Scene, SceneError
+from scene import ConfigError, Scene
 
 from .layout import LAYOUTS
 from .schemes import SCHEMES
@@ -34,7 +34,8 @@ class MPSConfig:
     hyperviscosity : the "lsmps" scheme's stabilisation zeta in -zeta (l0/cp)^3 K^2 v, in [0, 0.2];
         unset (None, the default): the scene's own, the smallest that removes the corner modes'
         growth for its material and layout with a margin (mps.modes.corner_mode_zeta: 0.0029 at
-        nu = 0.3, 0.074 at nu = 0.45 on the node layout); the stable dt includes it
+        nu = 0.3, 0.074 at nu = 0.45 on the node layout; a body none up to 0.133 damps, lsmps at a high
+        Poisson's ratio, is refused); the stable dt includes it
         (mps.timestep.damped_limit: Courant 0.83 at 0.05, 0.50 at 0.2)
     absorbing_width : rows of particles in each absorbing edge's sponge layer (mps.edges); 0 (the
         default) takes 1.75 dominant P wavelengths, cp x the scene's longest source period
@@ -87,7 +88,7 @@ class MPSConfig:
 
 def refuse_unserved(scene: Scene, config: MPSConfig) -> None:
     """One line naming the setting a scheme does not serve, before any work: the dimension, the
-    layout, the Poisson's ratio it is measured unstable at (max_nu), cracks."""
+    layout, cracks (lsmps's Poisson's ratio: mps.modes.corner_mode_zeta)."""
     scheme = SCHEMES[config.scheme]
     if scene.dim not in scheme.dims:
         raise ConfigError("config.scheme", f"the {config.scheme!r} scheme is {'/'.join(map(str, scheme.dims))}D only",
@@ -95,14 +96,6 @@ def refuse_unserved(scene: Scene, config: MPSConfig) -> None:
     if config.layout not in scheme.layouts:
         raise ConfigError("config.layout", f"the {config.scheme!r} scheme runs on the {' or '.join(scheme.layouts)} "
                           "layout", f"use layout = \"{scheme.layouts[0]}\" or another scheme")
-    limit = scheme.max_nu.get(scene.dim)
-    for k, m in enumerate(scene.materials()):
-        if limit is not None and m.nu >= limit:
-            others = sorted(n for n, v in SCHEMES.items() if scene.dim in v.dims and n != config.scheme)
-            raise SceneError("material.nu" if k == 0 else f"layers.{k - 1}.material.nu",
-                             f"{m.nu:g}: the {config.scheme!r} scheme in {scene.dim}D grows from noise below its stable "
-                             f"step from nu = {limit:g} (the stability study)",
-                             f"use nu < {limit:g}, another scheme ({', '.join(others)}) or the FDM")
     if scene.cracks and not scheme.cracks:
         raise ConfigError("config.scheme", f"the {config.scheme!r} scheme does not model cracks",
                           f"use one of {sorted(k for k, v in SCHEMES.items() if v.cracks)} for a cracked scene")

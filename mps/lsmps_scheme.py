@@ -174,9 +174,6 @@ class LSMPS(Scheme):
 
     dims, layers, lattice_bound, faces, layouts, hyperviscous = (2, 3), False, False, True, ("node", "cell"), True
     lattice_passes, stencil_rows, frame_rows, cut_rows, rotates = True, True, {}, (), False
-    # in 3D, free bodies grow from noise below the documented stable step from nu = 0.45 (the stability
-    # study's map: unstable at 0.9 of it at nu = 0.45, at 0.5 of it at 0.49; stable up to it at nu = 0.4)
-    max_nu = {3: 0.45}
     # peak run memory per particle (measured as Scheme.bytes_per_particle, float64, make bench's scaling rows):
     # 2D 162-189 B at 6.4e5-4.1e7 particles (the whole bond list and per-particle fits took 11.5 kB); 3D 185 B per
     # particle and 2.8 kB more per particle within reach of the box (its rows' bonds), fitted to the rows at 54^3 to

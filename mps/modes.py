@@ -21,7 +21,7 @@ from functools import lru_cache
 import numpy as np
 
 from mpsfdm.shared.lattice import AXES
-from scene import Boundaries, Boundary, Geometry, Material, Scene
+from scene import Boundaries, Boundary, Geometry, Material, Scene, SceneError
 
 from .bonds import lattice, lattice_bonds
 from .lsmps import assemble, free_faces, lsmps_weight
@@ -58,19 +58,38 @@ def scaled_spectrum(nu: float, plane: str, layout: str, re: float, dim: int = 2)
 def growth(lam: np.ndarray, zeta: float) -> float:
     """The fastest growth rate max Re(s) l0/cp of u'' = K u - zeta (l0/cp)^3 K^2 u' over the scaled
     eigenvalues `lam` of K (l0/cp)^2."""
+    lam = np.asarray(lam, complex)  # a real spectrum comes back as a real array, whose sqrt of a negative is NaN
     c = zeta * lam ** 2
     root = np.sqrt(c ** 2 + 4 * lam)
     return float(np.maximum(((-c + root) / 2).real, ((-c - root) / 2).real).max())
 
 
-def corner_mode_zeta(material: Material, layout: str, re: float, dim: int = 2) -> float:
-    """MARGIN times the smallest zeta of ZETA_GRID that leaves no mode of the analysed plate growing
-    faster than GROWTH_FLOOR, capped at the grid's end (the config's limit)."""
-    lam = scaled_spectrum(round(material.nu, 12), material.plane if dim == 2 else "strain", layout, round(re, 12), dim)
-    for zeta in ZETA_GRID:
+def served_zeta(nu: float, plane: str, layout: str, re: float, dim: int) -> tuple[float | None, float]:
+    """(MARGIN times the smallest zeta of ZETA_GRID that leaves no mode of the analysed plate growing
+    faster than GROWTH_FLOOR, or None where that product exceeds the grid's end, the config's limit;
+    the fastest growth left at the largest zeta the rule may take, ZETA_GRID[-1] / MARGIN)."""
+    lam = scaled_spectrum(round(nu, 12), plane, layout, round(re, 12), dim)
+    allowed = ZETA_GRID[MARGIN * ZETA_GRID <= ZETA_GRID[-1] * (1 + 1e-12)]
+    for zeta in allowed:
         if growth(lam, zeta) < GROWTH_FLOOR:
-            return float(min(MARGIN * zeta, ZETA_GRID[-1]))
-    return float(ZETA_GRID[-1])
+            return float(MARGIN * zeta), 0.0
+    return None, growth(lam, allowed[-1])
+
+
+def corner_mode_zeta(material: Material, layout: str, re: float, dim: int = 2) -> float:
+    """The rule's zeta for a material and layout (`served_zeta`); where no zeta the rule may take
+    removes the corner modes' growth (lsmps at a high Poisson's ratio: in plane strain from about
+    nu = 0.46 in 2D, from 0.38-0.42 in 3D, the layouts differing) the body is not served: one line
+    naming material.nu, with the other layout when it serves."""
+    plane = material.plane if dim == 2 else "strain"
+    zeta, left = served_zeta(material.nu, plane, layout, re, dim)
+    if zeta is not None:
+        return zeta
+    other = next(k for k in ("node", "cell") if k != layout)
+    fix = f"the {other} layout, which serves it, " if served_zeta(material.nu, plane, other, re, dim)[0] is not None else ""
+    raise SceneError("material.nu", f"{material.nu:g}: lsmps's corner modes on the {layout} layout in "
+                     f"{'2D plane ' + plane if dim == 2 else '3D'} grow at {left:.2g} cp/l0 under the largest hyperviscosity its rule "
+                     f"takes, {ZETA_GRID[-1] / MARGIN:.3g} (mps.modes)", f"use a smaller nu, {fix}another scheme or the FDM")
 
 
 def hyperviscosity(scene: Scene, config: object) -> float:

@@ -59,6 +59,7 @@ class MPSRun:
     def __init__(self, scene: Scene, config: MPSConfig):
         self.scene, self.config, self.dim = scene, config, scene.dim
         refuse_unserved(scene, config)
+        self.zeta = hyperviscosity(scene, config)  # refuses a body whose corner modes the rule cannot damp
         self.l0 = config.spacing
         self.axes = AXES[self.dim]
         self.body_n = node_counts(scene, self.l0)  # particles per axis (the FDM's body nodes)
@@ -70,7 +71,6 @@ class MPSRun:
         self.sponge = Sponge(self.halo, self.dt, self.pos.dtype)
         self.n_lattice = len(self.x0) - len(self.face_copies)  # the - face copies of crack nodes follow the lattice
         self.inertia = self.mass * self.l0 ** 2 / 6.0
-        self.zeta = hyperviscosity(scene, config)
         self.scheme = scheme_of(self.particles, config, self.zeta)
         self.cp = scene.material.cp(self.dim)
         self.constraints = self._constraints()

@@ -42,7 +42,6 @@ class Scheme:
     lattice_passes = True  # runs the lattice row-stencil passes (mps._stencil*) where the bonds are the full lattice's
     stencil_rows = False   # a stencil inside and own rows elsewhere on any lattice, cracked too (mps._lsmps): only those rows are built
     cut_rows = (2,)        # dimensions where a cracked body runs the lattice passes, then its changed rows' bond passes
-    max_nu: dict[int, float] = {}  # per dimension, the Poisson's ratio from which the scheme is refused (measured unstable)
     frame_rows = {2: 4, 3: 7}  # rows of the lattice passes' structure-of-arrays frame per dimension
     sum_rows = 3           # rows of the 2D lattice passes' scratch sums
     # peak resident memory of a run per particle [bytes] (state, bonds, the neighbour build's

@@ -108,7 +108,7 @@ def _growth(solver: str, nu: float, factor: float, steps: int) -> float:
     module, cfg = _config(solver, check_stability=False)
     try:
         run = module.Run(s, replace(cfg, dt=factor * module.stable_dt(s, cfg)))
-    except (ConfigError, SceneError):  # a Poisson's ratio the scheme refuses (mps max_nu): not modelled
+    except (ConfigError, SceneError):  # a Poisson's ratio the scheme refuses (lsmps: mps.modes.corner_mode_zeta): not modelled
         return np.nan
     run.seed_noise(np.random.default_rng(0))
     start = run.max_speed()
@@ -263,7 +263,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
                     coords={"solver": list(solvers), "nu": nus, "dt_factor": facs})
     ds["stable"] = xr.where(ds.growth.isnull(), NOT_MODELLED, ds.growth <= GROWTH_LIMIT).astype("int8")
     ds.stable.attrs.update(units="1", long_name=f"1: stable by the criterion, 0: unstable, {NOT_MODELLED}: the scheme "
-                           "refuses this Poisson's ratio (mps max_nu)", method=CRITERION)
+                           "refuses this Poisson's ratio (lsmps: mps.modes.corner_mode_zeta)", method=CRITERION)
     ds["unstable_below_limit"] = ((ds.stable == 0) & (ds.dt_factor < 1.0)).any("dt_factor").astype("int8")
     ds.unstable_below_limit.attrs.update(units="1", long_name="1: some dt below the documented limit is unstable")
     cases = map_calls(_hard_case, [(sv, case, mode) for sv in solvers for case in CASES], scheduler)

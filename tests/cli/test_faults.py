@@ -370,14 +370,16 @@ def test_a_signal_inside_the_library_write_waits_until_it_has_finished(tmp_path,
 
 
 def test_a_poissons_ratio_a_scheme_does_not_serve_is_refused(tmp_path, capsys):
-    """lsmps in 3D grows from noise below its documented step from nu = 0.45 (the stability study's
-    map): a 3D lsmps run at 0.45 is refused with one line naming material.nu, exit 2 and no file,
-    before any work; at 0.44, and in 2D at 0.45, the same run is not refused by this rule."""
+    """lsmps's corner modes outgrow the hyperviscosity its rule may take above a Poisson's ratio
+    (mps.modes.corner_mode_zeta, from the exact modal analysis): a 3D lsmps run at 0.45 and a 2D
+    plane-strain one at 0.49 are refused with one line naming material.nu, exit 2 and no file,
+    before any work; at 0.4 in 3D and 0.45 in 2D the same runs are served."""
     out = tmp_path / "run.nc"
-    code, err = _main(["run", "uenishi2009_3d_smooth", "--solver", "mps", "--out", str(out), "--quiet",
-                       "--set", "scheme=lsmps", "--set", "material.nu=0.45"], capsys)
-    assert code == 2 and len(err) == 1 and "material.nu" in err[0] and "nu < 0.45" in err[0], err
-    assert _left_files(tmp_path) == []
+    for scene, nu in (("uenishi2009_3d_smooth", 0.45), ("uenishi2009", 0.49)):
+        code, err = _main(["run", scene, "--solver", "mps", "--out", str(out), "--quiet",
+                           "--set", "scheme=lsmps", "--set", f"material.nu={nu}"], capsys)
+        assert code == 2 and len(err) == 1 and "material.nu" in err[0] and "smaller nu" in err[0], err
+        assert _left_files(tmp_path) == []
     slab, plate = load_scene("uenishi2009_3d_smooth"), load_scene("uenishi2009")
-    MPSRun(replace(slab, material=replace(slab.material, nu=0.44)), MPSConfig(spacing=0.01, scheme="lsmps"))
+    MPSRun(replace(slab, material=replace(slab.material, nu=0.4)), MPSConfig(spacing=0.01, scheme="lsmps"))
     MPSRun(replace(plate, material=replace(plate.material, nu=0.45)), MPSConfig(spacing=0.01, scheme="lsmps"))

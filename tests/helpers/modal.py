@@ -49,6 +49,7 @@ def operator_eigenvalues(bonds, B: np.ndarray) -> np.ndarray:
 def damped_growth(lam: np.ndarray, zeta: float, l0: float, cp: float) -> float:
     """max Re(s) l0 / cp over the modes of u'' = K u - zeta (l0/cp)^3 K^2 u' for the eigenvalues
     `lam` of K: each gives s^2 + zeta' lam^2 s - lam = 0."""
+    lam = np.asarray(lam, complex)
     c = zeta * (l0 / cp) ** 3 * lam ** 2
     roots = np.concatenate([(-c + s * np.sqrt(c ** 2 + 4 * lam)) / 2 for s in (1, -1)])
     return float(roots.real.max()) * l0 / cp

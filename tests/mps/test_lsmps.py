@@ -11,10 +11,10 @@ from modal import apply_blocks, damped_growth, lsmps_body, operator_eigenvalues
 
 import mps
 from compare.speeds import s0_dispersion
-from mps.modes import corner_mode_zeta
+from mps.modes import MARGIN, ZETA_GRID, corner_mode_zeta, growth
 from mps.strip import s0_phase_speed
 from mps.timestep import damped_limit
-from scene import Boundaries, Boundary, ConfigError, Crack, Layer, Material, Receivers, load_scene
+from scene import Boundaries, Boundary, ConfigError, Crack, Layer, Material, Receivers, SceneError, load_scene
 
 MAT = Material(1000.0, 1000.0, 0.3)
 LAM, MU, RHO = MAT.lam(2), MAT.mu, MAT.rho
@@ -137,6 +137,33 @@ def test_the_scene_zeta_removes_the_corner_modes_growth_and_half_of_it_does_not(
     assert _growth(nu, 0.0) > 5e-4
     assert _growth(nu, zeta) < 1e-6 and _growth(nu, zeta, nx=36, nz=16) < 1e-6
     assert _growth(nu, zeta / 2) > 1e-6
+
+
+def test_a_real_spectrum_has_no_growth():
+    """A spectrum on the negative real axis (a symmetric operator's, which numpy returns as a real
+    array) has no growing mode: growth 0 at zeta = 0 (the root of a negative real number, taken in
+    real arithmetic, would be NaN and the rule would then take its largest zeta for a stable body)."""
+    assert growth(np.array([-4.0, -1.0, 0.0]), 0.0) == 0.0
+    assert growth(np.array([-4.0, -1.0, 0.0]), 0.05) == 0.0
+
+
+@pytest.mark.parametrize("nu, served", [(0.45, True), (0.49, False)])
+def test_a_poissons_ratio_whose_corner_modes_the_rule_cannot_damp_is_refused(nu, served):
+    """The rule serves a material only where a zeta it may take (up to the config's limit over its
+    margin) removes the analysed plate's growth: in 2D plane strain at nu = 0.45 it does (the
+    exact modal analysis built here, of the 24 x 10 and the larger 36 x 16 plate, leaves no mode
+    growing at the rule's zeta); at nu = 0.49 the analysis leaves a mode growing (> 1e-4 cp/l0)
+    even at the largest zeta it may take, so the run is refused with one line naming
+    material.nu, before any particle is built."""
+    largest = ZETA_GRID[-1] / MARGIN
+    if served:
+        zeta = corner_mode_zeta(Material(1000.0, 1000.0, nu), "node", 2.1)
+        assert zeta <= ZETA_GRID[-1] and _growth(nu, zeta) < 1e-6 and _growth(nu, zeta, nx=36, nz=16) < 1e-6
+        return
+    assert _growth(nu, largest) > 1e-4
+    plate = load_scene("uenishi2009")
+    with pytest.raises(SceneError, match="material.nu"):
+        mps.MPSRun(replace(plate, material=replace(plate.material, nu=nu)), mps.MPSConfig(spacing=0.01, scheme="lsmps"))
 
 
 def test_a_long_free_plate_run_stays_bounded():

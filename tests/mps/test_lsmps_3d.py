@@ -13,8 +13,8 @@ from modal import apply_blocks, damped_growth, lsmps_body, operator_eigenvalues
 
 import mps
 from compare.exact import lamb_reference, trace_misfits
-from mps.modes import corner_mode_zeta
-from scene import Boundary, Material, PointForce, Receivers, Scene, load_scene
+from mps.modes import MARGIN, ZETA_GRID, corner_mode_zeta
+from scene import Boundary, Material, PointForce, Receivers, Scene, SceneError, load_scene
 
 MAT = Material(1000.0, 1000.0, 0.3)
 LAM, MU, RHO = MAT.lam(3), MAT.mu, MAT.rho
@@ -176,6 +176,17 @@ def test_the_3d_zeta_removes_the_corner_modes_growth_and_half_of_it_does_not(lay
     assert _growth(0.3, 0.0, (10, 6, 6)) > 1e-3
     assert _growth(0.3, zeta, (10, 6, 6)) < 1e-6 and _growth(0.3, zeta, (12, 7, 7)) < 1e-6
     assert _growth(0.3, zeta / 2, (10, 6, 6)) > 1e-6
+
+
+def test_3d_poissons_ratios_are_served_where_the_modal_analysis_damps_them():
+    """In 3D the corner modes of a free box outgrow the rule's hyperviscosity at a lower Poisson's
+    ratio than in 2D: at nu = 0.45 the exact modal analysis of the 10 x 6 x 6 box, built here,
+    leaves a mode growing (> 1e-4 cp/l0) at the largest zeta the rule may take, and the rule
+    refuses the body (one line naming material.nu); at nu = 0.3 its zeta leaves none growing."""
+    assert _growth(0.45, ZETA_GRID[-1] / MARGIN, (10, 6, 6)) > 1e-4
+    with pytest.raises(SceneError, match="material.nu"):
+        corner_mode_zeta(Material(1000.0, 1000.0, 0.45), "node", 2.1, dim=3)
+    assert _growth(0.3, corner_mode_zeta(MAT, "node", 2.1, dim=3), (10, 6, 6)) < 1e-6
 
 
 def test_a_long_free_box_run_stays_bounded():

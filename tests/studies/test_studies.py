@@ -180,7 +180,7 @@ def test_strip_speeds_are_solved_once_per_inputs(tmp_path, monkeypatch):
 
 
 def test_a_refused_poissons_ratio_is_not_modelled_in_the_map():
-    """Where the scheme refuses the Poisson's ratio (lsmps in 3D from nu = 0.45, mps max_nu), the
+    """Where the scheme refuses the Poisson's ratio (lsmps in 3D at 0.49, mps.modes.corner_mode_zeta), the
     map's growth is NaN (not modelled) rather than a blow-up or a crash; at 0.3 it is a number."""
     assert np.isnan(stability._growth("mps lsmps 3D", 0.49, 1.0, 10))
     assert np.isfinite(stability._growth("mps lsmps 3D", 0.3, 1.0, 10))
