@@ -51,7 +51,7 @@ COST_MEASURE = ("thread CPU time of the solver's time loop on one numba thread (
 
 # lsmps's Courant number (cp dt / l0) where a study prices it against the FDM: 0.70 of its stable limit in 2D
 # (1.00 with its hyperviscosity, mps.timestep.damped_limit) as the FDM o2's courant 0.5 is 0.71 of its 0.707,
-# and 0.82 of its 0.86 in 3D as the 3D FDM runs are at 0.81-0.87 of theirs; the schemes' default 0.5 would
+# and 0.82 of its 0.86 in 3D as the 3D FDM o4's 0.4 is 0.81 of its own; the schemes' default 0.5 would
 # take it 1.4x the steps for 3 % less error on Lamb's block (measured at 6.25 and 3.125 mm)
 LSMPS_COURANT = 0.7
 
