@@ -276,7 +276,8 @@ class Receivers:
 class Output:
     """What to keep: snapshots of `fields` at steps or times, energy every `energy_interval` s.
 
-    snapshot_times : times [s] of the field snapshots (each taken at the nearest step)
+    snapshot_times : times [s] of the field snapshots (between two steps, linearly interpolated
+        from them: mpsfdm.shared.timeloop.Schedule)
     snapshot_steps : step numbers of further snapshots
     fields : "ux", "uz", "uy" (displacements), "vx", "vz", "vy" (velocities, FDM), "rotation"
         (MPS particle rotation), "curl" (receiver traces of the local rotation, 2D)

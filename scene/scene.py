@@ -180,9 +180,9 @@ class Scene:
 
     def courant_step(self, courant: float, spacing: float) -> float:
         """A run's dt from its Courant number: courant h / cp (cp of the fastest material), shortened
-        to land on every snapshot time where a step within 10 % of it does (`snapped_step`): the
-        solvers record a snapshot at its nearest step, up to dt/2 off it otherwise, an error every
-        comparison of snapshots would count."""
+        to land on every snapshot time where a step within 10 % of it does (`snapped_step`): a
+        snapshot on a step is that step's state; off the steps the solvers interpolate it linearly
+        between the two steps around it (mpsfdm.shared.timeloop.Schedule), an O(dt^2) error."""
         return self.snapped_step(courant * spacing / self.fastest_cp(), 1.1)
 
     def snapped_step(self, dt: float, slack: float) -> float:

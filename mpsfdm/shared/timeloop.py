@@ -71,10 +71,14 @@ class SolverDiverged(RuntimeError):
 
 @dataclass
 class Schedule:
-    """Steps at which snapshots, receiver samples and energy samples are taken."""
+    """Steps at which snapshots, receiver samples and energy samples are taken. A snapshot time
+    between two steps n and n + 1 is their linear interpolation (1 - s) F_n + s F_(n+1), s the
+    time's fraction of the step: second order in dt, as the schemes are (the nearest step would
+    be off by up to dt / 2, a first-order error in every snapshot of a run whose dt does not
+    divide the snapshot times)."""
 
     n_steps: int
-    snapshot_steps: list[int]
+    snapshots: list[tuple[int, float, float]]  # (step n, fraction s in [0, 1), time) in time order
     receiver_every: int
     energy_every: int | None
 
@@ -85,13 +89,22 @@ class Schedule:
         if late:
             raise SceneError("output.snapshot_steps", f"steps {late} lie beyond the run's last step {n_steps}",
                              "drop them or extend duration")
-        snaps = {int(round(t / dt)) for t in scene.output.snapshot_times} | set(scene.output.snapshot_steps)
-        snaps = sorted(s for s in snaps if 0 <= s <= n_steps)
+        snaps = {(int(s), 0.0, s * dt) for s in scene.output.snapshot_steps}
+        for t in scene.output.snapshot_times:
+            q = t / dt
+            on_step = abs(q - round(q)) < 1e-6  # on a step to the times' rounding: that step, at its own time
+            n = int(round(q)) if on_step else int(math.floor(q))
+            snaps.add((n, 0.0, n * dt) if on_step else (n, q - n, t))
+        snaps = sorted((s for s in snaps if 0 <= s[0] and s[0] + (s[1] > 0) <= n_steps), key=lambda s: (s[2], s[0]))
         rec = max(1, int(round(scene.receivers.interval / dt))) if scene.receivers.interval > 0 else 1
         energy = None
         if scene.output.energy:
             energy = max(1, int(round(scene.output.energy_interval / dt))) if scene.output.energy_interval > 0 else 1
         return cls(n_steps, snaps, rec, energy)
+
+    def snapshot_steps(self) -> set[int]:
+        """The steps a snapshot reads: its own, and the next one for a time between them."""
+        return {n for n, _, _ in self.snapshots} | {n + 1 for n, s, _ in self.snapshots if s > 0}
 
     def receiver_steps(self) -> np.ndarray:
         return np.arange(0, self.n_steps + 1, self.receiver_every)
@@ -111,22 +124,35 @@ class Recorder:
         self.trace_times: list[float] = []
         self.traces: dict[str, list] = {f: [] for f in trace_names}
         self.energy: dict[str, list] = {"time": [], "kinetic_energy": [], "strain_energy": []}
+        # per step, the snapshots it completes (in time order) and those it begins (held to the next step)
+        self._completes: dict[int, list[int]] = {}
+        self._begins: dict[int, list[int]] = {}
+        for k, (n, s, _) in enumerate(sched.snapshots):
+            (self._begins if s > 0 else self._completes).setdefault(n, []).append(k)
+            if s > 0:
+                self._completes.setdefault(n + 1, []).append(k)
+        self._held: dict[int, dict[str, np.ndarray]] = {}
 
     def stops(self) -> set[int]:
         """The steps the time loop must stop at for this record."""
-        out = set(self.sched.snapshot_steps) | set(self.sched.energy_steps().tolist())
+        out = self.sched.snapshot_steps() | set(self.sched.energy_steps().tolist())
         if self.traces:
             out |= set(self.sched.receiver_steps().tolist())
         return out
 
     def sample(self, n: int, dt: float, field: Callable[[str], np.ndarray],
                traces: Callable[[], dict[str, np.ndarray]]) -> None:
-        """At step n: the snapshot fields field(name) when a snapshot is due, the receiver values
-        traces() when a receiver sample is due."""
-        if n in self.sched.snapshot_steps:
-            self.snap_times.append(n * dt)
+        """At step n: the snapshots due (`Schedule`: a time between steps blends the field held from
+        the step before it with field(name) now), the receiver values traces() when a sample is due."""
+        done = sorted(self._completes.get(n, ()), key=lambda k: self.sched.snapshots[k][2])
+        for k in done:
+            _, s, t = self.sched.snapshots[k]
+            held = self._held.pop(k, None)
+            self.snap_times.append(t)
             for f in self.snaps:
-                self.snaps[f].append(field(f))
+                self.snaps[f].append(field(f) if held is None else (1.0 - s) * held[f] + s * field(f))
+        for k in self._begins.get(n, ()):
+            self._held[k] = {f: np.array(field(f), copy=True) for f in self.snaps}
         if self.traces and n % self.sched.receiver_every == 0:
             self.trace_times.append(n * dt)
             for f, v in traces().items():
