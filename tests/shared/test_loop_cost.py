@@ -9,25 +9,32 @@ from studies.common import loop_cost
 
 
 class Spinner:
-    """A stepper whose step burns `per_step` s of thread CPU, `slow` times that in the steps [a, b)."""
+    """A stepper whose step burns `per_step` s of thread CPU, `slow` times that in the steps [a, b),
+    and keeps the thread CPU each step really took (`burned`: on a loaded virtual machine one clock
+    read can take tens of microseconds, so a step overshoots its burn by that much)."""
 
     def __init__(self, per_step, slow=1.0, a=0, b=0):
         self.n, self.dt, self.per_step, self.slow, self.a, self.b = 0, 1.0, per_step, slow, a, b
+        self.burned = []
 
     def advance(self, k):
         for _ in range(k):
-            end = time.thread_time() + self.per_step * (self.slow if self.a <= self.n < self.b else 1.0)
-            while time.thread_time() < end:
-                pass
+            start = time.thread_time()
+            end = start + self.per_step * (self.slow if self.a <= self.n < self.b else 1.0)
+            now = start
+            while now < end:
+                now = time.thread_time()
+            self.burned.append(now - start)
             self.n += 1
 
 
 def test_blocks_partition_the_loop_and_their_median_prices_it():
     """400 steps of 0.5 ms of thread CPU each, those of the third block (160-240) four times slower,
     as a burst of contention would make them: the blocks' CPU sums to the loop's thread CPU (to
-    0.5 %), the third block reads 4x the others (within 15 %), and the median prices the loop at
-    400 x 0.5 ms within 10 % where the loop's total is 1.6x that; the spread says 3 (max / min - 1,
-    within 0.5). Reference: the spinner's own burn times, not the code under test."""
+    0.5 %), the third block reads what its steps really burned over the others' (within 15 %, about
+    4), and the median prices the loop at 400 times an ordinary step's burn within 10 % where the
+    loop's total is 1.5x that and more; the spread says the same ratio less one (within 0.5).
+    Reference: the spinner's own burn times (`Spinner.burned`), not the code under test."""
     n = 400
     run = Spinner(5e-4, slow=4.0, a=160, b=240)
     stops = {37, 101, 333}  # outputs that end stretches off the block ends
@@ -35,12 +42,15 @@ def test_blocks_partition_the_loop_and_their_median_prices_it():
     assert len(per_step) == COST_BLOCKS == 5
     steps = n // COST_BLOCKS
     assert abs(sum(r * steps for r in per_step) - cpu) < 5e-3 * cpu
+    burned = np.array(run.burned)
+    ordinary = float(np.median(np.r_[burned[:160], burned[240:]]))
+    slow = float(np.mean(burned[160:240])) / ordinary
+    assert 3.0 < slow <= 4.01, slow
     typical = np.median(per_step)
-    assert abs(per_step[2] / typical - 4.0) < 0.6
+    assert abs(per_step[2] / typical / slow - 1) < 0.15, (per_step, slow)
     cost, low, high = loop_cost({"cpu_per_step_blocks_s": per_step, "n_steps": n, "cpu_time_s": cpu})
-    spread = high / low - 1
-    assert abs(cost / (n * 5e-4) - 1) < 0.1 and cpu > 1.5 * cost
-    assert abs(spread - 3.0) < 0.5
+    assert abs(cost / (n * ordinary) - 1) < 0.1 and cpu > 1.5 * cost
+    assert abs(high / low - 1 - (slow - 1)) < 0.5
 
 
 def test_a_loop_shorter_than_the_blocks_times_each_step():
