@@ -30,6 +30,7 @@ PLATE = {2: (24, 10), 3: (10, 6, 6)}  # particles along x and z (3D: x, y, z) of
 GROWTH_FLOOR = 1e-6     # max Re(s) l0/cp of the rigid-body modes by rounding
 MARGIN = 1.5            # the rule's value over the analysed plate's smallest zeta
 ZETA_GRID = np.geomspace(1e-5, 0.2, 121)  # up to the config's limit
+RULE_GRID = ZETA_GRID[MARGIN * ZETA_GRID <= ZETA_GRID[-1] * (1 + 1e-12)]  # the zetas the rule may scale by its margin
 
 
 @lru_cache(maxsize=32)
@@ -69,17 +70,16 @@ def served_zeta(nu: float, plane: str, layout: str, re: float, dim: int) -> tupl
     faster than GROWTH_FLOOR, or None where that product exceeds the grid's end, the config's limit;
     the fastest growth left at the largest zeta the rule may take, ZETA_GRID[-1] / MARGIN)."""
     lam = scaled_spectrum(round(nu, 12), plane, layout, round(re, 12), dim)
-    allowed = ZETA_GRID[MARGIN * ZETA_GRID <= ZETA_GRID[-1] * (1 + 1e-12)]
-    for zeta in allowed:
+    for zeta in RULE_GRID:
         if growth(lam, zeta) < GROWTH_FLOOR:
             return float(MARGIN * zeta), 0.0
-    return None, growth(lam, allowed[-1])
+    return None, growth(lam, RULE_GRID[-1])
 
 
 def corner_mode_zeta(material: Material, layout: str, re: float, dim: int = 2) -> float:
     """The rule's zeta for a material and layout (`served_zeta`); where no zeta the rule may take
     removes the corner modes' growth (lsmps at a high Poisson's ratio: in plane strain from about
-    nu = 0.46 in 2D, from 0.38-0.42 in 3D, the layouts differing) the body is not served: one line
+    nu = 0.46 in 2D, in 3D above 0.40 on the node layout and 0.38 on the cell one) the body is not served: one line
     naming material.nu, with the other layout when it serves."""
     plane = material.plane if dim == 2 else "strain"
     zeta, left = served_zeta(material.nu, plane, layout, re, dim)

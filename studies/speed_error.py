@@ -24,8 +24,8 @@ if TYPE_CHECKING:
 TARGETS = (0.10, 0.03, 0.01)
 COSTS = {"median": "cpu_time_s", "low": "cpu_time_low_s", "high": "cpu_time_high_s"}  # studies.common.scene_cost's measures
 TO_TARGET = {m: "time_to_target_s" if m == "median" else f"time_to_target_{m}_s" for m in COSTS}
+STEP = "step_fraction"  # each run's time step over its solver's stable limit (studies.common.step_fraction)
 # the cost-ratio targets to 1 % error of the lattice-lsmps issue (the cheapest particle scheme over the cheapest FDM)
-STEP = ("step_fraction",)  # each run's time step over its solver's stable limit (studies.common.step_fraction)
 RATIO_TARGETS = {"lamb_half_block": 5.0, "plate_s0": 4.0, "uenishi2009_smooth": 1.5}
 
 
@@ -34,19 +34,24 @@ def errors_and_costs(outdir: Path) -> xr.Dataset:
     and of the Lamb study's runs (its scene, studies.lamb.SCENE: the worst peak-normalised surface misfit),
     on the union of their schemes and spacings (coarse to fine)."""
     conv = xr.load_dataset(Path(outdir) / "convergence" / "result.nc")
-    parts = [conv[["error", *COSTS.values(), *(v for v in STEP if v in conv)]]]
+    parts = [conv[_measures(conv)]]
     solver = dict(zip(conv.scheme.values.tolist(), conv.solver.values.tolist()))
     lamb_file = Path(outdir) / "lamb" / "result.nc"
     if lamb_file.exists():
         lamb = xr.load_dataset(lamb_file)
         solver.update(zip(lamb.scheme.values.tolist(), lamb.solver.values.tolist()))
-        parts.append(xr.Dataset({"error": lamb.worst_surface_misfit, **{c: lamb[c] for c in (*COSTS.values(), *STEP) if c in lamb}})
+        parts.append(xr.Dataset({"error": lamb.worst_surface_misfit, **{c: lamb[c] for c in _measures(lamb)[1:]}})
                      .expand_dims(scene=[str(lamb.attrs["scene"])]))
     parts = [p.drop_vars([c for c in ("solver", "points_per_wavelength") if c in p.coords]) for p in parts]
     merged = xr.concat(parts, dim="scene", join="outer")
     schemes = list(dict.fromkeys(sum((p.scheme.values.tolist() for p in parts), [])))
     merged = merged.reindex(scheme=schemes, spacing=sorted(merged.spacing.values.tolist(), reverse=True))
     return merged.assign_coords(solver=("scheme", [solver[m] for m in schemes]))
+
+
+def _measures(ds: xr.Dataset) -> list[str]:
+    """The error, the cost measures and, where the study stored it (results from before it did not), STEP."""
+    return ["error", *COSTS.values()] + ([STEP] if STEP in ds else [])
 
 
 def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> xr.Dataset:
@@ -60,7 +65,7 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
                 for measure, var in COSTS.items():
                     need[measure][s, m, k], flag = time_to_target(conv.error[s, m].values, conv[var][s, m].values, target)
                     extrapolated[s, m, k] = max(extrapolated[s, m, k], flag)
-    ds = conv[["error", *COSTS.values(), *(v for v in STEP if v in conv)]].copy()
+    ds = conv[_measures(conv)].copy()
     for measure in COSTS:
         ds[TO_TARGET[measure]] = (("scene", "scheme", "target"), need[measure])
     ds["time_to_target_extrapolated"] = (("scene", "scheme", "target"), extrapolated)
@@ -260,11 +265,11 @@ def miss_bounds(ds: xr.Dataset) -> list[str]:
 def step_fractions(ds: xr.Dataset) -> list[str]:
     """'scheme low-high' of each scheme's runs' time step over its stable limit (nothing when the
     runs did not record it)."""
-    if "step_fraction" not in ds:
+    if STEP not in ds:
         return []
     out = []
     for m in ds.scheme.values:
-        f = ds.step_fraction.sel(scheme=m).values
+        f = ds[STEP].sel(scheme=m).values
         f = f[np.isfinite(f)]
         if f.size:
             lo, hi = f"{f.min():.2f}", f"{f.max():.2f}"

@@ -124,7 +124,8 @@ class Recorder:
         self.trace_times: list[float] = []
         self.traces: dict[str, list] = {f: [] for f in trace_names}
         self.energy: dict[str, list] = {"time": [], "kinetic_energy": [], "strain_energy": []}
-        # per step, the snapshots it completes (in time order) and those it begins (held to the next step)
+        # per step, the snapshots it completes and those it begins (held to the next step); both lists
+        # are filled in the snapshots' time order, so a step completes them in that order
         self._completes: dict[int, list[int]] = {}
         self._begins: dict[int, list[int]] = {}
         for k, (n, s, _) in enumerate(sched.snapshots):
@@ -144,8 +145,7 @@ class Recorder:
                traces: Callable[[], dict[str, np.ndarray]]) -> None:
         """At step n: the snapshots due (`Schedule`: a time between steps blends the field held from
         the step before it with field(name) now), the receiver values traces() when a sample is due."""
-        done = sorted(self._completes.get(n, ()), key=lambda k: self.sched.snapshots[k][2])
-        for k in done:
+        for k in self._completes.get(n, ()):
             _, s, t = self.sched.snapshots[k]
             held = self._held.pop(k, None)
             self.snap_times.append(t)
