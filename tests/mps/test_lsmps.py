@@ -280,3 +280,42 @@ def test_a_travelling_plane_wave_carries_equal_kinetic_and_strain_energy(name):
     ke, se = ds.kinetic_energy.values, ds.strain_energy.values
     assert len(ke) >= 10 and np.all(ke > 0)
     assert np.abs(se - ke).max() / (se + ke).min() < 1e-2, (se - ke) / (se + ke)
+
+
+def _drawn_materials(seed: int = 2026, n: int = 12) -> list[tuple[float, str, str]]:
+    """(nu, plane, layout) nobody tuned: plane strain or stress, node or cell, nu from 0.05-0.45 for
+    the first half and from 0.45-0.49, where plane strain's rule turns to refusal, for the second."""
+    rng = np.random.default_rng(seed)
+    return [(round(float(rng.uniform(*((0.05, 0.45) if k < n // 2 else (0.45, 0.49)))), 3), str(rng.choice(["strain", "stress"])),
+             str(rng.choice(["node", "cell"]))) for k in range(n)]
+
+
+def test_the_rule_serves_a_drawn_material_where_the_modal_analysis_damps_it():
+    """On drawn 2D materials (_drawn_materials: 12 of Poisson's ratio, plane and layout), each
+    against the exact modal analysis built here (tests/helpers/modal.py, the 24 x 10 free plate of
+    that material and layout): where the rule serves, no mode grows faster than 1e-6 cp/l0 at its
+    zeta; where it refuses (naming material.nu, and the other layout when the rule serves that
+    one), some mode grows faster than that at every zeta the rule may take. Coverage: both outcomes
+    among the draws."""
+    outcomes = []
+    for nu, plane, layout in _drawn_materials():
+        mat = Material(1000.0, 1000.0, nu, plane)
+        _, b, _, _, op = _plate(24, 10, material=mat, layout=layout)
+        lam = operator_eigenvalues(b, op["B"])
+        grows = lambda zeta: damped_growth(lam, zeta, 0.01, mat.cp(2))
+        try:
+            zeta = corner_mode_zeta(mat, layout, 2.1)
+        except SceneError as err:
+            assert err.field == "material.nu", err
+            assert min(grows(z) for z in ZETA_GRID[MARGIN * ZETA_GRID <= ZETA_GRID[-1]]) > 1e-6, (nu, plane, layout)
+            other = "cell" if layout == "node" else "node"
+            try:
+                corner_mode_zeta(mat, other, 2.1)
+                assert f"the {other} layout" in err.fix, err
+            except SceneError:
+                assert "layout" not in err.fix, err
+            outcomes.append("refused")
+            continue
+        assert grows(zeta) < 1e-6, (nu, plane, layout, zeta)
+        outcomes.append("served")
+    assert set(outcomes) == {"served", "refused"}, outcomes
