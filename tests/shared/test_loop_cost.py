@@ -31,8 +31,8 @@ class Spinner:
 def test_blocks_partition_the_loop_and_their_median_prices_it():
     """400 steps of 0.5 ms of thread CPU each, those of the third block (160-240) four times slower,
     as a burst of contention would make them: the blocks' CPU sums to the loop's thread CPU (to
-    0.5 %), the third block reads what its steps really burned over the others' (within 15 %, about
-    4), and the median prices the loop at 400 times an ordinary step's burn within 10 % where the
+    0.5 %), the third block reads what its steps really burned over the others' (within 15 %; the
+    median slow step burns 4x, their mean more when a burn is held up), and the median prices the loop at 400 times an ordinary step's burn within 10 % where the
     loop's total is 1.5x that and more; the spread says the same ratio less one (within 0.5).
     Reference: the spinner's own burn times (`Spinner.burned`), not the code under test."""
     n = 400
@@ -44,8 +44,10 @@ def test_blocks_partition_the_loop_and_their_median_prices_it():
     assert abs(sum(r * steps for r in per_step) - cpu) < 5e-3 * cpu
     burned = np.array(run.burned)
     ordinary = float(np.median(np.r_[burned[:160], burned[240:]]))
+    # The slow steps' median is the designed 4x; their mean, the block's reference, may read more:
+    # under load one 2 ms burn was seen to take 11.8 ordinary steps (mean 4.17x over 80 steps).
+    assert abs(np.median(burned[160:240]) / ordinary / 4.0 - 1) < 0.01
     slow = float(np.mean(burned[160:240])) / ordinary
-    assert 3.0 < slow <= 4.01, slow
     typical = np.median(per_step)
     assert abs(per_step[2] / typical / slow - 1) < 0.15, (per_step, slow)
     cost, low, high = loop_cost({"cpu_per_step_blocks_s": per_step, "n_steps": n, "cpu_time_s": cpu})
