@@ -30,24 +30,15 @@ def scaling_rows(scaling: list[dict]) -> list[list]:
             for case, rs in _cases(scaling).items() for r in rs]
 
 
-def bench_section(bench_file: Path, findings: list[str], sections: list[dict]) -> None:
-    """The performance issue's target table (mpsfdm.suite's res["targets"]), every timed run with
-    the range over its repeats, and the cost per step against size."""
+def _scaling_figure(res: dict) -> list[dict]:
+    """The cost per step and the run memory against size, as the section's image; none without a
+    scaling table (a bench file written before the table had one): empty axes would say nothing."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    res = json.loads(bench_file.read_text())
-    targets = res.get("targets", [])
-    target_rows = [[t["figure"], t["measured"], t["target"], {True: "yes", False: "no", None: "-"}[t["met"]]]
-                   for t in targets]
-    rows = []
-    for r in (r for r in res["runs"] if not r.get("scaling")):
-        rate, rng = _rate(r)
-        label = f'{r.get("order", r.get("scheme", ""))} {r.get("stepper", r.get("passes", ""))}'.strip()
-        rows.append([r["solver"], r.get("dim", 2), label, r["dtype"], r.get("points", r.get("particles")), rate,
-                     "" if rng is None else f"{rng[0]:.4g}-{rng[1]:.4g}", r.get("bandwidth_fraction", float("nan")),
-                     r.get("jit_s"), r.get("peak_rss_mb", float("nan"))])
     scaling = res.get("scaling", [])
+    if not scaling:
+        return []
     fig, (ax, am) = plt.subplots(1, 2, figsize=(10, 4))
     for i, (case, rs) in enumerate(_cases(scaling).items()):
         size = [r["size"] for r in rs]
@@ -55,7 +46,7 @@ def bench_section(bench_file: Path, findings: list[str], sections: list[dict]) -
         am.loglog(size, [r["run_rss_bytes"] / 2**20 for r in rs], "o-", color=f"C{i}", label=f"{case}: measured")
         am.loglog(size, [r["estimate_bytes"] / 2**20 for r in rs], "x:", color=f"C{i}")
     caches = res["machine"].get("caches")
-    if caches and scaling:  # where one point's state outgrows each cache, for the FDM 2D's 5 float64 fields
+    if caches:  # where one point's state outgrows each cache, for the FDM 2D's 5 float64 fields
         for name in ("l2", "l3"):
             ax.axvline(caches[name] / 40, color="0.6", ls="--", lw=0.8)
             ax.annotate(f"{name.upper()} / 40 B", (caches[name] / 40, ax.get_ylim()[1]), fontsize=7, va="top")
@@ -70,6 +61,26 @@ def bench_section(bench_file: Path, findings: list[str], sections: list[dict]) -
     fig.tight_layout()
     data = png_data(fig, dpi=100)
     plt.close(fig)
+    return [{"data": data,
+             "caption": "Left: wall time per point (particle) step against size (float64, the bench's threads), each "
+                        "size in a fresh process (dashed: where 40 bytes a point outgrow this machine's L2 and L3). "
+                        "Right: each run's memory (rise of peak RSS) and the work guard's estimate (x) against size."}]
+
+
+def bench_section(bench_file: Path, findings: list[str], sections: list[dict]) -> None:
+    """The performance issue's target table (mpsfdm.suite's res["targets"]), every timed run with
+    the range over its repeats, and the cost per step against size."""
+    res = json.loads(bench_file.read_text())
+    targets = res.get("targets", [])
+    target_rows = [[t["figure"], t["measured"], t["target"], {True: "yes", False: "no", None: "-"}[t["met"]]]
+                   for t in targets]
+    rows = []
+    for r in (r for r in res["runs"] if not r.get("scaling")):
+        rate, rng = _rate(r)
+        label = f'{r.get("order", r.get("scheme", ""))} {r.get("stepper", r.get("passes", ""))}'.strip()
+        rows.append([r["solver"], r.get("dim", 2), label, r["dtype"], r.get("points", r.get("particles")), rate,
+                     "" if rng is None else f"{rng[0]:.4g}-{rng[1]:.4g}", r.get("bandwidth_fraction", float("nan")),
+                     r.get("jit_s"), r.get("peak_rss_mb", float("nan"))])
     m = res["machine"]
     caches = m.get("caches", {})
     machine_rows = [[k, v] for k, v in (
@@ -99,9 +110,4 @@ def bench_section(bench_file: Path, findings: list[str], sections: list[dict]) -
                                          "estimate / memory", "note"], scaling_rows(res.get("scaling", []))),
                                  _table(["machine (absolute rates are this machine's; the targets are ratios)", ""],
                                         machine_rows)],
-                         images=[{"data": data,
-                                  "caption": "Left: wall time per point (particle) step against size (float64, the bench's "
-                                             "threads), each size in a "
-                                             "fresh process (dashed: where 40 bytes a point outgrow this machine's L2 "
-                                             "and L3). Right: each run's memory (rise of peak RSS) and the work "
-                                             "guard's estimate (x) against size."}]))
+                         images=_scaling_figure(res)))

@@ -272,10 +272,12 @@ def _zeta_table(ds: xr.Dataset, findings: list[str]) -> list[list[str]]:
     """The lsmps hyperviscosity sweep: its table, and a finding on how far the error and the order move."""
     err, order = ds.zeta_error.values, ds.zeta_order.values
     hs = ds.zeta_spacing.values
-    spread = lambda a: f"{np.nanmin(a):.3g}-{np.nanmax(a):.3g}"
+    spread = lambda a: f"{a[np.isfinite(a)].min():.3g}-{a[np.isfinite(a)].max():.3g}" if np.isfinite(a).any() else "-"
+    orders = order[np.isfinite(order)]
+    order_range = f"{order_text(orders.min())}-{order_text(orders.max())}" if orders.size else order_text(np.nan)
     findings.append(f"lsmps hyperviscosity zeta = {', '.join(f'{z:g}' for z in ds.zeta.values)}: smooth-plate error "
                     + "; ".join(f"{spread(err[:, k])} at h = {h:g} m" for k, h in enumerate(hs))
-                    + f"; order {order_text(np.nanmin(order))}-{order_text(np.nanmax(order))}; stable Courant number "
+                    + f"; order {order_range}; stable Courant number "
                     f"{np.nanmax(ds.zeta_stable_courant.values):.3f} down to {np.nanmin(ds.zeta_stable_courant.values):.3f}"
                     + ("; long-run energy drift of the closed plate " + ", ".join(
                         _drift_text(d) for d in ds.zeta_energy_drift.values)

@@ -7,6 +7,10 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from fdm import FDMConfig
+from fdm import solve as fdm_solve
+from mps import MPSConfig
+from mps import solve as mps_solve
 from mpsfdm.shared.schema import write_atomic
 from scene import load_scene
 
@@ -36,10 +40,6 @@ def _cli(*args):
 
 @pytest.fixture(scope="module")
 def paper_files(tmp_path_factory):
-    from fdm import FDMConfig
-    from fdm import solve as fdm_solve
-    from mps import MPSConfig
-    from mps import solve as mps_solve
     d = tmp_path_factory.mktemp("runs")
     files = {"fdm": d / "fdm.nc", "mps": d / "mps.nc"}
     write_atomic(fdm_solve(SCENE, FDMConfig()), files["fdm"])
@@ -65,8 +65,6 @@ def test_compare_cli_bad_input(paper_files, tmp_path):
     foreign = tmp_path / "foreign.nc"
     xr.Dataset({"a": ("t", [1.0])}).to_netcdf(foreign)
     other = tmp_path / "other.nc"
-    from fdm import FDMConfig
-    from fdm import solve as fdm_solve
     write_atomic(fdm_solve(load_scene("uenishi2009", {"material.nu": 0.25}), FDMConfig()), other)
     cases = {(str(tmp_path / "missing.nc"), str(paper_files["fdm"])): "file not found",
              (str(foreign), str(paper_files["fdm"])): "not an mpsfdm dataset",

@@ -1,12 +1,16 @@
 """What other tools read: ObsPy traces (SAC, miniSEED), VTU snapshots, plots, CF-clean run files."""
 from dataclasses import replace
 
+import netCDF4
 import numpy as np
 import pytest
+import xarray as xr
 
 import fdm
+import mps
 from mpsfdm.cli import main
 from mpsfdm.export import band_code, to_obspy
+from mpsfdm.shared.cf import cf_problems
 from mpsfdm.shared.schema import write_atomic
 from scene import Output, Receivers, load_scene
 
@@ -102,10 +106,7 @@ def test_run_files_are_cf_clean(small_run, tmp_path):
     """FDM and MPS run files (2D with receivers, snapshots and energy; 3D) pass the CF-1.10 rules of
     mpsfdm.shared.schema.cf_problems, read from the file with netCDF4; the check sees a removed
     units attribute, a fill value on a coordinate and a missing history."""
-    import netCDF4
 
-    import mps
-    from mpsfdm.shared.cf import cf_problems
     _, path = small_run
     assert cf_problems(path) == []
     plate = load_scene("uenishi2009")
@@ -121,7 +122,6 @@ def test_run_files_are_cf_clean(small_run, tmp_path):
     write_atomic(runs["mps"], tmp_path / "filled.nc")
     problems = cf_problems(tmp_path / "mps.nc")
     assert "ux: no units" in problems and "global attribute history missing" in problems
-    import xarray as xr
     ds = runs["mps"].copy()
     ds.to_netcdf(tmp_path / "plain.nc")  # xarray's default encoding puts _FillValue on the float coordinates
     assert any("_FillValue on a coordinate" in p for p in cf_problems(tmp_path / "plain.nc"))

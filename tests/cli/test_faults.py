@@ -1,5 +1,6 @@
 """Bad input and faults: one line naming the field, exit code 2, no traceback, no output or
 temporary file, nothing allocated beyond the check; kills during the write; a damaged sweep cache."""
+import errno
 import json
 import os
 import signal
@@ -15,10 +16,14 @@ import numpy as np
 import pytest
 import xarray as xr
 
+import fdm
+from fdm import FDMConfig, solve
 from mps import MPSConfig, MPSRun
 from mpsfdm import cli
+from mpsfdm.shared import schema
 from mpsfdm.shared.schema import write_atomic
 from scene import load_scene
+from studies.common import run_cached
 
 LONG_NAME = "a" * 300 + ".nc"
 # (arguments after "run SCENE --solver fdm --out OUT", text the one line must contain); OUT is
@@ -98,7 +103,6 @@ def test_unwritable_output_is_refused_before_solving(case, tmp_path, capsys, mon
     by one that fails the test if called)."""
     make, text = OUT_CASES[case]
     (tmp_path / "plain.txt").write_text("x")
-    import fdm
     monkeypatch.setattr(fdm, "solve", lambda *a, **k: pytest.fail("solved before checking the output"))
     code, err = _main(["run", "uenishi2009", "--solver", "fdm", "--out", make(tmp_path), "--quiet"], capsys)
     assert code == 2 and len(err) == 1 and text in err[0], err
@@ -189,8 +193,6 @@ def test_valid_but_unusual_runs(tmp_path, capsys):
 # ---- comparison of bad files -------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def good_run(tmp_path_factory):
-    from fdm import FDMConfig, solve
-    from scene import load_scene
     path = tmp_path_factory.mktemp("good") / "good.nc"
     write_atomic(solve(load_scene("uenishi2009"), FDMConfig()), path)
     return path
@@ -311,7 +313,6 @@ def test_a_killed_writer_is_cleaned_up_by_the_next_write(tmp_path):
 
 def test_a_damaged_cached_run_is_recomputed(tmp_path, capsys):
     """A truncated file in the sweep cache is not reused: it is reported and computed again."""
-    from studies.common import run_cached
     cfg = {"spacing": 0.01}
     path = run_cached(tmp_path, "fdm", "uenishi2009", cfg)
     good = xr.load_dataset(path)
@@ -325,7 +326,6 @@ def test_a_damaged_cached_run_is_recomputed(tmp_path, capsys):
 def test_a_failed_write_is_one_line_and_leaves_nothing(tmp_path, capsys, monkeypatch):
     """A write that fails after the checks passed (the disk fills up during it): one line naming
     the problem, exit 2, neither the output nor the temporary file left."""
-    import errno
 
     def full_disk(self, path, *args, **kwargs):
         Path(path).write_bytes(b"partial")
@@ -342,7 +342,6 @@ def test_a_signal_inside_the_library_write_waits_until_it_has_finished(tmp_path,
     write has returned and then raised as the process's handler says: the library never sees the
     exception (raised inside it, xarray's clean-up deadlocked on its own file lock), and no
     temporary file is left."""
-    from mpsfdm.shared import schema
 
     class Stop(Exception):
         pass

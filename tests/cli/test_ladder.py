@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+import mpsfdm.ladder as ladder
 from mpsfdm.ladder import SNAP_SLACK, common_divisor, make_ladder
 from mpsfdm.verify import quantities_for
 from scene import ConfigError, Wavelet, load_scene
@@ -37,7 +38,6 @@ def test_a_ladder_that_cannot_fit_in_memory_is_refused_before_any_timing(monkeyp
     """The largest runs, one per worker at once, beyond 80 % of the available memory: refused
     naming --ppw, from the sizes alone (the timed stretch is never run); a fourth level asked for
     that does not fit is refused naming --levels."""
-    import mpsfdm.ladder as ladder
 
     def no_timing(*a):
         raise AssertionError("timed before the memory check")
@@ -53,7 +53,6 @@ def test_a_ladder_that_cannot_fit_in_memory_is_refused_before_any_timing(monkeyp
 def test_levels_follow_the_budget(monkeypatch):
     """With the budget for three levels but not four, auto keeps three and says why; an explicit
     --levels 4 is refused naming --levels; a budget short of three levels is refused naming --budget."""
-    import mpsfdm.ladder as ladder
     monkeypatch.setattr(ladder, "calibrate", lambda *a: 1e-9)
     sc = load_scene("lamb")
     cost = lambda n: sum(ladder.plan("lamb", sc, ["fdm:o2"], [10, 20, 40], {}, levels=n, budget=1e12).cpu_estimate.values())

@@ -3,10 +3,12 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from scipy.optimize import minimize_scalar
 
+from compare.exact import lamb_misfits
 from fdm import FDMConfig, FDMRun, solve, stable_dt
 from fdm.grid import G
-from scene import Boundaries, Boundary, ConfigError, Layer, Material, Output, PlaneWave, Receivers, load_scene
+from scene import Boundaries, Boundary, ConfigError, Layer, Material, Output, PlaneWave, Receivers, SceneError, load_scene, paper_times
 
 
 def _plane_wave_error(scene, h, order, courant, dtype="float64"):
@@ -55,7 +57,6 @@ def test_wave_speeds_match_theory(component, plane):
     S pulse (u_z, the FDM's shear initial state) runs in a strip 1.4 m tall and is measured on its
     mid-line, which the disturbance from the mirror planes (they force u_z = 0 there) reaches only
     after 0.7 m / cp = 0.6 s, later than the 0.48 s measured."""
-    from scipy.optimize import minimize_scalar
     s = load_scene("plane_wave")
     s = replace(s, material=replace(s.material, plane=plane),
                 plane_waves=(PlaneWave(x0=0.5, width=0.1, component=component),))
@@ -85,7 +86,6 @@ def test_paper_material_is_plane_strain():
     """The paper's plate is in plane strain: its snapshot times, dt = 0.5 l0/cp after 10, 30, ...,
     270 steps, match the published 0.043, 0.129, ..., 1.164 s to the printed millisecond (plane
     stress, cp 10 % lower, would put step 270 at 1.29 s)."""
-    from scene import paper_times
     s = load_scene("uenishi2009")
     assert s.material.plane == "strain"
     published = (0.043, 0.129, 0.216, 0.302, 0.388, 0.474, 0.560, 0.646, 0.733, 1.164)
@@ -233,7 +233,6 @@ def _lamb_surface_misfits(h, order):
     """Relative L2 misfits of the three surface receivers (ux then uz) against the exact solution,
     with a CPML of fixed thickness 0.2 m (its cell count grows as h falls, so its reflections fall
     too; 20 cells at every h would leave a 0.2 % floor at h = 0.0025)."""
-    from compare.exact import lamb_misfits
     m = lamb_misfits(solve(load_scene("lamb"), FDMConfig(spacing=h, order=order, courant=0.5, pml_width=round(0.2 / h))))
     return np.r_[m[:3], m[4:7]]
 
@@ -262,7 +261,6 @@ def test_a_force_on_a_free_face_is_a_surface_traction():
     """A point force on a free face sets s_nn = f_n F(t)/h on that face's stress plane (and takes
     the two-pass step); a force inside the body stays a body force; a tangential or corner load
     on a free face is refused."""
-    from scene import SceneError
     s = load_scene("lamb")
     run = FDMRun(s, FDMConfig(spacing=0.02, pml_width=5))
     assert run.loads and not run.forces and not run.blocked
@@ -313,7 +311,6 @@ def test_interface_reflection_and_transmission():
     h = 0.01, 0.005, 0.0025: a node-aligned sharp interface with averaged staggered coefficients is
     first-order accurate, Graves 1996), slope 0.9 +- 0.15. R and T are theory; the slope's
     centre 0.9 and the 0.015 ceiling are regression pins of the measured errors."""
-    from scene import Layer, Material
     base = load_scene("plane_wave")
     m = base.material
     stiff = Material(m.rho, 10 * m.E, m.nu)

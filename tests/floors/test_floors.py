@@ -84,6 +84,15 @@ def test_no_module_imports_from_a_higher_floor_or_inside_a_function():
     assert not bad, "\n".join(bad)
 
 
+def test_tests_import_the_project_at_module_level():
+    """A test module's project imports sit at its top too, so a test file names what it exercises
+    before its first test (optional third-party packages, such as obspy, may still load on use)."""
+    bad = [f"{path.relative_to(ROOT)}:{line} imports {target} inside a function"
+           for path in sorted((ROOT / "tests").rglob("*.py"))
+           for target, line, in_function in project_imports("tests." + path.stem, path) if in_function]
+    assert not bad, "\n".join(bad)
+
+
 def test_no_import_cycles():
     """The module import graph (module-level imports) has no cycle."""
     graph = {name: {t for t, _, f in project_imports(name, path) if not f and t != name and t in MODULES}

@@ -6,12 +6,16 @@ import pytest
 from scipy.spatial.transform import Rotation
 from stability_probe import noise_growth
 
+from compare.speeds import line_phase_velocity, s0_dispersion
+from fdm import FDMConfig
+from fdm import solve as fdm_solve
 from mps import MPSConfig, MPSRun, _kernels, _reference, solve, stable_dt
 from mps._reference import build_bonds
 from mps.bonds import lattice, lattice_bonds
 from mps.dispersion import dynamical_matrix, phase_speeds
+from mps.patch import uniform_strain_response
 from mps.timestep import _omega_max, _omega_max_numeric, lattice_bound_holds
-from scene import Boundaries, Boundary, Geometry, Material, Output, Receivers, Scene, load_scene
+from scene import Boundaries, Boundary, Geometry, Layer, Material, Output, Receivers, Scene, load_scene
 
 MAT = load_scene("uenishi2009").material
 
@@ -281,7 +285,6 @@ def test_paper_run_writes_the_shared_schema():
 
 
 def _s0_speed_errors(ds, freqs):
-    from compare.speeds import line_phase_velocity, s0_dispersion
     m = MAT
     mid = (ds.receiver_line == "middle").values
     dt = float(ds.trace_time[1] - ds.trace_time[0])
@@ -299,8 +302,6 @@ def test_guided_wave_travels_at_the_rayleigh_lamb_s0_speed():
     be slower than S0 at 1.8 and 2.0 Hz by > 1 %, a finding this test pins down. Regression pins,
     all three bounds: 0.5 % is the line measurement's floor (measured 0.25 %), not a derived
     bound; 3 % and the > 1 % slowdown pin the MPS measurement."""
-    from fdm import FDMConfig
-    from fdm import solve as fdm_solve
     s = load_scene("plate_s0")
     freqs = np.array([1.6, 1.8, 2.0])
     fdm_err = _s0_speed_errors(fdm_solve(s, FDMConfig(spacing=0.01, order=4)), freqs)
@@ -317,7 +318,6 @@ def test_uniform_strain_patch_check_of_the_paper_scheme():
     n_i / n0 of the strain, which an independent count over the lattice offsets gives
     (half-disk: 0.676, quarter-disk: 0.426 at re = 2.1): the free-surface strain deficit of the
     paper, in its static form. With per-particle n0_i that ratio becomes 1 for isotropic strain."""
-    from mps.patch import uniform_strain_response
     s = load_scene("uenishi2009")
     eps = 1e-4 * np.eye(2)
     ds = uniform_strain_response(s, MPSConfig(), eps)
@@ -346,7 +346,6 @@ def test_layered_body_conserves_momentum_and_energy():
     stays within 6 % with no drift over steps 300-3000 (the one-material bounds; the first steps of
     white noise carry the O(omega dt) offset of symplectic Euler's energy at its largest).
     Momentum is theory (equal and opposite pair forces); the 6 % is a regression pin."""
-    from scene import Layer, Material
     s = replace(load_scene("uenishi2009"), layers=(Layer("z", 0.0, 0.09, Material(2000.0, 1e4, 0.3)),),
                 boundaries=Boundaries(), receivers=Receivers(), output=Output(energy=True, energy_interval=0.0))
     run = MPSRun(s, MPSConfig())

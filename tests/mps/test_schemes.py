@@ -8,7 +8,7 @@ from stability_probe import noise_growth
 
 from mps import MPSConfig, MPSRun, solve
 from mps.patch import measured_phase_speeds, uniform_strain_response
-from scene import Boundary, Output, Receivers, load_scene
+from scene import Boundary, Crack, Output, Receivers, load_scene
 
 PLATE = load_scene("uenishi2009")
 MAT = PLATE.material
@@ -169,7 +169,6 @@ def test_lattice_passes_equal_the_bond_list_passes(scheme, dtype, rtol):
 def _cracked_cases():
     """The two cracked presets and 6 generated cracked blocks (a vertical or horizontal crack, an
     interior one or a notch from a face, at generated node positions, lengths and spacings)."""
-    from scene import Crack
     cases = [("crack_internal", load_scene("crack_internal"), 0.01), ("crack_notch", load_scene("crack_notch"), 0.01)]
     rng = np.random.default_rng(11)
     block = replace(PLATE, geometry=replace(PLATE.geometry, Lx=0.2, Lz=0.12), boundaries=replace(PLATE.boundaries, left=Boundary("free")),

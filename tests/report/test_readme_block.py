@@ -2,7 +2,7 @@
 import pytest
 from test_matrix import _lamb
 
-from report.readme import BEGIN, END, write_readme_block
+from report.readme import BEGIN, END, bench_lines, write_readme_block
 from studies.lamb import matrix as lamb_matrix
 from studies.registry import NAMES, make_rules
 
@@ -36,7 +36,6 @@ def test_the_block_states_the_bench_largest_runs_and_devito_ratios():
     """From make bench's JSON: each case's largest run that fits, with its measured memory, and
     the 3D ratios to Devito as measured, and apart from them the in-cache ceiling of the row
     kernels that bounds those ratios."""
-    from report.readme import bench_lines
     bench = {"git": "abc1234", "machine": {"cpu_model": "Test CPU", "cpus": 2, "memory_bytes": 24 << 30},
              "scaling": [{"solver": "fdm", "dim": 2, "size": 1.6e8, "run_rss_bytes": 6.5 * 2**30, "largest_that_fits": True},
                          {"solver": "fdm", "dim": 2, "size": 4e7, "run_rss_bytes": 1.6 * 2**30}],

@@ -1,17 +1,25 @@
 """The report from the smoke mode's runs (the smallest that fill every section, figure and verdict
 cell; the quick mode is `make report REPORT=quick`): the page has each section, figure and cell."""
+import base64
 import importlib
+import io
 import json
 import os
 import re
 import subprocess
 import sys
+import tempfile
+from html.parser import HTMLParser
 
+import matplotlib.pyplot as plt
 import pytest
 import xarray as xr
 from browser import browser_problems, require_browser
 
+from mpsfdm.shared.cf import cf_problems
 from report.__main__ import main as report_main
+from report.page import render
+from report.performance import bench_section
 from studies.common import cached_path, plot_functions
 from studies.prefetch import report_runs
 from studies.registry import NAMES as STUDIES
@@ -61,7 +69,6 @@ def test_smoke_report_has_every_section_figure_and_cell(tmp_path):
     the CF rules (mpsfdm.shared.cf), and the page its structure rules (page_problems) and renders
     in headless Chromium with every image loaded, no network request and nothing wider than the
     window (tests/helpers/browser.py)."""
-    from mpsfdm.shared.cf import cf_problems
     run_studies(tmp_path)
     # the prefetch computed every run a study read: none computed by a study's own sweep
     prefetched = {cached_path(tmp_path, j.solver, j.scene, j.config, j.overrides, j.half).name for j in report_runs("smoke")}
@@ -95,7 +102,6 @@ def test_smoke_report_has_every_section_figure_and_cell(tmp_path):
 
 def test_report_refuses_results_of_mixed_modes(tmp_path):
     """Results of the quick and the full mode are never combined into one report."""
-    import xarray as xr
     for name, mode in (("paper", "quick"), ("convergence", "full")):
         (tmp_path / name).mkdir()
         xr.Dataset(attrs={"mode": mode}).to_netcdf(tmp_path / name / "result.nc")
@@ -108,8 +114,6 @@ def page_problems(html: str) -> list[str]:
     """Structure rules of the report page: every figure is an embedded PNG (no network request:
     no http(s) or protocol-relative address anywhere) with alt text and a caption; every table row
     has as many cells as its header; section ids are unique."""
-    import base64
-    from html.parser import HTMLParser
 
     class Page(HTMLParser):
         def __init__(self):
@@ -160,12 +164,8 @@ def page_problems(html: str) -> list[str]:
 def test_page_structure_rules_see_what_they_check():
     """The page rules pass on a rendered page with a table and a captioned figure, and each rule
     fails on a page that breaks it (an external image, a missing alt, a short row)."""
-    import base64
-    import io
 
-    import matplotlib.pyplot as plt
 
-    from report.page import render
     buf = io.BytesIO()
     plt.figure(figsize=(1, 1)).savefig(buf, format="png")
     png = base64.b64encode(buf.getvalue()).decode()
@@ -181,9 +181,7 @@ def test_performance_section_shows_every_target_and_each_miss(tmp_path):
     """The performance section reads make bench's JSON: one table row per target with its measured
     value and whether it is met, the runs with their repeat ranges, and a finding that names every
     missed target (a met one, or a figure measured without a target, is not named)."""
-    import json
 
-    from report.performance import bench_section
     runs = [{"solver": "fdm", "dim": 3, "order": 2, "stepper": "two-pass", "dtype": "float64", "points": 8000000,
              "mpts_per_s": 85.0, "mpts_per_s_range": [80.0, 85.0], "jit_s": 0.1, "wall_s": 1.0, "steps": 10},
             {"solver": "mps", "dim": 2, "scheme": "paper", "passes": "lattice", "dtype": "float32", "particles": 200704,
@@ -205,12 +203,8 @@ def test_performance_section_shows_every_target_and_each_miss(tmp_path):
 
 
 def _tiny_page(tmp_path, edit=lambda html, png: html):
-    import base64
-    import io
 
-    import matplotlib.pyplot as plt
 
-    from report.page import render
     buf = io.BytesIO()
     plt.figure(figsize=(2, 1)).savefig(buf, format="png")
     png = base64.b64encode(buf.getvalue()).decode()
@@ -226,7 +220,6 @@ def test_browser_check_sees_what_a_reader_would():
     figure, and flags each planted fault: an image fetched from the network, an embedded image
     that does not decode, and a line wider than the window (tables scroll in their own box)."""
     require_browser()
-    import tempfile
     with tempfile.TemporaryDirectory() as d:
         tmp = __import__("pathlib").Path(d)
         assert browser_problems(_tiny_page(tmp)) == []

@@ -4,7 +4,7 @@ from dataclasses import replace
 
 import pytest
 
-from scene import Crack, SceneError, load_scene, read_toml, scene_from_dict
+from scene import Crack, SceneError, load_scene, read_toml, scene_from_dict, scene_from_json, to_json
 
 PLATE = load_scene("uenishi2009_smooth")
 
@@ -23,7 +23,6 @@ def test_bad_cracks_are_refused_with_the_field_named(start, end, field):
 
 def test_cracks_round_trip_through_toml_and_json(tmp_path):
     """A crack written in a scene file loads to the same scene, and survives the run file's JSON."""
-    from scene import scene_from_json, to_json
     s = replace(PLATE, cracks=(Crack((0.2, 0.1), (0.5, 0.1), name="notch"),))
     assert scene_from_json(to_json(s)) == s
     path = tmp_path / "cracked.toml"

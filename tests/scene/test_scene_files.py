@@ -1,11 +1,14 @@
 """The shipped scene files: each loads to its preset, and the scene reference (docs/scenes.md) is
 generated from the schema and complete."""
+import dataclasses
 import pickle
 from pathlib import Path
 
 import pytest
 
+import scene as sc
 from scene import PRESETS, ConfigError, InputError, SceneError, load_scene, read_toml, scene_from_dict, scene_toml
+from scene.reference import field_docs, reference_markdown
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -24,11 +27,8 @@ def test_shipped_scene_files_load_to_their_presets(name):
 def test_scene_reference_is_generated_and_complete():
     """docs/scenes.md is what `python -m scene.reference` writes from the dataclasses, and every key
     of every scene table has a meaning there (a new field without a docstring line fails)."""
-    import dataclasses
 
-    from scene.reference import field_docs, reference_markdown
     assert (ROOT / "docs" / "scenes.md").read_text() == reference_markdown(), "regenerate: python -m scene.reference > docs/scenes.md"
-    import scene as sc
     for cls in (sc.Scene, sc.Material, sc.Geometry, sc.Boundaries, sc.Boundary, sc.Wavelet, sc.PointForce, sc.PlaneWave,
                 sc.Receivers, sc.Line, sc.Output, sc.Layer, sc.Crack):
         missing = [f.name for f in dataclasses.fields(cls) if not field_docs(cls).get(f.name)]

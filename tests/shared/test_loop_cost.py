@@ -32,8 +32,9 @@ def test_blocks_partition_the_loop_and_their_median_prices_it():
     """400 steps of 0.5 ms of thread CPU each, those of the third block (160-240) four times slower,
     as a burst of contention would make them: the blocks' CPU sums to the loop's thread CPU (to
     0.5 %), the third block reads what its steps really burned over the others' (within 15 %; the
-    median slow step burns 4x, their mean more when a burn is held up), and the median prices the loop at 400 times an ordinary step's burn within 10 % where the
-    loop's total is 1.5x that and more; the spread says the same ratio less one (within 0.5).
+    median slow step burns 4x, their mean more when a burn is held up), and the median prices the
+    loop at 400 times an ordinary step's burn within 10 % where the loop's total is 1.5x that and
+    more; the spread says the same ratio less one (within 0.5).
     Reference: the spinner's own burn times (`Spinner.burned`), not the code under test."""
     n = 400
     run = Spinner(5e-4, slow=4.0, a=160, b=240)

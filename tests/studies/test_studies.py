@@ -6,11 +6,15 @@ import numpy as np
 import pytest
 import xarray as xr
 
+import fdm
 from mps.config import MPSConfig
+from mps.strip import s0_phase_speed
 from mps.timestep import stable_dt
+from mpsfdm.shared.cf import cf_problems
 from scene import load_scene
-from studies import convergence, lamb, speed_error, stability
-from studies.common import LSMPS_COURANT, scene_cost
+from studies import common, convergence, lamb, speed_error, stability, strips
+from studies.common import LSMPS_COURANT, save_result, scene_cost
+from studies.reproducibility import compare_results, main
 from studies.speed_error import time_to_target
 
 
@@ -65,7 +69,6 @@ def test_growth_criterion_separates_the_3d_fdm_limit(monkeypatch):
     """The 3D rows' map runs on the 3D box (11 x 6 x 6 nodes at 0.01 m, every face free), and there
     the FDM's documented 3D limit is the limit: stable at 0.99 of it, far above the mark at 1.05 over
     400 steps (at 1.01 the one growing mode of so small a box needs more steps than that)."""
-    import fdm
     built = []
     monkeypatch.setattr(fdm, "Run", lambda scene, cfg, make=fdm.Run: built.append(scene) or make(scene, cfg))
     assert stability._growth("fdm 3D", 0.3, 0.99, 400) < stability.GROWTH_LIMIT
@@ -77,7 +80,6 @@ def test_growth_criterion_separates_the_3d_fdm_limit(monkeypatch):
 def test_the_3d_bodies_are_the_2d_scenes_extruded():
     """extruded: the 2D scene as a body `depth` deep with free (or absorbing) front and back faces,
     its forces and receivers (points and lines) on the mid-plane y = depth / 2."""
-    from scene import load_scene
     s = stability.extruded(load_scene("lamb_block"), 0.4, "absorbing")
     assert s.dim == 3 and s.geometry.Ly == 0.4 and s.boundaries.front.kind == s.boundaries.back.kind == "absorbing"
     assert all(f.y == 0.2 for f in s.forces) and all(p[2] == 0.2 for p in s.receivers.coordinates())
@@ -86,7 +88,6 @@ def test_the_3d_bodies_are_the_2d_scenes_extruded():
 
 
 def _fake_results(folder, cost, verdict):
-    import xarray as xr
     sizes = {"speed_error": {"cpu_time_s": (("run",), cost), "time_to_target_s": (("run",), 2 * cost)},
              "paper": {"shows_head_wave": (("run",), [1, 0]), "too_little_focusing": (("run",), [verdict, 0])},
              "stability": {"stable": (("nu",), [1, 1]), "measured_limit": (("nu",), [1.003, 1.002])},
@@ -99,7 +100,6 @@ def _fake_results(folder, cost, verdict):
 def test_reproducibility_compares_costs_and_verdicts(tmp_path):
     """Cost ratios are B/A over the runs longer than 0.3 s, and one differing verdict makes the
     command fail."""
-    from studies.reproducibility import compare_results, main
     _fake_results(tmp_path / "a", np.array([0.1, 1.0, 10.0]), 1)
     _fake_results(tmp_path / "b", np.array([0.5, 1.1, 9.0]), 1)
     _fake_results(tmp_path / "c", np.array([0.1, 1.0, 10.0]), 0)
@@ -122,10 +122,7 @@ def test_study_results_are_written_cf_clean(tmp_path):
     """save_result gives a study's result.nc the CF-1.10 global attributes, describes the shared
     coordinates (scheme, spacing, ...) and the time axis, and writes no fill value on coordinates;
     a variable the study left undescribed is reported by the checker."""
-    import xarray as xr
 
-    from mpsfdm.shared.cf import cf_problems
-    from studies.common import save_result
     ds = xr.Dataset({"error": (("scheme", "spacing"), np.ones((2, 3)), {"units": "1", "long_name": "relative error"}),
                      "trace": (("time",), np.zeros(4), {"units": "m", "long_name": "a trace"})},
                     coords={"scheme": ["a", "b"], "spacing": [0.01, 0.005, 0.0025], "time": np.arange(4.0)})
@@ -158,9 +155,6 @@ def test_strip_speeds_are_solved_once_per_inputs(tmp_path, monkeypatch):
     node strip asked as the layouts study asks (layout named) and as the error budget does (the
     default layout, a numpy spacing) is solved once and read back equal; another layout or spacing
     is solved anew."""
-    from mps import MPSConfig
-    from mps.strip import s0_phase_speed
-    from studies import common, strips
     m = load_scene("plate_s0").material
     calls = []
     monkeypatch.setattr(strips, "s0_phase_speed", lambda *a: calls.append(a) or s0_phase_speed(*a))

@@ -1,6 +1,7 @@
 """The dask sweep: runs on a LocalCluster, skips finished runs, reports failures without stopping."""
 import os
 import time
+import warnings
 from pathlib import Path
 
 import numba
@@ -11,7 +12,8 @@ from numba.core import event
 
 from studies import progress as time_left
 from studies import sweep
-from studies.common import cached_path
+from studies.common import cached_path, scene_cost
+from studies.costs import cost_rows
 from studies.sweep import Job, run_jobs
 
 
@@ -210,7 +212,6 @@ def test_a_sweep_cluster_has_no_dashboard_unless_asked(monkeypatch, capsys):
     """Two sweeps side by side: neither starts a dashboard (so neither warns that port 8787 is
     taken) unless MPSFDM_DASHBOARD asks for one."""
     monkeypatch.delenv("MPSFDM_DASHBOARD", raising=False)
-    import warnings
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         with sweep.cluster_client(None, 2) as a, sweep.cluster_client(None, 2) as b:
@@ -270,7 +271,6 @@ def test_the_cost_table_counts_each_studys_runs_and_the_shared_ones_once(tmp_pat
     both: each study's row has two runs, one of them shared, with the CPU of its own runs; the total
     counts the three distinct runs once; a run outside any study records nothing; the set-up column
     sums each run's job CPU beyond its loop."""
-    from studies.costs import cost_rows
     shared, a, b = Job("mps", "uenishi2009", {}), Job("fdm", "uenishi2009", {"order": 2}), Job("fdm", "uenishi2009", {"order": 4})
     for study, jobs in (("paper", [a, shared]), ("claims", [b, shared])):
         monkeypatch.setenv("MPSFDM_STUDY", study)
@@ -294,7 +294,6 @@ def test_scene_cost_prices_a_run_by_its_blocks(tmp_path):
     """A run file's cost (studies.common.scene_cost) is its loop's median block per step times its
     steps, its low and high ends the fastest and slowest block's, each twice that for the scene's
     upper half; the reference is the file's own block times, not loop_cost."""
-    from studies.common import scene_cost
     whole, half = Job("fdm", "uenishi2009_smooth", {"spacing": 0.005}), Job("fdm", "uenishi2009_smooth", {"spacing": 0.005}, half=True)
     files = run_jobs(tmp_path, [whole, half], "serial")
     for job, factor in ((whole, 1.0), (half, 2.0)):
