@@ -125,6 +125,11 @@ ATTRS = {  # what each result variable is (units, long_name)
 }
 
 
+def ladder_jobs(mode: str) -> dict[tuple[str, str, float], Job]:
+    """{(scene, scheme, spacing): job} of every ladder run (not the references)."""
+    return _jobs(mode)[0]
+
+
 def runs(mode: str) -> list[Job]:
     jobs, refs = _jobs(mode)
     return list(jobs.values()) + list(refs.values())

@@ -16,6 +16,7 @@ class Study:
     name: str
     summary: str
     needs: tuple[str, ...] = ()
+    last: bool = False  # it times runs of its own (studies.paired): made after every other study, beside no other work
 
 
 STUDIES = (
@@ -26,7 +27,7 @@ STUDIES = (
     Study("lamb", "Lamb's problem on the half block against the exact solution"),
     Study("crack", "the cracked plates: scattered wave and strain beyond the tips"),
     Study("layouts", "the node against the cell particle layout"),
-    Study("speed_error", "cost against error and the cost of 10, 3 and 1 % error", needs=("convergence", "lamb")),
+    Study("speed_error", "cost against error and the cost of 10, 3 and 1 % error", needs=("convergence", "lamb"), last=True),
     Study("stability", "hard cases: long runs, Poisson's ratio near 1/2, time steps beyond the limit"),
     Study("mps_variants", "every MPS variant on the paper plate", needs=("claims",)),
     Study("error_budget", "where the MPS error comes from"),
@@ -37,10 +38,12 @@ NAMES = tuple(s.name for s in STUDIES)
 
 def make_rules() -> str:
     """The Makefile's study list and the dependencies between study results (a study that reads
-    another's reference run needs it first, so that the run cache computes it once)."""
+    another's reference run needs it first, so that the run cache computes it once; a `last` one
+    follows all the others)."""
     lines = ["STUDIES := " + " ".join(NAMES)]
-    lines += [f"$(RESULTS)/{s.name}/result.nc: " + " ".join(f"$(RESULTS)/{n}/result.nc" for n in s.needs)
-              for s in STUDIES if s.needs]
+    after = {s.name: [o.name for o in STUDIES if o.name != s.name] if s.last else list(s.needs) for s in STUDIES}
+    lines += [f"$(RESULTS)/{name}/result.nc: " + " ".join(f"$(RESULTS)/{n}/result.nc" for n in needs)
+              for name, needs in after.items() if needs]
     return "\n".join(lines) + "\n"
 
 

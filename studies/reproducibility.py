@@ -27,6 +27,10 @@ def compare_results(a: Path, b: Path) -> dict:
     out["cost_ratio"] = tuple(float(f(cost[long])) for f in (np.min, np.median, np.max))
     target = (sb.time_to_target_s / sa.time_to_target_s).values
     out["target_ratio"] = (float(np.nanmin(target)), float(np.nanmax(target)))
+    if "paired_ratio" in sa and "paired_ratio" in sb:  # the side-by-side re-timed ratios (studies.paired), median B/A
+        both = [s for s in sa.paired_scene.values if s in sb.paired_scene.values]
+        out["paired_ratio"] = {str(s): float(sb.paired_ratio.sel(paired_scene=s).median() / sa.paired_ratio.sel(paired_scene=s).median())
+                               for s in both}
     out["verdicts_equal"] = {}
     for study, names in VERDICTS.items():
         ra, rb = (xr.load_dataset(Path(d) / study / "result.nc") for d in (a, b))
@@ -45,6 +49,8 @@ def main(argv: list[str] | None = None) -> int:
     lo, med, hi = r["cost_ratio"]
     print(f"cost B/A of the convergence runs over 0.3 s: {lo:.3f} - {hi:.3f} (median {med:.3f})")
     print(f"time to target B/A: {r['target_ratio'][0]:.3f} - {r['target_ratio'][1]:.3f}")
+    for sc, ratio in r.get("paired_ratio", {}).items():
+        print(f"re-timed cost ratio B/A, {sc}: {ratio:.3f}")
     for name, same in r["verdicts_equal"].items():
         print(f"{name}: {'equal' if same else 'DIFFERENT'}")
     return 0 if all(r["verdicts_equal"].values()) else 1

@@ -2,7 +2,7 @@
 and 1 % error. Cost is the time loop's thread CPU time on one numba thread (studies.common: the
 median of the loop's equal blocks of steps), which time-slicing by other processes on a shared
 machine does not inflate the way wall time in a sweep is inflated; each cost and ratio is given
-too as every run's fastest and slowest block would price it, how far it moves between repeats."""
+too as its runs' fastest and slowest blocks price it, and the targets' ratios re-timed side by side."""
 from __future__ import annotations
 
 import platform
@@ -14,7 +14,9 @@ import xarray as xr
 
 from mpsfdm.shared.timeloop import COST_BLOCKS
 
+from . import convergence, lamb
 from .common import COST_MEASURE, RANGE
+from .paired import paired_ratios, paired_text, paired_value, reached_by
 from .text import figures_of, fmt, measured
 from .verdicts import time_to_target
 
@@ -81,7 +83,9 @@ def compute(outdir: Path, mode: str = "full", scheduler: str | None = None) -> x
     ds.error.attrs.setdefault("long_name", "error of the run (each scene's own measure, see method)")
     ds.attrs.update(mode=mode, cost_measure=COST_MEASURE, machine=f"{platform.machine()}, {platform.processor() or '?'}, "
                     f"{platform.platform()}", threads=1)
-    return ds
+    jobs = {**convergence.ladder_jobs(mode), **{(lamb.SCENE, m, h): j for (m, h), j in lamb.jobs(mode).items() if h != "block"}}
+    paired = paired_ratios(ds, tuple(RATIO_TARGETS), jobs, outdir, mode)
+    return ds if paired is None else ds.merge(paired)
 
 
 def plot(ds: xr.Dataset) -> Figure:
@@ -133,6 +137,7 @@ def section(ds: xr.Dataset, findings: list[str], sections: list[dict], studies: 
     steps = step_fractions(ds)
     if steps:
         text += " Each method's time step, over its own stable limit, on these runs: " + "; ".join(steps) + "."
+    text += paired_text(ds)
     ranges = ratio_ranges(ds)
     ratio_rows = [[sc, m] + [f"{x} ({span})" if span else x for x, span in zip(r, ranges[sc][m])]
                   for sc, per in ratios.items() for m, r in per.items()]
@@ -172,20 +177,12 @@ def headline(ds: xr.Dataset, ratios: dict[str, dict[str, list[str]]]) -> str:
             continue
         best = min(reached, key=cost.get)
         paper = next((m for m in PAPER_SCHEMES if m in per and m != best), None)
-        span = ratio_ranges(ds)[sc][best][k]
-        parts.append(f"{sc}: {best} {per[best][k]}" + (f" ({span} between repeats)" if span else "")
+        ratio, _, _, flag, span = judged_ratio(ds, sc, best, ratio_values(ds)[sc][best], k)
+        said = f"{'~' if flag else ''}{ratio:.3g}x ({span})" if np.isfinite(ratio) else "-"
+        parts.append(f"{sc}: {best} {said}"
                      + (f" (the paper's scheme {per[paper][k]})" if paper else ""))
     return (f"Headline: to reach {ds.target.values[k]:.0%} error the cheapest particle scheme costs, in multiples of the "
             "cheapest FDM's CPU time on the same scene (~: extrapolated beyond the finest run), " + "; ".join(parts) + ".")
-
-
-def reached_by(ds: xr.Dataset, sc: str, solver: str) -> tuple[list[str], np.ndarray]:
-    """The schemes of one solver that reach some target on scene sc, and their costs to each
-    target [scheme, target] (NaN where not reached)."""
-    cost = {str(m): ds.time_to_target_s.sel(scene=sc, scheme=m).values for m in ds.scheme.values
-            if str(ds.solver.sel(scheme=m).values) == solver}
-    names = [m for m, c in cost.items() if np.isfinite(c).any()]
-    return names, np.stack([cost[m] for m in names]) if names else np.zeros((0, ds.sizes["target"]))
 
 
 def ratio_values(ds: xr.Dataset) -> dict[str, dict[str, tuple[np.ndarray, ...]]]:
@@ -226,12 +223,25 @@ def target_rows(ds: xr.Dataset) -> list[list[str]]:
         if not reached:
             continue
         m = min(reached, key=lambda q: reached[q][0][k])
-        ratio, low, high, flag = (v[k] for v in reached[m])
+        ratio, low, high, flag, span = judged_ratio(ds, sc, m, reached[m], k)
         verdict = ("met at every repeat" if high <= limit else "met at the median, not at every repeat" if ratio <= limit
                    else "missed at every repeat" if low > limit else "missed at the median, met at the fastest repeats")
-        rows.append([sc, m, ("~" if flag else "") + f"{ratio:.3g}x ({low:.3g}-{high:.3g})", f"{limit:g}x", verdict])
+        rows.append([sc, m, ("~" if flag else "") + f"{ratio:.3g}x ({span})", f"{limit:g}x", verdict])
     return [["scene", "cheapest MPS scheme", f"cost to {ds.target.values[k]:.0%} / the FDM's (range)", "target", "verdict"]] + rows \
         if rows else []
+
+
+def judged_ratio(ds: xr.Dataset, sc: str, m: str, value: tuple[np.ndarray, ...], k: int) -> tuple[float, float, float, bool, str]:
+    """(ratio, lowest, highest, extrapolated, the range in words) of scheme m's cost ratio to
+    target k on scene sc: from the side-by-side re-timing where it was made (studies.paired: the
+    median and the ends over its rounds), else from the sweep (value: ratio_values' entry, the
+    range between the loops' blocks)."""
+    paired = paired_value(ds, sc, m) if k == ds.sizes["target"] - 1 else None
+    ratio, low, high, flag = (v[k] for v in value)
+    if paired is None:
+        return ratio, low, high, bool(flag), f"{low:.3g}-{high:.3g} between repeats"
+    mid, lo, hi, rounds = paired
+    return mid, lo, hi, bool(flag), f"{lo:.3g}-{hi:.3g} over {rounds} side-by-side re-timings; the sweep's {ratio:.3g}x"
 
 
 def miss_bounds(ds: xr.Dataset) -> list[str]:
@@ -242,7 +252,7 @@ def miss_bounds(ds: xr.Dataset) -> list[str]:
     values, k, out = ratio_values(ds), len(ds.target.values) - 1, []
     for row in target_rows(ds)[1:]:
         sc, m, limit = row[0], row[1], RATIO_TARGETS[row[0]]
-        if values[sc][m][0][k] <= limit:
+        if judged_ratio(ds, sc, m, values[sc][m], k)[0] <= limit:
             continue
         fdm, costs = reached_by(ds, sc, "fdm")
         f = fdm[int(np.argmin(np.where(np.isfinite(costs[:, k]), costs[:, k], np.inf)))]

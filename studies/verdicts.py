@@ -41,26 +41,36 @@ class Cell:
     section: str
 
 
+def target_runs(error: np.ndarray, cost: np.ndarray, target: float) -> tuple[np.ndarray, bool]:
+    """(indices, extrapolated): the runs (coarse to fine) the cost to `target` is read from, as
+    time_to_target reads it: the first run with error <= target and the run before it, or that run
+    alone when it is the coarsest or no dearer than the one before; otherwise the finest two runs
+    when they still improve (extrapolated); otherwise none."""
+    ok = np.flatnonzero(np.isfinite(error) & np.isfinite(cost) & (error > 0))
+    e, t = error[ok], cost[ok]
+    hit = np.flatnonzero(e <= target)
+    if hit.size:
+        k = hit[0]
+        return (ok[[k]] if k == 0 or t[k] <= t[k - 1] else ok[[k - 1, k]]), False
+    if e.size >= 2 and e[-1] < e[-2] and t[-1] > t[-2]:
+        return ok[-2:], True
+    return ok[:0], False
+
+
 def time_to_target(error: np.ndarray, cost: np.ndarray, target: float) -> tuple[float, bool]:
     """(cost, extrapolated), runs coarse to fine: the log-log interpolation of cost against error
     between the first run with error <= target and the run before it (the coarsest run's cost when
     it already reaches the target), so that the cost moves smoothly with the errors instead of
     jumping by a level's cost ratio (8x in 2D) when an error crosses the target; otherwise, when
     the finest two runs still improve, the log-log extrapolation along their segment (flagged);
-    otherwise NaN."""
-    ok = np.isfinite(error) & np.isfinite(cost) & (error > 0)
-    e, t = error[ok], cost[ok]
-    hit = np.flatnonzero(e <= target)
-    if hit.size:
-        k = hit[0]
-        if k == 0 or t[k] <= t[k - 1]:
-            return float(t[k]), False
-        slope = np.log(t[k] / t[k - 1]) / np.log(e[k] / e[k - 1])
-        return float(t[k - 1] * (target / e[k - 1]) ** slope), False
-    if e.size >= 2 and e[-1] < e[-2] and t[-1] > t[-2]:
-        slope = np.log(t[-1] / t[-2]) / np.log(e[-1] / e[-2])
-        return float(t[-1] * (target / e[-1]) ** slope), True
-    return float("nan"), False
+    otherwise NaN (target_runs picks the runs)."""
+    runs, extrapolated = target_runs(error, cost, target)
+    if runs.size == 0:
+        return float("nan"), False
+    if runs.size == 1:
+        return float(cost[runs[0]]), False
+    (e0, e1), (t0, t1) = error[runs], cost[runs]
+    return float(t0 * (target / e0) ** (np.log(t1 / t0) / np.log(e1 / e0))), extrapolated
 
 
 def ppw_for(ppw: np.ndarray, error: np.ndarray, target: float) -> tuple[float, bool] | None:

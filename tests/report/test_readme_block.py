@@ -27,9 +27,13 @@ def test_the_block_states_the_results_and_their_stamp(tmp_path):
 
 
 def test_the_makefile_rules_list_every_study_and_its_inputs():
+    """Every study listed; a study's result follows the results it reads (paper after claims), and
+    speed_error, which times runs of its own side by side (studies.paired), follows every other one."""
     rules = make_rules()
     assert rules.splitlines()[0] == "STUDIES := " + " ".join(NAMES)
-    assert "$(RESULTS)/speed_error/result.nc: $(RESULTS)/convergence/result.nc $(RESULTS)/lamb/result.nc" in rules
+    assert "$(RESULTS)/paper/result.nc: $(RESULTS)/claims/result.nc\n" in rules
+    (line,) = [r for r in rules.splitlines() if r.startswith("$(RESULTS)/speed_error/result.nc:")]
+    assert sorted(line.split()[1:]) == sorted(f"$(RESULTS)/{n}/result.nc" for n in NAMES if n != "speed_error")
 
 
 def test_the_block_states_the_bench_largest_runs_and_devito_ratios():
