@@ -181,7 +181,7 @@ def run_cached(outdir: Path, solver: str, scene_name: str, config: dict, scene_o
     started, started_cpu = time.perf_counter(), time.thread_time()
     ds = solve_run(solver, scene_name, config, scene_overrides, half)
     # the job's own CPU and wall (scene, set-up, compiling, loop, unfolding; not the file's write)
-    ds.attrs.update(study_key=key, job_cpu_s=time.thread_time() - started_cpu, job_wall_s=time.perf_counter() - started)
+    ds.attrs.update(job_cpu_s=time.thread_time() - started_cpu, job_wall_s=time.perf_counter() - started)
     write_atomic(ds, path)
     return path
 
@@ -190,7 +190,8 @@ def solve_run(solver: str, scene_name: str, config: dict, scene_overrides: dict 
               half: bool = False) -> xr.Dataset:
     """One run computed afresh, as run_cached computes it (its mirror model where `half` and the
     scene has one, unfolded), on one numba thread; cpu_time_s is its loop priced by COST_MEASURE
-    (loop_cost), cpu_time_loop_s the loop's whole thread CPU."""
+    (loop_cost), cpu_time_loop_s the loop's whole thread CPU, study_key its key (which names the
+    mirror model, so that scene_cost prices it for the whole scene)."""
     module = SOLVERS[solver]
     scene, cfg = load_scene(scene_name, scene_overrides or {}), make_config(scene_name, module.Config, config)
     mirrored = _mirror_model(solver, scene_name, config, scene_overrides) if half else None
@@ -198,7 +199,8 @@ def solve_run(solver: str, scene_name: str, config: dict, scene_overrides: dict 
         lambda: unfold_model(module.solve(mirrored[0], cfg), mirrored[1], cfg.spacing))
     with numba_threads(1):  # the cost measure: the time loop's thread CPU time on one thread
         ds = solve()
-    ds.attrs.update(cpu_time_loop_s=float(ds.attrs["cpu_time_s"]), cpu_time_s=loop_cost(ds.attrs)[0])
+    ds.attrs.update(cpu_time_loop_s=float(ds.attrs["cpu_time_s"]), cpu_time_s=loop_cost(ds.attrs)[0],
+                    study_key=_key(solver, scene_name, config, scene_overrides, half))
     return ds
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .common import PerMode, cached_path, cached_run_ok, solve_run
+from .common import PerMode, cached_path, cached_run_ok, scene_cost, solve_run
 from .sweep import Job
 from .verdicts import target_runs, time_to_target
 
@@ -41,10 +41,11 @@ def cheapest(ds: xr.Dataset, sc: str, solver: str, k: int) -> str | None:
 def paired_ratios(ds: xr.Dataset, scenes: tuple[str, ...], jobs: dict[tuple, Job], outdir: Path,
                   mode: str) -> xr.Dataset | None:
     """paired_ratio [paired_scene, repeat]: the cheapest particle scheme's cost to the finest
-    target over the cheapest FDM's, each round's runs re-timed one after the other (solve_run,
-    the sweep's cost measure); paired_fdm and paired_mps name the two schemes, paired_runs the
-    runs. Only where every run it needs was computed by the sweep into `outdir` (jobs[(scene,
-    scheme, spacing)] names them): nothing is re-timed that the sweep did not price."""
+    target over the cheapest FDM's, each round's runs re-timed one after the other (solve_run),
+    priced as the sweep prices them (scene_cost: a mirror model's loop counts for the whole
+    scene); paired_fdm and paired_mps name the two schemes, paired_runs the runs. Only where
+    every run it needs was computed by the sweep into `outdir` (jobs[(scene, scheme, spacing)]
+    names them): nothing is re-timed that the sweep did not price."""
     k, target = ds.sizes["target"] - 1, float(ds.target.values[-1])
     rows = []
     for sc in (s for s in scenes if s in ds.scene.values):
@@ -62,7 +63,7 @@ def paired_ratios(ds: xr.Dataset, scenes: tuple[str, ...], jobs: dict[tuple, Job
         for _ in range(REPEATS[mode]):
             again = {m: cost[m].copy() for m in names}
             for m, i, j in todo:
-                again[m][i] = float(solve_run(j.solver, j.scene, j.config, j.overrides, j.half).attrs["cpu_time_s"])
+                again[m][i] = scene_cost(solve_run(j.solver, j.scene, j.config, j.overrides, j.half))
             fdm_cost, mps_cost = (time_to_target(err[m], again[m], target)[0] for m in names)
             ratios.append(mps_cost / fdm_cost)
         said = "; ".join(f"{m} at " + ", ".join(f"{float(ds.spacing.values[i]) * 1e3:g}" for i in runs[m]) + " mm"

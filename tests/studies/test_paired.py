@@ -1,6 +1,8 @@
 """The side-by-side re-timing of the cost ratios (studies.paired): each round re-times the runs a
 ratio is read from, one after the other, so a drift of the machine's speed between rounds, or
 between the sweep's moments, leaves the ratio alone."""
+import json
+
 import numpy as np
 import xarray as xr
 
@@ -30,8 +32,9 @@ def _ladder(tmp_path, sweep_mps_factor):
 def test_rounds_re_time_the_bracketing_runs_in_turn_and_cancel_the_drift(tmp_path, monkeypatch):
     """The sweep priced the MPS runs at 8x (a slow moment); each of three rounds re-times the four
     runs 1 % is read from (both methods at 6.25 and 3.125 mm, never the 12.5 mm run), in the same
-    order, the machine's speed drifting 0.7-1.6x between rounds: every round's ratio is the true 4x
-    (to rounding), so the target of 5x is met at every repeat where the sweep's 8x missed it.
+    order, the machine's speed drifting 0.7-1.6x between rounds, one of them the scene's upper half
+    (half the loop, which counts twice as in the sweep): every round's ratio is the true 4x (to
+    rounding), so the target of 5x is met at every repeat where the sweep's 8x missed it.
     Reference: the constructed costs, not the code under test."""
     ds = _ladder(tmp_path, 8.0)
     jobs = {("lamb_half_block", m, float(h)): Job(s, "lamb_half_block", {"scheme": m, "spacing": float(h)})
@@ -41,8 +44,10 @@ def test_rounds_re_time_the_bracketing_runs_in_turn_and_cancel_the_drift(tmp_pat
     def fake_run(solver, scene, config, overrides, half):
         calls.append((solver, config["spacing"]))
         rnd = (len(calls) - 1) // 4
-        base = BASE[list(H).index(config["spacing"])] * DRIFT[rnd]
-        return xr.Dataset(attrs={"cpu_time_s": base * (TRUE_RATIO if solver == "mps" else 1.0)})
+        cost = BASE[list(H).index(config["spacing"])] * DRIFT[rnd] * (TRUE_RATIO if solver == "mps" else 1.0)
+        if solver == "mps" and config["spacing"] == H[2]:  # the scene's upper half: half the loop, counted twice
+            return xr.Dataset(attrs={"cpu_time_s": cost / 2, "study_key": json.dumps([solver, scene, config, {}, "upper half"])})
+        return xr.Dataset(attrs={"cpu_time_s": cost, "study_key": json.dumps([solver, scene, config, {}])})
 
     monkeypatch.setattr(paired, "solve_run", fake_run)
     monkeypatch.setattr(paired, "cached_run_ok", lambda path: True)
