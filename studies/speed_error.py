@@ -16,7 +16,7 @@ from mpsfdm.shared.timeloop import COST_BLOCKS
 
 from . import convergence, lamb
 from .common import COST_MEASURE, RANGE
-from .paired import paired_ratios, paired_text, paired_value, reached_by
+from .paired import cheapest, paired_ratios, paired_text, paired_value, reached_by
 from .text import figures_of, fmt, measured
 from .verdicts import time_to_target
 
@@ -168,16 +168,14 @@ PAPER_SCHEMES = ("MPS", "MPS paper")  # the paper's scheme as the convergence an
 def headline(ds: xr.Dataset, ratios: dict[str, dict[str, list[str]]]) -> str:
     """The report's headline: per scene, the particle scheme cheapest to the finest target and
     its cost over the FDM's, beside the paper scheme's."""
-    k = len(ds.target.values) - 1
+    k, values = len(ds.target.values) - 1, ratio_values(ds)
     parts = []
     for sc, per in ratios.items():
-        cost = {m: float(ds.time_to_target_s.sel(scene=sc, scheme=m, target=ds.target.values[k])) for m in per}
-        reached = [m for m in per if np.isfinite(cost[m])]
-        if not reached:
+        best = cheapest(ds, sc, "mps", k)
+        if best is None:
             continue
-        best = min(reached, key=cost.get)
         paper = next((m for m in PAPER_SCHEMES if m in per and m != best), None)
-        ratio, _, _, flag, span = judged_ratio(ds, sc, best, ratio_values(ds)[sc][best], k)
+        ratio, _, _, flag, span = judged_ratio(ds, sc, best, values[sc][best], k)
         said = f"{'~' if flag else ''}{ratio:.3g}x ({span})" if np.isfinite(ratio) else "-"
         parts.append(f"{sc}: {best} {said}"
                      + (f" (the paper's scheme {per[paper][k]})" if paper else ""))
@@ -254,8 +252,7 @@ def miss_bounds(ds: xr.Dataset) -> list[str]:
         sc, m, limit = row[0], row[1], RATIO_TARGETS[row[0]]
         if judged_ratio(ds, sc, m, values[sc][m], k)[0] <= limit:
             continue
-        fdm, costs = reached_by(ds, sc, "fdm")
-        f = fdm[int(np.argmin(np.where(np.isfinite(costs[:, k]), costs[:, k], np.inf)))]
+        f = cheapest(ds, sc, "fdm", k)
         e = ds.error.sel(scene=sc, scheme=[m, f]).values
         c = ds.cpu_time_s.sel(scene=sc, scheme=[m, f]).values
         both = np.isfinite(e).all(0) & np.isfinite(c).all(0)

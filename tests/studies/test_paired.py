@@ -74,3 +74,52 @@ def test_nothing_is_re_timed_that_the_sweep_did_not_run(tmp_path, monkeypatch):
     assert paired.paired_ratios(ds, ("lamb_half_block",), {}, tmp_path, "full") is None
     (row,) = speed_error.target_rows(ds)[1:]
     assert row[2].startswith("8x (") and "between repeats" in row[2] and row[4] == "missed at every repeat", row
+
+
+def test_drawn_ladders_keep_the_true_ratio_in_every_round(tmp_path, monkeypatch):
+    """24 drawn ladders (seed 7): 3-5 spacings halving from 1-2 cm, both methods' errors of one
+    drawn order 1-4 from a drawn coarsest error (so 1 % falls at the coarsest run, between two runs,
+    or beyond the finest, extrapolated), the particle runs R = 0.3-8x the FDM's cost at each
+    spacing, the sweep's particle costs off by 0.3-3x, each run drawn as the whole scene or its
+    upper half (half the loop), 2-5 rounds with the machine's speed drawn 0.5-2x for each round:
+    every round's ratio is R (to 1e-9). Coverage: each of the three placements of the
+    target is drawn at least twice (asserted). Reference: the drawn R, not the code under test."""
+    rng = np.random.default_rng(7)
+    placed = {"coarsest": 0, "bracketed": 0, "extrapolated": 0}
+    monkeypatch.setattr(paired, "cached_run_ok", lambda path: True)
+    for case in range(24):
+        n = int(rng.integers(3, 6))
+        h = rng.uniform(0.01, 0.02) / 2.0 ** np.arange(n)
+        order, e0 = rng.uniform(1, 4), 10 ** rng.uniform(-2.3, 0)
+        err = e0 * (h / h[0]) ** order
+        placed["coarsest" if err[0] <= 0.01 else "bracketed" if err[-1] <= 0.01 else "extrapolated"] += 1
+        ratio, off, rounds = 10 ** rng.uniform(np.log10(0.3), np.log10(8)), 10 ** rng.uniform(-0.5, 0.5), int(rng.integers(2, 6))
+        half = {(s, float(x)): bool(rng.integers(2)) for s in ("fdm", "mps") for x in h}
+        base = dict(zip(map(float, h), (h[0] / h) ** 3))
+        cpu = np.stack([(h[0] / h) ** 3, off * ratio * (h[0] / h) ** 3])
+        conv = xr.Dataset({"error": (("scene", "scheme", "spacing"), np.stack([err, err])[None]),
+                           **{v: (("scene", "scheme", "spacing"), cpu[None]) for v in speed_error.COSTS.values()}},
+                          coords={"scene": ["lamb_half_block"], "scheme": ["FDM o2", "MPS lsmps"], "spacing": h,
+                                  "solver": ("scheme", ["fdm", "mps"])})
+        folder = tmp_path / str(case)
+        (folder / "convergence").mkdir(parents=True)
+        conv.to_netcdf(folder / "convergence" / "result.nc")
+        ds = speed_error.compute(folder, "smoke")
+        jobs = {("lamb_half_block", m, float(x)): Job(s, "lamb_half_block", {"spacing": float(x)})
+                for m, s in (("FDM o2", "fdm"), ("MPS lsmps", "mps")) for x in h}
+        drift, seen = rng.uniform(0.5, 2.0, rounds), []
+
+        def fake_run(solver, scene, config, overrides, is_half):
+            rnd = seen.count((solver, config["spacing"]))  # this run's round: how often it ran before
+            seen.append((solver, config["spacing"]))
+            cost = base[config["spacing"]] * drift[rnd] * (ratio if solver == "mps" else 1.0)
+            if half[(solver, config["spacing"])]:
+                return xr.Dataset(attrs={"cpu_time_s": cost / 2, "study_key": json.dumps([solver, scene, config, {}, "upper half"])})
+            return xr.Dataset(attrs={"cpu_time_s": cost, "study_key": json.dumps([solver, scene, config, {}])})
+
+        monkeypatch.setattr(paired, "solve_run", fake_run)
+        monkeypatch.setitem(paired.REPEATS, "smoke", rounds)
+        out = paired.paired_ratios(ds, ("lamb_half_block",), jobs, folder, "smoke")
+        assert out is not None and out.sizes["repeat"] == rounds, case
+        assert np.allclose(out.paired_ratio.values, ratio, rtol=1e-9), (case, out.paired_ratio.values, ratio)
+    assert min(placed.values()) >= 2, placed
